@@ -1,0 +1,333 @@
+"""Configuration of a scenario: road, vehicles, limits, weights and planner settings.
+
+Every block is a frozen dataclass validated in ``__post_init__``; a bad value raises
+``ValueError`` whose message starts with the field's name. Defaults are the paper's
+Evaluation section as read by SPEC section 2: ``a in [-4, 4] m/s^2``, ``|da| <= 0.3 m/s^2``
+per step, ``delta in [-0.3, 0.3] rad``, ``|d delta/dt| <= 0.2 rad/s``, ``dt = 0.05 s``,
+``T = 100`` steps, ``Q_z = diag(1, 100, 1, 0.1)``, ``Q_u = diag(1, 1)``, ``Q_du = diag(1, 1)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from muacp.models.road import Road
+from muacp.models.vehicle import VehicleGeometry
+
+ROLES = ("LV", "FV")
+
+
+def _positive(name: str, value: object) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+        raise ValueError(f"{name}: must be a positive number, got {value!r}")
+
+
+def _finite(name: str, value: object) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValueError(f"{name}: must be a finite number, got {value!r}")
+
+
+def _nonneg_vector(name: str, value: object, size: int) -> None:
+    if (
+        not isinstance(value, tuple)
+        or len(value) != size
+        or any(isinstance(v, bool) or not isinstance(v, int | float) or v < 0 for v in value)
+    ):
+        raise ValueError(f"{name}: must be {size} non-negative numbers, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Actuator and state limits, eq. (7)-(9).
+
+    :param a_min: lowest acceleration [m/s^2]
+    :param a_max: highest acceleration [m/s^2]
+    :param da_max: largest change of acceleration between two steps [m/s^2 per step]
+    :param delta_max: largest steering angle magnitude [rad]
+    :param ddelta_max: largest steering rate magnitude [rad/s]
+    :param v_max: highest speed [m/s] (the lowest is 0)
+    :param phi_max: largest heading magnitude relative to the lane direction [rad]
+    """
+
+    a_min: float = -4.0
+    a_max: float = 4.0
+    da_max: float = 0.3
+    delta_max: float = 0.3
+    ddelta_max: float = 0.2
+    v_max: float = 30.0
+    phi_max: float = 0.6
+
+    def __post_init__(self) -> None:
+        _finite("a_min", self.a_min)
+        _positive("a_max", self.a_max)
+        if self.a_min >= 0:
+            raise ValueError(f"a_min: must be negative (braking) [m/s^2], got {self.a_min!r}")
+        for name in ("da_max", "delta_max", "ddelta_max", "v_max", "phi_max"):
+            _positive(name, getattr(self, name))
+        if self.phi_max >= math.pi / 2:
+            raise ValueError(f"phi_max: must be below pi/2 [rad], got {self.phi_max!r}")
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Cost weights of eq. (16) (diagonals) and of the road-edge slack.
+
+    :param q_z: state tracking weights for ``[x, y, phi, v]``
+    :param q_u: input weights for ``[a, delta]``
+    :param q_du: input-rate weights for ``[da, ddelta]``
+    :param road_slack: weight of the soft road-edge constraint's slack [1/m and 1/m^2]
+    """
+
+    q_z: tuple[float, float, float, float] = (1.0, 100.0, 1.0, 0.1)
+    q_u: tuple[float, float] = (1.0, 1.0)
+    q_du: tuple[float, float] = (1.0, 1.0)
+    road_slack: float = 1.0e4
+
+    def __post_init__(self) -> None:
+        _nonneg_vector("q_z", self.q_z, 4)
+        _nonneg_vector("q_u", self.q_u, 2)
+        _nonneg_vector("q_du", self.q_du, 2)
+        _positive("road_slack", self.road_slack)
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """Settings of the RC-MPC planner shared by every vehicle of a scenario.
+
+    :param horizon: MPC horizon ``N`` [steps]
+    :param model: dynamics inside the MPC: ``exact`` (eq. 2) or ``small_angle`` (eq. 11)
+    :param d_min: minimum safe distance between footprints, eq. (13)-(14) [m]
+    :param formation_gap: centre-to-centre gap between formation slots [m]
+    :param max_neighbours: OBCA neighbour slots of each vehicle's MPC, fixed at build [-]
+    :param neighbour_range: vehicles farther than this get no slot [m]
+    :param check_steps: plan steps checked by the pre-collision check [steps]
+    :param check_tolerance: distance below the margin tolerated by the check [m]
+    :param lane_change_factor: lane-change duration over the jerk-limited minimum [-]
+    :param gap_time_constant: time constant for closing a formation-slot error [s]
+    :param max_iter: IPOPT iteration limit per solve [-]
+    :param tol: IPOPT convergence tolerance [-]
+    :param d_max: margin added at zero detection confidence, ``d_max_k`` of eq. (21) [m]
+    :param backup_decel: the least braking of the backup plan [m/s^2]
+    :param lane_change_heading: largest heading the lane-change reference asks for [rad]
+    :param lane_change_accel: largest lateral acceleration the reference asks for [m/s^2]
+    :param reference_reset: lateral error that restarts the reference from the state [m]
+    """
+
+    horizon: int = 20
+    model: str = "exact"
+    d_min: float = 0.5
+    formation_gap: float = 10.0
+    max_neighbours: int = 5
+    neighbour_range: float = 60.0
+    check_steps: int = 10
+    check_tolerance: float = 0.05
+    lane_change_factor: float = 1.6
+    gap_time_constant: float = 2.0
+    max_iter: int = 150
+    tol: float = 1.0e-6
+    d_max: float = 2.0
+    backup_decel: float = 2.0
+    lane_change_heading: float = 0.25
+    lane_change_accel: float = 3.0
+    reference_reset: float = 0.75
+
+    def __post_init__(self) -> None:
+        for name in ("d_max", "backup_decel"):
+            _finite(name, getattr(self, name))
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
+        for name in ("horizon", "max_neighbours", "check_steps", "max_iter"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name}: must be an integer >= 1, got {value!r}")
+        if self.model not in ("exact", "small_angle"):
+            raise ValueError(f"model: must be 'exact' or 'small_angle', got {self.model!r}")
+        _finite("d_min", self.d_min)
+        if self.d_min < 0:
+            raise ValueError(f"d_min: must be >= 0 [m], got {self.d_min!r}")
+        for name in ("formation_gap", "neighbour_range", "lane_change_factor",
+                     "gap_time_constant", "tol", "lane_change_heading",
+                     "lane_change_accel", "reference_reset"):
+            _positive(name, getattr(self, name))
+        _finite("check_tolerance", self.check_tolerance)
+        if self.check_tolerance < 0:
+            raise ValueError(f"check_tolerance: must be >= 0 [m], got {self.check_tolerance!r}")
+        if self.lane_change_factor < 1:
+            raise ValueError(
+                f"lane_change_factor: must be >= 1, got {self.lane_change_factor!r}"
+            )
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    """One vehicle of the scenario and its task.
+
+    :param id: unique name
+    :param role: ``LV`` (leader, one per fleet) or ``FV`` (follower)
+    :param fleet: name of the platoon the vehicle belongs to
+    :param lane: start lane index
+    :param x: start longitudinal position [m]
+    :param v: start speed [m/s]
+    :param target_lane: lane of the formation (FV default: its LV's target lane; LV: own lane)
+    :param y_offset: start lateral offset from the lane centre [m]
+    :param heading: start heading relative to the lane direction [rad]
+    :param slot: formation slot behind the LV, 1 = right behind (default: by start position)
+    :param speed: desired cruise speed of an LV [m/s] (default: start speed)
+    :param geometry: body and axle geometry
+    """
+
+    id: str
+    role: str
+    lane: int
+    x: float
+    v: float
+    fleet: str = "A"
+    target_lane: int | None = None
+    y_offset: float = 0.0
+    heading: float = 0.0
+    slot: int | None = None
+    speed: float | None = None
+    geometry: VehicleGeometry = field(default_factory=VehicleGeometry)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.id, str) or not self.id:
+            raise ValueError(f"id: must be a non-empty string, got {self.id!r}")
+        if self.role not in ROLES:
+            raise ValueError(f"role: must be 'LV' or 'FV', got {self.role!r}")
+        if not isinstance(self.fleet, str) or not self.fleet:
+            raise ValueError(f"fleet: must be a non-empty string, got {self.fleet!r}")
+        for name in ("x", "y_offset", "heading"):
+            _finite(name, getattr(self, name))
+        _finite("v", self.v)
+        if self.v < 0:
+            raise ValueError(f"v: must be >= 0 [m/s], got {self.v!r}")
+        if self.speed is not None:
+            _positive("speed", self.speed)
+        if self.slot is not None and (
+            isinstance(self.slot, bool) or not isinstance(self.slot, int) or self.slot < 1
+        ):
+            raise ValueError(f"slot: must be an integer >= 1, got {self.slot!r}")
+        if self.role == "LV" and self.slot is not None:
+            raise ValueError("slot: only followers (FV) have a formation slot")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete, validated scenario.
+
+    :param name: short name, used for output folders
+    :param vehicles: the vehicles, at least one LV per fleet
+    :param road: the road
+    :param dt: control and simulation step [s]
+    :param steps: episode length ``T`` [steps]
+    :param seed: seed of every random stream of the run
+    :param limits: actuator and state limits
+    :param weights: cost weights
+    :param planner: RC-MPC settings
+    :param tested: ids of the vehicles the averaged metrics use (default: all FVs)
+    :param description: free text
+    """
+
+    name: str
+    vehicles: tuple[VehicleSpec, ...]
+    road: Road = field(default_factory=Road)
+    dt: float = 0.05
+    steps: int = 100
+    seed: int = 0
+    limits: Limits = field(default_factory=Limits)
+    weights: Weights = field(default_factory=Weights)
+    planner: PlannerSettings = field(default_factory=PlannerSettings)
+    tested: tuple[str, ...] | None = None
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"name: must be a non-empty string, got {self.name!r}")
+        _positive("dt", self.dt)
+        if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 1:
+            raise ValueError(f"steps: must be an integer >= 1, got {self.steps!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed: must be an integer >= 0, got {self.seed!r}")
+        if not self.vehicles:
+            raise ValueError("vehicles: at least one vehicle is needed")
+        self._check_vehicles()
+
+    def _check_vehicles(self) -> None:
+        ids = [v.id for v in self.vehicles]
+        for i, spec in enumerate(self.vehicles):
+            if ids.count(spec.id) > 1:
+                raise ValueError(f"vehicles[{i}].id: duplicate id {spec.id!r}")
+            self.road.check_lane(spec.lane, f"vehicles[{i}].lane")
+            if spec.target_lane is not None:
+                self.road.check_lane(spec.target_lane, f"vehicles[{i}].target_lane")
+                if self.road.direction(spec.target_lane) != self.road.direction(spec.lane):
+                    raise ValueError(
+                        f"vehicles[{i}].target_lane: lane {spec.target_lane} carries the other "
+                        "direction of traffic"
+                    )
+            if spec.v > self.limits.v_max:
+                raise ValueError(f"vehicles[{i}].v: above limits.v_max ({self.limits.v_max})")
+            if abs(spec.heading) > self.limits.phi_max:
+                raise ValueError(f"vehicles[{i}].heading: above limits.phi_max")
+        fleets = {v.fleet for v in self.vehicles}
+        for fleet in sorted(fleets):
+            leaders = [v for v in self.vehicles if v.fleet == fleet and v.role == "LV"]
+            if len(leaders) != 1:
+                raise ValueError(
+                    f"vehicles: fleet {fleet!r} needs exactly one LV, has {len(leaders)}"
+                )
+            lv_dir = self.road.direction(leaders[0].lane)
+            for i, spec in enumerate(self.vehicles):
+                if spec.fleet == fleet and self.road.direction(spec.lane) != lv_dir:
+                    raise ValueError(
+                        f"vehicles[{i}].lane: fleet {fleet!r} must drive in one direction"
+                    )
+        if self.tested is not None:
+            for name in self.tested:
+                if name not in ids:
+                    raise ValueError(f"tested: unknown vehicle id {name!r}")
+
+    def vehicle(self, vehicle_id: str) -> VehicleSpec:
+        """The spec of ``vehicle_id``."""
+        for spec in self.vehicles:
+            if spec.id == vehicle_id:
+                return spec
+        raise KeyError(vehicle_id)
+
+    def leader_of(self, spec: VehicleSpec) -> VehicleSpec:
+        """The LV of ``spec``'s fleet."""
+        return next(v for v in self.vehicles if v.fleet == spec.fleet and v.role == "LV")
+
+    def target_lane(self, spec: VehicleSpec) -> int:
+        """Lane ``spec`` must end in: its own target, else its fleet's LV target / lane."""
+        if spec.target_lane is not None:
+            return spec.target_lane
+        leader = self.leader_of(spec)
+        return leader.target_lane if leader.target_lane is not None else leader.lane
+
+    def tested_ids(self) -> tuple[str, ...]:
+        """Vehicles the averaged metrics use."""
+        if self.tested is not None:
+            return self.tested
+        fvs = tuple(v.id for v in self.vehicles if v.role == "FV")
+        return fvs or tuple(v.id for v in self.vehicles)
+
+
+def formation_slots(scenario: Scenario) -> dict[str, int]:
+    """Slot of every FV behind its LV (1 = right behind).
+
+    Explicit ``slot`` values are kept; the other FVs of a fleet fill the free slots in the
+    order of their start position along the driving direction, front first.
+    """
+    slots: dict[str, int] = {}
+    for fleet in sorted({v.fleet for v in scenario.vehicles}):
+        fvs = [v for v in scenario.vehicles if v.fleet == fleet and v.role == "FV"]
+        taken = {v.slot for v in fvs if v.slot is not None}
+        if len(taken) != sum(v.slot is not None for v in fvs):
+            raise ValueError(f"vehicles: fleet {fleet!r} has two FVs with the same slot")
+        direction = scenario.road.direction(scenario.leader_of(fvs[0]).lane) if fvs else 1
+        free = (s for s in range(1, len(fvs) + len(taken) + 1) if s not in taken)
+        for spec in sorted(fvs, key=lambda v: -direction * v.x):
+            slots[spec.id] = spec.slot if spec.slot is not None else next(free)
+    return slots

@@ -1,0 +1,1 @@
+"""Vehicle, footprint and road models shared by the MPC (CasADi) and the simulator (NumPy)."""

@@ -1,0 +1,95 @@
+"""Straight multi-lane roads, one-way or two-way (SPEC section 1).
+
+Lanes are numbered ``0 .. lanes-1`` from the bottom (``y = 0``) up; lane ``i`` has its
+centre at ``y = (i + 1/2) w`` for lane width ``w``. The top ``oncoming_lanes`` lanes carry
+traffic in ``-x`` (heading ``pi``); the others carry traffic in ``+x``. Between the two
+directions lies a solid centre line that no vehicle may cross. The part of the road a
+vehicle may use is the carriageway of its direction; the MPC receives it as bounds on the
+lateral position of the vehicle's centre (eq. 7), shrunk by half the vehicle's width.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Road:
+    """A straight road along ``x``.
+
+    :param lanes: total number of lanes (both directions) [-]
+    :param lane_width: width of every lane [m]
+    :param oncoming_lanes: lanes at the top that carry traffic in ``-x`` [-]
+    """
+
+    lanes: int = 3
+    lane_width: float = 3.7
+    oncoming_lanes: int = 0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.lanes, int) or isinstance(self.lanes, bool) or self.lanes < 1:
+            raise ValueError(f"road.lanes: must be an integer >= 1, got {self.lanes!r}")
+        if not isinstance(self.lane_width, int | float) or not self.lane_width > 0:
+            raise ValueError(f"road.lane_width: must be positive [m], got {self.lane_width!r}")
+        if (
+            not isinstance(self.oncoming_lanes, int)
+            or isinstance(self.oncoming_lanes, bool)
+            or not 0 <= self.oncoming_lanes < self.lanes
+        ):
+            raise ValueError(
+                f"road.oncoming_lanes: must be an integer in [0, lanes-1], got "
+                f"{self.oncoming_lanes!r}"
+            )
+
+    @property
+    def width(self) -> float:
+        """Total width of the road [m]."""
+        return self.lanes * self.lane_width
+
+    @property
+    def two_way(self) -> bool:
+        """True when some lanes carry oncoming traffic."""
+        return self.oncoming_lanes > 0
+
+    @property
+    def centre_line(self) -> float | None:
+        """``y`` of the solid centre line [m], or None on a one-way road."""
+        if not self.two_way:
+            return None
+        return (self.lanes - self.oncoming_lanes) * self.lane_width
+
+    def lane_centre(self, lane: int) -> float:
+        """``y`` of the centre of ``lane`` [m]."""
+        self.check_lane(lane)
+        return (lane + 0.5) * self.lane_width
+
+    def lane_centres(self) -> np.ndarray:
+        """Centres of all lanes, bottom to top [m]."""
+        return (np.arange(self.lanes) + 0.5) * self.lane_width
+
+    def check_lane(self, lane: int, field: str = "lane") -> None:
+        """Raise ``ValueError`` naming ``field`` when ``lane`` is not on this road."""
+        if not isinstance(lane, int) or isinstance(lane, bool) or not 0 <= lane < self.lanes:
+            raise ValueError(f"{field}: must be a lane index in [0, {self.lanes - 1}], got {lane!r}")
+
+    def direction(self, lane: int) -> int:
+        """Driving direction of ``lane``: ``+1`` (towards ``+x``) or ``-1``."""
+        self.check_lane(lane)
+        return -1 if lane >= self.lanes - self.oncoming_lanes else 1
+
+    def heading(self, lane: int) -> float:
+        """Nominal heading of ``lane`` [rad]: 0 or pi."""
+        return 0.0 if self.direction(lane) > 0 else math.pi
+
+    def carriageway(self, direction: int) -> tuple[float, float]:
+        """``(y_low, y_high)`` [m] of the part of the road that carries ``direction``."""
+        if direction > 0:
+            return 0.0, (self.lanes - self.oncoming_lanes) * self.lane_width
+        return (self.lanes - self.oncoming_lanes) * self.lane_width, self.width
+
+    def lane_of(self, y: float) -> int:
+        """Index of the lane that contains lateral position ``y`` (clipped to the road)."""
+        return int(np.clip(math.floor(y / self.lane_width), 0, self.lanes - 1))

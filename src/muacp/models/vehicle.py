@@ -1,0 +1,95 @@
+"""Kinematic bicycle models of the paper, eq. (1), (2) and (11).
+
+State ``z = [x, y, phi, v]`` ([m], [m], [rad], [m/s]); input ``u = [a, delta]``
+([m/s^2], [rad]). Both models are explicit Euler steps of length ``dt``:
+
+* exact, eq. (1)-(2): ``beta = atan(tan(delta) * lr / (lf + lr))`` and
+  ``x+ = x + v cos(phi + beta) dt``, ``y+ = y + v sin(phi + beta) dt``,
+  ``phi+ = phi + v cos(beta) tan(delta) / (lf + lr) dt``, ``v+ = v + a dt``;
+* small angle, eq. (11) as corrected in SPEC section 1: ``beta ~ delta lr / (lf + lr)``,
+  ``x+ = x + v dt``, ``y+ = y + v (phi + beta) dt``, ``phi+ = phi + v delta / (lf + lr) dt``.
+
+Every function accepts NumPy arrays or CasADi symbols (see :mod:`muacp.models.backend`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from muacp.models.backend import ops
+
+
+@dataclass(frozen=True)
+class VehicleGeometry:
+    """Body and axle geometry of one vehicle.
+
+    :param length: body length [m]
+    :param width: body width [m]
+    :param lf: distance from the centre of gravity to the front axle [m]
+    :param lr: distance from the centre of gravity to the rear axle [m]
+    """
+
+    length: float = 4.5
+    width: float = 1.8
+    lf: float = 1.156
+    lr: float = 1.423
+
+    def __post_init__(self) -> None:
+        for name in ("length", "width", "lf", "lr"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and value > 0):
+                raise ValueError(f"{name}: must be a positive number [m], got {value!r}")
+
+    @property
+    def wheelbase(self) -> float:
+        """``lf + lr`` [m]."""
+        return self.lf + self.lr
+
+
+def slip_angle(delta: Any, geometry: VehicleGeometry) -> Any:
+    """Side-slip angle ``beta`` [rad] of eq. (1) for steering angle ``delta`` [rad]."""
+    m = ops(delta)
+    return m.atan(m.tan(delta) * geometry.lr / geometry.wheelbase)
+
+
+def exact_step(z: Any, u: Any, geometry: VehicleGeometry, dt: float) -> Any:
+    """One Euler step of the exact kinematic bicycle, eq. (2).
+
+    :param z: state ``[x, y, phi, v]``
+    :param u: input ``[a, delta]``
+    :param dt: step length [s]
+    :return: the next state, same backend as the inputs
+    """
+    m = ops(z, u)
+    x, y, phi, v = z[0], z[1], z[2], z[3]
+    a, delta = u[0], u[1]
+    beta = slip_angle(delta, geometry)
+    return m.stack(
+        [
+            x + v * m.cos(phi + beta) * dt,
+            y + v * m.sin(phi + beta) * dt,
+            phi + v * m.cos(beta) * m.tan(delta) / geometry.wheelbase * dt,
+            v + a * dt,
+        ]
+    )
+
+
+def small_angle_step(z: Any, u: Any, geometry: VehicleGeometry, dt: float) -> Any:
+    """One Euler step of the small-angle model, eq. (11) with SPEC's correction of (11c)."""
+    m = ops(z, u)
+    x, y, phi, v = z[0], z[1], z[2], z[3]
+    a, delta = u[0], u[1]
+    beta = delta * geometry.lr / geometry.wheelbase
+    return m.stack(
+        [
+            x + v * dt,
+            y + v * (phi + beta) * dt,
+            phi + v * delta / geometry.wheelbase * dt,
+            v + a * dt,
+        ]
+    )
+
+
+MODELS = {"exact": exact_step, "small_angle": small_angle_step}
+"""Dynamics by name, as chosen by the planner's ``model`` setting."""

@@ -1,0 +1,1 @@
+"""Planners: the shared interface, references, the OBCA MPC, safety layer and RC-MPC."""

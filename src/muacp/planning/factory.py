@@ -1,0 +1,46 @@
+"""Planners for every vehicle of a scenario, by method name."""
+
+from __future__ import annotations
+
+from muacp.config import Scenario, formation_slots
+from muacp.planning.interface import Planner
+from muacp.planning.rcmpc import RCMPCPlanner, VehicleTask
+
+METHODS: dict[str, type[RCMPCPlanner]] = {"muacp": RCMPCPlanner}
+"""Planning methods by the name ``--method`` takes."""
+
+
+def vehicle_tasks(scenario: Scenario) -> dict[str, VehicleTask]:
+    """The task of every vehicle: role, leader, slot, target lane and cruise speed."""
+    slots = formation_slots(scenario)
+    road = scenario.road
+    tasks = {}
+    for spec in scenario.vehicles:
+        leader = scenario.leader_of(spec)
+        tasks[spec.id] = VehicleTask(
+            id=spec.id,
+            role=spec.role,
+            leader=leader.id,
+            slot=slots.get(spec.id, 0),
+            target_y=road.lane_centre(scenario.target_lane(spec)),
+            direction=road.direction(spec.lane),
+            cruise_speed=leader.speed if leader.speed is not None else leader.v,
+            geometry=spec.geometry,
+        )
+    return tasks
+
+
+def make_planners(scenario: Scenario, method: str = "muacp") -> dict[str, Planner]:
+    """One planner per vehicle; each MPC is built here, once, before the episode.
+
+    :raises ValueError: unknown ``method``
+    """
+    if method not in METHODS:
+        raise ValueError(f"method: unknown {method!r} (choose from {', '.join(METHODS)})")
+    cls = METHODS[method]
+    slots = min(scenario.planner.max_neighbours, max(len(scenario.vehicles) - 1, 1))
+    return {
+        vid: cls(task, scenario.road, scenario.limits, scenario.weights, scenario.planner,
+                 scenario.dt, slots)
+        for vid, task in vehicle_tasks(scenario).items()
+    }

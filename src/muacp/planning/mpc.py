@@ -1,0 +1,269 @@
+"""The MPC of one vehicle: eq. (16) subject to eq. (7)-(9), (2)/(11) and OBCA eq. (14).
+
+Built once with CasADi and IPOPT, solved every step. Decision vector, in blocks per step
+so that a warm start is a shift of whole blocks::
+
+    w = [z_0 | u_0 z_1 e_1 gamma_1 mu_1 | ... | u_{N-1} z_N e_N gamma_N mu_N]
+
+with ``e_s >= 0`` the slack of the soft road-edge bounds and ``gamma_s, mu_s`` the OBCA duals
+of the ``M`` neighbour slots (``4 M`` each). ``z_0`` is fixed through its bounds. Constraints,
+also in blocks per step ``s = 1..N``: dynamics (4), input rate eq. (9) (2), road edges (2),
+and per slot eq. (14a) with the margin ``d`` as its upper bound ``-d``, eq. (14b-c) with ``s``
+eliminated (2), eq. (14d) as ``||A_j^T mu||^2 <= 1`` (1). Parameters: previous input, the
+reference ``(N+1) x 4``, neighbour poses ``M x N x 3`` and half sizes ``M x 2``.
+
+Cost, eq. (16): ``sum_s ||z_s - z_ref_s||^2_Qz + sum_s ||u_s||^2_Qu + ||u_s - u_{s-1}||^2_Qdu``
+plus ``w_e (e_s + e_s^2)`` for the road slack. An unused slot has its duals fixed to 0 by
+bounds and margin 0, so it is switched off without rebuilding.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from muacp.config import Limits, Weights
+from muacp.models.vehicle import MODELS, VehicleGeometry
+from muacp.planning.obca import obca_terms
+
+SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+@dataclass(frozen=True)
+class MPCSpec:
+    """Everything fixed when an MPC is built; equal specs share one compiled solver.
+
+    :param horizon: ``N`` [steps]
+    :param slots: neighbour slots ``M`` [-]
+    :param dt: step [s]
+    :param geometry: the ego's geometry
+    :param limits: actuator and state limits
+    :param weights: cost weights
+    :param model: ``exact`` or ``small_angle`` dynamics
+    :param max_iter: IPOPT iteration limit
+    :param tol: IPOPT tolerance
+    """
+
+    horizon: int
+    slots: int
+    dt: float
+    geometry: VehicleGeometry
+    limits: Limits
+    weights: Weights
+    model: str = "exact"
+    max_iter: int = 150
+    tol: float = 1e-6
+
+    @property
+    def block_x(self) -> int:
+        """Decision variables per step block."""
+        return 7 + 8 * self.slots
+
+    @property
+    def block_g(self) -> int:
+        """Constraints per step block."""
+        return 8 + 4 * self.slots
+
+
+@dataclass(frozen=True)
+class MPCSolution:
+    """One solve.
+
+    :param states: ``(N+1, 4)`` planned states (driving frame)
+    :param inputs: ``(N, 2)`` planned inputs
+    :param success: IPOPT reported convergence
+    :param status: IPOPT's return status
+    :param iterations: IPOPT iterations
+    :param cost: objective value
+    :param x: full decision vector, for the next warm start
+    :param lam_x: bound multipliers
+    :param lam_g: constraint multipliers
+    """
+
+    states: np.ndarray
+    inputs: np.ndarray
+    success: bool
+    status: str
+    iterations: int
+    cost: float
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+
+
+@functools.lru_cache(maxsize=32)
+def build_solver(spec: MPCSpec) -> ca.Function:
+    """The IPOPT solver of ``spec``, built once per distinct spec and process."""
+    n, m = spec.horizon, spec.slots
+    step = MODELS[spec.model]
+    qz, qu, qdu = (ca.DM(spec.weights.q_z), ca.DM(spec.weights.q_u), ca.DM(spec.weights.q_du))
+    half = (spec.geometry.length / 2, spec.geometry.width / 2)
+
+    w = ca.SX.sym("w", 4 + n * spec.block_x)
+    u_prev = ca.SX.sym("u_prev", 2)
+    zref = ca.SX.sym("zref", 4, n + 1)
+    nb = ca.SX.sym("nb", 3 * m * n)
+    nb_half = ca.SX.sym("nb_half", 2 * m)
+
+    z = [w[0:4]]
+    cost = ca.dot(qz, (z[0] - zref[:, 0]) ** 2)
+    g = []
+    u_last = u_prev
+    for s in range(1, n + 1):
+        o = 4 + (s - 1) * spec.block_x
+        u, zs, slack = w[o : o + 2], w[o + 2 : o + 6], w[o + 6]
+        gam = w[o + 7 : o + 7 + 4 * m]
+        mu = w[o + 7 + 4 * m : o + 7 + 8 * m]
+        g.append(zs - step(z[-1], u, spec.geometry, spec.dt))
+        g.append(u - u_last)
+        g.append(ca.vertcat(zs[1] + slack, zs[1] - slack))
+        for j in range(m):
+            q = 3 * (j * n + (s - 1))
+            terms = obca_terms(
+                (zs[0], zs[1], zs[2]), half, (nb[q], nb[q + 1], nb[q + 2]),
+                (nb_half[2 * j], nb_half[2 * j + 1]),
+                gam[4 * j : 4 * j + 4], mu[4 * j : 4 * j + 4],
+            )
+            g.append(ca.vertcat(*terms))
+        cost += ca.dot(qz, (zs - zref[:, s]) ** 2)
+        cost += ca.dot(qu, u**2) + ca.dot(qdu, (u - u_last) ** 2)
+        cost += spec.weights.road_slack * (slack + slack**2)
+        z.append(zs)
+        u_last = u
+
+    params = ca.vertcat(u_prev, ca.vec(zref), nb, nb_half)
+    nlp = {"x": w, "p": params, "f": cost, "g": ca.vertcat(*g)}
+    opts = {
+        "print_time": False,
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "ipopt.max_iter": spec.max_iter,
+        "ipopt.tol": spec.tol,
+        "ipopt.warm_start_init_point": "yes",
+        "ipopt.warm_start_bound_push": 1e-6,
+        "ipopt.warm_start_mult_bound_push": 1e-6,
+        "ipopt.mu_init": 1e-2,
+    }
+    return ca.nlpsol("obca_mpc", "ipopt", nlp, opts)
+
+
+class OBCAMPC:
+    """A vehicle's MPC: built once (shared per spec), solved each step with warm start."""
+
+    def __init__(self, spec: MPCSpec) -> None:
+        self.spec = spec
+        self._solver = build_solver(spec)
+        self._lbx, self._ubx = self._variable_bounds()
+        self._lbg, self._ubg = self._constraint_bounds()
+
+    def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        sp, lim = self.spec, self.spec.limits
+        lo = np.full(sp.block_x, -np.inf)
+        hi = np.full(sp.block_x, np.inf)
+        lo[0:2], hi[0:2] = (lim.a_min, -lim.delta_max), (lim.a_max, lim.delta_max)
+        lo[4:6], hi[4:6] = (-lim.phi_max, 0.0), (lim.phi_max, lim.v_max)
+        lo[6] = 0.0
+        lo[7:] = 0.0
+        return (np.concatenate([np.zeros(4), np.tile(lo, sp.horizon)]),
+                np.concatenate([np.zeros(4), np.tile(hi, sp.horizon)]))
+
+    def _constraint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        sp, lim = self.spec, self.spec.limits
+        dd = lim.ddelta_max * sp.dt
+        lo = np.concatenate([np.zeros(4), [-lim.da_max, -dd], [0.0, -np.inf],
+                             np.tile([-np.inf, 0.0, 0.0, -np.inf], sp.slots)])
+        hi = np.concatenate([np.zeros(4), [lim.da_max, dd], [np.inf, 0.0],
+                             np.tile([0.0, 0.0, 0.0, 1.0], sp.slots)])
+        return np.tile(lo, sp.horizon), np.tile(hi, sp.horizon)
+
+    def solve(self, z0: np.ndarray, u_prev: np.ndarray, zref: np.ndarray,
+              nb_poses: np.ndarray, nb_half: np.ndarray, margins: np.ndarray,
+              active: np.ndarray, y_bounds: tuple[float, float], x0: np.ndarray,
+              lam_x0: np.ndarray | None = None, lam_g0: np.ndarray | None = None
+              ) -> MPCSolution:
+        """Solve once.
+
+        :param z0: current state (driving frame)
+        :param u_prev: previous input ``u_{t-1}``
+        :param zref: ``(N+1, 4)`` reference
+        :param nb_poses: ``(M, N, 3)`` neighbour poses for steps ``1..N``
+        :param nb_half: ``(M, 2)`` neighbour half sizes [m]
+        :param margins: ``(M, N)`` safety margins ``d_kj,t`` [m]
+        :param active: ``(M,)`` which slots hold a neighbour
+        :param y_bounds: bounds on the centre's lateral position [m]
+        :param x0: initial guess of the decision vector
+        """
+        sp = self.spec
+        n, m = sp.horizon, sp.slots
+        lbx, ubx = self._lbx.copy(), self._ubx.copy()
+        lbx[0:4] = ubx[0:4] = z0
+        blocks_hi = ubx[4:].reshape(n, sp.block_x)
+        for j in np.flatnonzero(~active):
+            blocks_hi[:, 7 + 4 * j : 11 + 4 * j] = 0.0
+            blocks_hi[:, 7 + 4 * m + 4 * j : 11 + 4 * m + 4 * j] = 0.0
+        lbg, ubg = self._lbg.copy(), self._ubg.copy()
+        glo, ghi = lbg.reshape(n, sp.block_g), ubg.reshape(n, sp.block_g)
+        glo[:, 6], ghi[:, 7] = y_bounds
+        ghi[:, 8::4] = -(margins * active[:, None]).T
+        params = np.concatenate([u_prev, zref.reshape(-1), nb_poses.reshape(-1),
+                                 nb_half.reshape(-1)])
+        args = {"x0": np.clip(x0, lbx, ubx), "p": params, "lbx": lbx, "ubx": ubx,
+                "lbg": lbg, "ubg": ubg}
+        if lam_x0 is not None and lam_g0 is not None:
+            args["lam_x0"], args["lam_g0"] = lam_x0, lam_g0
+        result = self._solver(**args)
+        stats = self._solver.stats()
+        x = np.asarray(result["x"]).ravel()
+        blocks = x[4:].reshape(n, sp.block_x)
+        status = str(stats.get("return_status", "unknown"))
+        return MPCSolution(
+            states=np.vstack([x[0:4], blocks[:, 2:6]]),
+            inputs=blocks[:, 0:2].copy(),
+            success=bool(stats.get("success", False)) or status in SUCCESS_STATUSES,
+            status=status,
+            iterations=int(stats.get("iter_count", 0)),
+            cost=float(result["f"]),
+            x=x,
+            lam_x=np.asarray(result["lam_x"]).ravel(),
+            lam_g=np.asarray(result["lam_g"]).ravel(),
+        )
+
+    def pack(self, states: np.ndarray, inputs: np.ndarray, slack: np.ndarray,
+             gamma: np.ndarray, mu: np.ndarray) -> np.ndarray:
+        """Assemble a decision vector from its parts (``gamma, mu``: ``(N, M, 4)``)."""
+        n = self.spec.horizon
+        blocks = np.concatenate(
+            [inputs, states[1:], slack.reshape(n, 1), gamma.reshape(n, -1), mu.reshape(n, -1)],
+            axis=1,
+        )
+        return np.concatenate([states[0], blocks.ravel()])
+
+    def unpack_duals(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The OBCA duals ``gamma, mu`` ``(N, M, 4)`` of a decision vector."""
+        n, m = self.spec.horizon, self.spec.slots
+        blocks = x[4:].reshape(n, self.spec.block_x)
+        return (blocks[:, 7 : 7 + 4 * m].reshape(n, m, 4),
+                blocks[:, 7 + 4 * m :].reshape(n, m, 4))
+
+    def shift(self, solution: MPCSolution, z0: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Warm start for the next step: every block moved one step earlier, last repeated.
+
+        Primal and dual values are shifted alike; the new last state is the old last state
+        propagated with the last input.
+        """
+        sp = self.spec
+        n = sp.horizon
+        step = MODELS[sp.model]
+        bx = solution.x[4:].reshape(n, sp.block_x)
+        new = np.vstack([bx[1:], bx[-1:]])
+        new[-1, 2:6] = step(bx[-1, 2:6], bx[-1, 0:2], sp.geometry, sp.dt)
+        x = np.concatenate([z0, new.ravel()])
+        lx = solution.lam_x[4:].reshape(n, sp.block_x)
+        lam_x = np.concatenate([np.zeros(4), np.vstack([lx[1:], lx[-1:]]).ravel()])
+        lg = solution.lam_g.reshape(n, sp.block_g)
+        lam_g = np.vstack([lg[1:], lg[-1:]]).ravel()
+        return x, lam_x, lam_g

@@ -1,0 +1,267 @@
+"""The regularized cooperative MPC planner of one vehicle (paper eq. 16-17, SPEC 3-5).
+
+Each step the vehicle
+
+1. predicts every known neighbour over the horizon: with the neighbour's broadcast plan when
+   the V2V link delivered it (shifted one step), else at constant velocity from its box;
+2. gives the ``M`` nearest neighbours within range an OBCA slot (a neighbour keeps its slot
+   while it stays selected), with margin ``d_kj = d_min + (1 - rho_kj) d_max`` (eq. 21);
+3. builds its reference from the LV's broadcast (:mod:`muacp.planning.reference`);
+4. solves its MPC (:mod:`muacp.planning.mpc`), warm-started from the shifted last solution;
+5. runs the pre-collision check and falls back to the backup plan when it predicts a collision
+   or when the solver failed (:mod:`muacp.planning.safety`).
+
+It never raises for a well-formed input: failures are statuses in the output.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from muacp.config import Limits, PlannerSettings, Weights
+from muacp.models.road import Road
+from muacp.models.vehicle import VehicleGeometry, exact_step
+from muacp.planning.frames import local_bounds, to_global, to_local
+from muacp.planning.interface import Detection, Planner, PlannerInput, PlannerOutput
+from muacp.planning.mpc import MPCSolution, MPCSpec, OBCAMPC
+from muacp.planning.obca import dual_guess
+from muacp.planning.reference import cruise_slot, lateral_start, reference
+from muacp.planning.safety import backup_plan, predicted_collision
+
+FAR_AWAY = 1.0e3
+"""Distance behind the ego at which unused slots park their (ignored) neighbour [m]."""
+
+
+@dataclass(frozen=True)
+class VehicleTask:
+    """What a vehicle's planner is told once: who it is and what it must do.
+
+    :param id: the ego vehicle
+    :param role: ``LV`` or ``FV``
+    :param leader: id of the fleet's LV (itself for an LV)
+    :param slot: formation slot behind the LV (0 for the LV)
+    :param target_y: centre of the target lane, global frame [m]
+    :param direction: ``+1`` or ``-1``, driving direction of the fleet
+    :param cruise_speed: the LV's cruise speed [m/s]
+    :param geometry: the ego's geometry
+    """
+
+    id: str
+    role: str
+    leader: str
+    slot: int
+    target_y: float
+    direction: int
+    cruise_speed: float
+    geometry: VehicleGeometry
+
+
+def safety_margin(confidence: float | np.ndarray, d_min: float, d_max: float
+                  ) -> float | np.ndarray:
+    """Eq. (21) / (newmargin): ``d = d_min + (1 - rho) d_max`` [m]."""
+    return d_min + (1.0 - np.clip(confidence, 0.0, 1.0)) * d_max
+
+
+def constant_velocity(state: np.ndarray, steps: int, dt: float) -> np.ndarray:
+    """``(steps+1, 4)`` constant-velocity, constant-heading prediction from ``state``."""
+    t = np.arange(steps + 1)[:, None] * dt
+    out = np.repeat(np.asarray(state, dtype=float)[None], steps + 1, axis=0)
+    out[:, 0:1] += state[3] * np.cos(state[2]) * t
+    out[:, 1:2] += state[3] * np.sin(state[2]) * t
+    return out
+
+
+def shifted_plan(plan: np.ndarray, steps: int, dt: float) -> np.ndarray:
+    """A plan made one step ago, as a prediction for ``0..steps`` from now."""
+    rest = plan[1:]
+    if len(rest) >= steps + 1:
+        return rest[: steps + 1].copy()
+    tail = constant_velocity(rest[-1], steps + 1 - len(rest), dt)[1:]
+    return np.vstack([rest, tail])
+
+
+class RCMPCPlanner(Planner):
+    """MUACP's per-vehicle planner: RC-MPC with OBCA, fused margins and a safety layer."""
+
+    method = "muacp"
+
+    def __init__(self, task: VehicleTask, road: Road, limits: Limits, weights: Weights,
+                 settings: PlannerSettings, dt: float, slots: int) -> None:
+        self.task = task
+        self.road = road
+        self.limits = limits
+        self.settings = settings
+        self.dt = dt
+        self.spec = MPCSpec(horizon=settings.horizon, slots=max(slots, 1), dt=dt,
+                            geometry=task.geometry, limits=limits, weights=weights,
+                            model=settings.model, max_iter=settings.max_iter, tol=settings.tol)
+        self.mpc = OBCAMPC(self.spec)
+        half_w = task.geometry.width / 2
+        lo, hi = local_bounds(road.carriageway(task.direction), task.direction)
+        self.y_bounds = (lo + half_w, hi - half_w)
+        self._last: MPCSolution | None = None
+        self._slot_ids: list[str | None] = [None] * self.spec.slots
+        self._slot_changed = [True] * self.spec.slots
+        self._lateral: tuple[float, float, float] | None = None
+
+    # -- prediction and slots ------------------------------------------------------------
+    def _predict(self, det: Detection, inp: PlannerInput) -> np.ndarray:
+        """Predicted global states ``(N+1, 4)`` of a neighbour."""
+        n = self.settings.horizon
+        message = inp.message_from(det.id)
+        if message is not None and message.plan is not None and message.step == inp.step - 1:
+            return shifted_plan(message.plan, n, self.dt)
+        return constant_velocity(det.state, n, self.dt)
+
+    def _assign_slots(self, ego: np.ndarray, dets: tuple[Detection, ...]) -> list[int | None]:
+        """Indices into ``dets`` per slot: nearest within range, stable over steps."""
+        dist = {i: float(np.hypot(*(d.state[:2] - ego[:2]))) for i, d in enumerate(dets)}
+        chosen = sorted((i for i in dist if dist[i] <= self.settings.neighbour_range),
+                        key=dist.get)[: self.spec.slots]
+        ids = {dets[i].id: i for i in chosen}
+        slots: list[int | None] = [None] * self.spec.slots
+        for j, vid in enumerate(self._slot_ids):
+            if vid in ids:
+                slots[j] = ids.pop(vid)
+        free = [j for j in range(self.spec.slots) if slots[j] is None]
+        for j, i in zip(free, ids.values()):
+            slots[j] = i
+        new_ids = [dets[i].id if i is not None else None for i in slots]
+        self._slot_changed = [a != b for a, b in zip(new_ids, self._slot_ids)]
+        self._slot_ids = new_ids
+        return slots
+
+    # -- reference -------------------------------------------------------------------------
+    def _slot_trajectory(self, z_loc: np.ndarray, inp: PlannerInput) -> tuple[np.ndarray, ...]:
+        n, tau = self.settings.horizon, self.settings.gap_time_constant
+        cruise = self.task.cruise_speed
+        if self.task.role == "LV":
+            return cruise_slot(z_loc[0], z_loc[3], cruise, n + 1, self.dt, tau)
+        message = inp.message_from(self.task.leader)
+        det = next((d for d in inp.detections if d.id == self.task.leader), None)
+        if message is not None and message.plan is not None and message.step == inp.step - 1:
+            lv = shifted_plan(message.plan, n, self.dt)
+        elif det is not None:
+            lv = constant_velocity(det.state, n, self.dt)
+        elif message is not None:
+            lv = constant_velocity(message.state, n, self.dt)
+        else:  # the leader is unknown this step: keep the own speed
+            return cruise_slot(z_loc[0], z_loc[3], z_loc[3], n + 1, self.dt, tau)
+        lv_loc = to_local(lv, self.task.direction)
+        x = lv_loc[:, 0] - self.task.slot * self.settings.formation_gap
+        return x, lv_loc[:, 3]
+
+    # -- planning ---------------------------------------------------------------------------
+    def _plan(self, inp: PlannerInput) -> PlannerOutput:
+        task, st, n = self.task, self.settings, self.settings.horizon
+        direction = task.direction
+        z0 = to_local(np.asarray(inp.ego, dtype=float), direction)
+        u_prev = np.asarray(inp.last_input, dtype=float)
+        dets = tuple(d for d in inp.detections if d.id != task.id)
+        preds = [to_local(self._predict(d, inp), direction) for d in dets]
+        margins = [np.full(n, float(safety_margin(d.confidence, st.d_min, st.d_max)))
+                   for d in dets]
+        slots = self._assign_slots(inp.ego, dets)
+
+        m = self.spec.slots
+        nb_poses = np.zeros((m, n, 3))
+        nb_half = np.full((m, 2), 0.5)
+        nb_margin = np.zeros((m, n))
+        active = np.zeros(m, dtype=bool)
+        for j, i in enumerate(slots):
+            if i is None:
+                nb_poses[j, :, 0] = z0[0] - FAR_AWAY
+                continue
+            nb_poses[j] = preds[i][1:, :3]
+            nb_half[j] = (dets[i].length / 2, dets[i].width / 2)
+            nb_margin[j] = margins[i]
+            active[j] = True
+
+        slot_x, slot_v = self._slot_trajectory(z0, inp)
+        y_target = to_local(np.array([0.0, task.target_y, 0.0, 0.0]), direction)[1]
+        start = lateral_start(z0, u_prev[1], self._lateral, task.geometry,
+                              st.reference_reset)
+        zref, self._lateral = reference(
+            z0, start, y_target, slot_x, slot_v, self.dt, task.geometry, self.limits,
+            st.lane_change_factor, st.gap_time_constant, st.lane_change_heading,
+            st.lane_change_accel)
+        x0, lam_x, lam_g = self._initial_guess(z0, u_prev, zref, nb_poses, nb_half, active)
+        sol = self.mpc.solve(z0, u_prev, zref, nb_poses, nb_half, nb_margin, active,
+                             self.y_bounds, x0, lam_x, lam_g)
+
+        status = "ok"
+        if not sol.success:
+            status = "backup:solver"
+        elif predicted_collision(sol.states, task.geometry, preds,
+                                 [(d.length, d.width) for d in dets], margins,
+                                 st.check_steps, st.check_tolerance):
+            status = "backup:collision"
+        if status == "ok":
+            self._last = sol
+            states, inputs = sol.states, sol.inputs
+        else:
+            self._last = None
+            states, inputs = self._backup(z0, u_prev, dets, preds)
+        return PlannerOutput(
+            control=inputs[0].copy(),
+            trajectory=to_global(states, direction),
+            inputs=inputs,
+            status=status,
+            solver_status=sol.status,
+            iterations=sol.iterations,
+            backup=status != "ok",
+        )
+
+    def _initial_guess(self, z0: np.ndarray, u_prev: np.ndarray, zref: np.ndarray,
+                       nb_poses: np.ndarray, nb_half: np.ndarray, active: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        """Shifted last solution, or a rollout with closed-form duals when there is none.
+
+        Slots whose neighbour changed get closed-form duals in either case.
+        """
+        n = self.spec.horizon
+        ego_half = np.array([self.task.geometry.length / 2, self.task.geometry.width / 2])
+        if self._last is not None:
+            x0, lam_x, lam_g = self.mpc.shift(self._last, z0)
+            states = np.vstack([z0, x0[4:].reshape(n, -1)[:, 2:6]])
+            changed = [j for j in range(self.spec.slots) if self._slot_changed[j]]
+            if changed:
+                gam, mu = self.mpc.unpack_duals(x0)
+                g_new, m_new = dual_guess(states[1:, :3], ego_half, nb_poses, nb_half)
+                gam[:, changed], mu[:, changed] = g_new[:, changed], m_new[:, changed]
+                x0 = self._replace_duals(x0, gam, mu)
+            return x0, lam_x, lam_g
+        inputs = np.repeat(u_prev[None], n, axis=0)
+        states = [z0]
+        for s in range(n):
+            states.append(exact_step(states[-1], inputs[s], self.task.geometry, self.dt))
+        states = np.array(states)
+        gam, mu = dual_guess(states[1:, :3], ego_half, nb_poses, nb_half)
+        gam[:, ~active], mu[:, ~active] = 0.0, 0.0
+        return self.mpc.pack(states, inputs, np.zeros(n), gam, mu), None, None
+
+    def _replace_duals(self, x: np.ndarray, gamma: np.ndarray, mu: np.ndarray) -> np.ndarray:
+        n, m = self.spec.horizon, self.spec.slots
+        x = x.copy()
+        blocks = x[4:].reshape(n, self.spec.block_x)
+        blocks[:, 7 : 7 + 4 * m] = gamma.reshape(n, -1)
+        blocks[:, 7 + 4 * m :] = mu.reshape(n, -1)
+        return x
+
+    def _backup(self, z0: np.ndarray, u_prev: np.ndarray, dets: tuple[Detection, ...],
+                preds: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        lane_w = self.road.lane_width
+        global_y = to_global(z0, self.task.direction)[1]
+        lane_y = to_local(
+            np.array([0.0, self.road.lane_centre(self.road.lane_of(global_y)), 0.0, 0.0]),
+            self.task.direction)[1]
+        leader = None
+        best = np.inf
+        for det, pred in zip(dets, preds):
+            ahead = pred[0, 0] - z0[0]
+            if 0 < ahead < best and abs(pred[0, 1] - lane_y) < lane_w / 2:
+                best, leader = ahead, (pred, det.length)
+        return backup_plan(z0, u_prev, lane_y, leader, self.task.geometry, self.limits,
+                           self.dt, self.settings.horizon, self.settings.backup_decel)

@@ -1,0 +1,162 @@
+"""References made by the leader: formation slots and smooth lane changes (SPEC section 3).
+
+The LV drives its target lane at its cruise speed; FV ``k`` with slot ``n`` gets the pose
+``n * gap`` behind the LV's predicted trajectory, in the LV's target lane, heading along the
+lane, at the LV's speed. The reference is made *dynamically sensible* so that ``Q_y = 100``
+cannot drive the MPC into the road edge:
+
+* lateral: a quintic from the vehicle's current lateral position, velocity and acceleration
+  to the target lane centre (at rest laterally), over the shortest duration ``T >= T_min``
+  whose peak jerk and acceleration stay within ``1/factor`` of the lateral jerk
+  ``J = v^2 ddelta_max / (lf + lr)`` and acceleration ``v^2 delta_max / (lf + lr)`` that
+  the steering limits allow (acceleration capped by the comfort setting), and whose lateral
+  speed stays below ``v tan(phi_lc)`` (the lane-change heading setting); heading follows the lateral velocity,
+  ``phi_ref = atan(vy_ref / v_ref)``;
+* longitudinal: the slot error ``e`` is closed with time constant ``tau``,
+  ``v_ref = v_slot + clip(e / tau) exp(-t / tau)``, ``x_ref`` the integral of ``v_ref``.
+
+All functions work in the driving frame (see :mod:`muacp.planning.frames`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from muacp.config import Limits
+from muacp.models.vehicle import VehicleGeometry
+
+MIN_LANE_CHANGE_TIME = 1.0
+"""Shortest lane-change reference [s], so that the last centimetres are not rushed."""
+MAX_SPEED_OFFSET = 5.0
+"""Largest speed offset used to close a slot error [m/s]."""
+
+
+def _quintic_coeffs(y0: np.ndarray | float, vy0: float, ay0: float, y1: float,
+                    T: np.ndarray | float) -> tuple[np.ndarray, ...]:
+    d = y1 - y0 - vy0 * T - 0.5 * ay0 * T**2
+    dv = -vy0 - ay0 * T
+    da = -ay0
+    c3 = (10 * d - 4 * dv * T + 0.5 * da * T**2) / T**3
+    c4 = (-15 * d + 7 * dv * T - da * T**2) / T**4
+    c5 = (6 * d - 3 * dv * T + 0.5 * da * T**2) / T**5
+    return c3, c4, c5
+
+
+def quintic(y0: float, vy0: float, ay0: float, y1: float, duration: float,
+            times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position, velocity and acceleration of the quintic from ``(y0, vy0, ay0)`` to
+    ``(y1, 0, 0)``.
+
+    :param duration: manoeuvre time ``T`` [s]; after it the curve stays at ``y1``
+    :param times: sample times from now [s]
+    """
+    T = max(duration, 1e-6)
+    c3, c4, c5 = _quintic_coeffs(y0, vy0, ay0, y1, T)
+    t = np.minimum(times, T)
+    pos = y0 + vy0 * t + 0.5 * ay0 * t**2 + c3 * t**3 + c4 * t**4 + c5 * t**5
+    vel = vy0 + ay0 * t + 3 * c3 * t**2 + 4 * c4 * t**3 + 5 * c5 * t**4
+    acc = ay0 + 6 * c3 * t + 12 * c4 * t**2 + 20 * c5 * t**3
+    inside = times < T
+    return pos, np.where(inside, vel, 0.0), np.where(inside, acc, 0.0)
+
+
+CANDIDATE_DURATIONS = np.arange(0.5, 12.0001, 0.1)
+"""Durations [s] tried for a lane-change quintic, shortest first."""
+
+
+def lane_change_duration(y0: float, vy0: float, ay0: float, y1: float, v: float,
+                         geometry: VehicleGeometry, limits: Limits, factor: float,
+                         heading_max: float, accel_max: float) -> float:
+    """Shortest quintic duration [s] whose peak lateral jerk and acceleration stay within
+    ``1 / factor`` of what the steering limits allow at speed ``v``
+    (``J = v^2 ddelta_max / (lf + lr)``, ``a_lat = v^2 delta_max / (lf + lr)``, the latter
+    also capped at ``accel_max``) and whose lateral speed stays below ``v tan(heading_max)``.
+    When no duration qualifies, the one that exceeds the limits least is taken.
+
+    Searching from the current lateral velocity and acceleration (not from rest) keeps the
+    receding reference consistent while a lane change is under way.
+    """
+    v_eff = max(v, 5.0)
+    jerk_max = v_eff**2 * limits.ddelta_max / geometry.wheelbase / factor
+    acc_max = min(v_eff**2 * limits.delta_max / geometry.wheelbase / factor, accel_max)
+    vel_max = max(v, 1.0) * np.tan(heading_max)
+    T = CANDIDATE_DURATIONS[:, None]
+    c3, c4, c5 = _quintic_coeffs(y0, vy0, ay0, y1, T)
+    t = T * np.linspace(0.0, 1.0, 25)[None, :]
+    jerk = 6 * c3 + 24 * c4 * t + 60 * c5 * t**2
+    acc = ay0 + 6 * c3 * t + 12 * c4 * t**2 + 20 * c5 * t**3
+    vel = vy0 + ay0 * t + 3 * c3 * t**2 + 4 * c4 * t**3 + 5 * c5 * t**4
+    score = np.maximum.reduce([
+        np.abs(jerk).max(axis=1) / jerk_max,
+        np.abs(acc).max(axis=1) / max(acc_max, abs(ay0)),
+        np.abs(vel).max(axis=1) / max(vel_max, abs(vy0)),
+    ])
+    score[CANDIDATE_DURATIONS < MIN_LANE_CHANGE_TIME] = np.inf
+    ok = score <= 1.0
+    return float(CANDIDATE_DURATIONS[np.argmax(ok)] if ok.any() else
+                 CANDIDATE_DURATIONS[np.argmin(score)])
+
+
+def lateral_state(z: np.ndarray, delta: float, geometry: VehicleGeometry) -> tuple[float, float]:
+    """Lateral velocity and acceleration [m/s, m/s^2] of state ``z`` under steering ``delta``."""
+    beta = np.arctan(np.tan(delta) * geometry.lr / geometry.wheelbase)
+    vy = z[3] * np.sin(z[2] + beta)
+    yaw_rate = z[3] * np.cos(beta) * np.tan(delta) / geometry.wheelbase
+    return float(vy), float(z[3] * np.cos(z[2] + beta) * yaw_rate)
+
+
+def lateral_start(z0: np.ndarray, delta0: float, previous: tuple[float, float, float] | None,
+                  geometry: VehicleGeometry, reset_distance: float) -> tuple[float, float, float]:
+    """Where this step's lateral reference starts: ``(y, vy, ay)``.
+
+    The reference continues from where the previous step's reference said the vehicle
+    would be now (``previous``), as a trajectory generator does; it restarts from the
+    measured state when there is none or the vehicle is more than ``reset_distance`` [m]
+    off it. Restarting from the measured state every step would let any tracking error
+    feed back into the reference and grow.
+    """
+    if previous is not None and abs(previous[0] - z0[1]) <= reset_distance:
+        return previous
+    vy0, ay0 = lateral_state(z0, delta0, geometry)
+    return float(z0[1]), vy0, ay0
+
+
+def reference(z0: np.ndarray, start: tuple[float, float, float], y_target: float,
+              slot_x: np.ndarray, slot_v: np.ndarray, dt: float, geometry: VehicleGeometry,
+              limits: Limits, lane_change_factor: float, gap_time_constant: float,
+              lane_change_heading: float, lane_change_accel: float
+              ) -> tuple[np.ndarray, tuple[float, float, float]]:
+    """The ``(N+1, 4)`` reference ``[x, y, phi, v]`` for one vehicle, and the lateral state
+    ``(y, vy, ay)`` the reference has one step ahead (the next step's ``previous``).
+
+    :param z0: current state (driving frame)
+    :param start: lateral start ``(y, vy, ay)`` from :func:`lateral_start`
+    :param y_target: lateral position of the target lane centre [m]
+    :param slot_x: the slot's longitudinal position over the horizon ``(N+1,)`` [m]
+    :param slot_v: the slot's speed over the horizon ``(N+1,)`` [m/s]
+    """
+    n1 = len(slot_x)
+    times = np.arange(n1) * dt
+    y0, vy0, ay0 = start
+    duration = lane_change_duration(y0, vy0, ay0, y_target, z0[3], geometry, limits,
+                                    lane_change_factor, lane_change_heading,
+                                    lane_change_accel)
+    y_ref, vy_ref, ay_ref = quintic(y0, vy0, ay0, y_target, duration, times)
+    error = float(slot_x[0] - z0[0])
+    offset = np.clip(error / gap_time_constant, -MAX_SPEED_OFFSET, MAX_SPEED_OFFSET)
+    v_ref = np.clip(slot_v + offset * np.exp(-times / gap_time_constant), 0.0, limits.v_max)
+    x_ref = z0[0] + np.concatenate([[0.0], np.cumsum(v_ref[:-1] * dt)])
+    phi_ref = np.clip(np.arctan2(vy_ref, np.maximum(v_ref, 1.0)), -limits.phi_max,
+                      limits.phi_max)
+    ahead = min(1, n1 - 1)
+    nxt = (float(y_ref[ahead]), float(vy_ref[ahead]), float(ay_ref[ahead]))
+    return np.stack([x_ref, y_ref, phi_ref, v_ref], axis=1), nxt
+
+
+def cruise_slot(x0: float, v0: float, v_des: float, n1: int, dt: float,
+                tau: float) -> tuple[np.ndarray, np.ndarray]:
+    """An LV's own 'slot': cruise speed approached from ``v0`` with time constant ``tau``."""
+    times = np.arange(n1) * dt
+    v = v_des + (v0 - v_des) * np.exp(-times / tau)
+    x = x0 + np.concatenate([[0.0], np.cumsum(v[:-1] * dt)])
+    return x, v

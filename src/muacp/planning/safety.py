@@ -1,0 +1,109 @@
+"""The safety layer (SPEC section 5): pre-collision check and backup plan.
+
+After each solve, the first ``check_steps`` states of the plan are checked against the exact
+rectangles of the neighbours' predicted trajectories: a step whose Shapely distance is below
+the margin ``d_kj,t`` (less a small tolerance) predicts a collision. Then, or when the solver
+failed, the vehicle takes the backup plan: brake and car-follow in its current lane, i.e.
+
+* lateral: steer back to the centre of the lane it is in, ``phi_des = -k_y (y - y_lane) / v``
+  and ``delta = L k_phi (phi_des - phi) / v``;
+* longitudinal: ``a = min(-b, a_IDM)``, with ``a_IDM`` the Intelligent Driver Model towards the
+  vehicle ahead in that lane;
+
+every command clipped to the limits of eq. (8)-(9), rolled out over the horizon with the
+exact model so the backup is a plan too (and is broadcast like any plan).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from muacp.config import Limits
+from muacp.models.footprint import corners
+from muacp.models.vehicle import VehicleGeometry, exact_step
+
+K_Y = 0.8
+"""Lateral gain of the backup's lane keeping [1/s]."""
+K_PHI = 2.0
+"""Heading gain of the backup's lane keeping [1/s]."""
+IDM_TIME_GAP = 1.0
+"""Desired time gap of the backup's car following [s]."""
+IDM_MIN_GAP = 2.0
+"""Standstill bumper gap of the backup's car following [m]."""
+
+
+def footprints(states: np.ndarray, length: float, width: float) -> np.ndarray:
+    """Shapely polygons of the footprints of ``states (K, >=3)``."""
+    return shapely.polygons(np.array([corners(s[0], s[1], s[2], length, width) for s in states]))
+
+
+def predicted_collision(plan: np.ndarray, geometry: VehicleGeometry,
+                        nb_states: list[np.ndarray], nb_sizes: list[tuple[float, float]],
+                        margins: list[np.ndarray], check_steps: int, tolerance: float) -> bool:
+    """True if the plan comes closer than a margin to a neighbour in the checked steps.
+
+    :param plan: ``(N+1, 4)`` planned states, row 0 now
+    :param nb_states: per neighbour, ``(N+1, >=3)`` predicted states on the same steps
+    :param nb_sizes: per neighbour ``(length, width)`` [m]
+    :param margins: per neighbour, ``(N,)`` margins for steps ``1..N`` [m]
+    """
+    k = min(check_steps, len(plan) - 1)
+    if k < 1 or not nb_states:
+        return False
+    ego = footprints(plan[1 : k + 1], geometry.length, geometry.width)
+    for states, (length, width), margin in zip(nb_states, nb_sizes, margins):
+        other = footprints(states[1 : k + 1], length, width)
+        if np.any(shapely.distance(ego, other) < margin[:k] - tolerance):
+            return True
+    return False
+
+
+def idm_acceleration(v: float, v_des: float, gap: float | None, v_lead: float,
+                     limits: Limits) -> float:
+    """Intelligent Driver Model acceleration [m/s^2]; ``gap`` is the bumper gap [m]."""
+    a, b = limits.a_max, -limits.a_min
+    free = 1.0 - (v / max(v_des, 0.1)) ** 4
+    if gap is None:
+        return a * free
+    s_star = IDM_MIN_GAP + v * IDM_TIME_GAP + v * (v - v_lead) / (2.0 * np.sqrt(a * b))
+    return a * (free - (max(s_star, 0.0) / max(gap, 0.1)) ** 2)
+
+
+def backup_plan(z0: np.ndarray, u_prev: np.ndarray, lane_y: float,
+                leader: tuple[np.ndarray, float] | None, geometry: VehicleGeometry,
+                limits: Limits, dt: float, horizon: int, decel: float
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Brake and follow the lane: ``(states (N+1, 4), inputs (N, 2))`` in the driving frame.
+
+    :param lane_y: centre of the current lane [m]
+    :param leader: ``(predicted states (N+1, 4), length)`` of the vehicle ahead, or None
+    :param decel: the least braking while the backup is active [m/s^2]
+    """
+    states = [np.asarray(z0, dtype=float)]
+    inputs = []
+    u_last = np.asarray(u_prev, dtype=float)
+    dd = limits.ddelta_max * dt
+    for s in range(horizon):
+        z = states[-1]
+        v = max(z[3], 1.0)
+        phi_des = np.clip(-K_Y * (z[1] - lane_y) / v, -0.2, 0.2)
+        delta = geometry.wheelbase * K_PHI * (phi_des - z[2]) / v
+        gap, v_lead = None, 0.0
+        if leader is not None:
+            lead_states, lead_length = leader
+            lead = lead_states[min(s, len(lead_states) - 1)]
+            gap = lead[0] - z[0] - 0.5 * (lead_length + geometry.length)
+            v_lead = lead[3]
+        a = min(-decel, idm_acceleration(z[3], z[3], gap, v_lead, limits))
+        a = float(np.clip(np.clip(a, u_last[0] - limits.da_max, u_last[0] + limits.da_max),
+                          limits.a_min, limits.a_max))
+        delta = float(np.clip(np.clip(delta, u_last[1] - dd, u_last[1] + dd),
+                              -limits.delta_max, limits.delta_max))
+        u = np.array([a, delta])
+        nxt = exact_step(z, u, geometry, dt)
+        nxt[3] = max(nxt[3], 0.0)
+        states.append(nxt)
+        inputs.append(u)
+        u_last = u
+    return np.array(states), np.array(inputs)

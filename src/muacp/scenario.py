@@ -1,0 +1,154 @@
+"""Scenarios as YAML files, loaded strictly into :class:`muacp.config.Scenario`.
+
+The file is read with ``yaml.safe_load``. Every mapping must only use the fields of the
+dataclass it becomes; unknown keys, wrong types and bad values raise
+:class:`ScenarioError`, a one-line message that names the offending field, e.g.
+``vehicles[2].lane: must be a lane index in [0, 2], got 5``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from muacp.config import Limits, PlannerSettings, Scenario, VehicleSpec, Weights, formation_slots
+from muacp.models.road import Road
+from muacp.models.vehicle import VehicleGeometry
+
+BUNDLED_PACKAGE = "muacp.scenarios"
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be loaded; the message names the bad field."""
+
+
+_NESTED = {Road, Limits, Weights, PlannerSettings, VehicleGeometry, VehicleSpec}
+
+
+def _convert(value: Any, hint: Any, path: str) -> Any:
+    """Convert a YAML value to the annotated type, checking it on the way."""
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        options = typing.get_args(hint)
+        if value is None and type(None) in options:
+            return None
+        inner = [o for o in options if o is not type(None)]
+        return _convert(value, inner[0], path)
+    if hint in _NESTED:
+        return _build(hint, value, path)
+    if origin is tuple:
+        args = typing.get_args(hint)
+        if not isinstance(value, list | tuple):
+            raise ScenarioError(f"{path}: must be a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(v, args[0], f"{path}[{i}]") for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ScenarioError(f"{path}: must have {len(args)} entries, got {len(value)}")
+        return tuple(_convert(v, a, f"{path}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ScenarioError(f"{path}: must be a number, got {value!r}")
+        return float(value)
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f"{path}: must be an integer, got {value!r}")
+        return value
+    if hint is str:
+        if isinstance(value, bool) or not isinstance(value, str | int | float):
+            raise ScenarioError(f"{path}: must be a string, got {value!r}")
+        return str(value)
+    raise TypeError(f"unsupported field type {hint!r} at {path}")  # a bug, not bad input
+
+
+def _build(cls: type, data: Any, path: str) -> Any:
+    """Build dataclass ``cls`` from mapping ``data``; errors are prefixed with ``path``."""
+    prefix = f"{path}." if path else ""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{path or 'scenario'}: must be a mapping, got {data!r}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    for key in data:
+        if key not in fields:
+            raise ScenarioError(
+                f"{prefix}{key}: unknown key (expected one of {', '.join(sorted(fields))})"
+            )
+    for name, f in fields.items():
+        no_default = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        if no_default and name not in data:
+            raise ScenarioError(f"{prefix}{name}: missing")
+    kwargs = {k: _convert(v, hints[k], f"{prefix}{k}") for k, v in data.items()}
+    try:
+        return cls(**kwargs)
+    except ValueError as exc:
+        message = str(exc)
+        if isinstance(exc, ScenarioError) or message.startswith(("vehicles", "tested")):
+            raise ScenarioError(message) from None
+        raise ScenarioError(f"{prefix}{message}") from None
+
+
+def scenario_from_dict(data: Any) -> Scenario:
+    """Validate a parsed YAML document into a :class:`Scenario`."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"scenario: must be a mapping, got {type(data).__name__}")
+    fields = {f.name for f in dataclasses.fields(Scenario)}
+    for key in data:
+        if key not in fields:
+            raise ScenarioError(f"{key}: unknown key (expected one of {', '.join(sorted(fields))})")
+    for required in ("name", "vehicles"):
+        if required not in data:
+            raise ScenarioError(f"{required}: missing")
+    if not isinstance(data["vehicles"], list):
+        raise ScenarioError("vehicles: must be a list of vehicles")
+    vehicles = tuple(
+        _build(VehicleSpec, v, f"vehicles[{i}]") for i, v in enumerate(data["vehicles"])
+    )
+    hints = typing.get_type_hints(Scenario)
+    kwargs = {k: _convert(v, hints[k], k) for k, v in data.items() if k != "vehicles"}
+    try:
+        scenario = Scenario(vehicles=vehicles, **kwargs)
+        formation_slots(scenario)
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
+    return scenario
+
+
+def bundled_names() -> list[str]:
+    """Names of the scenarios shipped with the package."""
+    root = resources.files(BUNDLED_PACKAGE)
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
+
+
+def load_scenario(source: str | Path) -> Scenario:
+    """Load a bundled scenario by name, or a YAML file by path.
+
+    :raises ScenarioError: missing file, bad YAML or an invalid field
+    """
+    text: str
+    path = Path(source)
+    if isinstance(source, str) and source in bundled_names() and not path.exists():
+        text = resources.files(BUNDLED_PACKAGE).joinpath(f"{source}.yaml").read_text()
+    else:
+        if not path.is_file():
+            names = ", ".join(bundled_names())
+            raise ScenarioError(
+                f"scenario: no file {str(source)!r} and no bundled scenario of that name "
+                f"(bundled: {names})"
+            )
+        try:
+            text = path.read_text()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ScenarioError(f"scenario: cannot read {str(source)!r}: {exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1})" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or "invalid YAML"
+        raise ScenarioError(f"scenario: bad YAML{where}: {problem}") from None
+    return scenario_from_dict(data)

@@ -1,0 +1,1 @@
+"""The embedded 2D closed-loop simulator: ground truth, sensing, V2V and records."""
