@@ -256,7 +256,7 @@ class Scenario:
     def _check_vehicles(self) -> None:
         ids = [v.id for v in self.vehicles]
         for i, spec in enumerate(self.vehicles):
-            if ids.count(spec.id) > 1:
+            if spec.id in ids[:i]:
                 raise ValueError(f"vehicles[{i}].id: duplicate id {spec.id!r}")
             self.road.check_lane(spec.lane, f"vehicles[{i}].lane")
             if spec.target_lane is not None:

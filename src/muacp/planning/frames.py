@@ -33,8 +33,7 @@ def to_global(states: np.ndarray, direction: int) -> np.ndarray:
     if direction < 0:
         out[..., 0] = -out[..., 0]
         out[..., 1] = -out[..., 1]
-        out[..., 2] = out[..., 2] + np.pi
-    out[..., 2] = wrap_angle(out[..., 2])
+        out[..., 2] = out[..., 2] + np.pi  # about pi, continuous with the ground truth
     return out
 
 

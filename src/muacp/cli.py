@@ -1,0 +1,138 @@
+"""The ``muacp`` command line: parses arguments and calls the library, nothing more.
+
+Bad input (a missing file, bad YAML, a bad value) prints one line naming the field and
+exits with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import replace
+from pathlib import Path
+
+from muacp.scenario import ScenarioError, bundled_names, load_scenario
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2, like every other bad input
+        self.exit(EXIT_BAD_INPUT, f"muacp: error: {message}\n")
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from muacp import __version__
+    from muacp.planning.factory import METHODS
+
+    parser = _Parser(prog="muacp", description="Multi-uncertainty aware cooperative planning.")
+    parser.add_argument("--version", action="version", version=f"muacp {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub.add_parser("scenarios", help="list the bundled scenarios")
+    run = sub.add_parser("run", help="run one scenario in the 2D simulator")
+    run.add_argument("scenario", help="a bundled scenario name or a path to a YAML file")
+    run.add_argument("--seed", type=_seed, help="seed of the run (default: the scenario's)")
+    run.add_argument("--method", default="muacp", choices=sorted(METHODS),
+                     help="planning method (default: muacp)")
+    run.add_argument("--steps", type=_positive_int,
+                     help="episode length in steps (default: the scenario's)")
+    run.add_argument("--out", type=Path,
+                     help="output folder (default: runs/<scenario>-<timestamp>/)")
+    run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--progress", action="store_true",
+                     help="show the progress bar even when stderr is not a terminal")
+    return parser
+
+
+def _cmd_scenarios() -> int:
+    for name in bundled_names():
+        scenario = load_scenario(name)
+        fleets = len({v.fleet for v in scenario.vehicles})
+        print(f"{name:<18} {len(scenario.vehicles)} vehicles, {fleets} fleet(s), "
+              f"{scenario.road.lanes} lanes")
+    return 0
+
+
+def _default_out(name: str) -> Path:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    out = Path("runs") / f"{name}-{stamp}"
+    n = 1
+    while out.exists():
+        n += 1
+        out = Path("runs") / f"{name}-{stamp}-{n}"
+    return out
+
+
+def _show_progress(args: argparse.Namespace) -> bool:
+    return not args.quiet and (args.progress or sys.stderr.isatty())
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from muacp.experiments.outputs import write_run
+    from muacp.experiments.run import run_episode
+
+    scenario = load_scenario(args.scenario)
+    if args.steps is not None:
+        scenario = replace(scenario, steps=args.steps)
+    out = args.out if args.out is not None else _default_out(scenario.name)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ScenarioError(f"--out: {out} exists and is not an empty folder")
+    episode, metrics = run_episode(scenario, args.method, seed=args.seed,
+                                   progress=_show_progress(args))
+    write_run(episode, metrics, out, figures=not args.no_figures)
+    nav = metrics["navigation_time"]
+    st = metrics["solve_time_ms"]
+    print(f"{scenario.name} [{args.method}] seed {metrics['seed']}: "
+          f"{'SUCCESS' if metrics['success'] else 'FAILURE'}")
+    print(f"  navigation time {'never' if nav is None else f'{nav:.2f} s'}, "
+          f"collision {metrics['collision']}, min gap {metrics['min_gap']:.2f} m, "
+          f"line crossings {metrics['line_crossings']}")
+    print(f"  avg velocity {metrics['avg_velocity']:.3f} m/s, "
+          f"avg heading {metrics['avg_heading']:.4f} rad")
+    print(f"  solve time median {st['median']:.1f} ms, p95 {st['p95']:.1f} ms, "
+          f"max {st['max']:.1f} ms; solver failures {metrics['solver_failures']}, "
+          f"backups {metrics['backup_activations']}")
+    print(f"  wrote {out}/")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``muacp`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "scenarios":
+            return _cmd_scenarios()
+        return _cmd_run(args)
+    except (ScenarioError, FileExistsError) as exc:
+        print(f"muacp: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("muacp: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

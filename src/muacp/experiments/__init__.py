@@ -1,0 +1,1 @@
+"""Running episodes, computing their metrics and writing their outputs."""

@@ -1,0 +1,143 @@
+"""Episode metrics (SPEC section 7), all on the simulator's ground truth.
+
+* collision: two exact footprints intersect at some step (Shapely);
+* min_gap: smallest distance between two footprints over the episode [m];
+* line crossings: steps at which a corner of a vehicle lies beyond the solid centre line,
+  on the other direction's side;
+* in target lane: centre within 0.5 m of the target lane centre and heading within 0.05 rad
+  of the lane direction; navigation time: the first time all vehicles are in their target
+  lanes [s]; success: that happens, with no collision and no line crossing;
+* averaged velocity / heading: means over the tested vehicles and all steps, heading
+  relative to the lane direction (negative = towards lower-numbered lanes for +x traffic);
+* solve time per planning call (median / p95 / max) [ms], solver failures, backups.
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+from typing import Any
+
+import numpy as np
+import shapely
+
+from muacp.models.footprint import corners
+from muacp.planning.frames import wrap_angle
+from muacp.simulation.simulator import Episode
+
+LANE_TOLERANCE = 0.5
+"""Largest lateral offset from the target lane centre that counts as in the lane [m]."""
+HEADING_TOLERANCE = 0.05
+"""Largest heading error that counts as aligned with the lane [rad]."""
+
+
+def footprint_polygons(states: np.ndarray, lengths: np.ndarray, widths: np.ndarray
+                       ) -> np.ndarray:
+    """Polygons ``(T, V)`` of all vehicles at all steps from states ``(T, V, 4)``."""
+    t, v = states.shape[:2]
+    pts = np.array([[corners(*states[i, k, :3], lengths[k], widths[k]) for k in range(v)]
+                    for i in range(t)])
+    return shapely.polygons(pts)
+
+
+def pair_distances(polys: np.ndarray) -> np.ndarray:
+    """Distances ``(T, P)`` between every pair of vehicles at every step."""
+    pairs = list(combinations(range(polys.shape[1]), 2))
+    if not pairs:
+        return np.full((polys.shape[0], 0), np.inf)
+    return np.stack([shapely.distance(polys[:, i], polys[:, j]) for i, j in pairs], axis=1)
+
+
+def line_crossings(episode: Episode) -> int:
+    """Vehicle-steps with a corner on the wrong side of the solid centre line."""
+    road = episode.scenario.road
+    line = road.centre_line
+    if line is None:
+        return 0
+    states = episode.states()
+    count = 0
+    for k, spec in enumerate(episode.scenario.vehicles):
+        direction = road.direction(spec.lane)
+        for z in states[:, k]:
+            ys = corners(z[0], z[1], z[2], spec.geometry.length, spec.geometry.width)[:, 1]
+            count += bool(np.any(ys > line) if direction > 0 else np.any(ys < line))
+    return count
+
+
+def in_target_lane(episode: Episode) -> np.ndarray:
+    """``(T+1, V)`` booleans: vehicle in its target lane, aligned with it."""
+    sc = episode.scenario
+    states = episode.states()
+    out = np.zeros(states.shape[:2], dtype=bool)
+    for k, spec in enumerate(sc.vehicles):
+        lane = sc.target_lane(spec)
+        dy = np.abs(states[:, k, 1] - sc.road.lane_centre(lane))
+        dphi = np.abs(wrap_angle(states[:, k, 2] - sc.road.heading(lane)))
+        out[:, k] = (dy <= LANE_TOLERANCE) & (dphi <= HEADING_TOLERANCE)
+    return out
+
+
+def first_true(flags: np.ndarray) -> int | None:
+    """Index of the first True, or None."""
+    idx = np.flatnonzero(flags)
+    return int(idx[0]) if idx.size else None
+
+
+def episode_metrics(episode: Episode) -> dict[str, Any]:
+    """The metrics of ``result.json`` (see the module docstring)."""
+    sc = episode.scenario
+    dt = sc.dt
+    states = episode.states()
+    lengths = np.array([v.geometry.length for v in sc.vehicles])
+    widths = np.array([v.geometry.width for v in sc.vehicles])
+    dists = pair_distances(footprint_polygons(states, lengths, widths))
+    min_gap = float(dists.min()) if dists.size else None
+    collision = bool(dists.size and np.any(dists <= 0.0))
+    crossings = line_crossings(episode)
+    in_lane = in_target_lane(episode)
+    nav_step = first_true(in_lane.all(axis=1))
+    navigation_time = None if nav_step is None else nav_step * dt
+    success = nav_step is not None and not collision and crossings == 0
+
+    tested = [i for i, v in enumerate(sc.vehicles) if v.id in sc.tested_ids()]
+    rel_heading = np.stack([
+        wrap_angle(states[:, k, 2] - sc.road.heading(v.lane)) for k, v in enumerate(sc.vehicles)
+    ], axis=1)
+    outputs = [[v.output for v in r.vehicles] for r in episode.records]
+    times_ms = np.array([o.compute_time_s * 1e3 for row in outputs for o in row])
+    failures = sum(o.status == "backup:solver" for row in outputs for o in row)
+    backups = sum(o.backup for row in outputs for o in row)
+
+    vehicles = []
+    for k, spec in enumerate(sc.vehicles):
+        reach = first_true(in_lane[:, k])
+        vehicles.append({
+            "id": spec.id,
+            "role": spec.role,
+            "fleet": spec.fleet,
+            "target_lane": sc.target_lane(spec),
+            "reached_time": None if reach is None else reach * dt,
+            "backup_activations": int(sum(row[k].backup for row in outputs)),
+            "solver_failures": int(sum(row[k].status == "backup:solver" for row in outputs)),
+        })
+    return {
+        "scenario": sc.name,
+        "method": episode.method,
+        "seed": episode.seed,
+        "success": bool(success),
+        "collision": collision,
+        "line_crossings": int(crossings),
+        "navigation_time": navigation_time,
+        "avg_velocity": float(states[:, tested, 3].mean()),
+        "avg_heading": float(rel_heading[:, tested].mean()),
+        "min_gap": min_gap,
+        "solve_time_ms": {
+            "median": float(np.median(times_ms)),
+            "p95": float(np.percentile(times_ms, 95)),
+            "max": float(times_ms.max()),
+        },
+        "solver_failures": int(failures),
+        "backup_activations": int(backups),
+        "steps": len(episode.records),
+        "dt": dt,
+        "vehicles": vehicles,
+    }

@@ -1,0 +1,72 @@
+"""Writing a run's outputs: ``result.json``, ``trajectory.csv`` and the figures.
+
+Everything is written into a temporary folder beside the destination and moved into place
+only when complete, so a failed run leaves nothing half-written.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from muacp.planning.interface import actuator_command
+from muacp.simulation.simulator import Episode
+from muacp.visualization.plots import plot_profiles, plot_trajectories
+
+CSV_COLUMNS = ("t", "id", "x", "y", "phi", "v", "a", "delta", "steer", "throttle", "brake",
+               "solve_ms", "status")
+
+
+def trajectory_rows(episode: Episode) -> list[dict[str, Any]]:
+    """One row per vehicle per step; a last row per vehicle holds the final state."""
+    lim = episode.scenario.limits
+    dt = episode.scenario.dt
+    rows = []
+    for record in episode.records:
+        for v in record.vehicles:
+            a, delta = (float(c) for c in v.output.control)
+            steer, throttle, brake = actuator_command(a, delta, lim.a_min, lim.a_max,
+                                                      lim.delta_max)
+            rows.append({
+                "t": round(record.step * dt, 6), "id": v.id,
+                "x": v.state[0], "y": v.state[1], "phi": v.state[2], "v": v.state[3],
+                "a": a, "delta": delta, "steer": steer, "throttle": throttle, "brake": brake,
+                "solve_ms": v.output.compute_time_s * 1e3, "status": v.output.status,
+            })
+    t_end = round(len(episode.records) * dt, 6)
+    for vid in episode.ids:
+        z = episode.final[vid]
+        rows.append({"t": t_end, "id": vid, "x": z[0], "y": z[1], "phi": z[2], "v": z[3],
+                     "a": "", "delta": "", "steer": "", "throttle": "", "brake": "",
+                     "solve_ms": "", "status": "final"})
+    return rows
+
+
+def write_run(episode: Episode, metrics: dict[str, Any], out_dir: Path,
+              figures: bool = True) -> Path:
+    """Write a run into ``out_dir`` (created; must not exist or be empty) and return it."""
+    out_dir = Path(out_dir)
+    if out_dir.exists() and any(out_dir.iterdir()):
+        raise FileExistsError(f"--out: {out_dir} exists and is not empty")
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}-", dir=out_dir.parent))
+    try:
+        (tmp / "result.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        with open(tmp / "trajectory.csv", "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=CSV_COLUMNS)
+            writer.writeheader()
+            writer.writerows(trajectory_rows(episode))
+        if figures:
+            plot_trajectories(episode, tmp / "trajectories.png")
+            plot_profiles(episode, tmp / "profiles.png")
+        if out_dir.exists():
+            out_dir.rmdir()
+        tmp.rename(out_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out_dir

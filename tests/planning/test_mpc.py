@@ -1,0 +1,96 @@
+"""The OBCA MPC: feasibility and constraint satisfaction of its solutions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from muacp.models.footprint import polygon
+from muacp.models.vehicle import MODELS
+from muacp.planning.mpc import OBCAMPC
+from muacp.planning.obca import dual_guess
+from muacp.planning.reference import reference
+from muacp.planning.rcmpc import constant_velocity
+from tests.conftest import make_mpc_spec
+
+MARGIN = 0.8
+
+
+def _problem(mpc: OBCAMPC, nb_states: list[np.ndarray]):
+    sp = mpc.spec
+    n, m = sp.horizon, sp.slots
+    z0 = np.array([0.0, 5.55, 0.0, 15.0])
+    u_prev = np.zeros(2)
+    zref, _ = reference(z0, (5.55, 0.0, 0.0), 1.85, 15.0 * 0.05 * np.arange(n + 1),
+                        np.full(n + 1, 15.0), sp.dt, sp.geometry, sp.limits, 1.0, 2.0, 0.3, 5.0)
+    nb_poses = np.zeros((m, n, 3))
+    active = np.zeros(m, dtype=bool)
+    for j, st in enumerate(nb_states):
+        nb_poses[j] = st[1:, :3]
+        active[j] = True
+    nb_poses[~active, :, 0] = -1e3
+    nb_half = np.full((m, 2), [2.25, 0.9])
+    margins = np.full((m, n), MARGIN)
+    states = np.array([z0 + [15.0 * sp.dt * s, 0, 0, 0] for s in range(n + 1)])
+    gam, mu = dual_guess(states[1:, :3], np.array([2.25, 0.9]), nb_poses, nb_half)
+    gam[:, ~active], mu[:, ~active] = 0.0, 0.0
+    x0 = mpc.pack(states, np.zeros((n, 2)), np.zeros(n), gam, mu)
+    sol = mpc.solve(z0, u_prev, zref, nb_poses, nb_half, margins, active, (0.9, 10.2), x0)
+    return sol, u_prev
+
+
+@pytest.mark.parametrize("model", ["exact", "small_angle"])
+def test_solution_meets_every_constraint(model):
+    mpc = OBCAMPC(make_mpc_spec(horizon=20, slots=3, model=model))
+    sp, lim = mpc.spec, mpc.spec.limits
+    # a slower car in the target lane ahead and a faster one behind, both constant velocity
+    nbs = [constant_velocity(np.array([6.0, 1.85, 0.0, 14.0]), 20, 0.05),
+           constant_velocity(np.array([-9.0, 2.5, 0.0, 15.5]), 20, 0.05)]
+    sol, u_prev = _problem(mpc, nbs)
+    assert sol.success, sol.status
+    z, u = sol.states, sol.inputs
+    step = MODELS[model]
+    for s in range(sp.horizon):  # dynamics
+        assert z[s + 1] == pytest.approx(step(z[s], u[s], sp.geometry, sp.dt), abs=1e-6)
+    du = np.diff(np.vstack([u_prev, u]), axis=0)  # eq. (7)-(9)
+    assert np.all(np.abs(du[:, 0]) <= lim.da_max + 1e-6)
+    assert np.all(np.abs(du[:, 1]) <= lim.ddelta_max * sp.dt + 1e-6)
+    assert np.all((u[:, 0] >= lim.a_min - 1e-6) & (u[:, 0] <= lim.a_max + 1e-6))
+    assert np.all(np.abs(u[:, 1]) <= lim.delta_max + 1e-6)
+    assert np.all((z[:, 3] >= -1e-6) & (z[:, 3] <= lim.v_max + 1e-6))
+    for nb in nbs:  # full-shape avoidance with the margin, checked by Shapely
+        for s in range(1, sp.horizon + 1):
+            gap = polygon(*z[s, :3], 4.5, 1.8).distance(polygon(*nb[s, :3], 4.5, 1.8))
+            assert gap >= MARGIN - 1e-4, (s, gap)
+
+
+def test_obca_changes_the_plan():
+    """A blocking car must change the plan: the constraints are not decorative."""
+    mpc = OBCAMPC(make_mpc_spec(horizon=20, slots=1))
+    free, _ = _problem(mpc, [])
+    blocked, _ = _problem(mpc, [constant_velocity(np.array([3.0, 1.85, 0.0, 15.0]), 20, 0.05)])
+    assert free.success and blocked.success
+    assert np.abs(free.states[:, 1] - blocked.states[:, 1]).max() > 0.1
+
+
+def test_inactive_slots_do_not_constrain():
+    one = OBCAMPC(make_mpc_spec(horizon=15, slots=1))
+    three = OBCAMPC(make_mpc_spec(horizon=15, slots=3))
+    nb = [constant_velocity(np.array([4.0, 1.85, 0.0, 15.0]), 15, 0.05)]
+    a, _ = _problem(one, nb)
+    b, _ = _problem(three, nb)
+    assert a.success and b.success
+    assert a.states == pytest.approx(b.states, abs=1e-4)
+
+
+def test_warm_start_shift_keeps_block_layout():
+    mpc = OBCAMPC(make_mpc_spec(horizon=10, slots=2))
+    sol, _ = _problem(mpc, [])
+    z_next = sol.states[1]
+    x, lam_x, lam_g = mpc.shift(sol, z_next)
+    assert x.shape == sol.x.shape and lam_x.shape == sol.lam_x.shape
+    assert lam_g.shape == sol.lam_g.shape
+    blocks = x[4:].reshape(10, mpc.spec.block_x)
+    assert x[:4] == pytest.approx(z_next)
+    assert blocks[0, 2:6] == pytest.approx(sol.states[2])
+    assert blocks[0, 0:2] == pytest.approx(sol.inputs[1])

@@ -1,0 +1,80 @@
+"""The per-vehicle RC-MPC planner: margins, predictions and its failure statuses."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from muacp.models.footprint import polygon
+from muacp.models.road import Road
+from muacp.planning.factory import make_planners
+from muacp.planning.interface import Detection, Message, PlannerInput
+from muacp.planning.rcmpc import safety_margin, shifted_plan
+from muacp.simulation.simulator import initial_state
+from tests.conftest import make_scenario
+
+
+def _input(scenario, ego, step=0, messages=()):
+    dets = tuple(
+        Detection(v.id, initial_state(scenario, v.id), 4.5, 1.8, 1.0, ego)
+        for v in scenario.vehicles if v.id != ego
+    )
+    return PlannerInput(step, initial_state(scenario, ego), np.zeros(2), dets, messages)
+
+
+def test_margin_follows_eq_21():
+    assert safety_margin(1.0, 0.5, 2.0) == pytest.approx(0.5)
+    assert safety_margin(0.7, 0.5, 2.0) == pytest.approx(0.5 + 0.3 * 2.0)
+    assert safety_margin(np.array([0.0, 1.5]), 0.5, 2.0) == pytest.approx([2.5, 0.5])
+
+
+def test_shifted_plan_drops_the_past_and_extends():
+    plan = np.array([[0.0, 0, 0, 10.0], [1.0, 0, 0, 10.0], [2.0, 0, 0, 10.0]])
+    out = shifted_plan(plan, 3, 0.1)
+    assert out[:, 0] == pytest.approx([1.0, 2.0, 3.0, 4.0])
+
+
+def test_plan_is_ok_and_starts_a_lane_change(scenario):
+    planners = make_planners(scenario)
+    out = planners["fv"].plan(_input(scenario, "fv"))
+    assert out.status == "ok" and not out.backup
+    assert out.trajectory.shape == (21, 4) and out.inputs.shape == (20, 2)
+    assert out.trajectory[0] == pytest.approx(initial_state(scenario, "fv"))
+    assert out.trajectory[-1, 1] < out.trajectory[0, 1]  # heading for lane 0
+    assert out.compute_time_s > 0
+
+
+def test_solver_failure_is_a_status_and_backup_follows(scenario):
+    sc = replace(scenario, planner=replace(scenario.planner, max_iter=1))
+    out = make_planners(sc)["fv"].plan(_input(sc, "fv"))
+    assert out.status == "backup:solver" and out.backup
+    assert out.solver_status == "Maximum_Iterations_Exceeded"
+    assert out.control[0] <= 0.0  # brakes
+    assert np.isfinite(out.trajectory).all()
+
+
+def test_broadcast_plan_that_cuts_in_triggers_avoidance(scenario):
+    """The LV is told the FV will be in its lane right beside it: it must not drive into it."""
+    planners = make_planners(scenario)
+    lv0 = initial_state(scenario, "lv")
+    cut_in = np.array([[lv0[0] + 0.75 * s - 2.0, lv0[1] + 0.0, 0.0, 15.0] for s in range(22)])
+    msg = Message("fv", -1, cut_in[0], cut_in)
+    out = planners["lv"].plan(_input(scenario, "lv", step=0, messages=(msg,)))
+    gaps = [polygon(*out.trajectory[s, :3], 4.5, 1.8).distance(
+        polygon(*cut_in[s + 1, :3], 4.5, 1.8)) for s in range(1, 11)]
+    assert out.backup or min(gaps) >= scenario.planner.d_min - 1e-3
+
+
+def test_two_way_fleet_plans_in_its_own_frame():
+    sc = make_scenario(
+        vehicles=[{"id": "lv", "role": "LV", "lane": 3, "x": 50.0, "v": 15.0, "fleet": "B"},
+                  {"id": "other", "role": "LV", "lane": 1, "x": 60.0, "v": 15.0}],
+        road=Road(lanes=4, lane_width=3.7, oncoming_lanes=2),
+    )
+    out = make_planners(sc)["lv"].plan(_input(sc, "lv"))
+    assert out.status == "ok"
+    assert out.trajectory[-1, 0] < out.trajectory[0, 0]  # drives towards -x
+    assert out.trajectory[:, 1] == pytest.approx(np.full(21, sc.road.lane_centre(3)), abs=1e-3)
+    assert out.trajectory[:, 2] == pytest.approx(np.full(21, np.pi), abs=1e-3)

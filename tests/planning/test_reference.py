@@ -1,0 +1,45 @@
+"""Lane-change and formation references."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from muacp.config import Limits
+from muacp.models.vehicle import VehicleGeometry
+from muacp.planning.reference import lane_change_duration, quintic, reference
+
+G, L = VehicleGeometry(), Limits()
+
+
+def test_quintic_meets_boundary_conditions():
+    t = np.array([0.0, 3.0, 4.0])
+    pos, vel, acc = quintic(5.55, 0.5, -0.2, 1.85, 3.0, t)
+    assert pos == pytest.approx([5.55, 1.85, 1.85])
+    assert vel == pytest.approx([0.5, 0.0, 0.0], abs=1e-9)
+    assert acc[0] == pytest.approx(-0.2) and acc[1:] == pytest.approx([0, 0], abs=1e-9)
+
+
+def test_duration_respects_lateral_limits():
+    T = lane_change_duration(9.25, 0.0, 0.0, 1.85, 15.0, G, L, 1.6, 0.25, 3.0)
+    t = np.linspace(0, T, 400)
+    pos, vel, acc = quintic(9.25, 0.0, 0.0, 1.85, T, t)
+    assert np.abs(vel).max() <= 15.0 * np.tan(0.25) + 1e-6
+    assert np.abs(acc).max() <= 3.0 + 1e-6
+    shorter = lane_change_duration(5.55, 0.0, 0.0, 1.85, 15.0, G, L, 1.6, 0.25, 3.0)
+    assert shorter < T
+
+
+def test_reference_is_consistent_and_ends_in_target_lane():
+    z0 = np.array([0.0, 5.55, 0.0, 15.0])
+    slot_x = 5.0 + 15.0 * 0.05 * np.arange(101)
+    zref, nxt = reference(z0, (5.55, 0.0, 0.0), 1.85, slot_x, np.full(101, 15.0), 0.05, G, L,
+                          1.6, 2.0, 0.25, 3.0)
+    assert zref.shape == (101, 4)
+    assert zref[0, :2] == pytest.approx(z0[:2])
+    assert zref[-1, 1] == pytest.approx(1.85)
+    assert np.all(np.abs(zref[:, 2]) <= L.phi_max)
+    # x integrates v; the slot error (5 m ahead) makes the reference faster than the slot
+    assert np.diff(zref[:, 0]) == pytest.approx(zref[:-1, 3] * 0.05)
+    assert zref[0, 3] > 15.0
+    assert nxt == pytest.approx((zref[1, 1], nxt[1], nxt[2]))

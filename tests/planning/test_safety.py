@@ -1,0 +1,52 @@
+"""Pre-collision check and backup plan."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from muacp.config import Limits
+from muacp.models.vehicle import VehicleGeometry
+from muacp.planning.rcmpc import constant_velocity
+from muacp.planning.safety import backup_plan, idm_acceleration, predicted_collision
+
+G, L = VehicleGeometry(), Limits()
+
+
+def test_check_flags_plans_closer_than_margin():
+    ego = constant_velocity(np.array([0.0, 0.0, 0.0, 15.0]), 10, 0.05)
+    # side by side, 2.5 m centre to centre: bumper-free lateral gap 0.7 m
+    beside = constant_velocity(np.array([0.0, 2.5, 0.0, 15.0]), 10, 0.05)
+    sizes = [(4.5, 1.8)]
+    assert predicted_collision(ego, G, [beside], sizes, [np.full(10, 1.0)], 10, 0.05)
+    assert not predicted_collision(ego, G, [beside], sizes, [np.full(10, 0.5)], 10, 0.05)
+    assert not predicted_collision(ego, G, [], [], [], 10, 0.05)
+
+
+def test_check_only_looks_at_checked_steps():
+    ego = constant_velocity(np.array([0.0, 0.0, 0.0, 15.0]), 10, 0.05)
+    slower = constant_velocity(np.array([9.0, 0.0, 0.0, 5.0]), 10, 0.05)  # caught up late
+    margins = [np.full(10, 0.5)]
+    assert predicted_collision(ego, G, [slower], [(4.5, 1.8)], margins, 10, 0.0)
+    assert not predicted_collision(ego, G, [slower], [(4.5, 1.8)], margins, 2, 0.0)
+
+
+def test_backup_brakes_and_keeps_lane_within_limits():
+    z0 = np.array([0.0, 2.6, -0.1, 15.0])  # mid lane change, heading down
+    u_prev = np.array([0.5, -0.05])
+    states, inputs = backup_plan(z0, u_prev, 1.85, None, G, L, 0.05, 40, 2.0)
+    assert states.shape == (41, 4) and inputs.shape == (40, 2)
+    du = np.diff(np.vstack([u_prev, inputs]), axis=0)
+    assert np.all(np.abs(du[:, 0]) <= L.da_max + 1e-9)
+    assert np.all(np.abs(du[:, 1]) <= L.ddelta_max * 0.05 + 1e-9)
+    assert states[-1, 3] < z0[3]
+    assert inputs[-1, 0] == pytest.approx(-2.0)
+    assert abs(states[-1, 1] - 1.85) < abs(z0[1] - 1.85)
+
+
+def test_idm_brakes_harder_for_a_close_leader():
+    free = idm_acceleration(15.0, 15.0, None, 0.0, L)
+    close = idm_acceleration(15.0, 15.0, 5.0, 10.0, L)
+    far = idm_acceleration(15.0, 15.0, 80.0, 15.0, L)
+    assert free == pytest.approx(0.0)
+    assert close < far <= 0.0

@@ -1,0 +1,83 @@
+"""The command line: outputs of a run, and one-line errors with exit code 2."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+from muacp.cli import main
+
+RESULT_KEYS = {"scenario", "method", "seed", "success", "collision", "navigation_time",
+               "avg_velocity", "avg_heading", "min_gap", "solve_time_ms", "solver_failures",
+               "backup_activations", "steps", "dt", "vehicles"}
+
+
+def test_scenarios_lists_bundled(capsys):
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    assert "lane_change_3" in out and "two_way_6lane" in out
+
+
+def test_run_writes_all_outputs(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "lane_change_3", "--steps", "12", "--seed", "3", "--out", str(out),
+                 "--quiet"]) == 0
+    assert {p.name for p in out.iterdir()} == {"result.json", "trajectory.csv",
+                                              "trajectories.png", "profiles.png"}
+    result = json.loads((out / "result.json").read_text())
+    assert RESULT_KEYS <= result.keys()
+    assert result["seed"] == 3 and result["steps"] == 12 and result["method"] == "muacp"
+    assert set(result["solve_time_ms"]) == {"median", "p95", "max"}
+    with open(out / "trajectory.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0]) == ["t", "id", "x", "y", "phi", "v", "a", "delta", "steer",
+                             "throttle", "brake", "solve_ms", "status"]
+    assert len(rows) == 3 * 12 + 3
+    for png in ("trajectories.png", "profiles.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "wrote" in capsys.readouterr().out
+
+
+def _run_cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "muacp.cli", *args], capture_output=True,
+                          text=True, cwd=cwd)
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["run", "nope.yaml"], "no file"),
+        (["run", "lane_change_3", "--seed", "-1"], "--seed"),
+        (["run", "lane_change_3", "--method", "magic"], "--method"),
+        (["run", "lane_change_3", "--steps", "0"], "--steps"),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(tmp_path, args, needle):
+    proc = _run_cli(*args, cwd=tmp_path)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) <= 3 and needle in lines[-1] and "Traceback" not in proc.stderr
+
+
+def test_bad_yaml_value_names_field_and_writes_nothing(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: t\nvehicles:\n  - {id: a, role: LV, lane: 9, x: 0.0, v: 10.0}\n")
+    proc = _run_cli("run", str(bad), "--out", str(tmp_path / "out"), cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == ("muacp: error: vehicles[0].lane: must be a lane index in "
+                                   "[0, 2], got 9")
+    assert not (tmp_path / "out").exists() and not (tmp_path / "runs").exists()
+
+
+def test_non_empty_out_is_refused(tmp_path):
+    out = tmp_path / "full"
+    out.mkdir()
+    (out / "keep.txt").write_text("x")
+    proc = _run_cli("run", "lane_change_3", "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 2 and "--out" in proc.stderr
+    assert [p.name for p in out.iterdir()] == ["keep.txt"]

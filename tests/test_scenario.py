@@ -1,0 +1,123 @@
+"""The YAML scenario loader: bundled scenarios load, bad input names its field."""
+
+from __future__ import annotations
+
+import textwrap
+
+import pytest
+
+from muacp.config import formation_slots
+from muacp.scenario import ScenarioError, bundled_names, load_scenario
+
+GOOD = """
+name: tiny
+road: {lanes: 3, lane_width: 3.7}
+vehicles:
+  - {id: lv, role: LV, lane: 0, x: 20.0, v: 15.0}
+  - {id: fv1, role: FV, lane: 1, x: 10.0, v: 15.0}
+"""
+
+
+def _write(tmp_path, text):
+    path = tmp_path / "s.yaml"
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def test_bundled_scenarios_load():
+    names = bundled_names()
+    for required in ("lane_change_3", "lane_change_4", "lane_change_5", "lane_change_6",
+                     "two_way_6lane"):
+        assert required in names
+    for name in names:
+        sc = load_scenario(name)
+        assert sc.name == name
+        assert sc.limits.a_max == 4.0 and sc.weights.q_z == (1.0, 100.0, 1.0, 0.1)
+
+
+def test_two_way_scenario_has_two_fleets_on_their_sides():
+    sc = load_scenario("two_way_6lane")
+    assert sc.road.centre_line == pytest.approx(11.1)
+    fleets = {v.fleet for v in sc.vehicles}
+    assert fleets == {"A", "B"}
+    assert {sc.target_lane(v) for v in sc.vehicles if v.fleet == "A"} == {2}
+    assert {sc.target_lane(v) for v in sc.vehicles if v.fleet == "B"} == {3}
+
+
+def test_good_file_and_defaults(tmp_path):
+    sc = load_scenario(_write(tmp_path, GOOD))
+    assert sc.steps == 100 and sc.dt == 0.05 and sc.planner.horizon == 20
+    assert sc.target_lane(sc.vehicle("fv1")) == 0
+    assert formation_slots(sc) == {"fv1": 1}
+
+
+def test_slots_follow_start_order_and_explicit_slots(tmp_path):
+    sc = load_scenario(_write(tmp_path, GOOD + "  - {id: fv2, role: FV, lane: 2, x: 30.0, "
+                                        "v: 15.0, slot: 2}\n"))
+    assert formation_slots(sc) == {"fv1": 1, "fv2": 2}
+
+
+@pytest.mark.parametrize(
+    ("edit", "field"),
+    [
+        ("name: tiny\ncolour: red\n", "colour: unknown key"),
+        ("road: {lanes: 3, lane_width: 3.7, kerb: 1}\n", "road.kerb: unknown key"),
+        ("road: {lanes: three}\n", "road.lanes: must be an integer"),
+        ("road: {lanes: 1}\n", "vehicles[1].lane"),
+        ("steps: 0\n", "steps"),
+        ("dt: -0.1\n", "dt"),
+        ("limits: {a_max: -1}\n", "a_max"),
+        ("weights: {q_z: [1, 2]}\n", "weights.q_z: must have 4 entries"),
+        ("planner: {model: rk4}\n", "planner.model"),
+        ("planner: {horizon: 2.5}\n", "planner.horizon"),
+        ("tested: [ghost]\n", "tested: unknown vehicle id"),
+    ],
+)
+def test_bad_values_name_their_field(tmp_path, edit, field):
+    text = GOOD
+    key = edit.split(":")[0]
+    lines = [ln for ln in text.splitlines() if not ln.startswith(f"{key}:")]
+    path = _write(tmp_path, "\n".join(lines) + "\n" + edit)
+    with pytest.raises(ScenarioError, match=field.replace("[", r"\[").replace("]", r"\]")):
+        load_scenario(path)
+
+
+@pytest.mark.parametrize(
+    ("vehicles", "field"),
+    [
+        ("  - {id: lv, role: LV, lane: 0, x: 1.0, v: 1.0}\n"
+         "  - {id: lv, role: FV, lane: 1, x: 0.0, v: 1.0}\n", "vehicles[1].id: duplicate"),
+        ("  - {id: a, role: LV, lane: 0, x: 1.0, v: 1.0}\n"
+         "  - {id: b, role: LV, lane: 1, x: 0.0, v: 1.0}\n", "exactly one LV"),
+        ("  - {id: a, role: boss, lane: 0, x: 1.0, v: 1.0}\n", "vehicles[0].role"),
+        ("  - {id: a, role: LV, lane: 0, x: 1.0}\n", "vehicles[0].v: missing"),
+        ("  - {id: a, role: LV, lane: 0, x: 1.0, v: 1.0, wings: 2}\n",
+         "vehicles[0].wings: unknown key"),
+        ("  - {id: a, role: LV, lane: 7, x: 1.0, v: 1.0}\n", "vehicles[0].lane"),
+        ("  - {id: a, role: LV, lane: 0, x: 1.0, v: 99.0}\n", "vehicles[0].v"),
+        ("  - {id: a, role: LV, lane: 0, x: 1.0, v: 1.0, geometry: {length: -4}}\n",
+         "vehicles[0].geometry.length"),
+    ],
+)
+def test_bad_vehicles_name_their_field(tmp_path, vehicles, field):
+    path = _write(tmp_path, "name: t\nvehicles:\n" + vehicles)
+    with pytest.raises(ScenarioError, match=field.replace("[", r"\[").replace("]", r"\]")):
+        load_scenario(path)
+
+
+def test_wrong_direction_target(tmp_path):
+    text = ("name: t\nroad: {lanes: 4, oncoming_lanes: 2}\nvehicles:\n"
+            "  - {id: a, role: LV, lane: 0, x: 1.0, v: 1.0, target_lane: 3}\n")
+    with pytest.raises(ScenarioError, match=r"vehicles\[0\].target_lane: .*other direction"):
+        load_scenario(_write(tmp_path, text))
+
+
+@pytest.mark.parametrize("text", ["name: [unclosed\n", "- just\n- a list\n", "42\n"])
+def test_malformed_documents(tmp_path, text):
+    with pytest.raises(ScenarioError, match="scenario"):
+        load_scenario(_write(tmp_path, text))
+
+
+def test_missing_file():
+    with pytest.raises(ScenarioError, match="no file"):
+        load_scenario("no_such_scenario.yaml")
