@@ -27,8 +27,15 @@ def make_scenario(vehicles: list[dict] | None = None, **overrides) -> Scenario:
 
 
 def make_mpc_spec(horizon: int = 15, slots: int = 2, model: str = "exact") -> MPCSpec:
-    return MPCSpec(horizon=horizon, slots=slots, dt=0.05, geometry=VehicleGeometry(),
-                   limits=Limits(), weights=Weights(), model=model)
+    return MPCSpec(
+        horizon=horizon,
+        slots=slots,
+        dt=0.05,
+        geometry=VehicleGeometry(),
+        limits=Limits(),
+        weights=Weights(),
+        model=model,
+    )
 
 
 @pytest.fixture

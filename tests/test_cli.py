@@ -11,9 +11,23 @@ import pytest
 
 from muacp.cli import main
 
-RESULT_KEYS = {"scenario", "method", "seed", "success", "collision", "navigation_time",
-               "avg_velocity", "avg_heading", "min_gap", "solve_time_ms", "solver_failures",
-               "backup_activations", "steps", "dt", "vehicles"}
+RESULT_KEYS = {
+    "scenario",
+    "method",
+    "seed",
+    "success",
+    "collision",
+    "navigation_time",
+    "avg_velocity",
+    "avg_heading",
+    "min_gap",
+    "solve_time_ms",
+    "solver_failures",
+    "backup_activations",
+    "steps",
+    "dt",
+    "vehicles",
+}
 
 
 def test_scenarios_lists_bundled(capsys):
@@ -24,18 +38,37 @@ def test_scenarios_lists_bundled(capsys):
 
 def test_run_writes_all_outputs(tmp_path, capsys):
     out = tmp_path / "run"
-    assert main(["run", "lane_change_3", "--steps", "12", "--seed", "3", "--out", str(out),
-                 "--quiet"]) == 0
-    assert {p.name for p in out.iterdir()} == {"result.json", "trajectory.csv",
-                                              "trajectories.png", "profiles.png"}
+    assert (
+        main(["run", "lane_change_3", "--steps", "12", "--seed", "3", "--out", str(out), "--quiet"])
+        == 0
+    )
+    assert {p.name for p in out.iterdir()} == {
+        "result.json",
+        "trajectory.csv",
+        "trajectories.png",
+        "profiles.png",
+    }
     result = json.loads((out / "result.json").read_text())
-    assert RESULT_KEYS <= result.keys()
+    assert result.keys() >= RESULT_KEYS
     assert result["seed"] == 3 and result["steps"] == 12 and result["method"] == "muacp"
     assert set(result["solve_time_ms"]) == {"median", "p95", "max"}
     with open(out / "trajectory.csv") as fh:
         rows = list(csv.DictReader(fh))
-    assert list(rows[0]) == ["t", "id", "x", "y", "phi", "v", "a", "delta", "steer",
-                             "throttle", "brake", "solve_ms", "status"]
+    assert list(rows[0]) == [
+        "t",
+        "id",
+        "x",
+        "y",
+        "phi",
+        "v",
+        "a",
+        "delta",
+        "steer",
+        "throttle",
+        "brake",
+        "solve_ms",
+        "status",
+    ]
     assert len(rows) == 3 * 12 + 3
     for png in ("trajectories.png", "profiles.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -43,8 +76,9 @@ def test_run_writes_all_outputs(tmp_path, capsys):
 
 
 def _run_cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "muacp.cli", *args], capture_output=True,
-                          text=True, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "muacp.cli", *args], capture_output=True, text=True, cwd=cwd
+    )
 
 
 @pytest.mark.parametrize(
@@ -69,8 +103,9 @@ def test_bad_yaml_value_names_field_and_writes_nothing(tmp_path):
     bad.write_text("name: t\nvehicles:\n  - {id: a, role: LV, lane: 9, x: 0.0, v: 10.0}\n")
     proc = _run_cli("run", str(bad), "--out", str(tmp_path / "out"), cwd=tmp_path)
     assert proc.returncode == 2
-    assert proc.stderr.strip() == ("muacp: error: vehicles[0].lane: must be a lane index in "
-                                   "[0, 2], got 9")
+    assert proc.stderr.strip() == (
+        "muacp: error: vehicles[0].lane: must be a lane index in [0, 2], got 9"
+    )
     assert not (tmp_path / "out").exists() and not (tmp_path / "runs").exists()
 
 

@@ -26,8 +26,13 @@ def _write(tmp_path, text):
 
 def test_bundled_scenarios_load():
     names = bundled_names()
-    for required in ("lane_change_3", "lane_change_4", "lane_change_5", "lane_change_6",
-                     "two_way_6lane"):
+    for required in (
+        "lane_change_3",
+        "lane_change_4",
+        "lane_change_5",
+        "lane_change_6",
+        "two_way_6lane",
+    ):
         assert required in names
     for name in names:
         sc = load_scenario(name)
@@ -52,8 +57,9 @@ def test_good_file_and_defaults(tmp_path):
 
 
 def test_slots_follow_start_order_and_explicit_slots(tmp_path):
-    sc = load_scenario(_write(tmp_path, GOOD + "  - {id: fv2, role: FV, lane: 2, x: 30.0, "
-                                        "v: 15.0, slot: 2}\n"))
+    sc = load_scenario(
+        _write(tmp_path, GOOD + "  - {id: fv2, role: FV, lane: 2, x: 30.0, v: 15.0, slot: 2}\n")
+    )
     assert formation_slots(sc) == {"fv1": 1, "fv2": 2}
 
 
@@ -85,18 +91,28 @@ def test_bad_values_name_their_field(tmp_path, edit, field):
 @pytest.mark.parametrize(
     ("vehicles", "field"),
     [
-        ("  - {id: lv, role: LV, lane: 0, x: 1.0, v: 1.0}\n"
-         "  - {id: lv, role: FV, lane: 1, x: 0.0, v: 1.0}\n", "vehicles[1].id: duplicate"),
-        ("  - {id: a, role: LV, lane: 0, x: 1.0, v: 1.0}\n"
-         "  - {id: b, role: LV, lane: 1, x: 0.0, v: 1.0}\n", "exactly one LV"),
+        (
+            "  - {id: lv, role: LV, lane: 0, x: 1.0, v: 1.0}\n"
+            "  - {id: lv, role: FV, lane: 1, x: 0.0, v: 1.0}\n",
+            "vehicles[1].id: duplicate",
+        ),
+        (
+            "  - {id: a, role: LV, lane: 0, x: 1.0, v: 1.0}\n"
+            "  - {id: b, role: LV, lane: 1, x: 0.0, v: 1.0}\n",
+            "exactly one LV",
+        ),
         ("  - {id: a, role: boss, lane: 0, x: 1.0, v: 1.0}\n", "vehicles[0].role"),
         ("  - {id: a, role: LV, lane: 0, x: 1.0}\n", "vehicles[0].v: missing"),
-        ("  - {id: a, role: LV, lane: 0, x: 1.0, v: 1.0, wings: 2}\n",
-         "vehicles[0].wings: unknown key"),
+        (
+            "  - {id: a, role: LV, lane: 0, x: 1.0, v: 1.0, wings: 2}\n",
+            "vehicles[0].wings: unknown key",
+        ),
         ("  - {id: a, role: LV, lane: 7, x: 1.0, v: 1.0}\n", "vehicles[0].lane"),
         ("  - {id: a, role: LV, lane: 0, x: 1.0, v: 99.0}\n", "vehicles[0].v"),
-        ("  - {id: a, role: LV, lane: 0, x: 1.0, v: 1.0, geometry: {length: -4}}\n",
-         "vehicles[0].geometry.length"),
+        (
+            "  - {id: a, role: LV, lane: 0, x: 1.0, v: 1.0, geometry: {length: -4}}\n",
+            "vehicles[0].geometry.length",
+        ),
     ],
 )
 def test_bad_vehicles_name_their_field(tmp_path, vehicles, field):
@@ -106,8 +122,10 @@ def test_bad_vehicles_name_their_field(tmp_path, vehicles, field):
 
 
 def test_wrong_direction_target(tmp_path):
-    text = ("name: t\nroad: {lanes: 4, oncoming_lanes: 2}\nvehicles:\n"
-            "  - {id: a, role: LV, lane: 0, x: 1.0, v: 1.0, target_lane: 3}\n")
+    text = (
+        "name: t\nroad: {lanes: 4, oncoming_lanes: 2}\nvehicles:\n"
+        "  - {id: a, role: LV, lane: 0, x: 1.0, v: 1.0, target_lane: 3}\n"
+    )
     with pytest.raises(ScenarioError, match=r"vehicles\[0\].target_lane: .*other direction"):
         load_scenario(_write(tmp_path, text))
 

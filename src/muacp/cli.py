@@ -54,16 +54,25 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run one scenario in the 2D simulator")
     run.add_argument("scenario", help="a bundled scenario name or a path to a YAML file")
     run.add_argument("--seed", type=_seed, help="seed of the run (default: the scenario's)")
-    run.add_argument("--method", default="muacp", choices=sorted(METHODS),
-                     help="planning method (default: muacp)")
-    run.add_argument("--steps", type=_positive_int,
-                     help="episode length in steps (default: the scenario's)")
-    run.add_argument("--out", type=Path,
-                     help="output folder (default: runs/<scenario>-<timestamp>/)")
+    run.add_argument(
+        "--method",
+        default="muacp",
+        choices=sorted(METHODS),
+        help="planning method (default: muacp)",
+    )
+    run.add_argument(
+        "--steps", type=_positive_int, help="episode length in steps (default: the scenario's)"
+    )
+    run.add_argument(
+        "--out", type=Path, help="output folder (default: runs/<scenario>-<timestamp>/)"
+    )
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
-    run.add_argument("--progress", action="store_true",
-                     help="show the progress bar even when stderr is not a terminal")
+    run.add_argument(
+        "--progress",
+        action="store_true",
+        help="show the progress bar even when stderr is not a terminal",
+    )
     return parser
 
 
@@ -71,8 +80,10 @@ def _cmd_scenarios() -> int:
     for name in bundled_names():
         scenario = load_scenario(name)
         fleets = len({v.fleet for v in scenario.vehicles})
-        print(f"{name:<18} {len(scenario.vehicles)} vehicles, {fleets} fleet(s), "
-              f"{scenario.road.lanes} lanes")
+        print(
+            f"{name:<18} {len(scenario.vehicles)} vehicles, {fleets} fleet(s), "
+            f"{scenario.road.lanes} lanes"
+        )
     return 0
 
 
@@ -100,21 +111,30 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else _default_out(scenario.name)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ScenarioError(f"--out: {out} exists and is not an empty folder")
-    episode, metrics = run_episode(scenario, args.method, seed=args.seed,
-                                   progress=_show_progress(args))
+    episode, metrics = run_episode(
+        scenario, args.method, seed=args.seed, progress=_show_progress(args)
+    )
     write_run(episode, metrics, out, figures=not args.no_figures)
     nav = metrics["navigation_time"]
     st = metrics["solve_time_ms"]
-    print(f"{scenario.name} [{args.method}] seed {metrics['seed']}: "
-          f"{'SUCCESS' if metrics['success'] else 'FAILURE'}")
-    print(f"  navigation time {'never' if nav is None else f'{nav:.2f} s'}, "
-          f"collision {metrics['collision']}, min gap {metrics['min_gap']:.2f} m, "
-          f"line crossings {metrics['line_crossings']}")
-    print(f"  avg velocity {metrics['avg_velocity']:.3f} m/s, "
-          f"avg heading {metrics['avg_heading']:.4f} rad")
-    print(f"  solve time median {st['median']:.1f} ms, p95 {st['p95']:.1f} ms, "
-          f"max {st['max']:.1f} ms; solver failures {metrics['solver_failures']}, "
-          f"backups {metrics['backup_activations']}")
+    print(
+        f"{scenario.name} [{args.method}] seed {metrics['seed']}: "
+        f"{'SUCCESS' if metrics['success'] else 'FAILURE'}"
+    )
+    print(
+        f"  navigation time {'never' if nav is None else f'{nav:.2f} s'}, "
+        f"collision {metrics['collision']}, min gap {metrics['min_gap']:.2f} m, "
+        f"line crossings {metrics['line_crossings']}"
+    )
+    print(
+        f"  avg velocity {metrics['avg_velocity']:.3f} m/s, "
+        f"avg heading {metrics['avg_heading']:.4f} rad"
+    )
+    print(
+        f"  solve time median {st['median']:.1f} ms, p95 {st['p95']:.1f} ms, "
+        f"max {st['max']:.1f} ms; solver failures {metrics['solver_failures']}, "
+        f"backups {metrics['backup_activations']}"
+    )
     print(f"  wrote {out}/")
     return 0
 

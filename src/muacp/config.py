@@ -77,18 +77,21 @@ class Weights:
     :param q_u: input weights for ``[a, delta]``
     :param q_du: input-rate weights for ``[da, ddelta]``
     :param road_slack: weight of the soft road-edge constraint's slack [1/m and 1/m^2]
+    :param margin_slack: weight of the soft collision margins' slack (eq. 14a)
     """
 
     q_z: tuple[float, float, float, float] = (1.0, 100.0, 1.0, 0.1)
     q_u: tuple[float, float] = (1.0, 1.0)
     q_du: tuple[float, float] = (1.0, 1.0)
     road_slack: float = 1.0e4
+    margin_slack: float = 1.0e5
 
     def __post_init__(self) -> None:
         _nonneg_vector("q_z", self.q_z, 4)
         _nonneg_vector("q_u", self.q_u, 2)
         _nonneg_vector("q_du", self.q_du, 2)
         _positive("road_slack", self.road_slack)
+        _positive("margin_slack", self.margin_slack)
 
 
 @dataclass(frozen=True)
@@ -146,17 +149,22 @@ class PlannerSettings:
         _finite("d_min", self.d_min)
         if self.d_min < 0:
             raise ValueError(f"d_min: must be >= 0 [m], got {self.d_min!r}")
-        for name in ("formation_gap", "neighbour_range", "lane_change_factor",
-                     "gap_time_constant", "tol", "lane_change_heading",
-                     "lane_change_accel", "reference_reset"):
+        for name in (
+            "formation_gap",
+            "neighbour_range",
+            "lane_change_factor",
+            "gap_time_constant",
+            "tol",
+            "lane_change_heading",
+            "lane_change_accel",
+            "reference_reset",
+        ):
             _positive(name, getattr(self, name))
         _finite("check_tolerance", self.check_tolerance)
         if self.check_tolerance < 0:
             raise ValueError(f"check_tolerance: must be >= 0 [m], got {self.check_tolerance!r}")
         if self.lane_change_factor < 1:
-            raise ValueError(
-                f"lane_change_factor: must be >= 1, got {self.lane_change_factor!r}"
-            )
+            raise ValueError(f"lane_change_factor: must be >= 1, got {self.lane_change_factor!r}")
 
 
 @dataclass(frozen=True)

@@ -29,8 +29,11 @@ def test_two_way_road():
 
 @pytest.mark.parametrize(
     ("kwargs", "field"),
-    [({"lanes": 0}, "road.lanes"), ({"lane_width": -1.0}, "road.lane_width"),
-     ({"lanes": 2, "oncoming_lanes": 2}, "road.oncoming_lanes")],
+    [
+        ({"lanes": 0}, "road.lanes"),
+        ({"lane_width": -1.0}, "road.lane_width"),
+        ({"lanes": 2, "oncoming_lanes": 2}, "road.oncoming_lanes"),
+    ],
 )
 def test_bad_roads(kwargs, field):
     with pytest.raises(ValueError, match=field):

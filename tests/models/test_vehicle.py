@@ -31,8 +31,7 @@ def test_small_angle_step_by_hand():
     z = np.array([1.0, 2.0, 0.1, 10.0])
     u = np.array([-1.0, 0.2])
     beta = 0.2 * 1.5 / 2.5
-    expected = [1.0 + 1.0, 2.0 + 10.0 * (0.1 + beta) * DT, 0.1 + 10.0 * 0.2 / 2.5 * DT,
-                10.0 - 0.1]
+    expected = [1.0 + 1.0, 2.0 + 10.0 * (0.1 + beta) * DT, 0.1 + 10.0 * 0.2 / 2.5 * DT, 10.0 - 0.1]
     assert small_angle_step(z, u, G, DT) == pytest.approx(expected, abs=1e-12)
 
 
@@ -54,8 +53,7 @@ def test_casadi_matches_numpy(step):
 def test_small_angle_approximates_exact_for_small_angles():
     z = np.array([0.0, 0.0, 0.01, 15.0])
     u = np.array([0.0, 0.005])
-    assert small_angle_step(z, u, G, 0.05) == pytest.approx(exact_step(z, u, G, 0.05),
-                                                             abs=1e-4)
+    assert small_angle_step(z, u, G, 0.05) == pytest.approx(exact_step(z, u, G, 0.05), abs=1e-4)
 
 
 def test_slip_angle_zero_and_sign():

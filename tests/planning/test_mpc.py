@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from tests.conftest import make_mpc_spec
 
 from muacp.models.footprint import polygon
 from muacp.models.vehicle import MODELS
 from muacp.planning.mpc import OBCAMPC
 from muacp.planning.obca import dual_guess
-from muacp.planning.reference import reference
 from muacp.planning.rcmpc import constant_velocity
-from tests.conftest import make_mpc_spec
+from muacp.planning.reference import reference
 
 MARGIN = 0.8
 
@@ -21,8 +21,20 @@ def _problem(mpc: OBCAMPC, nb_states: list[np.ndarray]):
     n, m = sp.horizon, sp.slots
     z0 = np.array([0.0, 5.55, 0.0, 15.0])
     u_prev = np.zeros(2)
-    zref, _ = reference(z0, (5.55, 0.0, 0.0), 1.85, 15.0 * 0.05 * np.arange(n + 1),
-                        np.full(n + 1, 15.0), sp.dt, sp.geometry, sp.limits, 1.0, 2.0, 0.3, 5.0)
+    zref, _ = reference(
+        z0,
+        (5.55, 0.0, 0.0),
+        1.85,
+        15.0 * 0.05 * np.arange(n + 1),
+        np.full(n + 1, 15.0),
+        sp.dt,
+        sp.geometry,
+        sp.limits,
+        1.0,
+        2.0,
+        0.3,
+        5.0,
+    )
     nb_poses = np.zeros((m, n, 3))
     active = np.zeros(m, dtype=bool)
     for j, st in enumerate(nb_states):
@@ -34,7 +46,7 @@ def _problem(mpc: OBCAMPC, nb_states: list[np.ndarray]):
     states = np.array([z0 + [15.0 * sp.dt * s, 0, 0, 0] for s in range(n + 1)])
     gam, mu = dual_guess(states[1:, :3], np.array([2.25, 0.9]), nb_poses, nb_half)
     gam[:, ~active], mu[:, ~active] = 0.0, 0.0
-    x0 = mpc.pack(states, np.zeros((n, 2)), np.zeros(n), gam, mu)
+    x0 = mpc.pack(states, np.zeros((n, 2)), gam, mu)
     sol = mpc.solve(z0, u_prev, zref, nb_poses, nb_half, margins, active, (0.9, 10.2), x0)
     return sol, u_prev
 
@@ -44,8 +56,10 @@ def test_solution_meets_every_constraint(model):
     mpc = OBCAMPC(make_mpc_spec(horizon=20, slots=3, model=model))
     sp, lim = mpc.spec, mpc.spec.limits
     # a slower car in the target lane ahead and a faster one behind, both constant velocity
-    nbs = [constant_velocity(np.array([6.0, 1.85, 0.0, 14.0]), 20, 0.05),
-           constant_velocity(np.array([-9.0, 2.5, 0.0, 15.5]), 20, 0.05)]
+    nbs = [
+        constant_velocity(np.array([6.0, 1.85, 0.0, 14.0]), 20, 0.05),
+        constant_velocity(np.array([-9.0, 2.5, 0.0, 15.5]), 20, 0.05),
+    ]
     sol, u_prev = _problem(mpc, nbs)
     assert sol.success, sol.status
     z, u = sol.states, sol.inputs

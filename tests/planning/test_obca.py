@@ -17,10 +17,12 @@ def _dual_distance(ego, nb, gamma, mu):
 
 
 def test_dual_guess_is_feasible_and_a_lower_bound(rng):
-    ego = np.column_stack([rng.uniform(-5, 5, 40), rng.uniform(-3, 3, 40),
-                           rng.uniform(-0.5, 0.5, 40)])
-    nb = np.column_stack([rng.uniform(-15, 15, 40), rng.uniform(-8, 8, 40),
-                          rng.uniform(-3, 3, 40)])[None]
+    ego = np.column_stack(
+        [rng.uniform(-5, 5, 40), rng.uniform(-3, 3, 40), rng.uniform(-0.5, 0.5, 40)]
+    )
+    nb = np.column_stack(
+        [rng.uniform(-15, 15, 40), rng.uniform(-8, 8, 40), rng.uniform(-3, 3, 40)]
+    )[None]
     gamma, mu = dual_guess(ego, HALF, nb, HALF[None])
     for s in range(40):
         g, m = gamma[s, 0], mu[s, 0]
@@ -40,7 +42,8 @@ def test_dual_guess_is_exact_for_parallel_boxes():
         dist, *_ = _dual_distance(ego[0], nb[0, 0], gamma[0, 0], mu[0, 0])
         assert dist == pytest.approx(expected)
         assert polygon(0, 0, 0, 4.5, 1.8).distance(polygon(*nb_pose, 4.5, 1.8)) == (
-            pytest.approx(expected))
+            pytest.approx(expected)
+        )
 
 
 def test_weak_duality_for_any_feasible_duals(rng):
@@ -51,12 +54,14 @@ def test_weak_duality_for_any_feasible_duals(rng):
         direction = rng.normal(size=2)
         direction /= np.linalg.norm(direction) * rng.uniform(1.0, 3.0)
         c, s = np.cos(nb[2]), np.sin(nb[2])
-        local = np.array([c * direction[0] + s * direction[1],
-                          -s * direction[0] + c * direction[1]])
+        local = np.array(
+            [c * direction[0] + s * direction[1], -s * direction[0] + c * direction[1]]
+        )
         mu = np.concatenate([np.maximum(local, 0), np.maximum(-local, 0)])
         c, s = np.cos(ego[2]), np.sin(ego[2])
-        local = -np.array([c * direction[0] + s * direction[1],
-                           -s * direction[0] + c * direction[1]])
+        local = -np.array(
+            [c * direction[0] + s * direction[1], -s * direction[0] + c * direction[1]]
+        )
         gamma = np.concatenate([np.maximum(local, 0), np.maximum(-local, 0)])
         dist, ex, ey, norm = _dual_distance(ego, nb, gamma, mu)
         assert norm <= 1.0 + 1e-12 and abs(ex) < 1e-12 and abs(ey) < 1e-12

@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from tests.conftest import make_scenario
 
 from muacp.models.footprint import polygon
 from muacp.models.road import Road
@@ -13,13 +14,13 @@ from muacp.planning.factory import make_planners
 from muacp.planning.interface import Detection, Message, PlannerInput
 from muacp.planning.rcmpc import safety_margin, shifted_plan
 from muacp.simulation.simulator import initial_state
-from tests.conftest import make_scenario
 
 
 def _input(scenario, ego, step=0, messages=()):
     dets = tuple(
         Detection(v.id, initial_state(scenario, v.id), 4.5, 1.8, 1.0, ego)
-        for v in scenario.vehicles if v.id != ego
+        for v in scenario.vehicles
+        if v.id != ego
     )
     return PlannerInput(step, initial_state(scenario, ego), np.zeros(2), dets, messages)
 
@@ -62,15 +63,19 @@ def test_broadcast_plan_that_cuts_in_triggers_avoidance(scenario):
     cut_in = np.array([[lv0[0] + 0.75 * s - 2.0, lv0[1] + 0.0, 0.0, 15.0] for s in range(22)])
     msg = Message("fv", -1, cut_in[0], cut_in)
     out = planners["lv"].plan(_input(scenario, "lv", step=0, messages=(msg,)))
-    gaps = [polygon(*out.trajectory[s, :3], 4.5, 1.8).distance(
-        polygon(*cut_in[s + 1, :3], 4.5, 1.8)) for s in range(1, 11)]
+    gaps = [
+        polygon(*out.trajectory[s, :3], 4.5, 1.8).distance(polygon(*cut_in[s + 1, :3], 4.5, 1.8))
+        for s in range(1, 11)
+    ]
     assert out.backup or min(gaps) >= scenario.planner.d_min - 1e-3
 
 
 def test_two_way_fleet_plans_in_its_own_frame():
     sc = make_scenario(
-        vehicles=[{"id": "lv", "role": "LV", "lane": 3, "x": 50.0, "v": 15.0, "fleet": "B"},
-                  {"id": "other", "role": "LV", "lane": 1, "x": 60.0, "v": 15.0}],
+        vehicles=[
+            {"id": "lv", "role": "LV", "lane": 3, "x": 50.0, "v": 15.0, "fleet": "B"},
+            {"id": "other", "role": "LV", "lane": 1, "x": 60.0, "v": 15.0},
+        ],
         road=Road(lanes=4, lane_width=3.7, oncoming_lanes=2),
     )
     out = make_planners(sc)["lv"].plan(_input(sc, "lv"))

@@ -33,8 +33,9 @@ def test_duration_respects_lateral_limits():
 def test_reference_is_consistent_and_ends_in_target_lane():
     z0 = np.array([0.0, 5.55, 0.0, 15.0])
     slot_x = 5.0 + 15.0 * 0.05 * np.arange(101)
-    zref, nxt = reference(z0, (5.55, 0.0, 0.0), 1.85, slot_x, np.full(101, 15.0), 0.05, G, L,
-                          1.6, 2.0, 0.25, 3.0)
+    zref, nxt = reference(
+        z0, (5.55, 0.0, 0.0), 1.85, slot_x, np.full(101, 15.0), 0.05, G, L, 1.6, 2.0, 0.25, 3.0
+    )
     assert zref.shape == (101, 4)
     assert zref[0, :2] == pytest.approx(z0[:2])
     assert zref[-1, 1] == pytest.approx(1.85)

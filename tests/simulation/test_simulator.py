@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from tests.conftest import make_scenario
 
 from muacp.experiments.metrics import episode_metrics
 from muacp.experiments.run import run_episode
 from muacp.planning.interface import Planner, PlannerOutput
 from muacp.scenario import load_scenario
 from muacp.simulation.simulator import Simulator, initial_state
-from tests.conftest import make_scenario
 
 
 class Constant(Planner):
@@ -41,10 +41,12 @@ def test_simulator_steps_ground_truth_and_passes_messages(scenario):
 
 
 def test_collision_detected_by_exact_footprints():
-    sc = make_scenario(vehicles=[
-        {"id": "lv", "role": "LV", "lane": 0, "x": 10.0, "v": 0.0},
-        {"id": "fv", "role": "FV", "lane": 0, "x": 0.0, "v": 10.0},
-    ])
+    sc = make_scenario(
+        vehicles=[
+            {"id": "lv", "role": "LV", "lane": 0, "x": 10.0, "v": 0.0},
+            {"id": "fv", "role": "FV", "lane": 0, "x": 0.0, "v": 10.0},
+        ]
+    )
     ep = Simulator(sc).run({"lv": Constant([0, 0]), "fv": Constant([0, 0])}, "c", steps=20)
     m = episode_metrics(ep)
     assert m["collision"] and m["min_gap"] == 0.0 and not m["success"]
@@ -76,7 +78,7 @@ def test_lane_change_3_succeeds_within_limits():
     assert m["solver_failures"] == 0 and m["backup_activations"] == 0
     assert m["navigation_time"] is not None and m["navigation_time"] < 5.0
     _check_limits(ep)
-    for k, spec in enumerate(sc.vehicles):  # all in the target lane at the end
+    for k in range(len(sc.vehicles)):  # all in the target lane at the end
         assert ep.states()[-1, k, 1] == pytest.approx(sc.road.lane_centre(0), abs=0.1)
 
 
@@ -86,7 +88,8 @@ def test_same_seed_same_episode():
     _, b = run_episode(sc, seed=7)
     drop = ("solve_time_ms",)
     assert {k: v for k, v in a.items() if k not in drop} == {
-        k: v for k, v in b.items() if k not in drop}
+        k: v for k, v in b.items() if k not in drop
+    }
 
 
 @pytest.mark.slow

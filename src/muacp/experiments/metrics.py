@@ -30,12 +30,12 @@ HEADING_TOLERANCE = 0.05
 """Largest heading error that counts as aligned with the lane [rad]."""
 
 
-def footprint_polygons(states: np.ndarray, lengths: np.ndarray, widths: np.ndarray
-                       ) -> np.ndarray:
+def footprint_polygons(states: np.ndarray, lengths: np.ndarray, widths: np.ndarray) -> np.ndarray:
     """Polygons ``(T, V)`` of all vehicles at all steps from states ``(T, V, 4)``."""
     t, v = states.shape[:2]
-    pts = np.array([[corners(*states[i, k, :3], lengths[k], widths[k]) for k in range(v)]
-                    for i in range(t)])
+    pts = np.array(
+        [[corners(*states[i, k, :3], lengths[k], widths[k]) for k in range(v)] for i in range(t)]
+    )
     return shapely.polygons(pts)
 
 
@@ -99,9 +99,10 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
     success = nav_step is not None and not collision and crossings == 0
 
     tested = [i for i, v in enumerate(sc.vehicles) if v.id in sc.tested_ids()]
-    rel_heading = np.stack([
-        wrap_angle(states[:, k, 2] - sc.road.heading(v.lane)) for k, v in enumerate(sc.vehicles)
-    ], axis=1)
+    rel_heading = np.stack(
+        [wrap_angle(states[:, k, 2] - sc.road.heading(v.lane)) for k, v in enumerate(sc.vehicles)],
+        axis=1,
+    )
     outputs = [[v.output for v in r.vehicles] for r in episode.records]
     times_ms = np.array([o.compute_time_s * 1e3 for row in outputs for o in row])
     failures = sum(o.status == "backup:solver" for row in outputs for o in row)
@@ -110,15 +111,17 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
     vehicles = []
     for k, spec in enumerate(sc.vehicles):
         reach = first_true(in_lane[:, k])
-        vehicles.append({
-            "id": spec.id,
-            "role": spec.role,
-            "fleet": spec.fleet,
-            "target_lane": sc.target_lane(spec),
-            "reached_time": None if reach is None else reach * dt,
-            "backup_activations": int(sum(row[k].backup for row in outputs)),
-            "solver_failures": int(sum(row[k].status == "backup:solver" for row in outputs)),
-        })
+        vehicles.append(
+            {
+                "id": spec.id,
+                "role": spec.role,
+                "fleet": spec.fleet,
+                "target_lane": sc.target_lane(spec),
+                "reached_time": None if reach is None else reach * dt,
+                "backup_activations": int(sum(row[k].backup for row in outputs)),
+                "solver_failures": int(sum(row[k].status == "backup:solver" for row in outputs)),
+            }
+        )
     return {
         "scenario": sc.name,
         "method": episode.method,

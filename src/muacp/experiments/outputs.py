@@ -17,8 +17,21 @@ from muacp.planning.interface import actuator_command
 from muacp.simulation.simulator import Episode
 from muacp.visualization.plots import plot_profiles, plot_trajectories
 
-CSV_COLUMNS = ("t", "id", "x", "y", "phi", "v", "a", "delta", "steer", "throttle", "brake",
-               "solve_ms", "status")
+CSV_COLUMNS = (
+    "t",
+    "id",
+    "x",
+    "y",
+    "phi",
+    "v",
+    "a",
+    "delta",
+    "steer",
+    "throttle",
+    "brake",
+    "solve_ms",
+    "status",
+)
 
 
 def trajectory_rows(episode: Episode) -> list[dict[str, Any]]:
@@ -29,25 +42,50 @@ def trajectory_rows(episode: Episode) -> list[dict[str, Any]]:
     for record in episode.records:
         for v in record.vehicles:
             a, delta = (float(c) for c in v.output.control)
-            steer, throttle, brake = actuator_command(a, delta, lim.a_min, lim.a_max,
-                                                      lim.delta_max)
-            rows.append({
-                "t": round(record.step * dt, 6), "id": v.id,
-                "x": v.state[0], "y": v.state[1], "phi": v.state[2], "v": v.state[3],
-                "a": a, "delta": delta, "steer": steer, "throttle": throttle, "brake": brake,
-                "solve_ms": v.output.compute_time_s * 1e3, "status": v.output.status,
-            })
+            steer, throttle, brake = actuator_command(a, delta, lim.a_min, lim.a_max, lim.delta_max)
+            rows.append(
+                {
+                    "t": round(record.step * dt, 6),
+                    "id": v.id,
+                    "x": v.state[0],
+                    "y": v.state[1],
+                    "phi": v.state[2],
+                    "v": v.state[3],
+                    "a": a,
+                    "delta": delta,
+                    "steer": steer,
+                    "throttle": throttle,
+                    "brake": brake,
+                    "solve_ms": v.output.compute_time_s * 1e3,
+                    "status": v.output.status,
+                }
+            )
     t_end = round(len(episode.records) * dt, 6)
     for vid in episode.ids:
         z = episode.final[vid]
-        rows.append({"t": t_end, "id": vid, "x": z[0], "y": z[1], "phi": z[2], "v": z[3],
-                     "a": "", "delta": "", "steer": "", "throttle": "", "brake": "",
-                     "solve_ms": "", "status": "final"})
+        rows.append(
+            {
+                "t": t_end,
+                "id": vid,
+                "x": z[0],
+                "y": z[1],
+                "phi": z[2],
+                "v": z[3],
+                "a": "",
+                "delta": "",
+                "steer": "",
+                "throttle": "",
+                "brake": "",
+                "solve_ms": "",
+                "status": "final",
+            }
+        )
     return rows
 
 
-def write_run(episode: Episode, metrics: dict[str, Any], out_dir: Path,
-              figures: bool = True) -> Path:
+def write_run(
+    episode: Episode, metrics: dict[str, Any], out_dir: Path, figures: bool = True
+) -> Path:
     """Write a run into ``out_dir`` (created; must not exist or be empty) and return it."""
     out_dir = Path(out_dir)
     if out_dir.exists() and any(out_dir.iterdir()):

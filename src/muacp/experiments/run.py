@@ -10,8 +10,9 @@ from muacp.planning.factory import make_planners
 from muacp.simulation.simulator import Episode, Simulator
 
 
-def run_episode(scenario: Scenario, method: str = "muacp", seed: int | None = None,
-                progress: bool = False) -> tuple[Episode, dict[str, Any]]:
+def run_episode(
+    scenario: Scenario, method: str = "muacp", seed: int | None = None, progress: bool = False
+) -> tuple[Episode, dict[str, Any]]:
     """Simulate ``scenario`` with ``method`` and return the episode and its metrics."""
     planners = make_planners(scenario, method)
     episode = Simulator(scenario).run(planners, method, seed=seed, progress=progress)

@@ -39,8 +39,12 @@ def corners(x: float, y: float, phi: float, length: float, width: float) -> np.n
     """The four corners (4x2) [m] of the footprint, counter-clockwise from front-left."""
     c, s = np.cos(phi), np.sin(phi)
     local = np.array(
-        [[length / 2, width / 2], [-length / 2, width / 2], [-length / 2, -width / 2],
-         [length / 2, -width / 2]]
+        [
+            [length / 2, width / 2],
+            [-length / 2, width / 2],
+            [-length / 2, -width / 2],
+            [length / 2, -width / 2],
+        ]
     )
     rot = np.array([[c, -s], [s, c]])
     return local @ rot.T + np.array([x, y])

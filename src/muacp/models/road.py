@@ -73,7 +73,9 @@ class Road:
     def check_lane(self, lane: int, field: str = "lane") -> None:
         """Raise ``ValueError`` naming ``field`` when ``lane`` is not on this road."""
         if not isinstance(lane, int) or isinstance(lane, bool) or not 0 <= lane < self.lanes:
-            raise ValueError(f"{field}: must be a lane index in [0, {self.lanes - 1}], got {lane!r}")
+            raise ValueError(
+                f"{field}: must be a lane index in [0, {self.lanes - 1}], got {lane!r}"
+            )
 
     def direction(self, lane: int) -> int:
         """Driving direction of ``lane``: ``+1`` (towards ``+x``) or ``-1``."""

@@ -40,7 +40,14 @@ def make_planners(scenario: Scenario, method: str = "muacp") -> dict[str, Planne
     cls = METHODS[method]
     slots = min(scenario.planner.max_neighbours, max(len(scenario.vehicles) - 1, 1))
     return {
-        vid: cls(task, scenario.road, scenario.limits, scenario.weights, scenario.planner,
-                 scenario.dt, slots)
+        vid: cls(
+            task,
+            scenario.road,
+            scenario.limits,
+            scenario.weights,
+            scenario.planner,
+            scenario.dt,
+            slots,
+        )
         for vid, task in vehicle_tasks(scenario).items()
     }

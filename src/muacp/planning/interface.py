@@ -115,8 +115,9 @@ class Planner(ABC):
         """Method-specific planning; must not raise for any input it can be given."""
 
 
-def actuator_command(a: float, delta: float, a_min: float, a_max: float,
-                     delta_max: float) -> tuple[float, float, float]:
+def actuator_command(
+    a: float, delta: float, a_min: float, a_max: float, delta_max: float
+) -> tuple[float, float, float]:
     """Map ``(a, delta)`` to the normalized ``(steer, throttle, brake)`` of SPEC section 5.
 
     ``steer = delta / delta_max`` in [-1, 1]; ``throttle = a / a_max`` for ``a > 0``;

@@ -3,18 +3,24 @@
 Built once with CasADi and IPOPT, solved every step. Decision vector, in blocks per step
 so that a warm start is a shift of whole blocks::
 
-    w = [z_0 | u_0 z_1 e_1 gamma_1 mu_1 | ... | u_{N-1} z_N e_N gamma_N mu_N]
+    w = [z_0 | u_0 z_1 e_1 sigma_1 gamma_1 mu_1 | ... | u_{N-1} z_N e_N sigma_N gamma_N mu_N]
 
-with ``e_s >= 0`` the slack of the soft road-edge bounds and ``gamma_s, mu_s`` the OBCA duals
-of the ``M`` neighbour slots (``4 M`` each). ``z_0`` is fixed through its bounds. Constraints,
+with ``e_s >= 0`` the slack of the soft road-edge bounds, ``sigma_s >= 0`` (``M``) the slacks of
+the margins and ``gamma_s, mu_s`` the OBCA duals of the ``M`` neighbour slots (``4 M`` each).
+``z_0`` is fixed through its bounds. Constraints,
 also in blocks per step ``s = 1..N``: dynamics (4), input rate eq. (9) (2), road edges (2),
 and per slot eq. (14a) with the margin ``d`` as its upper bound ``-d``, eq. (14b-c) with ``s``
 eliminated (2), eq. (14d) as ``||A_j^T mu||^2 <= 1`` (1). Parameters: previous input, the
 reference ``(N+1) x 4``, neighbour poses ``M x N x 3`` and half sizes ``M x 2``.
 
 Cost, eq. (16): ``sum_s ||z_s - z_ref_s||^2_Qz + sum_s ||u_s||^2_Qu + ||u_s - u_{s-1}||^2_Qdu``
-plus ``w_e (e_s + e_s^2)`` for the road slack. An unused slot has its duals fixed to 0 by
-bounds and margin 0, so it is switched off without rebuilding.
+plus ``w_e (e_s + e_s^2)`` for the road slack and ``w_sigma (sigma + sigma^2)`` for the margin
+slacks. Both are exact penalties: with weights above the constraints' multipliers the solution
+is that of the hard constraints whenever one exists, and the problem stays feasible when
+neighbours' predictions leave no room (two plans made against each other's previous plans can
+be inconsistent); the pre-collision check then sees the shortfall and takes the backup. An
+unused slot has its slack and duals fixed to 0 by bounds and margin 0, so it is switched off
+without rebuilding.
 """
 
 from __future__ import annotations
@@ -59,8 +65,23 @@ class MPCSpec:
 
     @property
     def block_x(self) -> int:
-        """Decision variables per step block."""
-        return 7 + 8 * self.slots
+        """Decision variables per step block: ``u (2), z (4), e (1), sigma, gamma, mu``."""
+        return 7 + 9 * self.slots
+
+    @property
+    def sigma_slice(self) -> slice:
+        """Margin slacks of the ``M`` slots inside a step block."""
+        return slice(7, 7 + self.slots)
+
+    @property
+    def gamma_slice(self) -> slice:
+        """Ego duals ``gamma`` (4 per slot) inside a step block."""
+        return slice(7 + self.slots, 7 + 5 * self.slots)
+
+    @property
+    def mu_slice(self) -> slice:
+        """Neighbour duals ``mu`` (4 per slot) inside a step block."""
+        return slice(7 + 5 * self.slots, 7 + 9 * self.slots)
 
     @property
     def block_g(self) -> int:
@@ -114,23 +135,27 @@ def build_solver(spec: MPCSpec) -> ca.Function:
     u_last = u_prev
     for s in range(1, n + 1):
         o = 4 + (s - 1) * spec.block_x
-        u, zs, slack = w[o : o + 2], w[o + 2 : o + 6], w[o + 6]
-        gam = w[o + 7 : o + 7 + 4 * m]
-        mu = w[o + 7 + 4 * m : o + 7 + 8 * m]
+        block = w[o : o + spec.block_x]
+        u, zs, slack = block[0:2], block[2:6], block[6]
+        sigma, gam, mu = block[spec.sigma_slice], block[spec.gamma_slice], block[spec.mu_slice]
         g.append(zs - step(z[-1], u, spec.geometry, spec.dt))
         g.append(u - u_last)
         g.append(ca.vertcat(zs[1] + slack, zs[1] - slack))
         for j in range(m):
             q = 3 * (j * n + (s - 1))
             terms = obca_terms(
-                (zs[0], zs[1], zs[2]), half, (nb[q], nb[q + 1], nb[q + 2]),
+                (zs[0], zs[1], zs[2]),
+                half,
+                (nb[q], nb[q + 1], nb[q + 2]),
                 (nb_half[2 * j], nb_half[2 * j + 1]),
-                gam[4 * j : 4 * j + 4], mu[4 * j : 4 * j + 4],
+                gam[4 * j : 4 * j + 4],
+                mu[4 * j : 4 * j + 4],
             )
-            g.append(ca.vertcat(*terms))
+            g.append(ca.vertcat(terms[0] - sigma[j], *terms[1:]))
         cost += ca.dot(qz, (zs - zref[:, s]) ** 2)
         cost += ca.dot(qu, u**2) + ca.dot(qdu, (u - u_last) ** 2)
         cost += spec.weights.road_slack * (slack + slack**2)
+        cost += spec.weights.margin_slack * (ca.sum1(sigma) + ca.sumsqr(sigma))
         z.append(zs)
         u_last = u
 
@@ -167,23 +192,41 @@ class OBCAMPC:
         lo[4:6], hi[4:6] = (-lim.phi_max, 0.0), (lim.phi_max, lim.v_max)
         lo[6] = 0.0
         lo[7:] = 0.0
-        return (np.concatenate([np.zeros(4), np.tile(lo, sp.horizon)]),
-                np.concatenate([np.zeros(4), np.tile(hi, sp.horizon)]))
+        return (
+            np.concatenate([np.zeros(4), np.tile(lo, sp.horizon)]),
+            np.concatenate([np.zeros(4), np.tile(hi, sp.horizon)]),
+        )
 
     def _constraint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         sp, lim = self.spec, self.spec.limits
         dd = lim.ddelta_max * sp.dt
-        lo = np.concatenate([np.zeros(4), [-lim.da_max, -dd], [0.0, -np.inf],
-                             np.tile([-np.inf, 0.0, 0.0, -np.inf], sp.slots)])
-        hi = np.concatenate([np.zeros(4), [lim.da_max, dd], [np.inf, 0.0],
-                             np.tile([0.0, 0.0, 0.0, 1.0], sp.slots)])
+        lo = np.concatenate(
+            [
+                np.zeros(4),
+                [-lim.da_max, -dd],
+                [0.0, -np.inf],
+                np.tile([-np.inf, 0.0, 0.0, -np.inf], sp.slots),
+            ]
+        )
+        hi = np.concatenate(
+            [np.zeros(4), [lim.da_max, dd], [np.inf, 0.0], np.tile([0.0, 0.0, 0.0, 1.0], sp.slots)]
+        )
         return np.tile(lo, sp.horizon), np.tile(hi, sp.horizon)
 
-    def solve(self, z0: np.ndarray, u_prev: np.ndarray, zref: np.ndarray,
-              nb_poses: np.ndarray, nb_half: np.ndarray, margins: np.ndarray,
-              active: np.ndarray, y_bounds: tuple[float, float], x0: np.ndarray,
-              lam_x0: np.ndarray | None = None, lam_g0: np.ndarray | None = None
-              ) -> MPCSolution:
+    def solve(
+        self,
+        z0: np.ndarray,
+        u_prev: np.ndarray,
+        zref: np.ndarray,
+        nb_poses: np.ndarray,
+        nb_half: np.ndarray,
+        margins: np.ndarray,
+        active: np.ndarray,
+        y_bounds: tuple[float, float],
+        x0: np.ndarray,
+        lam_x0: np.ndarray | None = None,
+        lam_g0: np.ndarray | None = None,
+    ) -> MPCSolution:
         """Solve once.
 
         :param z0: current state (driving frame)
@@ -197,21 +240,30 @@ class OBCAMPC:
         :param x0: initial guess of the decision vector
         """
         sp = self.spec
-        n, m = sp.horizon, sp.slots
+        n = sp.horizon
         lbx, ubx = self._lbx.copy(), self._ubx.copy()
         lbx[0:4] = ubx[0:4] = z0
         blocks_hi = ubx[4:].reshape(n, sp.block_x)
+        g0, m0 = sp.gamma_slice.start, sp.mu_slice.start
         for j in np.flatnonzero(~active):
-            blocks_hi[:, 7 + 4 * j : 11 + 4 * j] = 0.0
-            blocks_hi[:, 7 + 4 * m + 4 * j : 11 + 4 * m + 4 * j] = 0.0
+            blocks_hi[:, sp.sigma_slice.start + j] = 0.0
+            blocks_hi[:, g0 + 4 * j : g0 + 4 * j + 4] = 0.0
+            blocks_hi[:, m0 + 4 * j : m0 + 4 * j + 4] = 0.0
         lbg, ubg = self._lbg.copy(), self._ubg.copy()
         glo, ghi = lbg.reshape(n, sp.block_g), ubg.reshape(n, sp.block_g)
         glo[:, 6], ghi[:, 7] = y_bounds
         ghi[:, 8::4] = -(margins * active[:, None]).T
-        params = np.concatenate([u_prev, zref.reshape(-1), nb_poses.reshape(-1),
-                                 nb_half.reshape(-1)])
-        args = {"x0": np.clip(x0, lbx, ubx), "p": params, "lbx": lbx, "ubx": ubx,
-                "lbg": lbg, "ubg": ubg}
+        params = np.concatenate(
+            [u_prev, zref.reshape(-1), nb_poses.reshape(-1), nb_half.reshape(-1)]
+        )
+        args = {
+            "x0": np.clip(x0, lbx, ubx),
+            "p": params,
+            "lbx": lbx,
+            "ubx": ubx,
+            "lbg": lbg,
+            "ubg": ubg,
+        }
         if lam_x0 is not None and lam_g0 is not None:
             args["lam_x0"], args["lam_g0"] = lam_x0, lam_g0
         result = self._solver(**args)
@@ -231,25 +283,41 @@ class OBCAMPC:
             lam_g=np.asarray(result["lam_g"]).ravel(),
         )
 
-    def pack(self, states: np.ndarray, inputs: np.ndarray, slack: np.ndarray,
-             gamma: np.ndarray, mu: np.ndarray) -> np.ndarray:
-        """Assemble a decision vector from its parts (``gamma, mu``: ``(N, M, 4)``)."""
-        n = self.spec.horizon
+    def pack(
+        self, states: np.ndarray, inputs: np.ndarray, gamma: np.ndarray, mu: np.ndarray
+    ) -> np.ndarray:
+        """A decision vector from states, inputs and duals (``(N, M, 4)``), zero slacks."""
+        n, m = self.spec.horizon, self.spec.slots
         blocks = np.concatenate(
-            [inputs, states[1:], slack.reshape(n, 1), gamma.reshape(n, -1), mu.reshape(n, -1)],
+            [inputs, states[1:], np.zeros((n, 1 + m)), gamma.reshape(n, -1), mu.reshape(n, -1)],
             axis=1,
         )
         return np.concatenate([states[0], blocks.ravel()])
 
     def unpack_duals(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The OBCA duals ``gamma, mu`` ``(N, M, 4)`` of a decision vector."""
-        n, m = self.spec.horizon, self.spec.slots
-        blocks = x[4:].reshape(n, self.spec.block_x)
-        return (blocks[:, 7 : 7 + 4 * m].reshape(n, m, 4),
-                blocks[:, 7 + 4 * m :].reshape(n, m, 4))
+        sp = self.spec
+        n, m = sp.horizon, sp.slots
+        blocks = x[4:].reshape(n, sp.block_x)
+        return (blocks[:, sp.gamma_slice].reshape(n, m, 4), blocks[:, sp.mu_slice].reshape(n, m, 4))
 
-    def shift(self, solution: MPCSolution, z0: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def with_duals(self, x: np.ndarray, gamma: np.ndarray, mu: np.ndarray) -> np.ndarray:
+        """A copy of decision vector ``x`` with its OBCA duals replaced."""
+        sp = self.spec
+        x = x.copy()
+        blocks = x[4:].reshape(sp.horizon, sp.block_x)
+        blocks[:, sp.gamma_slice] = gamma.reshape(sp.horizon, -1)
+        blocks[:, sp.mu_slice] = mu.reshape(sp.horizon, -1)
+        return x
+
+    def margin_slack(self, solution: MPCSolution) -> np.ndarray:
+        """How far ``(N, M)`` each margin of eq. (14a) was relaxed in a solution [m-ish]."""
+        sp = self.spec
+        return solution.x[4:].reshape(sp.horizon, sp.block_x)[:, sp.sigma_slice]
+
+    def shift(
+        self, solution: MPCSolution, z0: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Warm start for the next step: every block moved one step earlier, last repeated.
 
         Primal and dual values are shifted alike; the new last state is the old last state

@@ -30,8 +30,9 @@ def _rotate(phi: Any, w0: Any, w1: Any) -> tuple[Any, Any]:
     return c * w0 - s * w1, s * w0 + c * w1
 
 
-def obca_terms(ego_pose: Any, ego_half: Any, nb_pose: Any, nb_half: Any, gamma: Any,
-               mu: Any) -> tuple[Any, Any, Any, Any]:
+def obca_terms(
+    ego_pose: Any, ego_half: Any, nb_pose: Any, nb_half: Any, gamma: Any, mu: Any
+) -> tuple[Any, Any, Any, Any]:
     """The three parts of eq. (14) for one pair at one step.
 
     :param ego_pose: ``(x, y, phi)`` of the ego
@@ -61,8 +62,9 @@ def _support(poses: np.ndarray, half: np.ndarray, n: np.ndarray) -> np.ndarray:
     return centre + half[..., 0] * np.abs(along) + half[..., 1] * np.abs(across)
 
 
-def dual_guess(ego_poses: np.ndarray, ego_half: np.ndarray, nb_poses: np.ndarray,
-               nb_half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def dual_guess(
+    ego_poses: np.ndarray, ego_half: np.ndarray, nb_poses: np.ndarray, nb_half: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Duals ``gamma, mu`` that satisfy eq. (14b-d), from the best separating axis.
 
     Of the four edge normals of the two boxes, the one with the largest gap ``g`` gives the

@@ -25,7 +25,7 @@ from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry, exact_step
 from muacp.planning.frames import local_bounds, to_global, to_local
 from muacp.planning.interface import Detection, Planner, PlannerInput, PlannerOutput
-from muacp.planning.mpc import MPCSolution, MPCSpec, OBCAMPC
+from muacp.planning.mpc import OBCAMPC, MPCSolution, MPCSpec
 from muacp.planning.obca import dual_guess
 from muacp.planning.reference import cruise_slot, lateral_start, reference
 from muacp.planning.safety import backup_plan, predicted_collision
@@ -58,8 +58,7 @@ class VehicleTask:
     geometry: VehicleGeometry
 
 
-def safety_margin(confidence: float | np.ndarray, d_min: float, d_max: float
-                  ) -> float | np.ndarray:
+def safety_margin(confidence: float | np.ndarray, d_min: float, d_max: float) -> float | np.ndarray:
     """Eq. (21) / (newmargin): ``d = d_min + (1 - rho) d_max`` [m]."""
     return d_min + (1.0 - np.clip(confidence, 0.0, 1.0)) * d_max
 
@@ -87,16 +86,32 @@ class RCMPCPlanner(Planner):
 
     method = "muacp"
 
-    def __init__(self, task: VehicleTask, road: Road, limits: Limits, weights: Weights,
-                 settings: PlannerSettings, dt: float, slots: int) -> None:
+    def __init__(
+        self,
+        task: VehicleTask,
+        road: Road,
+        limits: Limits,
+        weights: Weights,
+        settings: PlannerSettings,
+        dt: float,
+        slots: int,
+    ) -> None:
         self.task = task
         self.road = road
         self.limits = limits
         self.settings = settings
         self.dt = dt
-        self.spec = MPCSpec(horizon=settings.horizon, slots=max(slots, 1), dt=dt,
-                            geometry=task.geometry, limits=limits, weights=weights,
-                            model=settings.model, max_iter=settings.max_iter, tol=settings.tol)
+        self.spec = MPCSpec(
+            horizon=settings.horizon,
+            slots=max(slots, 1),
+            dt=dt,
+            geometry=task.geometry,
+            limits=limits,
+            weights=weights,
+            model=settings.model,
+            max_iter=settings.max_iter,
+            tol=settings.tol,
+        )
         self.mpc = OBCAMPC(self.spec)
         half_w = task.geometry.width / 2
         lo, hi = local_bounds(road.carriageway(task.direction), task.direction)
@@ -118,18 +133,19 @@ class RCMPCPlanner(Planner):
     def _assign_slots(self, ego: np.ndarray, dets: tuple[Detection, ...]) -> list[int | None]:
         """Indices into ``dets`` per slot: nearest within range, stable over steps."""
         dist = {i: float(np.hypot(*(d.state[:2] - ego[:2]))) for i, d in enumerate(dets)}
-        chosen = sorted((i for i in dist if dist[i] <= self.settings.neighbour_range),
-                        key=dist.get)[: self.spec.slots]
+        chosen = sorted(
+            (i for i in dist if dist[i] <= self.settings.neighbour_range), key=dist.get
+        )[: self.spec.slots]
         ids = {dets[i].id: i for i in chosen}
         slots: list[int | None] = [None] * self.spec.slots
         for j, vid in enumerate(self._slot_ids):
             if vid in ids:
                 slots[j] = ids.pop(vid)
         free = [j for j in range(self.spec.slots) if slots[j] is None]
-        for j, i in zip(free, ids.values()):
+        for j, i in zip(free, ids.values(), strict=False):
             slots[j] = i
         new_ids = [dets[i].id if i is not None else None for i in slots]
-        self._slot_changed = [a != b for a, b in zip(new_ids, self._slot_ids)]
+        self._slot_changed = [a != b for a, b in zip(new_ids, self._slot_ids, strict=True)]
         self._slot_ids = new_ids
         return slots
 
@@ -161,8 +177,7 @@ class RCMPCPlanner(Planner):
         u_prev = np.asarray(inp.last_input, dtype=float)
         dets = tuple(d for d in inp.detections if d.id != task.id)
         preds = [to_local(self._predict(d, inp), direction) for d in dets]
-        margins = [np.full(n, float(safety_margin(d.confidence, st.d_min, st.d_max)))
-                   for d in dets]
+        margins = [np.full(n, float(safety_margin(d.confidence, st.d_min, st.d_max))) for d in dets]
         slots = self._assign_slots(inp.ego, dets)
 
         m = self.spec.slots
@@ -181,22 +196,38 @@ class RCMPCPlanner(Planner):
 
         slot_x, slot_v = self._slot_trajectory(z0, inp)
         y_target = to_local(np.array([0.0, task.target_y, 0.0, 0.0]), direction)[1]
-        start = lateral_start(z0, u_prev[1], self._lateral, task.geometry,
-                              st.reference_reset)
+        start = lateral_start(z0, u_prev[1], self._lateral, task.geometry, st.reference_reset)
         zref, self._lateral = reference(
-            z0, start, y_target, slot_x, slot_v, self.dt, task.geometry, self.limits,
-            st.lane_change_factor, st.gap_time_constant, st.lane_change_heading,
-            st.lane_change_accel)
+            z0,
+            start,
+            y_target,
+            slot_x,
+            slot_v,
+            self.dt,
+            task.geometry,
+            self.limits,
+            st.lane_change_factor,
+            st.gap_time_constant,
+            st.lane_change_heading,
+            st.lane_change_accel,
+        )
         x0, lam_x, lam_g = self._initial_guess(z0, u_prev, zref, nb_poses, nb_half, active)
-        sol = self.mpc.solve(z0, u_prev, zref, nb_poses, nb_half, nb_margin, active,
-                             self.y_bounds, x0, lam_x, lam_g)
+        sol = self.mpc.solve(
+            z0, u_prev, zref, nb_poses, nb_half, nb_margin, active, self.y_bounds, x0, lam_x, lam_g
+        )
 
         status = "ok"
         if not sol.success:
             status = "backup:solver"
-        elif predicted_collision(sol.states, task.geometry, preds,
-                                 [(d.length, d.width) for d in dets], margins,
-                                 st.check_steps, st.check_tolerance):
+        elif predicted_collision(
+            sol.states,
+            task.geometry,
+            preds,
+            [(d.length, d.width) for d in dets],
+            margins,
+            st.check_steps,
+            st.check_tolerance,
+        ):
             status = "backup:collision"
         if status == "ok":
             self._last = sol
@@ -214,9 +245,15 @@ class RCMPCPlanner(Planner):
             backup=status != "ok",
         )
 
-    def _initial_guess(self, z0: np.ndarray, u_prev: np.ndarray, zref: np.ndarray,
-                       nb_poses: np.ndarray, nb_half: np.ndarray, active: np.ndarray
-                       ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    def _initial_guess(
+        self,
+        z0: np.ndarray,
+        u_prev: np.ndarray,
+        zref: np.ndarray,
+        nb_poses: np.ndarray,
+        nb_half: np.ndarray,
+        active: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         """Shifted last solution, or a rollout with closed-form duals when there is none.
 
         Slots whose neighbour changed get closed-form duals in either case.
@@ -231,7 +268,7 @@ class RCMPCPlanner(Planner):
                 gam, mu = self.mpc.unpack_duals(x0)
                 g_new, m_new = dual_guess(states[1:, :3], ego_half, nb_poses, nb_half)
                 gam[:, changed], mu[:, changed] = g_new[:, changed], m_new[:, changed]
-                x0 = self._replace_duals(x0, gam, mu)
+                x0 = self.mpc.with_duals(x0, gam, mu)
             return x0, lam_x, lam_g
         inputs = np.repeat(u_prev[None], n, axis=0)
         states = [z0]
@@ -240,28 +277,35 @@ class RCMPCPlanner(Planner):
         states = np.array(states)
         gam, mu = dual_guess(states[1:, :3], ego_half, nb_poses, nb_half)
         gam[:, ~active], mu[:, ~active] = 0.0, 0.0
-        return self.mpc.pack(states, inputs, np.zeros(n), gam, mu), None, None
+        return self.mpc.pack(states, inputs, gam, mu), None, None
 
-    def _replace_duals(self, x: np.ndarray, gamma: np.ndarray, mu: np.ndarray) -> np.ndarray:
-        n, m = self.spec.horizon, self.spec.slots
-        x = x.copy()
-        blocks = x[4:].reshape(n, self.spec.block_x)
-        blocks[:, 7 : 7 + 4 * m] = gamma.reshape(n, -1)
-        blocks[:, 7 + 4 * m :] = mu.reshape(n, -1)
-        return x
-
-    def _backup(self, z0: np.ndarray, u_prev: np.ndarray, dets: tuple[Detection, ...],
-                preds: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    def _backup(
+        self,
+        z0: np.ndarray,
+        u_prev: np.ndarray,
+        dets: tuple[Detection, ...],
+        preds: list[np.ndarray],
+    ) -> tuple[np.ndarray, np.ndarray]:
         lane_w = self.road.lane_width
         global_y = to_global(z0, self.task.direction)[1]
         lane_y = to_local(
             np.array([0.0, self.road.lane_centre(self.road.lane_of(global_y)), 0.0, 0.0]),
-            self.task.direction)[1]
+            self.task.direction,
+        )[1]
         leader = None
         best = np.inf
-        for det, pred in zip(dets, preds):
+        for det, pred in zip(dets, preds, strict=True):
             ahead = pred[0, 0] - z0[0]
             if 0 < ahead < best and abs(pred[0, 1] - lane_y) < lane_w / 2:
                 best, leader = ahead, (pred, det.length)
-        return backup_plan(z0, u_prev, lane_y, leader, self.task.geometry, self.limits,
-                           self.dt, self.settings.horizon, self.settings.backup_decel)
+        return backup_plan(
+            z0,
+            u_prev,
+            lane_y,
+            leader,
+            self.task.geometry,
+            self.limits,
+            self.dt,
+            self.settings.horizon,
+            self.settings.backup_decel,
+        )

@@ -10,8 +10,8 @@ cannot drive the MPC into the road edge:
   whose peak jerk and acceleration stay within ``1/factor`` of the lateral jerk
   ``J = v^2 ddelta_max / (lf + lr)`` and acceleration ``v^2 delta_max / (lf + lr)`` that
   the steering limits allow (acceleration capped by the comfort setting), and whose lateral
-  speed stays below ``v tan(phi_lc)`` (the lane-change heading setting); heading follows the lateral velocity,
-  ``phi_ref = atan(vy_ref / v_ref)``;
+  speed stays below ``v tan(phi_lc)`` (the lane-change heading setting); heading follows the
+  lateral velocity, ``phi_ref = atan(vy_ref / v_ref)``;
 * longitudinal: the slot error ``e`` is closed with time constant ``tau``,
   ``v_ref = v_slot + clip(e / tau) exp(-t / tau)``, ``x_ref`` the integral of ``v_ref``.
 
@@ -31,8 +31,9 @@ MAX_SPEED_OFFSET = 5.0
 """Largest speed offset used to close a slot error [m/s]."""
 
 
-def _quintic_coeffs(y0: np.ndarray | float, vy0: float, ay0: float, y1: float,
-                    T: np.ndarray | float) -> tuple[np.ndarray, ...]:
+def _quintic_coeffs(
+    y0: np.ndarray | float, vy0: float, ay0: float, y1: float, T: np.ndarray | float
+) -> tuple[np.ndarray, ...]:
     d = y1 - y0 - vy0 * T - 0.5 * ay0 * T**2
     dv = -vy0 - ay0 * T
     da = -ay0
@@ -42,8 +43,9 @@ def _quintic_coeffs(y0: np.ndarray | float, vy0: float, ay0: float, y1: float,
     return c3, c4, c5
 
 
-def quintic(y0: float, vy0: float, ay0: float, y1: float, duration: float,
-            times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def quintic(
+    y0: float, vy0: float, ay0: float, y1: float, duration: float, times: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Position, velocity and acceleration of the quintic from ``(y0, vy0, ay0)`` to
     ``(y1, 0, 0)``.
 
@@ -64,9 +66,18 @@ CANDIDATE_DURATIONS = np.arange(0.5, 12.0001, 0.1)
 """Durations [s] tried for a lane-change quintic, shortest first."""
 
 
-def lane_change_duration(y0: float, vy0: float, ay0: float, y1: float, v: float,
-                         geometry: VehicleGeometry, limits: Limits, factor: float,
-                         heading_max: float, accel_max: float) -> float:
+def lane_change_duration(
+    y0: float,
+    vy0: float,
+    ay0: float,
+    y1: float,
+    v: float,
+    geometry: VehicleGeometry,
+    limits: Limits,
+    factor: float,
+    heading_max: float,
+    accel_max: float,
+) -> float:
     """Shortest quintic duration [s] whose peak lateral jerk and acceleration stay within
     ``1 / factor`` of what the steering limits allow at speed ``v``
     (``J = v^2 ddelta_max / (lf + lr)``, ``a_lat = v^2 delta_max / (lf + lr)``, the latter
@@ -86,15 +97,18 @@ def lane_change_duration(y0: float, vy0: float, ay0: float, y1: float, v: float,
     jerk = 6 * c3 + 24 * c4 * t + 60 * c5 * t**2
     acc = ay0 + 6 * c3 * t + 12 * c4 * t**2 + 20 * c5 * t**3
     vel = vy0 + ay0 * t + 3 * c3 * t**2 + 4 * c4 * t**3 + 5 * c5 * t**4
-    score = np.maximum.reduce([
-        np.abs(jerk).max(axis=1) / jerk_max,
-        np.abs(acc).max(axis=1) / max(acc_max, abs(ay0)),
-        np.abs(vel).max(axis=1) / max(vel_max, abs(vy0)),
-    ])
+    score = np.maximum.reduce(
+        [
+            np.abs(jerk).max(axis=1) / jerk_max,
+            np.abs(acc).max(axis=1) / max(acc_max, abs(ay0)),
+            np.abs(vel).max(axis=1) / max(vel_max, abs(vy0)),
+        ]
+    )
     score[CANDIDATE_DURATIONS < MIN_LANE_CHANGE_TIME] = np.inf
     ok = score <= 1.0
-    return float(CANDIDATE_DURATIONS[np.argmax(ok)] if ok.any() else
-                 CANDIDATE_DURATIONS[np.argmin(score)])
+    return float(
+        CANDIDATE_DURATIONS[np.argmax(ok)] if ok.any() else CANDIDATE_DURATIONS[np.argmin(score)]
+    )
 
 
 def lateral_state(z: np.ndarray, delta: float, geometry: VehicleGeometry) -> tuple[float, float]:
@@ -105,8 +119,13 @@ def lateral_state(z: np.ndarray, delta: float, geometry: VehicleGeometry) -> tup
     return float(vy), float(z[3] * np.cos(z[2] + beta) * yaw_rate)
 
 
-def lateral_start(z0: np.ndarray, delta0: float, previous: tuple[float, float, float] | None,
-                  geometry: VehicleGeometry, reset_distance: float) -> tuple[float, float, float]:
+def lateral_start(
+    z0: np.ndarray,
+    delta0: float,
+    previous: tuple[float, float, float] | None,
+    geometry: VehicleGeometry,
+    reset_distance: float,
+) -> tuple[float, float, float]:
     """Where this step's lateral reference starts: ``(y, vy, ay)``.
 
     The reference continues from where the previous step's reference said the vehicle
@@ -121,11 +140,20 @@ def lateral_start(z0: np.ndarray, delta0: float, previous: tuple[float, float, f
     return float(z0[1]), vy0, ay0
 
 
-def reference(z0: np.ndarray, start: tuple[float, float, float], y_target: float,
-              slot_x: np.ndarray, slot_v: np.ndarray, dt: float, geometry: VehicleGeometry,
-              limits: Limits, lane_change_factor: float, gap_time_constant: float,
-              lane_change_heading: float, lane_change_accel: float
-              ) -> tuple[np.ndarray, tuple[float, float, float]]:
+def reference(
+    z0: np.ndarray,
+    start: tuple[float, float, float],
+    y_target: float,
+    slot_x: np.ndarray,
+    slot_v: np.ndarray,
+    dt: float,
+    geometry: VehicleGeometry,
+    limits: Limits,
+    lane_change_factor: float,
+    gap_time_constant: float,
+    lane_change_heading: float,
+    lane_change_accel: float,
+) -> tuple[np.ndarray, tuple[float, float, float]]:
     """The ``(N+1, 4)`` reference ``[x, y, phi, v]`` for one vehicle, and the lateral state
     ``(y, vy, ay)`` the reference has one step ahead (the next step's ``previous``).
 
@@ -138,23 +166,32 @@ def reference(z0: np.ndarray, start: tuple[float, float, float], y_target: float
     n1 = len(slot_x)
     times = np.arange(n1) * dt
     y0, vy0, ay0 = start
-    duration = lane_change_duration(y0, vy0, ay0, y_target, z0[3], geometry, limits,
-                                    lane_change_factor, lane_change_heading,
-                                    lane_change_accel)
+    duration = lane_change_duration(
+        y0,
+        vy0,
+        ay0,
+        y_target,
+        z0[3],
+        geometry,
+        limits,
+        lane_change_factor,
+        lane_change_heading,
+        lane_change_accel,
+    )
     y_ref, vy_ref, ay_ref = quintic(y0, vy0, ay0, y_target, duration, times)
     error = float(slot_x[0] - z0[0])
     offset = np.clip(error / gap_time_constant, -MAX_SPEED_OFFSET, MAX_SPEED_OFFSET)
     v_ref = np.clip(slot_v + offset * np.exp(-times / gap_time_constant), 0.0, limits.v_max)
     x_ref = z0[0] + np.concatenate([[0.0], np.cumsum(v_ref[:-1] * dt)])
-    phi_ref = np.clip(np.arctan2(vy_ref, np.maximum(v_ref, 1.0)), -limits.phi_max,
-                      limits.phi_max)
+    phi_ref = np.clip(np.arctan2(vy_ref, np.maximum(v_ref, 1.0)), -limits.phi_max, limits.phi_max)
     ahead = min(1, n1 - 1)
     nxt = (float(y_ref[ahead]), float(vy_ref[ahead]), float(ay_ref[ahead]))
     return np.stack([x_ref, y_ref, phi_ref, v_ref], axis=1), nxt
 
 
-def cruise_slot(x0: float, v0: float, v_des: float, n1: int, dt: float,
-                tau: float) -> tuple[np.ndarray, np.ndarray]:
+def cruise_slot(
+    x0: float, v0: float, v_des: float, n1: int, dt: float, tau: float
+) -> tuple[np.ndarray, np.ndarray]:
     """An LV's own 'slot': cruise speed approached from ``v0`` with time constant ``tau``."""
     times = np.arange(n1) * dt
     v = v_des + (v0 - v_des) * np.exp(-times / tau)

@@ -38,9 +38,15 @@ def footprints(states: np.ndarray, length: float, width: float) -> np.ndarray:
     return shapely.polygons(np.array([corners(s[0], s[1], s[2], length, width) for s in states]))
 
 
-def predicted_collision(plan: np.ndarray, geometry: VehicleGeometry,
-                        nb_states: list[np.ndarray], nb_sizes: list[tuple[float, float]],
-                        margins: list[np.ndarray], check_steps: int, tolerance: float) -> bool:
+def predicted_collision(
+    plan: np.ndarray,
+    geometry: VehicleGeometry,
+    nb_states: list[np.ndarray],
+    nb_sizes: list[tuple[float, float]],
+    margins: list[np.ndarray],
+    check_steps: int,
+    tolerance: float,
+) -> bool:
     """True if the plan comes closer than a margin to a neighbour in the checked steps.
 
     :param plan: ``(N+1, 4)`` planned states, row 0 now
@@ -52,15 +58,16 @@ def predicted_collision(plan: np.ndarray, geometry: VehicleGeometry,
     if k < 1 or not nb_states:
         return False
     ego = footprints(plan[1 : k + 1], geometry.length, geometry.width)
-    for states, (length, width), margin in zip(nb_states, nb_sizes, margins):
+    for states, (length, width), margin in zip(nb_states, nb_sizes, margins, strict=True):
         other = footprints(states[1 : k + 1], length, width)
         if np.any(shapely.distance(ego, other) < margin[:k] - tolerance):
             return True
     return False
 
 
-def idm_acceleration(v: float, v_des: float, gap: float | None, v_lead: float,
-                     limits: Limits) -> float:
+def idm_acceleration(
+    v: float, v_des: float, gap: float | None, v_lead: float, limits: Limits
+) -> float:
     """Intelligent Driver Model acceleration [m/s^2]; ``gap`` is the bumper gap [m]."""
     a, b = limits.a_max, -limits.a_min
     free = 1.0 - (v / max(v_des, 0.1)) ** 4
@@ -70,10 +77,17 @@ def idm_acceleration(v: float, v_des: float, gap: float | None, v_lead: float,
     return a * (free - (max(s_star, 0.0) / max(gap, 0.1)) ** 2)
 
 
-def backup_plan(z0: np.ndarray, u_prev: np.ndarray, lane_y: float,
-                leader: tuple[np.ndarray, float] | None, geometry: VehicleGeometry,
-                limits: Limits, dt: float, horizon: int, decel: float
-                ) -> tuple[np.ndarray, np.ndarray]:
+def backup_plan(
+    z0: np.ndarray,
+    u_prev: np.ndarray,
+    lane_y: float,
+    leader: tuple[np.ndarray, float] | None,
+    geometry: VehicleGeometry,
+    limits: Limits,
+    dt: float,
+    horizon: int,
+    decel: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """Brake and follow the lane: ``(states (N+1, 4), inputs (N, 2))`` in the driving frame.
 
     :param lane_y: centre of the current lane [m]
@@ -96,10 +110,18 @@ def backup_plan(z0: np.ndarray, u_prev: np.ndarray, lane_y: float,
             gap = lead[0] - z[0] - 0.5 * (lead_length + geometry.length)
             v_lead = lead[3]
         a = min(-decel, idm_acceleration(z[3], z[3], gap, v_lead, limits))
-        a = float(np.clip(np.clip(a, u_last[0] - limits.da_max, u_last[0] + limits.da_max),
-                          limits.a_min, limits.a_max))
-        delta = float(np.clip(np.clip(delta, u_last[1] - dd, u_last[1] + dd),
-                              -limits.delta_max, limits.delta_max))
+        a = float(
+            np.clip(
+                np.clip(a, u_last[0] - limits.da_max, u_last[0] + limits.da_max),
+                limits.a_min,
+                limits.a_max,
+            )
+        )
+        delta = float(
+            np.clip(
+                np.clip(delta, u_last[1] - dd, u_last[1] + dd), -limits.delta_max, limits.delta_max
+            )
+        )
         u = np.array([a, delta])
         nxt = exact_step(z, u, geometry, dt)
         nxt[3] = max(nxt[3], 0.0)

@@ -20,22 +20,37 @@ class Perception(ABC):
     """Turns the ground truth into the detections of one vehicle."""
 
     @abstractmethod
-    def detect(self, ego: str, truth: Mapping[str, np.ndarray],
-               geometry: Mapping[str, VehicleGeometry], rng: np.random.Generator
-               ) -> tuple[Detection, ...]:
+    def detect(
+        self,
+        ego: str,
+        truth: Mapping[str, np.ndarray],
+        geometry: Mapping[str, VehicleGeometry],
+        rng: np.random.Generator,
+    ) -> tuple[Detection, ...]:
         """Detections of every vehicle but ``ego`` that ``ego`` perceives this step."""
 
 
 class PerfectPerception(Perception):
     """Exact boxes of all other vehicles, confidence 1."""
 
-    def detect(self, ego: str, truth: Mapping[str, np.ndarray],
-               geometry: Mapping[str, VehicleGeometry], rng: np.random.Generator
-               ) -> tuple[Detection, ...]:
+    def detect(
+        self,
+        ego: str,
+        truth: Mapping[str, np.ndarray],
+        geometry: Mapping[str, VehicleGeometry],
+        rng: np.random.Generator,
+    ) -> tuple[Detection, ...]:
         return tuple(
-            Detection(id=vid, state=np.array(z, dtype=float), length=geometry[vid].length,
-                      width=geometry[vid].width, confidence=1.0, source=ego)
-            for vid, z in truth.items() if vid != ego
+            Detection(
+                id=vid,
+                state=np.array(z, dtype=float),
+                length=geometry[vid].length,
+                width=geometry[vid].width,
+                confidence=1.0,
+                source=ego,
+            )
+            for vid, z in truth.items()
+            if vid != ego
         )
 
 
@@ -43,14 +58,16 @@ class Channel(ABC):
     """Decides which broadcasts of the previous step reach a receiver."""
 
     @abstractmethod
-    def deliver(self, receiver: str, messages: tuple[Message, ...],
-                rng: np.random.Generator) -> tuple[Message, ...]:
+    def deliver(
+        self, receiver: str, messages: tuple[Message, ...], rng: np.random.Generator
+    ) -> tuple[Message, ...]:
         """The messages ``receiver`` gets this step (never its own)."""
 
 
 class PerfectChannel(Channel):
     """Every link is up: all broadcasts are delivered."""
 
-    def deliver(self, receiver: str, messages: tuple[Message, ...],
-                rng: np.random.Generator) -> tuple[Message, ...]:
+    def deliver(
+        self, receiver: str, messages: tuple[Message, ...], rng: np.random.Generator
+    ) -> tuple[Message, ...]:
         return tuple(m for m in messages if m.sender != receiver)

@@ -17,7 +17,7 @@ from tqdm import tqdm
 from muacp.config import Scenario
 from muacp.models.vehicle import exact_step
 from muacp.planning.interface import Message, Planner, PlannerInput, PlannerOutput
-from muacp.simulation.sensing import Channel, PerfectChannel, PerfectPerception, Perception
+from muacp.simulation.sensing import Channel, Perception, PerfectChannel, PerfectPerception
 
 
 @dataclass(frozen=True)
@@ -80,14 +80,24 @@ def initial_state(scenario: Scenario, vehicle_id: str) -> np.ndarray:
 class Simulator:
     """Runs one episode of a scenario with one planner per vehicle."""
 
-    def __init__(self, scenario: Scenario, perception: Perception | None = None,
-                 channel: Channel | None = None) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        perception: Perception | None = None,
+        channel: Channel | None = None,
+    ) -> None:
         self.scenario = scenario
         self.perception = perception or PerfectPerception()
         self.channel = channel or PerfectChannel()
 
-    def run(self, planners: Mapping[str, Planner], method: str, seed: int | None = None,
-            steps: int | None = None, progress: bool = False) -> Episode:
+    def run(
+        self,
+        planners: Mapping[str, Planner],
+        method: str,
+        seed: int | None = None,
+        steps: int | None = None,
+        progress: bool = False,
+    ) -> Episode:
         """Run the episode and return its records.
 
         :param planners: a planner per vehicle id
@@ -106,8 +116,13 @@ class Simulator:
         lim = sc.limits
         records = []
         n_steps = sc.steps if steps is None else steps
-        for t in tqdm(range(n_steps), desc=f"{sc.name} [{method}]", unit="step",
-                      disable=not progress, leave=False):
+        for t in tqdm(
+            range(n_steps),
+            desc=f"{sc.name} [{method}]",
+            unit="step",
+            disable=not progress,
+            leave=False,
+        ):
             outputs = {}
             for i in ids:
                 inp = PlannerInput(
@@ -118,14 +133,17 @@ class Simulator:
                     messages=self.channel.deliver(i, broadcasts, rng),
                 )
                 outputs[i] = planners[i].plan(inp)
-            records.append(StepRecord(t, tuple(VehicleStep(i, truth[i], outputs[i])
-                                               for i in ids)))
+            records.append(StepRecord(t, tuple(VehicleStep(i, truth[i], outputs[i]) for i in ids)))
             broadcasts = tuple(Message(i, t, truth[i], outputs[i].trajectory) for i in ids)
             new_truth = {}
             for i in ids:
                 a, delta = outputs[i].control
-                u = np.array([np.clip(a, lim.a_min, lim.a_max),
-                              np.clip(delta, -lim.delta_max, lim.delta_max)])
+                u = np.array(
+                    [
+                        np.clip(a, lim.a_min, lim.a_max),
+                        np.clip(delta, -lim.delta_max, lim.delta_max),
+                    ]
+                )
                 z = exact_step(truth[i], u, geometry[i], sc.dt)
                 z[3] = max(z[3], 0.0)
                 new_truth[i] = z

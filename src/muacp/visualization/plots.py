@@ -58,13 +58,22 @@ def plot_trajectories(episode: Episode, path: Path, every: int = 10) -> None:
         steps = np.append(steps, len(states) - 1)
     for k, spec in enumerate(sc.vehicles):
         c = colours[k]
-        ax.plot(states[:, k, 0], states[:, k, 1], color=c, lw=1.2, zorder=2,
-                label=f"{spec.id} ({spec.role})")
+        ax.plot(
+            states[:, k, 0],
+            states[:, k, 1],
+            color=c,
+            lw=1.2,
+            zorder=2,
+            label=f"{spec.id} ({spec.role})",
+        )
         for n, t in enumerate(steps):
             alpha = 0.2 + 0.7 * n / max(len(steps) - 1, 1)
             pts = corners(*states[t, k, :3], spec.geometry.length, spec.geometry.width)
-            ax.add_patch(PolygonPatch(pts, closed=True, facecolor=c, edgecolor="k", lw=0.4,
-                                      alpha=alpha, zorder=3))
+            ax.add_patch(
+                PolygonPatch(
+                    pts, closed=True, facecolor=c, edgecolor="k", lw=0.4, alpha=alpha, zorder=3
+                )
+            )
     ax.set_xlim(x_min, x_max)
     ax.set_ylim(-0.5, sc.road.width + 0.5)
     ax.set_aspect("equal")
@@ -94,12 +103,16 @@ def plot_profiles(episode: Episode, path: Path) -> None:
         axes[0, 1].plot(t_u, controls[:, k, 1], color=c, label=label)
         axes[1, 0].plot(t_z, states[:, k, 3], color=c, label=label)
         axes[1, 1].plot(t_z, heading, color=c, label=label)
-    for ax, bound in ((axes[0, 0], (lim.a_min, lim.a_max)),
-                      (axes[0, 1], (-lim.delta_max, lim.delta_max))):
+    for ax, bound in (
+        (axes[0, 0], (lim.a_min, lim.a_max)),
+        (axes[0, 1], (-lim.delta_max, lim.delta_max)),
+    ):
         for b in bound:
             ax.axhline(b, color="0.5", ls=":", lw=0.8)
-    titles = [("acceleration a [m/s$^2$]", "steering angle $\\delta$ [rad]"),
-              ("speed v [m/s]", "heading $\\phi$ rel. to lane [rad]")]
+    titles = [
+        ("acceleration a [m/s$^2$]", "steering angle $\\delta$ [rad]"),
+        ("speed v [m/s]", "heading $\\phi$ rel. to lane [rad]"),
+    ]
     for i in range(2):
         for j in range(2):
             axes[i, j].set_ylabel(titles[i][j])
