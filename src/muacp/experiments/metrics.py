@@ -9,7 +9,8 @@
   lanes [s]; success: that happens, with no collision and no line crossing;
 * averaged velocity / heading: means over the tested vehicles and all steps, heading
   relative to the lane direction (negative = towards lower-numbered lanes for +x traffic);
-* solve time per planning call (median / p95 / max) [ms], solver failures, backups.
+* solve time per planning call (median / p95 / max) [ms], overall and per vehicle, solver
+  failures, backups.
 """
 
 from __future__ import annotations
@@ -82,6 +83,16 @@ def first_true(flags: np.ndarray) -> int | None:
     return int(idx[0]) if idx.size else None
 
 
+def time_stats(times_ms: np.ndarray | list[float]) -> dict[str, float]:
+    """Median, 95th percentile and maximum of planning times [ms]."""
+    t = np.asarray(times_ms, dtype=float)
+    return {
+        "median": float(np.median(t)),
+        "p95": float(np.percentile(t, 95)),
+        "max": float(t.max()),
+    }
+
+
 def episode_metrics(episode: Episode) -> dict[str, Any]:
     """The metrics of ``result.json`` (see the module docstring)."""
     sc = episode.scenario
@@ -120,6 +131,7 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
                 "reached_time": None if reach is None else reach * dt,
                 "backup_activations": int(sum(row[k].backup for row in outputs)),
                 "solver_failures": int(sum(row[k].status == "backup:solver" for row in outputs)),
+                "solve_time_ms": time_stats([row[k].compute_time_s * 1e3 for row in outputs]),
             }
         )
     return {
@@ -133,11 +145,7 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
         "avg_velocity": float(states[:, tested, 3].mean()),
         "avg_heading": float(rel_heading[:, tested].mean()),
         "min_gap": min_gap,
-        "solve_time_ms": {
-            "median": float(np.median(times_ms)),
-            "p95": float(np.percentile(times_ms, 95)),
-            "max": float(times_ms.max()),
-        },
+        "solve_time_ms": time_stats(times_ms),
         "solver_failures": int(failures),
         "backup_activations": int(backups),
         "steps": len(episode.records),
