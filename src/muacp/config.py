@@ -14,6 +14,12 @@ from dataclasses import dataclass, field
 
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
+from muacp.uncertainty.settings import (
+    CommunicationSettings,
+    PerceptionSettings,
+    StartJitter,
+    WeatherSettings,
+)
 
 ROLES = ("LV", "FV")
 
@@ -115,6 +121,10 @@ class PlannerSettings:
     :param lane_change_heading: largest heading the lane-change reference asks for [rad]
     :param lane_change_accel: largest lateral acceleration the reference asks for [m/s^2]
     :param reference_reset: lateral error that restarts the reference from the state [m]
+    :param alpha: the motion regularizer's penalty index ``alpha_t`` at rain rate
+        ``alpha_rain`` (eq. 17); ``alpha_t = alpha * r_t / alpha_rain`` [-]
+    :param alpha_rain: rain rate at which ``alpha_t = alpha`` [mm/h]
+    :param feedback_window: steps of wheel feedback the mismatch estimate uses [-]
     """
 
     horizon: int = 20
@@ -134,13 +144,16 @@ class PlannerSettings:
     lane_change_heading: float = 0.25
     lane_change_accel: float = 3.0
     reference_reset: float = 0.75
+    alpha: float = 0.1
+    alpha_rain: float = 1.0
+    feedback_window: int = 20
 
     def __post_init__(self) -> None:
-        for name in ("d_max", "backup_decel"):
+        for name in ("d_max", "backup_decel", "alpha"):
             _finite(name, getattr(self, name))
             if getattr(self, name) < 0:
                 raise ValueError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
-        for name in ("horizon", "max_neighbours", "check_steps", "max_iter"):
+        for name in ("horizon", "max_neighbours", "check_steps", "max_iter", "feedback_window"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name}: must be an integer >= 1, got {value!r}")
@@ -158,6 +171,7 @@ class PlannerSettings:
             "lane_change_heading",
             "lane_change_accel",
             "reference_reset",
+            "alpha_rain",
         ):
             _positive(name, getattr(self, name))
         _finite("check_tolerance", self.check_tolerance)
@@ -234,6 +248,10 @@ class Scenario:
     :param weights: cost weights
     :param planner: RC-MPC settings
     :param tested: ids of the vehicles the averaged metrics use (default: all FVs)
+    :param perception: how vehicles perceive each other
+    :param communication: V2V connectivity
+    :param weather: rain and grip
+    :param start_jitter: random offsets of the start states, drawn per run from its seed
     :param description: free text
     """
 
@@ -247,6 +265,10 @@ class Scenario:
     weights: Weights = field(default_factory=Weights)
     planner: PlannerSettings = field(default_factory=PlannerSettings)
     tested: tuple[str, ...] | None = None
+    perception: PerceptionSettings = field(default_factory=PerceptionSettings)
+    communication: CommunicationSettings = field(default_factory=CommunicationSettings)
+    weather: WeatherSettings = field(default_factory=WeatherSettings)
+    start_jitter: StartJitter = field(default_factory=StartJitter)
     description: str = ""
 
     def __post_init__(self) -> None:

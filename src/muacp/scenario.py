@@ -20,6 +20,13 @@ import yaml
 from muacp.config import Limits, PlannerSettings, Scenario, VehicleSpec, Weights, formation_slots
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
+from muacp.uncertainty.settings import (
+    CommunicationSettings,
+    PerceptionSettings,
+    Schedule,
+    StartJitter,
+    WeatherSettings,
+)
 
 BUNDLED_PACKAGE = "muacp.scenarios"
 
@@ -28,7 +35,37 @@ class ScenarioError(ValueError):
     """A scenario that cannot be loaded; the message names the bad field."""
 
 
-_NESTED = {Road, Limits, Weights, PlannerSettings, VehicleGeometry, VehicleSpec}
+_NESTED = {
+    Road,
+    Limits,
+    Weights,
+    PlannerSettings,
+    VehicleGeometry,
+    VehicleSpec,
+    PerceptionSettings,
+    CommunicationSettings,
+    WeatherSettings,
+    StartJitter,
+}
+
+
+def _schedule(value: Any, path: str) -> Schedule:
+    """A number, or a list of ``[time_s, value]`` pairs."""
+    try:
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            return Schedule.constant(float(value))
+        if isinstance(value, list) and all(
+            isinstance(p, list)
+            and len(p) == 2
+            and all(isinstance(x, int | float) and not isinstance(x, bool) for x in p)
+            for p in value
+        ):
+            return Schedule(tuple((float(t), float(v)) for t, v in value))
+    except ValueError as exc:
+        raise ScenarioError(f"{path}: {exc}") from None
+    raise ScenarioError(
+        f"{path}: must be a number or a list of [time_s, value] pairs, got {value!r}"
+    )
 
 
 def _convert(value: Any, hint: Any, path: str) -> Any:
@@ -42,6 +79,8 @@ def _convert(value: Any, hint: Any, path: str) -> Any:
         return _convert(value, inner[0], path)
     if hint in _NESTED:
         return _build(hint, value, path)
+    if hint is Schedule:
+        return _schedule(value, path)
     if origin is tuple:
         args = typing.get_args(hint)
         if not isinstance(value, list | tuple):

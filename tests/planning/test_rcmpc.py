@@ -56,18 +56,24 @@ def test_solver_failure_is_a_status_and_backup_follows(scenario):
     assert np.isfinite(out.trajectory).all()
 
 
-def test_broadcast_plan_that_cuts_in_triggers_avoidance(scenario):
-    """The LV is told the FV will be in its lane right beside it: it must not drive into it."""
+def test_broadcast_plan_that_cuts_in_is_avoided(scenario):
+    """The FV announces it will cut into the LV's lane 5 m ahead of it: the LV must keep
+    the margin from that plan at every checked step, or take its backup."""
     planners = make_planners(scenario)
     lv0 = initial_state(scenario, "lv")
-    cut_in = np.array([[lv0[0] + 0.75 * s - 2.0, lv0[1] + 0.0, 0.0, 15.0] for s in range(22)])
+    s = np.arange(22)
+    y = 5.55 - (5.55 - 1.85) * np.clip(s / 15.0, 0.0, 1.0)
+    cut_in = np.column_stack([lv0[0] + 5.0 + 0.7 * s, y, np.zeros(22), np.full(22, 14.0)])
     msg = Message("fv", -1, cut_in[0], cut_in)
     out = planners["lv"].plan(_input(scenario, "lv", step=0, messages=(msg,)))
     gaps = [
-        polygon(*out.trajectory[s, :3], 4.5, 1.8).distance(polygon(*cut_in[s + 1, :3], 4.5, 1.8))
-        for s in range(1, 11)
+        polygon(*out.trajectory[k, :3], 4.5, 1.8).distance(polygon(*cut_in[k + 1, :3], 4.5, 1.8))
+        for k in range(1, 21)
     ]
-    assert out.backup or min(gaps) >= scenario.planner.d_min - 1e-3
+    free = make_planners(scenario)["lv"].plan(_input(scenario, "lv"))
+    assert out.status == "ok"
+    assert min(gaps) >= scenario.planner.d_min - 1e-3
+    assert out.trajectory[-1, 0] < free.trajectory[-1, 0] - 0.1  # it yields: slows down
 
 
 def test_two_way_fleet_plans_in_its_own_frame():

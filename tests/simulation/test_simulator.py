@@ -82,14 +82,20 @@ def test_lane_change_3_succeeds_within_limits():
         assert ep.states()[-1, k, 1] == pytest.approx(sc.road.lane_centre(0), abs=0.1)
 
 
+def _without_timing(metrics):
+    out = {k: v for k, v in metrics.items() if k != "solve_time_ms"}
+    out["vehicles"] = [
+        {k: v for k, v in veh.items() if k != "solve_time_ms"} for veh in metrics["vehicles"]
+    ]
+    return out
+
+
 def test_same_seed_same_episode():
     sc = load_scenario("lane_change_3")
-    _, a = run_episode(sc, seed=7)
-    _, b = run_episode(sc, seed=7)
-    drop = ("solve_time_ms",)
-    assert {k: v for k, v in a.items() if k not in drop} == {
-        k: v for k, v in b.items() if k not in drop
-    }
+    ep_a, a = run_episode(sc, seed=7)
+    ep_b, b = run_episode(sc, seed=7)
+    assert np.array_equal(ep_a.states(), ep_b.states())
+    assert _without_timing(a) == _without_timing(b)
 
 
 @pytest.mark.slow

@@ -5,9 +5,10 @@ from __future__ import annotations
 from muacp.config import Scenario, formation_slots
 from muacp.planning.interface import Planner
 from muacp.planning.rcmpc import RCMPCPlanner, VehicleTask
+from muacp.planning.world import PROFILES
 
-METHODS: dict[str, type[RCMPCPlanner]] = {"muacp": RCMPCPlanner}
-"""Planning methods by the name ``--method`` takes."""
+METHODS = PROFILES
+"""Planning methods by the name ``--method`` takes: ``muacp``, ``tcm``, ``sem``."""
 
 
 def vehicle_tasks(scenario: Scenario) -> dict[str, VehicleTask]:
@@ -37,10 +38,11 @@ def make_planners(scenario: Scenario, method: str = "muacp") -> dict[str, Planne
     """
     if method not in METHODS:
         raise ValueError(f"method: unknown {method!r} (choose from {', '.join(METHODS)})")
-    cls = METHODS[method]
+    profile = METHODS[method]
     slots = min(scenario.planner.max_neighbours, max(len(scenario.vehicles) - 1, 1))
+    rain = any(v > 0 for _, v in scenario.weather.rain.points)
     return {
-        vid: cls(
+        vid: RCMPCPlanner(
             task,
             scenario.road,
             scenario.limits,
@@ -48,6 +50,8 @@ def make_planners(scenario: Scenario, method: str = "muacp") -> dict[str, Planne
             scenario.planner,
             scenario.dt,
             slots,
+            profile=profile,
+            regularizer=rain,
         )
         for vid, task in vehicle_tasks(scenario).items()
     }

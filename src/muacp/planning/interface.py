@@ -45,12 +45,14 @@ class Message:
     :param step: step at which it was sent
     :param state: the sender's own state at that step
     :param plan: the sender's planned trajectory ``(N+1, 4)`` from that step, or None
+    :param detections: the sender's own detections at that step
     """
 
     sender: str
     step: int
     state: np.ndarray
     plan: np.ndarray | None = None
+    detections: tuple[Detection, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -62,6 +64,7 @@ class PlannerInput:
     :param last_input: the input applied at the previous step ``u_{t-1}``
     :param detections: the boxes of other vehicles the ego knows of this step
     :param messages: V2V broadcasts delivered this step (sent at ``t-1``)
+    :param rain_rate: rain rate ``r_t`` reported by the weather service [mm/h]
     """
 
     step: int
@@ -69,6 +72,7 @@ class PlannerInput:
     last_input: np.ndarray
     detections: tuple[Detection, ...] = ()
     messages: tuple[Message, ...] = ()
+    rain_rate: float = 0.0
 
     def message_from(self, sender: str) -> Message | None:
         """The broadcast of ``sender`` if it was delivered."""
@@ -82,7 +86,8 @@ class PlannerOutput:
     :param control: input to apply now ``[a, delta]``
     :param trajectory: planned states ``(N+1, 4)``, first row the current state
     :param inputs: planned inputs ``(N, 2)``
-    :param status: ``ok``, ``backup:collision`` or ``backup:solver`` (the safety layer)
+    :param status: ``ok``, ``ok:margin`` (check failed, backup no safer), ``backup:collision``
+        or ``backup:solver`` (the safety layer)
     :param solver_status: the optimizer's own return status
     :param iterations: optimizer iterations
     :param backup: True when the backup plan was taken

@@ -51,6 +51,7 @@ class MPCSpec:
     :param model: ``exact`` or ``small_angle`` dynamics
     :param max_iter: IPOPT iteration limit
     :param tol: IPOPT tolerance
+    :param regularizer: include the motion regularizer ``alpha ||z_hat - z||^2`` (eq. 17)
     """
 
     horizon: int
@@ -62,6 +63,7 @@ class MPCSpec:
     model: str = "exact"
     max_iter: int = 150
     tol: float = 1e-6
+    regularizer: bool = False
 
     @property
     def block_x(self) -> int:
@@ -128,8 +130,10 @@ def build_solver(spec: MPCSpec) -> ca.Function:
     zref = ca.SX.sym("zref", 4, n + 1)
     nb = ca.SX.sym("nb", 3 * m * n)
     nb_half = ca.SX.sym("nb_half", 2 * m)
+    reg = ca.SX.sym("reg", 3)  # alpha_t, estimated response ratios of a and delta
 
     z = [w[0:4]]
+    z_hat = w[0:4]
     cost = ca.dot(qz, (z[0] - zref[:, 0]) ** 2)
     g = []
     u_last = u_prev
@@ -156,10 +160,13 @@ def build_solver(spec: MPCSpec) -> ca.Function:
         cost += ca.dot(qu, u**2) + ca.dot(qdu, (u - u_last) ** 2)
         cost += spec.weights.road_slack * (slack + slack**2)
         cost += spec.weights.margin_slack * (ca.sum1(sigma) + ca.sumsqr(sigma))
+        if spec.regularizer:  # eq. (17): the motion the road will really give
+            z_hat = step(z_hat, ca.vertcat(reg[1] * u[0], reg[2] * u[1]), spec.geometry, spec.dt)
+            cost += reg[0] * ca.sumsqr(z_hat - zs)
         z.append(zs)
         u_last = u
 
-    params = ca.vertcat(u_prev, ca.vec(zref), nb, nb_half)
+    params = ca.vertcat(u_prev, ca.vec(zref), nb, nb_half, reg)
     nlp = {"x": w, "p": params, "f": cost, "g": ca.vertcat(*g)}
     opts = {
         "print_time": False,
@@ -226,6 +233,7 @@ class OBCAMPC:
         x0: np.ndarray,
         lam_x0: np.ndarray | None = None,
         lam_g0: np.ndarray | None = None,
+        regularizer: tuple[float, float, float] = (0.0, 1.0, 1.0),
     ) -> MPCSolution:
         """Solve once.
 
@@ -238,6 +246,7 @@ class OBCAMPC:
         :param active: ``(M,)`` which slots hold a neighbour
         :param y_bounds: bounds on the centre's lateral position [m]
         :param x0: initial guess of the decision vector
+        :param regularizer: ``(alpha_t, g_a, g_delta)`` of the motion regularizer
         """
         sp = self.spec
         n = sp.horizon
@@ -254,7 +263,7 @@ class OBCAMPC:
         glo[:, 6], ghi[:, 7] = y_bounds
         ghi[:, 8::4] = -(margins * active[:, None]).T
         params = np.concatenate(
-            [u_prev, zref.reshape(-1), nb_poses.reshape(-1), nb_half.reshape(-1)]
+            [u_prev, zref.reshape(-1), nb_poses.reshape(-1), nb_half.reshape(-1), regularizer]
         )
         args = {
             "x0": np.clip(x0, lbx, ubx),

@@ -25,10 +25,13 @@ from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry, exact_step
 from muacp.planning.frames import local_bounds, to_global, to_local
 from muacp.planning.interface import Detection, Planner, PlannerInput, PlannerOutput
+from muacp.planning.world import PROFILES, MethodProfile, world_view
+from muacp.uncertainty.communication import FusedTrack
+from muacp.uncertainty.motion import MismatchEstimator
 from muacp.planning.mpc import OBCAMPC, MPCSolution, MPCSpec
 from muacp.planning.obca import dual_guess
 from muacp.planning.reference import cruise_slot, lateral_start, reference
-from muacp.planning.safety import backup_plan, predicted_collision
+from muacp.planning.safety import backup_plan, margin_shortfall
 
 FAR_AWAY = 1.0e3
 """Distance behind the ego at which unused slots park their (ignored) neighbour [m]."""
@@ -82,7 +85,7 @@ def shifted_plan(plan: np.ndarray, steps: int, dt: float) -> np.ndarray:
 
 
 class RCMPCPlanner(Planner):
-    """MUACP's per-vehicle planner: RC-MPC with OBCA, fused margins and a safety layer."""
+    """The per-vehicle RC-MPC planner; ``profile`` makes it MUACP, TCM or SEM (Table I)."""
 
     method = "muacp"
 
@@ -95,7 +98,11 @@ class RCMPCPlanner(Planner):
         settings: PlannerSettings,
         dt: float,
         slots: int,
+        profile: MethodProfile = PROFILES["muacp"],
+        regularizer: bool = False,
     ) -> None:
+        self.profile = profile
+        self.method = profile.name
         self.task = task
         self.road = road
         self.limits = limits
@@ -111,6 +118,7 @@ class RCMPCPlanner(Planner):
             model=settings.model,
             max_iter=settings.max_iter,
             tol=settings.tol,
+            regularizer=regularizer and profile.motion_regularizer,
         )
         self.mpc = OBCAMPC(self.spec)
         half_w = task.geometry.width / 2
@@ -120,15 +128,16 @@ class RCMPCPlanner(Planner):
         self._slot_ids: list[str | None] = [None] * self.spec.slots
         self._slot_changed = [True] * self.spec.slots
         self._lateral: tuple[float, float, float] | None = None
+        self.estimator = MismatchEstimator(task.geometry, dt, settings.feedback_window)
 
     # -- prediction and slots ------------------------------------------------------------
-    def _predict(self, det: Detection, inp: PlannerInput) -> np.ndarray:
-        """Predicted global states ``(N+1, 4)`` of a neighbour."""
+    def _predict(self, track: FusedTrack) -> np.ndarray:
+        """Predicted global states ``(N+1, 4)`` of a neighbour: its plan, else constant
+        velocity from its (fused) box."""
         n = self.settings.horizon
-        message = inp.message_from(det.id)
-        if message is not None and message.plan is not None and message.step == inp.step - 1:
-            return shifted_plan(message.plan, n, self.dt)
-        return constant_velocity(det.state, n, self.dt)
+        if track.plan is not None:
+            return shifted_plan(track.plan, n, self.dt)
+        return constant_velocity(track.detection.state, n, self.dt)
 
     def _assign_slots(self, ego: np.ndarray, dets: tuple[Detection, ...]) -> list[int | None]:
         """Indices into ``dets`` per slot: nearest within range, stable over steps."""
@@ -150,22 +159,16 @@ class RCMPCPlanner(Planner):
         return slots
 
     # -- reference -------------------------------------------------------------------------
-    def _slot_trajectory(self, z_loc: np.ndarray, inp: PlannerInput) -> tuple[np.ndarray, ...]:
+    def _slot_trajectory(
+        self, z_loc: np.ndarray, view: dict[str, FusedTrack]
+    ) -> tuple[np.ndarray, ...]:
         n, tau = self.settings.horizon, self.settings.gap_time_constant
         cruise = self.task.cruise_speed
         if self.task.role == "LV":
             return cruise_slot(z_loc[0], z_loc[3], cruise, n + 1, self.dt, tau)
-        message = inp.message_from(self.task.leader)
-        det = next((d for d in inp.detections if d.id == self.task.leader), None)
-        if message is not None and message.plan is not None and message.step == inp.step - 1:
-            lv = shifted_plan(message.plan, n, self.dt)
-        elif det is not None:
-            lv = constant_velocity(det.state, n, self.dt)
-        elif message is not None:
-            lv = constant_velocity(message.state, n, self.dt)
-        else:  # the leader is unknown this step: keep the own speed
+        if self.task.leader not in view:  # the leader is unknown this step: keep the speed
             return cruise_slot(z_loc[0], z_loc[3], z_loc[3], n + 1, self.dt, tau)
-        lv_loc = to_local(lv, self.task.direction)
+        lv_loc = to_local(self._predict(view[self.task.leader]), self.task.direction)
         x = lv_loc[:, 0] - self.task.slot * self.settings.formation_gap
         return x, lv_loc[:, 3]
 
@@ -175,9 +178,12 @@ class RCMPCPlanner(Planner):
         direction = task.direction
         z0 = to_local(np.asarray(inp.ego, dtype=float), direction)
         u_prev = np.asarray(inp.last_input, dtype=float)
-        dets = tuple(d for d in inp.detections if d.id != task.id)
-        preds = [to_local(self._predict(d, inp), direction) for d in dets]
-        margins = [np.full(n, float(safety_margin(d.confidence, st.d_min, st.d_max))) for d in dets]
+        ratios = self.estimator.update(inp.ego, u_prev)
+        view = world_view(self.profile, task.id, inp, self.dt)
+        dets = tuple(track.detection for track in view.values())
+        preds = [to_local(self._predict(track), direction) for track in view.values()]
+        d_max = st.d_max if self.profile.confidence_margin else 0.0
+        margins = [np.full(n, float(safety_margin(d.confidence, st.d_min, d_max))) for d in dets]
         slots = self._assign_slots(inp.ego, dets)
 
         m = self.spec.slots
@@ -194,7 +200,7 @@ class RCMPCPlanner(Planner):
             nb_margin[j] = margins[i]
             active[j] = True
 
-        slot_x, slot_v = self._slot_trajectory(z0, inp)
+        slot_x, slot_v = self._slot_trajectory(z0, view)
         y_target = to_local(np.array([0.0, task.target_y, 0.0, 0.0]), direction)[1]
         start = lateral_start(z0, u_prev[1], self._lateral, task.geometry, st.reference_reset)
         zref, self._lateral = reference(
@@ -212,29 +218,38 @@ class RCMPCPlanner(Planner):
             st.lane_change_accel,
         )
         x0, lam_x, lam_g = self._initial_guess(z0, u_prev, zref, nb_poses, nb_half, active)
+        alpha = st.alpha * inp.rain_rate / st.alpha_rain if self.spec.regularizer else 0.0
         sol = self.mpc.solve(
-            z0, u_prev, zref, nb_poses, nb_half, nb_margin, active, self.y_bounds, x0, lam_x, lam_g
+            z0,
+            u_prev,
+            zref,
+            nb_poses,
+            nb_half,
+            nb_margin,
+            active,
+            self.y_bounds,
+            x0,
+            lam_x,
+            lam_g,
+            regularizer=(alpha, ratios[0], ratios[1]),
         )
 
+        sizes = [(d.length, d.width) for d in dets]
+        check = (task.geometry, preds, sizes, margins, st.check_steps, st.check_tolerance)
         status = "ok"
         if not sol.success:
             status = "backup:solver"
-        elif predicted_collision(
-            sol.states,
-            task.geometry,
-            preds,
-            [(d.length, d.width) for d in dets],
-            margins,
-            st.check_steps,
-            st.check_tolerance,
-        ):
-            status = "backup:collision"
-        if status == "ok":
-            self._last = sol
-            states, inputs = sol.states, sol.inputs
-        else:
-            self._last = None
             states, inputs = self._backup(z0, u_prev, dets, preds)
+        else:
+            states, inputs = sol.states, sol.inputs
+            shortfall = margin_shortfall(sol.states, *check)
+            if shortfall > 0.0:
+                b_states, b_inputs = self._backup(z0, u_prev, dets, preds)
+                if margin_shortfall(b_states, *check) < shortfall:
+                    status, states, inputs = "backup:collision", b_states, b_inputs
+                else:
+                    status = "ok:margin"  # the backup would be no safer: keep the plan
+        self._last = sol if not status.startswith("backup") else None
         return PlannerOutput(
             control=inputs[0].copy(),
             trajectory=to_global(states, direction),
@@ -242,7 +257,7 @@ class RCMPCPlanner(Planner):
             status=status,
             solver_status=sol.status,
             iterations=sol.iterations,
-            backup=status != "ok",
+            backup=status.startswith("backup"),
         )
 
     def _initial_guess(

@@ -2,8 +2,11 @@
 
 After each solve, the first ``check_steps`` states of the plan are checked against the exact
 rectangles of the neighbours' predicted trajectories: a step whose Shapely distance is below
-the margin ``d_kj,t`` (less a small tolerance) predicts a collision. Then, or when the solver
-failed, the vehicle takes the backup plan: brake and car-follow in its current lane, i.e.
+the margin ``d_kj,t`` (less a small tolerance) predicts a collision. When the solver failed,
+or when the check predicts a collision and the backup plan intrudes less into the inflated
+neighbours than the plan does (a noisy box that jumped inside the margin cannot be escaped by
+braking either), the vehicle takes the backup plan: brake and car-follow in its current
+lane, i.e.
 
 * lateral: steer back to the centre of the lane it is in, ``phi_des = -k_y (y - y_lane) / v``
   and ``delta = L k_phi (phi_des - phi) / v``;
@@ -38,6 +41,34 @@ def footprints(states: np.ndarray, length: float, width: float) -> np.ndarray:
     return shapely.polygons(np.array([corners(s[0], s[1], s[2], length, width) for s in states]))
 
 
+def margin_shortfall(
+    plan: np.ndarray,
+    geometry: VehicleGeometry,
+    nb_states: list[np.ndarray],
+    nb_sizes: list[tuple[float, float]],
+    margins: list[np.ndarray],
+    check_steps: int,
+    tolerance: float,
+) -> float:
+    """How far [m] the plan intrudes into the margin-inflated neighbours in the checked
+    steps: ``max(margin - tolerance - distance)``, ``<= 0`` when it keeps every margin.
+
+    :param plan: ``(N+1, 4)`` planned states, row 0 now
+    :param nb_states: per neighbour, ``(N+1, >=3)`` predicted states on the same steps
+    :param nb_sizes: per neighbour ``(length, width)`` [m]
+    :param margins: per neighbour, ``(N,)`` margins for steps ``1..N`` [m]
+    """
+    k = min(check_steps, len(plan) - 1)
+    if k < 1 or not nb_states:
+        return -np.inf
+    ego = footprints(plan[1 : k + 1], geometry.length, geometry.width)
+    worst = -np.inf
+    for states, (length, width), margin in zip(nb_states, nb_sizes, margins, strict=True):
+        other = footprints(states[1 : k + 1], length, width)
+        worst = max(worst, float(np.max(margin[:k] - tolerance - shapely.distance(ego, other))))
+    return worst
+
+
 def predicted_collision(
     plan: np.ndarray,
     geometry: VehicleGeometry,
@@ -47,22 +78,10 @@ def predicted_collision(
     check_steps: int,
     tolerance: float,
 ) -> bool:
-    """True if the plan comes closer than a margin to a neighbour in the checked steps.
-
-    :param plan: ``(N+1, 4)`` planned states, row 0 now
-    :param nb_states: per neighbour, ``(N+1, >=3)`` predicted states on the same steps
-    :param nb_sizes: per neighbour ``(length, width)`` [m]
-    :param margins: per neighbour, ``(N,)`` margins for steps ``1..N`` [m]
-    """
-    k = min(check_steps, len(plan) - 1)
-    if k < 1 or not nb_states:
-        return False
-    ego = footprints(plan[1 : k + 1], geometry.length, geometry.width)
-    for states, (length, width), margin in zip(nb_states, nb_sizes, margins, strict=True):
-        other = footprints(states[1 : k + 1], length, width)
-        if np.any(shapely.distance(ego, other) < margin[:k] - tolerance):
-            return True
-    return False
+    """True if the plan comes closer than a margin (less ``tolerance``) to a neighbour in
+    the checked steps (see :func:`margin_shortfall`)."""
+    args = (plan, geometry, nb_states, nb_sizes, margins, check_steps, tolerance)
+    return margin_shortfall(*args) > 0.0
 
 
 def idm_acceleration(

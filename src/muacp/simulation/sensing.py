@@ -59,15 +59,15 @@ class Channel(ABC):
 
     @abstractmethod
     def deliver(
-        self, receiver: str, messages: tuple[Message, ...], rng: np.random.Generator
+        self, receiver: str, messages: tuple[Message, ...], time: float, rng: np.random.Generator
     ) -> tuple[Message, ...]:
-        """The messages ``receiver`` gets this step (never its own)."""
+        """The messages ``receiver`` gets at ``time`` [s] (never its own)."""
 
 
 class PerfectChannel(Channel):
     """Every link is up: all broadcasts are delivered."""
 
     def deliver(
-        self, receiver: str, messages: tuple[Message, ...], rng: np.random.Generator
+        self, receiver: str, messages: tuple[Message, ...], time: float, rng: np.random.Generator
     ) -> tuple[Message, ...]:
         return tuple(m for m in messages if m.sender != receiver)

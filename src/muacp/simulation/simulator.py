@@ -1,8 +1,10 @@
 """The closed loop: observe -> plan -> act -> propagate -> record.
 
-Ground truth moves with the exact kinematic bicycle, eq. (2), at ``dt``; inputs are clipped
-to the actuator ranges of eq. (8) and speed is kept ``>= 0`` (a braking car stops, it does
-not reverse). The simulator talks to planners only through
+Ground truth moves with the exact kinematic bicycle, eq. (2), at ``dt``; the commanded
+inputs pass through the road's grip (rain, :func:`muacp.uncertainty.motion.actuate`), are
+clipped to the actuator ranges of eq. (8), and speed is kept ``>= 0`` (a braking car stops,
+it does not reverse). Perception, V2V delivery and grip each draw from their own random
+stream spawned from the run's seed, so every method sees the same noise for the same seed. The simulator talks to planners only through
 :class:`muacp.planning.interface.Planner`; it knows nothing of how they plan.
 """
 
@@ -15,18 +17,34 @@ import numpy as np
 from tqdm import tqdm
 
 from muacp.config import Scenario
+from muacp.models.footprint import polygon
 from muacp.models.vehicle import exact_step
-from muacp.planning.interface import Message, Planner, PlannerInput, PlannerOutput
-from muacp.simulation.sensing import Channel, Perception, PerfectChannel, PerfectPerception
+from muacp.planning.interface import Detection, Message, Planner, PlannerInput, PlannerOutput
+from muacp.simulation.sensing import Channel, Perception
+from muacp.simulation.setup import make_channel, make_perception
+from muacp.uncertainty.motion import actuate
+
+
+START_CLEARANCE = 1.0
+"""Least gap between two jittered start footprints [m]."""
 
 
 @dataclass(frozen=True)
 class VehicleStep:
-    """One vehicle at one step: the state it was in and what its planner did."""
+    """One vehicle at one step.
+
+    :param id: the vehicle
+    :param state: its ground-truth state at the start of the step
+    :param output: what its planner decided
+    :param detections: what its own sensor saw
+    :param received: senders whose broadcast reached it this step
+    """
 
     id: str
     state: np.ndarray
     output: PlannerOutput
+    detections: tuple[Detection, ...] = ()
+    received: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -77,6 +95,33 @@ def initial_state(scenario: Scenario, vehicle_id: str) -> np.ndarray:
     return np.array([spec.x, y, road.heading(spec.lane) + spec.heading, spec.v])
 
 
+def start_states(scenario: Scenario, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Start states of all vehicles, with the scenario's random jitter when it has one."""
+    base = {v.id: initial_state(scenario, v.id) for v in scenario.vehicles}
+    jitter = scenario.start_jitter
+    if not jitter.active:
+        return base
+    geometry = {v.id: v.geometry for v in scenario.vehicles}
+    ids = list(base)
+    for _ in range(100):
+        states = {}
+        for i in ids:
+            z = base[i].copy()
+            z[0] += np.cos(z[2]) * rng.uniform(-jitter.x, jitter.x)
+            z[3] = float(
+                np.clip(z[3] + rng.uniform(-jitter.v, jitter.v), 0.0, scenario.limits.v_max)
+            )
+            states[i] = z
+        polys = {i: polygon(*states[i][:3], geometry[i].length, geometry[i].width) for i in ids}
+        if all(
+            polys[a].distance(polys[b]) >= START_CLEARANCE
+            for k, a in enumerate(ids)
+            for b in ids[k + 1 :]
+        ):
+            return states
+    return base
+
+
 class Simulator:
     """Runs one episode of a scenario with one planner per vehicle."""
 
@@ -87,8 +132,8 @@ class Simulator:
         channel: Channel | None = None,
     ) -> None:
         self.scenario = scenario
-        self.perception = perception or PerfectPerception()
-        self.channel = channel or PerfectChannel()
+        self.perception = perception or make_perception(scenario)
+        self.channel = channel or make_channel(scenario)
 
     def run(
         self,
@@ -107,13 +152,14 @@ class Simulator:
         """
         sc = self.scenario
         seed = sc.seed if seed is None else seed
-        rng = np.random.default_rng(seed)
+        perception_rng, channel_rng, motion_rng, start_rng = (
+            np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4)
+        )
         ids = tuple(v.id for v in sc.vehicles)
         geometry = {v.id: v.geometry for v in sc.vehicles}
-        truth = {i: initial_state(sc, i) for i in ids}
+        truth = start_states(sc, start_rng)
         last_input = {i: np.zeros(2) for i in ids}
         broadcasts: tuple[Message, ...] = ()
-        lim = sc.limits
         records = []
         n_steps = sc.steps if steps is None else steps
         for t in tqdm(
@@ -123,30 +169,39 @@ class Simulator:
             disable=not progress,
             leave=False,
         ):
-            outputs = {}
+            time = t * sc.dt
+            rain = sc.weather.rain.value(time)
+            steps_now = []
             for i in ids:
+                detections = self.perception.detect(i, truth, geometry, perception_rng)
+                received = self.channel.deliver(i, broadcasts, time, channel_rng)
                 inp = PlannerInput(
                     step=t,
                     ego=truth[i].copy(),
                     last_input=last_input[i].copy(),
-                    detections=self.perception.detect(i, truth, geometry, rng),
-                    messages=self.channel.deliver(i, broadcasts, rng),
+                    detections=detections,
+                    messages=received,
+                    rain_rate=rain,
                 )
-                outputs[i] = planners[i].plan(inp)
-            records.append(StepRecord(t, tuple(VehicleStep(i, truth[i], outputs[i]) for i in ids)))
-            broadcasts = tuple(Message(i, t, truth[i], outputs[i].trajectory) for i in ids)
+                output = planners[i].plan(inp)
+                steps_now.append(
+                    VehicleStep(i, truth[i], output, detections, tuple(m.sender for m in received))
+                )
+            records.append(StepRecord(t, tuple(steps_now)))
+            broadcasts = tuple(
+                Message(v.id, t, truth[v.id], v.output.trajectory, v.detections) for v in steps_now
+            )
             new_truth = {}
-            for i in ids:
-                a, delta = outputs[i].control
-                u = np.array(
-                    [
-                        np.clip(a, lim.a_min, lim.a_max),
-                        np.clip(delta, -lim.delta_max, lim.delta_max),
-                    ]
-                )
-                z = exact_step(truth[i], u, geometry[i], sc.dt)
+            for v in steps_now:
+                command = np.asarray(v.output.control, dtype=float)
+                applied = actuate(command, time, sc.weather, sc.limits, motion_rng)
+                z = exact_step(truth[v.id], applied, geometry[v.id], sc.dt)
                 z[3] = max(z[3], 0.0)
-                new_truth[i] = z
-                last_input[i] = u
+                new_truth[v.id] = z
+                last_input[v.id] = np.clip(
+                    command,
+                    [sc.limits.a_min, -sc.limits.delta_max],
+                    [sc.limits.a_max, sc.limits.delta_max],
+                )
             truth = new_truth
         return Episode(sc, method, seed, tuple(records), truth)

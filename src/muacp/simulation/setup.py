@@ -1,0 +1,27 @@
+"""The perception model and V2V channel a scenario asks for."""
+
+from __future__ import annotations
+
+from muacp.config import Scenario
+from muacp.simulation.sensing import Channel, PerfectChannel, PerfectPerception, Perception
+from muacp.uncertainty.communication import BernoulliChannel
+from muacp.uncertainty.perception import LidarPerception, NoisePerception
+
+
+def make_perception(scenario: Scenario) -> Perception:
+    """Perfect, noisy-box or lidar perception, per ``scenario.perception.model``."""
+    settings = scenario.perception
+    if settings.model == "noise":
+        return NoisePerception(settings)
+    if settings.model == "lidar":
+        headings = {v.id: scenario.road.heading(v.lane) for v in scenario.vehicles}
+        return LidarPerception(settings, scenario.dt, headings)
+    return PerfectPerception()
+
+
+def make_channel(scenario: Scenario) -> Channel:
+    """A perfect channel when ``sigma`` is always 1, else Bernoulli links, eq. (18)."""
+    sigma = scenario.communication.sigma
+    if all(v >= 1.0 for _, v in sigma.points):
+        return PerfectChannel()
+    return BernoulliChannel(sigma)

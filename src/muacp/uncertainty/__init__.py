@@ -1,0 +1,1 @@
+"""The three uncertainties of the paper: perception, communication and motion (Sec. IV-C)."""
