@@ -25,13 +25,13 @@ from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry, exact_step
 from muacp.planning.frames import local_bounds, to_global, to_local
 from muacp.planning.interface import Detection, Planner, PlannerInput, PlannerOutput
-from muacp.planning.world import PROFILES, MethodProfile, world_view
-from muacp.uncertainty.communication import FusedTrack
-from muacp.uncertainty.motion import MismatchEstimator
 from muacp.planning.mpc import OBCAMPC, MPCSolution, MPCSpec
 from muacp.planning.obca import dual_guess
 from muacp.planning.reference import cruise_slot, lateral_start, reference
 from muacp.planning.safety import backup_plan, margin_shortfall
+from muacp.planning.world import PROFILES, MethodProfile, world_view
+from muacp.uncertainty.communication import FusedTrack
+from muacp.uncertainty.motion import MismatchEstimator
 
 FAR_AWAY = 1.0e3
 """Distance behind the ego at which unused slots park their (ignored) neighbour [m]."""

@@ -4,8 +4,9 @@ Ground truth moves with the exact kinematic bicycle, eq. (2), at ``dt``; the com
 inputs pass through the road's grip (rain, :func:`muacp.uncertainty.motion.actuate`), are
 clipped to the actuator ranges of eq. (8), and speed is kept ``>= 0`` (a braking car stops,
 it does not reverse). Perception, V2V delivery and grip each draw from their own random
-stream spawned from the run's seed, so every method sees the same noise for the same seed. The simulator talks to planners only through
-:class:`muacp.planning.interface.Planner`; it knows nothing of how they plan.
+stream spawned from the run's seed, so every method sees the same noise for the same seed.
+The simulator talks to planners only through :class:`muacp.planning.interface.Planner`; it
+knows nothing of how they plan.
 """
 
 from __future__ import annotations
@@ -23,7 +24,6 @@ from muacp.planning.interface import Detection, Message, Planner, PlannerInput, 
 from muacp.simulation.sensing import Channel, Perception
 from muacp.simulation.setup import make_channel, make_perception
 from muacp.uncertainty.motion import actuate
-
 
 START_CLEARANCE = 1.0
 """Least gap between two jittered start footprints [m]."""
