@@ -73,6 +73,32 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="show the progress bar even when stderr is not a terminal",
     )
+    exp = sub.add_parser("experiment", help="run a Monte Carlo experiment")
+    exp.add_argument("config", help="'table1' (the paper's Table I) or a sweep YAML file")
+    exp.add_argument(
+        "--runs",
+        type=_positive_int,
+        default=20,
+        help="runs per method and platoon size (table1; default 20)",
+    )
+    exp.add_argument("--seed", type=_seed, default=0, help="experiment seed (table1)")
+    exp.add_argument("--steps", type=_positive_int, help="episode length override")
+    exp.add_argument("--jobs", type=_positive_int, default=1, help="parallel worker processes")
+    exp.add_argument(
+        "--backend",
+        default="process",
+        choices=["process", "ray"],
+        help="process pool (default) or a Ray cluster (RAY_ADDRESS or local)",
+    )
+    exp.add_argument(
+        "--out", type=Path, help="output folder (default: runs/<experiment>-<timestamp>/)"
+    )
+    exp.add_argument("--quiet", action="store_true", help="no progress bar")
+    exp.add_argument(
+        "--progress",
+        action="store_true",
+        help="show the progress bar even when stderr is not a terminal",
+    )
     return parser
 
 
@@ -139,14 +165,35 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_experiment(args: argparse.Namespace) -> int:
+    from muacp.experiments.experiment import run_sweep, run_table1, sweep_from_file
+
+    progress = _show_progress(args)
+    if args.config == "table1":
+        out = args.out if args.out is not None else _default_out("table1")
+        run_table1(out, args.runs, args.seed, args.jobs, args.backend, args.steps, progress)
+        print((out / "table1.md").read_text())
+    else:
+        config = sweep_from_file(args.config)
+        if args.steps is not None:
+            config = replace(config, steps=args.steps)
+        out = args.out if args.out is not None else _default_out(config.name)
+        run_sweep(config, out, args.jobs, args.backend, progress)
+        print((out / "summary.md").read_text())
+    print(f"wrote {out}/")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``muacp`` console script."""
     args = build_parser().parse_args(argv)
     try:
         if args.command == "scenarios":
             return _cmd_scenarios()
+        if args.command == "experiment":
+            return _cmd_experiment(args)
         return _cmd_run(args)
-    except (ScenarioError, FileExistsError) as exc:
+    except (ScenarioError, FileExistsError, ValueError) as exc:
         print(f"muacp: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

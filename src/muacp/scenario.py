@@ -8,6 +8,7 @@ dataclass it becomes; unknown keys, wrong types and bad values raise
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import types
 import typing
@@ -164,31 +165,68 @@ def bundled_names() -> list[str]:
     return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
 
 
-def load_scenario(source: str | Path) -> Scenario:
-    """Load a bundled scenario by name, or a YAML file by path.
+def read_yaml(source: str | Path, what: str = "scenario") -> Any:
+    """Parse a bundled scenario (by name) or a YAML file (by path).
 
-    :raises ScenarioError: missing file, bad YAML or an invalid field
+    :raises ScenarioError: missing file or bad YAML
     """
     text: str
     path = Path(source)
-    if isinstance(source, str) and source in bundled_names() and not path.exists():
+    if (
+        what == "scenario"
+        and isinstance(source, str)
+        and source in bundled_names()
+        and (not path.exists())
+    ):
         text = resources.files(BUNDLED_PACKAGE).joinpath(f"{source}.yaml").read_text()
     else:
         if not path.is_file():
-            names = ", ".join(bundled_names())
-            raise ScenarioError(
-                f"scenario: no file {str(source)!r} and no bundled scenario of that name "
-                f"(bundled: {names})"
-            )
+            hint = ""
+            if what == "scenario":
+                hint = (
+                    f" and no bundled scenario of that name (bundled: {', '.join(bundled_names())})"
+                )
+            raise ScenarioError(f"{what}: no file {str(source)!r}{hint}")
         try:
             text = path.read_text()
         except (OSError, UnicodeDecodeError) as exc:
-            raise ScenarioError(f"scenario: cannot read {str(source)!r}: {exc}") from None
+            raise ScenarioError(f"{what}: cannot read {str(source)!r}: {exc}") from None
     try:
-        data = yaml.safe_load(text)
+        return yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""
         problem = getattr(exc, "problem", None) or "invalid YAML"
-        raise ScenarioError(f"scenario: bad YAML{where}: {problem}") from None
+        raise ScenarioError(f"{what}: bad YAML{where}: {problem}") from None
+
+
+def apply_overrides(data: Any, overrides: dict[str, Any]) -> Any:
+    """A copy of a scenario document with dotted keys set, e.g.
+    ``{"communication.sigma": 0.5, "planner.horizon": 30}``."""
+    if not isinstance(data, dict):
+        return data
+    out = copy.deepcopy(data)
+    for key, value in overrides.items():
+        node = out
+        parts = key.split(".")
+        for part in parts[:-1]:
+            child = node.get(part)
+            if child is None:
+                child = node[part] = {}
+            if not isinstance(child, dict):
+                raise ScenarioError(f"{key}: {part} is not a mapping")
+            node = child
+        node[parts[-1]] = value
+    return out
+
+
+def load_scenario(source: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
+    """Load a bundled scenario by name, or a YAML file by path, with optional overrides
+    of single fields by dotted key (see :func:`apply_overrides`).
+
+    :raises ScenarioError: missing file, bad YAML or an invalid field
+    """
+    data = read_yaml(source)
+    if overrides:
+        data = apply_overrides(data, overrides)
     return scenario_from_dict(data)

@@ -10,6 +10,8 @@ import csv
 import json
 import shutil
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -83,16 +85,33 @@ def trajectory_rows(episode: Episode) -> list[dict[str, Any]]:
     return rows
 
 
+@contextmanager
+def staged_dir(out_dir: Path) -> Iterator[Path]:
+    """A temporary folder beside ``out_dir`` that becomes ``out_dir`` when the block ends
+    without error, and is removed otherwise: outputs are never left half-written.
+
+    :raises FileExistsError: ``out_dir`` exists and is not an empty folder
+    """
+    out_dir = Path(out_dir)
+    if out_dir.exists() and (not out_dir.is_dir() or any(out_dir.iterdir())):
+        raise FileExistsError(f"--out: {out_dir} exists and is not an empty folder")
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}-", dir=out_dir.parent))
+    try:
+        yield tmp
+        if out_dir.exists():
+            out_dir.rmdir()
+        tmp.rename(out_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
 def write_run(
     episode: Episode, metrics: dict[str, Any], out_dir: Path, figures: bool = True
 ) -> Path:
     """Write a run into ``out_dir`` (created; must not exist or be empty) and return it."""
-    out_dir = Path(out_dir)
-    if out_dir.exists() and any(out_dir.iterdir()):
-        raise FileExistsError(f"--out: {out_dir} exists and is not empty")
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}-", dir=out_dir.parent))
-    try:
+    with staged_dir(out_dir) as tmp:
         (tmp / "result.json").write_text(json.dumps(metrics, indent=2) + "\n")
         with open(tmp / "trajectory.csv", "w", newline="") as fh:
             writer = csv.DictWriter(fh, fieldnames=CSV_COLUMNS)
@@ -101,10 +120,4 @@ def write_run(
         if figures:
             plot_trajectories(episode, tmp / "trajectories.png")
             plot_profiles(episode, tmp / "profiles.png")
-        if out_dir.exists():
-            out_dir.rmdir()
-        tmp.rename(out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return out_dir
+    return Path(out_dir)

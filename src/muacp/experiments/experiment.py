@@ -1,0 +1,225 @@
+"""Experiments: the paper's Table I protocol and general sweeps from a YAML file.
+
+``table1``: the bundled ``table1_3`` and ``table1_6`` scenarios (the Table I protocol on the
+3- and 6-AV lane changes: perception deviations ``dx, dy ~ U[-1, 1] m``,
+``dphi ~ U[-0.5, 0.5] rad``, ``dv ~ U[-1, 1] m/s``, ``rho = 0.7``, ``d_max = 2 m``,
+``sigma = 0.1``, no rain), ``runs`` seeded runs of each with MUACP, TCM and SEM.
+
+A sweep file::
+
+    name: sigma_sweep
+    scenarios: [table1_3, my/scenario.yaml]
+    methods: [muacp, tcm]
+    runs: 20
+    seed: 0
+    grid:                        # dotted scenario fields, every combination is run
+      communication.sigma: [0.1, 0.5, 1.0]
+      perception.confidence: [0.5, 0.9]
+
+Outputs: ``runs.csv`` (one row per episode) and ``summary.csv`` / ``summary.md`` (one row per
+scenario, method and grid point); ``table1`` writes ``table1.csv`` / ``table1.md`` in the
+paper's layout instead of the summary.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from muacp.experiments.jobs import Job, run_jobs, run_seed
+from muacp.experiments.outputs import staged_dir
+from muacp.experiments.tables import (
+    TABLE1_COLUMNS,
+    summarize,
+    table1_markdown,
+    write_csv,
+)
+from muacp.planning.factory import METHODS
+from muacp.scenario import ScenarioError, load_scenario, read_yaml
+
+TABLE1_SCENARIOS = ("table1_3", "table1_6")
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """A sweep: scenarios x methods x grid points x runs.
+
+    :param name: name of the sweep
+    :param scenarios: bundled names or YAML paths
+    :param methods: planning methods
+    :param runs: runs per scenario, method and grid point
+    :param seed: experiment seed
+    :param grid: dotted scenario field -> list of values
+    :param steps: episode length override (None: each scenario's own)
+    """
+
+    name: str
+    scenarios: tuple[str, ...]
+    methods: tuple[str, ...] = ("muacp", "tcm", "sem")
+    runs: int = 10
+    seed: int = 0
+    grid: dict[str, tuple[Any, ...]] = field(default_factory=dict)
+    steps: int | None = None
+
+    def points(self) -> list[dict[str, Any]]:
+        """Every combination of the grid's values."""
+        keys = list(self.grid)
+        return [
+            dict(zip(keys, values, strict=True))
+            for values in itertools.product(*(self.grid[k] for k in keys))
+        ]
+
+
+def sweep_from_file(path: str | Path) -> SweepConfig:
+    """Load and check a sweep file; every scenario and grid point is validated up front.
+
+    :raises ScenarioError: a bad field, named
+    """
+    data = read_yaml(path, what="experiment")
+    if not isinstance(data, dict):
+        raise ScenarioError("experiment: must be a mapping")
+    allowed = {"name", "scenarios", "methods", "runs", "seed", "grid", "steps"}
+    for key in data:
+        if key not in allowed:
+            raise ScenarioError(
+                f"{key}: unknown key (expected one of {', '.join(sorted(allowed))})"
+            )
+    if not isinstance(data.get("name"), str):
+        raise ScenarioError("name: missing or not a string")
+    scenarios = data.get("scenarios")
+    if (
+        not isinstance(scenarios, list)
+        or not scenarios
+        or not all(isinstance(s, str) for s in scenarios)
+    ):
+        raise ScenarioError("scenarios: must be a non-empty list of names or paths")
+    methods = data.get("methods", ["muacp", "tcm", "sem"])
+    if not isinstance(methods, list) or not methods or any(m not in METHODS for m in methods):
+        raise ScenarioError(f"methods: must be a list of {', '.join(METHODS)}, got {methods!r}")
+    for key in ("runs", "seed", "steps"):
+        value = data.get(key)
+        low = 0 if key == "seed" else 1
+        if value is not None and (
+            isinstance(value, bool) or not isinstance(value, int) or value < low
+        ):
+            raise ScenarioError(f"{key}: must be an integer >= {low}, got {value!r}")
+    grid = data.get("grid") or {}
+    if not isinstance(grid, dict) or any(not isinstance(v, list) or not v for v in grid.values()):
+        raise ScenarioError("grid: must map dotted scenario fields to non-empty lists")
+    base = Path(path).parent
+    resolved = tuple(str(base / s) if (base / s).is_file() else s for s in scenarios)
+    config = SweepConfig(
+        data["name"],
+        resolved,
+        tuple(methods),
+        data.get("runs", 10),
+        data.get("seed", 0),
+        {k: tuple(v) for k, v in grid.items()},
+        data.get("steps"),
+    )
+    for scenario in config.scenarios:
+        for point in config.points():
+            try:
+                load_scenario(scenario, _overrides(point, config.steps))
+            except ScenarioError as exc:
+                raise ScenarioError(f"{scenario} {json.dumps(point)}: {exc}") from None
+    return config
+
+
+def _overrides(point: dict[str, Any], steps: int | None) -> dict[str, Any]:
+    return {**point, **({"steps": steps} if steps is not None else {})}
+
+
+def sweep_jobs(config: SweepConfig) -> list[Job]:
+    """The jobs of a sweep; all methods of a run share its seed."""
+    jobs = []
+    group = 0
+    for scenario in config.scenarios:
+        for point in config.points():
+            for run in range(config.runs):
+                seed = run_seed(config.seed, group, run)
+                for method in config.methods:
+                    labels = (("point", json.dumps(point, sort_keys=True)),) if point else ()
+                    jobs.append(
+                        Job(
+                            len(jobs),
+                            scenario,
+                            method,
+                            seed,
+                            run,
+                            tuple(_overrides(point, config.steps).items()),
+                            labels,
+                        )
+                    )
+            group += 1
+    return jobs
+
+
+def table1_jobs(runs: int, seed: int, steps: int | None = None) -> list[Job]:
+    """The Table I protocol: both platoon sizes, three methods, ``runs`` seeded runs."""
+    config = SweepConfig("table1", TABLE1_SCENARIOS, ("muacp", "tcm", "sem"), runs, seed, {}, steps)
+    jobs = sweep_jobs(config)
+    sizes = {s: len(load_scenario(s).vehicles) for s in TABLE1_SCENARIOS}
+    return [
+        Job(
+            j.index,
+            j.scenario,
+            j.method,
+            j.seed,
+            j.run,
+            j.overrides,
+            (("platoon_size", sizes[j.scenario]),),
+        )
+        for j in jobs
+    ]
+
+
+def run_table1(
+    out: Path,
+    runs: int,
+    seed: int,
+    workers: int = 1,
+    backend: str = "process",
+    steps: int | None = None,
+    progress: bool = False,
+) -> list[dict[str, Any]]:
+    """Run Table I and write ``runs.csv``, ``table1.csv`` and ``table1.md`` into ``out``."""
+    jobs = table1_jobs(runs, seed, steps)
+    with staged_dir(out) as tmp:
+        rows = run_jobs(jobs, workers, backend, progress, desc="table1")
+        summary = summarize(rows, ("platoon_size", "method"))
+        write_csv(tmp / "runs.csv", rows)
+        write_csv(tmp / "table1.csv", summary, TABLE1_COLUMNS)
+        title = f"Table I: {runs} runs per method and platoon size, seed {seed}"
+        (tmp / "table1.md").write_text(table1_markdown(summary, title) + "\n")
+    return summary
+
+
+def run_sweep(
+    config: SweepConfig,
+    out: Path,
+    workers: int = 1,
+    backend: str = "process",
+    progress: bool = False,
+) -> list[dict[str, Any]]:
+    """Run a sweep and write ``runs.csv``, ``summary.csv`` and ``summary.md`` into ``out``."""
+    jobs = sweep_jobs(config)
+    with staged_dir(out) as tmp:
+        rows = run_jobs(jobs, workers, backend, progress, desc=config.name)
+        keys = ("scenario", "method") + (("point",) if config.grid else ())
+        summary = summarize(rows, keys)
+        write_csv(tmp / "runs.csv", rows)
+        write_csv(tmp / "summary.csv", summary)
+        cols = list(summary[0].keys())
+        md = [f"# {config.name}", "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+        for r in summary:
+            md.append(
+                "| "
+                + " | ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in r.values())
+                + " |"
+            )
+        (tmp / "summary.md").write_text("\n".join(md) + "\n")
+    return summary

@@ -1,0 +1,125 @@
+"""Summaries of experiment rows: success rates with Wilson intervals, Table I layout."""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+TABLE1_COLUMNS = (
+    "platoon_size",
+    "method",
+    "runs",
+    "success_rate",
+    "success_ci_low",
+    "success_ci_high",
+    "navigation_time",
+    "avg_velocity",
+    "avg_heading",
+    "collisions",
+    "solve_ms_median",
+)
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95% Wilson score interval of a binomial proportion."""
+    if n == 0:
+        return math.nan, math.nan
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _mean(values: list[Any]) -> float | None:
+    vals = [float(v) for v in values if v is not None and v == v]
+    return float(np.mean(vals)) if vals else None
+
+
+def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[str, Any]]:
+    """One summary row per distinct ``keys`` combination, in first-seen order.
+
+    Navigation time is averaged over the runs that reached it; velocity, heading and the
+    solve-time median over all runs.
+    """
+    groups: dict[tuple, list[dict[str, Any]]] = {}
+    for row in rows:
+        groups.setdefault(tuple(row[k] for k in keys), []).append(row)
+    out = []
+    for key, group in groups.items():
+        n = len(group)
+        wins = sum(bool(r["success"]) for r in group)
+        low, high = wilson_interval(wins, n)
+        out.append(
+            {
+                **dict(zip(keys, key, strict=True)),
+                "runs": n,
+                "success_rate": wins / n,
+                "success_ci_low": low,
+                "success_ci_high": high,
+                "navigation_time": _mean([r["navigation_time"] for r in group]),
+                "avg_velocity": _mean([r["avg_velocity"] for r in group]),
+                "avg_heading": _mean([r["avg_heading"] for r in group]),
+                "collisions": sum(bool(r["collision"]) for r in group),
+                "backup_activations": sum(int(r["backup_activations"]) for r in group),
+                "min_gap": min(float(r["min_gap"]) for r in group),
+                "solve_ms_median": float(np.median([r["solve_ms_median"] for r in group])),
+            }
+        )
+    return out
+
+
+def write_csv(
+    path: Path, rows: Sequence[dict[str, Any]], columns: Sequence[str] | None = None
+) -> None:
+    """Write rows (all columns, or ``columns``) to a CSV file."""
+    columns = list(columns or (rows[0].keys() if rows else []))
+    with open(path, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def _fmt(value: Any, digits: int = 4) -> str:
+    if value is None:
+        return "n/a"
+    if isinstance(value, float):
+        return f"{value:.{digits}f}"
+    return str(value)
+
+
+def table1_markdown(summary: Sequence[dict[str, Any]], title: str) -> str:
+    """The paper's Table I layout: one block per platoon size, one column per method."""
+    lines = [f"# {title}", ""]
+    for size in dict.fromkeys(r["platoon_size"] for r in summary):
+        block = [r for r in summary if r["platoon_size"] == size]
+        lines += [
+            f"## {size} AVs",
+            "",
+            "| Approach | " + " | ".join(r["method"].upper() for r in block) + " |",
+            "|---|" + "---|" * len(block),
+        ]
+        rows = [
+            ("Runs", "runs", 0),
+            ("Success rate", "success_rate", 2),
+            ("Success 95% CI (Wilson)", None, 2),
+            ("Navigation time (s)", "navigation_time", 2),
+            ("Averaged velocity (m/s)", "avg_velocity", 4),
+            ("Averaged heading angle (rad)", "avg_heading", 4),
+            ("Collisions", "collisions", 0),
+            ("Backup activations", "backup_activations", 0),
+            ("Min. ground-truth gap (m)", "min_gap", 2),
+            ("Solve time median (ms)", "solve_ms_median", 1),
+        ]
+        for label, key, digits in rows:
+            if key is None:
+                cells = [f"[{r['success_ci_low']:.2f}, {r['success_ci_high']:.2f}]" for r in block]
+            else:
+                cells = [_fmt(r[key], digits) for r in block]
+            lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
