@@ -66,6 +66,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--out", type=Path, help="output folder (default: runs/<scenario>-<timestamp>/)"
     )
+    run.add_argument(
+        "--compare",
+        choices=sorted(METHODS),
+        action="append",
+        default=[],
+        help="also run this method (same seed) and overlay it (repeatable)",
+    )
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument(
@@ -140,7 +147,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     episode, metrics = run_episode(
         scenario, args.method, seed=args.seed, progress=_show_progress(args)
     )
-    write_run(episode, metrics, out, figures=not args.no_figures)
+    compare = [
+        run_episode(scenario, m, seed=args.seed, progress=_show_progress(args))
+        for m in args.compare
+    ]
+    write_run(episode, metrics, out, figures=not args.no_figures, compare=compare)
     nav = metrics["navigation_time"]
     st = metrics["solve_time_ms"]
     print(
@@ -161,6 +172,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"max {st['max']:.1f} ms; solver failures {metrics['solver_failures']}, "
         f"backups {metrics['backup_activations']}"
     )
+    for _, other in compare:
+        nav = other["navigation_time"]
+        print(
+            f"  compare {other['method']}: {'SUCCESS' if other['success'] else 'FAILURE'}, "
+            f"navigation time {'never' if nav is None else f'{nav:.2f} s'}, "
+            f"collision {other['collision']}, backups {other['backup_activations']}"
+        )
     print(f"  wrote {out}/")
     return 0
 

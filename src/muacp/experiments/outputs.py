@@ -10,14 +10,19 @@ import csv
 import json
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 from muacp.planning.interface import actuator_command
 from muacp.simulation.simulator import Episode
-from muacp.visualization.plots import plot_profiles, plot_trajectories
+from muacp.visualization.plots import (
+    plot_comparison,
+    plot_detections,
+    plot_profiles,
+    plot_trajectories,
+)
 
 CSV_COLUMNS = (
     "t",
@@ -108,11 +113,22 @@ def staged_dir(out_dir: Path) -> Iterator[Path]:
 
 
 def write_run(
-    episode: Episode, metrics: dict[str, Any], out_dir: Path, figures: bool = True
+    episode: Episode,
+    metrics: dict[str, Any],
+    out_dir: Path,
+    figures: bool = True,
+    compare: Sequence[tuple[Episode, dict[str, Any]]] = (),
 ) -> Path:
-    """Write a run into ``out_dir`` (created; must not exist or be empty) and return it."""
+    """Write a run into ``out_dir`` (created; must not exist or be empty) and return it.
+
+    :param compare: other runs of the same scenario (e.g. another method): their metrics go
+        to ``compare.json`` and an overlay figure to ``comparison.png``
+    """
     with staged_dir(out_dir) as tmp:
         (tmp / "result.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        if compare:
+            others = [m for _, m in compare]
+            (tmp / "compare.json").write_text(json.dumps(others, indent=2) + "\n")
         with open(tmp / "trajectory.csv", "w", newline="") as fh:
             writer = csv.DictWriter(fh, fieldnames=CSV_COLUMNS)
             writer.writeheader()
@@ -120,4 +136,8 @@ def write_run(
         if figures:
             plot_trajectories(episode, tmp / "trajectories.png")
             plot_profiles(episode, tmp / "profiles.png")
+            if episode.scenario.perception.model != "perfect":
+                plot_detections(episode, tmp / "detections.png")
+            if compare:
+                plot_comparison([episode, *(e for e, _ in compare)], tmp / "comparison.png")
     return Path(out_dir)

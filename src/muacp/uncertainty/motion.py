@@ -5,9 +5,11 @@ responds to ``g = 1 - grip_loss * s`` of its commands plus zero-mean Gaussian no
 ``a_act = g a + N(0, (s accel_noise)^2)``, ``delta_act = g delta + N(0, (s steer_noise)^2)``.
 
 Planner side, :class:`MismatchEstimator`: from wheel feedback (the last ``window`` steps of
-commanded inputs and measured states) the response ratios are estimated by least squares,
-``g_a = sum(dv_meas * a dt) / sum((a dt)^2)`` and likewise ``g_delta`` from the measured
-against the commanded yaw change. The MPC then predicts the actual motion ``z_hat`` by rolling
+commanded inputs and measured states) the response ratios are estimated by least squares
+regularized towards ``g = 1``: ``g_a = (sum(dv_meas * a dt) + lam) / (sum((a dt)^2) + lam)``,
+with ``lam`` worth ``PRIOR_SAMPLES`` samples of typical excitation, so that noise without
+excitation cannot move the estimate; likewise ``g_delta`` from the measured against the
+commanded yaw change. The MPC then predicts the actual motion ``z_hat`` by rolling
 the model with the scaled inputs and adds the regularizer ``R = alpha_t ||z_hat - z||^2``
 (eq. 17) with ``alpha_t`` proportional to the rain rate.
 """
@@ -22,8 +24,12 @@ from muacp.config import Limits
 from muacp.models.vehicle import VehicleGeometry, slip_angle
 from muacp.uncertainty.settings import WeatherSettings
 
-MIN_EXCITATION = 1e-6
-"""Least sum of squared commanded increments for an estimate to update [-]."""
+PRIOR_SAMPLES = 20.0
+"""Weight of the prior ``g = 1``, in samples of typical excitation [-]."""
+TYPICAL_ACCEL = 0.5
+"""Typical commanded acceleration of the prior [m/s^2]."""
+TYPICAL_STEER = 0.02
+"""Typical commanded steering angle of the prior [rad]."""
 RATIO_BOUNDS = (0.2, 1.5)
 """Range the estimated response ratios are clipped to [-]."""
 
@@ -54,6 +60,7 @@ class MismatchEstimator:
         self._samples: deque[tuple[float, float, float, float]] = deque(maxlen=window)
         self._last: np.ndarray | None = None
         self.ratios = np.ones(2)
+        self._typical = (TYPICAL_ACCEL * dt, 15.0 * TYPICAL_STEER / geometry.wheelbase * dt)
 
     def update(self, state: np.ndarray, last_input: np.ndarray) -> np.ndarray:
         """Feed the measured state and the input commanded one step before; return ratios."""
@@ -67,9 +74,10 @@ class MismatchEstimator:
             self._samples.append((a * self.dt, state[3] - prev[3], yaw_cmd, dphi))
             data = np.array(self._samples)
             for k, (cmd, meas) in enumerate(((0, 1), (2, 3))):
-                energy = float(data[:, cmd] @ data[:, cmd])
-                if energy > MIN_EXCITATION:
-                    ratio = float(data[:, cmd] @ data[:, meas]) / energy
-                    self.ratios[k] = float(np.clip(ratio, *RATIO_BOUNDS))
+                lam = PRIOR_SAMPLES * self._typical[k] ** 2
+                ratio = (float(data[:, cmd] @ data[:, meas]) + lam) / (
+                    float(data[:, cmd] @ data[:, cmd]) + lam
+                )
+                self.ratios[k] = float(np.clip(ratio, *RATIO_BOUNDS))
         self._last = state
         return self.ratios.copy()

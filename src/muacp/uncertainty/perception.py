@@ -9,9 +9,12 @@
   L-shape fitting (the rectangle orientation minimising the bounding area, the heading taken
   nearest the lane direction) with the nominal vehicle size as prior: a partly seen vehicle's
   box is extended away from the sensor, so the fitted box really deviates when the view is
-  poor. Confidence ``rho = (1 - exp(-n / n0))``, halved when only one face was seen, with
-  ``n`` returns. Speed comes from successive box centres (a per-target filter); the first
-  sighting takes the observer's own speed. Returns are grouped per vehicle (data association
+  poor. A heading is only fitted when two faces were seen; a single face gives no reliable
+  orientation and the box takes the lane direction. Confidence ``rho = (1 - exp(-n / n0))``,
+  halved when only one face was seen, with ``n`` returns. Speed comes from successive box
+  centres along the heading (a per-target filter that discards jumps of more than
+  ``SPEED_GATE``, as when the visible face changes); the first sighting takes the observer's
+  own speed. Returns are grouped per vehicle (data association
   is assumed solved, as a tracker would); positions, headings, sizes and speeds come only
   from the returns.
 """
@@ -30,10 +33,14 @@ from muacp.uncertainty.settings import PerceptionSettings
 
 NOMINAL = VehicleGeometry()
 """Size prior of the lidar box fit."""
-SPEED_GAIN = 0.3
+SPEED_GAIN = 0.2
 """Gain of the lidar's per-target speed filter [-]."""
+SPEED_GATE = 5.0
+"""Speed measurements this far from the filtered speed are discarded as outliers [m/s]."""
 ORIENTATIONS = np.deg2rad(np.arange(0.0, 90.0, 1.0))
 """Candidate box orientations of the L-shape fit [rad]."""
+CLOSENESS_FLOOR = 0.01
+"""Smallest point-to-edge distance of the closeness criterion [m]."""
 
 
 class NoisePerception(Perception):
@@ -105,15 +112,13 @@ def fit_box(
     :param lane_heading: the heading the box is taken nearest to [rad]
     :return: ``(centre (2,), heading, length, width, both_faces_seen)``
     """
-    best = None
-    for theta in ORIENTATIONS:
-        c, s = np.cos(theta), np.sin(theta)
-        u = points @ np.array([c, s])
-        w = points @ np.array([-s, c])
-        area = (u.max() - u.min() + 1e-3) * (w.max() - w.min() + 1e-3)
-        if best is None or area < best[0]:
-            best = (area, theta)
-    theta = best[1]
+    c, s = np.cos(ORIENTATIONS), np.sin(ORIENTATIONS)
+    u = points @ np.stack([c, s])  # (n, K)
+    w = points @ np.stack([-s, c])
+    du = np.minimum(u - u.min(axis=0), u.max(axis=0) - u)
+    dw = np.minimum(w - w.min(axis=0), w.max(axis=0) - w)
+    closeness = np.sum(1.0 / np.maximum(np.minimum(du, dw), CLOSENESS_FLOOR), axis=0)
+    theta = float(ORIENTATIONS[np.argmax(closeness)])
     candidates = theta + np.arange(4) * np.pi / 2
     diff = np.abs((candidates - lane_heading + np.pi) % (2 * np.pi) - np.pi)
     heading = float(candidates[np.argmin(diff)])
@@ -160,7 +165,9 @@ class LidarPerception(Perception):
             segs += [(pts[i], pts[(i + 1) % 4]) for i in range(4)]
         ranges, index = ray_cast(origin, self.angles, np.array(segs), self.settings.range)
         hit = np.isfinite(ranges)
-        noisy = ranges + rng.normal(0.0, self.settings.range_noise, ranges.shape)
+        noisy = np.where(
+            hit, ranges + rng.normal(0.0, self.settings.range_noise, ranges.shape), 0.0
+        )
         points = origin + noisy[:, None] * np.stack(
             [np.cos(self.angles), np.sin(self.angles)], axis=1
         )
@@ -182,6 +189,8 @@ class LidarPerception(Perception):
             mask = np.array([o == vid for o in owners])
             pts = points[mask]
             centre, heading, length, width, both = fit_box(pts, sensor, self.lane_heading[ego])
+            if not both:
+                heading = self.lane_heading[ego]
             n = len(pts)
             rho = (1.0 - np.exp(-n / self.settings.full_view_points)) * (1.0 if both else 0.5)
             speed = self._speed(ego, vid, centre, heading, float(truth[ego][3]))
@@ -206,6 +215,7 @@ class LidarPerception(Perception):
             return prior
         last, speed = self._tracks[key]
         measured = float((centre - last) @ np.array([np.cos(heading), np.sin(heading)]) / self.dt)
-        speed = max((1 - SPEED_GAIN) * speed + SPEED_GAIN * measured, 0.0)
+        if abs(measured - speed) <= SPEED_GATE:
+            speed = max((1 - SPEED_GAIN) * speed + SPEED_GAIN * measured, 0.0)
         self._tracks[key] = (centre, speed)
         return speed

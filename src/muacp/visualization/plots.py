@@ -15,6 +15,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.patches import Ellipse  # noqa: E402
 from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
 
 from muacp.models.footprint import corners  # noqa: E402
@@ -122,4 +123,143 @@ def plot_profiles(episode: Episode, path: Path) -> None:
     fig.suptitle(f"{sc.name} [{episode.method}]: state and control profiles")
     fig.tight_layout()
     fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def plot_detections(
+    episode: Episode, path: Path, observer: str | None = None, snapshots: int = 4
+) -> None:
+    """Write what one vehicle perceives next to the ground truth (paper Fig. 2c/2d).
+
+    At ``snapshots`` times: ground-truth rectangles (filled), the observer's detected boxes
+    (dashed) and their uncertainty ellipses, whose semi-axes are the box half sizes grown by
+    the margin ``d = d_min + (1 - rho) d_max`` of eq. (21).
+
+    :param observer: the perceiving vehicle (default: the first tested vehicle)
+    """
+    sc = episode.scenario
+    observer = observer or sc.tested_ids()[0]
+    k_obs = episode.ids.index(observer)
+    states = episode.states()
+    steps = np.linspace(0, len(episode.records) - 1, snapshots).round().astype(int)
+    colours = _colours(len(sc.vehicles))
+    fig, axes = plt.subplots(len(steps), 1, figsize=(11, 2.3 * len(steps)), squeeze=False)
+    d_min, d_max = sc.planner.d_min, sc.planner.d_max
+    for ax, t in zip(axes[:, 0], steps, strict=True):
+        rec = episode.records[t]
+        xs = states[t, :, 0]
+        x_min, x_max = xs.min() - 10.0, xs.max() + 10.0
+        draw_road(ax, sc.road, x_min, x_max)
+        for k, spec in enumerate(sc.vehicles):
+            pts = corners(*states[t, k, :3], spec.geometry.length, spec.geometry.width)
+            ax.add_patch(
+                PolygonPatch(
+                    pts,
+                    closed=True,
+                    facecolor=colours[k],
+                    edgecolor="k",
+                    lw=0.6,
+                    alpha=0.8 if k == k_obs else 0.45,
+                    zorder=3,
+                )
+            )
+            ax.text(
+                states[t, k, 0],
+                states[t, k, 1],
+                spec.id,
+                fontsize=6,
+                ha="center",
+                va="center",
+                zorder=6,
+            )
+        received = set(rec.vehicles[k_obs].received)
+        for det in rec.vehicles[k_obs].detections:
+            z = det.state
+            margin = d_min + (1.0 - det.confidence) * d_max
+            ax.add_patch(
+                Ellipse(
+                    (z[0], z[1]),
+                    det.length + 2 * margin,
+                    det.width + 2 * margin,
+                    angle=np.degrees(z[2]),
+                    facecolor="hotpink",
+                    alpha=0.25,
+                    edgecolor="hotpink",
+                    zorder=2,
+                )
+            )
+            pts = corners(z[0], z[1], z[2], det.length, det.width)
+            ax.add_patch(
+                PolygonPatch(
+                    pts, closed=True, fill=False, edgecolor="darkorange", lw=1.2, ls="--", zorder=4
+                )
+            )
+            link = "V2V up" if det.id in received else "V2V lost"
+            ax.text(
+                z[0],
+                z[1] + det.width / 2 + margin + 0.3,
+                f"rho={det.confidence:.2f}, {link}",
+                fontsize=6,
+                ha="center",
+                zorder=6,
+            )
+        ax.set_xlim(x_min, x_max)
+        ax.set_ylim(-0.5, sc.road.width + 0.5)
+        ax.set_aspect("equal")
+        ax.set_title(f"t = {t * sc.dt:.2f} s: what {observer} perceives", fontsize=9)
+    axes[-1, 0].set_xlabel("x [m]")
+    handles = [
+        plt.Rectangle((0, 0), 1, 1, facecolor="0.5", alpha=0.6, label="ground truth"),
+        plt.Rectangle(
+            (0, 0), 1, 1, fill=False, edgecolor="darkorange", ls="--", label="detected box"
+        ),
+        Ellipse((0, 0), 1, 1, facecolor="hotpink", alpha=0.25, label="margin ellipse"),
+    ]
+    axes[0, 0].legend(
+        handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7, frameon=False
+    )
+    fig.suptitle(f"{sc.name} [{episode.method}]: perception ({sc.perception.model})")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+
+
+def plot_comparison(episodes: list[Episode], path: Path) -> None:
+    """Overlay episodes of one scenario (paper Fig. 6): paths, speeds, headings, steering.
+
+    Solid lines are the first episode, dashed the second, and so on.
+    """
+    sc = episodes[0].scenario
+    fig, axes = plt.subplots(2, 2, figsize=(12, 6.5))
+    colours = _colours(len(sc.vehicles))
+    styles = ["-", "--", ":", "-."]
+    for n, ep in enumerate(episodes):
+        states, controls = ep.states(), ep.controls()
+        t_z = np.arange(len(states)) * sc.dt
+        t_u = np.arange(len(controls)) * sc.dt
+        for k, spec in enumerate(sc.vehicles):
+            kw = {"color": colours[k], "ls": styles[n % len(styles)], "lw": 1.2}
+            label = f"{spec.id} [{ep.method}]"
+            heading = wrap_angle(states[:, k, 2] - sc.road.heading(spec.lane))
+            axes[0, 0].plot(states[:, k, 0], states[:, k, 1], label=label, **kw)
+            axes[0, 1].plot(t_z, states[:, k, 3], **kw)
+            axes[1, 0].plot(t_z, heading, **kw)
+            axes[1, 1].plot(t_u, controls[:, k, 1], **kw)
+    for y in np.arange(1, sc.road.lanes) * sc.road.lane_width:
+        axes[0, 0].axhline(y, color="0.6", ls=(0, (6, 6)), lw=0.8)
+    labels = [
+        ("x [m]", "y [m]"),
+        ("time [s]", "speed v [m/s]"),
+        ("time [s]", "heading rel. to lane [rad]"),
+        ("time [s]", "steering [rad]"),
+    ]
+    for ax, (xl, yl) in zip(axes.ravel(), labels, strict=True):
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7, ncol=2)
+    methods = " vs ".join(ep.method for ep in episodes)
+    fig.suptitle(f"{sc.name}: {methods} (solid, dashed)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130, bbox_inches="tight")
     plt.close(fig)
