@@ -108,3 +108,54 @@ def test_warm_start_shift_keeps_block_layout():
     assert x[:4] == pytest.approx(z_next)
     assert blocks[0, 2:6] == pytest.approx(sol.states[2])
     assert blocks[0, 0:2] == pytest.approx(sol.inputs[1])
+
+
+def _mismatch(sol, spec, g):
+    z_hat = sol.states[0]
+    total = 0.0
+    for s in range(spec.horizon):
+        z_hat = MODELS[spec.model](z_hat, sol.inputs[s] * g, spec.geometry, spec.dt)
+        total += float(np.sum((z_hat - sol.states[s + 1]) ** 2))
+    return total
+
+
+def test_motion_regularizer_reduces_the_predicted_mismatch():
+    """Eq. (17): alpha ||z_hat - z||^2 with z_hat rolled out with the estimated grip."""
+    from dataclasses import replace
+
+    mpc = OBCAMPC(replace(make_mpc_spec(horizon=20, slots=1), regularizer=True))
+    sp = mpc.spec
+    n = sp.horizon
+    z0 = np.array([0.0, 5.55, 0.0, 15.0])
+    zref, _ = reference(
+        z0,
+        (5.55, 0.0, 0.0),
+        1.85,
+        15.0 * 0.05 * np.arange(n + 1),
+        np.full(n + 1, 15.0),
+        sp.dt,
+        sp.geometry,
+        sp.limits,
+        1.0,
+        2.0,
+        0.3,
+        5.0,
+    )
+    states = np.array([z0 + [15.0 * sp.dt * s, 0, 0, 0] for s in range(n + 1)])
+    x0 = mpc.pack(states, np.zeros((n, 2)), np.zeros((n, 1, 4)), np.zeros((n, 1, 4)))
+    args = (
+        z0,
+        np.zeros(2),
+        zref,
+        np.zeros((1, n, 3)),
+        np.full((1, 2), 0.5),
+        np.zeros((1, n)),
+        np.zeros(1, dtype=bool),
+        (0.9, 10.2),
+        x0,
+    )
+    g = np.array([0.6, 0.6])
+    plain = mpc.solve(*args, regularizer=(0.0, *g))
+    regular = mpc.solve(*args, regularizer=(50.0, *g))
+    assert plain.success and regular.success
+    assert _mismatch(regular, sp, g) < 0.9 * _mismatch(plain, sp, g)

@@ -113,3 +113,25 @@ def test_initial_state_respects_lane_direction():
     sc = load_scenario("two_way_6lane")
     z = initial_state(sc, "b_lv")
     assert z[1] == pytest.approx(sc.road.lane_centre(3)) and z[2] == pytest.approx(np.pi)
+
+
+def test_noisy_episode_is_reproducible_and_seed_dependent():
+    sc = load_scenario("table1_3", {"steps": 8})
+    ep_a, _ = run_episode(sc, "muacp", seed=11)
+    ep_b, _ = run_episode(sc, "muacp", seed=11)
+    ep_c, _ = run_episode(sc, "muacp", seed=12)
+    assert np.array_equal(ep_a.states(), ep_b.states())
+    assert not np.array_equal(ep_a.states(), ep_c.states())
+    det_a = ep_a.records[3].vehicles[1].detections[0].state
+    det_b = ep_b.records[3].vehicles[1].detections[0].state
+    assert np.array_equal(det_a, det_b)
+
+
+def test_every_method_runs_on_every_bundled_scenario_briefly():
+    from muacp.planning.factory import METHODS
+    from muacp.scenario import bundled_names
+
+    for name in bundled_names():
+        for method in METHODS:
+            _, m = run_episode(load_scenario(name, {"steps": 2}), method)
+            assert m["steps"] == 2 and not m["collision"]

@@ -1,0 +1,119 @@
+"""Monte Carlo experiments: seeds, tables, backends and config errors."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import subprocess
+import sys
+
+import pytest
+
+from muacp.experiments.experiment import run_table1, sweep_from_file, table1_jobs
+from muacp.experiments.jobs import run_jobs, run_seed
+from muacp.experiments.tables import TABLE1_COLUMNS, summarize, wilson_interval
+from muacp.scenario import ScenarioError
+
+
+def test_wilson_interval_by_hand():
+    low, high = wilson_interval(8, 10)
+    assert low == pytest.approx(0.4902, abs=1e-4) and high == pytest.approx(0.9433, abs=1e-4)
+    assert wilson_interval(10, 10)[1] == pytest.approx(1.0)
+    assert wilson_interval(0, 10)[0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_seeds_are_independent_per_run_and_shared_by_methods():
+    jobs = table1_jobs(runs=3, seed=5)
+    assert len(jobs) == 2 * 3 * 3
+    by_run = {}
+    for job in jobs:
+        by_run.setdefault((job.scenario, job.run), set()).add(job.seed)
+    assert all(len(seeds) == 1 for seeds in by_run.values())  # same seed for all methods
+    assert len({next(iter(s)) for s in by_run.values()}) == 6  # distinct runs differ
+    assert run_seed(5, 0, 1) == run_seed(5, 0, 1) != run_seed(6, 0, 1)
+
+
+def _read(path):
+    with open(path) as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_tiny_table1_is_laid_out_and_reproducible(tmp_path):
+    a = run_table1(tmp_path / "a", runs=1, seed=3, workers=1, steps=6)
+    b = run_table1(tmp_path / "b", runs=1, seed=3, workers=2, steps=6)
+    table = _read(tmp_path / "a" / "table1.csv")
+    assert list(table[0]) == list(TABLE1_COLUMNS)
+    assert [(r["platoon_size"], r["method"]) for r in table] == [
+        (str(n), m) for n in (3, 6) for m in ("muacp", "tcm", "sem")
+    ]
+    assert len(_read(tmp_path / "a" / "runs.csv")) == 6
+    strip = [{k: v for k, v in r.items() if k != "solve_ms_median"} for r in a]
+    assert strip == [{k: v for k, v in r.items() if k != "solve_ms_median"} for r in b]
+    md = (tmp_path / "a" / "table1.md").read_text()
+    assert "## 3 AVs" in md and "| Success rate |" in md
+
+
+def test_summary_counts_successes():
+    rows = [
+        {
+            "k": 1,
+            "success": s,
+            "collision": c,
+            "navigation_time": n,
+            "avg_velocity": 1.0,
+            "avg_heading": 0.0,
+            "backup_activations": 0,
+            "min_gap": 1.0,
+            "solve_ms_median": 2.0,
+        }
+        for s, c, n in ((True, False, 2.0), (False, True, None), (True, False, 4.0))
+    ]
+    (row,) = summarize(rows, ("k",))
+    assert row["success_rate"] == pytest.approx(2 / 3) and row["collisions"] == 1
+    assert row["navigation_time"] == pytest.approx(3.0)
+
+
+def test_sweep_file_errors_name_the_field(tmp_path):
+    bad = tmp_path / "s.yaml"
+    bad.write_text("name: s\nscenarios: [lane_change_3]\nrunz: 3\n")
+    with pytest.raises(ScenarioError, match="runz: unknown key"):
+        sweep_from_file(bad)
+    bad.write_text("name: s\nscenarios: [lane_change_3]\ngrid: {planner.horizon: [0]}\n")
+    with pytest.raises(ScenarioError, match="planner.horizon"):
+        sweep_from_file(bad)
+    proc = subprocess.run(
+        [sys.executable, "-m", "muacp.cli", "experiment", str(bad)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_sweep_runs_every_grid_point(tmp_path):
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text(
+        "name: s\nscenarios: [lane_change_3]\nmethods: [muacp, sem]\nruns: 1\n"
+        "steps: 4\ngrid: {communication.sigma: [0.2, 1.0]}\n"
+    )
+    from muacp.experiments.experiment import run_sweep
+
+    summary = run_sweep(sweep_from_file(cfg), tmp_path / "out")
+    assert len(summary) == 4
+    assert {r["point"] for r in summary} == {
+        '{"communication.sigma": 0.2}',
+        '{"communication.sigma": 1.0}',
+    }
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="needs muacp[ray]")
+def test_ray_backend_gives_the_same_rows():
+    jobs = table1_jobs(runs=1, seed=1, steps=4)[:3]
+    local = run_jobs(jobs, workers=1)
+    remote = run_jobs(jobs, backend="ray")
+    drop = ("solve_ms_median", "solve_ms_p95", "solve_ms_max")
+    assert [{k: v for k, v in r.items() if k not in drop} for r in local] == [
+        {k: v for k, v in r.items() if k not in drop} for r in remote
+    ]
