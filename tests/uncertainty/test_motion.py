@@ -31,9 +31,10 @@ def test_estimator_recovers_the_grip_ratio():
     est = MismatchEstimator(G, dt, window=40)
     z = np.array([0.0, 0.0, 0.0, 15.0])
     rng = np.random.default_rng(1)
+    u_prev = np.zeros(2)
     for t in range(80):
+        ratios = est.update(z, u_prev)
         u = np.array([1.5 * np.sin(t / 5), 0.05 * np.cos(t / 7)])
-        ratios = est.update(z, u_prev) if t else est.update(z, np.zeros(2))
         z = exact_step(z, g * u + rng.normal(0, [0.02, 0.0005]), G, dt)
         u_prev = u
     assert ratios == pytest.approx([g, g], abs=0.08)
