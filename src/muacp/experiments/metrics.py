@@ -9,6 +9,7 @@
   lanes [s]; success: that happens, with no collision and no line crossing;
 * averaged velocity / heading: means over the tested vehicles and all steps, heading
   relative to the lane direction (negative = towards lower-numbered lanes for +x traffic);
+* smoothness: RMS heading rate, commanded jerk and steering rate, measured jerk (tested);
 * solve time per planning call (median / p95 / max) [ms], overall and per vehicle, solver
   failures, backups.
 """
@@ -83,6 +84,26 @@ def first_true(flags: np.ndarray) -> int | None:
     return int(idx[0]) if idx.size else None
 
 
+def smoothness(episode: Episode, tested: list[int]) -> dict[str, float]:
+    """RMS over the tested vehicles of the heading rate [rad/s], the commanded jerk
+    ``da/dt`` [m/s^3], the commanded steering rate [rad/s] and the measured jerk (second
+    difference of the ground-truth speed) [m/s^3]."""
+    dt = episode.scenario.dt
+    states, controls = episode.states()[:, tested], episode.controls()[:, tested]
+    heading_rate = np.diff(np.unwrap(states[..., 2], axis=0), axis=0) / dt
+    measured_jerk = np.diff(states[..., 3], n=2, axis=0) / dt**2
+
+    def rms(x: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(x**2))) if x.size else 0.0
+
+    return {
+        "rms_heading_rate": rms(heading_rate),
+        "rms_jerk": rms(np.diff(controls[..., 0], axis=0) / dt),
+        "rms_steer_rate": rms(np.diff(controls[..., 1], axis=0) / dt),
+        "rms_measured_jerk": rms(measured_jerk),
+    }
+
+
 def time_stats(times_ms: np.ndarray | list[float]) -> dict[str, float]:
     """Median, 95th percentile and maximum of planning times [ms]."""
     t = np.asarray(times_ms, dtype=float)
@@ -144,6 +165,7 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
         "navigation_time": navigation_time,
         "avg_velocity": float(states[:, tested, 3].mean()),
         "avg_heading": float(rel_heading[:, tested].mean()),
+        **smoothness(episode, tested),
         "min_gap": min_gap,
         "solve_time_ms": time_stats(times_ms),
         "solver_failures": int(failures),
