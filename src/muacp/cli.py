@@ -101,6 +101,19 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", type=Path, help="output folder (default: runs/<experiment>-<timestamp>/)"
     )
     exp.add_argument("--quiet", action="store_true", help="no progress bar")
+    bench = sub.add_parser("bench", help="benchmark the MPC solve and whole episodes")
+    bench.add_argument(
+        "--quick",
+        action="store_true",
+        help="N = 20 with 5 neighbours only, both configurations, no episodes",
+    )
+    bench.add_argument(
+        "--steps",
+        type=_positive_int,
+        default=60,
+        help="receding-horizon steps per solver run (default 60)",
+    )
+    bench.add_argument("--json", type=Path, help="write every row to this JSON file")
     exp.add_argument(
         "--progress",
         action="store_true",
@@ -202,6 +215,49 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    import json
+
+    from muacp.experiments.bench import episode_bench, ratios, solver_bench
+
+    if args.json is not None and args.json.exists() and args.json.is_dir():
+        raise ScenarioError(f"--json: {args.json} is a folder")
+
+    def show(row: dict) -> None:
+        if "scenario" in row:
+            print(
+                f"episode {row['scenario']:<14} {row['vehicles']:>3} vehicles: "
+                f"{row['wall_s']:.2f} s wall for {row['sim_s']:.2f} s simulated "
+                f"({row['real_time_factor']:.2f}x real time)",
+                flush=True,
+            )
+        else:
+            print(
+                f"{row['config']:<9} N={row['N']:<3} M={row['neighbours']:<3} "
+                f"median {row['median_ms']:6.2f} ms  p95 {row['p95_ms']:6.2f}  "
+                f"p99 {row['p99_ms']:6.2f}  max {row['max_ms']:6.2f}  "
+                f"iter {row['iterations']:5.1f}  failures {row['failures']}  "
+                f"cost {row['cost']:9.1f}  min slack {row['min_margin_slack']:.2f} m",
+                flush=True,
+            )
+
+    horizons, neighbours = ((20,), (5,)) if args.quick else ((20, 40), (2, 5, 10))
+    rows = solver_bench(horizons, neighbours, args.steps, progress=show)
+    for r in ratios(rows):
+        print(
+            f"ratio reference/default N={r['N']} M={r['neighbours']}: median "
+            f"{r['median_ratio']:.2f}x, p99 {r['p99_ratio']:.2f}x; cost default/reference "
+            f"{r['cost_ratio']:.4f}"
+        )
+    if not args.quick:
+        rows += episode_bench(progress=show)
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(rows, indent=2) + "\n")
+        print(f"wrote {args.json}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``muacp`` console script."""
     args = build_parser().parse_args(argv)
@@ -210,6 +266,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_scenarios()
         if args.command == "experiment":
             return _cmd_experiment(args)
+        if args.command == "bench":
+            return _cmd_bench(args)
         return _cmd_run(args)
     except (ScenarioError, FileExistsError, ValueError) as exc:
         print(f"muacp: error: {exc}", file=sys.stderr)

@@ -125,6 +125,8 @@ class PlannerSettings:
         ``alpha_rain`` (eq. 17); ``alpha_t = alpha * r_t / alpha_rain`` [-]
     :param alpha_rain: rain rate at which ``alpha_t = alpha`` [mm/h]
     :param feedback_window: steps of wheel feedback the mismatch estimate uses [-]
+    :param solver: ``default`` (primal-dual warm-started IPOPT) or ``reference`` (plain IPOPT,
+        primal warm start only; the benchmark's baseline)
     """
 
     horizon: int = 20
@@ -147,6 +149,7 @@ class PlannerSettings:
     alpha: float = 0.1
     alpha_rain: float = 1.0
     feedback_window: int = 20
+    solver: str = "default"
 
     def __post_init__(self) -> None:
         for name in ("d_max", "backup_decel", "alpha"):
@@ -157,6 +160,8 @@ class PlannerSettings:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name}: must be an integer >= 1, got {value!r}")
+        if self.solver not in ("default", "reference"):
+            raise ValueError(f"solver: must be 'default' or 'reference', got {self.solver!r}")
         if self.model not in ("exact", "small_angle"):
             raise ValueError(f"model: must be 'exact' or 'small_angle', got {self.model!r}")
         _finite("d_min", self.d_min)

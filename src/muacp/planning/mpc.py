@@ -52,6 +52,8 @@ class MPCSpec:
     :param max_iter: IPOPT iteration limit
     :param tol: IPOPT tolerance
     :param regularizer: include the motion regularizer ``alpha ||z_hat - z||^2`` (eq. 17)
+    :param solver: ``default`` (IPOPT warm-started in primal and dual variables) or
+        ``reference`` (plain IPOPT, primal warm start only), the benchmark's baseline
     """
 
     horizon: int
@@ -64,6 +66,7 @@ class MPCSpec:
     max_iter: int = 150
     tol: float = 1e-6
     regularizer: bool = False
+    solver: str = "default"
 
     @property
     def block_x(self) -> int:
@@ -174,11 +177,16 @@ def build_solver(spec: MPCSpec) -> ca.Function:
         "ipopt.sb": "yes",
         "ipopt.max_iter": spec.max_iter,
         "ipopt.tol": spec.tol,
-        "ipopt.warm_start_init_point": "yes",
-        "ipopt.warm_start_bound_push": 1e-6,
-        "ipopt.warm_start_mult_bound_push": 1e-6,
-        "ipopt.mu_init": 1e-2,
     }
+    if spec.solver == "default":  # primal-dual warm start; "reference": plain IPOPT
+        opts.update(
+            {
+                "ipopt.warm_start_init_point": "yes",
+                "ipopt.warm_start_bound_push": 1e-6,
+                "ipopt.warm_start_mult_bound_push": 1e-6,
+                "ipopt.mu_init": 1e-2,
+            }
+        )
     return ca.nlpsol("obca_mpc", "ipopt", nlp, opts)
 
 

@@ -119,6 +119,7 @@ class RCMPCPlanner(Planner):
             max_iter=settings.max_iter,
             tol=settings.tol,
             regularizer=regularizer and profile.motion_regularizer,
+            solver=settings.solver,
         )
         self.mpc = OBCAMPC(self.spec)
         half_w = task.geometry.width / 2
@@ -277,6 +278,8 @@ class RCMPCPlanner(Planner):
         ego_half = np.array([self.task.geometry.length / 2, self.task.geometry.width / 2])
         if self._last is not None:
             x0, lam_x, lam_g = self.mpc.shift(self._last, z0)
+            if self.spec.solver == "reference":
+                lam_x = lam_g = None
             states = np.vstack([z0, x0[4:].reshape(n, -1)[:, 2:6]])
             changed = [j for j in range(self.spec.slots) if self._slot_changed[j]]
             if changed:

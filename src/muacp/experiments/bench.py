@@ -1,0 +1,197 @@
+"""``muacp bench``: a rerunnable benchmark of the per-vehicle MPC and of whole episodes.
+
+Solver part: for horizon ``N`` and neighbour count ``M``, one ego vehicle runs a fixed,
+seeded receding-horizon lane change (``steps`` steps, default 60) from the middle lane into
+an 8.5 m gap between two cars in the bottom lane, with ``M - 2`` more cars (seeded positions)
+in the other lanes; every other car drives at constant speed. The ``reference`` configuration
+(plain IPOPT with primal warm start) and the project's ``default`` configuration run in the
+same process, interleaved (reference, default, reference, ...), and the ratio of their
+medians is reported. Figures per configuration: solve time median / p95 / p99 / max [ms],
+mean iterations, failures, the closed-loop cost ``sum_t ||z_t - z_ref||^2_Qz + ||u_t||^2_Qu +
+||du_t||^2_Qdu`` with ``z_ref`` the target lane centre at the gap's speed, and the minimum
+margin slack ``min_t (gap_t - d_min)`` on the ground truth.
+
+Episode part: wall time of whole episodes (``lane_change_6``, ``platoon_12``, ``platoon_20``)
+against simulated time.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from muacp.config import PlannerSettings, Scenario, VehicleSpec
+from muacp.experiments.metrics import footprint_polygons, pair_distances
+from muacp.models.road import Road
+from muacp.planning.factory import make_planners
+from muacp.planning.interface import Planner, PlannerInput, PlannerOutput
+from muacp.scenario import load_scenario
+from muacp.simulation.simulator import Simulator
+
+GAP = 8.5
+"""Bumper-to-bumper gap the ego merges into [m]."""
+EPISODES = ("lane_change_6", "platoon_12", "platoon_20")
+
+
+class Cruise(Planner):
+    """A car that keeps its speed and lane (the benchmark's traffic)."""
+
+    method = "cruise"
+
+    def _plan(self, inp: PlannerInput) -> PlannerOutput:
+        z = np.asarray(inp.ego, dtype=float)
+        plan = np.array([z + [z[3] * np.cos(z[2]) * 0.05 * s, 0, 0, 0] for s in range(21)])
+        return PlannerOutput(np.zeros(2), plan, np.zeros((20, 2)))
+
+
+def bench_scenario(
+    horizon: int, neighbours: int, steps: int, solver: str, seed: int = 0
+) -> Scenario:
+    """The solver benchmark's scenario (see the module docstring)."""
+    rng = np.random.default_rng(seed)
+    length = 4.5
+    front = (GAP + length) / 2
+    vehicles = [
+        VehicleSpec(id="gap_front", role="LV", fleet="A", lane=0, x=front, v=15.0),
+        VehicleSpec(id="ego", role="FV", fleet="A", lane=1, x=0.0, v=15.0),
+        VehicleSpec(id="gap_back", role="LV", fleet="T0", lane=0, x=-front, v=15.0),
+    ]
+    taken = {0: [front, -front], 1: [0.0], 2: []}
+    for k in range(max(neighbours - 2, 0)):
+        for _ in range(200):
+            lane = int(rng.choice([0, 1, 2]))
+            x = float(rng.uniform(-45.0, 45.0))
+            if all(abs(x - o) > 12.0 for o in taken[lane]):
+                break
+        taken[lane].append(x)
+        vehicles.append(
+            VehicleSpec(id=f"t{k}", role="LV", fleet=f"T{k + 1}", lane=lane, x=x, v=15.0)
+        )
+    planner = PlannerSettings(
+        horizon=horizon,
+        max_neighbours=max(neighbours, 1),
+        formation_gap=front,
+        neighbour_range=100.0,
+        solver=solver,
+    )
+    return Scenario(
+        name=f"bench_N{horizon}_M{neighbours}",
+        vehicles=tuple(vehicles),
+        road=Road(lanes=3),
+        steps=steps,
+        seed=seed,
+        planner=planner,
+    )
+
+
+def _closed_loop_cost(scenario: Scenario, states: np.ndarray, controls: np.ndarray) -> float:
+    w = scenario.weights
+    ref = np.array([0.0, scenario.road.lane_centre(0), 0.0, 15.0])
+    err = states[:, 1:] - ref[1:]
+    du = np.diff(np.vstack([np.zeros((1, 2)), controls]), axis=0)
+    return float(
+        np.sum(err**2 * np.array(w.q_z[1:]))
+        + np.sum(controls**2 * np.array(w.q_u))
+        + np.sum(du**2 * np.array(w.q_du))
+    )
+
+
+def _solver_row(config: str, horizon: int, neighbours: int, steps: int) -> dict[str, Any]:
+    solver = "reference" if config == "reference" else "default"
+    sc = bench_scenario(horizon, neighbours, steps, solver)
+    mpc_planners = make_planners(sc)
+    planners = {v.id: (mpc_planners[v.id] if v.id == "ego" else Cruise()) for v in sc.vehicles}
+    ep = Simulator(sc).run(planners, config)
+    k = ep.ids.index("ego")
+    outs = [r.vehicles[k].output for r in ep.records]
+    ms = np.array([o.compute_time_s * 1e3 for o in outs])
+    states = ep.states()
+    lengths = np.array([v.geometry.length for v in sc.vehicles])
+    widths = np.array([v.geometry.width for v in sc.vehicles])
+    gaps = pair_distances(
+        footprint_polygons(
+            states[:, [k] + [i for i in range(len(ep.ids)) if i != k]], lengths, widths
+        )
+    )
+    ego_gaps = gaps[:, : len(ep.ids) - 1]
+    return {
+        "config": config,
+        "N": horizon,
+        "neighbours": neighbours,
+        "steps": steps,
+        "median_ms": float(np.median(ms)),
+        "p95_ms": float(np.percentile(ms, 95)),
+        "p99_ms": float(np.percentile(ms, 99)),
+        "max_ms": float(ms.max()),
+        "iterations": float(np.mean([o.iterations for o in outs])),
+        "failures": int(sum(o.status == "backup:solver" for o in outs)),
+        "backups": int(sum(o.backup for o in outs)),
+        "cost": _closed_loop_cost(sc, states[:, k], ep.controls()[:, k]),
+        "min_margin_slack": float(ego_gaps.min() - sc.planner.d_min),
+    }
+
+
+def solver_bench(
+    horizons=(20, 40), neighbours=(2, 5, 10), steps: int = 60, progress=None
+) -> list[dict[str, Any]]:
+    """Reference and default configuration, interleaved, for every ``N`` and ``M``."""
+    rows = []
+    for n in horizons:
+        for m in neighbours:
+            for config in ("reference", "default"):
+                rows.append(_solver_row(config, n, m, steps))
+                if progress:
+                    progress(rows[-1])
+    return rows
+
+
+def episode_bench(names=EPISODES, progress=None) -> list[dict[str, Any]]:
+    """Wall time of whole episodes of bundled scenarios against simulated time."""
+    rows = []
+    for name in names:
+        sc = load_scenario(name)
+        start = time.perf_counter()
+        planners = make_planners(sc)
+        build = time.perf_counter() - start
+        ep = Simulator(sc).run(planners, "muacp")
+        wall = time.perf_counter() - start
+        rows.append(
+            {
+                "config": "default",
+                "scenario": name,
+                "vehicles": len(sc.vehicles),
+                "steps": len(ep.records),
+                "build_s": build,
+                "wall_s": wall,
+                "sim_s": len(ep.records) * sc.dt,
+                "real_time_factor": wall / (len(ep.records) * sc.dt),
+            }
+        )
+        if progress:
+            progress(rows[-1])
+    return rows
+
+
+def ratios(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Reference over default median and p99, per ``N`` and ``M``."""
+    out = []
+    for ref in (r for r in rows if r["config"] == "reference"):
+        dflt = next(
+            r
+            for r in rows
+            if r["config"] == "default"
+            and r["N"] == ref["N"]
+            and r["neighbours"] == ref["neighbours"]
+        )
+        out.append(
+            {
+                "N": ref["N"],
+                "neighbours": ref["neighbours"],
+                "median_ratio": ref["median_ms"] / dflt["median_ms"],
+                "p99_ratio": ref["p99_ms"] / dflt["p99_ms"],
+                "cost_ratio": dflt["cost"] / ref["cost"],
+            }
+        )
+    return out
