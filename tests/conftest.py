@@ -51,3 +51,34 @@ def rng() -> np.random.Generator:
 @pytest.fixture
 def settings() -> PlannerSettings:
     return PlannerSettings()
+
+
+def random_scenario(seed: int, steps: int = 120) -> Scenario:
+    """A random one-way scenario: 2-5 lanes, 3-7 vehicles, 8-28 m/s, starts >= 9 m apart."""
+    from muacp.scenario import scenario_from_dict
+
+    rng = np.random.default_rng(seed)
+    lanes = int(rng.integers(2, 6))
+    n = int(rng.integers(3, 8))
+    v0 = float(rng.uniform(8, 28))
+    lv_lane = int(rng.integers(0, lanes))
+    vehicles = [{"id": "lv", "role": "LV", "lane": lv_lane, "x": 12.0 * n, "v": round(v0, 2)}]
+    occupied = {lv_lane: [12.0 * n]}
+    for k in range(1, n):
+        for _ in range(100):
+            lane, x = int(rng.integers(0, lanes)), float(rng.uniform(0, 12.0 * n))
+            if all(abs(x - o) > 9.0 for o in occupied.get(lane, [])):
+                break
+        occupied.setdefault(lane, []).append(x)
+        vehicles.append(
+            {
+                "id": f"f{k}",
+                "role": "FV",
+                "lane": lane,
+                "x": round(x, 2),
+                "v": round(v0 + float(rng.uniform(-2, 2)), 2),
+            }
+        )
+    return scenario_from_dict(
+        {"name": f"random{seed}", "steps": steps, "road": {"lanes": lanes}, "vehicles": vehicles}
+    )

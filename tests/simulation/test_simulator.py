@@ -135,3 +135,14 @@ def test_every_method_runs_on_every_bundled_scenario_briefly():
         for method in METHODS:
             _, m = run_episode(load_scenario(name, {"steps": 2}), method)
             assert m["steps"] == 2 and not m["collision"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2])
+def test_unseen_random_scenarios_stay_safe(seed):
+    from tests.conftest import random_scenario
+
+    sc = random_scenario(seed)
+    ep, m = run_episode(sc)
+    assert not m["collision"] and m["min_gap"] >= sc.planner.d_min - 0.1
+    _check_limits(ep)
