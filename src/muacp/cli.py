@@ -123,11 +123,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _cmd_scenarios() -> int:
     for name in bundled_names():
-        scenario = load_scenario(name)
-        fleets = len({v.fleet for v in scenario.vehicles})
+        sc = load_scenario(name)
+        fleets = len({v.fleet for v in sc.vehicles})
+        extras = [f"perception {sc.perception.model}"]
+        sigma = sorted({v for _, v in sc.communication.sigma.points})
+        extras.append("sigma " + "/".join(f"{v:g}" for v in sigma))
+        rain = max(v for _, v in sc.weather.rain.points)
+        if rain > 0:
+            extras.append(f"rain {rain:g} mm/h")
+        way = "two-way" if sc.road.two_way else "one-way"
         print(
-            f"{name:<18} {len(scenario.vehicles)} vehicles, {fleets} fleet(s), "
-            f"{scenario.road.lanes} lanes"
+            f"{name:<16} {len(sc.vehicles):>2} vehicles, {fleets} fleet(s), {sc.road.lanes} "
+            f"lanes {way}, {sc.steps} steps; {', '.join(extras)}"
         )
     return 0
 
