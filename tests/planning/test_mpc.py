@@ -159,3 +159,27 @@ def test_motion_regularizer_reduces_the_predicted_mismatch():
     regular = mpc.solve(*args, regularizer=(50.0, *g))
     assert plain.success and regular.success
     assert _mismatch(regular, sp, g) < 0.9 * _mismatch(plain, sp, g)
+
+
+def test_nan_input_is_a_failed_status_not_an_exception():
+    mpc = OBCAMPC(make_mpc_spec(horizon=10, slots=1))
+    n = 10
+    z0 = np.array([0.0, 5.55, np.nan, 15.0])
+    x0 = mpc.pack(
+        np.tile(np.nan_to_num(z0), (n + 1, 1)),
+        np.zeros((n, 2)),
+        np.zeros((n, 1, 4)),
+        np.zeros((n, 1, 4)),
+    )
+    sol = mpc.solve(
+        z0,
+        np.zeros(2),
+        np.zeros((n + 1, 4)),
+        np.zeros((1, n, 3)),
+        np.full((1, 2), 0.5),
+        np.zeros((1, n)),
+        np.zeros(1, dtype=bool),
+        (0.9, 10.2),
+        x0,
+    )
+    assert not sol.success

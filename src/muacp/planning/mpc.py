@@ -283,7 +283,22 @@ class OBCAMPC:
         }
         if lam_x0 is not None and lam_g0 is not None:
             args["lam_x0"], args["lam_g0"] = lam_x0, lam_g0
-        result = self._solver(**args)
+        try:
+            result = self._solver(**args)
+        except RuntimeError as exc:  # a failed evaluation: a status, never an exception
+            x = args["x0"]
+            blocks = x[4:].reshape(n, sp.block_x)
+            return MPCSolution(
+                states=np.vstack([x[0:4], blocks[:, 2:6]]),
+                inputs=blocks[:, 0:2].copy(),
+                success=False,
+                status=f"Exception: {str(exc).splitlines()[0][:80]}",
+                iterations=0,
+                cost=float("nan"),
+                x=x,
+                lam_x=np.zeros_like(x),
+                lam_g=np.zeros_like(lbg),
+            )
         stats = self._solver.stats()
         x = np.asarray(result["x"]).ravel()
         blocks = x[4:].reshape(n, sp.block_x)
