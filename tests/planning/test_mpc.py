@@ -16,7 +16,7 @@ from muacp.planning.reference import reference
 MARGIN = 0.8
 
 
-def _problem(mpc: OBCAMPC, nb_states: list[np.ndarray]):
+def _problem(mpc: OBCAMPC, nb_states: list[np.ndarray], regularizer=(0.0, 1.0, 1.0)):
     sp = mpc.spec
     n, m = sp.horizon, sp.slots
     z0 = np.array([0.0, 5.55, 0.0, 15.0])
@@ -47,7 +47,18 @@ def _problem(mpc: OBCAMPC, nb_states: list[np.ndarray]):
     gam, mu = dual_guess(states[1:, :3], np.array([2.25, 0.9]), nb_poses, nb_half)
     gam[:, ~active], mu[:, ~active] = 0.0, 0.0
     x0 = mpc.pack(states, np.zeros((n, 2)), gam, mu)
-    sol = mpc.solve(z0, u_prev, zref, nb_poses, nb_half, margins, active, (0.9, 10.2), x0)
+    sol = mpc.solve(
+        z0,
+        u_prev,
+        zref,
+        nb_poses,
+        nb_half,
+        margins,
+        active,
+        (0.9, 10.2),
+        x0,
+        regularizer=regularizer,
+    )
     return sol, u_prev
 
 
@@ -124,41 +135,11 @@ def test_motion_regularizer_reduces_the_predicted_mismatch():
     from dataclasses import replace
 
     mpc = OBCAMPC(replace(make_mpc_spec(horizon=20, slots=1), regularizer=True))
-    sp = mpc.spec
-    n = sp.horizon
-    z0 = np.array([0.0, 5.55, 0.0, 15.0])
-    zref, _ = reference(
-        z0,
-        (5.55, 0.0, 0.0),
-        1.85,
-        15.0 * 0.05 * np.arange(n + 1),
-        np.full(n + 1, 15.0),
-        sp.dt,
-        sp.geometry,
-        sp.limits,
-        1.0,
-        2.0,
-        0.3,
-        5.0,
-    )
-    states = np.array([z0 + [15.0 * sp.dt * s, 0, 0, 0] for s in range(n + 1)])
-    x0 = mpc.pack(states, np.zeros((n, 2)), np.zeros((n, 1, 4)), np.zeros((n, 1, 4)))
-    args = (
-        z0,
-        np.zeros(2),
-        zref,
-        np.zeros((1, n, 3)),
-        np.full((1, 2), 0.5),
-        np.zeros((1, n)),
-        np.zeros(1, dtype=bool),
-        (0.9, 10.2),
-        x0,
-    )
     g = np.array([0.6, 0.6])
-    plain = mpc.solve(*args, regularizer=(0.0, *g))
-    regular = mpc.solve(*args, regularizer=(50.0, *g))
+    plain, _ = _problem(mpc, [], regularizer=(0.0, *g))
+    regular, _ = _problem(mpc, [], regularizer=(50.0, *g))
     assert plain.success and regular.success
-    assert _mismatch(regular, sp, g) < 0.9 * _mismatch(plain, sp, g)
+    assert _mismatch(regular, mpc.spec, g) < 0.9 * _mismatch(plain, mpc.spec, g)
 
 
 def test_nan_input_is_a_failed_status_not_an_exception():
