@@ -8,7 +8,7 @@ import pytest
 from muacp.config import Limits
 from muacp.models.vehicle import VehicleGeometry
 from muacp.planning.rcmpc import constant_velocity
-from muacp.planning.safety import backup_plan, idm_acceleration, predicted_collision
+from muacp.planning.safety import backup_plan, idm_acceleration, margin_shortfall
 
 G, L = VehicleGeometry(), Limits()
 
@@ -18,17 +18,20 @@ def test_check_flags_plans_closer_than_margin():
     # side by side, 2.5 m centre to centre: bumper-free lateral gap 0.7 m
     beside = constant_velocity(np.array([0.0, 2.5, 0.0, 15.0]), 10, 0.05)
     sizes = [(4.5, 1.8)]
-    assert predicted_collision(ego, G, [beside], sizes, [np.full(10, 1.0)], 10, 0.05)
-    assert not predicted_collision(ego, G, [beside], sizes, [np.full(10, 0.5)], 10, 0.05)
-    assert not predicted_collision(ego, G, [], [], [], 10, 0.05)
+    assert margin_shortfall(ego, G, [beside], sizes, [np.full(10, 1.0)], 10, 0.05) > 0
+    assert margin_shortfall(ego, G, [beside], sizes, [np.full(10, 0.5)], 10, 0.05) <= 0
+    assert margin_shortfall(ego, G, [], [], [], 10, 0.05) <= 0
+    # the shortfall is the intrusion: margin - tolerance - gap = 1.0 - 0.05 - 0.7
+    shortfall = margin_shortfall(ego, G, [beside], sizes, [np.full(10, 1.0)], 10, 0.05)
+    assert shortfall == pytest.approx(0.25)
 
 
 def test_check_only_looks_at_checked_steps():
     ego = constant_velocity(np.array([0.0, 0.0, 0.0, 15.0]), 10, 0.05)
     slower = constant_velocity(np.array([9.0, 0.0, 0.0, 5.0]), 10, 0.05)  # caught up late
     margins = [np.full(10, 0.5)]
-    assert predicted_collision(ego, G, [slower], [(4.5, 1.8)], margins, 10, 0.0)
-    assert not predicted_collision(ego, G, [slower], [(4.5, 1.8)], margins, 2, 0.0)
+    assert margin_shortfall(ego, G, [slower], [(4.5, 1.8)], margins, 10, 0.0) > 0
+    assert margin_shortfall(ego, G, [slower], [(4.5, 1.8)], margins, 2, 0.0) <= 0
 
 
 def test_backup_brakes_and_keeps_lane_within_limits():

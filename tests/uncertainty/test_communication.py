@@ -86,3 +86,10 @@ def test_advance_moves_along_heading():
     assert advance(np.array([0.0, 0.0, np.pi / 2, 2.0]), 0.5) == pytest.approx(
         [0.0, 1.0, np.pi / 2, 2.0]
     )
+
+
+def test_self_report_carries_the_senders_own_size():
+    truck = Message("j", 4, np.array([0.0, 1.85, 0.0, 10.0]), None, (), size=(12.0, 2.5))
+    fused = max_score_fusion("k", (), (truck,), step=5, dt=0.1)
+    det = fused["j"].detection
+    assert (det.length, det.width) == (12.0, 2.5) and det.confidence == 1.0

@@ -46,6 +46,7 @@ class Message:
     :param state: the sender's own state at that step
     :param plan: the sender's planned trajectory ``(N+1, 4)`` from that step, or None
     :param detections: the sender's own detections at that step
+    :param size: the sender's own ``(length, width)`` [m]
     """
 
     sender: str
@@ -53,6 +54,11 @@ class Message:
     state: np.ndarray
     plan: np.ndarray | None = None
     detections: tuple[Detection, ...] = ()
+    size: tuple[float, float] = (4.5, 1.8)
+
+    def self_report(self, state: np.ndarray) -> Detection:
+        """The sender's report of itself at ``state``: its own box, confidence 1."""
+        return Detection(self.sender, state, self.size[0], self.size[1], 1.0, self.sender)
 
 
 @dataclass(frozen=True)
@@ -73,10 +79,6 @@ class PlannerInput:
     detections: tuple[Detection, ...] = ()
     messages: tuple[Message, ...] = ()
     rain_rate: float = 0.0
-
-    def message_from(self, sender: str) -> Message | None:
-        """The broadcast of ``sender`` if it was delivered."""
-        return next((m for m in self.messages if m.sender == sender), None)
 
 
 @dataclass(frozen=True)

@@ -69,21 +69,6 @@ def margin_shortfall(
     return worst
 
 
-def predicted_collision(
-    plan: np.ndarray,
-    geometry: VehicleGeometry,
-    nb_states: list[np.ndarray],
-    nb_sizes: list[tuple[float, float]],
-    margins: list[np.ndarray],
-    check_steps: int,
-    tolerance: float,
-) -> bool:
-    """True if the plan comes closer than a margin (less ``tolerance``) to a neighbour in
-    the checked steps (see :func:`margin_shortfall`)."""
-    args = (plan, geometry, nb_states, nb_sizes, margins, check_steps, tolerance)
-    return margin_shortfall(*args) > 0.0
-
-
 def idm_acceleration(
     v: float, v_des: float, gap: float | None, v_lead: float, limits: Limits
 ) -> float:

@@ -15,12 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from muacp.models.vehicle import VehicleGeometry
-from muacp.planning.interface import Detection, PlannerInput
+from muacp.planning.interface import PlannerInput
 from muacp.uncertainty.communication import FusedTrack, max_score_fusion
-
-NOMINAL = VehicleGeometry()
-"""Size assumed for a vehicle known only from its messages."""
 
 
 @dataclass(frozen=True)
@@ -63,13 +59,6 @@ def world_view(
     view = {d.id: FusedTrack(d, plans[d.id].plan if d.id in plans else None) for d in own}
     for sender, msg in plans.items():  # heard but not seen: known from its plan alone
         if sender not in view:
-            det = Detection(
-                sender,
-                np.array(msg.plan[1], dtype=float),
-                NOMINAL.length,
-                NOMINAL.width,
-                1.0,
-                sender,
-            )
+            det = msg.self_report(np.array(msg.plan[1], dtype=float))
             view[sender] = FusedTrack(det, msg.plan)
     return view

@@ -189,7 +189,15 @@ class Simulator:
                 )
             records.append(StepRecord(t, tuple(steps_now)))
             broadcasts = tuple(
-                Message(v.id, t, truth[v.id], v.output.trajectory, v.detections) for v in steps_now
+                Message(
+                    v.id,
+                    t,
+                    truth[v.id],
+                    v.output.trajectory,
+                    v.detections,
+                    (geometry[v.id].length, geometry[v.id].width),
+                )
+                for v in steps_now
             )
             new_truth = {}
             for v in steps_now:

@@ -17,7 +17,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from muacp.models.vehicle import VehicleGeometry
 from muacp.planning.interface import Detection, Message
 from muacp.simulation.sensing import Channel
 from muacp.uncertainty.settings import Schedule
@@ -64,13 +63,11 @@ def max_score_fusion(
     messages: tuple[Message, ...],
     step: int,
     dt: float,
-    geometry: dict[str, VehicleGeometry] | None = None,
 ) -> dict[str, FusedTrack]:
     """Fuse ``ego``'s detections with the received ones (max ``I_kl rho_lj``).
 
     :param own: ``ego``'s own detections this step
     :param messages: the messages delivered this step (sent at ``step - 1``)
-    :param geometry: sizes of vehicles reporting themselves (default: the nominal size)
     """
     best: dict[str, Detection] = {d.id: d for d in own if d.id != ego}
     plans: dict[str, np.ndarray] = {}
@@ -81,8 +78,7 @@ def max_score_fusion(
             own_state = np.array(msg.plan[1], dtype=float)
         else:
             own_state = advance(msg.state, age)
-        g = (geometry or {}).get(msg.sender, VehicleGeometry())
-        candidates = [Detection(msg.sender, own_state, g.length, g.width, 1.0, msg.sender)]
+        candidates = [msg.self_report(own_state)]
         candidates += [
             replace(d, state=advance(d.state, age)) for d in msg.detections if d.id != ego
         ]
