@@ -47,6 +47,9 @@ def test_run_writes_all_outputs(tmp_path, capsys):
         "trajectory.csv",
         "trajectories.png",
         "profiles.png",
+        "scenario.yaml",
+        "versions.json",
+        "episode.npz",
     }
     result = json.loads((out / "result.json").read_text())
     assert result.keys() >= RESULT_KEYS

@@ -50,7 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"muacp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     sub.add_parser("scenarios", help="list the bundled scenarios")
-    run = sub.add_parser("run", help="run one scenario in the 2D simulator")
+    run = sub.add_parser("run", help="run one scenario (2D simulator, highway-env or CARLA)")
     run.add_argument("scenario", help="a bundled scenario name or a path to a YAML file")
     run.add_argument("--seed", type=_seed, help="seed of the run (default: the scenario's)")
     run.add_argument(
@@ -71,6 +71,29 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         help="also run this method (same seed) and overlay it (repeatable)",
+    )
+    run.add_argument(
+        "--sim",
+        default="2d",
+        choices=["2d", "highway", "carla"],
+        help="simulator: the embedded 2D one (default), highway-env, or a CARLA server",
+    )
+    run.add_argument(
+        "--steering",
+        default="matched",
+        choices=["matched", "raw"],
+        help="highway-env steering: yaw-rate matched to muacp's model (default) or raw",
+    )
+    run.add_argument(
+        "--gif", action="store_true", help="highway-env: also write its rendered frames as a GIF"
+    )
+    run.add_argument("--carla-host", help="CARLA server host (default: $CARLA_HOST or localhost)")
+    run.add_argument("--carla-port", type=_positive_int, default=2000, help="CARLA server port")
+    run.add_argument(
+        "--animate", action="store_true", help="also write animation.gif (see muacp animate)"
+    )
+    run.add_argument(
+        "--report", action="store_true", help="also write report.html (see muacp report)"
     )
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -100,6 +123,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", type=Path, help="output folder (default: runs/<experiment>-<timestamp>/)"
     )
     exp.add_argument("--quiet", action="store_true", help="no progress bar")
+    anim = sub.add_parser("animate", help="animate a run folder as a GIF (and MP4)")
+    anim.add_argument("run_dir", type=Path, help="a folder written by muacp run")
+    anim.add_argument("--every", type=_positive_int, default=2, help="steps per frame (default 2)")
+    anim.add_argument("--observer", help="whose detections and V2V links to draw")
+    anim.add_argument(
+        "--no-mp4", action="store_true", help="skip the MP4 even when ffmpeg is available"
+    )
+    report = sub.add_parser("report", help="one self-contained HTML page of a run or experiment")
+    report.add_argument("dir", type=Path, help="a folder written by muacp run or experiment")
     bench = sub.add_parser("bench", help="benchmark the MPC solve and whole episodes")
     bench.add_argument(
         "--quick",
@@ -155,7 +187,7 @@ def _show_progress(args: argparse.Namespace) -> bool:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from muacp.experiments.outputs import write_run
-    from muacp.experiments.run import run_episode
+    from muacp.experiments.run import make_plant, run_episode
 
     scenario = load_scenario(args.scenario)
     if args.steps is not None:
@@ -163,18 +195,42 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else _default_out(scenario.name)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ScenarioError(f"--out: {out} exists and is not an empty folder")
-    episode, metrics = run_episode(
-        scenario, args.method, seed=args.seed, progress=_show_progress(args)
-    )
-    compare = [
-        run_episode(scenario, m, seed=args.seed, progress=_show_progress(args))
-        for m in args.compare
-    ]
-    write_run(episode, metrics, out, figures=not args.no_figures, compare=compare)
+    if args.gif and args.sim != "highway":
+        raise ScenarioError("--gif: highway-env frames exist only with --sim highway")
+    options: dict = {}
+    if args.sim == "highway":
+        options = {"steering": args.steering, "record": args.gif}
+    elif args.sim == "carla":
+        options = {"host": args.carla_host, "port": args.carla_port}
+
+    def simulate(method: str):
+        plant = make_plant(scenario, args.sim, **options)
+        result = run_episode(
+            scenario, method, seed=args.seed, progress=_show_progress(args), plant=plant
+        )
+        return result, plant
+
+    (episode, metrics), plant = simulate(args.method)
+    compare = [simulate(m)[0] for m in args.compare]
+    extra = []
+    if args.gif:
+        from muacp.adapters.highway import write_gif
+
+        frames = plant.frames
+        extra.append(lambda folder: write_gif(frames, folder / "highway.gif", scenario.dt))
+    write_run(episode, metrics, out, figures=not args.no_figures, compare=compare, extra=extra)
+    if args.animate:
+        from muacp.visualization.animation import animate_run
+
+        animate_run(out)
+    if args.report:
+        from muacp.experiments.report import write_report
+
+        write_report(out)
     nav = metrics["navigation_time"]
     st = metrics["solve_time_ms"]
     print(
-        f"{scenario.name} [{args.method}] seed {metrics['seed']}: "
+        f"{scenario.name} [{args.method}, {args.sim}] seed {metrics['seed']}: "
         f"{'SUCCESS' if metrics['success'] else 'FAILURE'}"
     )
     print(
@@ -191,6 +247,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"max {st['max']:.1f} ms; solver failures {metrics['solver_failures']}, "
         f"backups {metrics['backup_activations']}"
     )
+    if args.sim != "2d":
+        crashed = metrics["plant_events"].get("crashed", [])
+        gap = metrics["min_gap_traffic"]
+        print(
+            f"  {args.sim}: crashed flags {', '.join(crashed) or 'none'}; "
+            f"{metrics['traffic_vehicles']} traffic vehicles"
+            + ("" if gap is None else f", min gap to traffic {gap:.2f} m")
+        )
     for _, other in compare:
         nav = other["navigation_time"]
         print(
@@ -218,6 +282,23 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         run_sweep(config, out, args.jobs, args.backend, progress)
         print((out / "summary.md").read_text())
     print(f"wrote {out}/")
+    return 0
+
+
+def _cmd_animate(args: argparse.Namespace) -> int:
+    from muacp.visualization.animation import animate_run
+
+    for path in animate_run(
+        args.run_dir, args.every, args.observer, False if args.no_mp4 else None
+    ):
+        print(f"wrote {path}")
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from muacp.experiments.report import write_report
+
+    print(f"wrote {write_report(args.dir)}")
     return 0
 
 
@@ -274,6 +355,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_experiment(args)
         if args.command == "bench":
             return _cmd_bench(args)
+        if args.command == "animate":
+            return _cmd_animate(args)
+        if args.command == "report":
+            return _cmd_report(args)
         return _cmd_run(args)
     except (ScenarioError, FileExistsError, ValueError) as exc:
         print(f"muacp: error: {exc}", file=sys.stderr)

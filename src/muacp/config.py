@@ -240,6 +240,43 @@ class VehicleSpec:
 
 
 @dataclass(frozen=True)
+class TrafficSettings:
+    """Uncontrolled traffic, owned by an outside simulator (``--sim highway``: highway-env's
+    own IDM / MOBIL vehicles, placed by its ``create_random`` ahead of the fleet).
+
+    The fleet perceives it like any other vehicle but never hears it over V2V. The embedded
+    2D simulator has no driver model for such vehicles and refuses a scenario with traffic.
+
+    :param vehicles: how many [-]
+    :param speed: range their initial (and desired) speeds are drawn from [m/s]
+    :param spacing: spacing ratio of highway-env's generator (1 = its default, 2 = twice as
+        sparse) [-]
+    :param lanes: lanes they may start in (default: every lane of the road)
+    """
+
+    vehicles: int = 0
+    speed: tuple[float, float] = (10.0, 15.0)
+    spacing: float = 1.0
+    lanes: tuple[int, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if (
+            isinstance(self.vehicles, bool)
+            or not isinstance(self.vehicles, int)
+            or self.vehicles < 0
+        ):
+            raise ValueError(f"vehicles: must be an integer >= 0, got {self.vehicles!r}")
+        lo, hi = self.speed
+        if not (isinstance(lo, int | float) and isinstance(hi, int | float) and 0 <= lo <= hi):
+            raise ValueError(
+                f"speed: must be [low, high] with 0 <= low <= high, got {self.speed!r}"
+            )
+        _positive("spacing", self.spacing)
+        if self.lanes is not None and not self.lanes:
+            raise ValueError("lanes: must list at least one lane")
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A complete, validated scenario.
 
@@ -257,6 +294,7 @@ class Scenario:
     :param communication: V2V connectivity
     :param weather: rain and grip
     :param start_jitter: random offsets of the start states, drawn per run from its seed
+    :param traffic: uncontrolled traffic of an outside simulator
     :param description: free text
     """
 
@@ -274,6 +312,7 @@ class Scenario:
     communication: CommunicationSettings = field(default_factory=CommunicationSettings)
     weather: WeatherSettings = field(default_factory=WeatherSettings)
     start_jitter: StartJitter = field(default_factory=StartJitter)
+    traffic: TrafficSettings = field(default_factory=TrafficSettings)
     description: str = ""
 
     def __post_init__(self) -> None:
@@ -318,6 +357,8 @@ class Scenario:
                     raise ValueError(
                         f"vehicles[{i}].lane: fleet {fleet!r} must drive in one direction"
                     )
+        for k, lane in enumerate(self.traffic.lanes or ()):
+            self.road.check_lane(lane, f"traffic.lanes[{k}]")
         if self.tested is not None:
             for name in self.tested:
                 if name not in ids:

@@ -18,7 +18,15 @@ from typing import Any
 
 import yaml
 
-from muacp.config import Limits, PlannerSettings, Scenario, VehicleSpec, Weights, formation_slots
+from muacp.config import (
+    Limits,
+    PlannerSettings,
+    Scenario,
+    TrafficSettings,
+    VehicleSpec,
+    Weights,
+    formation_slots,
+)
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
 from muacp.uncertainty.settings import (
@@ -47,6 +55,7 @@ _NESTED = {
     CommunicationSettings,
     WeatherSettings,
     StartJitter,
+    TrafficSettings,
 }
 
 
@@ -230,3 +239,27 @@ def load_scenario(source: str | Path, overrides: dict[str, Any] | None = None) -
     if overrides:
         data = apply_overrides(data, overrides)
     return scenario_from_dict(data)
+
+
+def _plain(value: Any) -> Any:
+    """A YAML-safe copy of a scenario value (dataclasses, schedules, tuples)."""
+    if isinstance(value, Schedule):
+        if len(value.points) == 1:
+            return value.points[0][1]
+        return [[t, v] for t, v in value.points]
+    if dataclasses.is_dataclass(value):
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value) if f.init}
+    if isinstance(value, tuple | list):
+        return [_plain(v) for v in value]
+    return value
+
+
+def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
+    """The complete scenario, every default spelled out, as a YAML-safe document:
+    ``scenario_from_dict(scenario_to_dict(s)) == s``."""
+    return _plain(scenario)
+
+
+def dump_scenario(scenario: Scenario) -> str:
+    """The complete scenario as YAML text (see :func:`scenario_to_dict`)."""
+    return yaml.safe_dump(scenario_to_dict(scenario), sort_keys=False)

@@ -131,10 +131,14 @@ def test_every_method_runs_on_every_bundled_scenario_briefly():
     from muacp.planning.factory import METHODS
     from muacp.scenario import bundled_names
 
+    from muacp.experiments.run import make_plant
+
     for name in bundled_names():
+        sc = load_scenario(name, {"steps": 2})
+        sim = "highway" if sc.traffic.vehicles else "2d"  # traffic lives in highway-env only
         for method in METHODS:
-            _, m = run_episode(load_scenario(name, {"steps": 2}), method)
-            assert m["steps"] == 2 and not m["collision"]
+            _, m = run_episode(sc, method, plant=make_plant(sc, sim))
+            assert m["steps"] == 2 and not m["collision"] and m["sim"] == sim
 
 
 @pytest.mark.slow

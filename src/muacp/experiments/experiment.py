@@ -177,6 +177,25 @@ def table1_jobs(runs: int, seed: int, steps: int | None = None) -> list[Job]:
     ]
 
 
+def write_provenance(folder: Path, jobs: list[Job]) -> None:
+    """``versions.json`` and ``scenarios/<name>.yaml``: every distinct scenario the jobs
+    ran (overrides applied, every default spelled out)."""
+    from muacp.experiments.outputs import versions
+    from muacp.scenario import dump_scenario, load_scenario
+
+    (folder / "versions.json").write_text(json.dumps(versions(), indent=2) + "\n")
+    (folder / "scenarios").mkdir()
+    files: dict[str, str] = {}  # scenario text -> file name
+    for key in dict.fromkeys((job.scenario, job.overrides) for job in jobs):
+        scenario = load_scenario(key[0], dict(key[1]) or None)
+        text = dump_scenario(scenario)
+        if text in files:
+            continue
+        same = sum(f == scenario.name or f.startswith(f"{scenario.name}-") for f in files.values())
+        files[text] = scenario.name if same == 0 else f"{scenario.name}-{same}"
+        (folder / "scenarios" / f"{files[text]}.yaml").write_text(text)
+
+
 def run_table1(
     out: Path,
     runs: int,
@@ -195,6 +214,7 @@ def run_table1(
         write_csv(tmp / "table1.csv", summary, TABLE1_COLUMNS)
         title = f"Table I: {runs} runs per method and platoon size, seed {seed}"
         (tmp / "table1.md").write_text(table1_markdown(summary, title) + "\n")
+        write_provenance(tmp, jobs)
     return summary
 
 
@@ -222,4 +242,5 @@ def run_sweep(
                 + " |"
             )
         (tmp / "summary.md").write_text("\n".join(md) + "\n")
+        write_provenance(tmp, jobs)
     return summary

@@ -1,7 +1,10 @@
 """Episode metrics (SPEC section 7), all on the simulator's ground truth.
 
-* collision: two exact footprints intersect at some step (Shapely);
-* min_gap: smallest distance between two footprints over the episode [m];
+* collision: two exact footprints intersect at some step (Shapely), fleet against fleet or
+  against the plant's uncontrolled traffic, or the plant itself reports a crash (highway-env's
+  ``crashed`` flag);
+* min_gap: smallest distance between two footprints of the fleet over the episode [m];
+  min_gap_traffic: smallest distance between a fleet vehicle and a traffic vehicle [m];
 * line crossings: steps at which a corner of a vehicle lies beyond the solid centre line,
   on the other direction's side;
 * in target lane: centre within 0.5 m of the target lane centre and heading within 0.05 rad
@@ -47,6 +50,32 @@ def pair_distances(polys: np.ndarray) -> np.ndarray:
     if not pairs:
         return np.full((polys.shape[0], 0), np.inf)
     return np.stack([shapely.distance(polys[:, i], polys[:, j]) for i, j in pairs], axis=1)
+
+
+def traffic_distances(episode: Episode) -> np.ndarray:
+    """Distances ``(T+1, V * M)`` between every fleet vehicle and every traffic vehicle."""
+    ids = episode.traffic_ids
+    if not ids:
+        return np.zeros((len(episode.records) + 1, 0))
+    sc = episode.scenario
+    fleet = footprint_polygons(
+        episode.states(),
+        np.array([v.geometry.length for v in sc.vehicles]),
+        np.array([v.geometry.width for v in sc.vehicles]),
+    )
+    traffic = footprint_polygons(
+        episode.traffic_states(),
+        np.array([episode.traffic_geometry[i].length for i in ids]),
+        np.array([episode.traffic_geometry[i].width for i in ids]),
+    )
+    return np.stack(
+        [
+            shapely.distance(fleet[:, k], traffic[:, m])
+            for k in range(fleet.shape[1])
+            for m in range(traffic.shape[1])
+        ],
+        axis=1,
+    )
 
 
 def line_crossings(episode: Episode) -> int:
@@ -123,7 +152,13 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
     widths = np.array([v.geometry.width for v in sc.vehicles])
     dists = pair_distances(footprint_polygons(states, lengths, widths))
     min_gap = float(dists.min()) if dists.size else None
-    collision = bool(dists.size and np.any(dists <= 0.0))
+    to_traffic = traffic_distances(episode)
+    crashed = list(episode.plant_events.get("crashed", []))
+    collision = bool(
+        (dists.size and np.any(dists <= 0.0))
+        or (to_traffic.size and np.any(to_traffic <= 0.0))
+        or crashed
+    )
     crossings = line_crossings(episode)
     in_lane = in_target_lane(episode)
     nav_step = first_true(in_lane.all(axis=1))
@@ -167,6 +202,13 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
         "avg_heading": float(rel_heading[:, tested].mean()),
         **smoothness(episode, tested),
         "min_gap": min_gap,
+        "min_gap_traffic": float(to_traffic.min()) if to_traffic.size else None,
+        "footprint_collision": bool(
+            (dists.size and np.any(dists <= 0.0)) or (to_traffic.size and np.any(to_traffic <= 0.0))
+        ),
+        "sim": episode.plant,
+        "traffic_vehicles": len(episode.traffic_ids),
+        "plant_events": dict(episode.plant_events),
         "solve_time_ms": time_stats(times_ms),
         "solver_failures": int(failures),
         "backup_activations": int(backups),

@@ -1,4 +1,6 @@
-"""Writing a run's outputs: ``result.json``, ``trajectory.csv`` and the figures.
+"""Writing a run's outputs: ``result.json``, ``trajectory.csv``, ``scenario.yaml`` (the
+complete scenario that ran), ``versions.json``, ``episode.npz`` (frames for ``muacp
+animate``) and the figures.
 
 Everything is written into a temporary folder beside the destination and moved into place
 only when complete, so a failed run leaves nothing half-written.
@@ -8,14 +10,18 @@ from __future__ import annotations
 
 import csv
 import json
+import platform
 import shutil
 import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from muacp.experiments.episode_io import episode_frames, save_frames
 from muacp.planning.interface import actuator_command
+from muacp.scenario import dump_scenario
 from muacp.simulation.simulator import Episode
 from muacp.visualization.plots import (
     plot_comparison,
@@ -90,6 +96,20 @@ def trajectory_rows(episode: Episode) -> list[dict[str, Any]]:
     return rows
 
 
+VERSIONED = ("muacp", "casadi", "numpy", "scipy", "shapely", "matplotlib", "highway-env", "carla")
+
+
+def versions() -> dict[str, str]:
+    """Python and the versions of muacp and the packages it ran with (installed ones)."""
+    out = {"python": platform.python_version()}
+    for name in VERSIONED:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+    return out
+
+
 @contextmanager
 def staged_dir(out_dir: Path) -> Iterator[Path]:
     """A temporary folder beside ``out_dir`` that becomes ``out_dir`` when the block ends
@@ -106,6 +126,7 @@ def staged_dir(out_dir: Path) -> Iterator[Path]:
         yield tmp
         if out_dir.exists():
             out_dir.rmdir()
+        tmp.chmod(0o755)  # mkdtemp makes it private; a results folder is not
         tmp.rename(out_dir)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -118,14 +139,19 @@ def write_run(
     out_dir: Path,
     figures: bool = True,
     compare: Sequence[tuple[Episode, dict[str, Any]]] = (),
+    extra: Sequence[Callable[[Path], object]] = (),
 ) -> Path:
     """Write a run into ``out_dir`` (created; must not exist or be empty) and return it.
 
     :param compare: other runs of the same scenario (e.g. another method): their metrics go
         to ``compare.json`` and an overlay figure to ``comparison.png``
+    :param extra: writers of further files, each called with the (staging) folder
     """
     with staged_dir(out_dir) as tmp:
         (tmp / "result.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        (tmp / "scenario.yaml").write_text(dump_scenario(episode.scenario))
+        (tmp / "versions.json").write_text(json.dumps(versions(), indent=2) + "\n")
+        save_frames(episode_frames(episode), tmp / "episode.npz")
         if compare:
             others = [m for _, m in compare]
             (tmp / "compare.json").write_text(json.dumps(others, indent=2) + "\n")
@@ -140,4 +166,6 @@ def write_run(
                 plot_detections(episode, tmp / "detections.png")
             if compare:
                 plot_comparison([episode, *(e for e, _ in compare)], tmp / "comparison.png")
+        for write in extra:
+            write(tmp)
     return Path(out_dir)

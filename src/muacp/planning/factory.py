@@ -15,6 +15,7 @@ def vehicle_tasks(scenario: Scenario) -> dict[str, VehicleTask]:
     """The task of every vehicle: role, leader, slot, target lane and cruise speed."""
     slots = formation_slots(scenario)
     road = scenario.road
+    cooperative = frozenset(v.id for v in scenario.vehicles)
     tasks = {}
     for spec in scenario.vehicles:
         leader = scenario.leader_of(spec)
@@ -27,6 +28,8 @@ def vehicle_tasks(scenario: Scenario) -> dict[str, VehicleTask]:
             direction=road.direction(spec.lane),
             cruise_speed=leader.speed if leader.speed is not None else leader.v,
             geometry=spec.geometry,
+            cooperative=cooperative,
+            lane_width=road.lane_width,
         )
     return tasks
 
@@ -39,7 +42,8 @@ def make_planners(scenario: Scenario, method: str = "muacp") -> dict[str, Planne
     if method not in METHODS:
         raise ValueError(f"method: unknown {method!r} (choose from {', '.join(METHODS)})")
     profile = METHODS[method]
-    slots = min(scenario.planner.max_neighbours, max(len(scenario.vehicles) - 1, 1))
+    others = len(scenario.vehicles) - 1 + scenario.traffic.vehicles
+    slots = min(scenario.planner.max_neighbours, max(others, 1))
     rain = any(v > 0 for _, v in scenario.weather.rain.points)
     return {
         vid: RCMPCPlanner(

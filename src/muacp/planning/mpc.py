@@ -242,6 +242,7 @@ class OBCAMPC:
         lam_x0: np.ndarray | None = None,
         lam_g0: np.ndarray | None = None,
         regularizer: tuple[float, float, float] = (0.0, 1.0, 1.0),
+        v_cap: np.ndarray | None = None,
     ) -> MPCSolution:
         """Solve once.
 
@@ -255,12 +256,16 @@ class OBCAMPC:
         :param y_bounds: bounds on the centre's lateral position [m]
         :param x0: initial guess of the decision vector
         :param regularizer: ``(alpha_t, g_a, g_delta)`` of the motion regularizer
+        :param v_cap: ``(N+1,)`` upper bounds on the speed over the horizon [m/s] (step 0
+            unused), tighter than ``v_max`` behind uncooperative traffic
         """
         sp = self.spec
         n = sp.horizon
         lbx, ubx = self._lbx.copy(), self._ubx.copy()
         lbx[0:4] = ubx[0:4] = z0
         blocks_hi = ubx[4:].reshape(n, sp.block_x)
+        if v_cap is not None:
+            blocks_hi[:, 5] = np.minimum(blocks_hi[:, 5], np.asarray(v_cap, float)[1:])
         g0, m0 = sp.gamma_slice.start, sp.mu_slice.start
         for j in np.flatnonzero(~active):
             blocks_hi[:, sp.sigma_slice.start + j] = 0.0

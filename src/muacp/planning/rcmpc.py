@@ -6,7 +6,11 @@ Each step the vehicle
    the V2V link delivered it (shifted one step), else at constant velocity from its box;
 2. gives the ``M`` nearest neighbours within range an OBCA slot (a neighbour keeps its slot
    while it stays selected), with margin ``d_kj = d_min + (1 - rho_kj) d_max`` (eq. 21);
-3. builds its reference from the LV's broadcast (:mod:`muacp.planning.reference`);
+3. builds its reference from the LV's broadcast (:mod:`muacp.planning.reference`); behind
+   a vehicle that is not in the scenario's fleets (uncontrolled traffic, whose plan nobody
+   knows) in its lane or its target lane, the reference speed and the MPC's speed bound are
+   capped by the Intelligent Driver Model, so the short horizon does not meet a slower car
+   too late (no such cap exists without traffic, as in all of the paper's scenarios);
 4. solves its MPC (:mod:`muacp.planning.mpc`), warm-started from the shifted last solution;
 5. runs the pre-collision check and falls back to the backup plan when it predicts a collision
    or when the solver failed (:mod:`muacp.planning.safety`).
@@ -27,12 +31,14 @@ from muacp.planning.frames import local_bounds, to_global, to_local
 from muacp.planning.interface import Detection, Planner, PlannerInput, PlannerOutput
 from muacp.planning.mpc import OBCAMPC, MPCSolution, MPCSpec
 from muacp.planning.obca import dual_guess
-from muacp.planning.reference import cruise_slot, lateral_start, reference
+from muacp.planning.reference import cruise_slot, following_speed, lateral_start, reference
 from muacp.planning.safety import backup_plan, margin_shortfall
 from muacp.planning.world import PROFILES, MethodProfile, world_view
 from muacp.uncertainty.communication import FusedTrack
 from muacp.uncertainty.motion import MismatchEstimator
 
+CAP_TOLERANCE = 0.05
+"""Slack of the MPC's speed bound above the IDM cap behind traffic [m/s]."""
 FAR_AWAY = 1.0e3
 """Distance behind the ego at which unused slots park their (ignored) neighbour [m]."""
 
@@ -49,6 +55,8 @@ class VehicleTask:
     :param direction: ``+1`` or ``-1``, driving direction of the fleet
     :param cruise_speed: the LV's cruise speed [m/s]
     :param geometry: the ego's geometry
+    :param cooperative: ids of every vehicle of the scenario's fleets (the rest is traffic)
+    :param lane_width: width of a lane [m]
     """
 
     id: str
@@ -59,6 +67,8 @@ class VehicleTask:
     direction: int
     cruise_speed: float
     geometry: VehicleGeometry
+    cooperative: frozenset[str] = frozenset()
+    lane_width: float = 3.7
 
 
 def safety_margin(confidence: float | np.ndarray, d_min: float, d_max: float) -> float | np.ndarray:
@@ -173,6 +183,35 @@ class RCMPCPlanner(Planner):
         x = lv_loc[:, 0] - self.task.slot * self.settings.formation_gap
         return x, lv_loc[:, 3]
 
+    def _traffic_cap(
+        self,
+        z0: np.ndarray,
+        a0: float,
+        y_target: float,
+        dets: tuple[Detection, ...],
+        preds: list[np.ndarray],
+        slot_v: np.ndarray,
+    ) -> np.ndarray | None:
+        """IDM speed cap behind the nearest traffic vehicle ahead in the ego's lane or its
+        target lane (driving frame), or None when there is none."""
+        task = self.task
+        best: tuple[float, float] | None = None
+        for det, pred in zip(dets, preds, strict=True):
+            if det.id in task.cooperative:
+                continue
+            x, y, _, v = pred[0]
+            same = abs(y - z0[1]) < 0.5 * (task.geometry.width + det.width) + 0.3
+            target = abs(y - y_target) < 0.5 * task.lane_width
+            gap = x - z0[0] - 0.5 * (task.geometry.length + det.length)
+            if (same or target) and x > z0[0] and (best is None or gap < best[0]):
+                best = (gap, float(v))
+        if best is None:
+            return None
+        v_des = float(max(slot_v.max(), z0[3]))
+        return following_speed(
+            float(z0[3]), a0, v_des, best[0], best[1], len(slot_v), self.dt, self.limits
+        )
+
     # -- planning ---------------------------------------------------------------------------
     def _plan(self, inp: PlannerInput) -> PlannerOutput:
         task, st, n = self.task, self.settings, self.settings.horizon
@@ -203,6 +242,7 @@ class RCMPCPlanner(Planner):
 
         slot_x, slot_v = self._slot_trajectory(z0, view)
         y_target = to_local(np.array([0.0, task.target_y, 0.0, 0.0]), direction)[1]
+        v_cap = self._traffic_cap(z0, float(u_prev[0]), y_target, dets, preds, slot_v)
         start = lateral_start(z0, u_prev[1], self._lateral, task.geometry, st.reference_reset)
         zref, self._lateral = reference(
             z0,
@@ -217,6 +257,7 @@ class RCMPCPlanner(Planner):
             st.gap_time_constant,
             st.lane_change_heading,
             st.lane_change_accel,
+            v_cap,
         )
         x0, lam_x, lam_g = self._initial_guess(z0, u_prev, zref, nb_poses, nb_half, active)
         alpha = st.alpha * inp.rain_rate / st.alpha_rain if self.spec.regularizer else 0.0
@@ -233,6 +274,7 @@ class RCMPCPlanner(Planner):
             lam_x,
             lam_g,
             regularizer=(alpha, ratios[0], ratios[1]),
+            v_cap=None if v_cap is None else v_cap + CAP_TOLERANCE,
         )
 
         sizes = [(d.length, d.width) for d in dets]

@@ -153,6 +153,7 @@ def reference(
     gap_time_constant: float,
     lane_change_heading: float,
     lane_change_accel: float,
+    v_cap: np.ndarray | None = None,
 ) -> tuple[np.ndarray, tuple[float, float, float]]:
     """The ``(N+1, 4)`` reference ``[x, y, phi, v]`` for one vehicle, and the lateral state
     ``(y, vy, ay)`` the reference has one step ahead (the next step's ``previous``).
@@ -162,6 +163,7 @@ def reference(
     :param y_target: lateral position of the target lane centre [m]
     :param slot_x: the slot's longitudinal position over the horizon ``(N+1,)`` [m]
     :param slot_v: the slot's speed over the horizon ``(N+1,)`` [m/s]
+    :param v_cap: a speed cap over the horizon ``(N+1,)`` (see :func:`following_speed`)
     """
     n1 = len(slot_x)
     times = np.arange(n1) * dt
@@ -182,11 +184,43 @@ def reference(
     error = float(slot_x[0] - z0[0])
     offset = np.clip(error / gap_time_constant, -MAX_SPEED_OFFSET, MAX_SPEED_OFFSET)
     v_ref = np.clip(slot_v + offset * np.exp(-times / gap_time_constant), 0.0, limits.v_max)
+    if v_cap is not None:
+        v_ref = np.minimum(v_ref, v_cap)
     x_ref = z0[0] + np.concatenate([[0.0], np.cumsum(v_ref[:-1] * dt)])
     phi_ref = np.clip(np.arctan2(vy_ref, np.maximum(v_ref, 1.0)), -limits.phi_max, limits.phi_max)
     ahead = min(1, n1 - 1)
     nxt = (float(y_ref[ahead]), float(vy_ref[ahead]), float(ay_ref[ahead]))
     return np.stack([x_ref, y_ref, phi_ref, v_ref], axis=1), nxt
+
+
+def following_speed(
+    v0: float,
+    a0: float,
+    v_des: float,
+    gap: float,
+    lead_v: float,
+    n1: int,
+    dt: float,
+    limits: Limits,
+) -> np.ndarray:
+    """Speed cap ``(n1,)`` [m/s] behind an uncooperative vehicle ahead: the Intelligent
+    Driver Model (:func:`muacp.planning.safety.idm_acceleration`) rolled over the horizon
+    with the leader at constant speed ``lead_v``, from bumper gap ``gap`` [m].
+
+    Its accelerations start from the last command ``a0`` and respect the limits of eq.
+    (8)-(9) (range and rate), so the capped speeds are reachable by the MPC."""
+    from muacp.planning.safety import idm_acceleration
+
+    v = np.empty(n1)
+    v[0] = v0
+    a = a0
+    for k in range(1, n1):
+        wanted = idm_acceleration(v[k - 1], v_des, gap, lead_v, limits)
+        a = float(np.clip(wanted, a - limits.da_max, a + limits.da_max))
+        a = float(np.clip(a, limits.a_min, limits.a_max))
+        v[k] = max(v[k - 1] + a * dt, 0.0)
+        gap += (lead_v - 0.5 * (v[k] + v[k - 1])) * dt
+    return v
 
 
 def cruise_slot(

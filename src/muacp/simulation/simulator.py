@@ -1,29 +1,31 @@
 """The closed loop: observe -> plan -> act -> propagate -> record.
 
-Ground truth moves with the exact kinematic bicycle, eq. (2), at ``dt``; the commanded
-inputs pass through the road's grip (rain, :func:`muacp.uncertainty.motion.actuate`), are
-clipped to the actuator ranges of eq. (8), and speed is kept ``>= 0`` (a braking car stops,
-it does not reverse). Perception, V2V delivery and grip each draw from their own random
-stream spawned from the run's seed, so every method sees the same noise for the same seed.
-The simulator talks to planners only through :class:`muacp.planning.interface.Planner`; it
-knows nothing of how they plan.
+A :class:`muacp.simulation.plant.Plant` moves the ground truth: by default the embedded
+kinematic bicycle, eq. (2), with the rain grip model (:class:`KinematicPlant`); an outside
+simulator (highway-env, CARLA) through :mod:`muacp.adapters`. Every vehicle perceives the
+others, fleet and the plant's uncontrolled traffic alike, through the scenario's perception
+model, and hears the fleet's broadcasts of the previous step through its V2V channel.
+Perception, V2V delivery and grip each draw from their own random stream spawned from the
+run's seed, so every method sees the same noise for the same seed. The simulator talks to
+planners only through :class:`muacp.planning.interface.Planner`; it knows nothing of how
+they plan.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from tqdm import tqdm
 
 from muacp.config import Scenario
 from muacp.models.footprint import polygon
-from muacp.models.vehicle import exact_step
+from muacp.models.vehicle import VehicleGeometry
 from muacp.planning.interface import Detection, Message, Planner, PlannerInput, PlannerOutput
+from muacp.simulation.plant import KinematicPlant, Plant
 from muacp.simulation.sensing import Channel, Perception
 from muacp.simulation.setup import make_channel, make_perception
-from muacp.uncertainty.motion import actuate
 
 START_CLEARANCE = 1.0
 """Least gap between two jittered start footprints [m]."""
@@ -49,10 +51,14 @@ class VehicleStep:
 
 @dataclass(frozen=True)
 class StepRecord:
-    """Everything that happened at step ``step`` (time ``step * dt``)."""
+    """Everything that happened at step ``step`` (time ``step * dt``).
+
+    :param traffic: ground truth of the plant's uncontrolled vehicles, ``(id, state)``
+    """
 
     step: int
     vehicles: tuple[VehicleStep, ...]
+    traffic: tuple[tuple[str, np.ndarray], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -64,6 +70,10 @@ class Episode:
     :param seed: the seed of the run's random streams
     :param records: one record per step
     :param final: ground-truth states after the last step
+    :param plant: the simulator that moved the ground truth (``2d``, ``highway``, ``carla``)
+    :param traffic_geometry: bodies of the plant's uncontrolled vehicles
+    :param final_traffic: their states after the last step
+    :param plant_events: what the plant itself reported (e.g. its crash flags)
     """
 
     scenario: Scenario
@@ -71,10 +81,25 @@ class Episode:
     seed: int
     records: tuple[StepRecord, ...]
     final: Mapping[str, np.ndarray]
+    plant: str = "2d"
+    traffic_geometry: Mapping[str, VehicleGeometry] = field(default_factory=dict)
+    final_traffic: Mapping[str, np.ndarray] = field(default_factory=dict)
+    plant_events: Mapping[str, object] = field(default_factory=dict)
 
     @property
     def ids(self) -> tuple[str, ...]:
         return tuple(v.id for v in self.scenario.vehicles)
+
+    @property
+    def traffic_ids(self) -> tuple[str, ...]:
+        return tuple(self.traffic_geometry)
+
+    def traffic_states(self) -> np.ndarray:
+        """Ground truth of the traffic ``(T+1, M, 4)``, in :attr:`traffic_ids` order."""
+        ids = self.traffic_ids
+        rows = [[dict(r.traffic)[i] for i in ids] for r in self.records]
+        rows.append([self.final_traffic[i] for i in ids])
+        return np.array(rows).reshape(len(rows), len(ids), 4)
 
     def states(self) -> np.ndarray:
         """Ground truth ``(T+1, V, 4)``, vehicles in scenario order."""
@@ -130,10 +155,12 @@ class Simulator:
         scenario: Scenario,
         perception: Perception | None = None,
         channel: Channel | None = None,
+        plant: Plant | None = None,
     ) -> None:
         self.scenario = scenario
         self.perception = perception or make_perception(scenario)
         self.channel = channel or make_channel(scenario)
+        self.plant = plant or KinematicPlant(scenario)
 
     def run(
         self,
@@ -156,24 +183,29 @@ class Simulator:
             np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4)
         )
         ids = tuple(v.id for v in sc.vehicles)
-        geometry = {v.id: v.geometry for v in sc.vehicles}
-        truth = start_states(sc, start_rng)
+        geometry: dict[str, VehicleGeometry] = {v.id: v.geometry for v in sc.vehicles}
+        plant = self.plant
+        truth = plant.reset(start_states(sc, start_rng), start_rng)
+        traffic = plant.traffic()
+        traffic_geometry = {k: t.geometry for k, t in traffic.items()}
+        seen_geometry = {**geometry, **traffic_geometry}
         last_input = {i: np.zeros(2) for i in ids}
         broadcasts: tuple[Message, ...] = ()
         records = []
         n_steps = sc.steps if steps is None else steps
         for t in tqdm(
             range(n_steps),
-            desc=f"{sc.name} [{method}]",
+            desc=f"{sc.name} [{method}, {plant.name}]",
             unit="step",
             disable=not progress,
             leave=False,
         ):
             time = t * sc.dt
             rain = sc.weather.rain.value(time)
+            seen = {**truth, **{k: v.state for k, v in traffic.items()}}
             steps_now = []
             for i in ids:
-                detections = self.perception.detect(i, truth, geometry, perception_rng)
+                detections = self.perception.detect(i, seen, seen_geometry, perception_rng)
                 received = self.channel.deliver(i, broadcasts, time, channel_rng)
                 inp = PlannerInput(
                     step=t,
@@ -187,7 +219,9 @@ class Simulator:
                 steps_now.append(
                     VehicleStep(i, truth[i], output, detections, tuple(m.sender for m in received))
                 )
-            records.append(StepRecord(t, tuple(steps_now)))
+            records.append(
+                StepRecord(t, tuple(steps_now), tuple((k, v.state) for k, v in traffic.items()))
+            )
             broadcasts = tuple(
                 Message(
                     v.id,
@@ -199,17 +233,25 @@ class Simulator:
                 )
                 for v in steps_now
             )
-            new_truth = {}
-            for v in steps_now:
-                command = np.asarray(v.output.control, dtype=float)
-                applied = actuate(command, time, sc.weather, sc.limits, motion_rng)
-                z = exact_step(truth[v.id], applied, geometry[v.id], sc.dt)
-                z[3] = max(z[3], 0.0)
-                new_truth[v.id] = z
-                last_input[v.id] = np.clip(
+            commands = {v.id: np.asarray(v.output.control, dtype=float) for v in steps_now}
+            for vid, command in commands.items():
+                last_input[vid] = np.clip(
                     command,
                     [sc.limits.a_min, -sc.limits.delta_max],
                     [sc.limits.a_max, sc.limits.delta_max],
                 )
-            truth = new_truth
-        return Episode(sc, method, seed, tuple(records), truth)
+            truth = plant.step(commands, time, motion_rng)
+            traffic = plant.traffic()
+            if set(traffic) != set(traffic_geometry):
+                raise RuntimeError(f"{plant.name}: the set of traffic vehicles changed")
+        return Episode(
+            sc,
+            method,
+            seed,
+            tuple(records),
+            truth,
+            plant=plant.name,
+            traffic_geometry=traffic_geometry,
+            final_traffic={k: v.state for k, v in traffic.items()},
+            plant_events=plant.events(),
+        )

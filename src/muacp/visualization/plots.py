@@ -75,12 +75,34 @@ def plot_trajectories(episode: Episode, path: Path, every: int = 10) -> None:
                     pts, closed=True, facecolor=c, edgecolor="k", lw=0.4, alpha=alpha, zorder=3
                 )
             )
+    traffic = episode.traffic_states()
+    for m, tid in enumerate(episode.traffic_ids):  # the plant's traffic, in grey
+        g = episode.traffic_geometry[tid]
+        inside = (traffic[:, m, 0] >= x_min) & (traffic[:, m, 0] <= x_max)
+        ax.plot(
+            np.where(inside, traffic[:, m, 0], np.nan),
+            traffic[:, m, 1],
+            color="0.45",
+            lw=0.8,
+            ls=":",
+            zorder=2,
+            label="traffic" if m == 0 else None,
+        )
+        for n, t in enumerate(steps):
+            if inside[t]:
+                alpha = 0.15 + 0.5 * n / max(len(steps) - 1, 1)
+                pts = corners(*traffic[t, m, :3], g.length, g.width)
+                ax.add_patch(
+                    PolygonPatch(pts, closed=True, fc="0.5", ec="k", lw=0.3, alpha=alpha, zorder=3)
+                )
     ax.set_xlim(x_min, x_max)
     ax.set_ylim(-0.5, sc.road.width + 0.5)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"{sc.name} [{episode.method}]: rectangles every {every * sc.dt:.2f} s")
+    ax.set_title(
+        f"{sc.name} [{episode.method}, {episode.plant}]: rectangles every {every * sc.dt:.2f} s"
+    )
     ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
     fig.tight_layout()
     fig.savefig(path, dpi=130, bbox_inches="tight")

@@ -1,0 +1,3 @@
+"""Adapters to outside simulators: highway-env (:mod:`muacp.adapters.highway`) and CARLA
+(:mod:`muacp.adapters.carla_bridge`). Each is an optional extra; importing one without its
+simulator installed raises ``ImportError``."""

@@ -1,0 +1,199 @@
+"""``muacp report DIR``: one self-contained HTML page for a run or an experiment folder.
+
+The page embeds every figure and animation of the folder as ``data:`` URIs and inlines its
+tables and text, so it opens from disk with no server and no other file: a run folder
+(``result.json``) gives its metrics, per-vehicle table and figures; an experiment folder
+(``runs.csv`` with ``table1.csv`` or ``summary.csv``) gives Table I or the sweep summary
+and the per-run table. Both end with the scenario(s) and the package versions used.
+"""
+
+from __future__ import annotations
+
+import base64
+import contextlib
+import csv
+import html
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+IMAGE_TYPES = {".png": "image/png", ".gif": "image/gif"}
+RUN_FIELDS = (
+    "scenario",
+    "method",
+    "sim",
+    "seed",
+    "success",
+    "collision",
+    "navigation_time",
+    "min_gap",
+    "min_gap_traffic",
+    "line_crossings",
+    "avg_velocity",
+    "avg_heading",
+    "rms_heading_rate",
+    "rms_jerk",
+    "solver_failures",
+    "backup_activations",
+    "steps",
+    "dt",
+)
+STYLE = """
+body { font-family: sans-serif; margin: 2em auto; max-width: 1100px; color: #222; }
+table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.85em; }
+th, td { border: 1px solid #bbb; padding: 0.25em 0.6em; text-align: right; }
+th { background: #eee; } td:first-child, th:first-child { text-align: left; }
+.scroll { max-height: 28em; overflow: auto; }
+img { max-width: 100%; border: 1px solid #ddd; margin: 0.3em 0; }
+pre { background: #f6f6f6; padding: 0.8em; overflow: auto; font-size: 0.8em; }
+"""
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {_fmt(v)}" for k, v in value.items())
+    if value is None:
+        return "-"
+    return str(value)
+
+
+def html_table(rows: list[dict[str, Any]], columns: list[str] | None = None) -> str:
+    """An HTML table of ``rows`` (every value escaped)."""
+    if not rows:
+        return "<p>(no rows)</p>"
+    cols = columns or list(rows[0])
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in cols)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(_fmt(r.get(c)))}</td>" for c in cols) + "</tr>"
+        for r in rows
+    )
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _csv_rows(path: Path) -> list[dict[str, Any]]:
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    for row in rows:
+        for k, v in row.items():
+            with contextlib.suppress(TypeError, ValueError):
+                row[k] = float(v) if any(c in v for c in ".eE") else int(v)
+    return rows
+
+
+def embedded_image(path: Path) -> str:
+    """An ``<img>`` whose source is the file itself, base64-encoded."""
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    mime = IMAGE_TYPES[path.suffix.lower()]
+    return f'<img alt="{html.escape(path.name)}" src="data:{mime};base64,{data}">'
+
+
+def _figures(folder: Path) -> str:
+    paths = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_TYPES)
+    if not paths:
+        return ""
+    parts = ["<h2>Figures</h2>"]
+    for p in paths:
+        parts += [f"<h3>{html.escape(p.name)}</h3>", embedded_image(p)]
+    return "\n".join(parts)
+
+
+def _provenance(folder: Path) -> str:
+    parts = []
+    scenarios = [folder / "scenario.yaml"] if (folder / "scenario.yaml").is_file() else []
+    if (folder / "scenarios").is_dir():
+        scenarios += sorted((folder / "scenarios").glob("*.yaml"))
+    for path in scenarios:
+        parts += [
+            f"<h2>Scenario {html.escape(path.stem)}</h2>",
+            f"<pre>{html.escape(path.read_text())}</pre>",
+        ]
+    if (folder / "versions.json").is_file():
+        found = json.loads((folder / "versions.json").read_text())
+        label = "Versions used"
+    else:
+        from muacp.experiments.outputs import versions
+
+        found, label = versions(), "Versions (at report time; the folder records none)"
+    parts += [f"<h2>{label}</h2>", html_table([found])]
+    return "\n".join(parts)
+
+
+def _run_body(folder: Path) -> tuple[str, str]:
+    result = json.loads((folder / "result.json").read_text())
+    verdict = "SUCCESS" if result.get("success") else "FAILURE"
+    title = f"{result.get('scenario')} [{result.get('method')}]: {verdict}"
+    parts = [
+        "<h2>Result</h2>",
+        html_table([{k: result.get(k) for k in RUN_FIELDS if k in result}]),
+        "<h2>Solve time [ms]</h2>",
+        html_table([result.get("solve_time_ms", {})]),
+    ]
+    if result.get("plant_events"):
+        parts += ["<h2>Simulator events</h2>", html_table([result["plant_events"]])]
+    vehicles = result.get("vehicles", [])
+    if vehicles:
+        parts += ["<h2>Vehicles</h2>", html_table(vehicles)]
+    if (folder / "compare.json").is_file():
+        others = json.loads((folder / "compare.json").read_text())
+        parts += [
+            "<h2>Compared methods</h2>",
+            html_table([{k: o.get(k) for k in RUN_FIELDS if k in o} for o in others]),
+        ]
+    return title, "\n".join(parts)
+
+
+def _experiment_body(folder: Path) -> tuple[str, str]:
+    parts = []
+    if (folder / "table1.csv").is_file():
+        title = "Table I"
+        md = folder / "table1.md"
+        if md.is_file():
+            title = md.read_text().splitlines()[0].lstrip("# ").strip() or title
+        parts += ["<h2>Table I</h2>", html_table(_csv_rows(folder / "table1.csv"))]
+    else:
+        title = f"Experiment {folder.name}"
+        if (folder / "summary.csv").is_file():
+            parts += ["<h2>Summary</h2>", html_table(_csv_rows(folder / "summary.csv"))]
+    runs = _csv_rows(folder / "runs.csv")
+    parts += [f"<h2>Runs ({len(runs)})</h2>", f'<div class="scroll">{html_table(runs)}</div>']
+    return title, "\n".join(parts)
+
+
+def build_report(folder: Path) -> str:
+    """The HTML page of a run or experiment folder.
+
+    :raises ValueError: the folder is neither
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise ValueError(f"DIR: no folder {str(folder)!r}")
+    if (folder / "result.json").is_file():
+        title, body = _run_body(folder)
+    elif (folder / "runs.csv").is_file():
+        title, body = _experiment_body(folder)
+    else:
+        raise ValueError(
+            f"DIR: {folder} is not a muacp run (result.json) or experiment (runs.csv) folder"
+        )
+    stamp = time.strftime("%Y-%m-%d %H:%M:%S")
+    return (
+        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+        f"<title>{html.escape(title)}</title><style>{STYLE}</style></head><body>\n"
+        f"<h1>{html.escape(title)}</h1>\n"
+        f"<p>Folder <code>{html.escape(str(folder))}</code>, report written {stamp} by "
+        "muacp report.</p>\n"
+        f"{body}\n{_figures(folder)}\n{_provenance(folder)}\n</body></html>\n"
+    )
+
+
+def write_report(folder: Path) -> Path:
+    """Write ``report.html`` into ``folder`` (atomically) and return its path."""
+    page = build_report(folder)
+    target = Path(folder) / "report.html"
+    tmp = target.with_name(".report.html.tmp")
+    tmp.write_text(page, encoding="utf-8")
+    tmp.replace(target)
+    return target

@@ -1,0 +1,98 @@
+"""The world the fleet drives in: what moves the ground truth.
+
+A :class:`Plant` takes the fleet's commands each step and returns where the vehicles really
+are. The embedded one, :class:`KinematicPlant`, is the paper's own model: the commanded
+inputs pass through the road's grip (rain, :func:`muacp.uncertainty.motion.actuate`), are
+clipped to the actuator ranges of eq. (8), and move the exact kinematic bicycle, eq. (2),
+by ``dt``; speed is kept ``>= 0`` (a braking car stops, it does not reverse). Outside
+simulators (:mod:`muacp.adapters`) implement the same interface and may add uncontrolled
+traffic, which the fleet perceives like any other vehicle but never hears over V2V.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from muacp.config import Scenario
+from muacp.models.vehicle import VehicleGeometry, exact_step
+from muacp.uncertainty.motion import actuate
+
+
+@dataclass(frozen=True)
+class TrafficVehicle:
+    """An uncontrolled vehicle of the plant's own traffic.
+
+    :param state: ground truth ``[x, y, phi, v]`` in muacp's road frame
+    :param geometry: its body [m]
+    """
+
+    state: np.ndarray
+    geometry: VehicleGeometry
+
+
+class Plant(ABC):
+    """Moves the ground truth of the fleet (and of any traffic the plant owns)."""
+
+    name: ClassVar[str] = "abstract"
+
+    @abstractmethod
+    def reset(
+        self, states: Mapping[str, np.ndarray], rng: np.random.Generator
+    ) -> dict[str, np.ndarray]:
+        """Place the fleet at ``states`` and return the ground truth the plant really has."""
+
+    @abstractmethod
+    def step(
+        self, commands: Mapping[str, np.ndarray], time: float, rng: np.random.Generator
+    ) -> dict[str, np.ndarray]:
+        """Apply the commands ``[a, delta]`` for one ``dt`` and return the new ground truth.
+
+        :param time: time at the start of the step [s]
+        """
+
+    def traffic(self) -> dict[str, TrafficVehicle]:
+        """The uncontrolled vehicles now (none by default); ids never clash with the fleet's."""
+        return {}
+
+    def events(self) -> dict[str, Any]:
+        """Facts the plant itself reports for ``result.json`` (e.g. its own crash flags)."""
+        return {}
+
+    def close(self) -> None:
+        """Release what the plant holds (windows, connections); nothing by default."""
+        return None
+
+
+class KinematicPlant(Plant):
+    """The embedded 2D simulator: exact kinematic bicycle with the rain grip model."""
+
+    name = "2d"
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        self.geometry = {v.id: v.geometry for v in scenario.vehicles}
+        self._truth: dict[str, np.ndarray] = {}
+
+    def reset(
+        self, states: Mapping[str, np.ndarray], rng: np.random.Generator
+    ) -> dict[str, np.ndarray]:
+        self._truth = {i: np.array(z, dtype=float) for i, z in states.items()}
+        return {i: z.copy() for i, z in self._truth.items()}
+
+    def step(
+        self, commands: Mapping[str, np.ndarray], time: float, rng: np.random.Generator
+    ) -> dict[str, np.ndarray]:
+        sc = self.scenario
+        new = {}
+        for vid, z in self._truth.items():
+            applied = actuate(np.asarray(commands[vid], float), time, sc.weather, sc.limits, rng)
+            z_next = exact_step(z, applied, self.geometry[vid], sc.dt)
+            z_next[3] = max(z_next[3], 0.0)
+            new[vid] = z_next
+        self._truth = new
+        return {i: z.copy() for i, z in new.items()}

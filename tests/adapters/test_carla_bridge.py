@@ -1,0 +1,161 @@
+"""CARLA bridge offline: frames both ways, waypoint lists to lanes, control mapping, weather.
+The live test runs only when ``CARLA_HOST`` names a server."""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import replace
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from muacp.adapters.carla_bridge import (
+    RoadFrame,
+    SpeedController,
+    WaypointRecord,
+    carla_to_muacp,
+    delta_from_steer,
+    muacp_to_carla,
+    rain_weather,
+    road_from_waypoints,
+    steer_from_delta,
+    vehicle_control,
+)
+from muacp.config import Limits
+from muacp.scenario import load_scenario
+
+
+def test_frame_by_hand():
+    frame = RoadFrame((0.0, 0.0), 0.0)
+    # CARLA y to the right, yaw clockwise: (10, -3) is 3 m to the LEFT, yaw -10 deg turns left
+    z = carla_to_muacp(frame, 10.0, -3.0, -10.0, 12.0)
+    np.testing.assert_allclose(z, [10.0, 3.0, math.radians(10.0), 12.0])
+    turned = RoadFrame((0.0, 0.0), -math.pi / 2)  # road along CARLA's +y (yaw +90 deg)
+    np.testing.assert_allclose(
+        carla_to_muacp(turned, 0.0, 5.0, 90.0)[:3], [5.0, 0.0, 0.0], atol=1e-12
+    )
+
+
+def test_frames_round_trip():
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        frame = RoadFrame(tuple(rng.uniform(-300, 300, 2)), float(rng.uniform(-np.pi, np.pi)))
+        z = np.array([*rng.uniform(-100, 100, 2), rng.uniform(-3, 3), 0.0])
+        x, y, yaw = muacp_to_carla(frame, z)
+        back = carla_to_muacp(frame, x, y, yaw)
+        np.testing.assert_allclose(back[:2], z[:2], atol=1e-9)
+        assert math.remainder(back[2] - z[2], 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
+
+
+def _lanes(yaw_deg, base, width, forward, oncoming, length=120.0, curve=0.0):
+    """Waypoint lists of a straight road in CARLA's frame, by hand: the right of driving
+    direction yaw is (-sin, cos) in CARLA's left-handed axes."""
+    psi = math.radians(yaw_deg)
+    ahead = np.array([math.cos(psi), math.sin(psi)])
+    right = np.array([-math.sin(psi), math.cos(psi)])
+    lanes = []
+    for k in range(forward):  # k = 0 is the rightmost forward lane
+        offset = (forward - 1 - k) * width
+        lanes.append(("fwd", k, -(k + 1), offset, yaw_deg))
+    for k in range(oncoming):  # left of the forward lanes, driving the other way
+        lanes.append(("onc", k, k + 1, -(k + 1) * width, yaw_deg + 180.0))
+    out = {}
+    for kind, k, lane_id, offset, yaw in lanes:
+        pts = []
+        for s in np.arange(0.0, length, 5.0):
+            bend = curve * (s / length) ** 2
+            p = np.asarray(base) + s * ahead + (offset + bend) * right
+            pts.append(WaypointRecord(p[0], p[1], yaw, 7, lane_id, width))
+        if kind == "onc":
+            pts.reverse()
+        out[(kind, k)] = pts
+    return out
+
+
+@pytest.mark.parametrize("yaw", [0.0, 90.0, -37.0, 180.0])
+def test_waypoints_to_lanes_and_back(yaw):
+    lanes = _lanes(yaw, (12.0, -250.0), 3.5, forward=3, oncoming=2)
+    order = [("fwd", 1), ("onc", 0), ("fwd", 0), ("onc", 1), ("fwd", 2)]
+    lane_map = road_from_waypoints([lanes[k] for k in order])
+    road = lane_map.road
+    assert (road.lanes, road.oncoming_lanes) == (5, 2)
+    assert road.lane_width == pytest.approx(3.5)
+    # muacp lane 0 is the rightmost forward lane (lane id -1), then -2, -3, then oncoming 1, 2
+    assert lane_map.lanes == {(7, -1): 0, (7, -2): 1, (7, -3): 2, (7, 1): 3, (7, 2): 4}
+    for pts in lanes.values():
+        muacp_lane = lane_map.lanes[(7, pts[0].lane_id)]
+        for w in pts[::6]:
+            z = carla_to_muacp(lane_map.frame, w.x, w.y, w.yaw)
+            assert z[1] == pytest.approx(road.lane_centre(muacp_lane), abs=1e-6)
+            assert math.cos(z[2] - road.heading(muacp_lane)) == pytest.approx(1.0)
+            x, y, yaw_back = muacp_to_carla(lane_map.frame, z)
+            assert (x, y) == pytest.approx((w.x, w.y), abs=1e-6)
+
+
+def test_waypoints_that_are_not_a_straight_road_are_refused():
+    curved = _lanes(0.0, (0.0, 0.0), 3.5, forward=2, oncoming=0, curve=2.0)
+    with pytest.raises(ValueError, match="not straight"):
+        road_from_waypoints(list(curved.values()))
+    lanes = _lanes(0.0, (0.0, 0.0), 3.5, forward=3, oncoming=0)
+    gap = [lanes[("fwd", 0)], lanes[("fwd", 2)]]  # a lane missing in between
+    with pytest.raises(ValueError, match="one lane width"):
+        road_from_waypoints(gap)
+    with pytest.raises(ValueError, match="at least two"):
+        road_from_waypoints([lanes[("fwd", 0)][:1]])
+
+
+def test_steering_maps_both_ways():
+    max_steer = math.radians(70.0)
+    assert steer_from_delta(0.1, max_steer) < 0  # muacp left = CARLA negative steer
+    for delta in (-0.3, -0.01, 0.0, 0.2):
+        assert delta_from_steer(steer_from_delta(delta, max_steer), max_steer) == pytest.approx(
+            delta
+        )
+    assert steer_from_delta(5.0, max_steer) == -1.0
+
+
+def test_speed_controller_tracks_acceleration_on_a_toy_car():
+    """A car whose acceleration is a_max * throttle - |a_min| * brake, with a 30% weaker
+    engine than the feed-forward assumes: the PI term closes the gap."""
+    lim, dt = Limits(), 0.05
+    ctl = SpeedController(lim, dt)
+    v, target = 10.0, 10.0
+    for k in range(200):
+        a_cmd = 1.0 if k < 100 else -2.0
+        cmd = ctl.command(a_cmd, 0.0, v, math.radians(70.0))
+        assert 0.0 <= cmd.throttle <= 1.0 and 0.0 <= cmd.brake <= 1.0
+        assert cmd.throttle == 0.0 or cmd.brake == 0.0
+        v += (0.7 * lim.a_max * cmd.throttle - 0.7 * -lim.a_min * cmd.brake) * dt
+        target += a_cmd * dt
+    assert v == pytest.approx(target, abs=0.5)
+
+
+def test_vehicle_control_and_weather():
+    fake = SimpleNamespace(VehicleControl=lambda **kw: kw)
+    ctl = SpeedController(Limits(), 0.05)
+    cmd = ctl.command(2.0, -0.05, 10.0, math.radians(70.0))
+    control = vehicle_control(cmd, fake)
+    assert control == {"throttle": cmd.throttle, "steer": cmd.steer, "brake": 0.0}
+    assert control["steer"] > 0  # steering right
+    assert rain_weather(0.0)["precipitation"] == 0.0
+    assert rain_weather(25.0)["precipitation"] == pytest.approx(50.0)
+    assert rain_weather(400.0)["wetness"] == 100.0
+
+
+def test_real_carla_vehicle_control_when_installed():
+    carla = pytest.importorskip("carla")
+    control = vehicle_control(SpeedController(Limits(), 0.05).command(-3, 0.1, 5.0, 1.2), carla)
+    assert isinstance(control, carla.VehicleControl)
+    assert control.brake > 0 and control.throttle == 0 and control.steer < 0
+
+
+@pytest.mark.skipif(not os.environ.get("CARLA_HOST"), reason="needs a CARLA server (CARLA_HOST)")
+def test_live_carla_episode():  # pragma: no cover - never run on these machines
+    from muacp.adapters.carla_bridge import CarlaPlant
+    from muacp.experiments.run import run_episode
+
+    sc = replace(load_scenario("lane_change_3"), steps=40)
+    _, metrics = run_episode(sc, plant=CarlaPlant(sc))
+    assert metrics["sim"] == "carla" and not metrics["collision"]

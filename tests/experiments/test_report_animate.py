@@ -1,0 +1,83 @@
+"""Outputs for people: the episode file, the animation, the self-contained HTML report."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import yaml
+from PIL import Image
+from tests.conftest import random_scenario
+
+from muacp.cli import main
+from muacp.experiments.episode_io import episode_frames, load_frames
+from muacp.experiments.report import build_report
+from muacp.experiments.run import run_episode
+from muacp.scenario import bundled_names, dump_scenario, load_scenario, scenario_from_dict
+from muacp.visualization.animation import frame_steps
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_scenario_dump_round_trips(seed):
+    for sc in [load_scenario(n) for n in bundled_names()] + [random_scenario(seed)]:
+        assert scenario_from_dict(yaml.safe_load(dump_scenario(sc))) == sc
+
+
+def test_run_animate_report(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["run", "occlusion_3", "--steps", "12", "--animate", "--report", "--quiet"]
+    assert main([*args, "--out", str(out)]) == 0
+    for name in ("scenario.yaml", "versions.json", "episode.npz", "animation.gif", "report.html"):
+        assert (out / name).is_file(), name
+    gif = Image.open(out / "animation.gif")
+    assert gif.n_frames == len(frame_steps(12, 2)) == 7  # steps 0, 2, ..., 12
+    page = (out / "report.html").read_text()
+    sources = re.findall(r'src="([^"]*)"', page)
+    assert sources and all(s.startswith("data:image/") for s in sources)
+    assert "animation.gif" in page and "trajectories.png" in page
+    assert not re.search(r'(href|src)="(?!data:)', page)  # no file or URL the page needs
+    assert not re.search(r"url\(", page)
+    assert "occlusion_3" in page and "casadi" in page  # scenario and versions
+    frames = load_frames(out / "episode.npz")
+    assert frames.states.shape == (13, 3, 4) and frames.steps == 12
+    assert frames.detections.shape[1] == 9 and len(frames.detection_ids) == len(frames.detections)
+
+
+def test_episode_file_holds_the_episode(tmp_path):
+    sc = replace(load_scenario("table1_3"), steps=6)
+    episode, _ = run_episode(sc, seed=4)
+    frames = episode_frames(episode)
+    np.testing.assert_array_equal(frames.states, episode.states())
+    rec = episode.records[3]
+    k = 1
+    dets = frames.detections[(frames.detections[:, 0] == 3) & (frames.detections[:, 1] == k)]
+    assert len(dets) == len(rec.vehicles[k].detections)
+    np.testing.assert_allclose(dets[0, 2:6], rec.vehicles[k].detections[0].state)
+    np.testing.assert_allclose(frames.plans[3, k], rec.vehicles[k].output.trajectory)
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, states=np.zeros(3))
+    with pytest.raises(ValueError, match="not a muacp episode file"):
+        load_frames(bad)
+
+
+def test_report_of_an_experiment(tmp_path):
+    out = tmp_path / "t1"
+    assert (
+        main(["experiment", "table1", "--runs", "1", "--steps", "4", "--quiet", "--out", str(out)])
+        == 0
+    )
+    assert (out / "scenarios" / "table1_3.yaml").is_file()
+    page = build_report(out)
+    assert "<h2>Table I</h2>" in page and "Runs (6)" in page
+    assert page.count("<tr>") >= 1 + 6 + 1 + 6  # Table I rows, runs rows (with headers)
+    assert not re.search(r'(href|src)="(?!data:)', page)
+
+
+def test_animate_and_report_refuse_other_folders(tmp_path, capsys):
+    assert main(["animate", str(tmp_path)]) == 2
+    assert "not a muacp run folder" in capsys.readouterr().err
+    assert main(["report", str(tmp_path / "nope")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("muacp: error: DIR:") and "\n" not in err
