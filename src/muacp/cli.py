@@ -324,6 +324,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
                 f"median {row['median_ms']:6.2f} ms  p95 {row['p95_ms']:6.2f}  "
                 f"p99 {row['p99_ms']:6.2f}  max {row['max_ms']:6.2f}  "
                 f"iter {row['iterations']:5.1f}  failures {row['failures']}  "
+                f"fallbacks {row['fallbacks']}  plan median {row['plan_median_ms']:6.2f}  "
                 f"cost {row['cost']:9.1f}  min slack {row['min_margin_slack']:.2f} m",
                 flush=True,
             )

@@ -22,6 +22,10 @@ from muacp.uncertainty.settings import (
 )
 
 ROLES = ("LV", "FV")
+SOLVERS = ("fast", "ipopt", "reference")
+"""MPC solvers: the sequential-QP fast path with warm-started IPOPT as its fallback
+(:mod:`muacp.planning.sqp`, the default), warm-started IPOPT alone, and plain IPOPT (the
+benchmark's reference configuration)."""
 
 
 def _positive(name: str, value: object) -> None:
@@ -125,7 +129,8 @@ class PlannerSettings:
         ``alpha_rain`` (eq. 17); ``alpha_t = alpha * r_t / alpha_rain`` [-]
     :param alpha_rain: rain rate at which ``alpha_t = alpha`` [mm/h]
     :param feedback_window: steps of wheel feedback the mismatch estimate uses [-]
-    :param solver: ``default`` (primal-dual warm-started IPOPT) or ``reference`` (plain IPOPT,
+    :param solver: ``fast`` (sequential QP with fixed separating planes, IPOPT as fallback),
+        ``ipopt`` (primal-dual warm-started IPOPT) or ``reference`` (plain IPOPT,
         primal warm start only; the benchmark's baseline)
     """
 
@@ -149,7 +154,7 @@ class PlannerSettings:
     alpha: float = 0.1
     alpha_rain: float = 1.0
     feedback_window: int = 20
-    solver: str = "default"
+    solver: str = "fast"
 
     def __post_init__(self) -> None:
         for name in ("d_max", "backup_decel", "alpha"):
@@ -160,8 +165,8 @@ class PlannerSettings:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name}: must be an integer >= 1, got {value!r}")
-        if self.solver not in ("default", "reference"):
-            raise ValueError(f"solver: must be 'default' or 'reference', got {self.solver!r}")
+        if self.solver not in SOLVERS:
+            raise ValueError(f"solver: must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
         if self.model not in ("exact", "small_angle"):
             raise ValueError(f"model: must be 'exact' or 'small_angle', got {self.model!r}")
         _finite("d_min", self.d_min)

@@ -22,7 +22,7 @@ KEYS = {
 
 
 def test_bench_scenario_has_the_gap_and_neighbours():
-    sc = bench_scenario(20, 5, 10, "default")
+    sc = bench_scenario(20, 5, 10, "fast")
     assert len(sc.vehicles) == 6
     front, back = initial_state(sc, "gap_front"), initial_state(sc, "gap_back")
     gap = polygon(*front[:3], 4.5, 1.8).distance(polygon(*back[:3], 4.5, 1.8))

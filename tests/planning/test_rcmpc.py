@@ -48,7 +48,7 @@ def test_plan_is_ok_and_starts_a_lane_change(scenario):
 
 
 def test_solver_failure_is_a_status_and_backup_follows(scenario):
-    sc = replace(scenario, planner=replace(scenario.planner, max_iter=1))
+    sc = replace(scenario, planner=replace(scenario.planner, max_iter=1, solver="ipopt"))
     out = make_planners(sc)["fv"].plan(_input(sc, "fv"))
     assert out.status == "backup:solver" and out.backup
     assert out.solver_status == "Maximum_Iterations_Exceeded"

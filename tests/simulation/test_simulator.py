@@ -128,10 +128,9 @@ def test_noisy_episode_is_reproducible_and_seed_dependent():
 
 
 def test_every_method_runs_on_every_bundled_scenario_briefly():
+    from muacp.experiments.run import make_plant
     from muacp.planning.factory import METHODS
     from muacp.scenario import bundled_names
-
-    from muacp.experiments.run import make_plant
 
     for name in bundled_names():
         sc = load_scenario(name, {"steps": 2})

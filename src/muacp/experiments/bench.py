@@ -4,9 +4,11 @@ Solver part: for horizon ``N`` and neighbour count ``M``, one ego vehicle runs a
 seeded receding-horizon lane change (``steps`` steps, default 60) from the middle lane into
 an 8.5 m gap between two cars in the bottom lane, with ``M - 2`` more cars (seeded positions)
 in the other lanes; every other car drives at constant speed. The ``reference`` configuration
-(plain IPOPT with primal warm start) and the project's ``default`` configuration run in the
-same process, interleaved (reference, default, reference, ...), and the ratio of their
-medians is reported. Figures per configuration: solve time median / p95 / p99 / max [ms],
+(plain IPOPT with primal warm start) and the project's ``default`` configuration (the
+sequential-QP fast path, IPOPT as its fallback) run in the same process, interleaved
+(reference, default, reference, ...), and the ratio of their medians is reported. Figures
+per configuration: solve time (the optimizer, fallback included) median / p95 / p99 / max
+[ms], the whole planning call's median and p99, fallbacks to IPOPT,
 mean iterations, failures, the closed-loop cost ``sum_t ||z_t - z_ref||^2_Qz + ||u_t||^2_Qu +
 ||du_t||^2_Qdu`` with ``z_ref`` the target lane centre at the gap's speed, and the minimum
 margin slack ``min_t (gap_t - d_min)`` on the ground truth.
@@ -98,15 +100,20 @@ def _closed_loop_cost(scenario: Scenario, states: np.ndarray, controls: np.ndarr
     )
 
 
+CONFIGS = {"reference": "reference", "default": PlannerSettings().solver}
+"""Configurations of the solver benchmark and their ``planner.solver``: plain IPOPT, and
+the project's default (the sequential-QP fast path with its IPOPT fallback)."""
+
+
 def _solver_row(config: str, horizon: int, neighbours: int, steps: int) -> dict[str, Any]:
-    solver = "reference" if config == "reference" else "default"
-    sc = bench_scenario(horizon, neighbours, steps, solver)
+    sc = bench_scenario(horizon, neighbours, steps, CONFIGS[config])
     mpc_planners = make_planners(sc)
     planners = {v.id: (mpc_planners[v.id] if v.id == "ego" else Cruise()) for v in sc.vehicles}
     ep = Simulator(sc).run(planners, config)
     k = ep.ids.index("ego")
     outs = [r.vehicles[k].output for r in ep.records]
-    ms = np.array([o.compute_time_s * 1e3 for o in outs])
+    ms = np.array([o.solve_time_s * 1e3 for o in outs])
+    plan_ms = np.array([o.compute_time_s * 1e3 for o in outs])
     states = ep.states()
     lengths = np.array([v.geometry.length for v in sc.vehicles])
     widths = np.array([v.geometry.width for v in sc.vehicles])
@@ -125,6 +132,9 @@ def _solver_row(config: str, horizon: int, neighbours: int, steps: int) -> dict[
         "p95_ms": float(np.percentile(ms, 95)),
         "p99_ms": float(np.percentile(ms, 99)),
         "max_ms": float(ms.max()),
+        "plan_median_ms": float(np.median(plan_ms)),
+        "plan_p99_ms": float(np.percentile(plan_ms, 99)),
+        "fallbacks": int(sum(o.solver_status.startswith("fallback") for o in outs)),
         "iterations": float(np.mean([o.iterations for o in outs])),
         "failures": int(sum(o.status == "backup:solver" for o in outs)),
         "backups": int(sum(o.backup for o in outs)),
@@ -140,7 +150,7 @@ def solver_bench(
     rows = []
     for n in horizons:
         for m in neighbours:
-            for config in ("reference", "default"):
+            for config in CONFIGS:
                 rows.append(_solver_row(config, n, m, steps))
                 if progress:
                     progress(rows[-1])

@@ -94,6 +94,7 @@ class PlannerOutput:
     :param iterations: optimizer iterations
     :param backup: True when the backup plan was taken
     :param compute_time_s: wall time of the whole planning call [s], set by the base class
+    :param solve_time_s: wall time of the optimizer alone (fast path and any fallback) [s]
     """
 
     control: np.ndarray
@@ -104,6 +105,7 @@ class PlannerOutput:
     iterations: int = 0
     backup: bool = False
     compute_time_s: float = 0.0
+    solve_time_s: float = 0.0
 
 
 class Planner(ABC):

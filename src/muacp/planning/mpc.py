@@ -52,7 +52,8 @@ class MPCSpec:
     :param max_iter: IPOPT iteration limit
     :param tol: IPOPT tolerance
     :param regularizer: include the motion regularizer ``alpha ||z_hat - z||^2`` (eq. 17)
-    :param solver: ``default`` (IPOPT warm-started in primal and dual variables) or
+    :param solver: ``fast`` or ``ipopt`` (IPOPT warm-started in primal and dual variables; for
+        ``fast`` the fallback of :mod:`muacp.planning.sqp`) or
         ``reference`` (plain IPOPT, primal warm start only), the benchmark's baseline
     """
 
@@ -66,7 +67,7 @@ class MPCSpec:
     max_iter: int = 150
     tol: float = 1e-6
     regularizer: bool = False
-    solver: str = "default"
+    solver: str = "fast"
 
     @property
     def block_x(self) -> int:
@@ -178,7 +179,7 @@ def build_solver(spec: MPCSpec) -> ca.Function:
         "ipopt.max_iter": spec.max_iter,
         "ipopt.tol": spec.tol,
     }
-    if spec.solver == "default":  # primal-dual warm start; "reference": plain IPOPT
+    if spec.solver != "reference":  # primal-dual warm start (also the fast path's fallback)
         opts.update(
             {
                 "ipopt.warm_start_init_point": "yes",

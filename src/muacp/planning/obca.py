@@ -62,20 +62,21 @@ def _support(poses: np.ndarray, half: np.ndarray, n: np.ndarray) -> np.ndarray:
     return centre + half[..., 0] * np.abs(along) + half[..., 1] * np.abs(across)
 
 
-def dual_guess(
+def separating_axes(
     ego_poses: np.ndarray, ego_half: np.ndarray, nb_poses: np.ndarray, nb_half: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Duals ``gamma, mu`` that satisfy eq. (14b-d), from the best separating axis.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The best separating axis of every pair from the separating-axis test.
 
-    Of the four edge normals of the two boxes, the one with the largest gap ``g`` gives the
-    unit direction ``s`` (from the neighbour towards the ego); then ``-b_k^T gamma -
-    b_j^T mu = g``, a lower bound on the true distance (equal for parallel boxes).
+    Of the four edge normals of the two boxes (both signs), the one with the largest gap
+    ``g = min_{p in ego} n . p - max_{q in nb} n . q``; a lower bound on the distance, equal
+    to it when the closest features are an edge and a face (e.g. parallel boxes).
 
     :param ego_poses: ``(N, 3)`` ego poses
     :param ego_half: ``(2,)`` ego half length and width [m]
     :param nb_poses: ``(M, N, 3)`` neighbour poses
     :param nb_half: ``(M, 2)`` neighbour half sizes [m]
-    :return: ``gamma, mu`` of shape ``(N, M, 4)``
+    :return: unit normals ``(M, N, 2)`` from the neighbour towards the ego, gaps ``(M, N)``
+        and the neighbour's support ``max_{q in nb} n . q`` ``(M, N)``
     """
     ego = np.broadcast_to(ego_poses[None], nb_poses.shape)  # (M, N, 3)
     eh = np.broadcast_to(ego_half, nb_poses.shape[:2] + (2,))
@@ -84,15 +85,30 @@ def dual_guess(
     for phi in (ego[..., 2], nb_poses[..., 2]):
         c, s = np.cos(phi), np.sin(phi)
         axes += [np.stack([c, s], -1), np.stack([-s, c], -1)]
-    best_gap = np.full(nb_poses.shape[:2], -np.inf)
-    best_n = np.zeros(nb_poses.shape[:2] + (2,))
-    for axis in axes:
-        for n in (axis, -axis):  # n points from the neighbour to the ego
-            gap = -_support(ego, eh, -n) - _support(nb_poses, nh, n)
-            better = gap > best_gap
-            best_gap = np.where(better, gap, best_gap)
-            best_n = np.where(better[..., None], n, best_n)
-    gamma = _split(-best_n, ego[..., 2])
+    cand = np.stack([v for a in axes for v in (a, -a)])  # (8, M, N, 2), neighbour -> ego
+    support = _support(nb_poses[None], nh[None], cand)
+    gap = -_support(ego[None], eh[None], -cand) - support
+    best = np.argmax(gap, axis=0)[None]  # the first of equal gaps, as a strict > scan
+    best_gap = np.take_along_axis(gap, best, 0)[0]
+    best_support = np.take_along_axis(support, best, 0)[0]
+    best_n = np.take_along_axis(cand, best[..., None], 0)[0]
+    return best_n, best_gap, best_support
+
+
+def dual_guess(
+    ego_poses: np.ndarray, ego_half: np.ndarray, nb_poses: np.ndarray, nb_half: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Duals ``gamma, mu`` that satisfy eq. (14b-d), from the best separating axis.
+
+    With the unit direction ``s`` of :func:`separating_axes` (from the neighbour towards
+    the ego), ``-b_k^T gamma - b_j^T mu = g``, a lower bound on the true distance (equal for
+    parallel boxes).
+
+    :return: ``gamma, mu`` of shape ``(N, M, 4)``
+    """
+    best_n, _, _ = separating_axes(ego_poses, ego_half, nb_poses, nb_half)
+    ego_phi = np.broadcast_to(ego_poses[None, :, 2], nb_poses.shape[:2])
+    gamma = _split(-best_n, ego_phi)
     mu = _split(best_n, nb_poses[..., 2])
     return gamma.transpose(1, 0, 2), mu.transpose(1, 0, 2)
 
@@ -102,3 +118,59 @@ def _split(s: np.ndarray, phi: np.ndarray) -> np.ndarray:
     c, si = np.cos(phi), np.sin(phi)
     local = np.stack([c * s[..., 0] + si * s[..., 1], -si * s[..., 0] + c * s[..., 1]], -1)
     return np.concatenate([np.maximum(local, 0.0), np.maximum(-local, 0.0)], -1)
+
+
+def box_corners(poses: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Corners ``(..., 4, 2)`` of boxes ``poses (..., 3)`` with half sizes ``(..., 2)``."""
+    c, s = np.cos(poses[..., 2]), np.sin(poses[..., 2])
+    signs = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]], dtype=float)
+    a = signs[:, 0] * half[..., 0, None]  # (..., 4)
+    b = signs[:, 1] * half[..., 1, None]
+    x = poses[..., 0, None] + c[..., None] * a - s[..., None] * b
+    y = poses[..., 1, None] + s[..., None] * a + c[..., None] * b
+    return np.stack([x, y], -1)
+
+
+def _corner_to_edges(points: np.ndarray, boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Squared distances ``(..., 4, 4)`` and offsets ``(..., 4, 4, 2)`` from every corner in
+    ``points (..., 4, 2)`` to the closest point of every edge of ``boxes (..., 4, 2)``."""
+    a = boxes[..., None, :, :]
+    e = np.roll(boxes, -1, axis=-2)[..., None, :, :] - a
+    p = points[..., :, None, :]
+    t = np.clip(np.sum((p - a) * e, -1) / np.sum(e * e, -1), 0.0, 1.0)
+    offset = p - (a + t[..., None] * e)
+    return np.sum(offset * offset, -1), offset
+
+
+def separating_planes(
+    ego_poses: np.ndarray, ego_half: np.ndarray, nb_poses: np.ndarray, nb_half: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The plane that proves the distance of every pair: unit normals ``(M, N, 2)`` from the
+    neighbour towards the ego and the neighbour's support ``max_{q in nb} n . q`` ``(M, N)``.
+
+    Apart, the normal is the direction between the two closest points (a corner of one box
+    and an edge of the other): then ``min_{p in ego} n . p - support`` is the exact distance.
+    Touching or overlapping, it is the best separating axis (:func:`separating_axes`).
+    """
+    sat_n, sat_gap, _ = separating_axes(ego_poses, ego_half, nb_poses, nb_half)
+    ego = box_corners(np.broadcast_to(ego_poses[None], nb_poses.shape), np.asarray(ego_half))
+    nb = box_corners(
+        nb_poses, np.broadcast_to(np.asarray(nb_half)[:, None], nb_poses.shape[:2] + (2,))
+    )
+    d_ego, off_ego = _corner_to_edges(ego, nb)  # ego corner minus neighbour edge point
+    d_nb, off_nb = _corner_to_edges(nb, ego)  # neighbour corner minus ego edge point
+    d2 = np.concatenate(
+        [d_ego.reshape(*d_ego.shape[:2], 16), d_nb.reshape(*d_nb.shape[:2], 16)], -1
+    )
+    off = np.concatenate(
+        [off_ego.reshape(*off_ego.shape[:2], 16, 2), -off_nb.reshape(*off_nb.shape[:2], 16, 2)], -2
+    )
+    best = np.argmin(d2, axis=-1)
+    direction = np.take_along_axis(off, best[..., None, None], -2)[..., 0, :]
+    dist = np.sqrt(np.take_along_axis(d2, best[..., None], -1)[..., 0])
+    apart = (sat_gap > 1e-6) & (dist > 1e-9)
+    normal = np.where(apart[..., None], direction / np.maximum(dist, 1e-12)[..., None], sat_n)
+    support = _support(
+        nb_poses, np.broadcast_to(np.asarray(nb_half)[:, None], nb_poses.shape[:2] + (2,)), normal
+    )
+    return normal, support

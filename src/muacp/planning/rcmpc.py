@@ -20,7 +20,8 @@ It never raises for a well-formed input: failures are statuses in the output.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -33,6 +34,7 @@ from muacp.planning.mpc import OBCAMPC, MPCSolution, MPCSpec
 from muacp.planning.obca import dual_guess
 from muacp.planning.reference import cruise_slot, following_speed, lateral_start, reference
 from muacp.planning.safety import backup_plan, margin_shortfall
+from muacp.planning.sqp import FastMPC
 from muacp.planning.world import PROFILES, MethodProfile, world_view
 from muacp.uncertainty.communication import FusedTrack
 from muacp.uncertainty.motion import MismatchEstimator
@@ -132,6 +134,10 @@ class RCMPCPlanner(Planner):
             solver=settings.solver,
         )
         self.mpc = OBCAMPC(self.spec)
+        self.fast = (
+            FastMPC(self.spec) if settings.solver == "fast" and not self.spec.regularizer else None
+        )
+        self._last_inputs: np.ndarray | None = None
         half_w = task.geometry.width / 2
         lo, hi = local_bounds(road.carriageway(task.direction), task.direction)
         self.y_bounds = (lo + half_w, hi - half_w)
@@ -259,23 +265,37 @@ class RCMPCPlanner(Planner):
             st.lane_change_accel,
             v_cap,
         )
-        x0, lam_x, lam_g = self._initial_guess(z0, u_prev, zref, nb_poses, nb_half, active)
-        alpha = st.alpha * inp.rain_rate / st.alpha_rain if self.spec.regularizer else 0.0
-        sol = self.mpc.solve(
-            z0,
-            u_prev,
-            zref,
-            nb_poses,
-            nb_half,
-            nb_margin,
-            active,
-            self.y_bounds,
-            x0,
-            lam_x,
-            lam_g,
-            regularizer=(alpha, ratios[0], ratios[1]),
-            v_cap=None if v_cap is None else v_cap + CAP_TOLERANCE,
-        )
+        cap = None if v_cap is None else v_cap + CAP_TOLERANCE
+        solve_start = time.perf_counter()
+        sol = None
+        if self.fast is not None:
+            guess = self._input_guess(u_prev)
+            fast = self.fast.solve(
+                z0, u_prev, zref, nb_poses, nb_half, nb_margin, active, self.y_bounds, guess, cap
+            )
+            if fast.success:
+                sol = replace(fast, status=f"fast:{fast.status}")
+        if sol is None:
+            x0, lam_x, lam_g = self._initial_guess(z0, u_prev, zref, nb_poses, nb_half, active)
+            alpha = st.alpha * inp.rain_rate / st.alpha_rain if self.spec.regularizer else 0.0
+            sol = self.mpc.solve(
+                z0,
+                u_prev,
+                zref,
+                nb_poses,
+                nb_half,
+                nb_margin,
+                active,
+                self.y_bounds,
+                x0,
+                lam_x,
+                lam_g,
+                regularizer=(alpha, ratios[0], ratios[1]),
+                v_cap=cap,
+            )
+            if self.fast is not None:
+                sol = replace(sol, status=f"fallback:{sol.status}")
+        solve_time = time.perf_counter() - solve_start
 
         sizes = [(d.length, d.width) for d in dets]
         check = (task.geometry, preds, sizes, margins, st.check_steps, st.check_tolerance)
@@ -292,7 +312,9 @@ class RCMPCPlanner(Planner):
                     status, states, inputs = "backup:collision", b_states, b_inputs
                 else:
                     status = "ok:margin"  # the backup would be no safer: keep the plan
-        self._last = sol if not status.startswith("backup") else None
+        ipopt = isinstance(sol, MPCSolution)
+        self._last = sol if ipopt and not status.startswith("backup") else None
+        self._last_inputs = None if status.startswith("backup") else inputs
         return PlannerOutput(
             control=inputs[0].copy(),
             trajectory=to_global(states, direction),
@@ -301,6 +323,7 @@ class RCMPCPlanner(Planner):
             solver_status=sol.status,
             iterations=sol.iterations,
             backup=status.startswith("backup"),
+            solve_time_s=solve_time,
         )
 
     def _initial_guess(
@@ -330,7 +353,7 @@ class RCMPCPlanner(Planner):
                 gam[:, changed], mu[:, changed] = g_new[:, changed], m_new[:, changed]
                 x0 = self.mpc.with_duals(x0, gam, mu)
             return x0, lam_x, lam_g
-        inputs = np.repeat(u_prev[None], n, axis=0)
+        inputs = self._input_guess(u_prev)
         states = [z0]
         for s in range(n):
             states.append(exact_step(states[-1], inputs[s], self.task.geometry, self.dt))
@@ -338,6 +361,13 @@ class RCMPCPlanner(Planner):
         gam, mu = dual_guess(states[1:, :3], ego_half, nb_poses, nb_half)
         gam[:, ~active], mu[:, ~active] = 0.0, 0.0
         return self.mpc.pack(states, inputs, gam, mu), None, None
+
+    def _input_guess(self, u_prev: np.ndarray) -> np.ndarray:
+        """``(N, 2)``: the last plan's inputs shifted one step, else ``u_prev`` held."""
+        n = self.spec.horizon
+        if self._last_inputs is not None and len(self._last_inputs) == n:
+            return np.vstack([self._last_inputs[1:], self._last_inputs[-1:]])
+        return np.repeat(np.asarray(u_prev, float)[None], n, axis=0)
 
     def _backup(
         self,

@@ -1,0 +1,164 @@
+"""The fast path: same plans as IPOPT on small problems, every constraint met at the true
+rollout, and the fallback to IPOPT when it cannot be trusted."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from tests.conftest import make_mpc_spec
+
+from muacp.models.footprint import polygon
+from muacp.models.vehicle import MODELS
+from muacp.planning.factory import make_planners
+from muacp.planning.interface import Detection, PlannerInput
+from muacp.planning.mpc import OBCAMPC
+from muacp.planning.obca import dual_guess, separating_axes, separating_planes
+from muacp.planning.rcmpc import constant_velocity
+from muacp.planning.reference import reference
+from muacp.planning.sqp import FastMPC
+from muacp.simulation.simulator import initial_state
+
+MARGIN = 0.8
+HALF = np.array([2.25, 0.9])
+
+
+def _problem(spec, nbs, z0=(0.0, 5.55, 0.0, 15.0)):
+    n, m = spec.horizon, spec.slots
+    z0 = np.array(z0)
+    zref, _ = reference(
+        z0,
+        (z0[1], 0.0, 0.0),
+        1.85,
+        15.0 * 0.05 * np.arange(n + 1),
+        np.full(n + 1, 15.0),
+        spec.dt,
+        spec.geometry,
+        spec.limits,
+        1.0,
+        2.0,
+        0.3,
+        5.0,
+    )
+    nb_poses = np.zeros((m, n, 3))
+    active = np.zeros(m, dtype=bool)
+    for j, st in enumerate(nbs):
+        nb_poses[j], active[j] = st[1:, :3], True
+    nb_poses[~active, :, 0] = -1e3
+    nb_half = np.full((m, 2), HALF)
+    margins = np.full((m, n), MARGIN)
+    return dict(
+        z0=z0,
+        u_prev=np.zeros(2),
+        zref=zref,
+        nb_poses=nb_poses,
+        nb_half=nb_half,
+        margins=margins,
+        active=active,
+        y_bounds=(0.9, 10.2),
+    )
+
+
+def _reference_solve(spec, p):
+    mpc = OBCAMPC(replace(spec, solver="reference"))
+    n = spec.horizon
+    states = np.array([p["z0"] + [15.0 * spec.dt * s, 0, 0, 0] for s in range(n + 1)])
+    gam, mu = dual_guess(states[1:, :3], HALF, p["nb_poses"], p["nb_half"])
+    gam[:, ~p["active"]], mu[:, ~p["active"]] = 0.0, 0.0
+    x0 = mpc.pack(states, np.zeros((n, 2)), gam, mu)
+    return mpc.solve(**p, x0=x0)
+
+
+def test_separating_axes_bound_the_distance():
+    rng = np.random.default_rng(5)
+    ego = np.column_stack([rng.uniform(-5, 5, 30), rng.uniform(-3, 3, 30), rng.uniform(-1, 1, 30)])
+    nb = np.column_stack([rng.uniform(-5, 5, 30), rng.uniform(-3, 3, 30), rng.uniform(-1, 1, 30)])
+    normal, gap, support = separating_axes(ego, HALF, nb[None], HALF[None])
+    for k in range(30):
+        d = polygon(*ego[k], 4.5, 1.8).distance(polygon(*nb[k], 4.5, 1.8))
+        assert np.linalg.norm(normal[0, k]) == pytest.approx(1.0)
+        if gap[0, k] > 0:
+            assert gap[0, k] <= d + 1e-9  # a lower bound on the true distance
+        corners = polygon(*nb[k], 4.5, 1.8).exterior.coords
+        assert support[0, k] == pytest.approx(max(normal[0, k] @ np.array(c) for c in corners))
+
+
+@pytest.mark.parametrize("model", ["exact", "small_angle"])
+def test_fast_path_reaches_the_reference_plan(model):
+    spec = make_mpc_spec(horizon=20, slots=3, model=model)
+    nbs = [
+        constant_velocity(np.array([6.0, 1.85, 0.0, 14.0]), 20, 0.05),
+        constant_velocity(np.array([-9.0, 2.5, 0.0, 15.5]), 20, 0.05),
+    ]
+    p = _problem(spec, nbs)
+    ref = _reference_solve(spec, p)
+    fast = FastMPC(spec).solve(**p, u_guess=np.zeros((20, 2)))
+    assert ref.success and fast.success, (ref.status, fast.status)
+    np.testing.assert_allclose(fast.inputs, ref.inputs, atol=0.02)
+    np.testing.assert_allclose(fast.states, ref.states, atol=0.05)
+    # constraint checks on the fast plan itself: dynamics, limits, Shapely margins
+    lim, step = spec.limits, MODELS[model]
+    z, u = fast.states, fast.inputs
+    for s in range(20):
+        assert z[s + 1] == pytest.approx(step(z[s], u[s], spec.geometry, spec.dt), abs=1e-9)
+    du = np.diff(np.vstack([np.zeros(2), u]), axis=0)
+    assert np.all(np.abs(du[:, 0]) <= lim.da_max + 1e-6)
+    assert np.all(np.abs(du[:, 1]) <= lim.ddelta_max * spec.dt + 1e-6)
+    for nb in nbs:
+        for s in range(1, 21):
+            gap = polygon(*z[s, :3], 4.5, 1.8).distance(polygon(*nb[s, :3], 4.5, 1.8))
+            assert gap >= MARGIN - 1e-3, (s, gap)
+
+
+def test_fast_path_refuses_an_impossible_margin():
+    spec = make_mpc_spec(horizon=15, slots=2)
+    # a neighbour sitting on the ego: no plan keeps 0.8 m, the fast path must say so
+    nbs = [constant_velocity(np.array([1.0, 5.55, 0.0, 15.0]), 15, 0.05)]
+    fast = FastMPC(spec).solve(**_problem(spec, nbs), u_guess=np.zeros((15, 2)))
+    assert not fast.success
+
+
+def test_planner_falls_back_to_ipopt(scenario):
+    """The LV's box sits on the FV: the fast path fails, IPOPT (soft margins) answers."""
+    sc = scenario
+    assert sc.planner.solver == "fast"
+    fv = make_planners(sc)["fv"]
+    ego = initial_state(sc, "fv")
+    on_top = Detection("lv", ego + np.array([0.5, 0.0, 0.0, 0.0]), 4.5, 1.8, 1.0, "fv")
+    out = fv.plan(PlannerInput(0, ego, np.zeros(2), (on_top,), ()))
+    assert out.solver_status.startswith("fallback:")
+    normal = make_planners(sc)["fv"].plan(
+        PlannerInput(0, ego, np.zeros(2), (replace(on_top, state=initial_state(sc, "lv")),), ())
+    )
+    assert normal.solver_status.startswith("fast:") and normal.status == "ok"
+    assert normal.solve_time_s > 0
+
+
+def test_planes_prove_the_shapely_distance():
+    """Apart, the gap along the plane's normal is the true distance (Shapely); both the
+    CasADi planes of the fast path and the NumPy reference give it."""
+    spec = make_mpc_spec(horizon=12, slots=3)
+    fast = FastMPC(spec)
+    rng = np.random.default_rng(2)
+    ego = np.column_stack(
+        [rng.uniform(-8, 8, 12), rng.uniform(-4, 4, 12), rng.uniform(-1, 1, 12), np.ones(12)]
+    )
+    nb = rng.uniform([-8, -4, -1], [8, 4, 1], (3, 12, 3))
+    nb_half = np.array([[2.4, 1.0], [2.25, 0.9], [3.0, 1.2]])
+    n_ca, req = fast._planes(ego, nb, nb_half, np.zeros((3, 12)))
+    n_np, sup_np = separating_planes(ego[:, :3], HALF, nb, nb_half)
+    np.testing.assert_allclose(n_ca, n_np, atol=1e-9)
+    np.testing.assert_allclose(req, sup_np, atol=1e-9)
+    checked = 0
+    for j in range(3):
+        for k in range(12):
+            pe = polygon(*ego[k, :3], 4.5, 1.8)
+            po = polygon(*nb[j, k], 2 * nb_half[j, 0], 2 * nb_half[j, 1])
+            gap = min(n_np[j, k] @ c for c in np.array(pe.exterior.coords)) - sup_np[j, k]
+            if pe.distance(po) > 0:
+                assert gap == pytest.approx(pe.distance(po), abs=1e-9)
+                checked += 1
+            else:
+                assert gap <= 1e-9
+    assert checked > 10
