@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from muacp.models.footprint import corners
+from muacp.models.footprint import corners, corners_of
 from muacp.planning.frames import wrap_angle
 from muacp.simulation.simulator import Episode
 
@@ -38,10 +38,8 @@ HEADING_TOLERANCE = 0.05
 def footprint_polygons(states: np.ndarray, lengths: np.ndarray, widths: np.ndarray) -> np.ndarray:
     """Polygons ``(T, V)`` of all vehicles at all steps from states ``(T, V, 4)``."""
     t, v = states.shape[:2]
-    pts = np.array(
-        [[corners(*states[i, k, :3], lengths[k], widths[k]) for k in range(v)] for i in range(t)]
-    )
-    return shapely.polygons(pts)
+    pts = np.stack([corners_of(states[:, k], lengths[k], widths[k]) for k in range(v)], axis=1)
+    return shapely.polygons(pts.reshape(t, v, 4, 2))
 
 
 def pair_distances(polys: np.ndarray) -> np.ndarray:

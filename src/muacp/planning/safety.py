@@ -23,7 +23,7 @@ import numpy as np
 import shapely
 
 from muacp.config import Limits
-from muacp.models.footprint import corners
+from muacp.models.footprint import corners_of
 from muacp.models.vehicle import VehicleGeometry, exact_step
 
 K_Y = 0.8
@@ -38,7 +38,7 @@ IDM_MIN_GAP = 2.0
 
 def footprints(states: np.ndarray, length: float, width: float) -> np.ndarray:
     """Shapely polygons of the footprints of ``states (K, >=3)``."""
-    return shapely.polygons(np.array([corners(s[0], s[1], s[2], length, width) for s in states]))
+    return shapely.polygons(corners_of(states, length, width))
 
 
 def margin_shortfall(
@@ -62,11 +62,15 @@ def margin_shortfall(
     if k < 1 or not nb_states:
         return -np.inf
     ego = footprints(plan[1 : k + 1], geometry.length, geometry.width)
-    worst = -np.inf
-    for states, (length, width), margin in zip(nb_states, nb_sizes, margins, strict=True):
-        other = footprints(states[1 : k + 1], length, width)
-        worst = max(worst, float(np.max(margin[:k] - tolerance - shapely.distance(ego, other))))
-    return worst
+    others = np.concatenate(
+        [
+            corners_of(states[1 : k + 1], length, width)
+            for states, (length, width) in zip(nb_states, nb_sizes, strict=True)
+        ]
+    )  # every neighbour's k footprints, one after the other: one Shapely call for all
+    gaps = shapely.distance(np.tile(ego, len(nb_states)), shapely.polygons(others))
+    need = np.concatenate([np.asarray(m, float)[:k] for m in margins])
+    return float(np.max(need - tolerance - gaps))
 
 
 def idm_acceleration(

@@ -153,52 +153,49 @@ def _plane_function(spec: MPCSpec) -> ca.Function:
     and an edge of the other, the best of 32 candidates): the plane that proves the true
     distance, so the fixed-plane constraint is no more conservative than the geometry. When
     the boxes touch or overlap, the normal is the best separating axis of
-    :func:`muacp.planning.obca.separating_axes` (least penetration)."""
-    n, m = spec.horizon, spec.slots
-    ego = ca.SX.sym("ego", 3, n)
-    nb = ca.SX.sym("nb", 3, m * n)  # column j * n + k
-    nb_half = ca.SX.sym("nb_half", 2, m)
+    :func:`muacp.planning.obca.separating_axes` (least penetration). One pair is built
+    symbolically and mapped over the ``M N`` pairs (columns ``j N + k``)."""
+    ego = ca.SX.sym("ego", 3)
+    nb = ca.SX.sym("nb", 3)
+    nb_half = ca.SX.sym("nb_half", 2)
     eh = (spec.geometry.length / 2, spec.geometry.width / 2)
 
     def support(x, y, phi, hl, hw, nx, ny):
         c, s = ca.cos(phi), ca.sin(phi)
         return nx * x + ny * y + hl * ca.fabs(nx * c + ny * s) + hw * ca.fabs(-nx * s + ny * c)
 
-    normals, supports = [], []
-    for j in range(m):
-        for k in range(n):
-            ex, ey, ephi = ego[0, k], ego[1, k], ego[2, k]
-            q = j * n + k
-            ox, oy, ophi = nb[0, q], nb[1, q], nb[2, q]
-            hl, hw = nb_half[0, j], nb_half[1, j]
-            sat = None  # (gap, nx, ny)
-            for phi in (ephi, ophi):
-                c, s = ca.cos(phi), ca.sin(phi)
-                for ax, ay in ((c, s), (-s, c)):
-                    for nx, ny in ((ax, ay), (-ax, -ay)):
-                        gap = -support(ex, ey, ephi, eh[0], eh[1], -nx, -ny) - support(
-                            ox, oy, ophi, hl, hw, nx, ny
-                        )
-                        cand = (gap, nx, ny)
-                        sat = cand if sat is None else _select(gap > sat[0], cand, sat)
-            ego_c = _box_corners(ex, ey, ephi, eh[0], eh[1])
-            nb_c = _box_corners(ox, oy, ophi, hl, hw)
-            near = None  # (squared distance, dx, dy), d from the neighbour to the ego
-            for corners, edges, sign in ((ego_c, nb_c, 1.0), (nb_c, ego_c, -1.0)):
-                for p in corners:
-                    for i in range(4):
-                        d2, (qx, qy) = _closest(p, edges[i], edges[(i + 1) % 4])
-                        cand = (d2, sign * (p[0] - qx), sign * (p[1] - qy))
-                        near = cand if near is None else _select(d2 < near[0], cand, near)
-            dist = ca.sqrt(near[0] + 1e-18)
-            apart = sat[0] > 1e-6
-            nx = ca.if_else(apart, near[1] / dist, sat[1])
-            ny = ca.if_else(apart, near[2] / dist, sat[2])
-            normals.append(ca.vertcat(nx, ny))
-            supports.append(support(ox, oy, ophi, hl, hw, nx, ny))
-    return ca.Function(
-        "fast_planes", [ego, nb, nb_half], [ca.horzcat(*normals), ca.vertcat(*supports)]
+    ex, ey, ephi = ego[0], ego[1], ego[2]
+    ox, oy, ophi = nb[0], nb[1], nb[2]
+    hl, hw = nb_half[0], nb_half[1]
+    sat = None  # (gap, nx, ny)
+    for phi in (ephi, ophi):
+        c, s = ca.cos(phi), ca.sin(phi)
+        for ax, ay in ((c, s), (-s, c)):
+            for nx, ny in ((ax, ay), (-ax, -ay)):
+                gap = -support(ex, ey, ephi, eh[0], eh[1], -nx, -ny) - support(
+                    ox, oy, ophi, hl, hw, nx, ny
+                )
+                cand = (gap, nx, ny)
+                sat = cand if sat is None else _select(gap > sat[0], cand, sat)
+    ego_c = _box_corners(ex, ey, ephi, eh[0], eh[1])
+    nb_c = _box_corners(ox, oy, ophi, hl, hw)
+    near = None  # (squared distance, dx, dy), d from the neighbour to the ego
+    for corners, edges, sign in ((ego_c, nb_c, 1.0), (nb_c, ego_c, -1.0)):
+        for p in corners:
+            for i in range(4):
+                d2, (qx, qy) = _closest(p, edges[i], edges[(i + 1) % 4])
+                cand = (d2, sign * (p[0] - qx), sign * (p[1] - qy))
+                near = cand if near is None else _select(d2 < near[0], cand, near)
+    dist = ca.sqrt(near[0] + 1e-18)
+    apart = sat[0] > 1e-6
+    nx = ca.if_else(apart, near[1] / dist, sat[1])
+    ny = ca.if_else(apart, near[2] / dist, sat[2])
+    pair = ca.Function(
+        "fast_plane",
+        [ego, nb, nb_half],
+        [ca.vertcat(nx, ny), support(ox, oy, ophi, hl, hw, nx, ny)],
     )
+    return pair.map(spec.slots * spec.horizon)
 
 
 @functools.lru_cache(maxsize=32)
@@ -253,8 +250,10 @@ class FastMPC:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Unit normals ``(M, N, 2)`` and required support ``h + d`` ``(M, N)``."""
         m, n = self.spec.slots, self.spec.horizon
-        # CasADi reads matrices column-major: a C-order (N, 3) array is the (3, N) matrix
-        normals, support = self._planes_fn(states[:, :3], nb_poses.reshape(-1, 3), nb_half)
+        # CasADi reads matrices column-major: a C-order (K, 3) array is the (3, K) matrix
+        ego = np.tile(states[:, :3], (m, 1))  # pair j N + k
+        halves = np.repeat(np.asarray(nb_half, float), n, axis=0)
+        normals, support = self._planes_fn(ego, nb_poses.reshape(-1, 3), halves)
         return normals.reshape(m, n, 2).copy(), support.reshape(m, n) + margins
 
     def _linearize(self, u, states, sens, u_prev, zref, normals, required, bounds):

@@ -78,11 +78,10 @@ def max_score_fusion(
             own_state = np.array(msg.plan[1], dtype=float)
         else:
             own_state = advance(msg.state, age)
-        candidates = [msg.self_report(own_state)]
-        candidates += [
-            replace(d, state=advance(d.state, age)) for d in msg.detections if d.id != ego
-        ]
-        for det in candidates:
-            if det.id not in best or det.confidence > best[det.id].confidence:
-                best[det.id] = det
+        report = msg.self_report(own_state)
+        if report.id not in best or report.confidence > best[report.id].confidence:
+            best[report.id] = report
+        for d in msg.detections:  # moved to the present only when it wins
+            if d.id != ego and (d.id not in best or d.confidence > best[d.id].confidence):
+                best[d.id] = replace(d, state=advance(d.state, age))
     return {vid: FusedTrack(det, plans.get(vid)) for vid, det in best.items()}
