@@ -107,6 +107,26 @@ def test_sweep_runs_every_grid_point(tmp_path):
     }
 
 
+def test_sweep_in_highway_env(tmp_path):
+    pytest.importorskip("highway_env")
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text(
+        "name: hw\nscenarios: [highway_traffic_3]\nmethods: [muacp]\nruns: 2\nsteps: 3\n"
+        "sim: highway\n"
+    )
+    from muacp.experiments.experiment import run_sweep
+
+    run_sweep(sweep_from_file(cfg), tmp_path / "out")
+    with open(tmp_path / "out" / "runs.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["sim"] for r in rows] == ["highway", "highway"]
+    assert (tmp_path / "out" / "scenarios" / "highway_traffic_3.yaml").is_file()
+    bad = tmp_path / "b.yaml"
+    bad.write_text("name: b\nscenarios: [lane_change_3]\nsim: carla\n")
+    with pytest.raises(ScenarioError, match="^sim:"):
+        sweep_from_file(bad)
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="needs muacp[ray]")
 def test_ray_backend_gives_the_same_rows():

@@ -54,6 +54,7 @@ class SweepConfig:
     :param seed: experiment seed
     :param grid: dotted scenario field -> list of values
     :param steps: episode length override (None: each scenario's own)
+    :param sim: the simulator every episode runs in (``2d`` or ``highway``)
     """
 
     name: str
@@ -63,6 +64,7 @@ class SweepConfig:
     seed: int = 0
     grid: dict[str, tuple[Any, ...]] = field(default_factory=dict)
     steps: int | None = None
+    sim: str = "2d"
 
     def points(self) -> list[dict[str, Any]]:
         """Every combination of the grid's values."""
@@ -81,7 +83,7 @@ def sweep_from_file(path: str | Path) -> SweepConfig:
     data = read_yaml(path, what="experiment")
     if not isinstance(data, dict):
         raise ScenarioError("experiment: must be a mapping")
-    allowed = {"name", "scenarios", "methods", "runs", "seed", "grid", "steps"}
+    allowed = {"name", "scenarios", "methods", "runs", "seed", "grid", "steps", "sim"}
     for key in data:
         if key not in allowed:
             raise ScenarioError(
@@ -109,6 +111,9 @@ def sweep_from_file(path: str | Path) -> SweepConfig:
     grid = data.get("grid") or {}
     if not isinstance(grid, dict) or any(not isinstance(v, list) or not v for v in grid.values()):
         raise ScenarioError("grid: must map dotted scenario fields to non-empty lists")
+    sim = data.get("sim", "2d")
+    if sim not in ("2d", "highway"):
+        raise ScenarioError(f"sim: must be '2d' or 'highway', got {sim!r}")
     base = Path(path).parent
     resolved = tuple(str(base / s) if (base / s).is_file() else s for s in scenarios)
     config = SweepConfig(
@@ -119,6 +124,7 @@ def sweep_from_file(path: str | Path) -> SweepConfig:
         data.get("seed", 0),
         {k: tuple(v) for k, v in grid.items()},
         data.get("steps"),
+        sim,
     )
     for scenario in config.scenarios:
         for point in config.points():
@@ -152,6 +158,7 @@ def sweep_jobs(config: SweepConfig) -> list[Job]:
                             run,
                             tuple(_overrides(point, config.steps).items()),
                             labels,
+                            config.sim,
                         )
                     )
             group += 1

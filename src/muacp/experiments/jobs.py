@@ -34,6 +34,7 @@ class Job:
     :param run: run number within its group
     :param overrides: dotted-key field overrides of the scenario
     :param labels: extra columns copied into the result row (e.g. the grid point)
+    :param sim: the simulator (``2d`` or ``highway``)
     """
 
     index: int
@@ -43,6 +44,7 @@ class Job:
     run: int
     overrides: tuple[tuple[str, Any], ...] = ()
     labels: tuple[tuple[str, Any], ...] = field(default=())
+    sim: str = "2d"
 
 
 def run_seed(seed: int, group: int, run: int) -> int:
@@ -52,15 +54,16 @@ def run_seed(seed: int, group: int, run: int) -> int:
 
 def run_job(job: Job) -> dict[str, Any]:
     """Run one episode and flatten its metrics into a row."""
-    from muacp.experiments.run import run_episode
+    from muacp.experiments.run import make_plant, run_episode
     from muacp.scenario import load_scenario
 
     scenario = load_scenario(job.scenario, dict(job.overrides))
-    _, m = run_episode(scenario, job.method, seed=job.seed)
+    _, m = run_episode(scenario, job.method, seed=job.seed, plant=make_plant(scenario, job.sim))
     row: dict[str, Any] = dict(job.labels)
     row.update(
         scenario=m["scenario"],
         method=m["method"],
+        sim=m["sim"],
         run=job.run,
         seed=job.seed,
         success=m["success"],

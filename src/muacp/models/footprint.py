@@ -50,12 +50,15 @@ def corners(x: float, y: float, phi: float, length: float, width: float) -> np.n
     return local @ rot.T + np.array([x, y])
 
 
-def corners_of(states: np.ndarray, length: float, width: float) -> np.ndarray:
-    """Corners ``(K, 4, 2)`` of the footprints of ``states (K, >=3)``, as :func:`corners`."""
+def corners_of(
+    states: np.ndarray, length: float | np.ndarray, width: float | np.ndarray
+) -> np.ndarray:
+    """Corners ``(K, 4, 2)`` of the footprints of ``states (K, >=3)``, as :func:`corners`;
+    ``length`` and ``width`` are numbers or one per state ``(K,)``."""
     states = np.asarray(states, dtype=float)
     c, s = np.cos(states[:, 2]), np.sin(states[:, 2])
-    a = np.array([1, -1, -1, 1]) * (length / 2)
-    b = np.array([1, 1, -1, -1]) * (width / 2)
+    a = np.array([1, -1, -1, 1]) * (np.asarray(length, float)[..., None] / 2)
+    b = np.array([1, 1, -1, -1]) * (np.asarray(width, float)[..., None] / 2)
     x = states[:, 0, None] + c[:, None] * a - s[:, None] * b
     y = states[:, 1, None] + s[:, None] * a + c[:, None] * b
     return np.stack([x, y], -1)

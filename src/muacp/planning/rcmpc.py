@@ -4,7 +4,8 @@ Each step the vehicle
 
 1. predicts every known neighbour over the horizon: with the neighbour's broadcast plan when
    the V2V link delivered it (shifted one step), else at constant velocity from its box;
-2. gives the ``M`` nearest neighbours within range an OBCA slot (a neighbour keeps its slot
+2. gives the ``M`` nearest neighbours within range an OBCA slot (vehicles beyond the range,
+   and beyond what the pre-collision check could meet, are not predicted at all) (a neighbour keeps its slot
    while it stays selected), with margin ``d_kj = d_min + (1 - rho_kj) d_max`` (eq. 21);
 3. builds its reference from the LV's broadcast (:mod:`muacp.planning.reference`); behind
    a vehicle that is not in the scenario's fleets (uncontrolled traffic, whose plan nobody
@@ -156,6 +157,21 @@ class RCMPCPlanner(Planner):
             return shifted_plan(track.plan, n, self.dt)
         return constant_velocity(track.detection.state, n, self.dt)
 
+    def _relevant(self, view: dict[str, FusedTrack], ego: np.ndarray) -> dict[str, FusedTrack]:
+        """The tracks that can matter this step: within the neighbour range, or within what
+        two vehicles at ``v_max`` close in the pre-collision check's steps (whichever is
+        larger), and the fleet's leader (its plan makes the reference)."""
+        st = self.settings
+        reach = max(
+            st.neighbour_range, 2.0 * self.limits.v_max * st.check_steps * self.dt + 20.0
+        )
+        return {
+            vid: track
+            for vid, track in view.items()
+            if vid == self.task.leader
+            or np.hypot(*(track.detection.state[:2] - ego[:2])) <= reach
+        }
+
     def _assign_slots(self, ego: np.ndarray, dets: tuple[Detection, ...]) -> list[int | None]:
         """Indices into ``dets`` per slot: nearest within range, stable over steps."""
         dist = {i: float(np.hypot(*(d.state[:2] - ego[:2]))) for i, d in enumerate(dets)}
@@ -225,7 +241,7 @@ class RCMPCPlanner(Planner):
         z0 = to_local(np.asarray(inp.ego, dtype=float), direction)
         u_prev = np.asarray(inp.last_input, dtype=float)
         ratios = self.estimator.update(inp.ego, u_prev)
-        view = world_view(self.profile, task.id, inp, self.dt)
+        view = self._relevant(world_view(self.profile, task.id, inp, self.dt), inp.ego)
         dets = tuple(track.detection for track in view.values())
         preds = [to_local(self._predict(track), direction) for track in view.values()]
         d_max = st.d_max if self.profile.confidence_margin else 0.0

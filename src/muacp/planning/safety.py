@@ -62,12 +62,10 @@ def margin_shortfall(
     if k < 1 or not nb_states:
         return -np.inf
     ego = footprints(plan[1 : k + 1], geometry.length, geometry.width)
-    others = np.concatenate(
-        [
-            corners_of(states[1 : k + 1], length, width)
-            for states, (length, width) in zip(nb_states, nb_sizes, strict=True)
-        ]
-    )  # every neighbour's k footprints, one after the other: one Shapely call for all
+    stacked = np.concatenate([np.asarray(states)[1 : k + 1, :3] for states in nb_states])
+    sizes = np.repeat(np.asarray(nb_sizes, float), k, axis=0)
+    # every neighbour's k footprints, one after the other: one Shapely call for all
+    others = corners_of(stacked, sizes[:, 0], sizes[:, 1])
     gaps = shapely.distance(np.tile(ego, len(nb_states)), shapely.polygons(others))
     need = np.concatenate([np.asarray(m, float)[:k] for m in margins])
     return float(np.max(need - tolerance - gaps))
