@@ -272,7 +272,8 @@ class CarlaSettings:
     :param host: server host (default: ``CARLA_HOST`` or localhost)
     :param port: server port
     :param town: map to load
-    :param anchor: a CARLA location ``(x, y)`` on the straight stretch used (Town04 highway)
+    :param anchor: a CARLA location ``(x, y)`` on the straight stretch to use (default: the
+        first spawn point whose lanes make a straight road like the scenario's)
     :param blueprint: vehicle blueprint of the fleet
     :param timeout: client timeout [s]
     """
@@ -280,7 +281,7 @@ class CarlaSettings:
     host: str | None = None
     port: int = 2000
     town: str = "Town04"
-    anchor: tuple[float, float] = (-9.0, -200.0)
+    anchor: tuple[float, float] | None = None
     blueprint: str = "vehicle.tesla.model3"
     timeout: float = 10.0
 
@@ -322,12 +323,9 @@ class CarlaPlant(Plant):
         self._step = 0
         self._rain: float | None = None
 
-    def _stretch(self) -> LaneMap:
-        """Sample the straight stretch around the anchor, one lane list per lane."""
+    def _lanes_at(self, start: Any) -> list[list[WaypointRecord]]:
+        """Waypoint lists of ``start``'s lane and the driving lanes to its left."""
         sc = self.scenario
-        cmap = self.world.get_map()
-        x, y = self.settings.anchor
-        start = cmap.get_waypoint(self.carla.Location(x=x, y=y, z=0.0))
         length = sc.limits.v_max * sc.steps * sc.dt + 100.0
         lanes, wp = [], start
         while wp is not None and len(lanes) < sc.road.lanes:
@@ -341,16 +339,35 @@ class CarlaPlant(Plant):
                     track.append(WaypointRecord.of(cur))
                 lanes.append(track)
             wp = wp.get_left_lane()
-        lane_map = road_from_waypoints(lanes)
-        if lane_map.road.lanes != sc.road.lanes or not math.isclose(
-            lane_map.road.lane_width, sc.road.lane_width, abs_tol=0.3
-        ):
-            raise ValueError(
-                f"road: the CARLA stretch has {lane_map.road.lanes} lanes of "
-                f"{lane_map.road.lane_width:.2f} m, the scenario {sc.road.lanes} of "
-                f"{sc.road.lane_width} m"
-            )
-        return lane_map
+        return lanes
+
+    def _stretch(self) -> LaneMap:
+        """The straight stretch the fleet drives on: from the anchor when one is set, else
+        the first spawn point whose lanes form a straight road like the scenario's."""
+        sc = self.scenario
+        cmap = self.world.get_map()
+        if self.settings.anchor is not None:
+            x, y = self.settings.anchor
+            starts = [cmap.get_waypoint(self.carla.Location(x=x, y=y, z=0.0))]
+        else:
+            starts = [cmap.get_waypoint(p.location) for p in cmap.get_spawn_points()]
+        problem = "no spawn point"
+        for start in starts:
+            try:
+                lane_map = road_from_waypoints(self._lanes_at(start))
+            except ValueError as exc:
+                problem = str(exc)
+                continue
+            road = lane_map.road
+            if road.lanes == sc.road.lanes and math.isclose(
+                road.lane_width, sc.road.lane_width, abs_tol=0.3
+            ):
+                return lane_map
+            problem = f"{road.lanes} lanes of {road.lane_width:.2f} m"
+        raise ValueError(
+            f"road: no straight stretch of {sc.road.lanes} lanes of {sc.road.lane_width} m on "
+            f"{self.settings.town} (last candidate: {problem})"
+        )
 
     def reset(
         self, states: Mapping[str, np.ndarray], rng: np.random.Generator

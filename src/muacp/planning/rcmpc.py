@@ -4,9 +4,10 @@ Each step the vehicle
 
 1. predicts every known neighbour over the horizon: with the neighbour's broadcast plan when
    the V2V link delivered it (shifted one step), else at constant velocity from its box;
-2. gives the ``M`` nearest neighbours within range an OBCA slot (vehicles beyond the range,
-   and beyond what the pre-collision check could meet, are not predicted at all) (a neighbour keeps its slot
-   while it stays selected), with margin ``d_kj = d_min + (1 - rho_kj) d_max`` (eq. 21);
+2. gives the ``M`` nearest neighbours within range an OBCA slot (a neighbour keeps its slot
+   while it stays selected; vehicles beyond the range, and beyond what the pre-collision
+   check could meet, are not predicted at all), with margin
+   ``d_kj = d_min + (1 - rho_kj) d_max`` (eq. 21);
 3. builds its reference from the LV's broadcast (:mod:`muacp.planning.reference`); behind
    a vehicle that is not in the scenario's fleets (uncontrolled traffic, whose plan nobody
    knows) in its lane or its target lane, the reference speed and the MPC's speed bound are
@@ -162,14 +163,11 @@ class RCMPCPlanner(Planner):
         two vehicles at ``v_max`` close in the pre-collision check's steps (whichever is
         larger), and the fleet's leader (its plan makes the reference)."""
         st = self.settings
-        reach = max(
-            st.neighbour_range, 2.0 * self.limits.v_max * st.check_steps * self.dt + 20.0
-        )
+        reach = max(st.neighbour_range, 2.0 * self.limits.v_max * st.check_steps * self.dt + 20.0)
         return {
             vid: track
             for vid, track in view.items()
-            if vid == self.task.leader
-            or np.hypot(*(track.detection.state[:2] - ego[:2])) <= reach
+            if vid == self.task.leader or np.hypot(*(track.detection.state[:2] - ego[:2])) <= reach
         }
 
     def _assign_slots(self, ego: np.ndarray, dets: tuple[Detection, ...]) -> list[int | None]:
