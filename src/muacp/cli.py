@@ -229,6 +229,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         write_report(out)
     nav = metrics["navigation_time"]
     st = metrics["solve_time_ms"]
+    opt = metrics["optimizer_time_ms"]
     print(
         f"{scenario.name} [{args.method}, {args.sim}] seed {metrics['seed']}: "
         f"{'SUCCESS' if metrics['success'] else 'FAILURE'}"
@@ -243,9 +244,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"avg heading {metrics['avg_heading']:.4f} rad"
     )
     print(
-        f"  solve time median {st['median']:.1f} ms, p95 {st['p95']:.1f} ms, "
-        f"max {st['max']:.1f} ms; solver failures {metrics['solver_failures']}, "
-        f"backups {metrics['backup_activations']}"
+        f"  planning time median {st['median']:.1f} ms, p95 {st['p95']:.1f} ms, "
+        f"max {st['max']:.1f} ms (optimizer median {opt['median']:.1f} ms); "
+        f"solver failures {metrics['solver_failures']}, "
+        f"fallbacks {metrics['solver_fallbacks']}, backups {metrics['backup_activations']}"
     )
     if args.sim != "2d":
         crashed = metrics["plant_events"].get("crashed", [])

@@ -83,7 +83,7 @@ def test_lane_change_3_succeeds_within_limits():
 
 
 def _without_timing(metrics):
-    out = {k: v for k, v in metrics.items() if k != "solve_time_ms"}
+    out = {k: v for k, v in metrics.items() if k not in ("solve_time_ms", "optimizer_time_ms")}
     out["vehicles"] = [
         {k: v for k, v in veh.items() if k != "solve_time_ms"} for veh in metrics["vehicles"]
     ]

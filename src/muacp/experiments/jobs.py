@@ -76,6 +76,8 @@ def run_job(job: Job) -> dict[str, Any]:
         solve_ms_median=m["solve_time_ms"]["median"],
         solve_ms_p95=m["solve_time_ms"]["p95"],
         solve_ms_max=m["solve_time_ms"]["max"],
+        optimizer_ms_median=m["optimizer_time_ms"]["median"],
+        solver_fallbacks=m["solver_fallbacks"],
         solver_failures=m["solver_failures"],
         backup_activations=m["backup_activations"],
         steps=m["steps"],

@@ -13,8 +13,9 @@
 * averaged velocity / heading: means over the tested vehicles and all steps, heading
   relative to the lane direction (negative = towards lower-numbered lanes for +x traffic);
 * smoothness: RMS heading rate, commanded jerk and steering rate, measured jerk (tested);
-* solve time per planning call (median / p95 / max) [ms], overall and per vehicle, solver
-  failures, backups.
+* solve time per planning call (median / p95 / max) [ms], overall and per vehicle: the whole
+  call (``solve_time_ms``) and the optimizer alone (``optimizer_time_ms``, the fast path and
+  any IPOPT fallback); solver failures, fallbacks, backups.
 """
 
 from __future__ import annotations
@@ -170,6 +171,8 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
     )
     outputs = [[v.output for v in r.vehicles] for r in episode.records]
     times_ms = np.array([o.compute_time_s * 1e3 for row in outputs for o in row])
+    optimizer_ms = np.array([o.solve_time_s * 1e3 for row in outputs for o in row])
+    fallbacks = sum(o.solver_status.startswith("fallback") for row in outputs for o in row)
     failures = sum(o.status == "backup:solver" for row in outputs for o in row)
     backups = sum(o.backup for row in outputs for o in row)
 
@@ -208,6 +211,8 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
         "traffic_vehicles": len(episode.traffic_ids),
         "plant_events": dict(episode.plant_events),
         "solve_time_ms": time_stats(times_ms),
+        "optimizer_time_ms": time_stats(optimizer_ms),
+        "solver_fallbacks": int(fallbacks),
         "solver_failures": int(failures),
         "backup_activations": int(backups),
         "steps": len(episode.records),
