@@ -129,6 +129,7 @@ class PlannerSettings:
         ``alpha_rain`` (eq. 17); ``alpha_t = alpha * r_t / alpha_rain`` [-]
     :param alpha_rain: rain rate at which ``alpha_t = alpha`` [mm/h]
     :param feedback_window: steps of wheel feedback the mismatch estimate uses [-]
+    :param fallback_hold: steps IPOPT keeps planning after the fast path failed [-]
     :param solver: ``fast`` (sequential QP with fixed separating planes, IPOPT as fallback),
         ``ipopt`` (primal-dual warm-started IPOPT) or ``reference`` (plain IPOPT,
         primal warm start only; the benchmark's baseline)
@@ -154,6 +155,7 @@ class PlannerSettings:
     alpha: float = 0.1
     alpha_rain: float = 1.0
     feedback_window: int = 20
+    fallback_hold: int = 10
     solver: str = "fast"
 
     def __post_init__(self) -> None:
@@ -165,6 +167,12 @@ class PlannerSettings:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name}: must be an integer >= 1, got {value!r}")
+        if (
+            isinstance(self.fallback_hold, bool)
+            or not isinstance(self.fallback_hold, int)
+            or self.fallback_hold < 0
+        ):
+            raise ValueError(f"fallback_hold: must be an integer >= 0, got {self.fallback_hold!r}")
         if self.solver not in SOLVERS:
             raise ValueError(f"solver: must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
         if self.model not in ("exact", "small_angle"):

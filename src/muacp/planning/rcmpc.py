@@ -14,6 +14,8 @@ Each step the vehicle
    capped by the Intelligent Driver Model, so the short horizon does not meet a slower car
    too late (no such cap exists without traffic, as in all of the paper's scenarios);
 4. solves its MPC (:mod:`muacp.planning.mpc`), warm-started from the shifted last solution;
+   with ``solver: fast`` the sequential QP of :mod:`muacp.planning.sqp` first; when it
+   fails, IPOPT answers and keeps answering for ``fallback_hold`` steps;
 5. runs the pre-collision check and falls back to the backup plan when it predicts a collision
    or when the solver failed (:mod:`muacp.planning.safety`).
 
@@ -139,7 +141,11 @@ class RCMPCPlanner(Planner):
         self.fast = (
             FastMPC(self.spec) if settings.solver == "fast" and not self.spec.regularizer else None
         )
+        # a fallback with no IPOPT multipliers to start from is solved cold (plain IPOPT):
+        # warm-start options without multipliers made IPOPT fail, and the backup follow
+        self.cold = OBCAMPC(replace(self.spec, solver="reference")) if self.fast else None
         self._last_inputs: np.ndarray | None = None
+        self._hold = 0  # steps left on IPOPT after the fast path failed
         half_w = task.geometry.width / 2
         lo, hi = local_bounds(road.carriageway(task.direction), task.direction)
         self.y_bounds = (lo + half_w, hi - half_w)
@@ -282,17 +288,20 @@ class RCMPCPlanner(Planner):
         cap = None if v_cap is None else v_cap + CAP_TOLERANCE
         solve_start = time.perf_counter()
         sol = None
-        if self.fast is not None:
+        if self.fast is not None and self._hold == 0:
             guess = self._input_guess(u_prev)
             fast = self.fast.solve(
                 z0, u_prev, zref, nb_poses, nb_half, nb_margin, active, self.y_bounds, guess, cap
             )
             if fast.success:
                 sol = replace(fast, status=f"fast:{fast.status}")
+            else:  # stay with IPOPT a while: alternating solvers made plans flip
+                self._hold = st.fallback_hold
         if sol is None:
             x0, lam_x, lam_g = self._initial_guess(z0, u_prev, zref, nb_poses, nb_half, active)
             alpha = st.alpha * inp.rain_rate / st.alpha_rain if self.spec.regularizer else 0.0
-            sol = self.mpc.solve(
+            cold = self.cold is not None and lam_x is None
+            sol = (self.cold if cold else self.mpc).solve(
                 z0,
                 u_prev,
                 zref,
@@ -309,6 +318,7 @@ class RCMPCPlanner(Planner):
             )
             if self.fast is not None:
                 sol = replace(sol, status=f"fallback:{sol.status}")
+                self._hold = max(self._hold - 1, 0)
         solve_time = time.perf_counter() - solve_start
 
         sizes = [(d.length, d.width) for d in dets]
