@@ -44,6 +44,7 @@ _positive_int = _int_at_least(1)
 
 def build_parser() -> argparse.ArgumentParser:
     from muacp import __version__
+    from muacp.config import SOLVERS
     from muacp.planning.factory import METHODS
 
     parser = _Parser(prog="muacp", description="Multi-uncertainty aware cooperative planning.")
@@ -95,6 +96,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--report", action="store_true", help="also write report.html (see muacp report)"
     )
+    run.add_argument(
+        "--solver",
+        choices=list(SOLVERS),
+        help="MPC solver (default: the scenario's planner.solver, fast unless it says)",
+    )
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument(
@@ -111,6 +117,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="runs per method and platoon size (table1; default 20)",
     )
     exp.add_argument("--seed", type=_seed, default=0, help="experiment seed (table1)")
+    exp.add_argument(
+        "--solver",
+        choices=list(SOLVERS),
+        help="MPC solver of every episode (table1; default: the scenarios' own, fast)",
+    )
     exp.add_argument("--steps", type=_positive_int, help="episode length override")
     exp.add_argument("--jobs", type=_positive_int, default=1, help="parallel worker processes")
     exp.add_argument(
@@ -189,7 +200,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from muacp.experiments.outputs import write_run
     from muacp.experiments.run import make_plant, run_episode
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(
+        args.scenario, {"planner.solver": args.solver} if args.solver else None
+    )
     if args.steps is not None:
         scenario = replace(scenario, steps=args.steps)
     out = args.out if args.out is not None else _default_out(scenario.name)
@@ -274,7 +287,9 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     progress = _show_progress(args)
     if args.config == "table1":
         out = args.out if args.out is not None else _default_out("table1")
-        run_table1(out, args.runs, args.seed, args.jobs, args.backend, args.steps, progress)
+        run_table1(
+            out, args.runs, args.seed, args.jobs, args.backend, args.steps, progress, args.solver
+        )
         print((out / "table1.md").read_text())
     else:
         config = sweep_from_file(args.config)

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import itertools
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -165,10 +165,17 @@ def sweep_jobs(config: SweepConfig) -> list[Job]:
     return jobs
 
 
-def table1_jobs(runs: int, seed: int, steps: int | None = None) -> list[Job]:
-    """The Table I protocol: both platoon sizes, three methods, ``runs`` seeded runs."""
+def table1_jobs(
+    runs: int, seed: int, steps: int | None = None, solver: str | None = None
+) -> list[Job]:
+    """The Table I protocol: both platoon sizes, three methods, ``runs`` seeded runs.
+
+    :param solver: ``planner.solver`` of every episode (default: the scenarios' own)
+    """
     config = SweepConfig("table1", TABLE1_SCENARIOS, ("muacp", "tcm", "sem"), runs, seed, {}, steps)
     jobs = sweep_jobs(config)
+    if solver is not None:
+        jobs = [replace(j, overrides=(*j.overrides, ("planner.solver", solver))) for j in jobs]
     sizes = {s: len(load_scenario(s).vehicles) for s in TABLE1_SCENARIOS}
     return [
         Job(
@@ -211,9 +218,10 @@ def run_table1(
     backend: str = "process",
     steps: int | None = None,
     progress: bool = False,
+    solver: str | None = None,
 ) -> list[dict[str, Any]]:
     """Run Table I and write ``runs.csv``, ``table1.csv`` and ``table1.md`` into ``out``."""
-    jobs = table1_jobs(runs, seed, steps)
+    jobs = table1_jobs(runs, seed, steps, solver)
     with staged_dir(out) as tmp:
         rows = run_jobs(jobs, workers, backend, progress, desc="table1")
         summary = summarize(rows, ("platoon_size", "method"))
