@@ -133,7 +133,7 @@ def test_ray_backend_gives_the_same_rows():
     jobs = table1_jobs(runs=1, seed=1, steps=4)[:3]
     local = run_jobs(jobs, workers=1)
     remote = run_jobs(jobs, backend="ray")
-    drop = ("solve_ms_median", "solve_ms_p95", "solve_ms_max")
+    drop = ("solve_ms_median", "solve_ms_p95", "solve_ms_max", "optimizer_ms_median")
     assert [{k: v for k, v in r.items() if k not in drop} for r in local] == [
         {k: v for k, v in r.items() if k not in drop} for r in remote
     ]
