@@ -38,6 +38,34 @@ def make_mpc_spec(horizon: int = 15, slots: int = 2, model: str = "exact") -> MP
     )
 
 
+def lane_change_problem(spec: MPCSpec, nb_states: list[np.ndarray], margin: float) -> dict:
+    """The arguments of an MPC solve: the ego at 15 m/s in the middle lane heading for lane 0,
+    with the given neighbour predictions ``(N+1, 4)`` in the first slots (margin ``margin``)."""
+    from muacp.planning.reference import reference
+
+    n, m = spec.horizon, spec.slots
+    z0 = np.array([0.0, 5.55, 0.0, 15.0])
+    zref, _ = reference(
+        z0, (5.55, 0.0, 0.0), 1.85, 15.0 * 0.05 * np.arange(n + 1), np.full(n + 1, 15.0),
+        spec.dt, spec.geometry, spec.limits, 1.0, 2.0, 0.3, 5.0,
+    )  # fmt: skip
+    nb_poses = np.zeros((m, n, 3))
+    active = np.zeros(m, dtype=bool)
+    for j, st in enumerate(nb_states):
+        nb_poses[j], active[j] = st[1:, :3], True
+    nb_poses[~active, :, 0] = -1e3
+    return {
+        "z0": z0,
+        "u_prev": np.zeros(2),
+        "zref": zref,
+        "nb_poses": nb_poses,
+        "nb_half": np.full((m, 2), [2.25, 0.9]),
+        "margins": np.full((m, n), margin),
+        "active": active,
+        "y_bounds": (0.9, 10.2),
+    }
+
+
 @pytest.fixture
 def scenario() -> Scenario:
     return make_scenario()

@@ -4,62 +4,26 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tests.conftest import make_mpc_spec
+from tests.conftest import lane_change_problem, make_mpc_spec
 
 from muacp.models.footprint import polygon
 from muacp.models.vehicle import MODELS
 from muacp.planning.mpc import OBCAMPC
 from muacp.planning.obca import dual_guess
 from muacp.planning.rcmpc import constant_velocity
-from muacp.planning.reference import reference
 
 MARGIN = 0.8
 
 
 def _problem(mpc: OBCAMPC, nb_states: list[np.ndarray], regularizer=(0.0, 1.0, 1.0)):
     sp = mpc.spec
-    n, m = sp.horizon, sp.slots
-    z0 = np.array([0.0, 5.55, 0.0, 15.0])
-    u_prev = np.zeros(2)
-    zref, _ = reference(
-        z0,
-        (5.55, 0.0, 0.0),
-        1.85,
-        15.0 * 0.05 * np.arange(n + 1),
-        np.full(n + 1, 15.0),
-        sp.dt,
-        sp.geometry,
-        sp.limits,
-        1.0,
-        2.0,
-        0.3,
-        5.0,
-    )
-    nb_poses = np.zeros((m, n, 3))
-    active = np.zeros(m, dtype=bool)
-    for j, st in enumerate(nb_states):
-        nb_poses[j] = st[1:, :3]
-        active[j] = True
-    nb_poses[~active, :, 0] = -1e3
-    nb_half = np.full((m, 2), [2.25, 0.9])
-    margins = np.full((m, n), MARGIN)
-    states = np.array([z0 + [15.0 * sp.dt * s, 0, 0, 0] for s in range(n + 1)])
-    gam, mu = dual_guess(states[1:, :3], np.array([2.25, 0.9]), nb_poses, nb_half)
-    gam[:, ~active], mu[:, ~active] = 0.0, 0.0
+    n = sp.horizon
+    p = lane_change_problem(sp, nb_states, MARGIN)
+    states = np.array([p["z0"] + [15.0 * sp.dt * s, 0, 0, 0] for s in range(n + 1)])
+    gam, mu = dual_guess(states[1:, :3], np.array([2.25, 0.9]), p["nb_poses"], p["nb_half"])
+    gam[:, ~p["active"]], mu[:, ~p["active"]] = 0.0, 0.0
     x0 = mpc.pack(states, np.zeros((n, 2)), gam, mu)
-    sol = mpc.solve(
-        z0,
-        u_prev,
-        zref,
-        nb_poses,
-        nb_half,
-        margins,
-        active,
-        (0.9, 10.2),
-        x0,
-        regularizer=regularizer,
-    )
-    return sol, u_prev
+    return mpc.solve(**p, x0=x0, regularizer=regularizer), p["u_prev"]
 
 
 @pytest.mark.parametrize("model", ["exact", "small_angle"])

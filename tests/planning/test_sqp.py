@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from tests.conftest import make_mpc_spec
+from tests.conftest import lane_change_problem, make_mpc_spec
 
 from muacp.models.footprint import polygon
 from muacp.models.vehicle import MODELS
@@ -16,7 +16,6 @@ from muacp.planning.interface import Detection, PlannerInput
 from muacp.planning.mpc import OBCAMPC
 from muacp.planning.obca import dual_guess, separating_axes, separating_planes
 from muacp.planning.rcmpc import constant_velocity
-from muacp.planning.reference import reference
 from muacp.planning.sqp import FastMPC
 from muacp.simulation.simulator import initial_state
 
@@ -24,40 +23,8 @@ MARGIN = 0.8
 HALF = np.array([2.25, 0.9])
 
 
-def _problem(spec, nbs, z0=(0.0, 5.55, 0.0, 15.0)):
-    n, m = spec.horizon, spec.slots
-    z0 = np.array(z0)
-    zref, _ = reference(
-        z0,
-        (z0[1], 0.0, 0.0),
-        1.85,
-        15.0 * 0.05 * np.arange(n + 1),
-        np.full(n + 1, 15.0),
-        spec.dt,
-        spec.geometry,
-        spec.limits,
-        1.0,
-        2.0,
-        0.3,
-        5.0,
-    )
-    nb_poses = np.zeros((m, n, 3))
-    active = np.zeros(m, dtype=bool)
-    for j, st in enumerate(nbs):
-        nb_poses[j], active[j] = st[1:, :3], True
-    nb_poses[~active, :, 0] = -1e3
-    nb_half = np.full((m, 2), HALF)
-    margins = np.full((m, n), MARGIN)
-    return dict(
-        z0=z0,
-        u_prev=np.zeros(2),
-        zref=zref,
-        nb_poses=nb_poses,
-        nb_half=nb_half,
-        margins=margins,
-        active=active,
-        y_bounds=(0.9, 10.2),
-    )
+def _problem(spec, nbs):
+    return lane_change_problem(spec, nbs, MARGIN)
 
 
 def _reference_solve(spec, p):
