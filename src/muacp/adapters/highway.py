@@ -150,6 +150,7 @@ class MuacpHighwayEnv(AbstractEnv):
         self.scenario = scenario
         self.start = {i: np.asarray(z, dtype=float) for i, z in start.items()}
         self.settings = settings
+        self.steer_range = self._steering_range()
         hz = 1.0 / scenario.dt
         if abs(hz - round(hz)) > 1e-9:
             raise ValueError(f"dt: highway-env needs 1/dt to be an integer [Hz], got {scenario.dt}")
@@ -164,7 +165,7 @@ class MuacpHighwayEnv(AbstractEnv):
                 "action_config": {
                     "type": "ContinuousAction",
                     "acceleration_range": [lim.a_min, lim.a_max],
-                    "steering_range": list(self.steering_range()),
+                    "steering_range": list(self.steer_range),
                     "longitudinal": True,
                     "lateral": True,
                     "dynamical": False,
@@ -184,7 +185,7 @@ class MuacpHighwayEnv(AbstractEnv):
         super().__init__(config, render_mode="rgb_array" if settings.record else None)
         self.reset(seed=self._seed)
 
-    def steering_range(self) -> tuple[float, float]:
+    def _steering_range(self) -> tuple[float, float]:
         """Steering range of the action [rad]: highway-env's default ``pi/4``, or wider when
         the matched angle of the largest muacp steering needs it."""
         lim = self.scenario.limits
@@ -292,7 +293,7 @@ class HighwayPlant(Plant):
         a = max(a, -speed / sc.dt)  # stop, do not reverse
         if self.settings.steering == "matched":
             delta = matched_steering(delta, geometry, geometry.length)
-        low, high = self.env.steering_range()
+        low, high = self.env.steer_range
         return np.array(
             [
                 normalized_action(a, sc.limits.a_min, sc.limits.a_max),

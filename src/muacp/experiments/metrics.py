@@ -51,17 +51,12 @@ def pair_distances(polys: np.ndarray) -> np.ndarray:
     return np.stack([shapely.distance(polys[:, i], polys[:, j]) for i, j in pairs], axis=1)
 
 
-def traffic_distances(episode: Episode) -> np.ndarray:
-    """Distances ``(T+1, V * M)`` between every fleet vehicle and every traffic vehicle."""
+def traffic_distances(episode: Episode, fleet: np.ndarray) -> np.ndarray:
+    """Distances ``(T+1, V * M)`` between every fleet vehicle (polygons ``fleet (T+1, V)``)
+    and every traffic vehicle."""
     ids = episode.traffic_ids
     if not ids:
         return np.zeros((len(episode.records) + 1, 0))
-    sc = episode.scenario
-    fleet = footprint_polygons(
-        episode.states(),
-        np.array([v.geometry.length for v in sc.vehicles]),
-        np.array([v.geometry.width for v in sc.vehicles]),
-    )
     traffic = footprint_polygons(
         episode.traffic_states(),
         np.array([episode.traffic_geometry[i].length for i in ids]),
@@ -149,9 +144,10 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
     states = episode.states()
     lengths = np.array([v.geometry.length for v in sc.vehicles])
     widths = np.array([v.geometry.width for v in sc.vehicles])
-    dists = pair_distances(footprint_polygons(states, lengths, widths))
+    polys = footprint_polygons(states, lengths, widths)
+    dists = pair_distances(polys)
     min_gap = float(dists.min()) if dists.size else None
-    to_traffic = traffic_distances(episode)
+    to_traffic = traffic_distances(episode, polys)
     crashed = list(episode.plant_events.get("crashed", []))
     collision = bool(
         (dists.size and np.any(dists <= 0.0))

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from muacp.models.backend import ops
+from muacp.models.footprint import corners_of
 
 
 def _rotate(phi: Any, w0: Any, w1: Any) -> tuple[Any, Any]:
@@ -120,17 +121,6 @@ def _split(s: np.ndarray, phi: np.ndarray) -> np.ndarray:
     return np.concatenate([np.maximum(local, 0.0), np.maximum(-local, 0.0)], -1)
 
 
-def box_corners(poses: np.ndarray, half: np.ndarray) -> np.ndarray:
-    """Corners ``(..., 4, 2)`` of boxes ``poses (..., 3)`` with half sizes ``(..., 2)``."""
-    c, s = np.cos(poses[..., 2]), np.sin(poses[..., 2])
-    signs = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]], dtype=float)
-    a = signs[:, 0] * half[..., 0, None]  # (..., 4)
-    b = signs[:, 1] * half[..., 1, None]
-    x = poses[..., 0, None] + c[..., None] * a - s[..., None] * b
-    y = poses[..., 1, None] + s[..., None] * a + c[..., None] * b
-    return np.stack([x, y], -1)
-
-
 def _corner_to_edges(points: np.ndarray, boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Squared distances ``(..., 4, 4)`` and offsets ``(..., 4, 4, 2)`` from every corner in
     ``points (..., 4, 2)`` to the closest point of every edge of ``boxes (..., 4, 2)``."""
@@ -153,10 +143,13 @@ def separating_planes(
     Touching or overlapping, it is the best separating axis (:func:`separating_axes`).
     """
     sat_n, sat_gap, _ = separating_axes(ego_poses, ego_half, nb_poses, nb_half)
-    ego = box_corners(np.broadcast_to(ego_poses[None], nb_poses.shape), np.asarray(ego_half))
-    nb = box_corners(
-        nb_poses, np.broadcast_to(np.asarray(nb_half)[:, None], nb_poses.shape[:2] + (2,))
+    m, n = nb_poses.shape[:2]
+    ego_half = np.asarray(ego_half, float)
+    ego = corners_of(np.tile(ego_poses, (m, 1)), 2 * ego_half[0], 2 * ego_half[1]).reshape(
+        m, n, 4, 2
     )
+    sizes = 2 * np.repeat(np.asarray(nb_half, float), n, axis=0)  # pair j N + k
+    nb = corners_of(nb_poses.reshape(-1, 3), sizes[:, 0], sizes[:, 1]).reshape(m, n, 4, 2)
     d_ego, off_ego = _corner_to_edges(ego, nb)  # ego corner minus neighbour edge point
     d_nb, off_nb = _corner_to_edges(nb, ego)  # neighbour corner minus ego edge point
     d2 = np.concatenate(

@@ -95,6 +95,10 @@ class Buffered:
     def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
         for slot, value in zip(self.args, args, strict=True):
             slot[:] = np.ravel(value)
+        return self.run()
+
+    def run(self) -> list[np.ndarray]:
+        """Evaluate on the arguments already in :attr:`args`."""
         self._eval()
         return self.res
 
@@ -323,23 +327,15 @@ class FastMPC:
         keep = (lba > -reach - ROW_SLACK) | (uba < reach + ROW_SLACK)
         a_k, lo_k, hi_k = a[keep], lba[keep], uba[keep]
         buf, index = self._qp(len(lo_k))
-        size = buf.args[index["lba"]].size
-        pad = size - len(lo_k)
-        a_full = np.vstack([a_k, np.zeros((pad, a.shape[1]))])
-        values = {
-            "h": h,
-            "g": g,
-            "a": a_full.T,  # a C-order transpose is the column-major matrix CasADi reads
-            "lba": np.concatenate([lo_k, np.full(pad, -np.inf)]),
-            "uba": np.concatenate([hi_k, np.full(pad, np.inf)]),
-            "lbx": lbx,
-            "ubx": ubx,
-        }
-        args = [
-            values.get(name, np.zeros(buf.args[i].size))
-            for name, i in sorted(index.items(), key=lambda kv: kv[1])
-        ]
-        x = buf(*args)[0].copy()
+        k, size = len(lo_k), buf.args[index["lba"]].size
+        # write into the solver's own argument arrays; x0 and multipliers stay zero
+        a_arg = buf.args[index["a"]].reshape(a.shape[1], size)  # column-major (size, 2N)
+        a_arg[:, :k], a_arg[:, k:] = a_k.T, 0.0
+        for name, value, fill in (("lba", lo_k, -np.inf), ("uba", hi_k, np.inf)):
+            buf.args[index[name]][:k], buf.args[index[name]][k:] = value, fill
+        for name, value in (("h", h), ("g", g), ("lbx", lbx), ("ubx", ubx)):
+            buf.args[index[name]][:] = np.ravel(value)
+        x = buf.run()[0].copy()
         # the solver's own flag is not kept on the buffer path: check the answer instead
         ax, tol = a @ x, 1e-6
         ok = bool(

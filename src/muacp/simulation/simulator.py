@@ -97,7 +97,7 @@ class Episode:
     def traffic_states(self) -> np.ndarray:
         """Ground truth of the traffic ``(T+1, M, 4)``, in :attr:`traffic_ids` order."""
         ids = self.traffic_ids
-        rows = [[dict(r.traffic)[i] for i in ids] for r in self.records]
+        rows = [[states[i] for i in ids] for states in (dict(r.traffic) for r in self.records)]
         rows.append([self.final_traffic[i] for i in ids])
         return np.array(rows).reshape(len(rows), len(ids), 4)
 
