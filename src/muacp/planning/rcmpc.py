@@ -83,11 +83,13 @@ def safety_margin(confidence: float | np.ndarray, d_min: float, d_max: float) ->
 
 
 def constant_velocity(state: np.ndarray, steps: int, dt: float) -> np.ndarray:
-    """``(steps+1, 4)`` constant-velocity, constant-heading prediction from ``state``."""
-    t = np.arange(steps + 1)[:, None] * dt
-    out = np.repeat(np.asarray(state, dtype=float)[None], steps + 1, axis=0)
-    out[:, 0:1] += state[3] * np.cos(state[2]) * t
-    out[:, 1:2] += state[3] * np.sin(state[2]) * t
+    """``(..., steps+1, 4)`` constant-velocity, constant-heading predictions from states
+    ``(..., 4)``."""
+    state = np.asarray(state, dtype=float)
+    t = np.arange(steps + 1) * dt
+    out = np.repeat(state[..., None, :], steps + 1, axis=-2)
+    out[..., 0] += (state[..., 3] * np.cos(state[..., 2]))[..., None] * t
+    out[..., 1] += (state[..., 3] * np.sin(state[..., 2]))[..., None] * t
     return out
 
 
@@ -98,6 +100,33 @@ def shifted_plan(plan: np.ndarray, steps: int, dt: float) -> np.ndarray:
         return rest[: steps + 1].copy()
     tail = constant_velocity(rest[-1], steps + 1 - len(rest), dt)[1:]
     return np.vstack([rest, tail])
+
+
+def predict_tracks(tracks: list[FusedTrack], steps: int, dt: float) -> np.ndarray:
+    """``(J, steps+1, 4)`` global predictions of the tracks: the broadcast plan shifted one
+    step (:func:`shifted_plan`) when there is one, else constant velocity from the box.
+
+    All at once: every track's last known state is continued at constant velocity, and
+    the known part of each plan is written over it."""
+    out = np.zeros((len(tracks), steps + 1, 4))
+    if not tracks:
+        return out
+    known = [
+        t.plan[1 : steps + 2] if t.plan is not None and len(t.plan) > 1 else None for t in tracks
+    ]
+    starts = np.array([0 if k is None else len(k) - 1 for k in known])
+    last = np.array(
+        [t.detection.state if k is None else k[-1] for t, k in zip(tracks, known, strict=True)],
+        dtype=float,
+    )
+    ahead = np.maximum(np.arange(steps + 1)[None, :] - starts[:, None], 0) * dt  # (J, K+1)
+    out[:] = last[:, None, :]
+    out[..., 0] += (last[:, 3] * np.cos(last[:, 2]))[:, None] * ahead
+    out[..., 1] += (last[:, 3] * np.sin(last[:, 2]))[:, None] * ahead
+    for j, k in enumerate(known):
+        if k is not None:
+            out[j, : len(k)] = k
+    return out
 
 
 class RCMPCPlanner(Planner):
@@ -156,32 +185,29 @@ class RCMPCPlanner(Planner):
         self.estimator = MismatchEstimator(task.geometry, dt, settings.feedback_window)
 
     # -- prediction and slots ------------------------------------------------------------
-    def _predict(self, track: FusedTrack) -> np.ndarray:
-        """Predicted global states ``(N+1, 4)`` of a neighbour: its plan, else constant
-        velocity from its (fused) box."""
-        n = self.settings.horizon
-        if track.plan is not None:
-            return shifted_plan(track.plan, n, self.dt)
-        return constant_velocity(track.detection.state, n, self.dt)
-
     def _relevant(self, view: dict[str, FusedTrack], ego: np.ndarray) -> dict[str, FusedTrack]:
         """The tracks that can matter this step: within the neighbour range, or within what
         two vehicles at ``v_max`` close in the pre-collision check's steps (whichever is
         larger), and the fleet's leader (its plan makes the reference)."""
         st = self.settings
         reach = max(st.neighbour_range, 2.0 * self.limits.v_max * st.check_steps * self.dt + 20.0)
+        if not view:
+            return view
+        where = np.array([track.detection.state[:2] for track in view.values()])
+        near = np.hypot(*(where - ego[:2]).T) <= reach
         return {
             vid: track
-            for vid, track in view.items()
-            if vid == self.task.leader or np.hypot(*(track.detection.state[:2] - ego[:2])) <= reach
+            for (vid, track), ok in zip(view.items(), near, strict=True)
+            if ok or vid == self.task.leader
         }
 
     def _assign_slots(self, ego: np.ndarray, dets: tuple[Detection, ...]) -> list[int | None]:
         """Indices into ``dets`` per slot: nearest within range, stable over steps."""
-        dist = {i: float(np.hypot(*(d.state[:2] - ego[:2]))) for i, d in enumerate(dets)}
-        chosen = sorted(
-            (i for i in dist if dist[i] <= self.settings.neighbour_range), key=dist.get
-        )[: self.spec.slots]
+        where = np.array([d.state[:2] for d in dets]).reshape(-1, 2)
+        dist = np.hypot(*(where - ego[:2]).T)
+        order = np.argsort(dist, kind="stable")  # nearest first, ties in detection order
+        chosen = [int(i) for i in order if dist[i] <= self.settings.neighbour_range]
+        chosen = chosen[: self.spec.slots]
         ids = {dets[i].id: i for i in chosen}
         slots: list[int | None] = [None] * self.spec.slots
         for j, vid in enumerate(self._slot_ids):
@@ -197,17 +223,18 @@ class RCMPCPlanner(Planner):
 
     # -- reference -------------------------------------------------------------------------
     def _slot_trajectory(
-        self, z_loc: np.ndarray, view: dict[str, FusedTrack]
+        self, z_loc: np.ndarray, leader: np.ndarray | None
     ) -> tuple[np.ndarray, ...]:
+        """The slot's ``x`` and ``v`` over the horizon, from the leader's predicted states
+        ``leader`` (driving frame; None when the leader is unknown this step)."""
         n, tau = self.settings.horizon, self.settings.gap_time_constant
         cruise = self.task.cruise_speed
         if self.task.role == "LV":
             return cruise_slot(z_loc[0], z_loc[3], cruise, n + 1, self.dt, tau)
-        if self.task.leader not in view:  # the leader is unknown this step: keep the speed
+        if leader is None:  # the leader is unknown this step: keep the speed
             return cruise_slot(z_loc[0], z_loc[3], z_loc[3], n + 1, self.dt, tau)
-        lv_loc = to_local(self._predict(view[self.task.leader]), self.task.direction)
-        x = lv_loc[:, 0] - self.task.slot * self.settings.formation_gap
-        return x, lv_loc[:, 3]
+        x = leader[:, 0] - self.task.slot * self.settings.formation_gap
+        return x, leader[:, 3]
 
     def _traffic_cap(
         self,
@@ -247,9 +274,10 @@ class RCMPCPlanner(Planner):
         ratios = self.estimator.update(inp.ego, u_prev)
         view = self._relevant(world_view(self.profile, task.id, inp, self.dt), inp.ego)
         dets = tuple(track.detection for track in view.values())
-        preds = [to_local(self._predict(track), direction) for track in view.values()]
+        preds = to_local(predict_tracks(list(view.values()), n, self.dt), direction)
         d_max = st.d_max if self.profile.confidence_margin else 0.0
-        margins = [np.full(n, float(safety_margin(d.confidence, st.d_min, d_max))) for d in dets]
+        confidence = np.array([d.confidence for d in dets], dtype=float)
+        margins = np.repeat(safety_margin(confidence, st.d_min, d_max)[:, None], n, axis=1)
         slots = self._assign_slots(inp.ego, dets)
 
         m = self.spec.slots
@@ -266,7 +294,9 @@ class RCMPCPlanner(Planner):
             nb_margin[j] = margins[i]
             active[j] = True
 
-        slot_x, slot_v = self._slot_trajectory(z0, view)
+        order = list(view)
+        leader = preds[order.index(task.leader)] if task.leader in view else None
+        slot_x, slot_v = self._slot_trajectory(z0, leader)
         y_target = to_local(np.array([0.0, task.target_y, 0.0, 0.0]), direction)[1]
         v_cap = self._traffic_cap(z0, float(u_prev[0]), y_target, dets, preds, slot_v)
         start = lateral_start(z0, u_prev[1], self._lateral, task.geometry, st.reference_reset)

@@ -64,6 +64,8 @@ def quintic(
 
 CANDIDATE_DURATIONS = np.arange(0.5, 12.0001, 0.1)
 """Durations [s] tried for a lane-change quintic, shortest first."""
+_POWERS = np.linspace(0.0, 1.0, 25)[None, :] ** np.arange(5)[:, None]
+"""``s^p`` for p = 0..4 at the 25 fractions of a duration where the peaks are sampled."""
 
 
 def lane_change_duration(
@@ -87,21 +89,23 @@ def lane_change_duration(
     Searching from the current lateral velocity and acceleration (not from rest) keeps the
     receding reference consistent while a lane change is under way.
     """
+    if abs(y1 - y0) < 1e-9 and abs(vy0) < 1e-9 and abs(ay0) < 1e-9:
+        return float(CANDIDATE_DURATIONS[np.argmax(CANDIDATE_DURATIONS >= MIN_LANE_CHANGE_TIME)])
     v_eff = max(v, 5.0)
     jerk_max = v_eff**2 * limits.ddelta_max / geometry.wheelbase / factor
     acc_max = min(v_eff**2 * limits.delta_max / geometry.wheelbase / factor, accel_max)
     vel_max = max(v, 1.0) * np.tan(heading_max)
-    T = CANDIDATE_DURATIONS[:, None]
+    T = CANDIDATE_DURATIONS
     c3, c4, c5 = _quintic_coeffs(y0, vy0, ay0, y1, T)
-    t = T * np.linspace(0.0, 1.0, 25)[None, :]
-    jerk = 6 * c3 + 24 * c4 * t + 60 * c5 * t**2
-    acc = ay0 + 6 * c3 * t + 12 * c4 * t**2 + 20 * c5 * t**3
-    vel = vy0 + ay0 * t + 3 * c3 * t**2 + 4 * c4 * t**3 + 5 * c5 * t**4
+    # at t = T s, s in [0, 1]: each profile is a polynomial in s, coefficients per duration
+    jerk = np.stack([6 * c3, 24 * c4 * T, 60 * c5 * T**2], 1) @ _POWERS[:3]
+    acc = np.stack([np.full_like(T, ay0), 6 * c3 * T, 12 * c4 * T**2, 20 * c5 * T**3], 1)
+    vel = np.stack([np.full_like(T, vy0), ay0 * T, 3 * c3 * T**2, 4 * c4 * T**3, 5 * c5 * T**4], 1)
     score = np.maximum.reduce(
         [
             np.abs(jerk).max(axis=1) / jerk_max,
-            np.abs(acc).max(axis=1) / max(acc_max, abs(ay0)),
-            np.abs(vel).max(axis=1) / max(vel_max, abs(vy0)),
+            np.abs(acc @ _POWERS[:4]).max(axis=1) / max(acc_max, abs(ay0)),
+            np.abs(vel @ _POWERS).max(axis=1) / max(vel_max, abs(vy0)),
         ]
     )
     score[CANDIDATE_DURATIONS < MIN_LANE_CHANGE_TIME] = np.inf

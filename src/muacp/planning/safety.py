@@ -44,7 +44,7 @@ def footprints(states: np.ndarray, length: float, width: float) -> np.ndarray:
 def margin_shortfall(
     plan: np.ndarray,
     geometry: VehicleGeometry,
-    nb_states: list[np.ndarray],
+    nb_states: list[np.ndarray] | np.ndarray,
     nb_sizes: list[tuple[float, float]],
     margins: list[np.ndarray],
     check_steps: int,
@@ -53,22 +53,35 @@ def margin_shortfall(
     """How far [m] the plan intrudes into the margin-inflated neighbours in the checked
     steps: ``max(margin - tolerance - distance)``, ``<= 0`` when it keeps every margin.
 
+    Exact (Shapely distances) whenever it is positive; pairs whose centres are so far
+    apart that the two circumscribed circles already keep the margin are not measured, and
+    enter with that bound (still ``<= 0``).
+
     :param plan: ``(N+1, 4)`` planned states, row 0 now
     :param nb_states: per neighbour, ``(N+1, >=3)`` predicted states on the same steps
     :param nb_sizes: per neighbour ``(length, width)`` [m]
     :param margins: per neighbour, ``(N,)`` margins for steps ``1..N`` [m]
     """
     k = min(check_steps, len(plan) - 1)
-    if k < 1 or not nb_states:
+    if k < 1 or len(nb_states) == 0:
         return -np.inf
-    ego = footprints(plan[1 : k + 1], geometry.length, geometry.width)
+    # every neighbour's k states, one after the other, against the ego's k states
     stacked = np.concatenate([np.asarray(states)[1 : k + 1, :3] for states in nb_states])
     sizes = np.repeat(np.asarray(nb_sizes, float), k, axis=0)
-    # every neighbour's k footprints, one after the other: one Shapely call for all
-    others = corners_of(stacked, sizes[:, 0], sizes[:, 1])
-    gaps = shapely.distance(np.tile(ego, len(nb_states)), shapely.polygons(others))
-    need = np.concatenate([np.asarray(m, float)[:k] for m in margins])
-    return float(np.max(need - tolerance - gaps))
+    ego = np.tile(np.asarray(plan)[1 : k + 1, :3], (len(nb_states), 1))
+    need = np.concatenate([np.asarray(m, float)[:k] for m in margins]) - tolerance
+    # the circumscribed circles' gap: a lower bound on the footprints' distance
+    radii = 0.5 * (np.hypot(geometry.length, geometry.width) + np.hypot(sizes[:, 0], sizes[:, 1]))
+    bound = np.hypot(*(ego[:, :2] - stacked[:, :2]).T) - radii
+    short = need - bound
+    close = short > 0.0
+    if close.any():  # one Shapely call for every pair the circles do not clear
+        gaps = shapely.distance(
+            footprints(ego[close], geometry.length, geometry.width),
+            shapely.polygons(corners_of(stacked[close], sizes[close, 0], sizes[close, 1])),
+        )
+        short[close] = need[close] - gaps
+    return float(np.max(short))
 
 
 def idm_acceleration(

@@ -23,7 +23,8 @@ failure and the caller falls back to IPOPT. Road edges and margins are hard here
 soft versions (eq. 14a with slack) take over exactly when they cannot be met.
 
 Built once per MPC spec: a CasADi function for the rollout and its sensitivity
-``S = dZ/dU``, one for the separating planes of all pairs, and the QP solver (DAQP, dense,
+``S = dZ/dU``, two for the planes of all pairs (exact and separating axes, closed-form
+and mapped over the pairs), and the QP solver (DAQP, dense,
 ``2N`` variables). The linearization is assembled from ``S`` with NumPy: the plane
 constraint of corner ``i`` has gradient ``[n_x, n_y, n . R'(phi_k) c_i] S_k``, the cost's
 Gauss-Newton Hessian is ``S^T Q_z S + Q_u + D^T Q_du D``. Every call goes through CasADi's
@@ -40,7 +41,6 @@ import numpy as np
 
 from muacp.models.vehicle import MODELS
 from muacp.planning.mpc import MPCSpec
-from muacp.planning.obca import separating_axes
 
 PENALTY = 1.0e5
 """Weight of constraint violations in the merit function."""
@@ -110,6 +110,7 @@ class QPFunctions:
 
     sensitivity: ca.Function
     planes: ca.Function
+    axes: ca.Function
     corners: np.ndarray
 
 
@@ -128,76 +129,84 @@ ROW_BUCKET = 64
 """QP solvers are built for row counts in multiples of this, the spare rows left free."""
 
 
-def _box_corners(x, y, phi, hl, hw) -> list[tuple]:
-    c, s = ca.cos(phi), ca.sin(phi)
-    return [
-        (x + c * a - s * b, y + s * a + c * b)
-        for a, b in ((hl, hw), (hl, -hw), (-hl, -hw), (-hl, hw))
-    ]
+CORNER_SIGNS = ((1.0, 1.0), (1.0, -1.0), (-1.0, -1.0), (-1.0, 1.0))
+"""Corners of a box as signs of its half length and half width."""
 
 
-def _closest(point, a, b) -> tuple:
-    """``(squared distance, closest point)`` from ``point`` to segment ``a b``."""
-    ex, ey = b[0] - a[0], b[1] - a[1]
-    t = ((point[0] - a[0]) * ex + (point[1] - a[1]) * ey) / (ex * ex + ey * ey)
-    t = ca.fmin(ca.fmax(t, 0.0), 1.0)
-    qx, qy = a[0] + t * ex, a[1] + t * ey
-    return (point[0] - qx) ** 2 + (point[1] - qy) ** 2, (qx, qy)
+def _signed(value):
+    """``+1`` where ``value >= 0``, else ``-1`` (CasADi's ``sign`` is 0 at 0)."""
+    return ca.if_else(value >= 0, 1.0, -1.0)
 
 
-def _select(better, new: tuple, old: tuple) -> tuple:
-    return tuple(ca.if_else(better, n, o) for n, o in zip(new, old, strict=True))
+def _best(candidates: list[tuple], better) -> tuple:
+    """The candidate tuple that wins the pairwise test ``better(new, old)``, scanned in
+    order (the first of equals wins)."""
+    best = candidates[0]
+    for cand in candidates[1:]:
+        wins = better(cand, best)
+        best = tuple(ca.if_else(wins, n, o) for n, o in zip(cand, best, strict=True))
+    return best
 
 
-def _plane_function(spec: MPCSpec) -> ca.Function:
+def _plane_function(spec: MPCSpec, exact: bool = True) -> ca.Function:
     """The separating plane of every (neighbour, step) pair: unit normals ``(2, M N)`` from
     the neighbour towards the ego, and the neighbour's support ``max_{q in nb} n . q``.
 
-    Apart, the normal is the direction between the two closest points (a corner of one box
-    and an edge of the other, the best of 32 candidates): the plane that proves the true
-    distance, so the fixed-plane constraint is no more conservative than the geometry. When
-    the boxes touch or overlap, the normal is the best separating axis of
-    :func:`muacp.planning.obca.separating_axes` (least penetration). One pair is built
-    symbolically and mapped over the ``M N`` pairs (columns ``j N + k``)."""
+    The separating-axis test in closed form: along an edge normal ``a`` of either box the
+    gap is ``|a . (p_ego - p_nb)|`` less both boxes' extents along ``a``; of the four edge
+    normals the one with the largest gap (:func:`muacp.planning.obca.separating_axes`).
+    With ``exact``, boxes that are apart take instead the direction between their two
+    closest points, the plane that proves the true distance, so the fixed-plane
+    constraint is no more conservative than the geometry: the closest points of two
+    disjoint rectangles are a corner of one and the nearest point of the other, found by
+    clamping the corner into the other box's frame (8 candidates).
+    :func:`muacp.planning.obca.separating_planes` is the NumPy reference (corner-to-edge
+    search). One pair is built symbolically and mapped over the ``M N`` pairs (columns
+    ``j N + k``)."""
     ego = ca.SX.sym("ego", 3)
     nb = ca.SX.sym("nb", 3)
     nb_half = ca.SX.sym("nb_half", 2)
-    eh = (spec.geometry.length / 2, spec.geometry.width / 2)
-
-    def support(x, y, phi, hl, hw, nx, ny):
-        c, s = ca.cos(phi), ca.sin(phi)
-        return nx * x + ny * y + hl * ca.fabs(nx * c + ny * s) + hw * ca.fabs(-nx * s + ny * c)
-
-    ex, ey, ephi = ego[0], ego[1], ego[2]
-    ox, oy, ophi = nb[0], nb[1], nb[2]
-    hl, hw = nb_half[0], nb_half[1]
-    sat = None  # (gap, nx, ny)
-    for phi in (ephi, ophi):
-        c, s = ca.cos(phi), ca.sin(phi)
-        for ax, ay in ((c, s), (-s, c)):
-            for nx, ny in ((ax, ay), (-ax, -ay)):
-                gap = -support(ex, ey, ephi, eh[0], eh[1], -nx, -ny) - support(
-                    ox, oy, ophi, hl, hw, nx, ny
+    el, ew = spec.geometry.length / 2, spec.geometry.width / 2
+    bl, bw = nb_half[0], nb_half[1]
+    ce, se = ca.cos(ego[2]), ca.sin(ego[2])
+    cb, sb = ca.cos(nb[2]), ca.sin(nb[2])
+    dx, dy = ego[0] - nb[0], ego[1] - nb[1]
+    cos_d, sin_d = ca.fabs(ce * cb + se * sb), ca.fabs(se * cb - ce * sb)
+    along = (  # (projection of the offset, axis x, axis y, own half extent, other's extent)
+        (ce * dx + se * dy, ce, se, el, bl * cos_d + bw * sin_d),
+        (-se * dx + ce * dy, -se, ce, ew, bl * sin_d + bw * cos_d),
+        (cb * dx + sb * dy, cb, sb, bl, el * cos_d + ew * sin_d),
+        (-sb * dx + cb * dy, -sb, cb, bw, el * sin_d + ew * cos_d),
+    )
+    sat = [
+        (ca.fabs(p) - own - other, _signed(p) * ax, _signed(p) * ay)
+        for p, ax, ay, own, other in along
+    ]
+    gap, nx, ny = _best(sat, lambda new, old: new[0] > old[0])
+    if exact:
+        near = []  # (squared distance, offset x, offset y), offset from the neighbour
+        for (ox, oy, c, s), (qc, qs), (ha, hb), (qa, qb), sign in (
+            ((dx, dy, ce, se), (cb, sb), (el, ew), (bl, bw), 1.0),  # ego corners, nb box
+            ((-dx, -dy, cb, sb), (ce, se), (bl, bw), (el, ew), -1.0),  # nb corners, ego box
+        ):
+            for a, b in CORNER_SIGNS:
+                wx = ox + c * a * ha - s * b * hb  # corner relative to the other box
+                wy = oy + s * a * ha + c * b * hb
+                lx, ly = qc * wx + qs * wy, -qs * wx + qc * wy  # in the other box's frame
+                rx = lx - ca.fmin(ca.fmax(lx, -qa), qa)
+                ry = ly - ca.fmin(ca.fmax(ly, -qb), qb)
+                near.append(
+                    (rx * rx + ry * ry, sign * (qc * rx - qs * ry), sign * (qs * rx + qc * ry))
                 )
-                cand = (gap, nx, ny)
-                sat = cand if sat is None else _select(gap > sat[0], cand, sat)
-    ego_c = _box_corners(ex, ey, ephi, eh[0], eh[1])
-    nb_c = _box_corners(ox, oy, ophi, hl, hw)
-    near = None  # (squared distance, dx, dy), d from the neighbour to the ego
-    for corners, edges, sign in ((ego_c, nb_c, 1.0), (nb_c, ego_c, -1.0)):
-        for p in corners:
-            for i in range(4):
-                d2, (qx, qy) = _closest(p, edges[i], edges[(i + 1) % 4])
-                cand = (d2, sign * (p[0] - qx), sign * (p[1] - qy))
-                near = cand if near is None else _select(d2 < near[0], cand, near)
-    dist = ca.sqrt(near[0] + 1e-18)
-    apart = sat[0] > 1e-6
-    nx = ca.if_else(apart, near[1] / dist, sat[1])
-    ny = ca.if_else(apart, near[2] / dist, sat[2])
+        d2, ox, oy = _best(near, lambda new, old: new[0] < old[0])
+        dist = ca.sqrt(d2 + 1e-18)
+        apart = ca.logic_and(gap > 1e-6, d2 > 1e-18)
+        nx, ny = ca.if_else(apart, ox / dist, nx), ca.if_else(apart, oy / dist, ny)
+    support = (
+        nx * nb[0] + ny * nb[1] + bl * ca.fabs(nx * cb + ny * sb) + bw * ca.fabs(ny * cb - nx * sb)
+    )
     pair = ca.Function(
-        "fast_plane",
-        [ego, nb, nb_half],
-        [ca.vertcat(nx, ny), support(ox, oy, ophi, hl, hw, nx, ny)],
+        "fast_plane" if exact else "fast_axis", [ego, nb, nb_half], [ca.vertcat(nx, ny), support]
     )
     return pair.map(spec.slots * spec.horizon)
 
@@ -217,7 +226,7 @@ def build_fast(spec: MPCSpec) -> QPFunctions:
     sensitivity = ca.Function("fast_rollout", [u, z0], [states, ca.densify(ca.jacobian(states, u))])
     half = np.array([spec.geometry.length / 2, spec.geometry.width / 2])
     corners = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]]) * half
-    return QPFunctions(sensitivity, _plane_function(spec), corners)
+    return QPFunctions(sensitivity, _plane_function(spec), _plane_function(spec, False), corners)
 
 
 class FastMPC:
@@ -228,7 +237,7 @@ class FastMPC:
         self.settings = settings or FastSettings()
         self.fn = build_fast(spec)
         self._sens = Buffered(self.fn.sensitivity)
-        self._planes_fn = Buffered(self.fn.planes)
+        self._planes_fn = {True: Buffered(self.fn.planes), False: Buffered(self.fn.axes)}
         self._qps: dict[int, tuple[Buffered, dict[str, int]]] = {}
         lim, n = spec.limits, spec.horizon
         w = spec.weights
@@ -241,6 +250,7 @@ class FastMPC:
         diff = np.eye(2 * n) - np.eye(2 * n, k=-2)  # (D U)_k = u_k - u_{k-1}
         self._diff = diff
         self._h_const = np.diag(self._wu) + diff.T @ (self._wdu[:, None] * diff)
+        self._radius = float(np.hypot(spec.geometry.length, spec.geometry.width) / 2)
 
     # -- pieces ----------------------------------------------------------------------------
     def _rollout(self, u: np.ndarray, z0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -250,67 +260,84 @@ class FastMPC:
         return z.reshape(n, 4).copy(), jac.reshape(2 * n, 4 * n).T.copy()
 
     def _planes(
-        self, states: np.ndarray, nb_poses: np.ndarray, nb_half: np.ndarray, margins: np.ndarray
+        self,
+        states: np.ndarray,
+        nb_poses: np.ndarray,
+        nb_half: np.ndarray,
+        margins: np.ndarray,
+        exact: bool = True,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Unit normals ``(M, N, 2)`` and required support ``h + d`` ``(M, N)``."""
+        """Unit normals ``(M, N, 2)`` and required support ``h + d`` ``(M, N)``: the planes
+        that prove the distance (``exact``) or the cheaper separating axes."""
         m, n = self.spec.slots, self.spec.horizon
         # CasADi reads matrices column-major: a C-order (K, 3) array is the (3, K) matrix
         ego = np.tile(states[:, :3], (m, 1))  # pair j N + k
         halves = np.repeat(np.asarray(nb_half, float), n, axis=0)
-        normals, support = self._planes_fn(ego, nb_poses.reshape(-1, 3), halves)
+        normals, support = self._planes_fn[exact](ego, nb_poses.reshape(-1, 3), halves)
         return normals.reshape(m, n, 2).copy(), support.reshape(m, n) + margins
 
-    def _linearize(self, u, states, sens, u_prev, zref, normals, required, bounds):
-        """Cost, its gradient and Gauss-Newton Hessian, constraint values and Jacobian, and
-        the largest constraint violation, at inputs ``u`` (rolled out to ``states``, with
-        sensitivity ``sens``)."""
+    def _linearize(self, u, states, sens, u_prev, zref, normals, required, active, bounds):
+        """Cost, its gradient and Gauss-Newton Hessian, the constraint rows with their
+        Jacobian and bounds, and the largest constraint violation, at inputs ``u`` (rolled
+        out to ``states``, with sensitivity ``sens``).
+
+        Plane rows of a (neighbour, step k) pair enter only when the pair can bind inside
+        the largest trust region: a step ``x`` with ``|x| <= x_max`` moves a corner's gap by
+        at most ``(|S_x,k| + |S_y,k| + r |S_phi,k|) x_max`` (unit normal, ``r`` the ego's
+        corner radius), so pairs with a larger gap are left out before their Jacobian is
+        built (most of them, in traffic; the QP drops the same rows anyway).
+        """
         n = self.spec.horizon
         err = (states - zref[1:]).reshape(-1)
         du = self._diff @ u - np.concatenate([u_prev, np.zeros(2 * n - 2)])
         cost = float(err @ (self._wz * err) + u @ (self._wu * u) + du @ (self._wdu * du))
         grad = sens.T @ (self._wz * err) + self._wu * u + self._diff.T @ (self._wdu * du)
         hess = sens.T @ (self._wz[:, None] * sens) + self._h_const
-        # plane constraints: n . (p_k + R(phi_k) c_i) - required >= 0
+        # plane constraints: n . (p_k + R(phi_k) c_i) - required >= 0, active slots only
         c, s = np.cos(states[:, 2]), np.sin(states[:, 2])
         cx, cy = self.fn.corners[:, 0], self.fn.corners[:, 1]
         px = states[:, 0, None] + c[:, None] * cx - s[:, None] * cy  # (N, 4)
         py = states[:, 1, None] + s[:, None] * cx + c[:, None] * cy
-        dpx = -s[:, None] * cx - c[:, None] * cy  # d/dphi
-        dpy = c[:, None] * cx - s[:, None] * cy
-        nx, ny = normals[..., 0, None], normals[..., 1, None]  # (M, N, 1)
-        gaps = nx * px + ny * py - required[..., None]  # (M, N, 4)
-        dphi = nx * dpx + ny * dpy
+        normals, required = normals[active], required[active]
+        nx, ny = normals[..., 0, None], normals[..., 1, None]  # (M_active, N, 1)
+        gaps = nx * px + ny * py - required[..., None]  # (M_active, N, 4)
         s3 = sens.reshape(n, 4, 2 * n)
-        jac_gap = (
-            nx[..., None] * s3[None, :, None, 0]
-            + ny[..., None] * s3[None, :, None, 1]
-            + dphi[..., None] * s3[None, :, None, 2]
-        )  # (M, N, 4, 2N)
-        rows = np.concatenate([gaps.reshape(-1), states[:, 1], states[:, 2], states[:, 3], du])
+        reach = (np.abs(s3[:, 0]) + np.abs(s3[:, 1]) + self._radius * np.abs(s3[:, 2])) @ (
+            np.minimum(self.settings.trust, np.maximum(u - self._lbu, self._ubu - u))
+        )
+        pair, step = np.nonzero(gaps.min(axis=-1) <= reach + ROW_SLACK)
+        nx, ny = normals[pair, step, 0, None], normals[pair, step, 1, None]  # (K, 1)
+        dphi = nx * (-s[step, None] * cx - c[step, None] * cy) + ny * (
+            c[step, None] * cx - s[step, None] * cy
+        )  # (K, 4): n . dp/dphi per corner
+        sk = s3[step]  # (K, 4, 2N): the sensitivity of x, y, phi, v at each pair's step
+        jac_gap = (nx * sk[:, 0] + ny * sk[:, 1])[:, None] + dphi[:, :, None] * sk[:, None, 2]
+        plane = gaps[pair, step].reshape(-1)
+        rows = np.concatenate([plane, states[:, 1], states[:, 2], states[:, 3], du])
         jac = np.concatenate([jac_gap.reshape(-1, 2 * n), s3[:, 1], s3[:, 2], s3[:, 3], self._diff])
-        lo, hi = bounds
-        with np.errstate(invalid="ignore"):
-            viol = np.nan_to_num(np.maximum(lo - rows, 0.0) + np.maximum(rows - hi, 0.0))
-        return cost, grad, hess, rows, jac, float(viol.max(initial=0.0)), states
+        lo = np.concatenate([np.zeros(plane.size), bounds[0]])
+        hi = np.concatenate([np.full(plane.size, np.inf), bounds[1]])
+        viol = max(
+            float(-gaps.min(initial=0.0)),
+            float(
+                np.max(
+                    np.maximum(bounds[0] - rows[plane.size :], rows[plane.size :] - bounds[1]),
+                    initial=0.0,
+                )
+            ),
+        )
+        return cost, grad, hess, rows, jac, (lo, hi), viol, states
 
     def _bounds(
-        self, y_bounds: tuple[float, float], v_cap: np.ndarray | None, active: np.ndarray
+        self, y_bounds: tuple[float, float], v_cap: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of the rows other than the planes: road edges, heading, speed, rates."""
         lim, n = self.spec.limits, self.spec.horizon
-        corner_lo = np.repeat(np.where(np.asarray(active, bool), 0.0, -np.inf), 4 * n)
         v_hi = np.full(n, lim.v_max) if v_cap is None else np.minimum(lim.v_max, v_cap[1:])
         lo = np.concatenate(
-            [corner_lo, np.full(n, y_bounds[0]), np.full(n, -lim.phi_max), np.zeros(n), -self._rate]
+            [np.full(n, y_bounds[0]), np.full(n, -lim.phi_max), np.zeros(n), -self._rate]
         )
-        hi = np.concatenate(
-            [
-                np.full(corner_lo.size, np.inf),
-                np.full(n, y_bounds[1]),
-                np.full(n, lim.phi_max),
-                v_hi,
-                self._rate,
-            ]
-        )
+        hi = np.concatenate([np.full(n, y_bounds[1]), np.full(n, lim.phi_max), v_hi, self._rate])
         return lo, hi
 
     def _qp(self, rows: int) -> tuple[Buffered, dict[str, int]]:
@@ -368,29 +395,28 @@ class FastMPC:
         u_prev = np.asarray(u_prev, float)
         zref = np.asarray(zref, float)
         margins = np.asarray(margins, float)
-        bounds = self._bounds(y_bounds, v_cap, active)
+        bounds = self._bounds(y_bounds, v_cap)
+        active = np.asarray(active, bool)
         u = np.clip(np.asarray(u_guess, float).reshape(-1), self._lbu, self._ubu)
 
         def at(inputs: np.ndarray, exact: bool = True) -> tuple:
             states, sens = self._rollout(inputs, z0)
-            if exact:
-                normals, required = self._planes(states, nb_poses, nb_half, margins)
-            else:  # the cheaper separating-axis planes: never less conservative
-                half = np.array([self.spec.geometry.length / 2, self.spec.geometry.width / 2])
-                normals, _, support = separating_axes(states[:, :3], half, nb_poses, nb_half)
-                required = support + margins
-            return self._linearize(inputs, states, sens, u_prev, zref, normals, required, bounds)
+            # the separating axes are cheaper and never less conservative
+            normals, required = self._planes(states, nb_poses, nb_half, margins, exact)
+            return self._linearize(
+                inputs, states, sens, u_prev, zref, normals, required, active, bounds
+            )
 
         # the first linearization uses the separating axes; every later iterate, and the
         # plan returned, the exact planes
-        cost, grad, hess, rows, jac, viol, states = at(u, exact=False)
+        cost, grad, hess, rows, jac, (lo, hi), viol, states = at(u, exact=False)
         exact = False
         merit = cost + PENALTY * viol
         trust, status, it = st.trust, "max_iterations", 0
         for it in range(1, st.iterations + 1):  # noqa: B007 - the count is reported
             lbx = np.maximum(self._lbu - u, -trust)
             ubx = np.minimum(self._ubu - u, trust)
-            step, ok = self._solve_qp(hess, grad, jac, bounds[0] - rows, bounds[1] - rows, lbx, ubx)
+            step, ok = self._solve_qp(hess, grad, jac, lo - rows, hi - rows, lbx, ubx)
             if not ok:
                 trust *= 0.5
                 if trust < 1e-3:
@@ -402,10 +428,10 @@ class FastMPC:
                 break
             cand = u + step
             new = at(cand)
-            merit_c = new[0] + PENALTY * new[5]
-            if merit_c <= merit + 1e-9 or new[5] <= st.tolerance < viol:
+            merit_c = new[0] + PENALTY * new[6]
+            if merit_c <= merit + 1e-9 or new[6] <= st.tolerance < viol:
                 u, merit, exact = cand, merit_c, True
-                cost, grad, hess, rows, jac, viol, states = new
+                cost, grad, hess, rows, jac, (lo, hi), viol, states = new
                 trust = min(2.0 * trust, st.trust)
             else:
                 trust *= 0.5
@@ -413,7 +439,7 @@ class FastMPC:
                     status = "no_progress"
                     break
         if not exact:  # never return a plan checked against the conservative planes only
-            cost, _, _, _, _, viol, states = at(u)
+            cost, *_, viol, states = at(u)
         ok = viol <= st.tolerance and status != "qp_failed"
         if ok and status != "converged":
             status = "feasible"
