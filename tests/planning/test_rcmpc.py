@@ -89,3 +89,20 @@ def test_two_way_fleet_plans_in_its_own_frame():
     assert out.trajectory[-1, 0] < out.trajectory[0, 0]  # drives towards -x
     assert out.trajectory[:, 1] == pytest.approx(np.full(21, sc.road.lane_centre(3)), abs=1e-3)
     assert out.trajectory[:, 2] == pytest.approx(np.full(21, np.pi), abs=1e-3)
+
+
+def test_batched_predictions_match_the_single_ones():
+    from muacp.planning.interface import Detection
+    from muacp.planning.rcmpc import constant_velocity, predict_tracks
+    from muacp.uncertainty.communication import FusedTrack
+
+    rng = np.random.default_rng(0)
+    det = Detection("a", np.array([3.0, 1.0, 0.1, 12.0]), 4.5, 1.8, 0.7, "e")
+    plans = [None, rng.normal(size=(21, 4)), rng.normal(size=(8, 4)), rng.normal(size=(30, 4))]
+    tracks = [FusedTrack(det, plan) for plan in plans]
+    got = predict_tracks(tracks, 20, 0.05)
+    assert got.shape == (4, 21, 4)
+    np.testing.assert_allclose(got[0], constant_velocity(det.state, 20, 0.05))
+    for j in (1, 2, 3):
+        np.testing.assert_allclose(got[j], shifted_plan(plans[j], 20, 0.05))
+    assert predict_tracks([], 20, 0.05).shape == (0, 21, 4)

@@ -44,3 +44,36 @@ def test_reference_is_consistent_and_ends_in_target_lane():
     assert np.diff(zref[:, 0]) == pytest.approx(zref[:-1, 3] * 0.05)
     assert zref[0, 3] > 15.0
     assert nxt == pytest.approx((zref[1, 1], nxt[1], nxt[2]))
+
+
+def _peaks(y0, vy0, ay0, duration):
+    """Peak lateral speed, acceleration and jerk of the quintic, densely sampled."""
+    t = np.linspace(0.0, duration, 2001)[:-1]
+    _, vel, acc = quintic(y0, vy0, ay0, 1.85, duration, t)
+    return np.abs(vel).max(), np.abs(acc).max(), np.abs(np.gradient(acc, t)).max()
+
+
+def test_duration_is_the_shortest_within_the_limits_by_dense_sampling():
+    """The polynomial shortcut agrees with sampling the quintic itself: the chosen
+    duration keeps the lateral speed, acceleration and jerk within their limits, and the
+    candidate just below it does not."""
+    from muacp.planning.reference import CANDIDATE_DURATIONS
+
+    factor, heading, accel = 1.6, 0.25, 3.0
+    for y0, vy0, ay0, v in ((9.25, 0.0, 0.0, 15.0), (5.0, -0.6, 0.3, 12.0), (2.2, 0.2, -0.4, 20.0)):
+        T = lane_change_duration(y0, vy0, ay0, 1.85, v, G, L, factor, heading, accel)
+
+        limits = (
+            max(v * np.tan(heading), abs(vy0)),
+            max(min(v**2 * L.delta_max / G.wheelbase / factor, accel), abs(ay0)),
+            v**2 * L.ddelta_max / G.wheelbase / factor,
+        )
+        # dense samples may find a peak between the 25 the search uses: 2 % allowed
+        assert all(p <= 1.02 * lim for p, lim in zip(_peaks(y0, vy0, ay0, T), limits, strict=True))
+        below = CANDIDATE_DURATIONS[np.searchsorted(CANDIDATE_DURATIONS, T) - 1]
+        if below >= 1.0 - 1e-9:
+            peaks = _peaks(y0, vy0, ay0, below)
+            assert max(p / lim for p, lim in zip(peaks, limits, strict=True)) > 0.99
+    # already there: the shortest allowed duration (MIN_LANE_CHANGE_TIME, on the 0.1 s grid)
+    at_rest = lane_change_duration(1.85, 0.0, 0.0, 1.85, 15.0, G, L, factor, heading, accel)
+    assert 1.0 - 1e-9 <= at_rest <= 1.1 + 1e-9

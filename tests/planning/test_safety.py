@@ -53,3 +53,46 @@ def test_idm_brakes_harder_for_a_close_leader():
     far = idm_acceleration(15.0, 15.0, 80.0, 15.0, L)
     assert free == pytest.approx(0.0)
     assert close < far <= 0.0
+
+
+def test_check_matches_shapely_on_every_pair():
+    """The circle prefilter changes nothing where it matters: the shortfall equals the
+    brute-force Shapely one whenever either is positive, and has the same sign."""
+    from muacp.models.footprint import polygon
+
+    rng = np.random.default_rng(4)
+    for _ in range(40):
+        ego = constant_velocity(
+            np.array([0.0, rng.uniform(-1, 1), rng.uniform(-0.1, 0.1), 15.0]), 10, 0.05
+        )
+        nbs = [
+            constant_velocity(
+                np.array(
+                    [
+                        rng.uniform(-15, 15),
+                        rng.uniform(-4, 4),
+                        rng.uniform(-0.3, 0.3),
+                        rng.uniform(10, 20),
+                    ]
+                ),
+                10,
+                0.05,
+            )
+            for _ in range(4)
+        ]
+        sizes = [(4.5, 1.8), (5.0, 2.0), (4.0, 1.7), (4.5, 1.8)]
+        margins = [np.full(10, rng.uniform(0.3, 2.5)) for _ in nbs]
+        k = 6
+        brute = max(
+            margins[j][s - 1]
+            - 0.05
+            - polygon(*ego[s, :3], 4.5, 1.8).distance(polygon(*nb[s, :3], *sizes[j]))
+            for j, nb in enumerate(nbs)
+            for s in range(1, k + 1)
+        )
+        got = margin_shortfall(ego, G, nbs, sizes, margins, k, 0.05)
+        assert (got > 0) == (brute > 0)
+        if brute > 0:
+            assert got == pytest.approx(brute, abs=1e-9)
+        else:
+            assert brute <= got + 1e-9  # a bound, never below the true value

@@ -78,25 +78,64 @@ def test_fast_path_reaches_the_reference_plan(model):
             assert gap >= MARGIN - 1e-3, (s, gap)
 
 
-def test_fast_path_refuses_an_impossible_margin():
+def _penalized_objective(spec, p, states, inputs, nbs):
+    """Eq. (16) plus the exact penalties of the soft margins and road edges, as the IPOPT
+    MPC states them, from the plan alone (Shapely distances)."""
+    w, n = spec.weights, spec.horizon
+    err = states[1:] - p["zref"][1:]
+    du = np.diff(np.vstack([p["u_prev"], inputs]), axis=0)
+    cost = np.sum(err**2 * w.q_z) + np.sum(inputs**2 * w.q_u) + np.sum(du**2 * w.q_du)
+    for nb in nbs:
+        for s in range(1, n + 1):
+            gap = polygon(*states[s, :3], 4.5, 1.8).distance(polygon(*nb[s, :3], 4.5, 1.8))
+            assert gap > 0, "apart boxes only: Shapely gives no penetration depth"
+            sigma = max(MARGIN - gap, 0.0)
+            cost += w.margin_slack * (sigma + sigma**2)
+    lo, hi = p["y_bounds"]
+    edge = np.maximum(np.maximum(lo - states[1:, 1], states[1:, 1] - hi), 0.0)
+    return cost + w.road_slack * np.sum(edge + edge**2)
+
+
+@pytest.mark.parametrize("start", [[2.0, 3.2, 0.0, 15.0], [-2.0, 3.5, 0.0, 16.0]])
+def test_fast_path_relaxes_an_impossible_margin_as_ipopt_does(start):
+    """A neighbour too close for the 0.8 m margin: like the IPOPT MPC (eq. 14a with slack)
+    the fast path returns the plan that intrudes least, flagged ``:soft``; its penalized
+    objective is no worse than IPOPT's, and every hard limit still holds."""
     spec = make_mpc_spec(horizon=15, slots=2)
-    # a neighbour sitting on the ego: no plan keeps 0.8 m, the fast path must say so
-    nbs = [constant_velocity(np.array([1.0, 5.55, 0.0, 15.0]), 15, 0.05)]
-    fast = FastMPC(spec).solve(**_problem(spec, nbs), u_guess=np.zeros((15, 2)))
-    assert not fast.success
+    nbs = [constant_velocity(np.array(start), 15, 0.05)]
+    p = _problem(spec, nbs)
+    fast = FastMPC(spec).solve(**p, u_guess=np.zeros((15, 2)))
+    ref = _reference_solve(spec, p)
+    assert fast.success and fast.status.endswith(":soft") and ref.success
+    ours = _penalized_objective(spec, p, fast.states, fast.inputs, nbs)
+    theirs = _penalized_objective(spec, p, ref.states, ref.inputs, nbs)
+    assert ours <= 1.01 * theirs
+    lim, du = spec.limits, np.diff(np.vstack([np.zeros(2), fast.inputs]), axis=0)
+    assert np.all(np.abs(fast.states[1:, 2]) <= lim.phi_max + 1e-6)
+    assert np.all(np.abs(du[:, 0]) <= lim.da_max + 1e-6)
+    assert np.all(np.abs(du[:, 1]) <= lim.ddelta_max * spec.dt + 1e-6)
+
+
+def test_fast_path_refuses_a_hard_limit_it_cannot_meet():
+    """Starting beyond the heading bound, no input meets eq. (8) at the next step: that is
+    not relaxed, the fast path says it failed."""
+    spec = make_mpc_spec(horizon=15, slots=2)
+    p = _problem(spec, [constant_velocity(np.array([20.0, 1.85, 0.0, 15.0]), 15, 0.05)])
+    p["z0"] = np.array([0.0, 5.55, 0.9, 15.0])
+    assert not FastMPC(spec).solve(**p, u_guess=np.zeros((15, 2))).success
 
 
 def test_planner_falls_back_to_ipopt(scenario):
-    """The LV's box sits on the FV: the fast path fails, IPOPT (soft margins) answers."""
+    """The FV's heading is beyond the bound: the fast path fails, IPOPT answers."""
     sc = scenario
     assert sc.planner.solver == "fast"
     fv = make_planners(sc)["fv"]
-    ego = initial_state(sc, "fv")
-    on_top = Detection("lv", ego + np.array([0.5, 0.0, 0.0, 0.0]), 4.5, 1.8, 1.0, "fv")
-    out = fv.plan(PlannerInput(0, ego, np.zeros(2), (on_top,), ()))
+    ego = initial_state(sc, "fv") + np.array([0.0, 0.0, 0.9, 0.0])
+    lv = Detection("lv", initial_state(sc, "lv"), 4.5, 1.8, 1.0, "fv")
+    out = fv.plan(PlannerInput(0, ego, np.zeros(2), (lv,), ()))
     assert out.solver_status.startswith("fallback:")
     normal = make_planners(sc)["fv"].plan(
-        PlannerInput(0, ego, np.zeros(2), (replace(on_top, state=initial_state(sc, "lv")),), ())
+        PlannerInput(0, initial_state(sc, "fv"), np.zeros(2), (lv,), ())
     )
     assert normal.solver_status.startswith("fast:") and normal.status == "ok"
     assert normal.solve_time_s > 0
@@ -104,7 +143,8 @@ def test_planner_falls_back_to_ipopt(scenario):
 
 def test_planes_prove_the_shapely_distance():
     """Apart, the gap along the plane's normal is the true distance (Shapely); both the
-    CasADi planes of the fast path and the NumPy reference give it."""
+    closed-form CasADi planes of the fast path and the NumPy corner-to-edge reference give
+    it."""
     spec = make_mpc_spec(horizon=12, slots=3)
     fast = FastMPC(spec)
     rng = np.random.default_rng(2)
@@ -117,6 +157,11 @@ def test_planes_prove_the_shapely_distance():
     n_np, sup_np = separating_planes(ego[:, :3], HALF, nb, nb_half)
     np.testing.assert_allclose(n_ca, n_np, atol=1e-9)
     np.testing.assert_allclose(req, sup_np, atol=1e-9)
+    # the cheaper closed-form axes of the first linearization: the NumPy separating axes
+    n_ax, req_ax = fast._planes(ego, nb, nb_half, np.zeros((3, 12)), exact=False)
+    n_sat, _, sup_sat = separating_axes(ego[:, :3], HALF, nb, nb_half)
+    np.testing.assert_allclose(n_ax, n_sat, atol=1e-9)
+    np.testing.assert_allclose(req_ax, sup_sat, atol=1e-9)
     checked = 0
     for j in range(3):
         for k in range(12):

@@ -66,3 +66,44 @@ def test_partial_view_deviates_from_truth():
     fitted = polygon(centre[0], centre[1], heading, length, width)
     assert not both
     assert fitted.symmetric_difference(truth).area > 1.0
+
+
+def _deviations(tau, steps, seed=0, dt=0.05):
+    settings = PerceptionSettings(
+        model="noise", dx=1.0, dy=0.5, dphi=0.2, dv=1.0, correlation_time=tau
+    )
+    p = NoisePerception(settings, dt)
+    rng = np.random.default_rng(seed)
+    truth = {"e": np.zeros(4), "a": np.array([10.0, 3.7, 0.0, 15.0])}
+    return p, np.array(
+        [p.detect("e", truth, GEOM, rng)[0].state - truth["a"] for _ in range(steps)]
+    )
+
+
+def test_correlated_noise_keeps_the_uniform_ranges_and_persists():
+    from scipy import stats
+
+    tau, dt = 0.5, 0.05
+    _, dev = _deviations(tau, 20000)
+    half = np.array([1.0, 0.5, 0.2, 1.0])
+    assert np.all(np.abs(dev) <= half)
+    apart = dev[::50]  # 2.5 s apart: nearly independent draws, so the KS test is valid
+    for i in range(4):  # the marginal is still U[-h, h] (Kolmogorov-Smirnov)
+        assert stats.kstest(apart[:, i], stats.uniform(-half[i], 2 * half[i]).cdf).pvalue > 1e-3
+    # lag-one correlation of a Gaussian copula with latent correlation a: (6/pi) asin(a/2)
+    a = np.exp(-dt / tau)
+    lag = np.corrcoef(dev[:-1, 0], dev[1:, 0])[0, 1]
+    assert lag == pytest.approx(6 / np.pi * np.arcsin(a / 2), abs=0.03)
+    _, fresh = _deviations(0.0, 6000)
+    assert abs(np.corrcoef(fresh[:-1, 0], fresh[1:, 0])[0, 1]) < 0.05
+
+
+def test_long_correlation_holds_one_deviation_per_run_and_reset_forgets_it():
+    p, dev = _deviations(1.0e6, 100)
+    assert np.abs(np.diff(dev, axis=0)).max() < 0.01  # one deviation for the whole run
+    truth = {"e": np.zeros(4), "a": np.array([10.0, 3.7, 0.0, 15.0])}
+    p.reset()
+    other = p.detect("e", truth, GEOM, np.random.default_rng(1))[0].state - truth["a"]
+    assert np.abs(other - dev[-1]).max() > 0.05  # a new run draws a new deviation
+    _, again = _deviations(1.0e6, 100)
+    np.testing.assert_array_equal(dev, again)  # same seed, same deviations

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -127,6 +128,36 @@ def qp_solver(variables: int, rows: int) -> ca.Function:
 
 ROW_BUCKET = 64
 """QP solvers are built for row counts in multiples of this, the spare rows left free."""
+SLACK_BUCKET = 8
+"""... and for slack counts in multiples of this, the spare slacks fixed at 0."""
+
+
+class Linearization(NamedTuple):
+    """The problem at one iterate: objective (eq. 16) with gradient and Gauss-Newton
+    Hessian in the inputs; constraint rows ``lo <= rows + jac dU (+ sign e) <= hi`` where
+    ``column`` names the slack ``e`` of a soft row (-1: hard) and ``weight`` its
+    penalty ``w (e + e^2)``; the exact penalty of the soft rows, the largest margin
+    intrusion [m] and the largest hard violation at the iterate itself."""
+
+    cost: float
+    grad: np.ndarray
+    hess: np.ndarray
+    rows: np.ndarray
+    jac: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    column: np.ndarray
+    sign: np.ndarray
+    weight: np.ndarray
+    penalty: float
+    intrusion: float
+    hard_viol: float
+    states: np.ndarray
+
+    @property
+    def merit(self) -> float:
+        """Objective, soft penalties, and a heavy penalty on hard violations."""
+        return self.cost + self.penalty + PENALTY * self.hard_viol
 
 
 CORNER_SIGNS = ((1.0, 1.0), (1.0, -1.0), (-1.0, -1.0), (-1.0, 1.0))
@@ -251,6 +282,13 @@ class FastMPC:
         self._diff = diff
         self._h_const = np.diag(self._wu) + diff.T @ (self._wdu[:, None] * diff)
         self._radius = float(np.hypot(spec.geometry.length, spec.geometry.width) / 2)
+        # slack columns of the rows after the planes: the road edges' (lower, upper), then
+        # the hard rows (heading, speed, rates: -1)
+        self._soft_road = (
+            np.concatenate([np.arange(2 * n), np.full(4 * n, -1)]),
+            np.concatenate([np.ones(n), -np.ones(n), np.zeros(4 * n)]),
+            np.full(2 * n, w.road_slack),
+        )
 
     # -- pieces ----------------------------------------------------------------------------
     def _rollout(self, u: np.ndarray, z0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -276,10 +314,12 @@ class FastMPC:
         normals, support = self._planes_fn[exact](ego, nb_poses.reshape(-1, 3), halves)
         return normals.reshape(m, n, 2).copy(), support.reshape(m, n) + margins
 
-    def _linearize(self, u, states, sens, u_prev, zref, normals, required, active, bounds):
-        """Cost, its gradient and Gauss-Newton Hessian, the constraint rows with their
-        Jacobian and bounds, and the largest constraint violation, at inputs ``u`` (rolled
-        out to ``states``, with sensitivity ``sens``).
+    def _linearize(
+        self, u, states, sens, u_prev, zref, normals, required, active, bounds
+    ) -> Linearization:
+        """The objective with its gradient and Gauss-Newton Hessian, the constraint rows
+        with their Jacobian, bounds and slack columns, and the merit's parts, at inputs
+        ``u`` (rolled out to ``states``, with sensitivity ``sens``).
 
         Plane rows of a (neighbour, step k) pair enter only when the pair can bind inside
         the largest trust region: a step ``x`` with ``|x| <= x_max`` moves a corner's gap by
@@ -287,7 +327,7 @@ class FastMPC:
         corner radius), so pairs with a larger gap are left out before their Jacobian is
         built (most of them, in traffic; the QP drops the same rows anyway).
         """
-        n = self.spec.horizon
+        n, w = self.spec.horizon, self.spec.weights
         err = (states - zref[1:]).reshape(-1)
         du = self._diff @ u - np.concatenate([u_prev, np.zeros(2 * n - 2)])
         cost = float(err @ (self._wz * err) + u @ (self._wu * u) + du @ (self._wdu * du))
@@ -312,67 +352,123 @@ class FastMPC:
         )  # (K, 4): n . dp/dphi per corner
         sk = s3[step]  # (K, 4, 2N): the sensitivity of x, y, phi, v at each pair's step
         jac_gap = (nx * sk[:, 0] + ny * sk[:, 1])[:, None] + dphi[:, :, None] * sk[:, None, 2]
+        k = len(pair)
         plane = gaps[pair, step].reshape(-1)
-        rows = np.concatenate([plane, states[:, 1], states[:, 2], states[:, 3], du])
-        jac = np.concatenate([jac_gap.reshape(-1, 2 * n), s3[:, 1], s3[:, 2], s3[:, 3], self._diff])
-        lo = np.concatenate([np.zeros(plane.size), bounds[0]])
-        hi = np.concatenate([np.full(plane.size, np.inf), bounds[1]])
-        viol = max(
-            float(-gaps.min(initial=0.0)),
-            float(
-                np.max(
-                    np.maximum(bounds[0] - rows[plane.size :], rows[plane.size :] - bounds[1]),
-                    initial=0.0,
-                )
-            ),
+        y, inf = states[:, 1], np.full(n, np.inf)
+        rows = np.concatenate([plane, y, y, states[:, 2], states[:, 3], du])
+        jac = np.concatenate(
+            [jac_gap.reshape(-1, 2 * n), s3[:, 1], s3[:, 1], s3[:, 2], s3[:, 3], self._diff]
         )
-        return cost, grad, hess, rows, jac, (lo, hi), viol, states
+        (y_lo, y_hi), hard_lo, hard_hi = bounds
+        lo = np.concatenate([np.zeros(4 * k), np.full(n, y_lo), -inf, hard_lo])
+        hi = np.concatenate([np.full(4 * k, np.inf), inf, np.full(n, y_hi), hard_hi])
+        # soft rows (eq. 14a and the road edges, as in the IPOPT MPC): slack column per
+        # near pair (its four corners share it) and per road row; -1 marks a hard row
+        road_column, road_sign, road_weight = self._soft_road
+        column = np.concatenate([np.repeat(np.arange(k), 4), k + road_column])
+        sign = np.concatenate([np.ones(4 * k), road_sign])
+        weight = np.concatenate([np.full(k, w.margin_slack), road_weight])
+        # the merit's exact penalties, over every active pair and step
+        intrusion = np.maximum(-gaps.min(axis=-1, initial=np.inf), 0.0)
+        edge = np.maximum(np.maximum(y_lo - y, y - y_hi), 0.0)
+        penalty = float(
+            w.margin_slack * np.sum(intrusion + intrusion**2)
+            + w.road_slack * np.sum(edge + edge**2)
+        )
+        rest = rows[4 * k + 2 * n :]
+        hard_viol = float(np.max(np.maximum(hard_lo - rest, rest - hard_hi), initial=0.0))
+        return Linearization(
+            cost,
+            grad,
+            hess,
+            rows,
+            jac,
+            lo,
+            hi,
+            column,
+            sign,
+            weight,
+            penalty,
+            float(intrusion.max(initial=0.0)),
+            hard_viol,
+            states,
+        )
 
     def _bounds(
         self, y_bounds: tuple[float, float], v_cap: np.ndarray | None
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds of the rows other than the planes: road edges, heading, speed, rates."""
+    ) -> tuple[tuple[float, float], np.ndarray, np.ndarray]:
+        """The road edges (soft), and the bounds of the hard rows: heading, speed, rates."""
         lim, n = self.spec.limits, self.spec.horizon
         v_hi = np.full(n, lim.v_max) if v_cap is None else np.minimum(lim.v_max, v_cap[1:])
-        lo = np.concatenate(
-            [np.full(n, y_bounds[0]), np.full(n, -lim.phi_max), np.zeros(n), -self._rate]
-        )
-        hi = np.concatenate([np.full(n, y_bounds[1]), np.full(n, lim.phi_max), v_hi, self._rate])
-        return lo, hi
+        lo = np.concatenate([np.full(n, -lim.phi_max), np.zeros(n), -self._rate])
+        hi = np.concatenate([np.full(n, lim.phi_max), v_hi, self._rate])
+        return (float(y_bounds[0]), float(y_bounds[1])), lo, hi
 
-    def _qp(self, rows: int) -> tuple[Buffered, dict[str, int]]:
-        size = -(-rows // ROW_BUCKET) * ROW_BUCKET
-        if size not in self._qps:
-            fn = qp_solver(2 * self.spec.horizon, size)
-            self._qps[size] = (Buffered(fn), {name: fn.index_in(name) for name in fn.name_in()})
-        return self._qps[size]
+    def _qp(self, slacks: int, rows: int) -> tuple[Buffered, dict[str, int]]:
+        key = (-(-slacks // SLACK_BUCKET) * SLACK_BUCKET, -(-rows // ROW_BUCKET) * ROW_BUCKET)
+        if key not in self._qps:
+            fn = qp_solver(2 * self.spec.horizon + key[0], key[1])
+            self._qps[key] = (Buffered(fn), {name: fn.index_in(name) for name in fn.name_in()})
+        return self._qps[key]
 
-    def _solve_qp(self, h, g, a, lba, uba, lbx, ubx) -> tuple[np.ndarray, bool]:
-        """Solve ``min 1/2 x'hx + g'x, lba <= a x <= uba, lbx <= x <= ubx``; rows that
-        cannot bind inside the box (``|a|_1 max|x| `` from the bound) are left out."""
+    def _solve_qp(self, lin: Linearization, lbx, ubx) -> tuple[np.ndarray, bool]:
+        """The QP step in the inputs: ``min 1/2 x'Hx + g'x + sum w (e + e^2)`` subject to
+        the linearized rows and the trust box ``lbx <= x <= ubx``, where the soft rows
+        that the iterate violates are relaxed by their slack ``e >= 0``. Rows that cannot
+        bind inside the box (``|a|_1 max|x|`` from the bound) are left out."""
+        nu = lbx.size
+        a, lba, uba = lin.jac, lin.lo - lin.rows, lin.hi - lin.rows
         reach = np.abs(a) @ np.maximum(np.abs(lbx), np.abs(ubx))
         keep = (lba > -reach - ROW_SLACK) | (uba < reach + ROW_SLACK)
         a_k, lo_k, hi_k = a[keep], lba[keep], uba[keep]
-        buf, index = self._qp(len(lo_k))
+        col_k, sign_k = lin.column[keep], lin.sign[keep]
+        # only soft rows violated at the iterate get their slack: the zero step (with that
+        # violation as slack) is then feasible, and rows that hold now keep holding
+        violated = (col_k >= 0) & ((lo_k > 0.0) | (hi_k < 0.0))
+        if violated.any():
+            mark = np.zeros(lin.weight.size, bool)
+            mark[col_k[violated]] = True
+            col_k = np.where((col_k >= 0) & mark[col_k], col_k, -1)
+            used = np.flatnonzero(mark)
+            slot = (np.cumsum(mark) - 1)[col_k[col_k >= 0]]
+        else:
+            col_k = np.full(col_k.size, -1)
+            used = slot = np.zeros(0, int)
+        buf, index = self._qp(len(used), len(lo_k))
         k, size = len(lo_k), buf.args[index["lba"]].size
+        nv = buf.args[index["g"]].size
+        pad = nv - nu - len(used)
         # write into the solver's own argument arrays; x0 and multipliers stay zero
-        a_arg = buf.args[index["a"]].reshape(a.shape[1], size)  # column-major (size, 2N)
-        a_arg[:, :k], a_arg[:, k:] = a_k.T, 0.0
+        a_arg = buf.args[index["a"]].reshape(nv, size)  # column-major (size, variables)
+        a_arg[:] = 0.0
+        a_arg[:nu, :k] = a_k.T
+        soft_rows = np.nonzero(col_k >= 0)[0]
+        a_arg[nu + slot, soft_rows] = sign_k[soft_rows]
         for name, value, fill in (("lba", lo_k, -np.inf), ("uba", hi_k, np.inf)):
             buf.args[index[name]][:k], buf.args[index[name]][k:] = value, fill
-        for name, value in (("h", h), ("g", g), ("lbx", lbx), ("ubx", ubx)):
-            buf.args[index[name]][:] = np.ravel(value)
+        wt = lin.weight[used]
+        h_arg = buf.args[index["h"]].reshape(nv, nv)
+        h_arg[:] = 0.0
+        h_arg[:nu, :nu] = lin.hess
+        h_arg[range(nu, nv), range(nu, nv)] = np.concatenate([2.0 * wt, np.ones(pad)])
+        buf.args[index["g"]][:] = np.concatenate([lin.grad, wt, np.zeros(pad)])
+        buf.args[index["lbx"]][:] = np.concatenate([lbx, np.zeros(nv - nu)])
+        buf.args[index["ubx"]][:] = np.concatenate([ubx, np.full(len(used), np.inf), np.zeros(pad)])
         x = buf.run()[0].copy()
         # the solver's own flag is not kept on the buffer path: check the answer instead
-        ax, tol = a @ x, 1e-6
+        step, slack = x[:nu], np.zeros(len(lo_k))
+        slack[soft_rows] = sign_k[soft_rows] * x[nu + slot]
+        ax, tol = a_k @ step + slack, 1e-6
         ok = bool(
             np.all(np.isfinite(x))
-            and np.all(ax >= lba - tol)
-            and np.all(ax <= uba + tol)
-            and np.all(x >= lbx - tol)
-            and np.all(x <= ubx + tol)
+            and np.all(ax >= lo_k - tol)
+            and np.all(ax <= hi_k + tol)
+            and np.all(step >= lbx - tol)
+            and np.all(step <= ubx + tol)
+            and np.all(x[nu : nu + len(used)] >= -tol)
         )
-        return x, ok
+        # rows left out hold by construction: |a x| <= reach < their distance to a bound
+        return step, ok
 
     # -- the solve ---------------------------------------------------------------------------
     def solve(
@@ -409,14 +505,13 @@ class FastMPC:
 
         # the first linearization uses the separating axes; every later iterate, and the
         # plan returned, the exact planes
-        cost, grad, hess, rows, jac, (lo, hi), viol, states = at(u, exact=False)
+        lin = at(u, exact=False)
         exact = False
-        merit = cost + PENALTY * viol
         trust, status, it = st.trust, "max_iterations", 0
         for it in range(1, st.iterations + 1):  # noqa: B007 - the count is reported
             lbx = np.maximum(self._lbu - u, -trust)
             ubx = np.minimum(self._ubu - u, trust)
-            step, ok = self._solve_qp(hess, grad, jac, lo - rows, hi - rows, lbx, ubx)
+            step, ok = self._solve_qp(lin, lbx, ubx)
             if not ok:
                 trust *= 0.5
                 if trust < 1e-3:
@@ -428,10 +523,8 @@ class FastMPC:
                 break
             cand = u + step
             new = at(cand)
-            merit_c = new[0] + PENALTY * new[6]
-            if merit_c <= merit + 1e-9 or new[6] <= st.tolerance < viol:
-                u, merit, exact = cand, merit_c, True
-                cost, grad, hess, rows, jac, (lo, hi), viol, states = new
+            if new.merit <= lin.merit + 1e-9 or new.hard_viol <= st.tolerance < lin.hard_viol:
+                u, lin, exact = cand, new, True
                 trust = min(2.0 * trust, st.trust)
             else:
                 trust *= 0.5
@@ -439,9 +532,11 @@ class FastMPC:
                     status = "no_progress"
                     break
         if not exact:  # never return a plan checked against the conservative planes only
-            cost, *_, viol, states = at(u)
-        ok = viol <= st.tolerance and status != "qp_failed"
+            lin = at(u)
+        ok = lin.hard_viol <= st.tolerance and status != "qp_failed"
         if ok and status != "converged":
             status = "feasible"
-        plan = np.vstack([z0[None], states])
-        return FastSolution(plan, u.reshape(n, 2), bool(ok), status, it, cost)
+        if ok and lin.intrusion > st.tolerance:
+            status += ":soft"  # margins relaxed: the pre-collision check has the last word
+        plan = np.vstack([z0[None], lin.states])
+        return FastSolution(plan, u.reshape(n, 2), bool(ok), status, it, lin.cost)

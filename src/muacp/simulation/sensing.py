@@ -19,6 +19,9 @@ from muacp.planning.interface import Detection, Message
 class Perception(ABC):
     """Turns the ground truth into the detections of one vehicle."""
 
+    def reset(self) -> None:  # noqa: B027 - most models keep no state between steps
+        """Forget what earlier episodes left behind (called when an episode starts)."""
+
     @abstractmethod
     def detect(
         self,

@@ -12,7 +12,7 @@ def make_perception(scenario: Scenario) -> Perception:
     """Perfect, noisy-box or lidar perception, per ``scenario.perception.model``."""
     settings = scenario.perception
     if settings.model == "noise":
-        return NoisePerception(settings)
+        return NoisePerception(settings, scenario.dt)
     if settings.model == "lidar":
         headings = {v.id: scenario.road.heading(v.lane) for v in scenario.vehicles}
         return LidarPerception(settings, scenario.dt, headings)

@@ -185,6 +185,7 @@ class Simulator:
         ids = tuple(v.id for v in sc.vehicles)
         geometry: dict[str, VehicleGeometry] = {v.id: v.geometry for v in sc.vehicles}
         plant = self.plant
+        self.perception.reset()
         truth = plant.reset(start_states(sc, start_rng), start_rng)
         traffic = plant.traffic()
         traffic_geometry = {k: t.geometry for k, t in traffic.items()}

@@ -1,8 +1,13 @@
 """Perception models with uncertainty, eq. (21)-(22): noisy boxes and a 2D lidar.
 
 * :class:`NoisePerception`, the paper's Table I protocol: vehicle ``k`` sees ``j`` at
-  ``z_j + c_kj,t`` with ``c = [dx, dy, dphi, dv]`` drawn uniformly from the configured
-  ranges every step, with a fixed (or uniformly drawn) confidence ``rho_kj,t``.
+  ``z_j + c_kj,t`` with ``c = [dx, dy, dphi, dv]`` uniform over the configured ranges,
+  with a fixed (or uniformly drawn) confidence ``rho_kj,t``. The paper does not say how
+  ``c_kj,t`` evolves over ``t``: by default it is drawn afresh every step; with a
+  correlation time ``tau`` each component is ``h erf(g_t / sqrt 2)`` of a stationary
+  Gauss-Markov process ``g_t = a g_{t-1} + sqrt(1 - a^2) e_t``, ``a = exp(-dt / tau)``,
+  ``g_0, e_t ~ N(0, 1)`` (a Gaussian copula: every ``c_t`` is still exactly
+  ``U[-h, h]``, but an error persists for about ``tau``, as a detector's does).
 * :class:`LidarPerception`: every vehicle carries a 2D lidar at its centre; beams are cast
   against the exact rectangles of all other vehicles (so vehicles occlude each other by
   geometry), ranges get Gaussian noise, and a box is fitted to each vehicle's returns by
@@ -24,6 +29,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
+from scipy.special import erf
 
 from muacp.models.footprint import corners
 from muacp.models.vehicle import VehicleGeometry
@@ -46,9 +52,27 @@ CLOSENESS_FLOOR = 0.01
 class NoisePerception(Perception):
     """Detections of every other vehicle with uniform state deviations."""
 
-    def __init__(self, settings: PerceptionSettings) -> None:
+    def __init__(self, settings: PerceptionSettings, dt: float = 0.05) -> None:
         self.settings = settings
         self.half_range = np.array([settings.dx, settings.dy, settings.dphi, settings.dv])
+        tau = settings.correlation_time
+        self.persistence = float(np.exp(-dt / tau)) if tau > 0 else 0.0
+        self._latent: dict[tuple[str, str], np.ndarray] = {}
+
+    def reset(self) -> None:
+        self._latent.clear()
+
+    def deviation(self, ego: str, target: str, rng: np.random.Generator) -> np.ndarray:
+        """This step's ``c_kj`` of ``ego`` observing ``target``."""
+        if self.persistence == 0.0:
+            return rng.uniform(-self.half_range, self.half_range)
+        fresh = rng.standard_normal(4)
+        latent = self._latent.get((ego, target))
+        if latent is not None:
+            a = self.persistence
+            fresh = a * latent + np.sqrt(1.0 - a * a) * fresh
+        self._latent[(ego, target)] = fresh
+        return self.half_range * erf(fresh / np.sqrt(2.0))
 
     def confidence(self, rng: np.random.Generator) -> float:
         s = self.settings
@@ -67,8 +91,7 @@ class NoisePerception(Perception):
         for vid, z in truth.items():
             if vid == ego:
                 continue
-            c = rng.uniform(-self.half_range, self.half_range)
-            state = np.asarray(z, dtype=float) + c
+            state = np.asarray(z, dtype=float) + self.deviation(ego, vid, rng)
             state[3] = max(state[3], 0.0)
             out.append(
                 Detection(
@@ -145,6 +168,9 @@ class LidarPerception(Perception):
         self.lane_heading = dict(lane_heading)
         self.angles = np.linspace(-np.pi, np.pi, settings.beams, endpoint=False)
         self._tracks: dict[tuple[str, str], tuple[np.ndarray, float]] = {}
+
+    def reset(self) -> None:
+        self._tracks.clear()
 
     def scan(
         self,

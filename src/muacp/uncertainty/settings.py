@@ -68,6 +68,10 @@ class PerceptionSettings:
     :param confidence: confidence ``rho`` of every noisy detection, or the low end of a
         uniform draw when ``confidence_high`` is set [-]
     :param confidence_high: high end of the uniform confidence draw, or None [-]
+    :param correlation_time: how long a deviation persists [s] (noise): 0 draws a fresh
+        deviation every step; ``tau > 0`` makes each observer-target deviation a stationary
+        Gauss-Markov process with correlation ``exp(-dt / tau)`` per step, mapped to the
+        same uniform ranges (a value far beyond the episode holds one deviation per run)
     :param beams: lidar beams over 360 degrees [-]
     :param range: lidar range [m]
     :param range_noise: standard deviation of the lidar range noise [m]
@@ -81,6 +85,7 @@ class PerceptionSettings:
     dv: float = 1.0
     confidence: float = 0.7
     confidence_high: float | None = None
+    correlation_time: float = 0.0
     beams: int = 720
     range: float = 60.0
     range_noise: float = 0.03
@@ -91,7 +96,7 @@ class PerceptionSettings:
             raise ValueError(
                 f"model: must be one of {', '.join(PERCEPTION_MODELS)}, got {self.model!r}"
             )
-        for name in ("dx", "dy", "dphi", "dv", "range_noise"):
+        for name in ("dx", "dy", "dphi", "dv", "range_noise", "correlation_time"):
             _number(name, getattr(self, name), 0.0)
         _number("confidence", self.confidence, 0.0, 1.0)
         if self.confidence_high is not None:
