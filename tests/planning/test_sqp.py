@@ -27,14 +27,14 @@ def _problem(spec, nbs):
     return lane_change_problem(spec, nbs, MARGIN)
 
 
-def _reference_solve(spec, p):
+def _reference_solve(spec, p, **options):
     mpc = OBCAMPC(replace(spec, solver="reference"))
     n = spec.horizon
     states = np.array([p["z0"] + [15.0 * spec.dt * s, 0, 0, 0] for s in range(n + 1)])
     gam, mu = dual_guess(states[1:, :3], HALF, p["nb_poses"], p["nb_half"])
     gam[:, ~p["active"]], mu[:, ~p["active"]] = 0.0, 0.0
     x0 = mpc.pack(states, np.zeros((n, 2)), gam, mu)
-    return mpc.solve(**p, x0=x0)
+    return mpc.solve(**p, x0=x0, **options)
 
 
 def test_separating_axes_bound_the_distance():
@@ -76,6 +76,22 @@ def test_fast_path_reaches_the_reference_plan(model):
         for s in range(1, 21):
             gap = polygon(*z[s, :3], 4.5, 1.8).distance(polygon(*nb[s, :3], 4.5, 1.8))
             assert gap >= MARGIN - 1e-3, (s, gap)
+
+
+def test_fast_path_with_the_motion_regularizer_reaches_the_ipopt_plan():
+    """Eq. (17) on the fast path: with the response ratios of a slippery road the plan is
+    IPOPT's regularized one, and not the plain plan."""
+    spec = replace(make_mpc_spec(horizon=20, slots=3), regularizer=True)
+    nbs = [constant_velocity(np.array([-9.0, 2.5, 0.0, 15.5]), 20, 0.05)]
+    p = _problem(spec, nbs)
+    motion = (500.0, 0.6, 0.7)
+    ref = _reference_solve(spec, p, regularizer=motion)
+    fast = FastMPC(spec).solve(**p, u_guess=np.zeros((20, 2)), regularizer=motion)
+    plain = FastMPC(spec).solve(**p, u_guess=np.zeros((20, 2)))
+    assert ref.success and fast.success and plain.success
+    gap_ref = np.abs(fast.inputs - ref.inputs).max()
+    gap_plain = np.abs(plain.inputs - ref.inputs).max()
+    assert gap_ref < 0.005 and gap_plain > 0.02, (gap_ref, gap_plain)
 
 
 def _penalized_objective(spec, p, states, inputs, nbs):

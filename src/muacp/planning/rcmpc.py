@@ -167,9 +167,7 @@ class RCMPCPlanner(Planner):
             solver=settings.solver,
         )
         self.mpc = OBCAMPC(self.spec)
-        self.fast = (
-            FastMPC(self.spec) if settings.solver == "fast" and not self.spec.regularizer else None
-        )
+        self.fast = FastMPC(self.spec) if settings.solver == "fast" else None
         # a fallback with no IPOPT multipliers to start from is solved cold (plain IPOPT):
         # warm-start options without multipliers made IPOPT fail, and the backup follow
         self.cold = OBCAMPC(replace(self.spec, solver="reference")) if self.fast else None
@@ -316,12 +314,24 @@ class RCMPCPlanner(Planner):
             v_cap,
         )
         cap = None if v_cap is None else v_cap + CAP_TOLERANCE
+        alpha = st.alpha * inp.rain_rate / st.alpha_rain if self.spec.regularizer else 0.0
+        motion = (alpha, float(ratios[0]), float(ratios[1]))
         solve_start = time.perf_counter()
         sol = None
         if self.fast is not None and self._hold == 0:
             guess = self._input_guess(u_prev)
             fast = self.fast.solve(
-                z0, u_prev, zref, nb_poses, nb_half, nb_margin, active, self.y_bounds, guess, cap
+                z0,
+                u_prev,
+                zref,
+                nb_poses,
+                nb_half,
+                nb_margin,
+                active,
+                self.y_bounds,
+                guess,
+                cap,
+                regularizer=motion,
             )
             if fast.success:
                 sol = replace(fast, status=f"fast:{fast.status}")
@@ -329,7 +339,6 @@ class RCMPCPlanner(Planner):
                 self._hold = st.fallback_hold
         if sol is None:
             x0, lam_x, lam_g = self._initial_guess(z0, u_prev, zref, nb_poses, nb_half, active)
-            alpha = st.alpha * inp.rain_rate / st.alpha_rain if self.spec.regularizer else 0.0
             cold = self.cold is not None and lam_x is None
             sol = (self.cold if cold else self.mpc).solve(
                 z0,
@@ -343,7 +352,7 @@ class RCMPCPlanner(Planner):
                 x0,
                 lam_x,
                 lam_g,
-                regularizer=(alpha, ratios[0], ratios[1]),
+                regularizer=motion,
                 v_cap=cap,
             )
             if self.fast is not None:

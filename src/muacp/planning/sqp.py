@@ -15,12 +15,17 @@ linearization; :func:`muacp.planning.obca.separating_planes` is the NumPy refere
 then solves the Gauss-Newton QP of eq. (16) in the inputs ``U`` (single shooting: the
 states are the model's rollout, eq. 2 or 11, so every iterate is dynamically exact), with
 the input, rate, heading, speed and road bounds of eq. (7)-(9) and the linearized plane
-constraints, inside a trust region. A step is accepted when an exact merit (cost plus a
-heavy penalty on violated constraints) decreases, else the trust region shrinks. The plan
-is returned only when it meets every constraint at the true rollout, against the exact
-planes, within ``tolerance``; anything else (QP failure, no progress, a violation) is a
-failure and the caller falls back to IPOPT. Road edges and margins are hard here; IPOPT's
-soft versions (eq. 14a with slack) take over exactly when they cannot be met.
+constraints, inside a trust region. Margins and road edges are soft, exactly as in the
+IPOPT MPC (:mod:`muacp.planning.mpc`: eq. 14a with a slack ``sigma >= 0`` costing
+``w (sigma + sigma^2)``, ``w`` far above any multiplier, so the plan keeps every margin
+whenever it can): a soft row that the iterate violates gets its slack in the QP, so a noisy
+box inside the margin still gets the plan that intrudes least instead of no plan. A step
+is accepted when the exact merit (cost, the soft rows' penalties, and a heavy penalty on
+violated hard rows) decreases, else the trust region shrinks. The plan is returned only
+when it meets every hard constraint (inputs, rates, heading, speed) at the true rollout
+within ``tolerance``, flagged ``:soft`` when it intrudes into a margin (measured against
+the exact planes); anything else (QP failure, no progress, a hard violation) is a failure
+and the caller falls back to IPOPT.
 
 Built once per MPC spec: a CasADi function for the rollout and its sensitivity
 ``S = dZ/dU``, two for the planes of all pairs (exact and separating axes, closed-form
@@ -261,7 +266,7 @@ def build_fast(spec: MPCSpec) -> QPFunctions:
 
 
 class FastMPC:
-    """The SQP fast path for one MPC spec (no motion regularizer: that stays with IPOPT)."""
+    """The SQP fast path for one MPC spec."""
 
     def __init__(self, spec: MPCSpec, settings: FastSettings | None = None) -> None:
         self.spec = spec
@@ -315,7 +320,7 @@ class FastMPC:
         return normals.reshape(m, n, 2).copy(), support.reshape(m, n) + margins
 
     def _linearize(
-        self, u, states, sens, u_prev, zref, normals, required, active, bounds
+        self, u, states, sens, u_prev, zref, normals, required, active, bounds, motion=None
     ) -> Linearization:
         """The objective with its gradient and Gauss-Newton Hessian, the constraint rows
         with their Jacobian, bounds and slack columns, and the merit's parts, at inputs
@@ -333,6 +338,11 @@ class FastMPC:
         cost = float(err @ (self._wz * err) + u @ (self._wu * u) + du @ (self._wdu * du))
         grad = sens.T @ (self._wz * err) + self._wu * u + self._diff.T @ (self._wdu * du)
         hess = sens.T @ (self._wz[:, None] * sens) + self._h_const
+        if motion is not None:  # eq. (17): alpha ||z_hat - z||^2, Gauss-Newton as well
+            alpha, mismatch, jac_mismatch = motion
+            cost += alpha * float(mismatch @ mismatch)
+            grad = grad + alpha * (jac_mismatch.T @ mismatch)
+            hess = hess + alpha * (jac_mismatch.T @ jac_mismatch)
         # plane constraints: n . (p_k + R(phi_k) c_i) - required >= 0, active slots only
         c, s = np.cos(states[:, 2]), np.sin(states[:, 2])
         cx, cy = self.fn.corners[:, 0], self.fn.corners[:, 1]
@@ -412,7 +422,8 @@ class FastMPC:
         return self._qps[key]
 
     def _solve_qp(self, lin: Linearization, lbx, ubx) -> tuple[np.ndarray, bool]:
-        """The QP step in the inputs: ``min 1/2 x'Hx + g'x + sum w (e + e^2)`` subject to
+        """The QP step in the inputs: ``min 1/2 x'Hx + g'x + 1/2 sum w (e + e^2)`` (eq. 16
+        and its penalties, halved as the Gauss-Newton ``H, g`` are) subject to
         the linearized rows and the trust box ``lbx <= x <= ubx``, where the soft rows
         that the iterate violates are relaxed by their slack ``e >= 0``. Rows that cannot
         bind inside the box (``|a|_1 max|x|`` from the bound) are left out."""
@@ -450,8 +461,9 @@ class FastMPC:
         h_arg = buf.args[index["h"]].reshape(nv, nv)
         h_arg[:] = 0.0
         h_arg[:nu, :nu] = lin.hess
-        h_arg[range(nu, nv), range(nu, nv)] = np.concatenate([2.0 * wt, np.ones(pad)])
-        buf.args[index["g"]][:] = np.concatenate([lin.grad, wt, np.zeros(pad)])
+        # the QP is eq. (16) halved (gradient S'W e, Hessian S'W S): so are the penalties
+        h_arg[range(nu, nv), range(nu, nv)] = np.concatenate([wt, np.ones(pad)])
+        buf.args[index["g"]][:] = np.concatenate([lin.grad, 0.5 * wt, np.zeros(pad)])
         buf.args[index["lbx"]][:] = np.concatenate([lbx, np.zeros(nv - nu)])
         buf.args[index["ubx"]][:] = np.concatenate([ubx, np.full(len(used), np.inf), np.zeros(pad)])
         x = buf.run()[0].copy()
@@ -483,9 +495,12 @@ class FastMPC:
         y_bounds: tuple[float, float],
         u_guess: np.ndarray,
         v_cap: np.ndarray | None = None,
+        regularizer: tuple[float, float, float] = (0.0, 1.0, 1.0),
     ) -> FastSolution:
         """Solve from the input guess ``u_guess`` ``(N, 2)``; same arguments as
-        :meth:`muacp.planning.mpc.OBCAMPC.solve` otherwise."""
+        :meth:`muacp.planning.mpc.OBCAMPC.solve` otherwise (``regularizer``:
+        ``(alpha_t, g_a, g_delta)``, the motion regularizer's weight and the estimated
+        response ratios; ``z_hat`` is the rollout of the inputs scaled by the ratios)."""
         st, n = self.settings, self.spec.horizon
         z0 = np.asarray(z0, float)
         u_prev = np.asarray(u_prev, float)
@@ -495,12 +510,19 @@ class FastMPC:
         active = np.asarray(active, bool)
         u = np.clip(np.asarray(u_guess, float).reshape(-1), self._lbu, self._ubu)
 
-        def at(inputs: np.ndarray, exact: bool = True) -> tuple:
+        alpha = float(regularizer[0]) if self.spec.regularizer else 0.0
+        ratios = np.tile(np.asarray(regularizer[1:], float), n)
+
+        def at(inputs: np.ndarray, exact: bool = True) -> Linearization:
             states, sens = self._rollout(inputs, z0)
+            motion = None
+            if alpha > 0.0:
+                z_hat, s_hat = self._rollout(inputs * ratios, z0)
+                motion = (alpha, (z_hat - states).reshape(-1), s_hat * ratios - sens)
             # the separating axes are cheaper and never less conservative
             normals, required = self._planes(states, nb_poses, nb_half, margins, exact)
             return self._linearize(
-                inputs, states, sens, u_prev, zref, normals, required, active, bounds
+                inputs, states, sens, u_prev, zref, normals, required, active, bounds, motion
             )
 
         # the first linearization uses the separating axes; every later iterate, and the
