@@ -77,6 +77,7 @@ def test_slots_follow_start_order_and_explicit_slots(tmp_path):
         ("planner: {model: rk4}\n", "planner.model"),
         ("planner: {horizon: 2.5}\n", "planner.horizon"),
         ("tested: [ghost]\n", "tested: unknown vehicle id"),
+        ("perception: {model: noise, correlation_time: -1}\n", "perception.correlation_time"),
     ],
 )
 def test_bad_values_name_their_field(tmp_path, edit, field):

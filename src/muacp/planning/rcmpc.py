@@ -316,23 +316,13 @@ class RCMPCPlanner(Planner):
         cap = None if v_cap is None else v_cap + CAP_TOLERANCE
         alpha = st.alpha * inp.rain_rate / st.alpha_rain if self.spec.regularizer else 0.0
         motion = (alpha, float(ratios[0]), float(ratios[1]))
+        # what both solvers are given: the state, the reference, the neighbours, the road
+        problem = (z0, u_prev, zref, nb_poses, nb_half, nb_margin, active, self.y_bounds)
         solve_start = time.perf_counter()
         sol = None
         if self.fast is not None and self._hold == 0:
             guess = self._input_guess(u_prev)
-            fast = self.fast.solve(
-                z0,
-                u_prev,
-                zref,
-                nb_poses,
-                nb_half,
-                nb_margin,
-                active,
-                self.y_bounds,
-                guess,
-                cap,
-                regularizer=motion,
-            )
+            fast = self.fast.solve(*problem, guess, cap, regularizer=motion)
             if fast.success:
                 sol = replace(fast, status=f"fast:{fast.status}")
             else:  # stay with IPOPT a while: alternating solvers made plans flip
@@ -341,19 +331,7 @@ class RCMPCPlanner(Planner):
             x0, lam_x, lam_g = self._initial_guess(z0, u_prev, zref, nb_poses, nb_half, active)
             cold = self.cold is not None and lam_x is None
             sol = (self.cold if cold else self.mpc).solve(
-                z0,
-                u_prev,
-                zref,
-                nb_poses,
-                nb_half,
-                nb_margin,
-                active,
-                self.y_bounds,
-                x0,
-                lam_x,
-                lam_g,
-                regularizer=motion,
-                v_cap=cap,
+                *problem, x0, lam_x, lam_g, regularizer=motion, v_cap=cap
             )
             if self.fast is not None:
                 sol = replace(sol, status=f"fallback:{sol.status}")
