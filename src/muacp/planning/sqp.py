@@ -287,12 +287,11 @@ class FastMPC:
         self._diff = diff
         self._h_const = np.diag(self._wu) + diff.T @ (self._wdu[:, None] * diff)
         self._radius = float(np.hypot(spec.geometry.length, spec.geometry.width) / 2)
-        # slack columns of the rows after the planes: the road edges' (lower, upper), then
-        # the hard rows (heading, speed, rates: -1)
+        # slack columns of the rows after the planes: the road edges', then the hard rows
+        # (heading, speed, rates: -1)
         self._soft_road = (
-            np.concatenate([np.arange(2 * n), np.full(4 * n, -1)]),
-            np.concatenate([np.ones(n), -np.ones(n), np.zeros(4 * n)]),
-            np.full(2 * n, w.road_slack),
+            np.concatenate([np.arange(n), np.full(4 * n, -1)]),
+            np.full(n, w.road_slack),
         )
 
     # -- pieces ----------------------------------------------------------------------------
@@ -364,19 +363,19 @@ class FastMPC:
         jac_gap = (nx * sk[:, 0] + ny * sk[:, 1])[:, None] + dphi[:, :, None] * sk[:, None, 2]
         k = len(pair)
         plane = gaps[pair, step].reshape(-1)
-        y, inf = states[:, 1], np.full(n, np.inf)
-        rows = np.concatenate([plane, y, y, states[:, 2], states[:, 3], du])
-        jac = np.concatenate(
-            [jac_gap.reshape(-1, 2 * n), s3[:, 1], s3[:, 1], s3[:, 2], s3[:, 3], self._diff]
-        )
+        y = states[:, 1]
+        rows = np.concatenate([plane, y, states[:, 2], states[:, 3], du])
+        jac = np.concatenate([jac_gap.reshape(-1, 2 * n), s3[:, 1], s3[:, 2], s3[:, 3], self._diff])
         (y_lo, y_hi), hard_lo, hard_hi = bounds
-        lo = np.concatenate([np.zeros(4 * k), np.full(n, y_lo), -inf, hard_lo])
-        hi = np.concatenate([np.full(4 * k, np.inf), inf, np.full(n, y_hi), hard_hi])
+        lo = np.concatenate([np.zeros(4 * k), np.full(n, y_lo), hard_lo])
+        hi = np.concatenate([np.full(4 * k, np.inf), np.full(n, y_hi), hard_hi])
         # soft rows (eq. 14a and the road edges, as in the IPOPT MPC): slack column per
         # near pair (its four corners share it) and per road row; -1 marks a hard row
-        road_column, road_sign, road_weight = self._soft_road
+        road_column, road_weight = self._soft_road
         column = np.concatenate([np.repeat(np.arange(k), 4), k + road_column])
-        sign = np.concatenate([np.ones(4 * k), road_sign])
+        # a road row's slack pushes it back inside from the side it is out of
+        road_sign = np.where(y > y_hi, -1.0, 1.0)
+        sign = np.concatenate([np.ones(4 * k), road_sign, np.zeros(4 * n)])
         weight = np.concatenate([np.full(k, w.margin_slack), road_weight])
         # the merit's exact penalties, over every active pair and step
         intrusion = np.maximum(-gaps.min(axis=-1, initial=np.inf), 0.0)
@@ -385,7 +384,7 @@ class FastMPC:
             w.margin_slack * np.sum(intrusion + intrusion**2)
             + w.road_slack * np.sum(edge + edge**2)
         )
-        rest = rows[4 * k + 2 * n :]
+        rest = rows[4 * k + n :]
         hard_viol = float(np.max(np.maximum(hard_lo - rest, rest - hard_hi), initial=0.0))
         return Linearization(
             cost,
