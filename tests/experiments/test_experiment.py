@@ -137,3 +137,14 @@ def test_ray_backend_gives_the_same_rows():
     assert [{k: v for k, v in r.items() if k not in drop} for r in local] == [
         {k: v for k, v in r.items() if k not in drop} for r in remote
     ]
+
+
+def test_the_shipped_sweep_files_are_valid():
+    """The sweeps the README quotes load and expand to their grid points."""
+    from pathlib import Path
+
+    files = sorted((Path(__file__).parents[2] / "sweeps").glob("*.yaml"))
+    assert files
+    for path in files:
+        config = sweep_from_file(path)
+        assert config.points() and config.runs > 0
