@@ -12,7 +12,7 @@ from muacp.models.footprint import polygon
 from muacp.models.road import Road
 from muacp.planning.factory import make_planners
 from muacp.planning.interface import Detection, Message, PlannerInput
-from muacp.planning.rcmpc import safety_margin, shifted_plan
+from muacp.planning.rcmpc import safety_margin
 from muacp.simulation.simulator import initial_state
 
 
@@ -29,12 +29,6 @@ def test_margin_follows_eq_21():
     assert safety_margin(1.0, 0.5, 2.0) == pytest.approx(0.5)
     assert safety_margin(0.7, 0.5, 2.0) == pytest.approx(0.5 + 0.3 * 2.0)
     assert safety_margin(np.array([0.0, 1.5]), 0.5, 2.0) == pytest.approx([2.5, 0.5])
-
-
-def test_shifted_plan_drops_the_past_and_extends():
-    plan = np.array([[0.0, 0, 0, 10.0], [1.0, 0, 0, 10.0], [2.0, 0, 0, 10.0]])
-    out = shifted_plan(plan, 3, 0.1)
-    assert out[:, 0] == pytest.approx([1.0, 2.0, 3.0, 4.0])
 
 
 def test_plan_is_ok_and_starts_a_lane_change(scenario):
@@ -91,18 +85,21 @@ def test_two_way_fleet_plans_in_its_own_frame():
     assert out.trajectory[:, 2] == pytest.approx(np.full(21, np.pi), abs=1e-3)
 
 
-def test_batched_predictions_match_the_single_ones():
+def test_predictions_shift_plans_and_extend_at_constant_velocity():
     from muacp.planning.interface import Detection
-    from muacp.planning.rcmpc import constant_velocity, predict_tracks
+    from muacp.planning.rcmpc import predict_tracks
     from muacp.uncertainty.communication import FusedTrack
 
-    rng = np.random.default_rng(0)
-    det = Detection("a", np.array([3.0, 1.0, 0.1, 12.0]), 4.5, 1.8, 0.7, "e")
-    plans = [None, rng.normal(size=(21, 4)), rng.normal(size=(8, 4)), rng.normal(size=(30, 4))]
-    tracks = [FusedTrack(det, plan) for plan in plans]
-    got = predict_tracks(tracks, 20, 0.05)
-    assert got.shape == (4, 21, 4)
-    np.testing.assert_allclose(got[0], constant_velocity(det.state, 20, 0.05))
-    for j in (1, 2, 3):
-        np.testing.assert_allclose(got[j], shifted_plan(plans[j], 20, 0.05))
-    assert predict_tracks([], 20, 0.05).shape == (0, 21, 4)
+    det = Detection("a", np.array([3.0, 1.0, 0.0, 10.0]), 4.5, 1.8, 0.7, "e")
+    short = np.array([[0.0, 0, 0, 10.0], [1.0, 0, 0, 10.0], [2.0, 0, 0, 10.0]])
+    long = np.column_stack([np.arange(10.0), np.zeros((10, 2)), np.full(10, 10.0)])
+    got = predict_tracks(
+        [FusedTrack(det, short), FusedTrack(det, long), FusedTrack(det, None)], 3, 0.1
+    )
+    assert got.shape == (3, 4, 4)
+    # the plan made one step ago: its row 0 is the past, the rest continues at 10 m/s
+    assert got[0, :, 0] == pytest.approx([1.0, 2.0, 3.0, 4.0])
+    assert got[1, :, 0] == pytest.approx([1.0, 2.0, 3.0, 4.0])  # cut to the horizon
+    assert got[2, :, 0] == pytest.approx([3.0, 4.0, 5.0, 6.0])  # the box, 1 m per step
+    assert got[2, :, 1] == pytest.approx([1.0] * 4)
+    assert predict_tracks([], 3, 0.1).shape == (0, 4, 4)

@@ -93,37 +93,24 @@ def constant_velocity(state: np.ndarray, steps: int, dt: float) -> np.ndarray:
     return out
 
 
-def shifted_plan(plan: np.ndarray, steps: int, dt: float) -> np.ndarray:
-    """A plan made one step ago, as a prediction for ``0..steps`` from now."""
-    rest = plan[1:]
-    if len(rest) >= steps + 1:
-        return rest[: steps + 1].copy()
-    tail = constant_velocity(rest[-1], steps + 1 - len(rest), dt)[1:]
-    return np.vstack([rest, tail])
-
-
 def predict_tracks(tracks: list[FusedTrack], steps: int, dt: float) -> np.ndarray:
-    """``(J, steps+1, 4)`` global predictions of the tracks: the broadcast plan shifted one
-    step (:func:`shifted_plan`) when there is one, else constant velocity from the box.
-
-    All at once: every track's last known state is continued at constant velocity, and
-    the known part of each plan is written over it."""
+    """``(J, steps+1, 4)`` global predictions of the tracks for ``0..steps`` from now: a
+    plan broadcast one step ago, shifted one step (its first row is the past) and continued
+    at constant velocity past its end; constant velocity from the box when there is none."""
     out = np.zeros((len(tracks), steps + 1, 4))
     if not tracks:
         return out
     known = [
         t.plan[1 : steps + 2] if t.plan is not None and len(t.plan) > 1 else None for t in tracks
     ]
-    starts = np.array([0 if k is None else len(k) - 1 for k in known])
     last = np.array(
         [t.detection.state if k is None else k[-1] for t, k in zip(tracks, known, strict=True)],
         dtype=float,
     )
-    ahead = np.maximum(np.arange(steps + 1)[None, :] - starts[:, None], 0) * dt  # (J, K+1)
-    out[:] = last[:, None, :]
-    out[..., 0] += (last[:, 3] * np.cos(last[:, 2]))[:, None] * ahead
-    out[..., 1] += (last[:, 3] * np.sin(last[:, 2]))[:, None] * ahead
+    ahead = constant_velocity(last, steps, dt)  # from each track's last known state
     for j, k in enumerate(known):
+        start = 0 if k is None else len(k) - 1
+        out[j, start:] = ahead[j, : steps + 1 - start]
         if k is not None:
             out[j, : len(k)] = k
     return out
