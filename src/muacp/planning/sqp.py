@@ -60,7 +60,8 @@ class FastSettings:
 
     :param iterations: most SQP iterations per solve [-]
     :param trust: initial trust region on every input [m/s^2 or rad]
-    :param tolerance: largest constraint violation of an accepted plan [m]
+    :param tolerance: largest hard-constraint violation of an accepted plan; a margin
+        intrusion beyond it marks the plan ``:soft`` [m, rad, m/s]
     :param step_tol: stop when no input moves more than this [-]
     """
 
