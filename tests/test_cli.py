@@ -10,6 +10,7 @@ import sys
 import pytest
 
 from muacp.cli import main
+from muacp.scenario import load_scenario
 
 RESULT_KEYS = {
     "scenario",
@@ -92,6 +93,10 @@ def _run_cli(*args, cwd):
         (["run", "lane_change_3", "--method", "magic"], "--method"),
         (["run", "lane_change_3", "--steps", "0"], "--steps"),
         (["frobnicate"], "invalid choice"),
+        (["run", "lane_change_3", "--set", "planner.horizon"], "--set: expected KEY=VALUE"),
+        (["run", "lane_change_3", "--set", "planner.horizn=30"], "planner.horizn: unknown key"),
+        (["run", "lane_change_3", "--set", "planner.horizon=0"], "planner.horizon: must be"),
+        (["run", "lane_change_3", "--set", "planner.horizon=[1"], "--set planner.horizon: value"),
     ],
 )
 def test_bad_input_is_one_line_exit_2(tmp_path, args, needle):
@@ -99,6 +104,16 @@ def test_bad_input_is_one_line_exit_2(tmp_path, args, needle):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) <= 3 and needle in lines[-1] and "Traceback" not in proc.stderr
+
+
+def test_set_overrides_fields_and_the_written_scenario_shows_them(tmp_path):
+    out = tmp_path / "run"
+    args = ["run", "lane_change_3", "--steps", "3", "--out", str(out), "--quiet", "--no-figures"]
+    args += ["--set", "planner.horizon=12", "--set", "weights.road_slack=2e4"]
+    assert main(args) == 0
+    written = load_scenario(out / "scenario.yaml")
+    assert written.planner.horizon == 12 and written.weights.road_slack == 2.0e4
+    assert written.steps == 3
 
 
 def test_bad_yaml_value_names_field_and_writes_nothing(tmp_path):

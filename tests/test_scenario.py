@@ -56,6 +56,16 @@ def test_good_file_and_defaults(tmp_path):
     assert formation_slots(sc) == {"fv1": 1}
 
 
+def test_exponent_floats_are_numbers(tmp_path):
+    # YAML 1.1 (PyYAML's default) reads 1e6 and 1.0e-6 as strings; scenarios take them as numbers
+    text = GOOD + "weights: {road_slack: 1e6, margin_slack: 2.5E+5}\nplanner: {tol: 1.0e-7}\n"
+    sc = load_scenario(_write(tmp_path, text))
+    assert sc.weights.road_slack == 1.0e6 and sc.weights.margin_slack == 2.5e5
+    assert sc.planner.tol == 1.0e-7
+    with pytest.raises(ScenarioError, match=r"^weights.road_slack: must be a number, got '1e'$"):
+        load_scenario(_write(tmp_path, GOOD + "weights: {road_slack: 1e}\n"))
+
+
 def test_slots_follow_start_order_and_explicit_slots(tmp_path):
     sc = load_scenario(
         _write(tmp_path, GOOD + "  - {id: fv2, role: FV, lane: 2, x: 30.0, v: 15.0, slot: 2}\n")
@@ -76,6 +86,7 @@ def test_slots_follow_start_order_and_explicit_slots(tmp_path):
         ("weights: {q_z: [1, 2]}\n", "weights.q_z: must have 4 entries"),
         ("planner: {model: rk4}\n", "planner.model"),
         ("planner: {horizon: 2.5}\n", "planner.horizon"),
+        ("planner: {check_steps: -1}\n", "planner.check_steps: must be an integer >= 0"),
         ("tested: [ghost]\n", "tested: unknown vehicle id"),
         ("perception: {model: noise, correlation_time: -1}\n", "perception.correlation_time"),
     ],

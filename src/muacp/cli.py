@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from muacp.scenario import ScenarioError, bundled_names, load_scenario
+from muacp.scenario import ScenarioError, bundled_names, load_scenario, parse_override
 
 EXIT_BAD_INPUT = 2
 
@@ -100,6 +100,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--solver",
         choices=list(SOLVERS),
         help="MPC solver (default: the scenario's planner.solver, fast unless it says)",
+    )
+    run.add_argument(
+        "--set",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        help="override one scenario field by its dotted key, e.g. planner.horizon=30 or "
+        "communication.sigma=0.5 (repeatable; the run's scenario.yaml has the result)",
     )
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -200,9 +208,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from muacp.experiments.outputs import write_run
     from muacp.experiments.run import make_plant, run_episode
 
-    scenario = load_scenario(
-        args.scenario, {"planner.solver": args.solver} if args.solver else None
-    )
+    overrides = dict(parse_override(text) for text in args.set)
+    if args.solver:
+        overrides["planner.solver"] = args.solver
+    scenario = load_scenario(args.scenario, overrides or None)
     if args.steps is not None:
         scenario = replace(scenario, steps=args.steps)
     out = args.out if args.out is not None else _default_out(scenario.name)

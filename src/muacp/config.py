@@ -114,7 +114,8 @@ class PlannerSettings:
     :param formation_gap: centre-to-centre gap between formation slots [m]
     :param max_neighbours: OBCA neighbour slots of each vehicle's MPC, fixed at build [-]
     :param neighbour_range: vehicles farther than this get no slot [m]
-    :param check_steps: plan steps checked by the pre-collision check [steps]
+    :param check_steps: plan steps checked by the pre-collision check; 0 turns the check off
+        (plans are executed unchecked, a failed solve still brakes) [steps]
     :param check_tolerance: distance below the margin tolerated by the check [m]
     :param lane_change_factor: lane-change duration over the jerk-limited minimum [-]
     :param gap_time_constant: time constant for closing a formation-slot error [s]
@@ -163,16 +164,14 @@ class PlannerSettings:
             _finite(name, getattr(self, name))
             if getattr(self, name) < 0:
                 raise ValueError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
-        for name in ("horizon", "max_neighbours", "check_steps", "max_iter", "feedback_window"):
+        for name in ("horizon", "max_neighbours", "max_iter", "feedback_window"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name}: must be an integer >= 1, got {value!r}")
-        if (
-            isinstance(self.fallback_hold, bool)
-            or not isinstance(self.fallback_hold, int)
-            or self.fallback_hold < 0
-        ):
-            raise ValueError(f"fallback_hold: must be an integer >= 0, got {self.fallback_hold!r}")
+        for name in ("check_steps", "fallback_hold"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f"{name}: must be an integer >= 0, got {value!r}")
         if self.solver not in SOLVERS:
             raise ValueError(f"solver: must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
         if self.model not in ("exact", "small_angle"):

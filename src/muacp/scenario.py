@@ -1,15 +1,17 @@
 """Scenarios as YAML files, loaded strictly into :class:`muacp.config.Scenario`.
 
-The file is read with ``yaml.safe_load``. Every mapping must only use the fields of the
-dataclass it becomes; unknown keys, wrong types and bad values raise
-:class:`ScenarioError`, a one-line message that names the offending field, e.g.
-``vehicles[2].lane: must be a lane index in [0, 2], got 5``.
+The file is read with PyYAML's safe loader, taught YAML 1.2's floats (``1e6`` and
+``1.0e-6`` are numbers, as in YAML 1.2 and JSON, not the strings YAML 1.1 makes them).
+Every mapping must only use the fields of the dataclass it becomes; unknown keys, wrong
+types and bad values raise :class:`ScenarioError`, a one-line message that names the
+offending field, e.g. ``vehicles[2].lane: must be a lane index in [0, 2], got 5``.
 """
 
 from __future__ import annotations
 
 import copy
 import dataclasses
+import re
 import types
 import typing
 from importlib import resources
@@ -43,6 +45,23 @@ BUNDLED_PACKAGE = "muacp.scenarios"
 class ScenarioError(ValueError):
     """A scenario that cannot be loaded; the message names the bad field."""
 
+
+class _Loader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that also reads exponents without a dot or sign as floats."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+        |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+        |[-+]?\.(?:inf|Inf|INF)
+        |\.(?:nan|NaN|NAN))$""",
+        re.X,
+    ),
+    list("-+0123456789."),
+)
 
 _NESTED = {
     Road,
@@ -201,7 +220,7 @@ def read_yaml(source: str | Path, what: str = "scenario") -> Any:
         except (OSError, UnicodeDecodeError) as exc:
             raise ScenarioError(f"{what}: cannot read {str(source)!r}: {exc}") from None
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""
@@ -227,6 +246,21 @@ def apply_overrides(data: Any, overrides: dict[str, Any]) -> Any:
             node = child
         node[parts[-1]] = value
     return out
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``"planner.horizon=30"`` -> ``("planner.horizon", 30)``: a dotted key and a YAML value.
+
+    :raises ScenarioError: no ``=``, an empty key or a value that is not YAML
+    """
+    key, sep, value = text.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise ScenarioError(f"--set: expected KEY=VALUE with a dotted KEY, got {text!r}")
+    try:
+        return key, yaml.load(value, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError:
+        raise ScenarioError(f"--set {key}: value is not valid YAML: {value!r}") from None
 
 
 def load_scenario(source: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:

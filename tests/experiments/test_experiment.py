@@ -65,12 +65,18 @@ def test_summary_counts_successes():
             "backup_activations": 0,
             "min_gap": 1.0,
             "solve_ms_median": 2.0,
+            "rms_jerk": j,
         }
-        for s, c, n in ((True, False, 2.0), (False, True, None), (True, False, 4.0))
+        for s, c, n, j in (
+            (True, False, 2.0, 0.1),
+            (False, True, None, 0.5),
+            (True, False, 4.0, 0.2),
+        )
     ]
     (row,) = summarize(rows, ("k",))
     assert row["success_rate"] == pytest.approx(2 / 3) and row["collisions"] == 1
     assert row["navigation_time"] == pytest.approx(3.0)
+    assert row["rms_jerk"] == pytest.approx(0.2) and row["rms_heading_rate"] is None
 
 
 def test_sweep_file_errors_name_the_field(tmp_path):

@@ -103,3 +103,15 @@ def test_predictions_shift_plans_and_extend_at_constant_velocity():
     assert got[2, :, 0] == pytest.approx([3.0, 4.0, 5.0, 6.0])  # the box, 1 m per step
     assert got[2, :, 1] == pytest.approx([1.0] * 4)
     assert predict_tracks([], 3, 0.1).shape == (0, 4, 4)
+
+
+@pytest.mark.parametrize("check_steps, expected", [(10, "backup:collision"), (0, "ok")])
+def test_check_steps_zero_turns_the_pre_collision_check_off(scenario, check_steps, expected):
+    """A zero-confidence box right beside the FV: its 2.5 m margin is wider than the 1.9 m
+    between the lanes, so every plan intrudes. The check brakes (the backup keeps the lane
+    and intrudes less); with ``check_steps: 0`` the plan is executed unchecked."""
+    sc = replace(scenario, planner=replace(scenario.planner, check_steps=check_steps))
+    ego = initial_state(sc, "fv")
+    beside = Detection("lv", np.array([ego[0], 1.85, 0.0, 15.0]), 4.5, 1.8, 0.0, "fv")
+    out = make_planners(sc)["fv"].plan(PlannerInput(0, ego, np.zeros(2), (beside,), ()))
+    assert out.status == expected and out.backup == (check_steps > 0)

@@ -24,6 +24,9 @@ TABLE1_COLUMNS = (
     "solve_ms_median",
 )
 
+SMOOTHNESS = ("rms_heading_rate", "rms_jerk", "rms_steer_rate")
+"""Per-run smoothness columns whose medians a summary reports."""
+
 
 def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
     """95% Wilson score interval of a binomial proportion."""
@@ -40,11 +43,18 @@ def _mean(values: list[Any]) -> float | None:
     return float(np.mean(vals)) if vals else None
 
 
+def _median(values: list[Any]) -> float | None:
+    vals = [float(v) for v in values if v is not None and v == v]
+    return float(np.median(vals)) if vals else None
+
+
 def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[str, Any]]:
     """One summary row per distinct ``keys`` combination, in first-seen order.
 
-    Navigation time is averaged over the runs that reached it; velocity, heading and the
-    solve-time median over all runs.
+    Navigation time is averaged over the runs that reached it; velocity and heading over
+    all runs; the smoothness figures (RMS heading rate, commanded jerk and steering rate of
+    the tested vehicles, :func:`muacp.experiments.metrics.smoothness`) and the solve time
+    are medians over the runs (rows written before those columns existed give None).
     """
     groups: dict[tuple, list[dict[str, Any]]] = {}
     for row in rows:
@@ -67,6 +77,7 @@ def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[
                 "collisions": sum(bool(r["collision"]) for r in group),
                 "backup_activations": sum(int(r["backup_activations"]) for r in group),
                 "min_gap": min(float(r["min_gap"]) for r in group),
+                **{k: _median([r.get(k) for r in group]) for k in SMOOTHNESS},
                 "solve_ms_median": float(np.median([r["solve_ms_median"] for r in group])),
             }
         )
