@@ -66,6 +66,19 @@ def test_exponent_floats_are_numbers(tmp_path):
         load_scenario(_write(tmp_path, GOOD + "weights: {road_slack: 1e}\n"))
 
 
+def test_overrides_reach_nested_fields_and_list_entries(tmp_path):
+    path = _write(tmp_path, GOOD)
+    sc = load_scenario(
+        path, {"planner.horizon": 30, "vehicles.1.x": 4.0, "communication.sigma": 0.5}
+    )
+    assert sc.planner.horizon == 30 and sc.vehicle("fv1").x == 4.0
+    assert sc.communication.sigma.value(0.0) == 0.5
+    with pytest.raises(ScenarioError, match=r"^vehicles.2.x: vehicles has 2 entries"):
+        load_scenario(path, {"vehicles.2.x": 1.0})
+    with pytest.raises(ScenarioError, match=r"^vehicles.0.id.a: vehicles.0.id is not a"):
+        load_scenario(path, {"vehicles.0.id.a": 1})
+
+
 def test_slots_follow_start_order_and_explicit_slots(tmp_path):
     sc = load_scenario(
         _write(tmp_path, GOOD + "  - {id: fv2, role: FV, lane: 2, x: 30.0, v: 15.0, slot: 2}\n")

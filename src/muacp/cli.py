@@ -7,6 +7,7 @@ exits with code 2.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -259,7 +260,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(
         f"  navigation time {'never' if nav is None else f'{nav:.2f} s'}, "
         f"collision {metrics['collision']}, min gap {metrics['min_gap']:.2f} m, "
-        f"line crossings {metrics['line_crossings']}"
+        f"line crossings {metrics['line_crossings']}, "
+        f"road departures {metrics['road_departures']}"
     )
     print(
         f"  avg velocity {metrics['avg_velocity']:.3f} m/s, "
@@ -393,6 +395,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("muacp: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `muacp run ... | head`: the reader left, nothing to report
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes stdout
+        return 141
 
 
 if __name__ == "__main__":

@@ -86,14 +86,16 @@ class Weights:
     :param q_z: state tracking weights for ``[x, y, phi, v]``
     :param q_u: input weights for ``[a, delta]``
     :param q_du: input-rate weights for ``[da, ddelta]``
-    :param road_slack: weight of the soft road-edge constraint's slack [1/m and 1/m^2]
+    :param road_slack: weight of the soft road-edge constraint's slack [1/m and 1/m^2]; above
+        ``margin_slack``, so that a vehicle squeezed between a neighbour's margin and the
+        road edge gives up margin (a hedge against uncertainty), not the road
     :param margin_slack: weight of the soft collision margins' slack (eq. 14a)
     """
 
     q_z: tuple[float, float, float, float] = (1.0, 100.0, 1.0, 0.1)
     q_u: tuple[float, float] = (1.0, 1.0)
     q_du: tuple[float, float] = (1.0, 1.0)
-    road_slack: float = 1.0e4
+    road_slack: float = 1.0e6
     margin_slack: float = 1.0e5
 
     def __post_init__(self) -> None:

@@ -230,21 +230,31 @@ def read_yaml(source: str | Path, what: str = "scenario") -> Any:
 
 def apply_overrides(data: Any, overrides: dict[str, Any]) -> Any:
     """A copy of a scenario document with dotted keys set, e.g.
-    ``{"communication.sigma": 0.5, "planner.horizon": 30}``."""
+    ``{"communication.sigma": 0.5, "planner.horizon": 30, "vehicles.1.x": 14.0}`` (a
+    number indexes a list, ``vehicles.1`` being the second vehicle)."""
     if not isinstance(data, dict):
         return data
     out = copy.deepcopy(data)
     for key, value in overrides.items():
-        node = out
+        node: Any = out
         parts = key.split(".")
-        for part in parts[:-1]:
-            child = node.get(part)
-            if child is None:
-                child = node[part] = {}
-            if not isinstance(child, dict):
-                raise ScenarioError(f"{key}: {part} is not a mapping")
-            node = child
-        node[parts[-1]] = value
+        for depth, part in enumerate(parts):
+            last = depth == len(parts) - 1
+            if isinstance(node, list):
+                if not part.isdigit() or int(part) >= len(node):
+                    where = ".".join(parts[:depth]) or "scenario"
+                    raise ScenarioError(
+                        f"{key}: {where} has {len(node)} entries, {part!r} is not an index"
+                    )
+                part = int(part)
+            elif not isinstance(node, dict):
+                raise ScenarioError(f"{key}: {'.'.join(parts[:depth])} is not a mapping")
+            if last:
+                node[part] = value
+            else:
+                if isinstance(node, dict) and node.get(part) is None:
+                    node[part] = {}
+                node = node[part]
     return out
 
 

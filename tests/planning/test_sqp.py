@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from tests.conftest import lane_change_problem, make_mpc_spec
 
-from muacp.models.footprint import polygon
+from muacp.models.footprint import corners_of, polygon
 from muacp.models.vehicle import MODELS
 from muacp.planning.factory import make_planners
 from muacp.planning.interface import Detection, PlannerInput
@@ -107,8 +107,9 @@ def _penalized_objective(spec, p, states, inputs, nbs):
             assert gap > 0, "apart boxes only: Shapely gives no penetration depth"
             sigma = max(MARGIN - gap, 0.0)
             cost += w.margin_slack * (sigma + sigma**2)
-    lo, hi = p["y_bounds"]
-    edge = np.maximum(np.maximum(lo - states[1:, 1], states[1:, 1] - hi), 0.0)
+    lo, hi = p["y_bounds"]  # centre bounds: the edges are half a width further out
+    ys = corners_of(states[1:], 4.5, 1.8)[..., 1]
+    edge = np.maximum(np.maximum(lo - 0.9 - ys.min(axis=1), ys.max(axis=1) - hi - 0.9), 0.0)
     return cost + w.road_slack * np.sum(edge + edge**2)
 
 
@@ -190,3 +191,29 @@ def test_planes_prove_the_shapely_distance():
             else:
                 assert gap <= 1e-9
     assert checked > 10
+
+
+@pytest.mark.parametrize("solver", ["fast", "ipopt"])
+def test_road_edges_hold_the_corners_not_only_the_centre(solver):
+    """Heading for the bottom edge at 0.12 rad and pulled towards y = 0 by the reference:
+    the plan may bring the car up to the edge but no corner beyond it (within the 2 cm of
+    the smoothed overhang). A centre-only bound (y >= 0.9) would let a corner out by
+    (L/2) |sin(phi)|."""
+    spec = make_mpc_spec(horizon=20, slots=2)
+    p = _problem(spec, [])
+    p["z0"] = np.array([0.0, 2.2, -0.12, 15.0])
+    p["zref"] = np.column_stack(
+        [15.0 * 0.05 * np.arange(21), np.zeros(21), np.zeros(21), np.full(21, 15.0)]
+    )
+    if solver == "fast":
+        sol = FastMPC(spec).solve(**p, u_guess=np.zeros((20, 2)))
+    else:
+        sol = _reference_solve(spec, p)
+    assert sol.success
+    lowest = corners_of(sol.states, 4.5, 1.8)[..., 1].min(axis=1)
+    assert lowest.min() >= -0.03
+    binding = lowest < 0.05  # the reference pulls the car onto the edge
+    assert binding.sum() >= 5
+    # while it still turns, the corner, not the centre, is what the edge holds: the centre
+    # stays more than 10 cm inside the centre-only bound y = 0.9
+    assert np.any(sol.states[binding, 1] - 0.9 > 0.1)

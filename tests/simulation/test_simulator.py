@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from tests.conftest import make_scenario
 
 from muacp.experiments.metrics import episode_metrics
 from muacp.experiments.run import run_episode
+from muacp.models.footprint import polygon
+from muacp.models.vehicle import VehicleGeometry
 from muacp.planning.interface import Planner, PlannerOutput
 from muacp.scenario import load_scenario
 from muacp.simulation.simulator import Simulator, initial_state
@@ -50,6 +54,39 @@ def test_collision_detected_by_exact_footprints():
     ep = Simulator(sc).run({"lv": Constant([0, 0]), "fv": Constant([0, 0])}, "c", steps=20)
     m = episode_metrics(ep)
     assert m["collision"] and m["min_gap"] == 0.0 and not m["success"]
+
+
+def test_road_departure_counts_steps_off_the_road_and_fails_the_run():
+    sc = make_scenario(
+        vehicles=[
+            {"id": "lv", "role": "LV", "lane": 2, "x": 30.0, "v": 10.0},
+            {"id": "fv", "role": "FV", "lane": 0, "x": 0.0, "v": 10.0},
+        ]
+    )
+    planners = {"lv": Constant([0.0, 0.0]), "fv": Constant([0.0, -0.1])}  # fv steers off
+    ep = Simulator(sc).run(planners, "c", steps=30)
+    width = sc.road.width
+    bounds = [polygon(*z[:3], 4.5, 1.8).bounds for z in ep.states().reshape(-1, 4)]
+    expected = sum(b[1] < -0.05 or b[3] > width + 0.05 for b in bounds)  # Shapely, independently
+    assert episode_metrics(ep)["road_departures"] == expected > 0
+
+
+def test_a_run_that_leaves_the_road_fails():
+    """A 3 m wide FV in its target lane, 0.45 m off the centre: in the lane for the metric,
+    but its right side is 0.1 m beyond the road edge (more than the 5 cm tolerated) at
+    every step."""
+    wide = VehicleGeometry(width=3.0)
+    sc = make_scenario(
+        vehicles=[
+            {"id": "lv", "role": "LV", "lane": 0, "x": 30.0, "v": 10.0},
+            {"id": "fv", "role": "FV", "lane": 0, "x": 0.0, "v": 10.0, "y_offset": -0.45},
+        ]
+    )
+    sc = replace(sc, vehicles=(sc.vehicles[0], replace(sc.vehicles[1], geometry=wide)))
+    ep = Simulator(sc).run({"lv": Constant([0, 0]), "fv": Constant([0, 0])}, "c", steps=5)
+    m = episode_metrics(ep)
+    assert m["navigation_time"] == 0.0 and not m["collision"] and m["line_crossings"] == 0
+    assert m["road_departures"] == 6 and not m["success"]
 
 
 def _check_limits(ep):

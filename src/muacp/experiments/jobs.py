@@ -69,6 +69,7 @@ def run_job(job: Job) -> dict[str, Any]:
         success=m["success"],
         collision=m["collision"],
         line_crossings=m["line_crossings"],
+        road_departures=m["road_departures"],
         navigation_time=m["navigation_time"],
         avg_velocity=m["avg_velocity"],
         avg_heading=m["avg_heading"],

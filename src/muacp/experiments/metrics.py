@@ -7,9 +7,14 @@
   min_gap_traffic: smallest distance between a fleet vehicle and a traffic vehicle [m];
 * line crossings: steps at which a corner of a vehicle lies beyond the solid centre line,
   on the other direction's side;
+* road departures: vehicle-steps at which a corner of a vehicle lies more than
+  ``ROAD_TOLERANCE`` beyond the road's outer edges (``y = 0`` and ``y = lanes * lane_width``:
+  off the paved road; the planner's road rows hold the corners to within 2 cm);
 * in target lane: centre within 0.5 m of the target lane centre and heading within 0.05 rad
   of the lane direction; navigation time: the first time all vehicles are in their target
-  lanes [s]; success: that happens, with no collision and no line crossing;
+  lanes [s]; success: that happens, with no collision, no line crossing and no road
+  departure (the last two are our additions to SPEC 7: a vehicle that breaks the traffic
+  rule or leaves the road has not done the task either);
 * averaged velocity / heading: means over the tested vehicles and all steps, heading
   relative to the lane direction (negative = towards lower-numbered lanes for +x traffic);
 * smoothness: RMS heading rate, commanded jerk and steering rate, measured jerk (tested);
@@ -34,6 +39,8 @@ LANE_TOLERANCE = 0.5
 """Largest lateral offset from the target lane centre that counts as in the lane [m]."""
 HEADING_TOLERANCE = 0.05
 """Largest heading error that counts as aligned with the lane [rad]."""
+ROAD_TOLERANCE = 0.05
+"""How far a corner may lie beyond a road edge before it counts as a departure [m]."""
 
 
 def footprint_polygons(states: np.ndarray, lengths: np.ndarray, widths: np.ndarray) -> np.ndarray:
@@ -85,6 +92,17 @@ def line_crossings(episode: Episode) -> int:
         for z in states[:, k]:
             ys = corners(z[0], z[1], z[2], spec.geometry.length, spec.geometry.width)[:, 1]
             count += bool(np.any(ys > line) if direction > 0 else np.any(ys < line))
+    return count
+
+
+def road_departures(episode: Episode) -> int:
+    """Vehicle-steps with a corner more than ``ROAD_TOLERANCE`` beyond the outer edges."""
+    low, high = -ROAD_TOLERANCE, episode.scenario.road.width + ROAD_TOLERANCE
+    states = episode.states()
+    count = 0
+    for k, spec in enumerate(episode.scenario.vehicles):
+        ys = corners_of(states[:, k], spec.geometry.length, spec.geometry.width)[..., 1]
+        count += int(np.sum(np.any((ys < low) | (ys > high), axis=1)))
     return count
 
 
@@ -155,10 +173,11 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
         or crashed
     )
     crossings = line_crossings(episode)
+    departures = road_departures(episode)
     in_lane = in_target_lane(episode)
     nav_step = first_true(in_lane.all(axis=1))
     navigation_time = None if nav_step is None else nav_step * dt
-    success = nav_step is not None and not collision and crossings == 0
+    success = nav_step is not None and not collision and crossings == 0 and departures == 0
 
     tested = [i for i, v in enumerate(sc.vehicles) if v.id in sc.tested_ids()]
     rel_heading = np.stack(
@@ -194,6 +213,7 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
         "success": bool(success),
         "collision": collision,
         "line_crossings": int(crossings),
+        "road_departures": departures,
         "navigation_time": navigation_time,
         "avg_velocity": float(states[:, tested, 3].mean()),
         "avg_heading": float(rel_heading[:, tested].mean()),

@@ -30,6 +30,7 @@ RUN_FIELDS = (
     "min_gap",
     "min_gap_traffic",
     "line_crossings",
+    "road_departures",
     "avg_velocity",
     "avg_heading",
     "rms_heading_rate",

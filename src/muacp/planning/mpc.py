@@ -8,7 +8,8 @@ so that a warm start is a shift of whole blocks::
 with ``e_s >= 0`` the slack of the soft road-edge bounds, ``sigma_s >= 0`` (``M``) the slacks of
 the margins and ``gamma_s, mu_s`` the OBCA duals of the ``M`` neighbour slots (``4 M`` each).
 ``z_0`` is fixed through its bounds. Constraints,
-also in blocks per step ``s = 1..N``: dynamics (4), input rate eq. (9) (2), road edges (2),
+also in blocks per step ``s = 1..N``: dynamics (4), input rate eq. (9) (2), road edges (2:
+the lowest and the highest corner, :func:`overhang`),
 and per slot eq. (14a) with the margin ``d`` as its upper bound ``-d``, eq. (14b-c) with ``s``
 eliminated (2), eq. (14d) as ``||A_j^T mu||^2 <= 1`` (1). Parameters: previous input, the
 reference ``(N+1) x 4``, neighbour poses ``M x N x 3`` and half sizes ``M x 2``.
@@ -36,6 +37,20 @@ from muacp.models.vehicle import MODELS, VehicleGeometry
 from muacp.planning.obca import obca_terms
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+OVERHANG_SMOOTHING = 0.01
+"""``eps`` of the smooth ``|sin(phi)| ~ sqrt(sin^2 + eps^2) - eps`` in :func:`overhang` [-]."""
+
+
+def overhang(phi, geometry: VehicleGeometry, lib=np):
+    """How far the footprint reaches beyond ``y +- width / 2`` at heading ``phi`` [m]:
+    ``(L/2) |sin phi| + (W/2) cos phi - W/2``, 0 at ``phi = 0``, with ``|sin phi|`` smoothed
+    (under ``eps L / 2`` = 2 cm short for a 4.5 m car) so that both solvers can
+    differentiate it. The road-edge rows bound ``y -+ overhang(phi)``: the lowest and highest
+    corner stay on the road whatever the heading, not only the centre. ``lib`` is ``numpy``
+    or ``casadi``."""
+    eps = OVERHANG_SMOOTHING
+    half_l, half_w = geometry.length / 2, geometry.width / 2
+    return half_l * (lib.sqrt(lib.sin(phi) ** 2 + eps**2) - eps) + half_w * (lib.cos(phi) - 1)
 
 
 @dataclass(frozen=True)
@@ -148,7 +163,8 @@ def build_solver(spec: MPCSpec) -> ca.Function:
         sigma, gam, mu = block[spec.sigma_slice], block[spec.gamma_slice], block[spec.mu_slice]
         g.append(zs - step(z[-1], u, spec.geometry, spec.dt))
         g.append(u - u_last)
-        g.append(ca.vertcat(zs[1] + slack, zs[1] - slack))
+        over = overhang(zs[2], spec.geometry, ca)
+        g.append(ca.vertcat(zs[1] - over + slack, zs[1] + over - slack))
         for j in range(m):
             q = 3 * (j * n + (s - 1))
             terms = obca_terms(
@@ -254,7 +270,8 @@ class OBCAMPC:
         :param nb_half: ``(M, 2)`` neighbour half sizes [m]
         :param margins: ``(M, N)`` safety margins ``d_kj,t`` [m]
         :param active: ``(M,)`` which slots hold a neighbour
-        :param y_bounds: bounds on the centre's lateral position [m]
+        :param y_bounds: bounds on the centre's lateral position at heading 0 (the road
+            edges less half the width); with a heading, on ``y -+`` :func:`overhang` [m]
         :param x0: initial guess of the decision vector
         :param regularizer: ``(alpha_t, g_a, g_delta)`` of the motion regularizer
         :param v_cap: ``(N+1,)`` upper bounds on the speed over the horizon [m/s] (step 0
