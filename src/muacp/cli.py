@@ -132,6 +132,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="MPC solver of every episode (table1; default: the scenarios' own, fast)",
     )
     exp.add_argument("--steps", type=_positive_int, help="episode length override")
+    exp.add_argument(
+        "--set",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        help="table1: override a scenario field of every episode by its dotted key, e.g. "
+        "planner.horizon=30 (repeatable; the title and scenarios/*.yaml record it)",
+    )
     exp.add_argument("--jobs", type=_positive_int, default=1, help="parallel worker processes")
     exp.add_argument(
         "--backend",
@@ -298,11 +306,22 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     progress = _show_progress(args)
     if args.config == "table1":
         out = args.out if args.out is not None else _default_out("table1")
+        overrides = dict(parse_override(text) for text in args.set)
         run_table1(
-            out, args.runs, args.seed, args.jobs, args.backend, args.steps, progress, args.solver
+            out,
+            args.runs,
+            args.seed,
+            args.jobs,
+            args.backend,
+            args.steps,
+            progress,
+            args.solver,
+            overrides,
         )
         print((out / "table1.md").read_text())
     else:
+        if args.set:
+            raise ScenarioError("--set: only with table1; a sweep file sets fields in its grid")
         config = sweep_from_file(args.config)
         if args.steps is not None:
             config = replace(config, steps=args.steps)

@@ -33,6 +33,16 @@ def test_seeds_are_independent_per_run_and_shared_by_methods():
     assert run_seed(5, 0, 1) == run_seed(5, 0, 1) != run_seed(6, 0, 1)
 
 
+def test_table1_overrides_reach_every_job_and_keep_the_seeds():
+    plain = table1_jobs(runs=2, seed=5)
+    longer = table1_jobs(runs=2, seed=5, overrides={"planner.horizon": 30}, solver="ipopt")
+    assert [j.seed for j in longer] == [j.seed for j in plain]
+    for job in longer:
+        assert dict(job.overrides) == {"planner.horizon": 30, "planner.solver": "ipopt"}
+    with pytest.raises(ScenarioError, match="planner.horizon"):
+        table1_jobs(runs=1, seed=5, overrides={"planner.horizon": 0})
+
+
 def _read(path):
     with open(path) as fh:
         return list(csv.DictReader(fh))

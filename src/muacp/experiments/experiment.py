@@ -166,17 +166,25 @@ def sweep_jobs(config: SweepConfig) -> list[Job]:
 
 
 def table1_jobs(
-    runs: int, seed: int, steps: int | None = None, solver: str | None = None
+    runs: int,
+    seed: int,
+    steps: int | None = None,
+    solver: str | None = None,
+    overrides: dict[str, Any] | None = None,
 ) -> list[Job]:
     """The Table I protocol: both platoon sizes, three methods, ``runs`` seeded runs.
 
     :param solver: ``planner.solver`` of every episode (default: the scenarios' own)
+    :param overrides: dotted scenario fields set in every episode, e.g.
+        ``{"planner.horizon": 30}`` (the seeds do not depend on them)
+    :raises ScenarioError: an override that makes a Table I scenario invalid
     """
     config = SweepConfig("table1", TABLE1_SCENARIOS, ("muacp", "tcm", "sem"), runs, seed, {}, steps)
-    jobs = sweep_jobs(config)
+    extra = dict(overrides or {})
     if solver is not None:
-        jobs = [replace(j, overrides=(*j.overrides, ("planner.solver", solver))) for j in jobs]
-    sizes = {s: len(load_scenario(s).vehicles) for s in TABLE1_SCENARIOS}
+        extra["planner.solver"] = solver
+    sizes = {s: len(load_scenario(s, extra or None).vehicles) for s in TABLE1_SCENARIOS}
+    jobs = [replace(j, overrides=(*j.overrides, *extra.items())) for j in sweep_jobs(config)]
     return [
         Job(
             j.index,
@@ -219,15 +227,19 @@ def run_table1(
     steps: int | None = None,
     progress: bool = False,
     solver: str | None = None,
+    overrides: dict[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
-    """Run Table I and write ``runs.csv``, ``table1.csv`` and ``table1.md`` into ``out``."""
-    jobs = table1_jobs(runs, seed, steps, solver)
+    """Run Table I and write ``runs.csv``, ``table1.csv`` and ``table1.md`` into ``out``
+    (``overrides``: see :func:`table1_jobs`)."""
+    jobs = table1_jobs(runs, seed, steps, solver, overrides)
     with staged_dir(out) as tmp:
         rows = run_jobs(jobs, workers, backend, progress, desc="table1")
         summary = summarize(rows, ("platoon_size", "method"))
         write_csv(tmp / "runs.csv", rows)
         write_csv(tmp / "table1.csv", summary, TABLE1_COLUMNS)
         title = f"Table I: {runs} runs per method and platoon size, seed {seed}"
+        if overrides:
+            title += ", " + ", ".join(f"{k} = {v}" for k, v in overrides.items())
         (tmp / "table1.md").write_text(table1_markdown(summary, title) + "\n")
         write_provenance(tmp, jobs)
     return summary
