@@ -95,7 +95,7 @@ class Weights:
     q_z: tuple[float, float, float, float] = (1.0, 100.0, 1.0, 0.1)
     q_u: tuple[float, float] = (1.0, 1.0)
     q_du: tuple[float, float] = (1.0, 1.0)
-    road_slack: float = 1.0e6
+    road_slack: float = 2.0e5
     margin_slack: float = 1.0e5
 
     def __post_init__(self) -> None:

@@ -8,8 +8,9 @@ so that a warm start is a shift of whole blocks::
 with ``e_s >= 0`` the slack of the soft road-edge bounds, ``sigma_s >= 0`` (``M``) the slacks of
 the margins and ``gamma_s, mu_s`` the OBCA duals of the ``M`` neighbour slots (``4 M`` each).
 ``z_0`` is fixed through its bounds. Constraints,
-also in blocks per step ``s = 1..N``: dynamics (4), input rate eq. (9) (2), road edges (2:
-the lowest and the highest corner, :func:`overhang`),
+also in blocks per step ``s = 1..N``: dynamics (4), input rate eq. (9) (2), road edges (4:
+``y -+ (L/2) phi`` against each edge, which keeps the corners on the road,
+:func:`corner_row`),
 and per slot eq. (14a) with the margin ``d`` as its upper bound ``-d``, eq. (14b-c) with ``s``
 eliminated (2), eq. (14d) as ``||A_j^T mu||^2 <= 1`` (1). Parameters: previous input, the
 reference ``(N+1) x 4``, neighbour poses ``M x N x 3`` and half sizes ``M x 2``.
@@ -37,20 +38,17 @@ from muacp.models.vehicle import MODELS, VehicleGeometry
 from muacp.planning.obca import obca_terms
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-OVERHANG_SMOOTHING = 0.01
-"""``eps`` of the smooth ``|sin(phi)| ~ sqrt(sin^2 + eps^2) - eps`` in :func:`overhang` [-]."""
 
 
-def overhang(phi, geometry: VehicleGeometry, lib=np):
-    """How far the footprint reaches beyond ``y +- width / 2`` at heading ``phi`` [m]:
-    ``(L/2) |sin phi| + (W/2) cos phi - W/2``, 0 at ``phi = 0``, with ``|sin phi|`` smoothed
-    (under ``eps L / 2`` = 2 cm short for a 4.5 m car) so that both solvers can
-    differentiate it. The road-edge rows bound ``y -+ overhang(phi)``: the lowest and highest
-    corner stay on the road whatever the heading, not only the centre. ``lib`` is ``numpy``
-    or ``casadi``."""
-    eps = OVERHANG_SMOOTHING
-    half_l, half_w = geometry.length / 2, geometry.width / 2
-    return half_l * (lib.sqrt(lib.sin(phi) ** 2 + eps**2) - eps) + half_w * (lib.cos(phi) - 1)
+def corner_row(y, phi, side, geometry: VehicleGeometry):
+    """A road-edge row, linear in the state: ``y + side (L/2) phi`` (``side`` +-1), bounded
+    by the centre's bounds at heading 0 (``y_lo <= . <= y_hi``, the edges less half the
+    width). The two rows per edge hold the footprint's corners, not only its centre, on the
+    road: the outermost corner reaches ``(L/2)|sin(phi)| - (W/2)(1 - cos(phi))`` beyond
+    ``y -+ W/2``, no more than ``(L/2)|phi|``, for any ``|phi| < pi/2`` (conservative by
+    under 1 cm at 0.25 rad and 8 cm at the 0.6 rad heading limit); linear rows cost IPOPT no
+    curvature."""
+    return y + side * (geometry.length / 2) * phi
 
 
 @dataclass(frozen=True)
@@ -107,7 +105,7 @@ class MPCSpec:
     @property
     def block_g(self) -> int:
         """Constraints per step block."""
-        return 8 + 4 * self.slots
+        return 10 + 4 * self.slots
 
 
 @dataclass(frozen=True)
@@ -163,8 +161,12 @@ def build_solver(spec: MPCSpec) -> ca.Function:
         sigma, gam, mu = block[spec.sigma_slice], block[spec.gamma_slice], block[spec.mu_slice]
         g.append(zs - step(z[-1], u, spec.geometry, spec.dt))
         g.append(u - u_last)
-        over = overhang(zs[2], spec.geometry, ca)
-        g.append(ca.vertcat(zs[1] - over + slack, zs[1] + over - slack))
+        g.append(
+            ca.vertcat(  # road edges: both right-hand corners above, left-hand below
+                *(corner_row(zs[1], zs[2], a, spec.geometry) + slack for a in (1, -1)),
+                *(corner_row(zs[1], zs[2], a, spec.geometry) - slack for a in (1, -1)),
+            )
+        )
         for j in range(m):
             q = 3 * (j * n + (s - 1))
             terms = obca_terms(
@@ -236,12 +238,17 @@ class OBCAMPC:
             [
                 np.zeros(4),
                 [-lim.da_max, -dd],
-                [0.0, -np.inf],
+                [0.0, 0.0, -np.inf, -np.inf],
                 np.tile([-np.inf, 0.0, 0.0, -np.inf], sp.slots),
             ]
         )
         hi = np.concatenate(
-            [np.zeros(4), [lim.da_max, dd], [np.inf, 0.0], np.tile([0.0, 0.0, 0.0, 1.0], sp.slots)]
+            [
+                np.zeros(4),
+                [lim.da_max, dd],
+                [np.inf, np.inf, 0.0, 0.0],
+                np.tile([0.0, 0.0, 0.0, 1.0], sp.slots),
+            ]
         )
         return np.tile(lo, sp.horizon), np.tile(hi, sp.horizon)
 
@@ -271,7 +278,8 @@ class OBCAMPC:
         :param margins: ``(M, N)`` safety margins ``d_kj,t`` [m]
         :param active: ``(M,)`` which slots hold a neighbour
         :param y_bounds: bounds on the centre's lateral position at heading 0 (the road
-            edges less half the width); with a heading, on ``y -+`` :func:`overhang` [m]
+            edges less half the width); with a heading, on the corners (:func:`corner_row`)
+            [m]
         :param x0: initial guess of the decision vector
         :param regularizer: ``(alpha_t, g_a, g_delta)`` of the motion regularizer
         :param v_cap: ``(N+1,)`` upper bounds on the speed over the horizon [m/s] (step 0
@@ -291,8 +299,8 @@ class OBCAMPC:
             blocks_hi[:, m0 + 4 * j : m0 + 4 * j + 4] = 0.0
         lbg, ubg = self._lbg.copy(), self._ubg.copy()
         glo, ghi = lbg.reshape(n, sp.block_g), ubg.reshape(n, sp.block_g)
-        glo[:, 6], ghi[:, 7] = y_bounds
-        ghi[:, 8::4] = -(margins * active[:, None]).T
+        glo[:, 6:8], ghi[:, 8:10] = y_bounds[0], y_bounds[1]
+        ghi[:, 10::4] = -(margins * active[:, None]).T
         params = np.concatenate(
             [u_prev, zref.reshape(-1), nb_poses.reshape(-1), nb_half.reshape(-1), regularizer]
         )

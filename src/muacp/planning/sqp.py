@@ -46,7 +46,7 @@ import casadi as ca
 import numpy as np
 
 from muacp.models.vehicle import MODELS
-from muacp.planning.mpc import OVERHANG_SMOOTHING, MPCSpec, overhang
+from muacp.planning.mpc import MPCSpec, corner_row
 
 PENALTY = 1.0e5
 """Weight of constraint violations in the merit function."""
@@ -288,7 +288,6 @@ class FastMPC:
         self._diff = diff
         self._h_const = np.diag(self._wu) + diff.T @ (self._wdu[:, None] * diff)
         self._radius = float(np.hypot(spec.geometry.length, spec.geometry.width) / 2)
-        self._half = (spec.geometry.length / 2, spec.geometry.width / 2)
         # slack columns of the rows after the planes: the road edges', then the hard rows
         # (heading, speed, rates: -1)
         self._soft_road = (
@@ -365,17 +364,14 @@ class FastMPC:
         jac_gap = (nx * sk[:, 0] + ny * sk[:, 1])[:, None] + dphi[:, :, None] * sk[:, None, 2]
         k = len(pair)
         plane = gaps[pair, step].reshape(-1)
-        # road edges, as the IPOPT MPC's: the lowest corner y - o(phi) >= y_lo and the
-        # highest y + o(phi) <= y_hi; one row per step, for the edge the centre is nearer
+        # road edges, as the IPOPT MPC's corner rows: one row per step, for the edge the
+        # centre is nearer, the one of its two rows that reaches furthest towards it
         (y_lo, y_hi), hard_lo, hard_hi = bounds
-        phi = states[:, 2]
         upper = states[:, 1] > 0.5 * (y_lo + y_hi)
-        side = np.where(upper, 1.0, -1.0)
-        y = states[:, 1] + side * overhang(phi, self.spec.geometry)
-        eps, (half_l, half_w) = OVERHANG_SMOOTHING, self._half
-        d_over = half_l * np.sin(phi) * np.cos(phi) / np.sqrt(np.sin(phi) ** 2 + eps**2)
-        d_over -= half_w * np.sin(phi)
-        road_jac = s3[:, 1] + (side * d_over)[:, None] * s3[:, 2]
+        edge_sign = np.where(upper, -1.0, 1.0)  # -1 upper edge, +1 lower edge
+        side = -edge_sign * np.where(states[:, 2] >= 0.0, 1.0, -1.0)
+        y = corner_row(states[:, 1], states[:, 2], side, self.spec.geometry)
+        road_jac = s3[:, 1] + (side * self.spec.geometry.length / 2)[:, None] * s3[:, 2]
         rows = np.concatenate([plane, y, states[:, 2], states[:, 3], du])
         jac = np.concatenate([jac_gap.reshape(-1, 2 * n), road_jac, s3[:, 2], s3[:, 3], self._diff])
         lo = np.concatenate([np.zeros(4 * k), np.where(upper, -np.inf, y_lo), hard_lo])
@@ -385,8 +381,7 @@ class FastMPC:
         road_column, road_weight = self._soft_road
         column = np.concatenate([np.repeat(np.arange(k), 4), k + road_column])
         # a road row's slack pushes it back inside from its edge
-        road_sign = -side
-        sign = np.concatenate([np.ones(4 * k), road_sign, np.zeros(4 * n)])
+        sign = np.concatenate([np.ones(4 * k), edge_sign, np.zeros(4 * n)])
         weight = np.concatenate([np.full(k, w.margin_slack), road_weight])
         # the merit's exact penalties, over every active pair and step
         intrusion = np.maximum(-gaps.min(axis=-1, initial=np.inf), 0.0)
