@@ -196,9 +196,9 @@ def test_planes_prove_the_shapely_distance():
 @pytest.mark.parametrize("solver", ["fast", "ipopt"])
 def test_road_edges_hold_the_corners_not_only_the_centre(solver):
     """Heading for the bottom edge at 0.12 rad and pulled towards y = 0 by the reference:
-    the plan may bring the car up to the edge but no corner beyond it (within the 2 cm of
-    the smoothed overhang). A centre-only bound (y >= 0.9) would let a corner out by
-    (L/2) |sin(phi)|."""
+    the plan may bring the car up to the edge but no corner beyond it (the rows bound
+    ``y -+ (L/2) phi``, conservatively). A centre-only bound (y >= 0.9) would let a corner
+    out by about (L/2) |sin(phi)|."""
     spec = make_mpc_spec(horizon=20, slots=2)
     p = _problem(spec, [])
     p["z0"] = np.array([0.0, 2.2, -0.12, 15.0])
@@ -211,7 +211,7 @@ def test_road_edges_hold_the_corners_not_only_the_centre(solver):
         sol = _reference_solve(spec, p)
     assert sol.success
     lowest = corners_of(sol.states, 4.5, 1.8)[..., 1].min(axis=1)
-    assert lowest.min() >= -0.03
+    assert lowest.min() >= -0.005  # the road slack's share, at 2e5 per metre
     binding = lowest < 0.05  # the reference pulls the car onto the edge
     assert binding.sum() >= 5
     # while it still turns, the corner, not the centre, is what the edge holds: the centre

@@ -46,8 +46,8 @@ def corner_row(y, phi, side, geometry: VehicleGeometry):
     width). The two rows per edge hold the footprint's corners, not only its centre, on the
     road: the outermost corner reaches ``(L/2)|sin(phi)| - (W/2)(1 - cos(phi))`` beyond
     ``y -+ W/2``, no more than ``(L/2)|phi|``, for any ``|phi| < pi/2`` (conservative by
-    under 1 cm at 0.25 rad and 8 cm at the 0.6 rad heading limit); linear rows cost IPOPT no
-    curvature."""
+    ``(L/2)(|phi| - |sin phi|) + (W/2)(1 - cos phi)``: 3 cm at 0.25 rad, 24 cm at the 0.6 rad
+    heading limit, for a 4.5 m x 1.8 m car); linear rows cost IPOPT no curvature."""
     return y + side * (geometry.length / 2) * phi
 
 
@@ -162,7 +162,7 @@ def build_solver(spec: MPCSpec) -> ca.Function:
         g.append(zs - step(z[-1], u, spec.geometry, spec.dt))
         g.append(u - u_last)
         g.append(
-            ca.vertcat(  # road edges: both right-hand corners above, left-hand below
+            ca.vertcat(  # road edges: y -+ (L/2) phi above the lower one, below the upper
                 *(corner_row(zs[1], zs[2], a, spec.geometry) + slack for a in (1, -1)),
                 *(corner_row(zs[1], zs[2], a, spec.geometry) - slack for a in (1, -1)),
             )
