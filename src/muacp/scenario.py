@@ -47,7 +47,8 @@ class ScenarioError(ValueError):
 
 
 class _Loader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that also reads exponents without a dot or sign as floats."""
+    """``yaml.SafeLoader`` that also reads ``1e6`` and ``1.0e6`` (no dot or no exponent
+    sign, which YAML 1.1 requires) as floats."""
 
 
 _Loader.add_implicit_resolver(

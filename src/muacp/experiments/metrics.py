@@ -9,7 +9,7 @@
   on the other direction's side;
 * road departures: vehicle-steps at which a corner of a vehicle lies more than
   ``ROAD_TOLERANCE`` beyond the road's outer edges (``y = 0`` and ``y = lanes * lane_width``:
-  off the paved road; the planner's road rows hold the corners to within 2 cm);
+  off the paved road; the planner's road rows keep the corners on it, conservatively);
 * in target lane: centre within 0.5 m of the target lane centre and heading within 0.05 rad
   of the lane direction; navigation time: the first time all vehicles are in their target
   lanes [s]; success: that happens, with no collision, no line crossing and no road

@@ -38,14 +38,10 @@ def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float,
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def _mean(values: list[Any]) -> float | None:
+def _stat(values: list[Any], fn=np.mean) -> float | None:
+    """``fn`` of the values that are numbers (not None, not NaN), or None if there are none."""
     vals = [float(v) for v in values if v is not None and v == v]
-    return float(np.mean(vals)) if vals else None
-
-
-def _median(values: list[Any]) -> float | None:
-    vals = [float(v) for v in values if v is not None and v == v]
-    return float(np.median(vals)) if vals else None
+    return float(fn(vals)) if vals else None
 
 
 def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[str, Any]]:
@@ -71,13 +67,13 @@ def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[
                 "success_rate": wins / n,
                 "success_ci_low": low,
                 "success_ci_high": high,
-                "navigation_time": _mean([r["navigation_time"] for r in group]),
-                "avg_velocity": _mean([r["avg_velocity"] for r in group]),
-                "avg_heading": _mean([r["avg_heading"] for r in group]),
+                "navigation_time": _stat([r["navigation_time"] for r in group]),
+                "avg_velocity": _stat([r["avg_velocity"] for r in group]),
+                "avg_heading": _stat([r["avg_heading"] for r in group]),
                 "collisions": sum(bool(r["collision"]) for r in group),
                 "backup_activations": sum(int(r["backup_activations"]) for r in group),
                 "min_gap": min(float(r["min_gap"]) for r in group),
-                **{k: _median([r.get(k) for r in group]) for k in SMOOTHNESS},
+                **{k: _stat([r.get(k) for r in group], np.median) for k in SMOOTHNESS},
                 "solve_ms_median": float(np.median([r["solve_ms_median"] for r in group])),
             }
         )
