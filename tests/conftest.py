@@ -7,7 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from muacp.config import Limits, PlannerSettings, Scenario, VehicleSpec, Weights
+from muacp.config import PlannerSettings, Scenario, VehicleSpec, Weights
+from muacp.models.limits import Limits
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
 from muacp.planning.mpc import MPCSpec

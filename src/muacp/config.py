@@ -9,9 +9,10 @@ per step, ``delta in [-0.3, 0.3] rad``, ``|d delta/dt| <= 0.2 rad/s``, ``dt = 0.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
+from muacp.models.checks import finite, nonneg_vector, positive
+from muacp.models.limits import Limits
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
 from muacp.uncertainty.settings import (
@@ -26,57 +27,6 @@ SOLVERS = ("fast", "ipopt", "reference")
 """MPC solvers: the sequential-QP fast path with warm-started IPOPT as its fallback
 (:mod:`muacp.planning.sqp`, the default), warm-started IPOPT alone, and plain IPOPT (the
 benchmark's reference configuration)."""
-
-
-def _positive(name: str, value: object) -> None:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-        raise ValueError(f"{name}: must be a positive number, got {value!r}")
-
-
-def _finite(name: str, value: object) -> None:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ValueError(f"{name}: must be a finite number, got {value!r}")
-
-
-def _nonneg_vector(name: str, value: object, size: int) -> None:
-    if (
-        not isinstance(value, tuple)
-        or len(value) != size
-        or any(isinstance(v, bool) or not isinstance(v, int | float) or v < 0 for v in value)
-    ):
-        raise ValueError(f"{name}: must be {size} non-negative numbers, got {value!r}")
-
-
-@dataclass(frozen=True)
-class Limits:
-    """Actuator and state limits, eq. (7)-(9).
-
-    :param a_min: lowest acceleration [m/s^2]
-    :param a_max: highest acceleration [m/s^2]
-    :param da_max: largest change of acceleration between two steps [m/s^2 per step]
-    :param delta_max: largest steering angle magnitude [rad]
-    :param ddelta_max: largest steering rate magnitude [rad/s]
-    :param v_max: highest speed [m/s] (the lowest is 0)
-    :param phi_max: largest heading magnitude relative to the lane direction [rad]
-    """
-
-    a_min: float = -4.0
-    a_max: float = 4.0
-    da_max: float = 0.3
-    delta_max: float = 0.3
-    ddelta_max: float = 0.2
-    v_max: float = 30.0
-    phi_max: float = 0.6
-
-    def __post_init__(self) -> None:
-        _finite("a_min", self.a_min)
-        _positive("a_max", self.a_max)
-        if self.a_min >= 0:
-            raise ValueError(f"a_min: must be negative (braking) [m/s^2], got {self.a_min!r}")
-        for name in ("da_max", "delta_max", "ddelta_max", "v_max", "phi_max"):
-            _positive(name, getattr(self, name))
-        if self.phi_max >= math.pi / 2:
-            raise ValueError(f"phi_max: must be below pi/2 [rad], got {self.phi_max!r}")
 
 
 @dataclass(frozen=True)
@@ -99,11 +49,11 @@ class Weights:
     margin_slack: float = 1.0e5
 
     def __post_init__(self) -> None:
-        _nonneg_vector("q_z", self.q_z, 4)
-        _nonneg_vector("q_u", self.q_u, 2)
-        _nonneg_vector("q_du", self.q_du, 2)
-        _positive("road_slack", self.road_slack)
-        _positive("margin_slack", self.margin_slack)
+        nonneg_vector("q_z", self.q_z, 4)
+        nonneg_vector("q_u", self.q_u, 2)
+        nonneg_vector("q_du", self.q_du, 2)
+        positive("road_slack", self.road_slack)
+        positive("margin_slack", self.margin_slack)
 
 
 @dataclass(frozen=True)
@@ -163,7 +113,7 @@ class PlannerSettings:
 
     def __post_init__(self) -> None:
         for name in ("d_max", "backup_decel", "alpha"):
-            _finite(name, getattr(self, name))
+            finite(name, getattr(self, name))
             if getattr(self, name) < 0:
                 raise ValueError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
         for name in ("horizon", "max_neighbours", "max_iter", "feedback_window"):
@@ -178,7 +128,7 @@ class PlannerSettings:
             raise ValueError(f"solver: must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
         if self.model not in ("exact", "small_angle"):
             raise ValueError(f"model: must be 'exact' or 'small_angle', got {self.model!r}")
-        _finite("d_min", self.d_min)
+        finite("d_min", self.d_min)
         if self.d_min < 0:
             raise ValueError(f"d_min: must be >= 0 [m], got {self.d_min!r}")
         for name in (
@@ -192,8 +142,8 @@ class PlannerSettings:
             "reference_reset",
             "alpha_rain",
         ):
-            _positive(name, getattr(self, name))
-        _finite("check_tolerance", self.check_tolerance)
+            positive(name, getattr(self, name))
+        finite("check_tolerance", self.check_tolerance)
         if self.check_tolerance < 0:
             raise ValueError(f"check_tolerance: must be >= 0 [m], got {self.check_tolerance!r}")
         if self.lane_change_factor < 1:
@@ -239,12 +189,12 @@ class VehicleSpec:
         if not isinstance(self.fleet, str) or not self.fleet:
             raise ValueError(f"fleet: must be a non-empty string, got {self.fleet!r}")
         for name in ("x", "y_offset", "heading"):
-            _finite(name, getattr(self, name))
-        _finite("v", self.v)
+            finite(name, getattr(self, name))
+        finite("v", self.v)
         if self.v < 0:
             raise ValueError(f"v: must be >= 0 [m/s], got {self.v!r}")
         if self.speed is not None:
-            _positive("speed", self.speed)
+            positive("speed", self.speed)
         if self.slot is not None and (
             isinstance(self.slot, bool) or not isinstance(self.slot, int) or self.slot < 1
         ):
@@ -285,7 +235,7 @@ class TrafficSettings:
             raise ValueError(
                 f"speed: must be [low, high] with 0 <= low <= high, got {self.speed!r}"
             )
-        _positive("spacing", self.spacing)
+        positive("spacing", self.spacing)
         if self.lanes is not None and not self.lanes:
             raise ValueError("lanes: must list at least one lane")
 
@@ -332,7 +282,7 @@ class Scenario:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"name: must be a non-empty string, got {self.name!r}")
-        _positive("dt", self.dt)
+        positive("dt", self.dt)
         if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 1:
             raise ValueError(f"steps: must be an integer >= 1, got {self.steps!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:

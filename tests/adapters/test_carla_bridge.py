@@ -23,7 +23,7 @@ from muacp.adapters.carla_bridge import (
     steer_from_delta,
     vehicle_control,
 )
-from muacp.config import Limits
+from muacp.models.limits import Limits
 from muacp.scenario import load_scenario
 
 

@@ -12,9 +12,9 @@ from PIL import Image
 from tests.conftest import random_scenario
 
 from muacp.cli import main
-from muacp.experiments.episode_io import episode_frames, load_frames
 from muacp.experiments.report import build_report
 from muacp.experiments.run import run_episode
+from muacp.records import episode_frames, load_frames
 from muacp.scenario import bundled_names, dump_scenario, load_scenario, scenario_from_dict
 from muacp.visualization.animation import frame_steps
 

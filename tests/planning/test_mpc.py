@@ -7,10 +7,10 @@ import pytest
 from tests.conftest import lane_change_problem, make_mpc_spec
 
 from muacp.models.footprint import polygon
+from muacp.models.prediction import constant_velocity
 from muacp.models.vehicle import MODELS
 from muacp.planning.mpc import OBCAMPC
 from muacp.planning.obca import dual_guess
-from muacp.planning.rcmpc import constant_velocity
 
 MARGIN = 0.8
 

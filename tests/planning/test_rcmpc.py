@@ -11,8 +11,9 @@ from tests.conftest import make_scenario
 from muacp.models.footprint import polygon
 from muacp.models.road import Road
 from muacp.planning.factory import make_planners
-from muacp.planning.interface import Detection, Message, PlannerInput
+from muacp.planning.interface import PlannerInput
 from muacp.planning.rcmpc import safety_margin
+from muacp.sensing import Detection, Message
 from muacp.simulation.simulator import initial_state
 
 
@@ -86,7 +87,6 @@ def test_two_way_fleet_plans_in_its_own_frame():
 
 
 def test_predictions_shift_plans_and_extend_at_constant_velocity():
-    from muacp.planning.interface import Detection
     from muacp.planning.rcmpc import predict_tracks
     from muacp.uncertainty.communication import FusedTrack
 

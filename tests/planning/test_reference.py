@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from muacp.config import Limits
+from muacp.models.limits import Limits
 from muacp.models.vehicle import VehicleGeometry
 from muacp.planning.reference import lane_change_duration, quintic, reference
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from muacp.config import Limits
+from muacp.models.limits import Limits
+from muacp.models.prediction import constant_velocity, idm_acceleration
 from muacp.models.vehicle import VehicleGeometry
-from muacp.planning.rcmpc import constant_velocity
-from muacp.planning.safety import backup_plan, idm_acceleration, margin_shortfall
+from muacp.planning.safety import backup_plan, margin_shortfall
 
 G, L = VehicleGeometry(), Limits()
 

@@ -10,13 +10,14 @@ import pytest
 from tests.conftest import lane_change_problem, make_mpc_spec
 
 from muacp.models.footprint import corners_of, polygon
+from muacp.models.prediction import constant_velocity
 from muacp.models.vehicle import MODELS
 from muacp.planning.factory import make_planners
-from muacp.planning.interface import Detection, PlannerInput
+from muacp.planning.interface import PlannerInput
 from muacp.planning.mpc import OBCAMPC
 from muacp.planning.obca import dual_guess, separating_axes, separating_planes
-from muacp.planning.rcmpc import constant_velocity
 from muacp.planning.sqp import FastMPC
+from muacp.sensing import Detection
 from muacp.simulation.simulator import initial_state
 
 MARGIN = 0.8

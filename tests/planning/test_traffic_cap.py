@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 from tests.conftest import make_scenario
 
-from muacp.config import Limits, TrafficSettings
+from muacp.config import TrafficSettings
+from muacp.models.limits import Limits
+from muacp.models.prediction import idm_acceleration
 from muacp.planning.factory import make_planners
-from muacp.planning.interface import Detection, PlannerInput
+from muacp.planning.interface import PlannerInput
 from muacp.planning.reference import following_speed
-from muacp.planning.safety import idm_acceleration
+from muacp.sensing import Detection
 
 
 def test_following_speed_by_hand():

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from muacp.planning.interface import Detection, Message, PlannerInput
+from muacp.planning.interface import PlannerInput
 from muacp.planning.rcmpc import safety_margin
 from muacp.planning.world import PROFILES, world_view
+from muacp.sensing import Detection, Message
 from muacp.uncertainty.communication import BernoulliChannel, advance, max_score_fusion
 from muacp.uncertainty.settings import Schedule
 

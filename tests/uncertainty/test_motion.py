@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from muacp.config import Limits
+from muacp.models.limits import Limits
 from muacp.models.vehicle import VehicleGeometry, exact_step
 from muacp.uncertainty.motion import MismatchEstimator, actuate
 from muacp.uncertainty.settings import Schedule, WeatherSettings

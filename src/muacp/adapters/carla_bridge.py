@@ -35,7 +35,8 @@ from typing import Any
 
 import numpy as np
 
-from muacp.config import Limits, Scenario
+from muacp.config import Scenario
+from muacp.models.limits import Limits
 from muacp.models.road import Road
 from muacp.simulation.plant import Plant
 

@@ -26,6 +26,7 @@ import numpy as np
 
 from muacp.config import PlannerSettings, Scenario, VehicleSpec
 from muacp.experiments.metrics import footprint_polygons, pair_distances
+from muacp.models.prediction import constant_velocity
 from muacp.models.road import Road
 from muacp.planning.factory import make_planners
 from muacp.planning.interface import Planner, PlannerInput, PlannerOutput
@@ -42,10 +43,12 @@ class Cruise(Planner):
 
     method = "cruise"
 
+    def __init__(self, horizon: int, dt: float) -> None:
+        self.horizon, self.dt = horizon, dt
+
     def _plan(self, inp: PlannerInput) -> PlannerOutput:
-        z = np.asarray(inp.ego, dtype=float)
-        plan = np.array([z + [z[3] * np.cos(z[2]) * 0.05 * s, 0, 0, 0] for s in range(21)])
-        return PlannerOutput(np.zeros(2), plan, np.zeros((20, 2)))
+        plan = constant_velocity(inp.ego, self.horizon, self.dt)
+        return PlannerOutput(np.zeros(2), plan, np.zeros((self.horizon, 2)))
 
 
 def bench_scenario(
@@ -108,7 +111,10 @@ the project's default (the sequential-QP fast path with its IPOPT fallback)."""
 def _solver_row(config: str, horizon: int, neighbours: int, steps: int) -> dict[str, Any]:
     sc = bench_scenario(horizon, neighbours, steps, CONFIGS[config])
     mpc_planners = make_planners(sc)
-    planners = {v.id: (mpc_planners[v.id] if v.id == "ego" else Cruise()) for v in sc.vehicles}
+    planners = {
+        v.id: (mpc_planners[v.id] if v.id == "ego" else Cruise(sc.planner.horizon, sc.dt))
+        for v in sc.vehicles
+    }
     ep = Simulator(sc).run(planners, config)
     k = ep.ids.index("ego")
     outs = [r.vehicles[k].output for r in ep.records]

@@ -32,7 +32,7 @@ import numpy as np
 import shapely
 
 from muacp.models.footprint import corners, corners_of
-from muacp.planning.frames import wrap_angle
+from muacp.models.frames import wrap_angle
 from muacp.simulation.simulator import Episode
 
 LANE_TOLERANCE = 0.5

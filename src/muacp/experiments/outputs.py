@@ -19,8 +19,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from muacp.experiments.episode_io import episode_frames, save_frames
 from muacp.planning.interface import actuator_command
+from muacp.records import episode_frames, save_frames
 from muacp.scenario import dump_scenario
 from muacp.simulation.simulator import Episode
 from muacp.visualization.plots import (

@@ -16,49 +16,7 @@ from typing import ClassVar
 
 import numpy as np
 
-
-@dataclass(frozen=True)
-class Detection:
-    """What a vehicle knows of another vehicle's box.
-
-    :param id: the detected vehicle
-    :param state: its estimated state ``[x, y, phi, v]``
-    :param length: box length [m]
-    :param width: box width [m]
-    :param confidence: detection confidence ``rho`` in [0, 1], eq. (21)
-    :param source: the vehicle whose sensor produced the box
-    """
-
-    id: str
-    state: np.ndarray
-    length: float
-    width: float
-    confidence: float = 1.0
-    source: str = ""
-
-
-@dataclass(frozen=True)
-class Message:
-    """A V2V broadcast received this step.
-
-    :param sender: the broadcasting vehicle
-    :param step: step at which it was sent
-    :param state: the sender's own state at that step
-    :param plan: the sender's planned trajectory ``(N+1, 4)`` from that step, or None
-    :param detections: the sender's own detections at that step
-    :param size: the sender's own ``(length, width)`` [m]
-    """
-
-    sender: str
-    step: int
-    state: np.ndarray
-    plan: np.ndarray | None = None
-    detections: tuple[Detection, ...] = ()
-    size: tuple[float, float] = (4.5, 1.8)
-
-    def self_report(self, state: np.ndarray) -> Detection:
-        """The sender's report of itself at ``state``: its own box, confidence 1."""
-        return Detection(self.sender, state, self.size[0], self.size[1], 1.0, self.sender)
+from muacp.sensing import Detection, Message
 
 
 @dataclass(frozen=True)

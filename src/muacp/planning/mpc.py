@@ -33,7 +33,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from muacp.config import Limits, Weights
+from muacp.config import Weights
+from muacp.models.limits import Limits
 from muacp.models.vehicle import MODELS, VehicleGeometry
 from muacp.planning.obca import obca_terms
 

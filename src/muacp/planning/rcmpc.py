@@ -29,17 +29,20 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from muacp.config import Limits, PlannerSettings, Weights
+from muacp.config import PlannerSettings, Weights
+from muacp.models.frames import local_bounds, to_global, to_local
+from muacp.models.limits import Limits
+from muacp.models.prediction import constant_velocity
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry, exact_step
-from muacp.planning.frames import local_bounds, to_global, to_local
-from muacp.planning.interface import Detection, Planner, PlannerInput, PlannerOutput
+from muacp.planning.interface import Planner, PlannerInput, PlannerOutput
 from muacp.planning.mpc import OBCAMPC, MPCSolution, MPCSpec
 from muacp.planning.obca import dual_guess
 from muacp.planning.reference import cruise_slot, following_speed, lateral_start, reference
 from muacp.planning.safety import backup_plan, margin_shortfall
 from muacp.planning.sqp import FastMPC
 from muacp.planning.world import PROFILES, MethodProfile, world_view
+from muacp.sensing import Detection
 from muacp.uncertainty.communication import FusedTrack
 from muacp.uncertainty.motion import MismatchEstimator
 
@@ -80,17 +83,6 @@ class VehicleTask:
 def safety_margin(confidence: float | np.ndarray, d_min: float, d_max: float) -> float | np.ndarray:
     """Eq. (21) / (newmargin): ``d = d_min + (1 - rho) d_max`` [m]."""
     return d_min + (1.0 - np.clip(confidence, 0.0, 1.0)) * d_max
-
-
-def constant_velocity(state: np.ndarray, steps: int, dt: float) -> np.ndarray:
-    """``(..., steps+1, 4)`` constant-velocity, constant-heading predictions from states
-    ``(..., 4)``."""
-    state = np.asarray(state, dtype=float)
-    t = np.arange(steps + 1) * dt
-    out = np.repeat(state[..., None, :], steps + 1, axis=-2)
-    out[..., 0] += (state[..., 3] * np.cos(state[..., 2]))[..., None] * t
-    out[..., 1] += (state[..., 3] * np.sin(state[..., 2]))[..., None] * t
-    return out
 
 
 def predict_tracks(tracks: list[FusedTrack], steps: int, dt: float) -> np.ndarray:

@@ -15,14 +15,15 @@ cannot drive the MPC into the road edge:
 * longitudinal: the slot error ``e`` is closed with time constant ``tau``,
   ``v_ref = v_slot + clip(e / tau) exp(-t / tau)``, ``x_ref`` the integral of ``v_ref``.
 
-All functions work in the driving frame (see :mod:`muacp.planning.frames`).
+All functions work in the driving frame (see :mod:`muacp.models.frames`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from muacp.config import Limits
+from muacp.models.limits import Limits, clip_command
+from muacp.models.prediction import idm_acceleration
 from muacp.models.vehicle import VehicleGeometry
 
 MIN_LANE_CHANGE_TIME = 1.0
@@ -213,15 +214,12 @@ def following_speed(
 
     Its accelerations start from the last command ``a0`` and respect the limits of eq.
     (8)-(9) (range and rate), so the capped speeds are reachable by the MPC."""
-    from muacp.planning.safety import idm_acceleration
-
     v = np.empty(n1)
     v[0] = v0
     a = a0
     for k in range(1, n1):
         wanted = idm_acceleration(v[k - 1], v_des, gap, lead_v, limits)
-        a = float(np.clip(wanted, a - limits.da_max, a + limits.da_max))
-        a = float(np.clip(a, limits.a_min, limits.a_max))
+        a = float(clip_command(np.array([wanted, 0.0]), limits, np.array([a, 0.0]), dt)[0])
         v[k] = max(v[k - 1] + a * dt, 0.0)
         gap += (lead_v - 0.5 * (v[k] + v[k - 1])) * dt
     return v

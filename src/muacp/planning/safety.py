@@ -22,18 +22,15 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from muacp.config import Limits
 from muacp.models.footprint import corners_of
+from muacp.models.limits import Limits, clip_command
+from muacp.models.prediction import idm_acceleration
 from muacp.models.vehicle import VehicleGeometry, exact_step
 
 K_Y = 0.8
 """Lateral gain of the backup's lane keeping [1/s]."""
 K_PHI = 2.0
 """Heading gain of the backup's lane keeping [1/s]."""
-IDM_TIME_GAP = 1.0
-"""Desired time gap of the backup's car following [s]."""
-IDM_MIN_GAP = 2.0
-"""Standstill bumper gap of the backup's car following [m]."""
 
 
 def footprints(states: np.ndarray, length: float, width: float) -> np.ndarray:
@@ -84,18 +81,6 @@ def margin_shortfall(
     return float(np.max(short))
 
 
-def idm_acceleration(
-    v: float, v_des: float, gap: float | None, v_lead: float, limits: Limits
-) -> float:
-    """Intelligent Driver Model acceleration [m/s^2]; ``gap`` is the bumper gap [m]."""
-    a, b = limits.a_max, -limits.a_min
-    free = 1.0 - (v / max(v_des, 0.1)) ** 4
-    if gap is None:
-        return a * free
-    s_star = IDM_MIN_GAP + v * IDM_TIME_GAP + v * (v - v_lead) / (2.0 * np.sqrt(a * b))
-    return a * (free - (max(s_star, 0.0) / max(gap, 0.1)) ** 2)
-
-
 def backup_plan(
     z0: np.ndarray,
     u_prev: np.ndarray,
@@ -116,7 +101,6 @@ def backup_plan(
     states = [np.asarray(z0, dtype=float)]
     inputs = []
     u_last = np.asarray(u_prev, dtype=float)
-    dd = limits.ddelta_max * dt
     for s in range(horizon):
         z = states[-1]
         v = max(z[3], 1.0)
@@ -129,19 +113,7 @@ def backup_plan(
             gap = lead[0] - z[0] - 0.5 * (lead_length + geometry.length)
             v_lead = lead[3]
         a = min(-decel, idm_acceleration(z[3], z[3], gap, v_lead, limits))
-        a = float(
-            np.clip(
-                np.clip(a, u_last[0] - limits.da_max, u_last[0] + limits.da_max),
-                limits.a_min,
-                limits.a_max,
-            )
-        )
-        delta = float(
-            np.clip(
-                np.clip(delta, u_last[1] - dd, u_last[1] + dd), -limits.delta_max, limits.delta_max
-            )
-        )
-        u = np.array([a, delta])
+        u = clip_command(np.array([a, delta]), limits, u_last, dt)
         nxt = exact_step(z, u, geometry, dt)
         nxt[3] = max(nxt[3], 0.0)
         states.append(nxt)

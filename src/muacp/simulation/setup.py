@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from muacp.config import Scenario
-from muacp.simulation.sensing import Channel, Perception, PerfectChannel, PerfectPerception
+from muacp.sensing import Channel, Perception, PerfectChannel, PerfectPerception
 from muacp.uncertainty.communication import BernoulliChannel
 from muacp.uncertainty.perception import LidarPerception, NoisePerception
 

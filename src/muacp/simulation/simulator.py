@@ -21,10 +21,11 @@ from tqdm import tqdm
 
 from muacp.config import Scenario
 from muacp.models.footprint import polygon
+from muacp.models.limits import clip_command
 from muacp.models.vehicle import VehicleGeometry
-from muacp.planning.interface import Detection, Message, Planner, PlannerInput, PlannerOutput
+from muacp.planning.interface import Planner, PlannerInput, PlannerOutput
+from muacp.sensing import Channel, Detection, Message, Perception
 from muacp.simulation.plant import KinematicPlant, Plant
-from muacp.simulation.sensing import Channel, Perception
 from muacp.simulation.setup import make_channel, make_perception
 
 START_CLEARANCE = 1.0
@@ -236,11 +237,7 @@ class Simulator:
             )
             commands = {v.id: np.asarray(v.output.control, dtype=float) for v in steps_now}
             for vid, command in commands.items():
-                last_input[vid] = np.clip(
-                    command,
-                    [sc.limits.a_min, -sc.limits.delta_max],
-                    [sc.limits.a_max, sc.limits.delta_max],
-                )
+                last_input[vid] = clip_command(command, sc.limits)
             truth = plant.step(commands, time, motion_rng)
             traffic = plant.traffic()
             if set(traffic) != set(traffic_geometry):

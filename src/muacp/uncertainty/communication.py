@@ -17,8 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from muacp.planning.interface import Detection, Message
-from muacp.simulation.sensing import Channel
+from muacp.sensing import Channel, Detection, Message
 from muacp.uncertainty.settings import Schedule
 
 

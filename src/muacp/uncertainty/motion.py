@@ -20,7 +20,8 @@ from collections import deque
 
 import numpy as np
 
-from muacp.config import Limits
+from muacp.models.frames import wrap_angle
+from muacp.models.limits import Limits, clip_command
 from muacp.models.vehicle import VehicleGeometry, slip_angle
 from muacp.uncertainty.settings import WeatherSettings
 
@@ -43,12 +44,7 @@ def actuate(
     noise = rng.normal(0.0, 1.0, 2) * np.array([weather.accel_noise, weather.steer_noise]) * s
     a = g * u[0] + noise[0]
     delta = g * u[1] + noise[1]
-    return np.array(
-        [
-            np.clip(a, limits.a_min, limits.a_max),
-            np.clip(delta, -limits.delta_max, limits.delta_max),
-        ]
-    )
+    return clip_command(np.array([a, delta]), limits)
 
 
 class MismatchEstimator:
@@ -70,7 +66,7 @@ class MismatchEstimator:
             a, delta = float(last_input[0]), float(last_input[1])
             beta = slip_angle(delta, self.geometry)
             yaw_cmd = prev[3] * np.cos(beta) * np.tan(delta) / self.geometry.wheelbase * self.dt
-            dphi = (state[2] - prev[2] + np.pi) % (2 * np.pi) - np.pi
+            dphi = float(wrap_angle(state[2] - prev[2]))
             self._samples.append((a * self.dt, state[3] - prev[3], yaw_cmd, dphi))
             data = np.array(self._samples)
             for k, (cmd, meas) in enumerate(((0, 1), (2, 3))):

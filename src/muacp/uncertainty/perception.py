@@ -32,9 +32,9 @@ import numpy as np
 from scipy.special import erf
 
 from muacp.models.footprint import corners
+from muacp.models.frames import wrap_angle
 from muacp.models.vehicle import VehicleGeometry
-from muacp.planning.interface import Detection
-from muacp.simulation.sensing import Perception
+from muacp.sensing import Detection, Perception
 from muacp.uncertainty.settings import PerceptionSettings
 
 NOMINAL = VehicleGeometry()
@@ -143,7 +143,7 @@ def fit_box(
     closeness = np.sum(1.0 / np.maximum(np.minimum(du, dw), CLOSENESS_FLOOR), axis=0)
     theta = float(ORIENTATIONS[np.argmax(closeness)])
     candidates = theta + np.arange(4) * np.pi / 2
-    diff = np.abs((candidates - lane_heading + np.pi) % (2 * np.pi) - np.pi)
+    diff = np.abs(wrap_angle(candidates - lane_heading))
     heading = float(candidates[np.argmin(diff)])
     c, s = np.cos(heading), np.sin(heading)
     axis_u, axis_w = np.array([c, s]), np.array([-s, c])

@@ -23,9 +23,9 @@ from matplotlib.patches import Ellipse  # noqa: E402
 from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
 
 from muacp.config import Scenario  # noqa: E402
-from muacp.experiments.episode_io import EpisodeFrames  # noqa: E402
 from muacp.models.footprint import corners  # noqa: E402
 from muacp.planning.world import PROFILES  # noqa: E402
+from muacp.records import EpisodeFrames  # noqa: E402
 from muacp.visualization.plots import _colours, draw_road  # noqa: E402
 
 AHEAD = 25.0
@@ -179,7 +179,7 @@ def animate_run(
     """
     import tempfile
 
-    from muacp.experiments.episode_io import load_frames
+    from muacp.records import load_frames
     from muacp.scenario import load_scenario
 
     run_dir = Path(run_dir)

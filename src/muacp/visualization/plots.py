@@ -19,8 +19,8 @@ from matplotlib.patches import Ellipse  # noqa: E402
 from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
 
 from muacp.models.footprint import corners  # noqa: E402
+from muacp.models.frames import wrap_angle  # noqa: E402
 from muacp.models.road import Road  # noqa: E402
-from muacp.planning.frames import wrap_angle  # noqa: E402
 from muacp.simulation.simulator import Episode  # noqa: E402
 
 
