@@ -83,7 +83,7 @@ def episode_frames(episode: Episode) -> EpisodeFrames:
         states=episode.states(),
         controls=episode.controls(),
         plans=plans,
-        status=np.array([[v.output.status for v in r.vehicles] for r in episode.records]),
+        status=np.array([[str(v.output.status) for v in r.vehicles] for r in episode.records]),
         sizes=np.array([[v.geometry.length, v.geometry.width] for v in sc.vehicles]),
         detections=np.array(rows, dtype=float).reshape(-1, len(DETECTION_COLUMNS)),
         detection_ids=np.array(targets, dtype=str),

@@ -11,7 +11,7 @@ from tests.conftest import make_scenario
 from muacp.models.footprint import polygon
 from muacp.models.road import Road
 from muacp.planning.factory import make_planners
-from muacp.planning.interface import PlannerInput
+from muacp.planning.interface import Outcome, PlannerInput
 from muacp.planning.rcmpc import safety_margin
 from muacp.sensing import Detection, Message
 from muacp.simulation.simulator import initial_state
@@ -35,7 +35,7 @@ def test_margin_follows_eq_21():
 def test_plan_is_ok_and_starts_a_lane_change(scenario):
     planners = make_planners(scenario)
     out = planners["fv"].plan(_input(scenario, "fv"))
-    assert out.status == "ok" and not out.backup
+    assert out.status.outcome is Outcome.OK and not out.backup
     assert out.trajectory.shape == (21, 4) and out.inputs.shape == (20, 2)
     assert out.trajectory[0] == pytest.approx(initial_state(scenario, "fv"))
     assert out.trajectory[-1, 1] < out.trajectory[0, 1]  # heading for lane 0
@@ -45,8 +45,8 @@ def test_plan_is_ok_and_starts_a_lane_change(scenario):
 def test_solver_failure_is_a_status_and_backup_follows(scenario):
     sc = replace(scenario, planner=replace(scenario.planner, max_iter=1, solver="ipopt"))
     out = make_planners(sc)["fv"].plan(_input(sc, "fv"))
-    assert out.status == "backup:solver" and out.backup
-    assert out.solver_status == "Maximum_Iterations_Exceeded"
+    assert out.status.outcome is Outcome.BACKUP_SOLVER and out.backup
+    assert out.status.detail == "Maximum_Iterations_Exceeded"
     assert out.control[0] <= 0.0  # brakes
     assert np.isfinite(out.trajectory).all()
 
@@ -66,7 +66,7 @@ def test_broadcast_plan_that_cuts_in_is_avoided(scenario):
         for k in range(1, 21)
     ]
     free = make_planners(scenario)["lv"].plan(_input(scenario, "lv"))
-    assert out.status == "ok"
+    assert out.status.outcome is Outcome.OK
     assert min(gaps) >= scenario.planner.d_min - 1e-3
     assert out.trajectory[-1, 0] < free.trajectory[-1, 0] - 0.1  # it yields: slows down
 
@@ -80,7 +80,7 @@ def test_two_way_fleet_plans_in_its_own_frame():
         road=Road(lanes=4, lane_width=3.7, oncoming_lanes=2),
     )
     out = make_planners(sc)["lv"].plan(_input(sc, "lv"))
-    assert out.status == "ok"
+    assert out.status.outcome is Outcome.OK
     assert out.trajectory[-1, 0] < out.trajectory[0, 0]  # drives towards -x
     assert out.trajectory[:, 1] == pytest.approx(np.full(21, sc.road.lane_centre(3)), abs=1e-3)
     assert out.trajectory[:, 2] == pytest.approx(np.full(21, np.pi), abs=1e-3)
@@ -114,4 +114,4 @@ def test_check_steps_zero_turns_the_pre_collision_check_off(scenario, check_step
     ego = initial_state(sc, "fv")
     beside = Detection("lv", np.array([ego[0], 1.85, 0.0, 15.0]), 4.5, 1.8, 0.0, "fv")
     out = make_planners(sc)["fv"].plan(PlannerInput(0, ego, np.zeros(2), (beside,), ()))
-    assert out.status == expected and out.backup == (check_steps > 0)
+    assert str(out.status) == expected and out.backup == (check_steps > 0)

@@ -13,7 +13,7 @@ from muacp.models.footprint import corners_of, polygon
 from muacp.models.prediction import constant_velocity
 from muacp.models.vehicle import MODELS
 from muacp.planning.factory import make_planners
-from muacp.planning.interface import PlannerInput
+from muacp.planning.interface import Outcome, PlannerInput
 from muacp.planning.mpc import OBCAMPC
 from muacp.planning.obca import dual_guess, separating_axes, separating_planes
 from muacp.planning.sqp import FastMPC
@@ -151,11 +151,12 @@ def test_planner_falls_back_to_ipopt(scenario):
     ego = initial_state(sc, "fv") + np.array([0.0, 0.0, 0.9, 0.0])
     lv = Detection("lv", initial_state(sc, "lv"), 4.5, 1.8, 1.0, "fv")
     out = fv.plan(PlannerInput(0, ego, np.zeros(2), (lv,), ()))
-    assert out.solver_status.startswith("fallback:")
+    assert out.status.fallback and out.status.solver in ("ipopt", "reference")
     normal = make_planners(sc)["fv"].plan(
         PlannerInput(0, initial_state(sc, "fv"), np.zeros(2), (lv,), ())
     )
-    assert normal.solver_status.startswith("fast:") and normal.status == "ok"
+    assert normal.status.solver == "fast" and not normal.status.fallback
+    assert normal.status.outcome is Outcome.OK
     assert normal.solve_time_s > 0
 
 

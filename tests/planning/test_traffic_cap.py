@@ -12,7 +12,7 @@ from muacp.config import TrafficSettings
 from muacp.models.limits import Limits
 from muacp.models.prediction import idm_acceleration
 from muacp.planning.factory import make_planners
-from muacp.planning.interface import PlannerInput
+from muacp.planning.interface import Outcome, PlannerInput
 from muacp.planning.reference import following_speed
 from muacp.sensing import Detection
 
@@ -49,7 +49,7 @@ def test_planner_slows_behind_traffic_not_behind_its_fleet():
     lv = make_planners(sc)["lv"]
     out = lv.plan(_input("lv", ego, {"hw0": ahead}))
     cap = following_speed(15.0, 0.0, 15.0, 38.0 - 20.0 - 4.5, 8.0, 21, sc.dt, sc.limits)
-    assert out.status == "ok"
+    assert out.status.outcome is Outcome.OK
     assert np.all(out.trajectory[1:, 3] <= cap[1:] + 0.05 + 1e-6)  # the bound held
     assert out.trajectory[-1, 3] < 14.0
     fresh = make_planners(replace(sc, traffic=TrafficSettings()))["lv"]

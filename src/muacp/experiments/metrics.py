@@ -187,8 +187,8 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
     outputs = [[v.output for v in r.vehicles] for r in episode.records]
     times_ms = np.array([o.compute_time_s * 1e3 for row in outputs for o in row])
     optimizer_ms = np.array([o.solve_time_s * 1e3 for row in outputs for o in row])
-    fallbacks = sum(o.solver_status.startswith("fallback") for row in outputs for o in row)
-    failures = sum(o.status == "backup:solver" for row in outputs for o in row)
+    fallbacks = sum(o.status.fallback for row in outputs for o in row)
+    failures = sum(o.status.solver_failed for row in outputs for o in row)
     backups = sum(o.backup for row in outputs for o in row)
 
     vehicles = []
@@ -202,7 +202,7 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
                 "target_lane": sc.target_lane(spec),
                 "reached_time": None if reach is None else reach * dt,
                 "backup_activations": int(sum(row[k].backup for row in outputs)),
-                "solver_failures": int(sum(row[k].status == "backup:solver" for row in outputs)),
+                "solver_failures": int(sum(row[k].status.solver_failed for row in outputs)),
                 "solve_time_ms": time_stats([row[k].compute_time_s * 1e3 for row in outputs]),
             }
         )

@@ -70,7 +70,7 @@ def trajectory_rows(episode: Episode) -> list[dict[str, Any]]:
                     "throttle": throttle,
                     "brake": brake,
                     "solve_ms": v.output.compute_time_s * 1e3,
-                    "status": v.output.status,
+                    "status": str(v.output.status),
                 }
             )
     t_end = round(len(episode.records) * dt, 6)

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import time
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from enum import Enum
 from typing import ClassVar
 
 import numpy as np
@@ -39,6 +40,53 @@ class PlannerInput:
     rain_rate: float = 0.0
 
 
+class Outcome(Enum):
+    """What the safety layer made of a plan (SPEC section 5); the values are the statuses
+    written to ``trajectory.csv`` and ``episode.npz``."""
+
+    OK = "ok"
+    """The plan keeps every margin over the checked steps (or the check is off)."""
+    MARGIN = "ok:margin"
+    """The check predicted an intrusion but the backup would be no safer: plan kept."""
+    BACKUP_COLLISION = "backup:collision"
+    """The check predicted an intrusion the backup plan avoids better: backup taken."""
+    BACKUP_SOLVER = "backup:solver"
+    """No solver returned a usable plan: backup taken."""
+
+
+@dataclass(frozen=True)
+class PlanStatus:
+    """How one planning call went: the safety layer's outcome plus the solver's flags.
+
+    :param outcome: what the safety layer decided
+    :param solver: which optimizer produced the plan: ``fast``, ``ipopt``, ``reference``, or
+        ``""`` when none ran
+    :param fallback: IPOPT answered because the fast path failed (or was on hold after a
+        failure)
+    :param soft: the optimizer's plan relaxes a margin (its slack is active)
+    :param detail: the optimizer's own return status (e.g. IPOPT's ``Solve_Succeeded``)
+    """
+
+    outcome: Outcome = Outcome.OK
+    solver: str = ""
+    fallback: bool = False
+    soft: bool = False
+    detail: str = ""
+
+    @property
+    def backup(self) -> bool:
+        """The backup plan was taken."""
+        return self.outcome in (Outcome.BACKUP_COLLISION, Outcome.BACKUP_SOLVER)
+
+    @property
+    def solver_failed(self) -> bool:
+        """No solver returned a usable plan."""
+        return self.outcome is Outcome.BACKUP_SOLVER
+
+    def __str__(self) -> str:
+        return self.outcome.value
+
+
 @dataclass(frozen=True)
 class PlannerOutput:
     """A planner's decision for one step.
@@ -46,11 +94,10 @@ class PlannerOutput:
     :param control: input to apply now ``[a, delta]``
     :param trajectory: planned states ``(N+1, 4)``, first row the current state
     :param inputs: planned inputs ``(N, 2)``
-    :param status: ``ok``, ``ok:margin`` (check failed, backup no safer), ``backup:collision``
-        or ``backup:solver`` (the safety layer)
-    :param solver_status: the optimizer's own return status
+    :param status: the safety layer's outcome and the solver's flags
     :param iterations: optimizer iterations
-    :param backup: True when the backup plan was taken
+    :param margins: the safety margin ``d_kj,t`` used against each neighbour this step, by
+        neighbour id [m] (eq. 21 / newmargin)
     :param compute_time_s: wall time of the whole planning call [s], set by the base class
     :param solve_time_s: wall time of the optimizer alone (fast path and any fallback) [s]
     """
@@ -58,12 +105,16 @@ class PlannerOutput:
     control: np.ndarray
     trajectory: np.ndarray
     inputs: np.ndarray
-    status: str = "ok"
-    solver_status: str = ""
+    status: PlanStatus = field(default_factory=PlanStatus)
     iterations: int = 0
-    backup: bool = False
+    margins: dict[str, float] = field(default_factory=dict)
     compute_time_s: float = 0.0
     solve_time_s: float = 0.0
+
+    @property
+    def backup(self) -> bool:
+        """The backup plan was taken."""
+        return self.status.backup
 
 
 class Planner(ABC):

@@ -35,7 +35,7 @@ from muacp.models.limits import Limits
 from muacp.models.prediction import constant_velocity
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry, exact_step
-from muacp.planning.interface import Planner, PlannerInput, PlannerOutput
+from muacp.planning.interface import Outcome, Planner, PlannerInput, PlannerOutput, PlanStatus
 from muacp.planning.mpc import OBCAMPC, MPCSolution, MPCSpec
 from muacp.planning.obca import dual_guess
 from muacp.planning.reference import cruise_slot, following_speed, lateral_start, reference
@@ -298,12 +298,12 @@ class RCMPCPlanner(Planner):
         # what both solvers are given: the state, the reference, the neighbours, the road
         problem = (z0, u_prev, zref, nb_poses, nb_half, nb_margin, active, self.y_bounds)
         solve_start = time.perf_counter()
-        sol = None
+        sol, solver, fallback = None, st.solver, False
         if self.fast is not None and self._hold == 0:
             guess = self._input_guess(u_prev)
             fast = self.fast.solve(*problem, guess, cap, regularizer=motion)
             if fast.success:
-                sol = replace(fast, status=f"fast:{fast.status}")
+                sol = fast
             else:  # stay with IPOPT a while: alternating solvers made plans flip
                 self._hold = st.fallback_hold
         if sol is None:
@@ -313,15 +313,15 @@ class RCMPCPlanner(Planner):
                 *problem, x0, lam_x, lam_g, regularizer=motion, v_cap=cap
             )
             if self.fast is not None:
-                sol = replace(sol, status=f"fallback:{sol.status}")
+                solver, fallback = "reference" if cold else "ipopt", True
                 self._hold = max(self._hold - 1, 0)
         solve_time = time.perf_counter() - solve_start
 
         sizes = [(d.length, d.width) for d in dets]
         check = (task.geometry, preds, sizes, margins, st.check_steps, st.check_tolerance)
-        status = "ok"
+        outcome = Outcome.OK
         if not sol.success:
-            status = "backup:solver"
+            outcome = Outcome.BACKUP_SOLVER
             states, inputs = self._backup(z0, u_prev, dets, preds)
         else:
             states, inputs = sol.states, sol.inputs
@@ -329,20 +329,26 @@ class RCMPCPlanner(Planner):
             if shortfall > 0.0:
                 b_states, b_inputs = self._backup(z0, u_prev, dets, preds)
                 if margin_shortfall(b_states, *check) < shortfall:
-                    status, states, inputs = "backup:collision", b_states, b_inputs
+                    outcome, states, inputs = Outcome.BACKUP_COLLISION, b_states, b_inputs
                 else:
-                    status = "ok:margin"  # the backup would be no safer: keep the plan
+                    outcome = Outcome.MARGIN  # the backup would be no safer: keep the plan
+        status = PlanStatus(
+            outcome=outcome,
+            solver=solver,
+            fallback=fallback,
+            soft=sol.status.endswith(":soft"),
+            detail=sol.status,
+        )
         ipopt = isinstance(sol, MPCSolution)
-        self._last = sol if ipopt and not status.startswith("backup") else None
-        self._last_inputs = None if status.startswith("backup") else inputs
+        self._last = sol if ipopt and not status.backup else None
+        self._last_inputs = None if status.backup else inputs
         return PlannerOutput(
             control=inputs[0].copy(),
             trajectory=to_global(states, direction),
             inputs=inputs,
             status=status,
-            solver_status=sol.status,
             iterations=sol.iterations,
-            backup=status.startswith("backup"),
+            margins={d.id: float(margins[i, 0]) for i, d in enumerate(dets)},
             solve_time_s=solve_time,
         )
 
