@@ -1,0 +1,179 @@
+"""The formation manager: the paper's high-level planner that makes the references (SPEC 3).
+
+The paper leaves the high-level planner open. Where vehicles start crowded it must do what
+a platoon manager does; this module holds that logic as pure functions, all in the driving
+frame (:mod:`muacp.models.frames`), run by each fleet's LV and broadcast over V2V.
+
+* **Spacing** (CACC-style constant time gap): the centre of the vehicle in slot ``k`` is
+  ``(L_(k-1) + L_k) / 2 + s_0 + T_g v`` behind the centre of the one in slot ``k - 1``
+  (slot 0 the LV), with ``s_0`` the standstill bumper gap, ``T_g`` the time gap and ``v`` the
+  formation speed, so bodies never overlap whatever their lengths (trucks included).
+* **Slot assignment** from the current states, not from the nominal order: the FVs' predicted
+  positions ``x_i + v_i t_a`` are matched to the slots by
+  :func:`scipy.optimize.linear_sum_assignment` on the squared distance; the order held so
+  far stands unless the new one is better by more than a swap of two vehicles ``h`` metres
+  out of order would be (hysteresis, so the order does not flicker); a vehicle outside the
+  target lane level with one inside it takes the slot behind it. Vehicles that share a lane
+  cannot pass each other: their slots are then reordered to match their order in that lane.
+* **Gap acceptance** (the merge order): a vehicle moves across only when, over the
+  predicted horizon, every vehicle in the lanes it crosses or enters keeps a bumper gap of
+  at least ``margin + s_0 + T_a v`` to it, ``T_a`` the acceptance time gap; predictions are
+  the neighbours' broadcast plans, or with the link down its own fused detections at
+  constant velocity, inflated by their (confidence-driven) margins, so with every link lost
+  the FVs still merge, more conservatively, never blindly. Vehicles already in the target
+  lane open the gaps by tracking their slots, which are spaced for the merging ones.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+ARRIVAL_TIME = 2.0
+"""Look-ahead ``t_a`` of the predicted positions the slots are matched to [s]."""
+HYSTERESIS = 4.0
+"""How far ``h`` two vehicles must be out of their held order before they swap slots [m]."""
+OUT_OF_LANE_BIAS = 2.0
+"""Vehicles outside the target lane are matched as if this much further back [m]: level with
+one inside it, they take the slot behind."""
+
+
+@dataclass(frozen=True)
+class Member:
+    """One FV as the formation manager sees it (driving frame).
+
+    :param id: the vehicle
+    :param x: longitudinal position [m]
+    :param v: speed [m/s]
+    :param length: body length [m]
+    :param lane: the lane it is in now
+    """
+
+    id: str
+    x: float
+    v: float
+    length: float
+    lane: int
+
+
+def slot_spacing(
+    front_length: float, back_length: float, speed: float, standstill_gap: float, time_gap: float
+) -> float:
+    """Centre-to-centre distance between two consecutive slots [m]:
+    ``(L_front + L_back) / 2 + s_0 + T_g max(v, 0)``."""
+    return 0.5 * (front_length + back_length) + standstill_gap + time_gap * max(speed, 0.0)
+
+
+def slot_offsets(
+    lengths: Sequence[float],
+    leader_length: float,
+    speed: float,
+    standstill_gap: float,
+    time_gap: float,
+) -> np.ndarray:
+    """Distances [m] from the LV's centre back to the centre of each slot, for the
+    vehicles ``lengths`` in slot order (front first)."""
+    fronts = np.concatenate([[leader_length], np.asarray(lengths, dtype=float)[:-1]])
+    gaps = [
+        slot_spacing(f, b, speed, standstill_gap, time_gap)
+        for f, b in zip(fronts, lengths, strict=True)
+    ]
+    return np.cumsum(gaps)
+
+
+def assign_slots(
+    leader_x: float,
+    leader_length: float,
+    members: Sequence[Member],
+    target_lane: int,
+    spacing: tuple[float, float, float],
+    previous: Sequence[str] = (),
+) -> tuple[str, ...]:
+    """The FVs' ids in slot order (front first), matched to the slots behind the LV.
+
+    :param leader_x: the LV's position [m]
+    :param leader_length: the LV's length [m]
+    :param members: the FVs
+    :param target_lane: the formation's lane
+    :param spacing: ``(speed [m/s], standstill gap [m], time gap [s])`` of the slots
+    :param previous: the last order (ids), whose slots get the hysteresis bonus
+    """
+    if not members:
+        return ()
+    speed, s0, tg = spacing
+    nominal = float(np.mean([m.length for m in members]))
+    slot_x = leader_x - slot_offsets([nominal] * len(members), leader_length, speed, s0, tg)
+    outside = np.array([m.lane != target_lane for m in members], dtype=float)
+    ahead = np.array([m.x + (m.v - speed) * ARRIVAL_TIME for m in members])
+    ahead -= OUT_OF_LANE_BIAS * outside
+    cost = (ahead[:, None] - slot_x[None, :]) ** 2
+    rows, cols = linear_sum_assignment(cost)
+    best = {members[i].id: int(k) for i, k in zip(rows, cols, strict=True)}
+    held = {vid: k for k, vid in enumerate(previous) if vid in best}
+    if sorted(held.values()) == list(range(len(members))):
+        # keep the held order unless the new one gains more than a swap of two neighbours
+        # that are HYSTERESIS metres out of order would (2 S h, S the slot spacing)
+        index = {m.id: i for i, m in enumerate(members)}
+        kept = sum(cost[index[vid], k] for vid, k in held.items())
+        swap = 2.0 * slot_spacing(nominal, nominal, speed, s0, tg) * HYSTERESIS
+        if kept - cost[rows, cols].sum() <= swap:
+            best = held
+    return _keep_lane_order(members, best)
+
+
+def _keep_lane_order(members: Sequence[Member], slot_of: dict[str, int]) -> tuple[str, ...]:
+    """Reassign the slots held by the vehicles of each lane in their order along the lane
+    (front vehicle, front slot): vehicles in one lane cannot pass each other."""
+    for lane in {m.lane for m in members}:
+        group = sorted((m for m in members if m.lane == lane), key=lambda m: -m.x)
+        slots = sorted(slot_of[m.id] for m in group)
+        for m, k in zip(group, slots, strict=True):
+            slot_of[m.id] = k
+    return tuple(sorted(slot_of, key=slot_of.__getitem__))
+
+
+@dataclass(frozen=True)
+class LaneOccupant:
+    """A vehicle in a lane the ego may enter, with its prediction (driving frame).
+
+    :param states: predicted states ``(K, 4)`` on the ego's steps ``0..K-1``
+    :param length: body length [m]
+    :param margin: safety margin the ego keeps to it [m] (eq. 21)
+    """
+
+    states: np.ndarray
+    length: float
+    margin: float
+
+
+def gap_is_open(
+    ego_x: np.ndarray,
+    ego_speed: np.ndarray,
+    ego_length: float,
+    occupants: Sequence[LaneOccupant],
+    standstill_gap: float,
+    accept_time: float,
+) -> bool:
+    """Gap acceptance: every occupant keeps a bumper gap of at least
+    ``margin + s_0 + T_a v`` to the ego at every predicted step, ``v`` the speed of
+    whichever of the two is behind.
+
+    :param ego_x: the ego's predicted positions ``(K,)`` [m]
+    :param ego_speed: its predicted speeds ``(K,)`` [m/s]
+    :param ego_length: its length [m]
+    :param occupants: the vehicles in the lanes it would cross or enter
+    :param standstill_gap: ``s_0`` [m]
+    :param accept_time: ``T_a`` [s]
+    """
+    for occ in occupants:
+        k = min(len(ego_x), len(occ.states))
+        dx = occ.states[:k, 0] - ego_x[:k]
+        bumper = np.abs(dx) - 0.5 * (ego_length + occ.length)
+        behind_speed = np.where(dx >= 0.0, ego_speed[:k], occ.states[:k, 3])
+        need = occ.margin + standstill_gap + accept_time * np.maximum(behind_speed, 0.0)
+        if np.any(bumper < need):
+            return False
+    return True

@@ -1,0 +1,117 @@
+"""The formation manager: slot spacing, slot assignment and gap acceptance."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from muacp.planning.formation import (
+    LaneOccupant,
+    Member,
+    assign_slots,
+    gap_is_open,
+    slot_offsets,
+    slot_spacing,
+)
+
+SPACING = (20.0, 2.0, 0.6)  # speed [m/s], standstill gap [m], time gap [s]
+
+
+def test_slot_spacing_by_hand() -> None:
+    # (4.5 + 12) / 2 + 2 + 0.6 * 20 = 8.25 + 14
+    assert slot_spacing(4.5, 12.0, 20.0, 2.0, 0.6) == pytest.approx(22.25)
+    assert slot_spacing(4.5, 4.5, -1.0, 2.0, 0.6) == pytest.approx(6.5)  # no negative speed
+
+
+def test_a_truck_platoon_gets_slots_that_fit() -> None:
+    lengths = [12.0, 4.5, 12.0, 12.0]
+    offsets = slot_offsets(lengths, 12.0, 15.0, 2.0, 0.6)
+    centres = np.concatenate([[0.0], -offsets])
+    sizes = [12.0, *lengths]
+    for k in range(len(lengths)):
+        bumper = centres[k] - centres[k + 1] - 0.5 * (sizes[k] + sizes[k + 1])
+        assert bumper == pytest.approx(2.0 + 0.6 * 15.0)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_slots_follow_the_states_not_the_listing_order(seed: int) -> None:
+    """A scrambled start: the FVs listed in random order, each in its own lane; the slots go
+    by where they are, front first."""
+    rng = np.random.default_rng(seed)
+    xs = np.sort(rng.uniform(-60.0, 0.0, 5))[::-1]
+    members = [Member(f"fv{k}", float(x), 20.0, 4.5, lane=int(k % 3)) for k, x in enumerate(xs)]
+    scrambled = [members[i] for i in rng.permutation(5)]
+    order = assign_slots(10.0, 4.5, scrambled, 0, SPACING)
+    assert order == tuple(m.id for m in members)
+
+
+def test_faster_vehicles_are_matched_where_they_will_be() -> None:
+    slow = Member("slow", -20.0, 12.0, 4.5, lane=1)
+    fast = Member("fast", -22.0, 26.0, 4.5, lane=2)
+    assert assign_slots(0.0, 4.5, [slow, fast], 0, SPACING) == ("fast", "slow")
+
+
+def test_level_with_a_vehicle_in_the_target_lane_the_merging_one_goes_behind() -> None:
+    inside = Member("inside", -20.0, 20.0, 4.5, lane=0)
+    outside = Member("outside", -20.0, 20.0, 4.5, lane=1)
+    for members in itertools.permutations([inside, outside]):
+        assert assign_slots(0.0, 4.5, members, 0, SPACING) == ("inside", "outside")
+
+
+def test_vehicles_in_one_lane_keep_their_order() -> None:
+    """The front one of a lane is much faster, so by arrival alone it would go behind the
+    one in front of it; they cannot pass in one lane, so the lane order stands."""
+    front = Member("front", -15.0, 12.0, 4.5, lane=1)
+    back = Member("back", -25.0, 28.0, 4.5, lane=1)
+    assert assign_slots(0.0, 4.5, [back, front], 0, SPACING) == ("front", "back")
+
+
+def test_the_slot_held_is_kept_when_the_states_barely_disagree() -> None:
+    a = Member("a", -20.0, 20.0, 4.5, lane=1)
+    b = Member("b", -19.0, 20.0, 4.5, lane=2)
+    assert assign_slots(0.0, 4.5, [a, b], 0, SPACING) == ("b", "a")
+    assert assign_slots(0.0, 4.5, [a, b], 0, SPACING, previous=("a", "b")) == ("a", "b")
+    far = Member("b", -12.0, 20.0, 4.5, lane=2)  # 8 m ahead, beyond h: the order changes
+    assert assign_slots(0.0, 4.5, [a, far], 0, SPACING, previous=("a", "b")) == ("b", "a")
+
+
+def _cruise(x0: float, v: float, steps: int = 21, dt: float = 0.05) -> np.ndarray:
+    t = np.arange(steps) * dt
+    return np.stack([x0 + v * t, np.zeros(steps), np.zeros(steps), np.full(steps, v)], axis=1)
+
+
+def test_a_merge_waits_for_a_closed_gap_and_goes_when_it_opens() -> None:
+    """The ego (20 m/s) beside a car in the target lane 6 m ahead: closed. That car pulls
+    away at 25 m/s; once the bumper gap clears margin + s0 + T_a v the gap is open."""
+    ego = _cruise(0.0, 20.0)
+    need = 0.5 + 2.0 + 0.3 * 20.0  # margin + s0 + T_a v of the ego behind
+    opened = None
+    for k in range(200):
+        t = k * 0.05
+        ahead = LaneOccupant(_cruise(6.0 + 25.0 * t, 25.0), 4.5, 0.5)
+        if gap_is_open(ego[:, 0] + 20.0 * t, ego[:, 3], 4.5, [ahead], 2.0, 0.3):
+            opened = t
+            break
+    assert opened is not None
+    # the gap at the moment it opened (first step of the horizon) is just past the need
+    bumper = 6.0 + 5.0 * opened - 4.5
+    assert need <= bumper < need + 5.0 * 0.05 + 1e-9
+
+
+def test_the_gap_must_stay_open_over_the_horizon() -> None:
+    """Open now, but the car behind in the target lane closes in at 10 m/s faster."""
+    ego = _cruise(0.0, 20.0)
+    behind_now_far = LaneOccupant(_cruise(-17.0, 30.0), 4.5, 0.5)  # 12.5 m now, 11.5 needed
+    assert not gap_is_open(ego[:, 0], ego[:, 3], 4.5, [behind_now_far], 2.0, 0.3)
+    assert gap_is_open(ego[:1, 0], ego[:1, 3], 4.5, [behind_now_far], 2.0, 0.3)
+
+
+def test_a_larger_margin_makes_the_acceptance_stricter() -> None:
+    """With the link down, the fused detection's lower confidence means a larger margin."""
+    ego = _cruise(0.0, 20.0)
+    ahead = [LaneOccupant(_cruise(13.5, 20.0), 4.5, 0.5)]  # 9 m bumper gap, need 8.5 m
+    assert gap_is_open(ego[:, 0], ego[:, 3], 4.5, ahead, 2.0, 0.3)
+    unsure = [LaneOccupant(_cruise(13.5, 20.0), 4.5, 1.1)]  # need 9.1 m
+    assert not gap_is_open(ego[:, 0], ego[:, 3], 4.5, unsure, 2.0, 0.3)
