@@ -10,8 +10,12 @@ import pytest
 from muacp.planning.formation import (
     LaneOccupant,
     Member,
+    Neighbour,
     assign_slots,
     gap_is_open,
+    headway_margins,
+    merge_goal,
+    merge_is_open,
     slot_offsets,
     slot_spacing,
 )
@@ -115,3 +119,56 @@ def test_a_larger_margin_makes_the_acceptance_stricter() -> None:
     assert gap_is_open(ego[:, 0], ego[:, 3], 4.5, ahead, 2.0, 0.3)
     unsure = [LaneOccupant(_cruise(13.5, 20.0), 4.5, 1.1)]  # need 9.1 m
     assert not gap_is_open(ego[:, 0], ego[:, 3], 4.5, unsure, 2.0, 0.3)
+
+
+def _at(x0: float, y: float, v: float, steps: int = 21) -> np.ndarray:
+    s = _cruise(x0, v, steps)
+    s[:, 1] = y
+    return s
+
+
+def test_a_merge_goes_only_into_the_gap_its_slot_says() -> None:
+    """The ego (rank 2) beside lane 0 with the rank-1 FV 20 m ahead and the rank-3 FV 20 m
+    behind in it: open. Were the rank-1 FV behind the ego, merging would put them out of
+    order in one lane: closed, however large the gap."""
+    ego_x, ego_v = _cruise(0.0, 20.0)[:, 0], np.full(21, 20.0)
+    band = (0.0, 3.7)
+    good = [Neighbour(_at(20.0, 1.85, 20.0), 4.5, 1.8, 0.5, 1),
+            Neighbour(_at(-20.0, 1.85, 20.0), 4.5, 1.8, 0.5, 3)]  # fmt: skip
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, good, (2.0, 0.3))
+    swapped = [Neighbour(_at(-20.0, 1.85, 20.0), 4.5, 1.8, 0.5, 1)]
+    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, swapped, (2.0, 0.3))
+
+
+def test_later_slots_yield_to_earlier_ones() -> None:
+    """Two FVs level in lanes 1 and 2, both heading for lane 1's band... the one with the
+    later slot counts the other's entering plan; the earlier one ignores the later one's."""
+    ego_x, ego_v = _cruise(0.0, 20.0)[:, 0], np.full(21, 20.0)
+    entering = _at(1.0, 9.25, 20.0)
+    entering[:, 1] = np.linspace(9.25, 5.55, 21)  # its plan crosses into lane 1
+    band = (3.7, 7.4)
+    earlier = [Neighbour(entering, 4.5, 1.8, 0.5, 1)]
+    later = [Neighbour(entering, 4.5, 1.8, 0.5, 3)]
+    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, earlier, (2.0, 0.3))
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, later, (2.0, 0.3))
+    traffic = [Neighbour(entering, 4.5, 1.8, 0.5, None)]  # not of the fleet: always counts
+    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, traffic, (2.0, 0.3))
+
+
+def test_merge_goal_stops_before_the_first_closed_lane() -> None:
+    assert merge_goal(2, 0, lambda lane: True) == 0
+    assert merge_goal(2, 0, lambda lane: lane != 0) == 1
+    assert merge_goal(2, 0, lambda lane: lane != 1) == 2  # never jumps a closed lane
+    assert merge_goal(0, 3, lambda lane: lane < 3) == 2
+    assert merge_goal(1, 1, lambda lane: False) == 1
+
+
+def test_headway_margins_only_ahead_in_the_lane() -> None:
+    ref = _cruise(0.0, 20.0)
+    ahead = _at(15.0, 0.3, 20.0)  # in the lane (0.3 m lateral offset), ahead
+    beside = _at(15.0, 3.7, 20.0)  # next lane
+    behind = _at(-15.0, 0.0, 20.0)
+    extra = headway_margins(ref, 1.8, np.stack([ahead, beside, behind]), np.full(3, 1.8), 0.3)
+    assert extra.shape == (3, 20)
+    assert np.allclose(extra[0], 0.3 * 20.0) and np.allclose(extra[1:], 0.0)
+    assert headway_margins(ref, 1.8, np.zeros((0, 21, 4)), np.zeros(0), 0.3).shape == (0, 20)

@@ -177,3 +177,102 @@ def gap_is_open(
         if np.any(bumper < need):
             return False
     return True
+
+
+def in_band(y: np.ndarray, width: np.ndarray | float, band: tuple[float, float]) -> np.ndarray:
+    """Whether a body of ``width`` centred at ``y`` overlaps the lateral band ``(lo, hi)``."""
+    half = 0.5 * np.asarray(width, dtype=float)
+    return (y + half > band[0]) & (y - half < band[1])
+
+
+@dataclass(frozen=True)
+class Neighbour:
+    """A neighbour as the merge decision sees it (driving frame).
+
+    :param states: predicted states ``(K, 4)`` on the ego's steps ``0..K-1``
+    :param length: body length [m]
+    :param width: body width [m]
+    :param margin: safety margin the ego keeps to it [m]
+    :param rank: its slot in the ego's formation (0 the LV), None when not of the fleet
+    """
+
+    states: np.ndarray
+    length: float
+    width: float
+    margin: float
+    rank: int | None = None
+
+
+def merge_is_open(
+    ego_x: np.ndarray,
+    ego_speed: np.ndarray,
+    ego: tuple[float, int],
+    band: tuple[float, float],
+    neighbours: Sequence[Neighbour],
+    gaps: tuple[float, float],
+) -> bool:
+    """May the ego move into the lateral ``band`` now (the lanes it crosses or enters)?
+
+    Vehicles in the band now count, and so do those whose prediction enters it if they are
+    not of the fleet or hold an earlier slot (later slots yield: a fixed merge order, so two
+    FVs never wait for each other). Fleet members in the band must lie on the side of the
+    ego their slot says (earlier slots ahead): merging past them would leave the ego out of
+    order in a lane where it cannot overtake. Then every one of them must leave the gap of
+    :func:`gap_is_open`.
+
+    :param ego_x: the ego's predicted positions ``(K,)`` [m]
+    :param ego_speed: its predicted speeds ``(K,)`` [m/s]
+    :param ego: ``(length [m], rank)`` of the ego
+    :param band: ``(lo, hi)`` lateral band [m]
+    :param neighbours: every neighbour
+    :param gaps: ``(standstill gap s_0 [m], acceptance time gap T_a [s])``
+    """
+    length, rank = ego
+    occupants = []
+    for nb in neighbours:
+        inside = in_band(nb.states[:, 1], nb.width, band)
+        now = bool(inside[0])
+        if not (now or (inside.any() and (nb.rank is None or nb.rank < rank))):
+            continue
+        if now and nb.rank is not None and (nb.states[0, 0] > ego_x[0]) != (nb.rank < rank):
+            return False
+        occupants.append(LaneOccupant(nb.states, nb.length, nb.margin))
+    return gap_is_open(ego_x, ego_speed, length, occupants, *gaps)
+
+
+def merge_goal(current: int, target: int, is_open) -> int:
+    """The farthest lane from ``current`` towards ``target`` whose way is open:
+    ``is_open(lane)`` is asked for each lane crossed or entered, nearest first, and the
+    move stops before the first closed one (``current`` when the next lane is closed)."""
+    step = 1 if target > current else -1
+    goal = current
+    for lane in range(current + step, target + step, step):
+        if not is_open(lane):
+            break
+        goal = lane
+    return goal
+
+
+def headway_margins(
+    ego_ref: np.ndarray,
+    ego_width: float,
+    neighbours: np.ndarray,
+    widths: np.ndarray,
+    headway: float,
+) -> np.ndarray:
+    """Extra margins ``(J, N)`` [m] for steps ``1..N``: ``h v_ref`` towards every neighbour
+    that is ahead of the ego's reference in its lane (their bodies overlap laterally), so
+    the OBCA distance of eq. (14) keeps a time headway ``h`` as well as the margin of
+    eq. (21), and 0 towards the others.
+
+    :param ego_ref: the ego's reference ``(N+1, 4)`` (driving frame)
+    :param neighbours: their predictions ``(J, N+1, 4)`` on the same steps
+    :param widths: their widths ``(J,)`` [m]
+    :param headway: ``h`` [s]
+    """
+    if len(neighbours) == 0:
+        return np.zeros((0, len(ego_ref) - 1))
+    dx = neighbours[:, 1:, 0] - ego_ref[None, 1:, 0]
+    dy = np.abs(neighbours[:, 1:, 1] - ego_ref[None, 1:, 1])
+    overlap = dy < 0.5 * (ego_width + np.asarray(widths, dtype=float)[:, None])
+    return np.where((dx > 0.0) & overlap, headway * np.maximum(ego_ref[None, 1:, 3], 0.0), 0.0)
