@@ -58,10 +58,10 @@ def test_good_file_and_defaults(tmp_path):
 
 def test_exponent_floats_are_numbers(tmp_path):
     # YAML 1.1 (PyYAML's default) reads 1e6 and 1.0e-6 as strings; scenarios take them as numbers
-    text = GOOD + "weights: {road_slack: 1e6, margin_slack: 2.5E+5}\nplanner: {tol: 1.0e-7}\n"
+    text = GOOD + "weights: {road_slack: 1e6, margin_slack: 2.5E+5}\nsolver: {tol: 1.0e-7}\n"
     sc = load_scenario(_write(tmp_path, text))
     assert sc.weights.road_slack == 1.0e6 and sc.weights.margin_slack == 2.5e5
-    assert sc.planner.tol == 1.0e-7
+    assert sc.solver.tol == 1.0e-7
     with pytest.raises(ScenarioError, match=r"^weights.road_slack: must be a number, got '1e'$"):
         load_scenario(_write(tmp_path, GOOD + "weights: {road_slack: 1e}\n"))
 
@@ -164,3 +164,19 @@ def test_malformed_documents(tmp_path, text):
 def test_missing_file():
     with pytest.raises(ScenarioError, match="no file"):
         load_scenario("no_such_scenario.yaml")
+
+
+def test_solver_block_is_settable_strict_and_round_trips():
+    import yaml
+
+    from muacp.scenario import dump_scenario, scenario_from_dict
+
+    sc = load_scenario("lane_change_3", {"solver.name": "ipopt", "solver.fallback_hold": 3})
+    assert sc.solver.name == "ipopt" and sc.solver.fallback_hold == 3
+    assert scenario_from_dict(yaml.safe_load(dump_scenario(sc))) == sc
+    with pytest.raises(ScenarioError, match=r"^solver\.bogus: unknown key"):
+        load_scenario("lane_change_3", {"solver.bogus": 1})
+    with pytest.raises(ScenarioError, match=r"^planner\.solver: unknown key"):
+        load_scenario("lane_change_3", {"planner.solver": "fast"})
+    with pytest.raises(ScenarioError, match=r"^solver\.name: must be one of"):
+        load_scenario("lane_change_3", {"solver.name": "osqp"})

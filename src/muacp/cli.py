@@ -13,8 +13,13 @@ import time
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from muacp.scenario import ScenarioError, bundled_names, load_scenario, parse_override
+
+if TYPE_CHECKING:
+    from muacp.config import Scenario
+    from muacp.experiments.metrics import EpisodeMetrics
 
 EXIT_BAD_INPUT = 2
 
@@ -100,7 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--solver",
         choices=list(SOLVERS),
-        help="MPC solver (default: the scenario's planner.solver, fast unless it says)",
+        help="MPC solver (default: the scenario's solver.name, fast unless it says)",
     )
     run.add_argument(
         "--set",
@@ -213,26 +218,86 @@ def _show_progress(args: argparse.Namespace) -> bool:
     return not args.quiet and (args.progress or sys.stderr.isatty())
 
 
+def _run_scenario(args: argparse.Namespace) -> Scenario:
+    """The scenario of ``muacp run``: loaded with its ``--set`` / ``--solver`` overrides and
+    ``--steps``."""
+    overrides = dict(parse_override(text) for text in args.set)
+    if args.solver:
+        overrides["solver.name"] = args.solver
+    scenario = load_scenario(args.scenario, overrides or None)
+    if args.steps is not None:
+        scenario = replace(scenario, steps=args.steps)
+    return scenario
+
+
+def _plant_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The adapter settings of ``--sim``.
+
+    :raises ScenarioError: ``--gif`` without highway-env
+    """
+    if args.gif and args.sim != "highway":
+        raise ScenarioError("--gif: highway-env frames exist only with --sim highway")
+    if args.sim == "highway":
+        return {"steering": args.steering, "record": args.gif}
+    if args.sim == "carla":
+        return {"host": args.carla_host, "port": args.carla_port}
+    return {}
+
+
+def _nav(metrics: EpisodeMetrics) -> str:
+    nav = metrics.navigation_time
+    return "never" if nav is None else f"{nav:.2f} s"
+
+
+def _verdict(metrics: EpisodeMetrics) -> str:
+    return "SUCCESS" if metrics.success else "FAILURE"
+
+
+def _print_run(
+    args: argparse.Namespace, metrics: EpisodeMetrics, compare: list[EpisodeMetrics]
+) -> None:
+    """The summary ``muacp run`` prints."""
+    st, opt = metrics.solve_time_ms, metrics.optimizer_time_ms
+    head = f"{metrics.scenario} [{args.method}, {args.sim}] seed {metrics.seed}"
+    print(f"{head}: {_verdict(metrics)}")
+    print(
+        f"  navigation time {_nav(metrics)}, collision {metrics.collision}, "
+        f"min gap {metrics.min_gap:.2f} m, line crossings {metrics.line_crossings}, "
+        f"road departures {metrics.road_departures}"
+    )
+    print(
+        f"  avg velocity {metrics.avg_velocity:.3f} m/s, avg heading {metrics.avg_heading:.4f} rad"
+    )
+    print(
+        f"  planning time median {st.median:.1f} ms, p95 {st.p95:.1f} ms, "
+        f"max {st.max:.1f} ms (optimizer median {opt.median:.1f} ms); "
+        f"solver failures {metrics.solver_failures}, "
+        f"fallbacks {metrics.solver_fallbacks}, backups {metrics.backup_activations}"
+    )
+    if args.sim != "2d":
+        crashed = metrics.plant_events.get("crashed", [])
+        gap = metrics.min_gap_traffic
+        print(
+            f"  {args.sim}: crashed flags {', '.join(crashed) or 'none'}; "
+            f"{metrics.traffic_vehicles} traffic vehicles"
+            + ("" if gap is None else f", min gap to traffic {gap:.2f} m")
+        )
+    for other in compare:
+        print(
+            f"  compare {other.method}: {_verdict(other)}, navigation time {_nav(other)}, "
+            f"collision {other.collision}, backups {other.backup_activations}"
+        )
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from muacp.experiments.outputs import write_run
     from muacp.experiments.run import make_plant, run_episode
 
-    overrides = dict(parse_override(text) for text in args.set)
-    if args.solver:
-        overrides["planner.solver"] = args.solver
-    scenario = load_scenario(args.scenario, overrides or None)
-    if args.steps is not None:
-        scenario = replace(scenario, steps=args.steps)
+    scenario = _run_scenario(args)
     out = args.out if args.out is not None else _default_out(scenario.name)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ScenarioError(f"--out: {out} exists and is not an empty folder")
-    if args.gif and args.sim != "highway":
-        raise ScenarioError("--gif: highway-env frames exist only with --sim highway")
-    options: dict = {}
-    if args.sim == "highway":
-        options = {"steering": args.steering, "record": args.gif}
-    elif args.sim == "carla":
-        options = {"host": args.carla_host, "port": args.carla_port}
+    options = _plant_options(args)
 
     def simulate(method: str):
         plant = make_plant(scenario, args.sim, **options)
@@ -258,50 +323,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from muacp.experiments.report import write_report
 
         write_report(out)
-    nav = metrics["navigation_time"]
-    st = metrics["solve_time_ms"]
-    opt = metrics["optimizer_time_ms"]
-    print(
-        f"{scenario.name} [{args.method}, {args.sim}] seed {metrics['seed']}: "
-        f"{'SUCCESS' if metrics['success'] else 'FAILURE'}"
-    )
-    print(
-        f"  navigation time {'never' if nav is None else f'{nav:.2f} s'}, "
-        f"collision {metrics['collision']}, min gap {metrics['min_gap']:.2f} m, "
-        f"line crossings {metrics['line_crossings']}, "
-        f"road departures {metrics['road_departures']}"
-    )
-    print(
-        f"  avg velocity {metrics['avg_velocity']:.3f} m/s, "
-        f"avg heading {metrics['avg_heading']:.4f} rad"
-    )
-    print(
-        f"  planning time median {st['median']:.1f} ms, p95 {st['p95']:.1f} ms, "
-        f"max {st['max']:.1f} ms (optimizer median {opt['median']:.1f} ms); "
-        f"solver failures {metrics['solver_failures']}, "
-        f"fallbacks {metrics['solver_fallbacks']}, backups {metrics['backup_activations']}"
-    )
-    if args.sim != "2d":
-        crashed = metrics["plant_events"].get("crashed", [])
-        gap = metrics["min_gap_traffic"]
-        print(
-            f"  {args.sim}: crashed flags {', '.join(crashed) or 'none'}; "
-            f"{metrics['traffic_vehicles']} traffic vehicles"
-            + ("" if gap is None else f", min gap to traffic {gap:.2f} m")
-        )
-    for _, other in compare:
-        nav = other["navigation_time"]
-        print(
-            f"  compare {other['method']}: {'SUCCESS' if other['success'] else 'FAILURE'}, "
-            f"navigation time {'never' if nav is None else f'{nav:.2f} s'}, "
-            f"collision {other['collision']}, backups {other['backup_activations']}"
-        )
+    _print_run(args, metrics, [m for _, m in compare])
     print(f"  wrote {out}/")
     return 0
 
 
 def _cmd_experiment(args: argparse.Namespace) -> int:
     from muacp.experiments.experiment import run_sweep, run_table1, sweep_from_file
+    from muacp.experiments.jobs import Execution
 
     progress = _show_progress(args)
     if args.config == "table1":
@@ -311,12 +340,10 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
             out,
             args.runs,
             args.seed,
-            args.jobs,
-            args.backend,
             args.steps,
-            progress,
             args.solver,
             overrides,
+            Execution(args.jobs, args.backend, progress),
         )
         print((out / "table1.md").read_text())
     else:
@@ -326,7 +353,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         if args.steps is not None:
             config = replace(config, steps=args.steps)
         out = args.out if args.out is not None else _default_out(config.name)
-        run_sweep(config, out, args.jobs, args.backend, progress)
+        run_sweep(config, out, Execution(args.jobs, args.backend, progress))
         print((out / "summary.md").read_text())
     print(f"wrote {out}/")
     return 0

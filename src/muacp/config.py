@@ -1,4 +1,4 @@
-"""Configuration of a scenario: road, vehicles, limits, weights and planner settings.
+"""Configuration of a scenario: road, vehicles, limits, weights, planner and solver settings.
 
 Every block is a frozen dataclass validated in ``__post_init__``; a bad value raises
 ``ValueError`` whose message starts with the field's name. Defaults are the paper's
@@ -71,8 +71,6 @@ class PlannerSettings:
     :param check_tolerance: distance below the margin tolerated by the check [m]
     :param lane_change_factor: lane-change duration over the jerk-limited minimum [-]
     :param gap_time_constant: time constant for closing a formation-slot error [s]
-    :param max_iter: IPOPT iteration limit per solve [-]
-    :param tol: IPOPT convergence tolerance [-]
     :param d_max: margin added at zero detection confidence, ``d_max_k`` of eq. (21) [m]
     :param backup_decel: the least braking of the backup plan [m/s^2]
     :param lane_change_heading: largest heading the lane-change reference asks for [rad]
@@ -82,10 +80,6 @@ class PlannerSettings:
         ``alpha_rain`` (eq. 17); ``alpha_t = alpha * r_t / alpha_rain`` [-]
     :param alpha_rain: rain rate at which ``alpha_t = alpha`` [mm/h]
     :param feedback_window: steps of wheel feedback the mismatch estimate uses [-]
-    :param fallback_hold: steps IPOPT keeps planning after the fast path failed [-]
-    :param solver: ``fast`` (sequential QP with fixed separating planes, IPOPT as fallback),
-        ``ipopt`` (primal-dual warm-started IPOPT) or ``reference`` (plain IPOPT,
-        primal warm start only; the benchmark's baseline)
     """
 
     horizon: int = 20
@@ -98,8 +92,6 @@ class PlannerSettings:
     check_tolerance: float = 0.05
     lane_change_factor: float = 1.6
     gap_time_constant: float = 2.0
-    max_iter: int = 150
-    tol: float = 1.0e-6
     d_max: float = 2.0
     backup_decel: float = 2.0
     lane_change_heading: float = 0.25
@@ -108,24 +100,15 @@ class PlannerSettings:
     alpha: float = 0.1
     alpha_rain: float = 1.0
     feedback_window: int = 20
-    fallback_hold: int = 10
-    solver: str = "fast"
 
     def __post_init__(self) -> None:
         for name in ("d_max", "backup_decel", "alpha"):
             finite(name, getattr(self, name))
             if getattr(self, name) < 0:
                 raise ValueError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
-        for name in ("horizon", "max_neighbours", "max_iter", "feedback_window"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name}: must be an integer >= 1, got {value!r}")
-        for name in ("check_steps", "fallback_hold"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise ValueError(f"{name}: must be an integer >= 0, got {value!r}")
-        if self.solver not in SOLVERS:
-            raise ValueError(f"solver: must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
+        for name in ("horizon", "max_neighbours", "feedback_window"):
+            _integer(name, getattr(self, name), 1)
+        _integer("check_steps", self.check_steps, 0)
         if self.model not in ("exact", "small_angle"):
             raise ValueError(f"model: must be 'exact' or 'small_angle', got {self.model!r}")
         finite("d_min", self.d_min)
@@ -136,7 +119,6 @@ class PlannerSettings:
             "neighbour_range",
             "lane_change_factor",
             "gap_time_constant",
-            "tol",
             "lane_change_heading",
             "lane_change_accel",
             "reference_reset",
@@ -148,6 +130,49 @@ class PlannerSettings:
             raise ValueError(f"check_tolerance: must be >= 0 [m], got {self.check_tolerance!r}")
         if self.lane_change_factor < 1:
             raise ValueError(f"lane_change_factor: must be >= 1, got {self.lane_change_factor!r}")
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """How the MPC of eq. (16) is solved: the transcription and its knobs, apart from what
+    the planner does (:class:`PlannerSettings`).
+
+    :param name: ``fast`` (sequential QP with fixed separating planes, IPOPT as fallback),
+        ``ipopt`` (primal-dual warm-started IPOPT) or ``reference`` (plain IPOPT, primal
+        warm start only; the benchmark's baseline)
+    :param max_iter: IPOPT iteration limit per solve [-]
+    :param tol: IPOPT convergence tolerance [-]
+    :param fallback_hold: steps IPOPT keeps planning after the fast path failed [steps]
+    :param sqp_iterations: most SQP iterations per fast solve [-]
+    :param sqp_trust: initial SQP trust region on every input [m/s^2 or rad]
+    :param sqp_tolerance: largest hard-constraint violation of an accepted fast plan; a
+        margin intrusion beyond it marks the plan soft [m, rad, m/s]
+    :param sqp_step_tol: the SQP stops when no input moves more than this [m/s^2 or rad]
+    """
+
+    name: str = "fast"
+    max_iter: int = 150
+    tol: float = 1.0e-6
+    fallback_hold: int = 10
+    sqp_iterations: int = 6
+    sqp_trust: float = 1.0
+    sqp_tolerance: float = 1.0e-3
+    sqp_step_tol: float = 1.0e-4
+
+    def __post_init__(self) -> None:
+        if self.name not in SOLVERS:
+            raise ValueError(f"name: must be one of {', '.join(SOLVERS)}, got {self.name!r}")
+        _integer("max_iter", self.max_iter, 1)
+        _integer("sqp_iterations", self.sqp_iterations, 1)
+        _integer("fallback_hold", self.fallback_hold, 0)
+        for name in ("tol", "sqp_trust", "sqp_tolerance", "sqp_step_tol"):
+            positive(name, getattr(self, name))
+
+
+def _integer(name: str, value: object, least: int) -> None:
+    """Raise ``ValueError`` naming ``name`` unless ``value`` is an integer ``>= least``."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < least:
+        raise ValueError(f"{name}: must be an integer >= {least}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -253,6 +278,7 @@ class Scenario:
     :param limits: actuator and state limits
     :param weights: cost weights
     :param planner: RC-MPC settings
+    :param solver: how the MPC is solved
     :param tested: ids of the vehicles the averaged metrics use (default: all FVs)
     :param perception: how vehicles perceive each other
     :param communication: V2V connectivity
@@ -271,6 +297,7 @@ class Scenario:
     limits: Limits = field(default_factory=Limits)
     weights: Weights = field(default_factory=Weights)
     planner: PlannerSettings = field(default_factory=PlannerSettings)
+    solver: SolverSettings = field(default_factory=SolverSettings)
     tested: tuple[str, ...] | None = None
     perception: PerceptionSettings = field(default_factory=PerceptionSettings)
     communication: CommunicationSettings = field(default_factory=CommunicationSettings)

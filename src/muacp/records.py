@@ -1,22 +1,76 @@
-"""An episode's frames on disk: ``episode.npz`` beside ``result.json``.
+"""A run folder on disk: the one module that knows its file names, formats and loading.
 
-Everything an animation needs, as plain arrays (no pickles): ground truth of the fleet
-and of the plant's traffic, applied inputs, every planned horizon, every detection with
-its confidence, and which V2V broadcasts arrived. ``muacp animate`` reads it back with the
-run's ``scenario.yaml``.
+A folder written by ``muacp run`` holds
+
+* ``result.json``: the episode's metrics (written from
+  :class:`muacp.experiments.metrics.EpisodeMetrics`);
+* ``scenario.yaml``: the complete scenario that ran;
+* ``trajectory.csv``: one row per vehicle and step (:data:`TRAJECTORY_COLUMNS`), the
+  planner's status as its legacy text (``ok``, ``ok:margin``, ``backup:collision``,
+  ``backup:solver``) and a last ``final`` row per vehicle;
+* ``episode.npz``: the frames, as plain arrays (no pickles): ground truth of the fleet and of
+  the plant's traffic, applied inputs, every planned horizon, every detection with its
+  confidence, which V2V broadcasts arrived, the safety margin ``d_kj,t`` each planner used
+  against each neighbour (eq. 21 / newmargin, as the planner computed it) and the status
+  flags (``fallback``, ``soft``) of every planning call;
+* ``versions.json``, optionally ``compare.json`` (metrics of the compared methods) and the
+  figures.
+
+Loading raises ``ValueError`` naming the file: a missing file, a truncated or corrupted one,
+or an ``episode.npz`` written before the margins and flags were recorded (refused: run the
+scenario again).
 """
 
 from __future__ import annotations
 
+import csv
+import json
+import zipfile
+import zlib
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from muacp.config import Scenario
+from muacp.planning.interface import Outcome, PlanStatus, actuator_command
+from muacp.scenario import load_scenario
 from muacp.simulation.simulator import Episode
+
+RESULT = "result.json"
+SCENARIO = "scenario.yaml"
+EPISODE = "episode.npz"
+TRAJECTORY = "trajectory.csv"
+VERSIONS = "versions.json"
+COMPARE = "compare.json"
 
 DETECTION_COLUMNS = ("step", "observer", "x", "y", "phi", "v", "length", "width", "confidence")
 """Columns of ``detections``; ``observer`` indexes ``ids``, the target is ``detection_ids``."""
+MARGIN_COLUMNS = ("step", "observer", "margin")
+"""Columns of ``margins`` (``margin`` in [m]); ``observer`` indexes ``ids``, the neighbour is
+``margin_ids``."""
+RECORDED_SINCE = ("margins", "margin_ids", "fallback", "soft")
+"""Arrays that older episode files lack."""
+
+TRAJECTORY_COLUMNS = (
+    "t",
+    "id",
+    "x",
+    "y",
+    "phi",
+    "v",
+    "a",
+    "delta",
+    "steer",
+    "throttle",
+    "brake",
+    "solve_ms",
+    "status",
+)
+"""Columns of ``trajectory.csv``: time [s], state [m, m, rad, m/s], input [m/s^2, rad], the
+normalized actuator command, the planning call's time [ms] and its status."""
 
 
 @dataclass(frozen=True)
@@ -27,10 +81,16 @@ class EpisodeFrames:
     :param states: ground truth ``(T+1, V, 4)``
     :param controls: applied inputs ``(T, V, 2)``
     :param plans: planned horizons ``(T, V, N+1, 4)`` (NaN-padded)
-    :param status: planner statuses ``(T, V)``
+    :param status: planner outcomes ``(T, V)``, :class:`muacp.planning.interface.Outcome`
+        values
+    :param fallback: ``(T, V)``: IPOPT answered for the fast path
+    :param soft: ``(T, V)``: the plan relaxes a margin
     :param sizes: fleet bodies ``(V, 2)`` length, width [m]
     :param detections: ``(K, 9)`` rows of :data:`DETECTION_COLUMNS`
     :param detection_ids: the detected vehicle of each row ``(K,)``
+    :param margins: ``(L, 3)`` rows of :data:`MARGIN_COLUMNS`: the margin each planner used
+        against each neighbour at each step [m]
+    :param margin_ids: the neighbour of each margin row ``(L,)``
     :param received: ``(T, V, V)``; ``[t, k, l]``: ``k`` got ``l``'s broadcast at step ``t``
     :param traffic_ids: the plant's traffic ``(M,)``
     :param traffic_states: ``(T+1, M, 4)``
@@ -44,9 +104,13 @@ class EpisodeFrames:
     controls: np.ndarray
     plans: np.ndarray
     status: np.ndarray
+    fallback: np.ndarray
+    soft: np.ndarray
     sizes: np.ndarray
     detections: np.ndarray
     detection_ids: np.ndarray
+    margins: np.ndarray
+    margin_ids: np.ndarray
     received: np.ndarray
     traffic_ids: np.ndarray
     traffic_states: np.ndarray
@@ -58,36 +122,94 @@ class EpisodeFrames:
     def steps(self) -> int:
         return int(self.controls.shape[0])
 
+    @cached_property
+    def backup(self) -> np.ndarray:
+        """``(T, V)``: the backup plan was taken."""
+        flags = [PlanStatus(Outcome(str(s))).backup for s in self.status.ravel()]
+        return np.array(flags, dtype=bool).reshape(self.status.shape)
 
-def episode_frames(episode: Episode) -> EpisodeFrames:
-    """The frames of a finished episode."""
-    ids = list(episode.ids)
-    n_plan = max((len(v.output.trajectory) for r in episode.records for v in r.vehicles), default=1)
-    plans = np.full((len(episode.records), len(ids), n_plan, 4), np.nan)
-    received = np.zeros((len(episode.records), len(ids), len(ids)), dtype=bool)
-    rows, targets = [], []
-    for t, record in enumerate(episode.records):
+    def margins_at(self, step: int, observer: int) -> dict[str, float]:
+        """The margins vehicle ``observer`` (an index of ``ids``) used at ``step``, by
+        neighbour id [m]."""
+        rows = np.flatnonzero((self.margins[:, 0] == step) & (self.margins[:, 1] == observer))
+        return {str(self.margin_ids[r]): float(self.margins[r, 2]) for r in rows}
+
+
+def _plans(episode: Episode) -> np.ndarray:
+    """Every planned horizon ``(T, V, N+1, 4)``, NaN-padded to the longest."""
+    records = episode.records
+    n_plan = max((len(v.output.trajectory) for r in records for v in r.vehicles), default=1)
+    plans = np.full((len(records), len(episode.ids), n_plan, 4), np.nan)
+    for t, record in enumerate(records):
         for k, v in enumerate(record.vehicles):
             traj = np.asarray(v.output.trajectory, dtype=float)
             plans[t, k, : len(traj)] = traj
+    return plans
+
+
+def _received(episode: Episode) -> np.ndarray:
+    """``(T, V, V)`` delivered broadcasts."""
+    ids = list(episode.ids)
+    received = np.zeros((len(episode.records), len(ids), len(ids)), dtype=bool)
+    for t, record in enumerate(episode.records):
+        for k, v in enumerate(record.vehicles):
             for sender in v.received:
                 if sender in ids:
                     received[t, k, ids.index(sender)] = True
+    return received
+
+
+def _detections(episode: Episode) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of :data:`DETECTION_COLUMNS` and the detected ids."""
+    rows, targets = [], []
+    for t, record in enumerate(episode.records):
+        for k, v in enumerate(record.vehicles):
             for d in v.detections:
                 rows.append([t, k, *np.asarray(d.state, float), d.length, d.width, d.confidence])
                 targets.append(d.id)
+    table = np.array(rows, dtype=float).reshape(-1, len(DETECTION_COLUMNS))
+    return table, np.array(targets, dtype=str)
+
+
+def _margins(episode: Episode) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of :data:`MARGIN_COLUMNS` and the neighbour ids."""
+    rows, targets = [], []
+    for t, record in enumerate(episode.records):
+        for k, v in enumerate(record.vehicles):
+            for neighbour, margin in v.output.margins.items():
+                rows.append([t, k, float(margin)])
+                targets.append(neighbour)
+    table = np.array(rows, dtype=float).reshape(-1, len(MARGIN_COLUMNS))
+    return table, np.array(targets, dtype=str)
+
+
+def _flags(episode: Episode, name: str) -> np.ndarray:
+    """``(T, V)`` booleans: the status flag ``name`` of every planning call."""
+    flags = [[bool(getattr(v.output.status, name)) for v in r.vehicles] for r in episode.records]
+    return np.array(flags, dtype=bool).reshape(len(episode.records), len(episode.ids))
+
+
+def episode_frames(episode: Episode) -> EpisodeFrames:
+    """The frames of a finished episode."""
     sc = episode.scenario
     traffic_ids = list(episode.traffic_ids)
+    detections, detection_ids = _detections(episode)
+    margins, margin_ids = _margins(episode)
+    status = [[str(v.output.status) for v in r.vehicles] for r in episode.records]
     return EpisodeFrames(
-        ids=np.array(ids),
+        ids=np.array(list(episode.ids)),
         states=episode.states(),
         controls=episode.controls(),
-        plans=plans,
-        status=np.array([[str(v.output.status) for v in r.vehicles] for r in episode.records]),
+        plans=_plans(episode),
+        status=np.array(status, dtype=str).reshape(len(episode.records), len(episode.ids)),
+        fallback=_flags(episode, "fallback"),
+        soft=_flags(episode, "soft"),
         sizes=np.array([[v.geometry.length, v.geometry.width] for v in sc.vehicles]),
-        detections=np.array(rows, dtype=float).reshape(-1, len(DETECTION_COLUMNS)),
-        detection_ids=np.array(targets, dtype=str),
-        received=received,
+        detections=detections,
+        detection_ids=detection_ids,
+        margins=margins,
+        margin_ids=margin_ids,
+        received=_received(episode),
         traffic_ids=np.array(traffic_ids, dtype=str),
         traffic_states=episode.traffic_states(),
         traffic_sizes=np.array(
@@ -110,19 +232,162 @@ def save_frames(frames: EpisodeFrames, path: Path) -> None:
     )
 
 
+_UNREADABLE = (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error)
+"""What reading a truncated or corrupted ``.npz`` can raise."""
+
+
 def load_frames(path: Path) -> EpisodeFrames:
     """Read ``episode.npz``.
 
-    :raises ValueError: not a muacp episode file
+    :raises ValueError: unreadable (missing, truncated, corrupted), not a muacp episode
+        file, or one written before margins and status flags were recorded; the message
+        names the file
     """
     try:
         with np.load(path, allow_pickle=False) as data:
             fields = {k: data[k] for k in data.files}
-    except (OSError, ValueError) as exc:
+    except _UNREADABLE as exc:
         raise ValueError(f"{path}: not a readable episode file ({exc})") from None
     names = set(EpisodeFrames.__dataclass_fields__)
     missing = names - set(fields)
+    if missing and missing <= set(RECORDED_SINCE):
+        raise ValueError(
+            f"{path}: an episode file from an older muacp (no {', '.join(sorted(missing))}); "
+            "run the scenario again"
+        )
     if missing:
         raise ValueError(f"{path}: not a muacp episode file (missing {', '.join(sorted(missing))})")
     fields["method"], fields["plant"] = str(fields["method"]), str(fields["plant"])
     return EpisodeFrames(**{k: fields[k] for k in names})
+
+
+def trajectory_rows(episode: Episode) -> list[dict[str, Any]]:
+    """The rows of ``trajectory.csv``: one per vehicle per step, and a last one per vehicle
+    with the final state."""
+    lim = episode.scenario.limits
+    dt = episode.scenario.dt
+    rows = []
+    for record in episode.records:
+        for v in record.vehicles:
+            a, delta = (float(c) for c in v.output.control)
+            steer, throttle, brake = actuator_command(a, delta, lim.a_min, lim.a_max, lim.delta_max)
+            rows.append(
+                {
+                    "t": round(record.step * dt, 6),
+                    "id": v.id,
+                    "x": v.state[0],
+                    "y": v.state[1],
+                    "phi": v.state[2],
+                    "v": v.state[3],
+                    "a": a,
+                    "delta": delta,
+                    "steer": steer,
+                    "throttle": throttle,
+                    "brake": brake,
+                    "solve_ms": v.output.compute_time_s * 1e3,
+                    "status": str(v.output.status),
+                }
+            )
+    t_end = round(len(episode.records) * dt, 6)
+    for vid in episode.ids:
+        z = episode.final[vid]
+        empty = dict.fromkeys(TRAJECTORY_COLUMNS[6:-1], "")
+        rows.append({"t": t_end, "id": vid, "x": z[0], "y": z[1], "phi": z[2], "v": z[3], **empty})
+        rows[-1]["status"] = "final"
+    return rows
+
+
+def write_trajectory(episode: Episode, path: Path) -> None:
+    """Write ``trajectory.csv``."""
+    with open(path, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=TRAJECTORY_COLUMNS)
+        writer.writeheader()
+        writer.writerows(trajectory_rows(episode))
+
+
+def read_json(path: Path) -> Any:
+    """A JSON file of a run folder.
+
+    :raises ValueError: missing or not valid JSON, naming the file
+    """
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: not a readable JSON file ({exc})") from None
+
+
+@dataclass(frozen=True)
+class RunFolder:
+    """A folder written by ``muacp run``.
+
+    :param path: the folder
+    """
+
+    path: Path
+
+    @classmethod
+    def open(cls, path: Path | str, require: tuple[str, ...] = (RESULT,)) -> RunFolder:
+        """The run folder at ``path``.
+
+        :param require: files it must hold
+        :raises ValueError: a required file is missing (not a muacp run folder)
+        """
+        folder = cls(Path(path))
+        for name in require:
+            if not folder.has(name):
+                raise ValueError(f"RUN_DIR: {folder.path} has no {name} (not a muacp run folder)")
+        return folder
+
+    def has(self, name: str) -> bool:
+        """The folder holds file ``name``."""
+        return (self.path / name).is_file()
+
+    def result(self) -> dict[str, Any]:
+        """``result.json`` as a mapping."""
+        data = read_json(self.path / RESULT)
+        if not isinstance(data, dict):
+            raise ValueError(f"{self.path / RESULT}: not a muacp result (not a mapping)")
+        return data
+
+    def compare(self) -> list[dict[str, Any]]:
+        """``compare.json``: the compared methods' results (empty when there is none)."""
+        if not self.has(COMPARE):
+            return []
+        data = read_json(self.path / COMPARE)
+        if not isinstance(data, list):
+            raise ValueError(f"{self.path / COMPARE}: not a list of results")
+        return data
+
+    def versions(self) -> dict[str, str] | None:
+        """``versions.json``, or None when the folder records none."""
+        return read_json(self.path / VERSIONS) if self.has(VERSIONS) else None
+
+    def scenario(self) -> Scenario:
+        """The scenario that ran (``scenario.yaml``).
+
+        :raises ValueError: missing; :class:`muacp.scenario.ScenarioError` when invalid
+        """
+        if not self.has(SCENARIO):
+            raise ValueError(f"RUN_DIR: {self.path} has no {SCENARIO} (not a muacp run folder)")
+        return load_scenario(self.path / SCENARIO)
+
+    def frames(self) -> EpisodeFrames:
+        """The frames (``episode.npz``)."""
+        return load_frames(self.path / EPISODE)
+
+    def trajectory(self) -> list[dict[str, str]]:
+        """``trajectory.csv`` as text rows.
+
+        :raises ValueError: missing, or its header is not :data:`TRAJECTORY_COLUMNS`
+        """
+        path = self.path / TRAJECTORY
+        try:
+            with open(path, newline="") as fh:
+                reader = csv.DictReader(fh)
+                rows = list(reader)
+                header = tuple(reader.fieldnames or ())
+        except (OSError, UnicodeDecodeError, csv.Error) as exc:
+            raise ValueError(f"{path}: not a readable trajectory file ({exc})") from None
+        if header != TRAJECTORY_COLUMNS:
+            raise ValueError(f"{path}: not a muacp trajectory file (columns {header})")
+        return rows

@@ -20,24 +20,8 @@ from typing import Any
 
 import yaml
 
-from muacp.config import (
-    Limits,
-    PlannerSettings,
-    Scenario,
-    TrafficSettings,
-    VehicleSpec,
-    Weights,
-    formation_slots,
-)
-from muacp.models.road import Road
-from muacp.models.vehicle import VehicleGeometry
-from muacp.uncertainty.settings import (
-    CommunicationSettings,
-    PerceptionSettings,
-    Schedule,
-    StartJitter,
-    WeatherSettings,
-)
+from muacp.config import Scenario, VehicleSpec, formation_slots
+from muacp.uncertainty.settings import Schedule
 
 BUNDLED_PACKAGE = "muacp.scenarios"
 
@@ -63,20 +47,6 @@ _Loader.add_implicit_resolver(
     ),
     list("-+0123456789."),
 )
-
-_NESTED = {
-    Road,
-    Limits,
-    Weights,
-    PlannerSettings,
-    VehicleGeometry,
-    VehicleSpec,
-    PerceptionSettings,
-    CommunicationSettings,
-    WeatherSettings,
-    StartJitter,
-    TrafficSettings,
-}
 
 
 def _schedule(value: Any, path: str) -> Schedule:
@@ -107,10 +77,10 @@ def _convert(value: Any, hint: Any, path: str) -> Any:
             return None
         inner = [o for o in options if o is not type(None)]
         return _convert(value, inner[0], path)
-    if hint in _NESTED:
-        return _build(hint, value, path)
     if hint is Schedule:
         return _schedule(value, path)
+    if dataclasses.is_dataclass(hint):  # every settings block, found from the type hints
+        return _build(hint, value, path)
     if origin is tuple:
         args = typing.get_args(hint)
         if not isinstance(value, list | tuple):
@@ -231,7 +201,7 @@ def read_yaml(source: str | Path, what: str = "scenario") -> Any:
 
 def apply_overrides(data: Any, overrides: dict[str, Any]) -> Any:
     """A copy of a scenario document with dotted keys set, e.g.
-    ``{"communication.sigma": 0.5, "planner.horizon": 30, "vehicles.1.x": 14.0}`` (a
+    ``{"communication.sigma": 0.5, "solver.name": "ipopt", "vehicles.1.x": 14.0}`` (a
     number indexes a list, ``vehicles.1`` being the second vehicle)."""
     if not isinstance(data, dict):
         return data

@@ -158,4 +158,4 @@ def test_live_carla_episode():  # pragma: no cover - never run on these machines
 
     sc = replace(load_scenario("lane_change_3"), steps=40)
     _, metrics = run_episode(sc, plant=CarlaPlant(sc))
-    assert metrics["sim"] == "carla" and not metrics["collision"]
+    assert metrics.sim == "carla" and not metrics.collision

@@ -72,8 +72,8 @@ def test_short_highway_episode_is_moved_by_highway_env():
     sc = replace(load_scenario("lane_change_3"), steps=30)
     plant = HighwayPlant(sc)
     episode, metrics = run_episode(sc, plant=plant)
-    assert metrics["sim"] == "highway" and not metrics["collision"]
-    assert metrics["plant_events"]["crashed"] == []
+    assert metrics.sim == "highway" and not metrics.collision
+    assert metrics.plant_events["crashed"] == []
     states, controls = episode.states(), episode.controls()
     env_range = math.pi / 4  # steering range of the action (wide enough for delta_max)
     for t in (0, 10, 29):
@@ -88,7 +88,7 @@ def test_short_highway_episode_is_moved_by_highway_env():
 def test_traffic_is_perceived_but_never_heard():
     sc = replace(load_scenario("highway_traffic_3"), steps=8)
     episode, metrics = run_episode(sc, plant=HighwayPlant(sc))
-    assert metrics["traffic_vehicles"] == 8 and metrics["min_gap_traffic"] > 0
+    assert metrics.traffic_vehicles == 8 and metrics.min_gap_traffic > 0
     record = episode.records[-1]
     seen = {d.id for v in record.vehicles for d in v.detections}
     assert {"hw0", "hw1"} <= seen
@@ -141,5 +141,5 @@ def test_cli_highway_gif(tmp_path):
 def test_bundled_scenarios_succeed_in_highway_env(name):
     sc = load_scenario(name)
     _, metrics = run_episode(sc, plant=HighwayPlant(sc))
-    assert metrics["success"], metrics
-    assert metrics["plant_events"]["crashed"] == []
+    assert metrics.success, metrics
+    assert metrics.plant_events["crashed"] == []

@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from muacp.experiments.experiment import run_table1, sweep_from_file, table1_jobs
-from muacp.experiments.jobs import run_jobs, run_seed
+from muacp.experiments.jobs import Execution, run_jobs, run_seed
 from muacp.experiments.tables import TABLE1_COLUMNS, summarize, wilson_interval
 from muacp.scenario import ScenarioError
 
@@ -38,7 +38,7 @@ def test_table1_overrides_reach_every_job_and_keep_the_seeds():
     longer = table1_jobs(runs=2, seed=5, overrides={"planner.horizon": 30}, solver="ipopt")
     assert [j.seed for j in longer] == [j.seed for j in plain]
     for job in longer:
-        assert dict(job.overrides) == {"planner.horizon": 30, "planner.solver": "ipopt"}
+        assert dict(job.overrides) == {"planner.horizon": 30, "solver.name": "ipopt"}
     with pytest.raises(ScenarioError, match="planner.horizon"):
         table1_jobs(runs=1, seed=5, overrides={"planner.horizon": 0})
 
@@ -49,8 +49,8 @@ def _read(path):
 
 
 def test_tiny_table1_is_laid_out_and_reproducible(tmp_path):
-    a = run_table1(tmp_path / "a", runs=1, seed=3, workers=1, steps=6)
-    b = run_table1(tmp_path / "b", runs=1, seed=3, workers=2, steps=6)
+    a = run_table1(tmp_path / "a", runs=1, seed=3, steps=6, execution=Execution(workers=1))
+    b = run_table1(tmp_path / "b", runs=1, seed=3, steps=6, execution=Execution(workers=2))
     table = _read(tmp_path / "a" / "table1.csv")
     assert list(table[0]) == list(TABLE1_COLUMNS)
     assert [(r["platoon_size"], r["method"]) for r in table] == [

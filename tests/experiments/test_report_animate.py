@@ -3,18 +3,15 @@
 from __future__ import annotations
 
 import re
-from dataclasses import replace
 
-import numpy as np
 import pytest
 import yaml
 from PIL import Image
-from tests.conftest import random_scenario
+from tests.helpers import random_scenario
 
 from muacp.cli import main
 from muacp.experiments.report import build_report
-from muacp.experiments.run import run_episode
-from muacp.records import episode_frames, load_frames
+from muacp.records import load_frames
 from muacp.scenario import bundled_names, dump_scenario, load_scenario, scenario_from_dict
 from muacp.visualization.animation import frame_steps
 
@@ -43,23 +40,6 @@ def test_run_animate_report(tmp_path, capsys):
     frames = load_frames(out / "episode.npz")
     assert frames.states.shape == (13, 3, 4) and frames.steps == 12
     assert frames.detections.shape[1] == 9 and len(frames.detection_ids) == len(frames.detections)
-
-
-def test_episode_file_holds_the_episode(tmp_path):
-    sc = replace(load_scenario("table1_3"), steps=6)
-    episode, _ = run_episode(sc, seed=4)
-    frames = episode_frames(episode)
-    np.testing.assert_array_equal(frames.states, episode.states())
-    rec = episode.records[3]
-    k = 1
-    dets = frames.detections[(frames.detections[:, 0] == 3) & (frames.detections[:, 1] == k)]
-    assert len(dets) == len(rec.vehicles[k].detections)
-    np.testing.assert_allclose(dets[0, 2:6], rec.vehicles[k].detections[0].state)
-    np.testing.assert_allclose(frames.plans[3, k], rec.vehicles[k].output.trajectory)
-    bad = tmp_path / "bad.npz"
-    np.savez(bad, states=np.zeros(3))
-    with pytest.raises(ValueError, match="not a muacp episode file"):
-        load_frames(bad)
 
 
 def test_report_of_an_experiment(tmp_path):

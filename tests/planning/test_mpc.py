@@ -2,28 +2,24 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
-from tests.conftest import lane_change_problem, make_mpc_spec
+from tests.helpers import ipopt_start, lane_change_problem, make_mpc_spec
 
 from muacp.models.footprint import polygon
 from muacp.models.prediction import constant_velocity
 from muacp.models.vehicle import MODELS
-from muacp.planning.mpc import OBCAMPC
-from muacp.planning.obca import dual_guess
+from muacp.planning.mpc import OBCAMPC, WarmStart
+from muacp.planning.problem import MPCProblem
 
 MARGIN = 0.8
 
 
 def _problem(mpc: OBCAMPC, nb_states: list[np.ndarray], regularizer=(0.0, 1.0, 1.0)):
-    sp = mpc.spec
-    n = sp.horizon
-    p = lane_change_problem(sp, nb_states, MARGIN)
-    states = np.array([p["z0"] + [15.0 * sp.dt * s, 0, 0, 0] for s in range(n + 1)])
-    gam, mu = dual_guess(states[1:, :3], np.array([2.25, 0.9]), p["nb_poses"], p["nb_half"])
-    gam[:, ~p["active"]], mu[:, ~p["active"]] = 0.0, 0.0
-    x0 = mpc.pack(states, np.zeros((n, 2)), gam, mu)
-    return mpc.solve(**p, x0=x0, regularizer=regularizer), p["u_prev"]
+    p = replace(lane_change_problem(mpc.spec, nb_states, MARGIN), regularizer=regularizer)
+    return mpc.solve(p, ipopt_start(mpc, p)), p.u_prev
 
 
 @pytest.mark.parametrize("model", ["exact", "small_angle"])
@@ -96,8 +92,6 @@ def _mismatch(sol, spec, g):
 
 def test_motion_regularizer_reduces_the_predicted_mismatch():
     """Eq. (17): alpha ||z_hat - z||^2 with z_hat rolled out with the estimated grip."""
-    from dataclasses import replace
-
     mpc = OBCAMPC(replace(make_mpc_spec(horizon=20, slots=1), regularizer=True))
     g = np.array([0.6, 0.6])
     plain, _ = _problem(mpc, [], regularizer=(0.0, *g))
@@ -116,7 +110,7 @@ def test_nan_input_is_a_failed_status_not_an_exception():
         np.zeros((n, 1, 4)),
         np.zeros((n, 1, 4)),
     )
-    sol = mpc.solve(
+    problem = MPCProblem(
         z0,
         np.zeros(2),
         np.zeros((n + 1, 4)),
@@ -125,6 +119,6 @@ def test_nan_input_is_a_failed_status_not_an_exception():
         np.zeros((1, n)),
         np.zeros(1, dtype=bool),
         (0.9, 10.2),
-        x0,
     )
+    sol = mpc.solve(problem, WarmStart(x0))
     assert not sol.success

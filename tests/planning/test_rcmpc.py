@@ -6,13 +6,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from tests.conftest import make_scenario
+from tests.helpers import make_scenario
 
 from muacp.models.footprint import polygon
 from muacp.models.road import Road
 from muacp.planning.factory import make_planners
 from muacp.planning.interface import Outcome, PlannerInput
-from muacp.planning.rcmpc import safety_margin
+from muacp.planning.neighbours import safety_margin
 from muacp.sensing import Detection, Message
 from muacp.simulation.simulator import initial_state
 
@@ -43,7 +43,7 @@ def test_plan_is_ok_and_starts_a_lane_change(scenario):
 
 
 def test_solver_failure_is_a_status_and_backup_follows(scenario):
-    sc = replace(scenario, planner=replace(scenario.planner, max_iter=1, solver="ipopt"))
+    sc = replace(scenario, solver=replace(scenario.solver, max_iter=1, name="ipopt"))
     out = make_planners(sc)["fv"].plan(_input(sc, "fv"))
     assert out.status.outcome is Outcome.BACKUP_SOLVER and out.backup
     assert out.status.detail == "Maximum_Iterations_Exceeded"
@@ -87,7 +87,7 @@ def test_two_way_fleet_plans_in_its_own_frame():
 
 
 def test_predictions_shift_plans_and_extend_at_constant_velocity():
-    from muacp.planning.rcmpc import predict_tracks
+    from muacp.planning.neighbours import predict_tracks
     from muacp.uncertainty.communication import FusedTrack
 
     det = Detection("a", np.array([3.0, 1.0, 0.0, 10.0]), 4.5, 1.8, 0.7, "e")

@@ -7,9 +7,18 @@ import pytest
 
 from muacp.models.limits import Limits
 from muacp.models.vehicle import VehicleGeometry
-from muacp.planning.reference import lane_change_duration, quintic, reference
+from muacp.planning.reference import (
+    ReferenceSettings,
+    lane_change_duration,
+    quintic,
+    reference,
+)
 
 G, L = VehicleGeometry(), Limits()
+
+
+def _settings(factor=1.6, heading=0.25, accel=3.0, tau=2.0):
+    return ReferenceSettings(0.05, G, L, factor, tau, heading, accel)
 
 
 def test_quintic_meets_boundary_conditions():
@@ -21,21 +30,19 @@ def test_quintic_meets_boundary_conditions():
 
 
 def test_duration_respects_lateral_limits():
-    T = lane_change_duration(9.25, 0.0, 0.0, 1.85, 15.0, G, L, 1.6, 0.25, 3.0)
+    T = lane_change_duration((9.25, 0.0, 0.0), 1.85, 15.0, _settings())
     t = np.linspace(0, T, 400)
     pos, vel, acc = quintic(9.25, 0.0, 0.0, 1.85, T, t)
     assert np.abs(vel).max() <= 15.0 * np.tan(0.25) + 1e-6
     assert np.abs(acc).max() <= 3.0 + 1e-6
-    shorter = lane_change_duration(5.55, 0.0, 0.0, 1.85, 15.0, G, L, 1.6, 0.25, 3.0)
+    shorter = lane_change_duration((5.55, 0.0, 0.0), 1.85, 15.0, _settings())
     assert shorter < T
 
 
 def test_reference_is_consistent_and_ends_in_target_lane():
     z0 = np.array([0.0, 5.55, 0.0, 15.0])
     slot_x = 5.0 + 15.0 * 0.05 * np.arange(101)
-    zref, nxt = reference(
-        z0, (5.55, 0.0, 0.0), 1.85, slot_x, np.full(101, 15.0), 0.05, G, L, 1.6, 2.0, 0.25, 3.0
-    )
+    zref, nxt = reference(z0, (5.55, 0.0, 0.0), 1.85, slot_x, np.full(101, 15.0), _settings())
     assert zref.shape == (101, 4)
     assert zref[0, :2] == pytest.approx(z0[:2])
     assert zref[-1, 1] == pytest.approx(1.85)
@@ -61,7 +68,7 @@ def test_duration_is_the_shortest_within_the_limits_by_dense_sampling():
 
     factor, heading, accel = 1.6, 0.25, 3.0
     for y0, vy0, ay0, v in ((9.25, 0.0, 0.0, 15.0), (5.0, -0.6, 0.3, 12.0), (2.2, 0.2, -0.4, 20.0)):
-        T = lane_change_duration(y0, vy0, ay0, 1.85, v, G, L, factor, heading, accel)
+        T = lane_change_duration((y0, vy0, ay0), 1.85, v, _settings(factor, heading, accel))
 
         limits = (
             max(v * np.tan(heading), abs(vy0)),
@@ -75,5 +82,5 @@ def test_duration_is_the_shortest_within_the_limits_by_dense_sampling():
             peaks = _peaks(y0, vy0, ay0, below)
             assert max(p / lim for p, lim in zip(peaks, limits, strict=True)) > 0.99
     # already there: the shortest allowed duration (MIN_LANE_CHANGE_TIME, on the 0.1 s grid)
-    at_rest = lane_change_duration(1.85, 0.0, 0.0, 1.85, 15.0, G, L, factor, heading, accel)
+    at_rest = lane_change_duration((1.85, 0.0, 0.0), 1.85, 15.0, _settings(factor, heading, accel))
     assert 1.0 - 1e-9 <= at_rest <= 1.1 + 1e-9

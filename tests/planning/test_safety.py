@@ -8,7 +8,7 @@ import pytest
 from muacp.models.limits import Limits
 from muacp.models.prediction import constant_velocity, idm_acceleration
 from muacp.models.vehicle import VehicleGeometry
-from muacp.planning.safety import backup_plan, margin_shortfall
+from muacp.planning.safety import BackupSettings, backup_plan, margin_shortfall
 
 G, L = VehicleGeometry(), Limits()
 
@@ -37,7 +37,7 @@ def test_check_only_looks_at_checked_steps():
 def test_backup_brakes_and_keeps_lane_within_limits():
     z0 = np.array([0.0, 2.6, -0.1, 15.0])  # mid lane change, heading down
     u_prev = np.array([0.5, -0.05])
-    states, inputs = backup_plan(z0, u_prev, 1.85, None, G, L, 0.05, 40, 2.0)
+    states, inputs = backup_plan(z0, u_prev, 1.85, None, BackupSettings(G, L, 0.05, 40, 2.0))
     assert states.shape == (41, 4) and inputs.shape == (40, 2)
     du = np.diff(np.vstack([u_prev, inputs]), axis=0)
     assert np.all(np.abs(du[:, 0]) <= L.da_max + 1e-9)

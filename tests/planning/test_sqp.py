@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from tests.conftest import lane_change_problem, make_mpc_spec
+from tests.helpers import ipopt_start, lane_change_problem, make_mpc_spec
 
 from muacp.models.footprint import corners_of, polygon
 from muacp.models.prediction import constant_velocity
@@ -15,7 +15,7 @@ from muacp.models.vehicle import MODELS
 from muacp.planning.factory import make_planners
 from muacp.planning.interface import Outcome, PlannerInput
 from muacp.planning.mpc import OBCAMPC
-from muacp.planning.obca import dual_guess, separating_axes, separating_planes
+from muacp.planning.obca import separating_axes, separating_planes
 from muacp.planning.sqp import FastMPC
 from muacp.sensing import Detection
 from muacp.simulation.simulator import initial_state
@@ -28,14 +28,9 @@ def _problem(spec, nbs):
     return lane_change_problem(spec, nbs, MARGIN)
 
 
-def _reference_solve(spec, p, **options):
+def _reference_solve(spec, p):
     mpc = OBCAMPC(replace(spec, solver="reference"))
-    n = spec.horizon
-    states = np.array([p["z0"] + [15.0 * spec.dt * s, 0, 0, 0] for s in range(n + 1)])
-    gam, mu = dual_guess(states[1:, :3], HALF, p["nb_poses"], p["nb_half"])
-    gam[:, ~p["active"]], mu[:, ~p["active"]] = 0.0, 0.0
-    x0 = mpc.pack(states, np.zeros((n, 2)), gam, mu)
-    return mpc.solve(**p, x0=x0, **options)
+    return mpc.solve(p, ipopt_start(mpc, p))
 
 
 def test_separating_axes_bound_the_distance():
@@ -61,7 +56,7 @@ def test_fast_path_reaches_the_reference_plan(model):
     ]
     p = _problem(spec, nbs)
     ref = _reference_solve(spec, p)
-    fast = FastMPC(spec).solve(**p, u_guess=np.zeros((20, 2)))
+    fast = FastMPC(spec).solve(p, np.zeros((20, 2)))
     assert ref.success and fast.success, (ref.status, fast.status)
     np.testing.assert_allclose(fast.inputs, ref.inputs, atol=0.02)
     np.testing.assert_allclose(fast.states, ref.states, atol=0.05)
@@ -86,9 +81,9 @@ def test_fast_path_with_the_motion_regularizer_reaches_the_ipopt_plan():
     nbs = [constant_velocity(np.array([-9.0, 2.5, 0.0, 15.5]), 20, 0.05)]
     p = _problem(spec, nbs)
     motion = (500.0, 0.6, 0.7)
-    ref = _reference_solve(spec, p, regularizer=motion)
-    fast = FastMPC(spec).solve(**p, u_guess=np.zeros((20, 2)), regularizer=motion)
-    plain = FastMPC(spec).solve(**p, u_guess=np.zeros((20, 2)))
+    ref = _reference_solve(spec, replace(p, regularizer=motion))
+    fast = FastMPC(spec).solve(replace(p, regularizer=motion), np.zeros((20, 2)))
+    plain = FastMPC(spec).solve(p, np.zeros((20, 2)))
     assert ref.success and fast.success and plain.success
     gap_ref = np.abs(fast.inputs - ref.inputs).max()
     gap_plain = np.abs(plain.inputs - ref.inputs).max()
@@ -99,8 +94,8 @@ def _penalized_objective(spec, p, states, inputs, nbs):
     """Eq. (16) plus the exact penalties of the soft margins and road edges, as the IPOPT
     MPC states them, from the plan alone (Shapely distances)."""
     w, n = spec.weights, spec.horizon
-    err = states[1:] - p["zref"][1:]
-    du = np.diff(np.vstack([p["u_prev"], inputs]), axis=0)
+    err = states[1:] - p.zref[1:]
+    du = np.diff(np.vstack([p.u_prev, inputs]), axis=0)
     cost = np.sum(err**2 * w.q_z) + np.sum(inputs**2 * w.q_u) + np.sum(du**2 * w.q_du)
     for nb in nbs:
         for s in range(1, n + 1):
@@ -108,7 +103,7 @@ def _penalized_objective(spec, p, states, inputs, nbs):
             assert gap > 0, "apart boxes only: Shapely gives no penetration depth"
             sigma = max(MARGIN - gap, 0.0)
             cost += w.margin_slack * (sigma + sigma**2)
-    lo, hi = p["y_bounds"]  # centre bounds: the edges are half a width further out
+    lo, hi = p.y_bounds  # centre bounds: the edges are half a width further out
     ys = corners_of(states[1:], 4.5, 1.8)[..., 1]
     edge = np.maximum(np.maximum(lo - 0.9 - ys.min(axis=1), ys.max(axis=1) - hi - 0.9), 0.0)
     return cost + w.road_slack * np.sum(edge + edge**2)
@@ -122,7 +117,7 @@ def test_fast_path_relaxes_an_impossible_margin_as_ipopt_does(start):
     spec = make_mpc_spec(horizon=15, slots=2)
     nbs = [constant_velocity(np.array(start), 15, 0.05)]
     p = _problem(spec, nbs)
-    fast = FastMPC(spec).solve(**p, u_guess=np.zeros((15, 2)))
+    fast = FastMPC(spec).solve(p, np.zeros((15, 2)))
     ref = _reference_solve(spec, p)
     assert fast.success and fast.status.endswith(":soft") and ref.success
     ours = _penalized_objective(spec, p, fast.states, fast.inputs, nbs)
@@ -139,14 +134,14 @@ def test_fast_path_refuses_a_hard_limit_it_cannot_meet():
     not relaxed, the fast path says it failed."""
     spec = make_mpc_spec(horizon=15, slots=2)
     p = _problem(spec, [constant_velocity(np.array([20.0, 1.85, 0.0, 15.0]), 15, 0.05)])
-    p["z0"] = np.array([0.0, 5.55, 0.9, 15.0])
-    assert not FastMPC(spec).solve(**p, u_guess=np.zeros((15, 2))).success
+    p = replace(p, z0=np.array([0.0, 5.55, 0.9, 15.0]))
+    assert not FastMPC(spec).solve(p, np.zeros((15, 2))).success
 
 
 def test_planner_falls_back_to_ipopt(scenario):
     """The FV's heading is beyond the bound: the fast path fails, IPOPT answers."""
     sc = scenario
-    assert sc.planner.solver == "fast"
+    assert sc.solver.name == "fast"
     fv = make_planners(sc)["fv"]
     ego = initial_state(sc, "fv") + np.array([0.0, 0.0, 0.9, 0.0])
     lv = Detection("lv", initial_state(sc, "lv"), 4.5, 1.8, 1.0, "fv")
@@ -203,12 +198,12 @@ def test_road_edges_hold_the_corners_not_only_the_centre(solver):
     out by about (L/2) |sin(phi)|."""
     spec = make_mpc_spec(horizon=20, slots=2)
     p = _problem(spec, [])
-    p["z0"] = np.array([0.0, 2.2, -0.12, 15.0])
-    p["zref"] = np.column_stack(
+    zref = np.column_stack(
         [15.0 * 0.05 * np.arange(21), np.zeros(21), np.zeros(21), np.full(21, 15.0)]
     )
+    p = replace(p, z0=np.array([0.0, 2.2, -0.12, 15.0]), zref=zref)
     if solver == "fast":
-        sol = FastMPC(spec).solve(**p, u_guess=np.zeros((20, 2)))
+        sol = FastMPC(spec).solve(p, np.zeros((20, 2)))
     else:
         sol = _reference_solve(spec, p)
     assert sol.success

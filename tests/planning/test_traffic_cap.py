@@ -6,7 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from tests.conftest import make_scenario
+from tests.helpers import make_scenario
 
 from muacp.config import TrafficSettings
 from muacp.models.limits import Limits

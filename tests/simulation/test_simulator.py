@@ -1,17 +1,12 @@
-"""Closed-loop episodes: success, limits on every executed step, exact gaps."""
+"""Closed-loop episodes: success, limits on every executed step, exact gaps (the metrics
+themselves are tested in ``tests/experiments/test_metrics.py``)."""
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import pytest
-from tests.conftest import make_scenario
 
-from muacp.experiments.metrics import episode_metrics
 from muacp.experiments.run import run_episode
-from muacp.models.footprint import polygon
-from muacp.models.vehicle import VehicleGeometry
 from muacp.planning.interface import Planner, PlannerOutput
 from muacp.scenario import load_scenario
 from muacp.simulation.simulator import Simulator, initial_state
@@ -44,51 +39,6 @@ def test_simulator_steps_ground_truth_and_passes_messages(scenario):
     assert second.last_input == pytest.approx([0.0, 0.0])
 
 
-def test_collision_detected_by_exact_footprints():
-    sc = make_scenario(
-        vehicles=[
-            {"id": "lv", "role": "LV", "lane": 0, "x": 10.0, "v": 0.0},
-            {"id": "fv", "role": "FV", "lane": 0, "x": 0.0, "v": 10.0},
-        ]
-    )
-    ep = Simulator(sc).run({"lv": Constant([0, 0]), "fv": Constant([0, 0])}, "c", steps=20)
-    m = episode_metrics(ep)
-    assert m["collision"] and m["min_gap"] == 0.0 and not m["success"]
-
-
-def test_road_departure_counts_steps_off_the_road_and_fails_the_run():
-    sc = make_scenario(
-        vehicles=[
-            {"id": "lv", "role": "LV", "lane": 2, "x": 30.0, "v": 10.0},
-            {"id": "fv", "role": "FV", "lane": 0, "x": 0.0, "v": 10.0},
-        ]
-    )
-    planners = {"lv": Constant([0.0, 0.0]), "fv": Constant([0.0, -0.1])}  # fv steers off
-    ep = Simulator(sc).run(planners, "c", steps=30)
-    width = sc.road.width
-    bounds = [polygon(*z[:3], 4.5, 1.8).bounds for z in ep.states().reshape(-1, 4)]
-    expected = sum(b[1] < -0.05 or b[3] > width + 0.05 for b in bounds)  # Shapely, independently
-    assert episode_metrics(ep)["road_departures"] == expected > 0
-
-
-def test_a_run_that_leaves_the_road_fails():
-    """A 3 m wide FV in its target lane, 0.45 m off the centre: in the lane for the metric,
-    but its right side is 0.1 m beyond the road edge (more than the 5 cm tolerated) at
-    every step."""
-    wide = VehicleGeometry(width=3.0)
-    sc = make_scenario(
-        vehicles=[
-            {"id": "lv", "role": "LV", "lane": 0, "x": 30.0, "v": 10.0},
-            {"id": "fv", "role": "FV", "lane": 0, "x": 0.0, "v": 10.0, "y_offset": -0.45},
-        ]
-    )
-    sc = replace(sc, vehicles=(sc.vehicles[0], replace(sc.vehicles[1], geometry=wide)))
-    ep = Simulator(sc).run({"lv": Constant([0, 0]), "fv": Constant([0, 0])}, "c", steps=5)
-    m = episode_metrics(ep)
-    assert m["navigation_time"] == 0.0 and not m["collision"] and m["line_crossings"] == 0
-    assert m["road_departures"] == 6 and not m["success"]
-
-
 def _check_limits(ep):
     sc = ep.scenario
     lim = sc.limits
@@ -110,10 +60,10 @@ def _check_limits(ep):
 def test_lane_change_3_succeeds_within_limits():
     sc = load_scenario("lane_change_3")
     ep, m = run_episode(sc)
-    assert m["success"], m
-    assert not m["collision"] and m["min_gap"] >= sc.planner.d_min - 0.05
-    assert m["solver_failures"] == 0 and m["backup_activations"] == 0
-    assert m["navigation_time"] is not None and m["navigation_time"] < 5.0
+    assert m.success, m
+    assert not m.collision and m.min_gap >= sc.planner.d_min - 0.05
+    assert m.solver_failures == 0 and m.backup_activations == 0
+    assert m.navigation_time is not None and m.navigation_time < 5.0
     _check_limits(ep)
     for k in range(len(sc.vehicles)):  # all in the target lane at the end
         assert ep.states()[-1, k, 1] == pytest.approx(sc.road.lane_centre(0), abs=0.1)
@@ -132,7 +82,7 @@ def test_same_seed_same_episode():
     ep_a, a = run_episode(sc, seed=7)
     ep_b, b = run_episode(sc, seed=7)
     assert np.array_equal(ep_a.states(), ep_b.states())
-    assert _without_timing(a) == _without_timing(b)
+    assert _without_timing(a.as_dict()) == _without_timing(b.as_dict())
 
 
 @pytest.mark.slow
@@ -140,9 +90,9 @@ def test_same_seed_same_episode():
 def test_paper_scenarios_succeed(name):
     sc = load_scenario(name)
     ep, m = run_episode(sc)
-    assert m["success"], m
-    assert m["line_crossings"] == 0 and not m["collision"]
-    assert m["min_gap"] >= sc.planner.d_min - 0.05
+    assert m.success, m
+    assert m.line_crossings == 0 and not m.collision
+    assert m.min_gap >= sc.planner.d_min - 0.05
     _check_limits(ep)
 
 
@@ -174,15 +124,15 @@ def test_every_method_runs_on_every_bundled_scenario_briefly():
         sim = "highway" if sc.traffic.vehicles else "2d"  # traffic lives in highway-env only
         for method in METHODS:
             _, m = run_episode(sc, method, plant=make_plant(sc, sim))
-            assert m["steps"] == 2 and not m["collision"] and m["sim"] == sim
+            assert m.steps == 2 and not m.collision and m.sim == sim
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
 def test_unseen_random_scenarios_stay_safe(seed):
-    from tests.conftest import random_scenario
+    from tests.helpers import random_scenario
 
     sc = random_scenario(seed)
     ep, m = run_episode(sc)
-    assert not m["collision"] and m["min_gap"] >= sc.planner.d_min - 0.1
+    assert not m.collision and m.min_gap >= sc.planner.d_min - 0.1
     _check_limits(ep)

@@ -5,9 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from muacp.planning.interface import PlannerInput
-from muacp.planning.rcmpc import safety_margin
-from muacp.planning.world import PROFILES, world_view
 from muacp.sensing import Detection, Message
 from muacp.uncertainty.communication import BernoulliChannel, advance, max_score_fusion
 from muacp.uncertainty.settings import Schedule
@@ -30,41 +27,6 @@ def test_fusion_takes_the_highest_confidence_box():
     assert fused["j"].plan is None
     assert {"l", "m"} <= fused.keys()  # senders report themselves with rho = 1
     assert fused["l"].detection.confidence == 1.0
-
-
-def test_lost_links_give_no_boxes_and_no_plans():
-    own = (_det("j", 10.0, 0.4, "k"),)
-    fused = max_score_fusion("k", own, (), step=5, dt=0.1)
-    assert fused["j"].detection.confidence == pytest.approx(0.4) and fused["j"].plan is None
-    margin = safety_margin(fused["j"].detection.confidence, 0.5, 2.0)
-    assert margin == pytest.approx(0.5 + 0.6 * 2.0)
-
-
-def test_self_report_with_plan_wins_and_gives_d_min():
-    plan = np.array([[9.0, 1.85, 0.0, 10.0], [10.0, 1.85, 0.0, 10.0], [11.0, 1.85, 0.0, 10.0]])
-    own = (_det("j", 10.5, 0.7, "k"),)
-    msg = Message("j", 4, plan[0], plan, ())
-    fused = max_score_fusion("k", own, (msg,), step=5, dt=0.1)
-    assert fused["j"].plan is plan
-    assert fused["j"].detection.state == pytest.approx(plan[1])
-    assert safety_margin(fused["j"].detection.confidence, 0.5, 2.0) == pytest.approx(0.5)
-
-
-def test_methods_see_the_world_differently():
-    plan = np.array([[9.0, 1.85, 0.0, 10.0], [10.0, 1.85, 0.0, 10.0]])
-    inp = PlannerInput(
-        5,
-        np.zeros(4),
-        np.zeros(2),
-        (_det("j", 10.5, 0.7, "k"),),
-        (Message("j", 4, plan[0], plan, ()),),
-    )
-    muacp = world_view(PROFILES["muacp"], "k", inp, 0.1)["j"]
-    tcm = world_view(PROFILES["tcm"], "k", inp, 0.1)["j"]
-    sem = world_view(PROFILES["sem"], "k", inp, 0.1)["j"]
-    assert muacp.plan is not None and muacp.detection.confidence == 1.0
-    assert tcm.plan is not None and tcm.detection.confidence == pytest.approx(0.7)
-    assert sem.plan is None and sem.detection.state[0] == pytest.approx(10.5)
 
 
 @pytest.mark.parametrize("sigma", [0.0, 0.3, 1.0])

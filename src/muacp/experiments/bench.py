@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from muacp.config import PlannerSettings, Scenario, VehicleSpec
+from muacp.config import PlannerSettings, Scenario, SolverSettings, VehicleSpec
 from muacp.experiments.metrics import footprint_polygons, pair_distances
 from muacp.models.prediction import constant_velocity
 from muacp.models.road import Road
@@ -79,7 +79,6 @@ def bench_scenario(
         max_neighbours=max(neighbours, 1),
         formation_gap=front,
         neighbour_range=100.0,
-        solver=solver,
     )
     return Scenario(
         name=f"bench_N{horizon}_M{neighbours}",
@@ -88,6 +87,7 @@ def bench_scenario(
         steps=steps,
         seed=seed,
         planner=planner,
+        solver=SolverSettings(name=solver),
     )
 
 
@@ -103,8 +103,8 @@ def _closed_loop_cost(scenario: Scenario, states: np.ndarray, controls: np.ndarr
     )
 
 
-CONFIGS = {"reference": "reference", "default": PlannerSettings().solver}
-"""Configurations of the solver benchmark and their ``planner.solver``: plain IPOPT, and
+CONFIGS = {"reference": "reference", "default": SolverSettings().name}
+"""Configurations of the solver benchmark and their ``solver.name``: plain IPOPT, and
 the project's default (the sequential-QP fast path with its IPOPT fallback)."""
 
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from muacp.experiments.jobs import Job, run_jobs, run_seed
+from muacp.experiments.jobs import Execution, Job, run_jobs, run_seed
 from muacp.experiments.outputs import staged_dir
 from muacp.experiments.tables import (
     TABLE1_COLUMNS,
@@ -174,7 +174,7 @@ def table1_jobs(
 ) -> list[Job]:
     """The Table I protocol: both platoon sizes, three methods, ``runs`` seeded runs.
 
-    :param solver: ``planner.solver`` of every episode (default: the scenarios' own)
+    :param solver: ``solver.name`` of every episode (default: the scenarios' own)
     :param overrides: dotted scenario fields set in every episode, e.g.
         ``{"planner.horizon": 30}`` (the seeds do not depend on them)
     :raises ScenarioError: an override that makes a Table I scenario invalid
@@ -182,7 +182,7 @@ def table1_jobs(
     config = SweepConfig("table1", TABLE1_SCENARIOS, ("muacp", "tcm", "sem"), runs, seed, {}, steps)
     extra = dict(overrides or {})
     if solver is not None:
-        extra["planner.solver"] = solver
+        extra["solver.name"] = solver
     sizes = {s: len(load_scenario(s, extra or None).vehicles) for s in TABLE1_SCENARIOS}
     jobs = [replace(j, overrides=(*j.overrides, *extra.items())) for j in sweep_jobs(config)]
     return [
@@ -203,9 +203,10 @@ def write_provenance(folder: Path, jobs: list[Job]) -> None:
     """``versions.json`` and ``scenarios/<name>.yaml``: every distinct scenario the jobs
     ran (overrides applied, every default spelled out)."""
     from muacp.experiments.outputs import versions
+    from muacp.records import VERSIONS
     from muacp.scenario import dump_scenario, load_scenario
 
-    (folder / "versions.json").write_text(json.dumps(versions(), indent=2) + "\n")
+    (folder / VERSIONS).write_text(json.dumps(versions(), indent=2) + "\n")
     (folder / "scenarios").mkdir()
     files: dict[str, str] = {}  # scenario text -> file name
     for key in dict.fromkeys((job.scenario, job.overrides) for job in jobs):
@@ -222,18 +223,20 @@ def run_table1(
     out: Path,
     runs: int,
     seed: int,
-    workers: int = 1,
-    backend: str = "process",
     steps: int | None = None,
-    progress: bool = False,
     solver: str | None = None,
     overrides: dict[str, Any] | None = None,
+    execution: Execution | None = None,
 ) -> list[dict[str, Any]]:
     """Run Table I and write ``runs.csv``, ``table1.csv`` and ``table1.md`` into ``out``
-    (``overrides``: see :func:`table1_jobs`)."""
+    (``steps``, ``solver``, ``overrides``: see :func:`table1_jobs`).
+
+    :param execution: workers, backend and progress bar (default: one local process, quiet)
+    """
+    ex = execution or Execution()
     jobs = table1_jobs(runs, seed, steps, solver, overrides)
     with staged_dir(out) as tmp:
-        rows = run_jobs(jobs, workers, backend, progress, desc="table1")
+        rows = run_jobs(jobs, ex.workers, ex.backend, ex.progress, desc="table1")
         summary = summarize(rows, ("platoon_size", "method"))
         write_csv(tmp / "runs.csv", rows)
         write_csv(tmp / "table1.csv", summary, TABLE1_COLUMNS)
@@ -246,16 +249,16 @@ def run_table1(
 
 
 def run_sweep(
-    config: SweepConfig,
-    out: Path,
-    workers: int = 1,
-    backend: str = "process",
-    progress: bool = False,
+    config: SweepConfig, out: Path, execution: Execution | None = None
 ) -> list[dict[str, Any]]:
-    """Run a sweep and write ``runs.csv``, ``summary.csv`` and ``summary.md`` into ``out``."""
+    """Run a sweep and write ``runs.csv``, ``summary.csv`` and ``summary.md`` into ``out``.
+
+    :param execution: workers, backend and progress bar (default: one local process, quiet)
+    """
+    ex = execution or Execution()
     jobs = sweep_jobs(config)
     with staged_dir(out) as tmp:
-        rows = run_jobs(jobs, workers, backend, progress, desc=config.name)
+        rows = run_jobs(jobs, ex.workers, ex.backend, ex.progress, desc=config.name)
         keys = ("scenario", "method") + (("point",) if config.grid else ())
         summary = summarize(rows, keys)
         write_csv(tmp / "runs.csv", rows)

@@ -47,6 +47,20 @@ class Job:
     sim: str = "2d"
 
 
+@dataclass(frozen=True)
+class Execution:
+    """How an experiment's jobs are run (not what they compute: rows do not depend on it).
+
+    :param workers: parallel worker processes (``process`` backend)
+    :param backend: ``process`` (a local pool) or ``ray``
+    :param progress: show a progress bar on stderr
+    """
+
+    workers: int = 1
+    backend: str = "process"
+    progress: bool = False
+
+
 def run_seed(seed: int, group: int, run: int) -> int:
     """The seed of run ``run`` of group ``group`` under experiment seed ``seed``."""
     return int(np.random.SeedSequence(seed, spawn_key=(group, run)).generate_state(1)[0])
@@ -59,34 +73,7 @@ def run_job(job: Job) -> dict[str, Any]:
 
     scenario = load_scenario(job.scenario, dict(job.overrides))
     _, m = run_episode(scenario, job.method, seed=job.seed, plant=make_plant(scenario, job.sim))
-    row: dict[str, Any] = dict(job.labels)
-    row.update(
-        scenario=m["scenario"],
-        method=m["method"],
-        sim=m["sim"],
-        run=job.run,
-        seed=job.seed,
-        success=m["success"],
-        collision=m["collision"],
-        line_crossings=m["line_crossings"],
-        road_departures=m["road_departures"],
-        navigation_time=m["navigation_time"],
-        avg_velocity=m["avg_velocity"],
-        avg_heading=m["avg_heading"],
-        min_gap=m["min_gap"],
-        rms_heading_rate=m["rms_heading_rate"],
-        rms_jerk=m["rms_jerk"],
-        rms_steer_rate=m["rms_steer_rate"],
-        solve_ms_median=m["solve_time_ms"]["median"],
-        solve_ms_p95=m["solve_time_ms"]["p95"],
-        solve_ms_max=m["solve_time_ms"]["max"],
-        optimizer_ms_median=m["optimizer_time_ms"]["median"],
-        solver_fallbacks=m["solver_fallbacks"],
-        solver_failures=m["solver_failures"],
-        backup_activations=m["backup_activations"],
-        steps=m["steps"],
-    )
-    return row
+    return {**dict(job.labels), **m.row(run=job.run)}
 
 
 def _progress(total: int, show: bool, desc: str) -> tqdm:

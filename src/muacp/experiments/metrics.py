@@ -21,10 +21,15 @@
 * solve time per planning call (median / p95 / max) [ms], overall and per vehicle: the whole
   call (``solve_time_ms``) and the optimizer alone (``optimizer_time_ms``, the fast path and
   any IPOPT fallback); solver failures, fallbacks, backups.
+
+:func:`episode_metrics` returns them as a frozen :class:`EpisodeMetrics`: ``to_json()`` is
+``result.json``, ``row()`` the flat row of an experiment's ``runs.csv``.
 """
 
 from __future__ import annotations
 
+import json
+from dataclasses import asdict, dataclass
 from itertools import combinations
 from typing import Any
 
@@ -33,6 +38,7 @@ import shapely
 
 from muacp.models.footprint import corners, corners_of
 from muacp.models.frames import wrap_angle
+from muacp.planning.interface import PlannerOutput
 from muacp.simulation.simulator import Episode
 
 LANE_TOLERANCE = 0.5
@@ -125,7 +131,23 @@ def first_true(flags: np.ndarray) -> int | None:
     return int(idx[0]) if idx.size else None
 
 
-def smoothness(episode: Episode, tested: list[int]) -> dict[str, float]:
+@dataclass(frozen=True)
+class Smoothness:
+    """RMS smoothness of the tested vehicles (:func:`smoothness`).
+
+    :param rms_heading_rate: heading rate [rad/s]
+    :param rms_jerk: commanded jerk ``da/dt`` [m/s^3]
+    :param rms_steer_rate: commanded steering rate [rad/s]
+    :param rms_measured_jerk: second difference of the ground-truth speed [m/s^3]
+    """
+
+    rms_heading_rate: float
+    rms_jerk: float
+    rms_steer_rate: float
+    rms_measured_jerk: float
+
+
+def smoothness(episode: Episode, tested: list[int]) -> Smoothness:
     """RMS over the tested vehicles of the heading rate [rad/s], the commanded jerk
     ``da/dt`` [m/s^3], the commanded steering rate [rad/s] and the measured jerk (second
     difference of the ground-truth speed) [m/s^3]."""
@@ -137,25 +159,199 @@ def smoothness(episode: Episode, tested: list[int]) -> dict[str, float]:
     def rms(x: np.ndarray) -> float:
         return float(np.sqrt(np.mean(x**2))) if x.size else 0.0
 
-    return {
-        "rms_heading_rate": rms(heading_rate),
-        "rms_jerk": rms(np.diff(controls[..., 0], axis=0) / dt),
-        "rms_steer_rate": rms(np.diff(controls[..., 1], axis=0) / dt),
-        "rms_measured_jerk": rms(measured_jerk),
-    }
+    return Smoothness(
+        rms_heading_rate=rms(heading_rate),
+        rms_jerk=rms(np.diff(controls[..., 0], axis=0) / dt),
+        rms_steer_rate=rms(np.diff(controls[..., 1], axis=0) / dt),
+        rms_measured_jerk=rms(measured_jerk),
+    )
 
 
-def time_stats(times_ms: np.ndarray | list[float]) -> dict[str, float]:
+@dataclass(frozen=True)
+class TimeStats:
+    """Summary of per-call planning times.
+
+    :param median: median [ms]
+    :param p95: 95th percentile [ms]
+    :param max: maximum [ms]
+    """
+
+    median: float
+    p95: float
+    max: float
+
+
+def time_stats(times_ms: np.ndarray | list[float]) -> TimeStats:
     """Median, 95th percentile and maximum of planning times [ms]."""
     t = np.asarray(times_ms, dtype=float)
-    return {
-        "median": float(np.median(t)),
-        "p95": float(np.percentile(t, 95)),
-        "max": float(t.max()),
-    }
+    return TimeStats(float(np.median(t)), float(np.percentile(t, 95)), float(t.max()))
 
 
-def episode_metrics(episode: Episode) -> dict[str, Any]:
+@dataclass(frozen=True)
+class VehicleMetrics:
+    """One vehicle's entry of ``result.json``.
+
+    :param id: the vehicle
+    :param role: ``LV`` or ``FV``
+    :param fleet: its platoon
+    :param target_lane: the lane it is sent to
+    :param reached_time: first time it is in its target lane [s] (None: never)
+    :param backup_activations: steps at which its backup plan was taken
+    :param solver_failures: steps at which no solver returned a usable plan
+    :param solve_time_ms: its planning-call times [ms]
+    """
+
+    id: str
+    role: str
+    fleet: str
+    target_lane: int
+    reached_time: float | None
+    backup_activations: int
+    solver_failures: int
+    solve_time_ms: TimeStats
+
+
+ROW_FIELDS = (
+    "seed",
+    "success",
+    "collision",
+    "line_crossings",
+    "road_departures",
+    "navigation_time",
+    "avg_velocity",
+    "avg_heading",
+    "min_gap",
+    "rms_heading_rate",
+    "rms_jerk",
+    "rms_steer_rate",
+)
+"""Fields copied as they are into a row, before the solve times."""
+ROW_COUNTS = ("solver_fallbacks", "solver_failures", "backup_activations", "steps")
+"""Fields copied into a row after the solve times."""
+
+
+@dataclass(frozen=True)
+class EpisodeMetrics:
+    """The metrics of one episode, in the order ``result.json`` writes them (see the module
+    docstring for each).
+
+    :param scenario: scenario name
+    :param method: planning method
+    :param seed: the run's seed
+    :param success: all vehicles reached their target lanes, with no collision, no line
+        crossing and no road departure
+    :param collision: footprints intersect, or the plant reported a crash
+    :param line_crossings: vehicle-steps across the solid centre line
+    :param road_departures: vehicle-steps off the road
+    :param navigation_time: first time all vehicles are in their target lanes [s] (None:
+        never)
+    :param avg_velocity: mean speed of the tested vehicles [m/s]
+    :param avg_heading: mean heading of the tested vehicles relative to their lanes [rad]
+    :param rms_heading_rate: [rad/s], see :class:`Smoothness`
+    :param rms_jerk: [m/s^3]
+    :param rms_steer_rate: [rad/s]
+    :param rms_measured_jerk: [m/s^3]
+    :param min_gap: smallest gap between two fleet footprints [m] (None: one vehicle)
+    :param min_gap_traffic: smallest gap from the fleet to traffic [m] (None: no traffic)
+    :param footprint_collision: footprints intersect (the plant's own flag aside)
+    :param sim: the simulator that ran
+    :param traffic_vehicles: number of the plant's uncontrolled vehicles
+    :param plant_events: what the plant reported (e.g. ``crashed``)
+    :param solve_time_ms: whole planning calls [ms]
+    :param optimizer_time_ms: the optimizer alone [ms]
+    :param solver_fallbacks: vehicle-steps at which IPOPT answered for the fast path
+    :param solver_failures: vehicle-steps with no usable plan
+    :param backup_activations: vehicle-steps at which the backup plan was taken
+    :param steps: episode length
+    :param dt: step [s]
+    :param vehicles: per-vehicle entries, in scenario order
+    """
+
+    scenario: str
+    method: str
+    seed: int
+    success: bool
+    collision: bool
+    line_crossings: int
+    road_departures: int
+    navigation_time: float | None
+    avg_velocity: float
+    avg_heading: float
+    rms_heading_rate: float
+    rms_jerk: float
+    rms_steer_rate: float
+    rms_measured_jerk: float
+    min_gap: float | None
+    min_gap_traffic: float | None
+    footprint_collision: bool
+    sim: str
+    traffic_vehicles: int
+    plant_events: dict[str, Any]
+    solve_time_ms: TimeStats
+    optimizer_time_ms: TimeStats
+    solver_fallbacks: int
+    solver_failures: int
+    backup_activations: int
+    steps: int
+    dt: float
+    vehicles: tuple[VehicleMetrics, ...]
+
+    def as_dict(self) -> dict[str, Any]:
+        """The nested mapping of ``result.json``, keys in field order."""
+        return asdict(self)
+
+    def to_json(self) -> str:
+        """The text of ``result.json``."""
+        return json.dumps(self.as_dict(), indent=2) + "\n"
+
+    def row(self, run: int | None = None) -> dict[str, Any]:
+        """The flat per-episode row of ``runs.csv`` (experiment jobs and tables).
+
+        :param run: the run number within its experiment group, a column after ``sim``
+            (None: no such column)
+        """
+        head: dict[str, Any] = {"scenario": self.scenario, "method": self.method, "sim": self.sim}
+        if run is not None:
+            head["run"] = run
+        return {
+            **head,
+            **{k: getattr(self, k) for k in ROW_FIELDS},
+            "solve_ms_median": self.solve_time_ms.median,
+            "solve_ms_p95": self.solve_time_ms.p95,
+            "solve_ms_max": self.solve_time_ms.max,
+            "optimizer_ms_median": self.optimizer_time_ms.median,
+            **{k: getattr(self, k) for k in ROW_COUNTS},
+        }
+
+
+def vehicle_metrics(
+    episode: Episode, in_lane: np.ndarray, outputs: list[list[PlannerOutput]]
+) -> tuple[VehicleMetrics, ...]:
+    """Per-vehicle entries.
+
+    :param in_lane: ``(T+1, V)`` from :func:`in_target_lane`
+    :param outputs: planner outputs ``[step][vehicle]``
+    """
+    sc = episode.scenario
+    out = []
+    for k, spec in enumerate(sc.vehicles):
+        reach = first_true(in_lane[:, k])
+        out.append(
+            VehicleMetrics(
+                id=spec.id,
+                role=spec.role,
+                fleet=spec.fleet,
+                target_lane=sc.target_lane(spec),
+                reached_time=None if reach is None else reach * sc.dt,
+                backup_activations=int(sum(row[k].backup for row in outputs)),
+                solver_failures=int(sum(row[k].status.solver_failed for row in outputs)),
+                solve_time_ms=time_stats([row[k].compute_time_s * 1e3 for row in outputs]),
+            )
+        )
+    return tuple(out)
+
+
+def episode_metrics(episode: Episode) -> EpisodeMetrics:
     """The metrics of ``result.json`` (see the module docstring)."""
     sc = episode.scenario
     dt = sc.dt
@@ -164,19 +360,15 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
     widths = np.array([v.geometry.width for v in sc.vehicles])
     polys = footprint_polygons(states, lengths, widths)
     dists = pair_distances(polys)
-    min_gap = float(dists.min()) if dists.size else None
     to_traffic = traffic_distances(episode, polys)
-    crashed = list(episode.plant_events.get("crashed", []))
-    collision = bool(
-        (dists.size and np.any(dists <= 0.0))
-        or (to_traffic.size and np.any(to_traffic <= 0.0))
-        or crashed
+    footprint_collision = bool(
+        (dists.size and np.any(dists <= 0.0)) or (to_traffic.size and np.any(to_traffic <= 0.0))
     )
+    collision = footprint_collision or bool(list(episode.plant_events.get("crashed", [])))
     crossings = line_crossings(episode)
     departures = road_departures(episode)
     in_lane = in_target_lane(episode)
     nav_step = first_true(in_lane.all(axis=1))
-    navigation_time = None if nav_step is None else nav_step * dt
     success = nav_step is not None and not collision and crossings == 0 and departures == 0
 
     tested = [i for i, v in enumerate(sc.vehicles) if v.id in sc.tested_ids()]
@@ -185,53 +377,31 @@ def episode_metrics(episode: Episode) -> dict[str, Any]:
         axis=1,
     )
     outputs = [[v.output for v in r.vehicles] for r in episode.records]
-    times_ms = np.array([o.compute_time_s * 1e3 for row in outputs for o in row])
-    optimizer_ms = np.array([o.solve_time_s * 1e3 for row in outputs for o in row])
-    fallbacks = sum(o.status.fallback for row in outputs for o in row)
-    failures = sum(o.status.solver_failed for row in outputs for o in row)
-    backups = sum(o.backup for row in outputs for o in row)
-
-    vehicles = []
-    for k, spec in enumerate(sc.vehicles):
-        reach = first_true(in_lane[:, k])
-        vehicles.append(
-            {
-                "id": spec.id,
-                "role": spec.role,
-                "fleet": spec.fleet,
-                "target_lane": sc.target_lane(spec),
-                "reached_time": None if reach is None else reach * dt,
-                "backup_activations": int(sum(row[k].backup for row in outputs)),
-                "solver_failures": int(sum(row[k].status.solver_failed for row in outputs)),
-                "solve_time_ms": time_stats([row[k].compute_time_s * 1e3 for row in outputs]),
-            }
-        )
-    return {
-        "scenario": sc.name,
-        "method": episode.method,
-        "seed": episode.seed,
-        "success": bool(success),
-        "collision": collision,
-        "line_crossings": int(crossings),
-        "road_departures": departures,
-        "navigation_time": navigation_time,
-        "avg_velocity": float(states[:, tested, 3].mean()),
-        "avg_heading": float(rel_heading[:, tested].mean()),
-        **smoothness(episode, tested),
-        "min_gap": min_gap,
-        "min_gap_traffic": float(to_traffic.min()) if to_traffic.size else None,
-        "footprint_collision": bool(
-            (dists.size and np.any(dists <= 0.0)) or (to_traffic.size and np.any(to_traffic <= 0.0))
-        ),
-        "sim": episode.plant,
-        "traffic_vehicles": len(episode.traffic_ids),
-        "plant_events": dict(episode.plant_events),
-        "solve_time_ms": time_stats(times_ms),
-        "optimizer_time_ms": time_stats(optimizer_ms),
-        "solver_fallbacks": int(fallbacks),
-        "solver_failures": int(failures),
-        "backup_activations": int(backups),
-        "steps": len(episode.records),
-        "dt": dt,
-        "vehicles": vehicles,
-    }
+    flat = [o for row in outputs for o in row]
+    return EpisodeMetrics(
+        scenario=sc.name,
+        method=episode.method,
+        seed=episode.seed,
+        success=bool(success),
+        collision=collision,
+        line_crossings=int(crossings),
+        road_departures=departures,
+        navigation_time=None if nav_step is None else nav_step * dt,
+        avg_velocity=float(states[:, tested, 3].mean()),
+        avg_heading=float(rel_heading[:, tested].mean()),
+        **asdict(smoothness(episode, tested)),
+        min_gap=float(dists.min()) if dists.size else None,
+        min_gap_traffic=float(to_traffic.min()) if to_traffic.size else None,
+        footprint_collision=footprint_collision,
+        sim=episode.plant,
+        traffic_vehicles=len(episode.traffic_ids),
+        plant_events=dict(episode.plant_events),
+        solve_time_ms=time_stats(np.array([o.compute_time_s * 1e3 for o in flat])),
+        optimizer_time_ms=time_stats(np.array([o.solve_time_s * 1e3 for o in flat])),
+        solver_fallbacks=int(sum(o.status.fallback for o in flat)),
+        solver_failures=int(sum(o.status.solver_failed for o in flat)),
+        backup_activations=int(sum(o.backup for o in flat)),
+        steps=len(episode.records),
+        dt=dt,
+        vehicles=vehicle_metrics(episode, in_lane, outputs),
+    )

@@ -1,6 +1,6 @@
 """Writing a run's outputs: ``result.json``, ``trajectory.csv``, ``scenario.yaml`` (the
 complete scenario that ran), ``versions.json``, ``episode.npz`` (frames for ``muacp
-animate``) and the figures.
+animate``) and the figures; :mod:`muacp.records` owns the names and formats.
 
 Everything is written into a temporary folder beside the destination and moved into place
 only when complete, so a failed run leaves nothing half-written.
@@ -8,7 +8,6 @@ only when complete, so a failed run leaves nothing half-written.
 
 from __future__ import annotations
 
-import csv
 import json
 import platform
 import shutil
@@ -17,10 +16,9 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
-from typing import Any
 
-from muacp.planning.interface import actuator_command
-from muacp.records import episode_frames, save_frames
+from muacp import records
+from muacp.experiments.metrics import EpisodeMetrics
 from muacp.scenario import dump_scenario
 from muacp.simulation.simulator import Episode
 from muacp.visualization.plots import (
@@ -29,72 +27,6 @@ from muacp.visualization.plots import (
     plot_profiles,
     plot_trajectories,
 )
-
-CSV_COLUMNS = (
-    "t",
-    "id",
-    "x",
-    "y",
-    "phi",
-    "v",
-    "a",
-    "delta",
-    "steer",
-    "throttle",
-    "brake",
-    "solve_ms",
-    "status",
-)
-
-
-def trajectory_rows(episode: Episode) -> list[dict[str, Any]]:
-    """One row per vehicle per step; a last row per vehicle holds the final state."""
-    lim = episode.scenario.limits
-    dt = episode.scenario.dt
-    rows = []
-    for record in episode.records:
-        for v in record.vehicles:
-            a, delta = (float(c) for c in v.output.control)
-            steer, throttle, brake = actuator_command(a, delta, lim.a_min, lim.a_max, lim.delta_max)
-            rows.append(
-                {
-                    "t": round(record.step * dt, 6),
-                    "id": v.id,
-                    "x": v.state[0],
-                    "y": v.state[1],
-                    "phi": v.state[2],
-                    "v": v.state[3],
-                    "a": a,
-                    "delta": delta,
-                    "steer": steer,
-                    "throttle": throttle,
-                    "brake": brake,
-                    "solve_ms": v.output.compute_time_s * 1e3,
-                    "status": str(v.output.status),
-                }
-            )
-    t_end = round(len(episode.records) * dt, 6)
-    for vid in episode.ids:
-        z = episode.final[vid]
-        rows.append(
-            {
-                "t": t_end,
-                "id": vid,
-                "x": z[0],
-                "y": z[1],
-                "phi": z[2],
-                "v": z[3],
-                "a": "",
-                "delta": "",
-                "steer": "",
-                "throttle": "",
-                "brake": "",
-                "solve_ms": "",
-                "status": "final",
-            }
-        )
-    return rows
-
 
 VERSIONED = ("muacp", "casadi", "numpy", "scipy", "shapely", "matplotlib", "highway-env", "carla")
 
@@ -135,10 +67,10 @@ def staged_dir(out_dir: Path) -> Iterator[Path]:
 
 def write_run(
     episode: Episode,
-    metrics: dict[str, Any],
+    metrics: EpisodeMetrics,
     out_dir: Path,
     figures: bool = True,
-    compare: Sequence[tuple[Episode, dict[str, Any]]] = (),
+    compare: Sequence[tuple[Episode, EpisodeMetrics]] = (),
     extra: Sequence[Callable[[Path], object]] = (),
 ) -> Path:
     """Write a run into ``out_dir`` (created; must not exist or be empty) and return it.
@@ -148,17 +80,14 @@ def write_run(
     :param extra: writers of further files, each called with the (staging) folder
     """
     with staged_dir(out_dir) as tmp:
-        (tmp / "result.json").write_text(json.dumps(metrics, indent=2) + "\n")
-        (tmp / "scenario.yaml").write_text(dump_scenario(episode.scenario))
-        (tmp / "versions.json").write_text(json.dumps(versions(), indent=2) + "\n")
-        save_frames(episode_frames(episode), tmp / "episode.npz")
+        (tmp / records.RESULT).write_text(metrics.to_json())
+        (tmp / records.SCENARIO).write_text(dump_scenario(episode.scenario))
+        (tmp / records.VERSIONS).write_text(json.dumps(versions(), indent=2) + "\n")
+        records.save_frames(records.episode_frames(episode), tmp / records.EPISODE)
         if compare:
-            others = [m for _, m in compare]
-            (tmp / "compare.json").write_text(json.dumps(others, indent=2) + "\n")
-        with open(tmp / "trajectory.csv", "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=CSV_COLUMNS)
-            writer.writeheader()
-            writer.writerows(trajectory_rows(episode))
+            others = [m.as_dict() for _, m in compare]
+            (tmp / records.COMPARE).write_text(json.dumps(others, indent=2) + "\n")
+        records.write_trajectory(episode, tmp / records.TRAJECTORY)
         if figures:
             plot_trajectories(episode, tmp / "trajectories.png")
             plot_profiles(episode, tmp / "profiles.png")

@@ -4,7 +4,8 @@ The page embeds every figure and animation of the folder as ``data:`` URIs and i
 tables and text, so it opens from disk with no server and no other file: a run folder
 (``result.json``) gives its metrics, per-vehicle table and figures; an experiment folder
 (``runs.csv`` with ``table1.csv`` or ``summary.csv``) gives Table I or the sweep summary
-and the per-run table. Both end with the scenario(s) and the package versions used.
+and the per-run table. Both end with the scenario(s) and the package versions used. A run
+folder is read through :class:`muacp.records.RunFolder`.
 """
 
 from __future__ import annotations
@@ -13,10 +14,11 @@ import base64
 import contextlib
 import csv
 import html
-import json
 import time
 from pathlib import Path
 from typing import Any
+
+from muacp.records import RESULT, SCENARIO, RunFolder
 
 IMAGE_TYPES = {".png": "image/png", ".gif": "image/gif"}
 RUN_FIELDS = (
@@ -103,7 +105,8 @@ def _figures(folder: Path) -> str:
 
 def _provenance(folder: Path) -> str:
     parts = []
-    scenarios = [folder / "scenario.yaml"] if (folder / "scenario.yaml").is_file() else []
+    run = RunFolder(folder)
+    scenarios = [folder / SCENARIO] if run.has(SCENARIO) else []
     if (folder / "scenarios").is_dir():
         scenarios += sorted((folder / "scenarios").glob("*.yaml"))
     for path in scenarios:
@@ -111,10 +114,8 @@ def _provenance(folder: Path) -> str:
             f"<h2>Scenario {html.escape(path.stem)}</h2>",
             f"<pre>{html.escape(path.read_text())}</pre>",
         ]
-    if (folder / "versions.json").is_file():
-        found = json.loads((folder / "versions.json").read_text())
-        label = "Versions used"
-    else:
+    found, label = run.versions(), "Versions used"
+    if found is None:
         from muacp.experiments.outputs import versions
 
         found, label = versions(), "Versions (at report time; the folder records none)"
@@ -122,8 +123,8 @@ def _provenance(folder: Path) -> str:
     return "\n".join(parts)
 
 
-def _run_body(folder: Path) -> tuple[str, str]:
-    result = json.loads((folder / "result.json").read_text())
+def _run_body(run: RunFolder) -> tuple[str, str]:
+    result = run.result()
     verdict = "SUCCESS" if result.get("success") else "FAILURE"
     title = f"{result.get('scenario')} [{result.get('method')}]: {verdict}"
     parts = [
@@ -137,8 +138,8 @@ def _run_body(folder: Path) -> tuple[str, str]:
     vehicles = result.get("vehicles", [])
     if vehicles:
         parts += ["<h2>Vehicles</h2>", html_table(vehicles)]
-    if (folder / "compare.json").is_file():
-        others = json.loads((folder / "compare.json").read_text())
+    others = run.compare()
+    if others:
         parts += [
             "<h2>Compared methods</h2>",
             html_table([{k: o.get(k) for k in RUN_FIELDS if k in o} for o in others]),
@@ -171,8 +172,8 @@ def build_report(folder: Path) -> str:
     folder = Path(folder)
     if not folder.is_dir():
         raise ValueError(f"DIR: no folder {str(folder)!r}")
-    if (folder / "result.json").is_file():
-        title, body = _run_body(folder)
+    if RunFolder(folder).has(RESULT):
+        title, body = _run_body(RunFolder(folder))
     elif (folder / "runs.csv").is_file():
         title, body = _experiment_body(folder)
     else:

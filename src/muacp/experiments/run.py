@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from muacp.config import Scenario
-from muacp.experiments.metrics import episode_metrics
+from muacp.experiments.metrics import EpisodeMetrics, episode_metrics
 from muacp.planning.factory import make_planners
 from muacp.simulation.plant import KinematicPlant, Plant
 from muacp.simulation.simulator import Episode, Simulator
@@ -49,7 +49,7 @@ def run_episode(
     seed: int | None = None,
     progress: bool = False,
     plant: Plant | None = None,
-) -> tuple[Episode, dict[str, Any]]:
+) -> tuple[Episode, EpisodeMetrics]:
     """Simulate ``scenario`` with ``method`` and return the episode and its metrics.
 
     :param plant: what moves the ground truth (default: the embedded 2D simulator)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from muacp.config import Scenario, formation_slots
 from muacp.planning.interface import Planner
-from muacp.planning.rcmpc import RCMPCPlanner, VehicleTask
+from muacp.planning.rcmpc import RCMPCPlanner
+from muacp.planning.setup import PlannerSetup, VehicleTask
 from muacp.planning.world import PROFILES
 
 METHODS = PROFILES
@@ -47,15 +48,18 @@ def make_planners(scenario: Scenario, method: str = "muacp") -> dict[str, Planne
     rain = any(v > 0 for _, v in scenario.weather.rain.points)
     return {
         vid: RCMPCPlanner(
-            task,
-            scenario.road,
-            scenario.limits,
-            scenario.weights,
-            scenario.planner,
-            scenario.dt,
-            slots,
-            profile=profile,
-            regularizer=rain,
+            PlannerSetup(
+                task=task,
+                road=scenario.road,
+                limits=scenario.limits,
+                weights=scenario.weights,
+                planner=scenario.planner,
+                solver=scenario.solver,
+                dt=scenario.dt,
+                slots=slots,
+                profile=profile,
+                regularizer=rain,
+            )
         )
         for vid, task in vehicle_tasks(scenario).items()
     }

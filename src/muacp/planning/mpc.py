@@ -13,7 +13,8 @@ also in blocks per step ``s = 1..N``: dynamics (4), input rate eq. (9) (2), road
 :func:`corner_row`),
 and per slot eq. (14a) with the margin ``d`` as its upper bound ``-d``, eq. (14b-c) with ``s``
 eliminated (2), eq. (14d) as ``||A_j^T mu||^2 <= 1`` (1). Parameters: previous input, the
-reference ``(N+1) x 4``, neighbour poses ``M x N x 3`` and half sizes ``M x 2``.
+reference ``(N+1) x 4``, neighbour poses ``M x N x 3`` and half sizes ``M x 2``; the
+problem itself (cost, penalties, bounds) is declared in :mod:`muacp.planning.problem`.
 
 Cost, eq. (16): ``sum_s ||z_s - z_ref_s||^2_Qz + sum_s ||u_s||^2_Qu + ||u_s - u_{s-1}||^2_Qdu``
 plus ``w_e (e_s + e_s^2)`` for the road slack and ``w_sigma (sigma + sigma^2)`` for the margin
@@ -33,106 +34,39 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from muacp.config import Weights
-from muacp.models.limits import Limits
-from muacp.models.vehicle import MODELS, VehicleGeometry
+from muacp.models.vehicle import MODELS
 from muacp.planning.obca import obca_terms
+from muacp.planning.problem import (
+    MPCProblem,
+    MPCSolution,
+    MPCSpec,
+    corner_row,
+    input_bounds,
+    input_cost,
+    rate_bounds,
+    soft_penalty,
+    speed_caps,
+    state_bounds,
+    tracking_cost,
+)
+
+__all__ = ["OBCAMPC", "MPCSolution", "MPCSpec", "WarmStart", "build_solver", "corner_row"]
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
-def corner_row(y, phi, side, geometry: VehicleGeometry):
-    """A road-edge row, linear in the state: ``y + side (L/2) phi`` (``side`` +-1), bounded
-    by the centre's bounds at heading 0 (``y_lo <= . <= y_hi``, the edges less half the
-    width). The two rows per edge hold the footprint's corners, not only its centre, on the
-    road: the outermost corner reaches ``(L/2)|sin(phi)| - (W/2)(1 - cos(phi))`` beyond
-    ``y -+ W/2``, no more than ``(L/2)|phi|``, for any ``|phi| < pi/2`` (conservative by
-    ``(L/2)(|phi| - |sin phi|) + (W/2)(1 - cos phi)``: 3 cm at 0.25 rad, 24 cm at the 0.6 rad
-    heading limit, for a 4.5 m x 1.8 m car); linear rows cost IPOPT no curvature."""
-    return y + side * (geometry.length / 2) * phi
-
-
 @dataclass(frozen=True)
-class MPCSpec:
-    """Everything fixed when an MPC is built; equal specs share one compiled solver.
+class WarmStart:
+    """IPOPT's initial point: a decision vector, with multipliers for a primal-dual start.
 
-    :param horizon: ``N`` [steps]
-    :param slots: neighbour slots ``M`` [-]
-    :param dt: step [s]
-    :param geometry: the ego's geometry
-    :param limits: actuator and state limits
-    :param weights: cost weights
-    :param model: ``exact`` or ``small_angle`` dynamics
-    :param max_iter: IPOPT iteration limit
-    :param tol: IPOPT tolerance
-    :param regularizer: include the motion regularizer ``alpha ||z_hat - z||^2`` (eq. 17)
-    :param solver: ``fast`` or ``ipopt`` (IPOPT warm-started in primal and dual variables; for
-        ``fast`` the fallback of :mod:`muacp.planning.sqp`) or
-        ``reference`` (plain IPOPT, primal warm start only), the benchmark's baseline
+    :param x: initial guess of the decision vector
+    :param lam_x: bound multipliers (None: primal warm start only)
+    :param lam_g: constraint multipliers (None: primal warm start only)
     """
 
-    horizon: int
-    slots: int
-    dt: float
-    geometry: VehicleGeometry
-    limits: Limits
-    weights: Weights
-    model: str = "exact"
-    max_iter: int = 150
-    tol: float = 1e-6
-    regularizer: bool = False
-    solver: str = "fast"
-
-    @property
-    def block_x(self) -> int:
-        """Decision variables per step block: ``u (2), z (4), e (1), sigma, gamma, mu``."""
-        return 7 + 9 * self.slots
-
-    @property
-    def sigma_slice(self) -> slice:
-        """Margin slacks of the ``M`` slots inside a step block."""
-        return slice(7, 7 + self.slots)
-
-    @property
-    def gamma_slice(self) -> slice:
-        """Ego duals ``gamma`` (4 per slot) inside a step block."""
-        return slice(7 + self.slots, 7 + 5 * self.slots)
-
-    @property
-    def mu_slice(self) -> slice:
-        """Neighbour duals ``mu`` (4 per slot) inside a step block."""
-        return slice(7 + 5 * self.slots, 7 + 9 * self.slots)
-
-    @property
-    def block_g(self) -> int:
-        """Constraints per step block."""
-        return 10 + 4 * self.slots
-
-
-@dataclass(frozen=True)
-class MPCSolution:
-    """One solve.
-
-    :param states: ``(N+1, 4)`` planned states (driving frame)
-    :param inputs: ``(N, 2)`` planned inputs
-    :param success: IPOPT reported convergence
-    :param status: IPOPT's return status
-    :param iterations: IPOPT iterations
-    :param cost: objective value
-    :param x: full decision vector, for the next warm start
-    :param lam_x: bound multipliers
-    :param lam_g: constraint multipliers
-    """
-
-    states: np.ndarray
-    inputs: np.ndarray
-    success: bool
-    status: str
-    iterations: int
-    cost: float
     x: np.ndarray
-    lam_x: np.ndarray
-    lam_g: np.ndarray
+    lam_x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
 
 
 @functools.lru_cache(maxsize=32)
@@ -152,7 +86,7 @@ def build_solver(spec: MPCSpec) -> ca.Function:
 
     z = [w[0:4]]
     z_hat = w[0:4]
-    cost = ca.dot(qz, (z[0] - zref[:, 0]) ** 2)
+    cost = tracking_cost(z[0], zref[:, 0], qz)
     g = []
     u_last = u_prev
     for s in range(1, n + 1):
@@ -179,10 +113,10 @@ def build_solver(spec: MPCSpec) -> ca.Function:
                 mu[4 * j : 4 * j + 4],
             )
             g.append(ca.vertcat(terms[0] - sigma[j], *terms[1:]))
-        cost += ca.dot(qz, (zs - zref[:, s]) ** 2)
-        cost += ca.dot(qu, u**2) + ca.dot(qdu, (u - u_last) ** 2)
-        cost += spec.weights.road_slack * (slack + slack**2)
-        cost += spec.weights.margin_slack * (ca.sum1(sigma) + ca.sumsqr(sigma))
+        cost += tracking_cost(zs, zref[:, s], qz)
+        cost += input_cost(u, u_last, qu, qdu)
+        cost += soft_penalty(spec.weights.road_slack, slack)
+        cost += soft_penalty(spec.weights.margin_slack, sigma, ca.sum1)
         if spec.regularizer:  # eq. (17): the motion the road will really give
             z_hat = step(z_hat, ca.vertcat(reg[1] * u[0], reg[2] * u[1]), spec.geometry, spec.dt)
             cost += reg[0] * ca.sumsqr(z_hat - zs)
@@ -220,11 +154,11 @@ class OBCAMPC:
         self._lbg, self._ubg = self._constraint_bounds()
 
     def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        sp, lim = self.spec, self.spec.limits
+        sp = self.spec
         lo = np.full(sp.block_x, -np.inf)
         hi = np.full(sp.block_x, np.inf)
-        lo[0:2], hi[0:2] = (lim.a_min, -lim.delta_max), (lim.a_max, lim.delta_max)
-        lo[4:6], hi[4:6] = (-lim.phi_max, 0.0), (lim.phi_max, lim.v_max)
+        lo[0:2], hi[0:2] = input_bounds(sp.limits)
+        lo[4:6], hi[4:6] = state_bounds(sp.limits)
         lo[6] = 0.0
         lo[7:] = 0.0
         return (
@@ -233,12 +167,12 @@ class OBCAMPC:
         )
 
     def _constraint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        sp, lim = self.spec, self.spec.limits
-        dd = lim.ddelta_max * sp.dt
+        sp = self.spec
+        rate = rate_bounds(sp.limits, sp.dt)
         lo = np.concatenate(
             [
                 np.zeros(4),
-                [-lim.da_max, -dd],
+                -rate,
                 [0.0, 0.0, -np.inf, -np.inf],
                 np.tile([-np.inf, 0.0, 0.0, -np.inf], sp.slots),
             ]
@@ -246,105 +180,103 @@ class OBCAMPC:
         hi = np.concatenate(
             [
                 np.zeros(4),
-                [lim.da_max, dd],
+                rate,
                 [np.inf, np.inf, 0.0, 0.0],
                 np.tile([0.0, 0.0, 0.0, 1.0], sp.slots),
             ]
         )
         return np.tile(lo, sp.horizon), np.tile(hi, sp.horizon)
 
-    def solve(
-        self,
-        z0: np.ndarray,
-        u_prev: np.ndarray,
-        zref: np.ndarray,
-        nb_poses: np.ndarray,
-        nb_half: np.ndarray,
-        margins: np.ndarray,
-        active: np.ndarray,
-        y_bounds: tuple[float, float],
-        x0: np.ndarray,
-        lam_x0: np.ndarray | None = None,
-        lam_g0: np.ndarray | None = None,
-        regularizer: tuple[float, float, float] = (0.0, 1.0, 1.0),
-        v_cap: np.ndarray | None = None,
-    ) -> MPCSolution:
-        """Solve once.
-
-        :param z0: current state (driving frame)
-        :param u_prev: previous input ``u_{t-1}``
-        :param zref: ``(N+1, 4)`` reference
-        :param nb_poses: ``(M, N, 3)`` neighbour poses for steps ``1..N``
-        :param nb_half: ``(M, 2)`` neighbour half sizes [m]
-        :param margins: ``(M, N)`` safety margins ``d_kj,t`` [m]
-        :param active: ``(M,)`` which slots hold a neighbour
-        :param y_bounds: bounds on the centre's lateral position at heading 0 (the road
-            edges less half the width); with a heading, on the corners (:func:`corner_row`)
-            [m]
-        :param x0: initial guess of the decision vector
-        :param regularizer: ``(alpha_t, g_a, g_delta)`` of the motion regularizer
-        :param v_cap: ``(N+1,)`` upper bounds on the speed over the horizon [m/s] (step 0
-            unused), tighter than ``v_max`` behind uncooperative traffic
-        """
-        sp = self.spec
-        n = sp.horizon
+    def bounds(self, problem: MPCProblem) -> tuple[np.ndarray, ...]:
+        """``lbx, ubx, lbg, ubg`` of one problem: ``z_0`` fixed, the speed cap, unused slots
+        switched off, the road rows and the margins of eq. (14a)."""
+        sp, n = self.spec, self.spec.horizon
         lbx, ubx = self._lbx.copy(), self._ubx.copy()
-        lbx[0:4] = ubx[0:4] = z0
+        lbx[0:4] = ubx[0:4] = problem.z0
         blocks_hi = ubx[4:].reshape(n, sp.block_x)
-        if v_cap is not None:
-            blocks_hi[:, 5] = np.minimum(blocks_hi[:, 5], np.asarray(v_cap, float)[1:])
+        if problem.v_cap is not None:
+            blocks_hi[:, 5] = speed_caps(sp.limits, problem.v_cap, n)
         g0, m0 = sp.gamma_slice.start, sp.mu_slice.start
+        active = problem.active
         for j in np.flatnonzero(~active):
             blocks_hi[:, sp.sigma_slice.start + j] = 0.0
             blocks_hi[:, g0 + 4 * j : g0 + 4 * j + 4] = 0.0
             blocks_hi[:, m0 + 4 * j : m0 + 4 * j + 4] = 0.0
         lbg, ubg = self._lbg.copy(), self._ubg.copy()
         glo, ghi = lbg.reshape(n, sp.block_g), ubg.reshape(n, sp.block_g)
-        glo[:, 6:8], ghi[:, 8:10] = y_bounds[0], y_bounds[1]
-        ghi[:, 10::4] = -(margins * active[:, None]).T
+        glo[:, 6:8], ghi[:, 8:10] = problem.y_bounds[0], problem.y_bounds[1]
+        ghi[:, 10::4] = -(problem.margins * active[:, None]).T
+        return lbx, ubx, lbg, ubg
+
+    def solve(self, problem: MPCProblem, start: WarmStart) -> MPCSolution:
+        """Solve once from ``start`` (clipped into the bounds); a failed evaluation is a
+        status in the solution, never an exception."""
+        p = problem
+        lbx, ubx, lbg, ubg = self.bounds(p)
         params = np.concatenate(
-            [u_prev, zref.reshape(-1), nb_poses.reshape(-1), nb_half.reshape(-1), regularizer]
+            [
+                p.u_prev,
+                p.zref.reshape(-1),
+                p.nb_poses.reshape(-1),
+                p.nb_half.reshape(-1),
+                p.regularizer,
+            ]
         )
         args = {
-            "x0": np.clip(x0, lbx, ubx),
+            "x0": np.clip(start.x, lbx, ubx),
             "p": params,
             "lbx": lbx,
             "ubx": ubx,
             "lbg": lbg,
             "ubg": ubg,
         }
-        if lam_x0 is not None and lam_g0 is not None:
-            args["lam_x0"], args["lam_g0"] = lam_x0, lam_g0
+        if start.lam_x is not None and start.lam_g is not None:
+            args["lam_x0"], args["lam_g0"] = start.lam_x, start.lam_g
         try:
             result = self._solver(**args)
         except RuntimeError as exc:  # a failed evaluation: a status, never an exception
             x = args["x0"]
-            blocks = x[4:].reshape(n, sp.block_x)
-            return MPCSolution(
-                states=np.vstack([x[0:4], blocks[:, 2:6]]),
-                inputs=blocks[:, 0:2].copy(),
-                success=False,
-                status=f"Exception: {str(exc).splitlines()[0][:80]}",
-                iterations=0,
-                cost=float("nan"),
-                x=x,
-                lam_x=np.zeros_like(x),
-                lam_g=np.zeros_like(lbg),
+            return self._solution(
+                x,
+                (False, f"Exception: {str(exc).splitlines()[0][:80]}", 0, float("nan")),
+                np.zeros_like(x),
+                np.zeros_like(lbg),
             )
         stats = self._solver.stats()
-        x = np.asarray(result["x"]).ravel()
-        blocks = x[4:].reshape(n, sp.block_x)
         status = str(stats.get("return_status", "unknown"))
+        return self._solution(
+            np.asarray(result["x"]).ravel(),
+            (
+                bool(stats.get("success", False)) or status in SUCCESS_STATUSES,
+                status,
+                int(stats.get("iter_count", 0)),
+                float(result["f"]),
+            ),
+            np.asarray(result["lam_x"]).ravel(),
+            np.asarray(result["lam_g"]).ravel(),
+        )
+
+    def _solution(
+        self,
+        x: np.ndarray,
+        outcome: tuple[bool, str, int, float],
+        lam_x: np.ndarray,
+        lam_g: np.ndarray,
+    ) -> MPCSolution:
+        """The solution of decision vector ``x``; ``outcome`` is ``(success, status,
+        iterations, cost)``."""
+        blocks = x[4:].reshape(self.spec.horizon, self.spec.block_x)
+        success, status, iterations, cost = outcome
         return MPCSolution(
             states=np.vstack([x[0:4], blocks[:, 2:6]]),
             inputs=blocks[:, 0:2].copy(),
-            success=bool(stats.get("success", False)) or status in SUCCESS_STATUSES,
+            success=success,
             status=status,
-            iterations=int(stats.get("iter_count", 0)),
-            cost=float(result["f"]),
+            iterations=iterations,
+            cost=cost,
             x=x,
-            lam_x=np.asarray(result["lam_x"]).ravel(),
-            lam_g=np.asarray(result["lam_g"]).ravel(),
+            lam_x=lam_x,
+            lam_g=lam_g,
         )
 
     def pack(

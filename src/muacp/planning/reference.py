@@ -20,8 +20,11 @@ All functions work in the driving frame (see :mod:`muacp.models.frames`).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from muacp.config import PlannerSettings
 from muacp.models.limits import Limits, clip_command
 from muacp.models.prediction import idm_acceleration
 from muacp.models.vehicle import VehicleGeometry
@@ -30,6 +33,43 @@ MIN_LANE_CHANGE_TIME = 1.0
 """Shortest lane-change reference [s], so that the last centimetres are not rushed."""
 MAX_SPEED_OFFSET = 5.0
 """Largest speed offset used to close a slot error [m/s]."""
+
+
+@dataclass(frozen=True)
+class ReferenceSettings:
+    """What shapes one vehicle's reference; fixed for its planner.
+
+    :param dt: step [s]
+    :param geometry: the vehicle's geometry (its wheelbase sets the lateral limits)
+    :param limits: actuator and state limits
+    :param lane_change_factor: lane-change duration over the jerk-limited minimum [-]
+    :param gap_time_constant: time constant ``tau`` for closing a slot error [s]
+    :param lane_change_heading: largest heading the lane change asks for [rad]
+    :param lane_change_accel: largest lateral acceleration the lane change asks for [m/s^2]
+    """
+
+    dt: float
+    geometry: VehicleGeometry
+    limits: Limits
+    lane_change_factor: float = 1.6
+    gap_time_constant: float = 2.0
+    lane_change_heading: float = 0.25
+    lane_change_accel: float = 3.0
+
+    @classmethod
+    def of(
+        cls, settings: PlannerSettings, geometry: VehicleGeometry, limits: Limits, dt: float
+    ) -> ReferenceSettings:
+        """The reference settings of a planner's ``settings``."""
+        return cls(
+            dt=dt,
+            geometry=geometry,
+            limits=limits,
+            lane_change_factor=settings.lane_change_factor,
+            gap_time_constant=settings.gap_time_constant,
+            lane_change_heading=settings.lane_change_heading,
+            lane_change_accel=settings.lane_change_accel,
+        )
 
 
 def _quintic_coeffs(
@@ -70,26 +110,22 @@ _POWERS = np.linspace(0.0, 1.0, 25)[None, :] ** np.arange(5)[:, None]
 
 
 def lane_change_duration(
-    y0: float,
-    vy0: float,
-    ay0: float,
-    y1: float,
-    v: float,
-    geometry: VehicleGeometry,
-    limits: Limits,
-    factor: float,
-    heading_max: float,
-    accel_max: float,
+    start: tuple[float, float, float], y1: float, v: float, settings: ReferenceSettings
 ) -> float:
-    """Shortest quintic duration [s] whose peak lateral jerk and acceleration stay within
-    ``1 / factor`` of what the steering limits allow at speed ``v``
+    """Shortest quintic duration [s] from the lateral state ``start = (y0, vy0, ay0)``
+    [m, m/s, m/s^2] to ``y1`` [m] whose peak lateral jerk and acceleration stay within
+    ``1 / factor`` of what the steering limits allow at speed ``v`` [m/s]
     (``J = v^2 ddelta_max / (lf + lr)``, ``a_lat = v^2 delta_max / (lf + lr)``, the latter
-    also capped at ``accel_max``) and whose lateral speed stays below ``v tan(heading_max)``.
-    When no duration qualifies, the one that exceeds the limits least is taken.
+    also capped at ``lane_change_accel``) and whose lateral speed stays below
+    ``v tan(lane_change_heading)``. When no duration qualifies, the one that exceeds the
+    limits least is taken.
 
     Searching from the current lateral velocity and acceleration (not from rest) keeps the
     receding reference consistent while a lane change is under way.
     """
+    y0, vy0, ay0 = start
+    geometry, limits, factor = settings.geometry, settings.limits, settings.lane_change_factor
+    heading_max, accel_max = settings.lane_change_heading, settings.lane_change_accel
     if abs(y1 - y0) < 1e-9 and abs(vy0) < 1e-9 and abs(ay0) < 1e-9:
         return float(CANDIDATE_DURATIONS[np.argmax(CANDIDATE_DURATIONS >= MIN_LANE_CHANGE_TIME)])
     v_eff = max(v, 5.0)
@@ -151,13 +187,7 @@ def reference(
     y_target: float,
     slot_x: np.ndarray,
     slot_v: np.ndarray,
-    dt: float,
-    geometry: VehicleGeometry,
-    limits: Limits,
-    lane_change_factor: float,
-    gap_time_constant: float,
-    lane_change_heading: float,
-    lane_change_accel: float,
+    settings: ReferenceSettings,
     v_cap: np.ndarray | None = None,
 ) -> tuple[np.ndarray, tuple[float, float, float]]:
     """The ``(N+1, 4)`` reference ``[x, y, phi, v]`` for one vehicle, and the lateral state
@@ -168,23 +198,14 @@ def reference(
     :param y_target: lateral position of the target lane centre [m]
     :param slot_x: the slot's longitudinal position over the horizon ``(N+1,)`` [m]
     :param slot_v: the slot's speed over the horizon ``(N+1,)`` [m/s]
+    :param settings: step, geometry, limits and the lane-change settings
     :param v_cap: a speed cap over the horizon ``(N+1,)`` (see :func:`following_speed`)
     """
+    dt, limits, gap_time_constant = settings.dt, settings.limits, settings.gap_time_constant
     n1 = len(slot_x)
     times = np.arange(n1) * dt
     y0, vy0, ay0 = start
-    duration = lane_change_duration(
-        y0,
-        vy0,
-        ay0,
-        y_target,
-        z0[3],
-        geometry,
-        limits,
-        lane_change_factor,
-        lane_change_heading,
-        lane_change_accel,
-    )
+    duration = lane_change_duration(start, y_target, z0[3], settings)
     y_ref, vy_ref, ay_ref = quintic(y0, vy0, ay0, y_target, duration, times)
     error = float(slot_x[0] - z0[0])
     offset = np.clip(error / gap_time_constant, -MAX_SPEED_OFFSET, MAX_SPEED_OFFSET)

@@ -19,13 +19,20 @@ exact model so the backup is a plan too (and is broadcast like any plan).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import shapely
 
 from muacp.models.footprint import corners_of
+from muacp.models.frames import to_global, to_local
 from muacp.models.limits import Limits, clip_command
 from muacp.models.prediction import idm_acceleration
+from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry, exact_step
+from muacp.planning.interface import Outcome
+from muacp.planning.neighbours import Neighbours
+from muacp.planning.problem import MPCSolution
 
 K_Y = 0.8
 """Lateral gain of the backup's lane keeping [1/s]."""
@@ -81,23 +88,41 @@ def margin_shortfall(
     return float(np.max(short))
 
 
+@dataclass(frozen=True)
+class BackupSettings:
+    """How the backup plan is rolled out.
+
+    :param geometry: the ego's geometry
+    :param limits: actuator and state limits, eq. (7)-(9)
+    :param dt: step [s]
+    :param horizon: steps of the plan ``N`` [steps]
+    :param decel: the least braking while the backup is active [m/s^2]
+    """
+
+    geometry: VehicleGeometry
+    limits: Limits
+    dt: float
+    horizon: int
+    decel: float
+
+
 def backup_plan(
     z0: np.ndarray,
     u_prev: np.ndarray,
     lane_y: float,
     leader: tuple[np.ndarray, float] | None,
-    geometry: VehicleGeometry,
-    limits: Limits,
-    dt: float,
-    horizon: int,
-    decel: float,
+    settings: BackupSettings,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Brake and follow the lane: ``(states (N+1, 4), inputs (N, 2))`` in the driving frame.
 
+    :param z0: current state [m, m, rad, m/s]
+    :param u_prev: previous input [m/s^2, rad]
     :param lane_y: centre of the current lane [m]
     :param leader: ``(predicted states (N+1, 4), length)`` of the vehicle ahead, or None
-    :param decel: the least braking while the backup is active [m/s^2]
+    :param settings: geometry, limits, step, horizon and braking
     """
+    geometry, limits, dt = settings.geometry, settings.limits, settings.dt
+    horizon, decel = settings.horizon, settings.decel
     states = [np.asarray(z0, dtype=float)]
     inputs = []
     u_last = np.asarray(u_prev, dtype=float)
@@ -120,3 +145,69 @@ def backup_plan(
         inputs.append(u)
         u_last = u
     return np.array(states), np.array(inputs)
+
+
+@dataclass(frozen=True)
+class SafetyLayer:
+    """The pre-collision check and the backup plan of one vehicle (SPEC section 5).
+
+    :param backup: how the backup is rolled out
+    :param road: the road (the backup keeps the lane the ego is in)
+    :param direction: the ego's driving direction, ``+1`` or ``-1``
+    :param check_steps: plan steps checked; 0 turns the check off [steps]
+    :param tolerance: distance below the margin the check tolerates [m]
+    """
+
+    backup: BackupSettings
+    road: Road
+    direction: int
+    check_steps: int
+    tolerance: float
+
+    def shortfall(self, states: np.ndarray, nbrs: Neighbours) -> float:
+        """:func:`margin_shortfall` of a plan against the neighbours [m]."""
+        return margin_shortfall(
+            states,
+            self.backup.geometry,
+            nbrs.predictions,
+            nbrs.sizes,
+            nbrs.margins,
+            self.check_steps,
+            self.tolerance,
+        )
+
+    def check(
+        self, solution: MPCSolution, z0: np.ndarray, u_prev: np.ndarray, nbrs: Neighbours
+    ) -> tuple[Outcome, np.ndarray, np.ndarray]:
+        """The plan to execute, ``(outcome, states, inputs)`` (driving frame): the backup
+        when the solver failed, or when the plan intrudes into a margin and the backup
+        intrudes less; the solver's plan otherwise."""
+        if not solution.success:
+            return (Outcome.BACKUP_SOLVER, *self.backup_for(z0, u_prev, nbrs))
+        states, inputs = solution.states, solution.inputs
+        shortfall = self.shortfall(states, nbrs)
+        if shortfall > 0.0:
+            b_states, b_inputs = self.backup_for(z0, u_prev, nbrs)
+            if self.shortfall(b_states, nbrs) < shortfall:
+                return Outcome.BACKUP_COLLISION, b_states, b_inputs
+            return Outcome.MARGIN, states, inputs  # the backup would be no safer
+        return Outcome.OK, states, inputs
+
+    def backup_for(
+        self, z0: np.ndarray, u_prev: np.ndarray, nbrs: Neighbours
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The backup plan in the lane the ego is in, behind the nearest vehicle ahead in
+        that lane."""
+        lane_w = self.road.lane_width
+        global_y = to_global(z0, self.direction)[1]
+        lane_y = to_local(
+            np.array([0.0, self.road.lane_centre(self.road.lane_of(global_y)), 0.0, 0.0]),
+            self.direction,
+        )[1]
+        leader = None
+        best = np.inf
+        for det, pred in zip(nbrs.detections, nbrs.predictions, strict=True):
+            ahead = pred[0, 0] - z0[0]
+            if 0 < ahead < best and abs(pred[0, 1] - lane_y) < lane_w / 2:
+                best, leader = ahead, (pred, det.length)
+        return backup_plan(z0, u_prev, lane_y, leader, self.backup)

@@ -23,7 +23,7 @@ box inside the margin still gets the plan that intrudes least instead of no plan
 is accepted when the exact merit (cost, the soft rows' penalties, and a heavy penalty on
 violated hard rows) decreases, else the trust region shrinks. The plan is returned only
 when it meets every hard constraint (inputs, rates, heading, speed) at the true rollout
-within ``tolerance``, flagged ``:soft`` when it intrudes into a margin (measured against
+within ``sqp_tolerance``, flagged ``:soft`` when it intrudes into a margin (measured against
 the exact planes); anything else (QP failure, no progress, a hard violation) is a failure
 and the caller falls back to IPOPT.
 
@@ -39,14 +39,30 @@ buffer interface, so nothing on the step path converts matrices.
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
 
+from muacp.config import SolverSettings
 from muacp.models.vehicle import MODELS
-from muacp.planning.mpc import MPCSpec, corner_row
+from muacp.planning.planes import plane_function
+from muacp.planning.problem import (
+    MPCProblem,
+    MPCSolution,
+    MPCSpec,
+    corner_row,
+    horizon_cost,
+    input_bounds,
+    rate_bounds,
+    soft_penalty,
+    soft_penalty_qp,
+    speed_caps,
+    state_bounds,
+)
+from muacp.planning.qp import ROW_BUCKET, SLACK_BUCKET, Buffered, qp_solver
 
 PENALTY = 1.0e5
 """Weight of constraint violations in the merit function."""
@@ -54,60 +70,14 @@ ROW_SLACK = 0.1
 """Rows whose bound is this much beyond what the QP's box can reach are still kept [-]."""
 
 
-@dataclass(frozen=True)
-class FastSettings:
-    """Knobs of the fast path.
+class Fixed(NamedTuple):
+    """What stays fixed over one SQP solve: previous input, reference, active slots and
+    the bounds of :meth:`FastMPC._bounds`."""
 
-    :param iterations: most SQP iterations per solve [-]
-    :param trust: initial trust region on every input [m/s^2 or rad]
-    :param tolerance: largest hard-constraint violation of an accepted plan; a margin
-        intrusion beyond it marks the plan ``:soft`` [m, rad, m/s]
-    :param step_tol: stop when no input moves more than this [-]
-    """
-
-    iterations: int = 6
-    trust: float = 1.0
-    tolerance: float = 1e-3
-    step_tol: float = 1e-4
-
-
-@dataclass(frozen=True)
-class FastSolution:
-    """One fast solve: the plan (driving frame), whether it is accepted, and how it went."""
-
-    states: np.ndarray
-    inputs: np.ndarray
-    success: bool
-    status: str
-    iterations: int
-    cost: float
-
-
-class Buffered:
-    """Calls a CasADi function on NumPy arrays in place (no DM conversion on the step path).
-
-    Dense matrix results come back column-major, as CasADi stores them.
-    """
-
-    def __init__(self, fn: ca.Function) -> None:
-        self.fn = fn
-        self.buffer, self._eval = fn.buffer()
-        self.args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
-        self.res = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
-        for i, a in enumerate(self.args):
-            self.buffer.set_arg(i, memoryview(a))
-        for i, r in enumerate(self.res):
-            self.buffer.set_res(i, memoryview(r))
-
-    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
-        for slot, value in zip(self.args, args, strict=True):
-            slot[:] = np.ravel(value)
-        return self.run()
-
-    def run(self) -> list[np.ndarray]:
-        """Evaluate on the arguments already in :attr:`args`."""
-        self._eval()
-        return self.res
+    u_prev: np.ndarray
+    zref: np.ndarray
+    active: np.ndarray
+    bounds: tuple[tuple[float, float], np.ndarray, np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -119,23 +89,6 @@ class QPFunctions:
     planes: ca.Function
     axes: ca.Function
     corners: np.ndarray
-
-
-@functools.lru_cache(maxsize=64)
-def qp_solver(variables: int, rows: int) -> ca.Function:
-    """A dense DAQP solver for ``variables`` unknowns and ``rows`` constraint rows."""
-    return ca.conic(
-        "fast_qp",
-        "daqp",
-        {"h": ca.Sparsity.dense(variables, variables), "a": ca.Sparsity.dense(rows, variables)},
-        {"error_on_fail": False, "print_time": False},
-    )
-
-
-ROW_BUCKET = 64
-"""QP solvers are built for row counts in multiples of this, the spare rows left free."""
-SLACK_BUCKET = 8
-"""... and for slack counts in multiples of this, the spare slacks fixed at 0."""
 
 
 class Linearization(NamedTuple):
@@ -166,88 +119,6 @@ class Linearization(NamedTuple):
         return self.cost + self.penalty + PENALTY * self.hard_viol
 
 
-CORNER_SIGNS = ((1.0, 1.0), (1.0, -1.0), (-1.0, -1.0), (-1.0, 1.0))
-"""Corners of a box as signs of its half length and half width."""
-
-
-def _signed(value):
-    """``+1`` where ``value >= 0``, else ``-1`` (CasADi's ``sign`` is 0 at 0)."""
-    return ca.if_else(value >= 0, 1.0, -1.0)
-
-
-def _best(candidates: list[tuple], better) -> tuple:
-    """The candidate tuple that wins the pairwise test ``better(new, old)``, scanned in
-    order (the first of equals wins)."""
-    best = candidates[0]
-    for cand in candidates[1:]:
-        wins = better(cand, best)
-        best = tuple(ca.if_else(wins, n, o) for n, o in zip(cand, best, strict=True))
-    return best
-
-
-def _plane_function(spec: MPCSpec, exact: bool = True) -> ca.Function:
-    """The separating plane of every (neighbour, step) pair: unit normals ``(2, M N)`` from
-    the neighbour towards the ego, and the neighbour's support ``max_{q in nb} n . q``.
-
-    The separating-axis test in closed form: along an edge normal ``a`` of either box the
-    gap is ``|a . (p_ego - p_nb)|`` less both boxes' extents along ``a``; of the four edge
-    normals the one with the largest gap (:func:`muacp.planning.obca.separating_axes`).
-    With ``exact``, boxes that are apart take instead the direction between their two
-    closest points, the plane that proves the true distance, so the fixed-plane
-    constraint is no more conservative than the geometry: the closest points of two
-    disjoint rectangles are a corner of one and the nearest point of the other, found by
-    clamping the corner into the other box's frame (8 candidates).
-    :func:`muacp.planning.obca.separating_planes` is the NumPy reference (corner-to-edge
-    search). One pair is built symbolically and mapped over the ``M N`` pairs (columns
-    ``j N + k``)."""
-    ego = ca.SX.sym("ego", 3)
-    nb = ca.SX.sym("nb", 3)
-    nb_half = ca.SX.sym("nb_half", 2)
-    el, ew = spec.geometry.length / 2, spec.geometry.width / 2
-    bl, bw = nb_half[0], nb_half[1]
-    ce, se = ca.cos(ego[2]), ca.sin(ego[2])
-    cb, sb = ca.cos(nb[2]), ca.sin(nb[2])
-    dx, dy = ego[0] - nb[0], ego[1] - nb[1]
-    cos_d, sin_d = ca.fabs(ce * cb + se * sb), ca.fabs(se * cb - ce * sb)
-    along = (  # (projection of the offset, axis x, axis y, own half extent, other's extent)
-        (ce * dx + se * dy, ce, se, el, bl * cos_d + bw * sin_d),
-        (-se * dx + ce * dy, -se, ce, ew, bl * sin_d + bw * cos_d),
-        (cb * dx + sb * dy, cb, sb, bl, el * cos_d + ew * sin_d),
-        (-sb * dx + cb * dy, -sb, cb, bw, el * sin_d + ew * cos_d),
-    )
-    sat = [
-        (ca.fabs(p) - own - other, _signed(p) * ax, _signed(p) * ay)
-        for p, ax, ay, own, other in along
-    ]
-    gap, nx, ny = _best(sat, lambda new, old: new[0] > old[0])
-    if exact:
-        near = []  # (squared distance, offset x, offset y), offset from the neighbour
-        for (ox, oy, c, s), (qc, qs), (ha, hb), (qa, qb), sign in (
-            ((dx, dy, ce, se), (cb, sb), (el, ew), (bl, bw), 1.0),  # ego corners, nb box
-            ((-dx, -dy, cb, sb), (ce, se), (bl, bw), (el, ew), -1.0),  # nb corners, ego box
-        ):
-            for a, b in CORNER_SIGNS:
-                wx = ox + c * a * ha - s * b * hb  # corner relative to the other box
-                wy = oy + s * a * ha + c * b * hb
-                lx, ly = qc * wx + qs * wy, -qs * wx + qc * wy  # in the other box's frame
-                rx = lx - ca.fmin(ca.fmax(lx, -qa), qa)
-                ry = ly - ca.fmin(ca.fmax(ly, -qb), qb)
-                near.append(
-                    (rx * rx + ry * ry, sign * (qc * rx - qs * ry), sign * (qs * rx + qc * ry))
-                )
-        d2, ox, oy = _best(near, lambda new, old: new[0] < old[0])
-        dist = ca.sqrt(d2 + 1e-18)
-        apart = ca.logic_and(gap > 1e-6, d2 > 1e-18)
-        nx, ny = ca.if_else(apart, ox / dist, nx), ca.if_else(apart, oy / dist, ny)
-    support = (
-        nx * nb[0] + ny * nb[1] + bl * ca.fabs(nx * cb + ny * sb) + bw * ca.fabs(ny * cb - nx * sb)
-    )
-    pair = ca.Function(
-        "fast_plane" if exact else "fast_axis", [ego, nb, nb_half], [ca.vertcat(nx, ny), support]
-    )
-    return pair.map(spec.slots * spec.horizon)
-
-
 @functools.lru_cache(maxsize=32)
 def build_fast(spec: MPCSpec) -> QPFunctions:
     """The functions and the DAQP solver of ``spec``, built once per spec and process."""
@@ -263,24 +134,24 @@ def build_fast(spec: MPCSpec) -> QPFunctions:
     sensitivity = ca.Function("fast_rollout", [u, z0], [states, ca.densify(ca.jacobian(states, u))])
     half = np.array([spec.geometry.length / 2, spec.geometry.width / 2])
     corners = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]]) * half
-    return QPFunctions(sensitivity, _plane_function(spec), _plane_function(spec, False), corners)
+    return QPFunctions(sensitivity, plane_function(spec), plane_function(spec, False), corners)
 
 
 class FastMPC:
     """The SQP fast path for one MPC spec."""
 
-    def __init__(self, spec: MPCSpec, settings: FastSettings | None = None) -> None:
+    def __init__(self, spec: MPCSpec, settings: SolverSettings | None = None) -> None:
         self.spec = spec
-        self.settings = settings or FastSettings()
+        self.settings = settings or SolverSettings()
         self.fn = build_fast(spec)
         self._sens = Buffered(self.fn.sensitivity)
         self._planes_fn = {True: Buffered(self.fn.planes), False: Buffered(self.fn.axes)}
         self._qps: dict[int, tuple[Buffered, dict[str, int]]] = {}
-        lim, n = spec.limits, spec.horizon
-        w = spec.weights
-        self._lbu = np.tile([lim.a_min, -lim.delta_max], n)
-        self._ubu = np.tile([lim.a_max, lim.delta_max], n)
-        self._rate = np.tile([lim.da_max, lim.ddelta_max * spec.dt], n)
+        n, w = spec.horizon, spec.weights
+        lo_u, hi_u = input_bounds(spec.limits)
+        self._lbu, self._ubu = np.tile(lo_u, n), np.tile(hi_u, n)
+        self._rate = np.tile(rate_bounds(spec.limits, spec.dt), n)
+        self._state = state_bounds(spec.limits)
         self._wz = np.tile(w.q_z, n)  # per state entry, step-major
         self._wu = np.tile(w.q_u, n)
         self._wdu = np.tile(w.q_du, n)
@@ -319,23 +190,20 @@ class FastMPC:
         normals, support = self._planes_fn[exact](ego, nb_poses.reshape(-1, 3), halves)
         return normals.reshape(m, n, 2).copy(), support.reshape(m, n) + margins
 
-    def _linearize(
-        self, u, states, sens, u_prev, zref, normals, required, active, bounds, motion=None
-    ) -> Linearization:
-        """The objective with its gradient and Gauss-Newton Hessian, the constraint rows
-        with their Jacobian, bounds and slack columns, and the merit's parts, at inputs
-        ``u`` (rolled out to ``states``, with sensitivity ``sens``).
-
-        Plane rows of a (neighbour, step k) pair enter only when the pair can bind inside
-        the largest trust region: a step ``x`` with ``|x| <= x_max`` moves a corner's gap by
-        at most ``(|S_x,k| + |S_y,k| + r |S_phi,k|) x_max`` (unit normal, ``r`` the ego's
-        corner radius), so pairs with a larger gap are left out before their Jacobian is
-        built (most of them, in traffic; the QP drops the same rows anyway).
-        """
-        n, w = self.spec.horizon, self.spec.weights
-        err = (states - zref[1:]).reshape(-1)
-        du = self._diff @ u - np.concatenate([u_prev, np.zeros(2 * n - 2)])
-        cost = float(err @ (self._wz * err) + u @ (self._wu * u) + du @ (self._wdu * du))
+    def _objective(
+        self,
+        u: np.ndarray,
+        rollout: tuple[np.ndarray, np.ndarray],
+        fixed: Fixed,
+        motion: tuple[float, np.ndarray, np.ndarray] | None,
+    ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+        """Eq. (16) (and eq. 17's regularizer) with its gradient and Gauss-Newton Hessian in
+        the inputs, and the input differences ``du``."""
+        n = self.spec.horizon
+        states, sens = rollout
+        err = (states - fixed.zref[1:]).reshape(-1)
+        du = self._diff @ u - np.concatenate([fixed.u_prev, np.zeros(2 * n - 2)])
+        cost = horizon_cost(err, u, du, (self._wz, self._wu, self._wdu))
         grad = sens.T @ (self._wz * err) + self._wu * u + self._diff.T @ (self._wdu * du)
         hess = sens.T @ (self._wz[:, None] * sens) + self._h_const
         if motion is not None:  # eq. (17): alpha ||z_hat - z||^2, Gauss-Newton as well
@@ -343,7 +211,21 @@ class FastMPC:
             cost += alpha * float(mismatch @ mismatch)
             grad = grad + alpha * (jac_mismatch.T @ mismatch)
             hess = hess + alpha * (jac_mismatch.T @ jac_mismatch)
-        # plane constraints: n . (p_k + R(phi_k) c_i) - required >= 0, active slots only
+        return cost, grad, hess, du
+
+    def _plane_rows(
+        self,
+        u: np.ndarray,
+        states: np.ndarray,
+        s3: np.ndarray,
+        planes: tuple[np.ndarray, np.ndarray],
+        active: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The fixed-plane rows ``n . (p_k + R(phi_k) c_i) - required >= 0`` of the active
+        slots: every gap ``(M_active, N, 4)``, and the rows ``(4K,)`` of the ``K`` pairs
+        that can bind with their Jacobian ``(K, 4, 2N)`` (``s3`` the sensitivity
+        ``(N, 4, 2N)``)."""
+        normals, required = planes
         c, s = np.cos(states[:, 2]), np.sin(states[:, 2])
         cx, cy = self.fn.corners[:, 0], self.fn.corners[:, 1]
         px = states[:, 0, None] + c[:, None] * cx - s[:, None] * cy  # (N, 4)
@@ -351,9 +233,8 @@ class FastMPC:
         normals, required = normals[active], required[active]
         nx, ny = normals[..., 0, None], normals[..., 1, None]  # (M_active, N, 1)
         gaps = nx * px + ny * py - required[..., None]  # (M_active, N, 4)
-        s3 = sens.reshape(n, 4, 2 * n)
         reach = (np.abs(s3[:, 0]) + np.abs(s3[:, 1]) + self._radius * np.abs(s3[:, 2])) @ (
-            np.minimum(self.settings.trust, np.maximum(u - self._lbu, self._ubu - u))
+            np.minimum(self.settings.sqp_trust, np.maximum(u - self._lbu, self._ubu - u))
         )
         pair, step = np.nonzero(gaps.min(axis=-1) <= reach + ROW_SLACK)
         nx, ny = normals[pair, step, 0, None], normals[pair, step, 1, None]  # (K, 1)
@@ -362,11 +243,36 @@ class FastMPC:
         )  # (K, 4): n . dp/dphi per corner
         sk = s3[step]  # (K, 4, 2N): the sensitivity of x, y, phi, v at each pair's step
         jac_gap = (nx * sk[:, 0] + ny * sk[:, 1])[:, None] + dphi[:, :, None] * sk[:, None, 2]
-        k = len(pair)
-        plane = gaps[pair, step].reshape(-1)
+        return gaps, gaps[pair, step].reshape(-1), jac_gap
+
+    def _linearize(
+        self,
+        u: np.ndarray,
+        rollout: tuple[np.ndarray, np.ndarray],
+        fixed: Fixed,
+        planes: tuple[np.ndarray, np.ndarray],
+        motion: tuple[float, np.ndarray, np.ndarray] | None = None,
+    ) -> Linearization:
+        """The objective with its gradient and Gauss-Newton Hessian, the constraint rows
+        with their Jacobian, bounds and slack columns, and the merit's parts, at inputs
+        ``u`` (rolled out to ``states``, with sensitivity ``sens``), against the planes
+        ``(normals, required)`` of :meth:`_planes`.
+
+        Plane rows of a (neighbour, step k) pair enter only when the pair can bind inside
+        the largest trust region: a step ``x`` with ``|x| <= x_max`` moves a corner's gap by
+        at most ``(|S_x,k| + |S_y,k| + r |S_phi,k|) x_max`` (unit normal, ``r`` the ego's
+        corner radius), so pairs with a larger gap are left out before their Jacobian is
+        built (most of them, in traffic; the QP drops the same rows anyway).
+        """
+        n, w = self.spec.horizon, self.spec.weights
+        states, sens = rollout
+        cost, grad, hess, du = self._objective(u, rollout, fixed, motion)
+        s3 = sens.reshape(n, 4, 2 * n)
+        gaps, plane, jac_gap = self._plane_rows(u, states, s3, planes, fixed.active)
+        k = len(plane) // 4
         # road edges, as the IPOPT MPC's corner rows: one row per step, for the edge the
         # centre is nearer, the one of its two rows that reaches furthest towards it
-        (y_lo, y_hi), hard_lo, hard_hi = bounds
+        (y_lo, y_hi), hard_lo, hard_hi = fixed.bounds
         upper = states[:, 1] > 0.5 * (y_lo + y_hi)
         edge_sign = np.where(upper, -1.0, 1.0)  # -1 upper edge, +1 lower edge
         side = -edge_sign * np.where(states[:, 2] >= 0.0, 1.0, -1.0)
@@ -387,8 +293,8 @@ class FastMPC:
         intrusion = np.maximum(-gaps.min(axis=-1, initial=np.inf), 0.0)
         edge = np.maximum(np.maximum(y_lo - y, y - y_hi), 0.0)
         penalty = float(
-            w.margin_slack * np.sum(intrusion + intrusion**2)
-            + w.road_slack * np.sum(edge + edge**2)
+            soft_penalty(w.margin_slack, intrusion, np.sum)
+            + soft_penalty(w.road_slack, edge, np.sum)
         )
         rest = rows[4 * k + n :]
         hard_viol = float(np.max(np.maximum(hard_lo - rest, rest - hard_hi), initial=0.0))
@@ -413,10 +319,10 @@ class FastMPC:
         self, y_bounds: tuple[float, float], v_cap: np.ndarray | None
     ) -> tuple[tuple[float, float], np.ndarray, np.ndarray]:
         """The road edges (soft), and the bounds of the hard rows: heading, speed, rates."""
-        lim, n = self.spec.limits, self.spec.horizon
-        v_hi = np.full(n, lim.v_max) if v_cap is None else np.minimum(lim.v_max, v_cap[1:])
-        lo = np.concatenate([np.full(n, -lim.phi_max), np.zeros(n), -self._rate])
-        hi = np.concatenate([np.full(n, lim.phi_max), v_hi, self._rate])
+        n, (lo_s, hi_s) = self.spec.horizon, self._state
+        v_hi = speed_caps(self.spec.limits, v_cap, n)
+        lo = np.concatenate([np.full(n, lo_s[0]), np.full(n, lo_s[1]), -self._rate])
+        hi = np.concatenate([np.full(n, hi_s[0]), v_hi, self._rate])
         return (float(y_bounds[0]), float(y_bounds[1])), lo, hi
 
     def _qp(self, slacks: int, rows: int) -> tuple[Buffered, dict[str, int]]:
@@ -467,8 +373,9 @@ class FastMPC:
         h_arg[:] = 0.0
         h_arg[:nu, :nu] = lin.hess
         # the QP is eq. (16) halved (gradient S'W e, Hessian S'W S): so are the penalties
-        h_arg[range(nu, nv), range(nu, nv)] = np.concatenate([wt, np.ones(pad)])
-        buf.args[index["g"]][:] = np.concatenate([lin.grad, 0.5 * wt, np.zeros(pad)])
+        h_slack, g_slack = soft_penalty_qp(wt)
+        h_arg[range(nu, nv), range(nu, nv)] = np.concatenate([h_slack, np.ones(pad)])
+        buf.args[index["g"]][:] = np.concatenate([lin.grad, g_slack, np.zeros(pad)])
         buf.args[index["lbx"]][:] = np.concatenate([lbx, np.zeros(nv - nu)])
         buf.args[index["ubx"]][:] = np.concatenate([ubx, np.full(len(used), np.inf), np.zeros(pad)])
         x = buf.run()[0].copy()
@@ -488,35 +395,24 @@ class FastMPC:
         return step, ok
 
     # -- the solve ---------------------------------------------------------------------------
-    def solve(
-        self,
-        z0: np.ndarray,
-        u_prev: np.ndarray,
-        zref: np.ndarray,
-        nb_poses: np.ndarray,
-        nb_half: np.ndarray,
-        margins: np.ndarray,
-        active: np.ndarray,
-        y_bounds: tuple[float, float],
-        u_guess: np.ndarray,
-        v_cap: np.ndarray | None = None,
-        regularizer: tuple[float, float, float] = (0.0, 1.0, 1.0),
-    ) -> FastSolution:
-        """Solve from the input guess ``u_guess`` ``(N, 2)``; same arguments as
-        :meth:`muacp.planning.mpc.OBCAMPC.solve` otherwise (``regularizer``:
-        ``(alpha_t, g_a, g_delta)``, the motion regularizer's weight and the estimated
-        response ratios; ``z_hat`` is the rollout of the inputs scaled by the ratios)."""
-        st, n = self.settings, self.spec.horizon
-        z0 = np.asarray(z0, float)
-        u_prev = np.asarray(u_prev, float)
-        zref = np.asarray(zref, float)
-        margins = np.asarray(margins, float)
-        bounds = self._bounds(y_bounds, v_cap)
-        active = np.asarray(active, bool)
-        u = np.clip(np.asarray(u_guess, float).reshape(-1), self._lbu, self._ubu)
+    def solve(self, problem: MPCProblem, u_guess: np.ndarray) -> MPCSolution:
+        """Solve from the input guess ``u_guess`` ``(N, 2)`` (clipped into eq. 8's range).
 
-        alpha = float(regularizer[0]) if self.spec.regularizer else 0.0
-        ratios = np.tile(np.asarray(regularizer[1:], float), n)
+        With the motion regularizer (``problem.regularizer = (alpha_t, g_a, g_delta)``, the
+        weight and the estimated response ratios), ``z_hat`` is the rollout of the inputs
+        scaled by the ratios; the solution has no IPOPT warm-start data."""
+        st, n = self.settings, self.spec.horizon
+        z0 = np.asarray(problem.z0, float)
+        fixed = Fixed(
+            np.asarray(problem.u_prev, float),
+            np.asarray(problem.zref, float),
+            np.asarray(problem.active, bool),
+            self._bounds(problem.y_bounds, problem.v_cap),
+        )
+        margins = np.asarray(problem.margins, float)
+        u = np.clip(np.asarray(u_guess, float).reshape(-1), self._lbu, self._ubu)
+        alpha = float(problem.regularizer[0]) if self.spec.regularizer else 0.0
+        ratios = np.tile(np.asarray(problem.regularizer[1:], float), n)
 
         def at(inputs: np.ndarray, exact: bool = True) -> Linearization:
             states, sens = self._rollout(inputs, z0)
@@ -525,17 +421,31 @@ class FastMPC:
                 z_hat, s_hat = self._rollout(inputs * ratios, z0)
                 motion = (alpha, (z_hat - states).reshape(-1), s_hat * ratios - sens)
             # the separating axes are cheaper and never less conservative
-            normals, required = self._planes(states, nb_poses, nb_half, margins, exact)
-            return self._linearize(
-                inputs, states, sens, u_prev, zref, normals, required, active, bounds, motion
-            )
+            planes = self._planes(states, problem.nb_poses, problem.nb_half, margins, exact)
+            return self._linearize(inputs, (states, sens), fixed, planes, motion)
 
+        u, lin, status, it = self._iterate(u, at)
+        ok = lin.hard_viol <= st.sqp_tolerance and status != "qp_failed"
+        if ok and status != "converged":
+            status = "feasible"
+        if ok and lin.intrusion > st.sqp_tolerance:
+            status += ":soft"  # margins relaxed: the pre-collision check has the last word
+        plan = np.vstack([z0[None], lin.states])
+        return MPCSolution(plan, u.reshape(n, 2), bool(ok), status, it, lin.cost)
+
+    def _iterate(
+        self, u: np.ndarray, at: Callable[..., Linearization]
+    ) -> tuple[np.ndarray, Linearization, str, int]:
+        """The trust-region SQP from inputs ``u``, ``at(u, exact)`` linearizing: the last
+        accepted inputs, their linearization at the exact planes, a status, the
+        iterations."""
+        st = self.settings
         # the first linearization uses the separating axes; every later iterate, and the
         # plan returned, the exact planes
         lin = at(u, exact=False)
         exact = False
-        trust, status, it = st.trust, "max_iterations", 0
-        for it in range(1, st.iterations + 1):  # noqa: B007 - the count is reported
+        trust, status, it = st.sqp_trust, "max_iterations", 0
+        for it in range(1, st.sqp_iterations + 1):  # noqa: B007 - the count is reported
             lbx = np.maximum(self._lbu - u, -trust)
             ubx = np.minimum(self._ubu - u, trust)
             step, ok = self._solve_qp(lin, lbx, ubx)
@@ -545,14 +455,14 @@ class FastMPC:
                     status = "qp_failed"
                     break
                 continue
-            if exact and np.abs(step).max() < st.step_tol:
+            if exact and np.abs(step).max() < st.sqp_step_tol:
                 status = "converged"
                 break
             cand = u + step
             new = at(cand)
-            if new.merit <= lin.merit + 1e-9 or new.hard_viol <= st.tolerance < lin.hard_viol:
+            if new.merit <= lin.merit + 1e-9 or new.hard_viol <= st.sqp_tolerance < lin.hard_viol:
                 u, lin, exact = cand, new, True
-                trust = min(2.0 * trust, st.trust)
+                trust = min(2.0 * trust, st.sqp_trust)
             else:
                 trust *= 0.5
                 if trust < 1e-3:
@@ -560,10 +470,4 @@ class FastMPC:
                     break
         if not exact:  # never return a plan checked against the conservative planes only
             lin = at(u)
-        ok = lin.hard_viol <= st.tolerance and status != "qp_failed"
-        if ok and status != "converged":
-            status = "feasible"
-        if ok and lin.intrusion > st.tolerance:
-            status += ":soft"  # margins relaxed: the pre-collision check has the last word
-        plan = np.vstack([z0[None], lin.states])
-        return FastSolution(plan, u.reshape(n, 2), bool(ok), status, it, lin.cost)
+        return u, lin, status, it

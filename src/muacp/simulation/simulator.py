@@ -183,15 +183,18 @@ class Simulator:
         perception_rng, channel_rng, motion_rng, start_rng = (
             np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4)
         )
-        ids = tuple(v.id for v in sc.vehicles)
-        geometry: dict[str, VehicleGeometry] = {v.id: v.geometry for v in sc.vehicles}
         plant = self.plant
         self.perception.reset()
         truth = plant.reset(start_states(sc, start_rng), start_rng)
         traffic = plant.traffic()
-        traffic_geometry = {k: t.geometry for k, t in traffic.items()}
-        seen_geometry = {**geometry, **traffic_geometry}
-        last_input = {i: np.zeros(2) for i in ids}
+        loop = _Loop(
+            planners,
+            {v.id: v.geometry for v in sc.vehicles},
+            {k: t.geometry for k, t in traffic.items()},
+            perception_rng,
+            channel_rng,
+        )
+        last_input = {v.id: np.zeros(2) for v in sc.vehicles}
         broadcasts: tuple[Message, ...] = ()
         records = []
         n_steps = sc.steps if steps is None else steps
@@ -202,45 +205,18 @@ class Simulator:
             disable=not progress,
             leave=False,
         ):
-            time = t * sc.dt
-            rain = sc.weather.rain.value(time)
             seen = {**truth, **{k: v.state for k, v in traffic.items()}}
-            steps_now = []
-            for i in ids:
-                detections = self.perception.detect(i, seen, seen_geometry, perception_rng)
-                received = self.channel.deliver(i, broadcasts, time, channel_rng)
-                inp = PlannerInput(
-                    step=t,
-                    ego=truth[i].copy(),
-                    last_input=last_input[i].copy(),
-                    detections=detections,
-                    messages=received,
-                    rain_rate=rain,
-                )
-                output = planners[i].plan(inp)
-                steps_now.append(
-                    VehicleStep(i, truth[i], output, detections, tuple(m.sender for m in received))
-                )
+            steps_now = self._plan_all(loop, t, truth, seen, last_input, broadcasts)
             records.append(
                 StepRecord(t, tuple(steps_now), tuple((k, v.state) for k, v in traffic.items()))
             )
-            broadcasts = tuple(
-                Message(
-                    v.id,
-                    t,
-                    truth[v.id],
-                    v.output.trajectory,
-                    v.detections,
-                    (geometry[v.id].length, geometry[v.id].width),
-                )
-                for v in steps_now
-            )
+            broadcasts = _broadcasts(steps_now, t, truth, loop.geometry)
             commands = {v.id: np.asarray(v.output.control, dtype=float) for v in steps_now}
             for vid, command in commands.items():
                 last_input[vid] = clip_command(command, sc.limits)
-            truth = plant.step(commands, time, motion_rng)
+            truth = plant.step(commands, t * sc.dt, motion_rng)
             traffic = plant.traffic()
-            if set(traffic) != set(traffic_geometry):
+            if set(traffic) != set(loop.traffic_geometry):
                 raise RuntimeError(f"{plant.name}: the set of traffic vehicles changed")
         return Episode(
             sc,
@@ -249,7 +225,88 @@ class Simulator:
             tuple(records),
             truth,
             plant=plant.name,
-            traffic_geometry=traffic_geometry,
+            traffic_geometry=loop.traffic_geometry,
             final_traffic={k: v.state for k, v in traffic.items()},
             plant_events=plant.events(),
         )
+
+    def _plan_all(
+        self,
+        loop: _Loop,
+        t: int,
+        truth: Mapping[str, np.ndarray],
+        seen: Mapping[str, np.ndarray],
+        last_input: Mapping[str, np.ndarray],
+        broadcasts: tuple[Message, ...],
+    ) -> list[VehicleStep]:
+        """Observe and plan, vehicle by vehicle in scenario order (the random streams are
+        drawn in that order).
+
+        :param truth: the fleet's ground truth
+        :param seen: every vehicle a sensor can see (fleet and traffic)
+        :param last_input: the input each vehicle applied at the previous step
+        :param broadcasts: the fleet's messages of the previous step
+        """
+        time = t * self.scenario.dt
+        rain = self.scenario.weather.rain.value(time)
+        seen_geometry = loop.seen_geometry
+        out = []
+        for i in loop.geometry:
+            detections = self.perception.detect(i, seen, seen_geometry, loop.perception_rng)
+            received = self.channel.deliver(i, broadcasts, time, loop.channel_rng)
+            inp = PlannerInput(
+                step=t,
+                ego=truth[i].copy(),
+                last_input=last_input[i].copy(),
+                detections=detections,
+                messages=received,
+                rain_rate=rain,
+            )
+            output = loop.planners[i].plan(inp)
+            out.append(
+                VehicleStep(i, truth[i], output, detections, tuple(m.sender for m in received))
+            )
+        return out
+
+
+@dataclass(frozen=True)
+class _Loop:
+    """What stays fixed over one episode's closed loop.
+
+    :param planners: a planner per fleet vehicle
+    :param geometry: fleet bodies, in scenario order
+    :param traffic_geometry: bodies of the plant's traffic
+    :param perception_rng: the perception stream
+    :param channel_rng: the V2V delivery stream
+    """
+
+    planners: Mapping[str, Planner]
+    geometry: Mapping[str, VehicleGeometry]
+    traffic_geometry: Mapping[str, VehicleGeometry]
+    perception_rng: np.random.Generator
+    channel_rng: np.random.Generator
+
+    @property
+    def seen_geometry(self) -> dict[str, VehicleGeometry]:
+        return {**self.geometry, **self.traffic_geometry}
+
+
+def _broadcasts(
+    steps_now: list[VehicleStep],
+    t: int,
+    truth: Mapping[str, np.ndarray],
+    geometry: Mapping[str, VehicleGeometry],
+) -> tuple[Message, ...]:
+    """What every fleet vehicle broadcasts at step ``t``: its state, plan, detections and
+    body."""
+    return tuple(
+        Message(
+            v.id,
+            t,
+            truth[v.id],
+            v.output.trajectory,
+            v.detections,
+            (geometry[v.id].length, geometry[v.id].width),
+        )
+        for v in steps_now
+    )

@@ -3,14 +3,17 @@
 Each frame shows, at one step: the road, every vehicle's exact rectangle (the fleet in
 colour, the plant's uncontrolled traffic in grey), every fleet vehicle's planned horizon,
 the boxes one observer detected with their margin ellipses (semi-axes the half sizes grown
-by ``d = d_min + (1 - rho) d_max``, eq. 21, for methods with confidence margins, ``d_min``
-otherwise), and the observer's V2V links: solid green when the broadcast arrived, dashed
-red when it was lost. The camera follows the fleet.
+by the margin ``d_kj,t`` the observer's planner recorded against that neighbour, eq. 21 /
+newmargin as the method computes it; no ellipse around a box the planner left out), and the
+observer's V2V links: solid green when the broadcast arrived, dashed red when it was lost.
+The camera follows the fleet. Everything comes from the run folder's ``episode.npz`` and
+``scenario.yaml`` (:class:`muacp.records.RunFolder`); nothing is recomputed.
 """
 
 from __future__ import annotations
 
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -24,8 +27,7 @@ from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
 
 from muacp.config import Scenario  # noqa: E402
 from muacp.models.footprint import corners  # noqa: E402
-from muacp.planning.world import PROFILES  # noqa: E402
-from muacp.records import EpisodeFrames  # noqa: E402
+from muacp.records import EPISODE, SCENARIO, EpisodeFrames, RunFolder  # noqa: E402
 from muacp.visualization.plots import _colours, draw_road  # noqa: E402
 
 AHEAD = 25.0
@@ -42,12 +44,138 @@ def frame_steps(steps: int, every: int) -> list[int]:
     return out
 
 
-def _margin(scenario: Scenario, method: str, confidence: float) -> float:
-    st = scenario.planner
-    profile = PROFILES.get(method)
-    if profile is not None and not profile.confidence_margin:
-        return st.d_min
-    return st.d_min + (1.0 - confidence) * st.d_max
+@dataclass(frozen=True)
+class _Frame:
+    """What every frame of one animation shares.
+
+    :param frames: the recorded episode
+    :param scenario: the scenario that ran
+    :param observer: index (in ``frames.ids``) of the vehicle whose view is drawn
+    :param colours: a colour per fleet vehicle
+    :param span: width of the window [m]
+    """
+
+    frames: EpisodeFrames
+    scenario: Scenario
+    observer: int
+    colours: list
+    span: float
+
+    @property
+    def ids(self) -> list[str]:
+        return [str(i) for i in self.frames.ids]
+
+    def window(self, t: int) -> tuple[float, float]:
+        """The ``x`` range shown at step ``t`` [m]: following the fleet."""
+        xs = self.frames.states[t, :, 0]
+        x_lo = min(float(xs.min()) - BEHIND, float(xs.max()) + AHEAD - self.span)
+        return x_lo, x_lo + self.span
+
+
+def _draw_traffic(ax: plt.Axes, frames: EpisodeFrames, t: int) -> None:
+    """The plant's uncontrolled vehicles, in grey."""
+    for m, tid in enumerate(frames.traffic_ids):
+        z = frames.traffic_states[t, m]
+        pts = corners(z[0], z[1], z[2], *frames.traffic_sizes[m])
+        ax.add_patch(PolygonPatch(pts, closed=True, fc="0.55", ec="k", lw=0.5, zorder=3))
+        ax.text(z[0], z[1], str(tid), fontsize=5, ha="center", va="center", zorder=6)
+
+
+def _draw_fleet(ax: plt.Axes, view: _Frame, t: int) -> None:
+    """The fleet's rectangles, planned horizons and backup flags."""
+    frames = view.frames
+    backup = frames.backup
+    for k, vid in enumerate(view.ids):
+        z = frames.states[t, k]
+        pts = corners(z[0], z[1], z[2], *frames.sizes[k])
+        ax.add_patch(
+            PolygonPatch(pts, closed=True, fc=view.colours[k], ec="k", lw=0.6, alpha=0.9, zorder=3)
+        )
+        ax.text(z[0], z[1], vid, fontsize=6, ha="center", va="center", zorder=6)
+        if t < frames.steps:
+            plan = frames.plans[t, k]
+            ax.plot(plan[:, 0], plan[:, 1], color=view.colours[k], lw=1.0, zorder=4)
+            if backup[t, k]:
+                ax.text(z[0], z[1] + 1.4, "backup", fontsize=6, color="red", ha="center")
+
+
+def _draw_detections(ax: plt.Axes, frames: EpisodeFrames, t: int, k_obs: int) -> None:
+    """The observer's detected boxes and, around those it planned against, the margin
+    ellipse: semi-axes the half sizes grown by the margin ``d`` the planner recorded."""
+    margins = frames.margins_at(t, k_obs)
+    dets = frames.detections
+    for r in np.flatnonzero((dets[:, 0] == t) & (dets[:, 1] == k_obs)):
+        _, _, x, y, phi, _, length, width, rho = dets[r]
+        d = margins.get(str(frames.detection_ids[r]))
+        if d is not None:
+            ax.add_patch(
+                Ellipse(
+                    (x, y),
+                    length + 2 * d,
+                    width + 2 * d,
+                    angle=np.degrees(phi),
+                    fc="hotpink",
+                    ec="hotpink",
+                    alpha=0.22,
+                    zorder=2,
+                )
+            )
+        ax.add_patch(
+            PolygonPatch(
+                corners(x, y, phi, length, width),
+                closed=True,
+                fill=False,
+                ec="darkorange",
+                lw=1.1,
+                ls="--",
+                zorder=5,
+            )
+        )
+        ax.text(x, y - width / 2 - (d or 0.0) - 0.6, f"{rho:.2f}", fontsize=5, ha="center")
+
+
+def _draw_links(ax: plt.Axes, frames: EpisodeFrames, t: int, k_obs: int) -> None:
+    """The observer's V2V links: solid green when the broadcast arrived, dashed red when
+    lost."""
+    z_obs = frames.states[t, k_obs]
+    for ell in range(len(frames.ids)):
+        if ell == k_obs:
+            continue
+        z = frames.states[t, ell]
+        up = bool(frames.received[t, k_obs, ell]) if t > 0 else True
+        ax.plot(
+            [z_obs[0], z[0]],
+            [z_obs[1], z[1]],
+            color="green" if up else "red",
+            ls="-" if up else "--",
+            lw=0.7,
+            alpha=0.7,
+            zorder=2,
+        )
+
+
+def _draw_frame(ax: plt.Axes, view: _Frame, t: int) -> None:
+    """Everything at step ``t``."""
+    frames, road = view.frames, view.scenario.road
+    ax.clear()
+    x_lo, x_hi = view.window(t)
+    draw_road(ax, road, x_lo, x_hi)
+    _draw_traffic(ax, frames, t)
+    _draw_fleet(ax, view, t)
+    if t < frames.steps:
+        _draw_detections(ax, frames, t, view.observer)
+        _draw_links(ax, frames, t, view.observer)
+    ax.set_xlim(x_lo, x_hi)
+    ax.set_ylim(-0.5, road.width + 0.5)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]", fontsize=7)
+    ax.tick_params(labelsize=6)
+    ax.set_title(
+        f"{view.scenario.name} [{frames.method}, {frames.plant}] "
+        f"t = {t * view.scenario.dt:5.2f} s; {view.ids[view.observer]}'s detections (dashed), "
+        "margins (pink), V2V up / lost",
+        fontsize=7,
+    )
 
 
 def animate(
@@ -69,95 +197,19 @@ def animate(
     observer = observer or scenario.tested_ids()[0]
     if observer not in ids:
         raise ValueError(f"--observer: unknown vehicle {observer!r} (one of {', '.join(ids)})")
-    k_obs = ids.index(observer)
-    road, dt = scenario.road, scenario.dt
-    colours = _colours(len(ids))
-    steps = frame_steps(frames.steps, every)
     xs = frames.states[..., 0]
     span = float(np.max(xs.max(axis=1) - xs.min(axis=1))) + AHEAD + BEHIND
-    fig, ax = plt.subplots(figsize=(float(np.clip(span / 8.0, 7.0, 16.0)), 1.4 + 0.5 * road.lanes))
-    detections = frames.detections
-
-    def draw(t: int) -> None:
-        ax.clear()
-        x_lo = float(xs[t].min()) - BEHIND
-        x_lo = min(x_lo, float(xs[t].max()) + AHEAD - span)
-        x_hi = x_lo + span
-        draw_road(ax, road, x_lo, x_hi)
-        for m, tid in enumerate(frames.traffic_ids):
-            z = frames.traffic_states[t, m]
-            pts = corners(z[0], z[1], z[2], *frames.traffic_sizes[m])
-            ax.add_patch(PolygonPatch(pts, closed=True, fc="0.55", ec="k", lw=0.5, zorder=3))
-            ax.text(z[0], z[1], str(tid), fontsize=5, ha="center", va="center", zorder=6)
-        for k, vid in enumerate(ids):
-            z = frames.states[t, k]
-            pts = corners(z[0], z[1], z[2], *frames.sizes[k])
-            ax.add_patch(
-                PolygonPatch(pts, closed=True, fc=colours[k], ec="k", lw=0.6, alpha=0.9, zorder=3)
-            )
-            ax.text(z[0], z[1], vid, fontsize=6, ha="center", va="center", zorder=6)
-            if t < frames.steps:
-                plan = frames.plans[t, k]
-                ax.plot(plan[:, 0], plan[:, 1], color=colours[k], lw=1.0, zorder=4)
-                if str(frames.status[t, k]).startswith("backup"):
-                    ax.text(z[0], z[1] + 1.4, "backup", fontsize=6, color="red", ha="center")
-        if t < frames.steps:
-            rows = np.flatnonzero((detections[:, 0] == t) & (detections[:, 1] == k_obs))
-            for r in rows:
-                _, _, x, y, phi, _, length, width, rho = detections[r]
-                d = _margin(scenario, frames.method, rho)
-                ax.add_patch(
-                    Ellipse(
-                        (x, y),
-                        length + 2 * d,
-                        width + 2 * d,
-                        angle=np.degrees(phi),
-                        fc="hotpink",
-                        ec="hotpink",
-                        alpha=0.22,
-                        zorder=2,
-                    )
-                )
-                ax.add_patch(
-                    PolygonPatch(
-                        corners(x, y, phi, length, width),
-                        closed=True,
-                        fill=False,
-                        ec="darkorange",
-                        lw=1.1,
-                        ls="--",
-                        zorder=5,
-                    )
-                )
-                ax.text(x, y - width / 2 - d - 0.6, f"{rho:.2f}", fontsize=5, ha="center")
-            z_obs = frames.states[t, k_obs]
-            for ell in range(len(ids)):
-                if ell == k_obs:
-                    continue
-                z = frames.states[t, ell]
-                up = bool(frames.received[t, k_obs, ell]) if t > 0 else True
-                ax.plot(
-                    [z_obs[0], z[0]],
-                    [z_obs[1], z[1]],
-                    color="green" if up else "red",
-                    ls="-" if up else "--",
-                    lw=0.7,
-                    alpha=0.7,
-                    zorder=2,
-                )
-        ax.set_xlim(x_lo, x_hi)
-        ax.set_ylim(-0.5, road.width + 0.5)
-        ax.set_aspect("equal")
-        ax.set_xlabel("x [m]", fontsize=7)
-        ax.tick_params(labelsize=6)
-        ax.set_title(
-            f"{scenario.name} [{frames.method}, {frames.plant}] t = {t * dt:5.2f} s; "
-            f"{observer}'s detections (dashed), margins (pink), V2V up / lost",
-            fontsize=7,
-        )
-
+    view = _Frame(frames, scenario, ids.index(observer), _colours(len(ids)), span)
+    lanes = scenario.road.lanes
+    fig, ax = plt.subplots(figsize=(float(np.clip(span / 8.0, 7.0, 16.0)), 1.4 + 0.5 * lanes))
     fig.tight_layout()
-    anim = FuncAnimation(fig, draw, frames=steps, interval=1000 * dt * every)
+    dt = scenario.dt
+    anim = FuncAnimation(
+        fig,
+        lambda t: _draw_frame(ax, view, t),
+        frames=frame_steps(frames.steps, every),
+        interval=1000 * dt * every,
+    )
     fps = max(1.0, 1.0 / (dt * every))
     out_dir = Path(out_dir)
     written = [out_dir / "animation.gif"]
@@ -179,15 +231,9 @@ def animate_run(
     """
     import tempfile
 
-    from muacp.records import load_frames
-    from muacp.scenario import load_scenario
-
-    run_dir = Path(run_dir)
-    for name in ("scenario.yaml", "episode.npz"):
-        if not (run_dir / name).is_file():
-            raise ValueError(f"RUN_DIR: {run_dir} has no {name} (not a muacp run folder)")
-    scenario = load_scenario(run_dir / "scenario.yaml")
-    frames = load_frames(run_dir / "episode.npz")
+    folder = RunFolder.open(run_dir, require=(SCENARIO, EPISODE))
+    run_dir = folder.path
+    scenario, frames = folder.scenario(), folder.frames()
     with tempfile.TemporaryDirectory(prefix=".animate-", dir=run_dir) as tmp:
         written = animate(frames, scenario, Path(tmp), every, observer, mp4)
         final = []

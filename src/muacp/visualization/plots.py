@@ -3,7 +3,10 @@
 * :func:`plot_trajectories`: the road with its lanes and solid centre line, every vehicle's
   path and its rectangle at regular intervals, fading in with time (paper Fig. 3 / 5a);
 * :func:`plot_profiles`: acceleration, steering, speed and heading over time per vehicle
-  (paper Fig. 4 / 5b-c).
+  (paper Fig. 4 / 5b-c);
+* :func:`plot_detections`: what one vehicle perceives, with the margins its planner used
+  (paper Fig. 2c/2d, eq. 21);
+* :func:`plot_comparison`: episodes of one scenario overlaid (paper Fig. 6).
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
 from muacp.models.footprint import corners  # noqa: E402
 from muacp.models.frames import wrap_angle  # noqa: E402
 from muacp.models.road import Road  # noqa: E402
+from muacp.sensing import Detection  # noqa: E402
 from muacp.simulation.simulator import Episode  # noqa: E402
 
 
@@ -148,6 +152,81 @@ def plot_profiles(episode: Episode, path: Path) -> None:
     plt.close(fig)
 
 
+def _draw_truth(ax: plt.Axes, episode: Episode, t: int, k_obs: int) -> None:
+    """Ground-truth rectangles of the fleet at step ``t``, the observer's the most opaque."""
+    sc = episode.scenario
+    states = episode.states()
+    colours = _colours(len(sc.vehicles))
+    for k, spec in enumerate(sc.vehicles):
+        pts = corners(*states[t, k, :3], spec.geometry.length, spec.geometry.width)
+        ax.add_patch(
+            PolygonPatch(
+                pts,
+                closed=True,
+                facecolor=colours[k],
+                edgecolor="k",
+                lw=0.6,
+                alpha=0.8 if k == k_obs else 0.45,
+                zorder=3,
+            )
+        )
+        ax.text(
+            states[t, k, 0],
+            states[t, k, 1],
+            spec.id,
+            fontsize=6,
+            ha="center",
+            va="center",
+            zorder=6,
+        )
+
+
+def _draw_detection(ax: plt.Axes, det: Detection, margin: float | None, link: str) -> None:
+    """A detected box (dashed), its margin ellipse (semi-axes the half sizes grown by
+    ``margin`` [m]; none when the planner recorded no margin against it) and its label."""
+    z = det.state
+    if margin is not None:
+        ax.add_patch(
+            Ellipse(
+                (z[0], z[1]),
+                det.length + 2 * margin,
+                det.width + 2 * margin,
+                angle=np.degrees(z[2]),
+                facecolor="hotpink",
+                alpha=0.25,
+                edgecolor="hotpink",
+                zorder=2,
+            )
+        )
+    pts = corners(z[0], z[1], z[2], det.length, det.width)
+    ax.add_patch(
+        PolygonPatch(
+            pts, closed=True, fill=False, edgecolor="darkorange", lw=1.2, ls="--", zorder=4
+        )
+    )
+    ax.text(
+        z[0],
+        z[1] + det.width / 2 + (margin or 0.0) + 0.3,
+        f"rho={det.confidence:.2f}, {link}",
+        fontsize=6,
+        ha="center",
+        zorder=6,
+    )
+
+
+def _detections_legend(ax: plt.Axes) -> None:
+    handles = [
+        plt.Rectangle((0, 0), 1, 1, facecolor="0.5", alpha=0.6, label="ground truth"),
+        plt.Rectangle(
+            (0, 0), 1, 1, fill=False, edgecolor="darkorange", ls="--", label="detected box"
+        ),
+        Ellipse((0, 0), 1, 1, facecolor="hotpink", alpha=0.25, label="margin ellipse"),
+    ]
+    ax.legend(
+        handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7, frameon=False
+    )
+
+
 def plot_detections(
     episode: Episode, path: Path, observer: str | None = None, snapshots: int = 4
 ) -> None:
@@ -155,7 +234,8 @@ def plot_detections(
 
     At ``snapshots`` times: ground-truth rectangles (filled), the observer's detected boxes
     (dashed) and their uncertainty ellipses, whose semi-axes are the box half sizes grown by
-    the margin ``d = d_min + (1 - rho) d_max`` of eq. (21).
+    the margin ``d_kj,t`` the observer's planner used against that neighbour (eq. 21 /
+    newmargin, ``PlannerOutput.margins``).
 
     :param observer: the perceiving vehicle (default: the first tested vehicle)
     """
@@ -164,82 +244,23 @@ def plot_detections(
     k_obs = episode.ids.index(observer)
     states = episode.states()
     steps = np.linspace(0, len(episode.records) - 1, snapshots).round().astype(int)
-    colours = _colours(len(sc.vehicles))
     fig, axes = plt.subplots(len(steps), 1, figsize=(11, 2.3 * len(steps)), squeeze=False)
-    d_min, d_max = sc.planner.d_min, sc.planner.d_max
     for ax, t in zip(axes[:, 0], steps, strict=True):
-        rec = episode.records[t]
+        seen = episode.records[t].vehicles[k_obs]
         xs = states[t, :, 0]
         x_min, x_max = xs.min() - 10.0, xs.max() + 10.0
         draw_road(ax, sc.road, x_min, x_max)
-        for k, spec in enumerate(sc.vehicles):
-            pts = corners(*states[t, k, :3], spec.geometry.length, spec.geometry.width)
-            ax.add_patch(
-                PolygonPatch(
-                    pts,
-                    closed=True,
-                    facecolor=colours[k],
-                    edgecolor="k",
-                    lw=0.6,
-                    alpha=0.8 if k == k_obs else 0.45,
-                    zorder=3,
-                )
-            )
-            ax.text(
-                states[t, k, 0],
-                states[t, k, 1],
-                spec.id,
-                fontsize=6,
-                ha="center",
-                va="center",
-                zorder=6,
-            )
-        received = set(rec.vehicles[k_obs].received)
-        for det in rec.vehicles[k_obs].detections:
-            z = det.state
-            margin = d_min + (1.0 - det.confidence) * d_max
-            ax.add_patch(
-                Ellipse(
-                    (z[0], z[1]),
-                    det.length + 2 * margin,
-                    det.width + 2 * margin,
-                    angle=np.degrees(z[2]),
-                    facecolor="hotpink",
-                    alpha=0.25,
-                    edgecolor="hotpink",
-                    zorder=2,
-                )
-            )
-            pts = corners(z[0], z[1], z[2], det.length, det.width)
-            ax.add_patch(
-                PolygonPatch(
-                    pts, closed=True, fill=False, edgecolor="darkorange", lw=1.2, ls="--", zorder=4
-                )
-            )
+        _draw_truth(ax, episode, t, k_obs)
+        received = set(seen.received)
+        for det in seen.detections:
             link = "V2V up" if det.id in received else "V2V lost"
-            ax.text(
-                z[0],
-                z[1] + det.width / 2 + margin + 0.3,
-                f"rho={det.confidence:.2f}, {link}",
-                fontsize=6,
-                ha="center",
-                zorder=6,
-            )
+            _draw_detection(ax, det, seen.output.margins.get(det.id), link)
         ax.set_xlim(x_min, x_max)
         ax.set_ylim(-0.5, sc.road.width + 0.5)
         ax.set_aspect("equal")
         ax.set_title(f"t = {t * sc.dt:.2f} s: what {observer} perceives", fontsize=9)
     axes[-1, 0].set_xlabel("x [m]")
-    handles = [
-        plt.Rectangle((0, 0), 1, 1, facecolor="0.5", alpha=0.6, label="ground truth"),
-        plt.Rectangle(
-            (0, 0), 1, 1, fill=False, edgecolor="darkorange", ls="--", label="detected box"
-        ),
-        Ellipse((0, 0), 1, 1, facecolor="hotpink", alpha=0.25, label="margin ellipse"),
-    ]
-    axes[0, 0].legend(
-        handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7, frameon=False
-    )
+    _detections_legend(axes[0, 0])
     fig.suptitle(f"{sc.name} [{episode.method}]: perception ({sc.perception.model})")
     fig.tight_layout()
     fig.savefig(path, dpi=130, bbox_inches="tight")

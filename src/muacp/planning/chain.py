@@ -1,0 +1,117 @@
+"""The solver chain of one vehicle: fast path, IPOPT fallback, hold, warm starts (SPEC 4).
+
+Every step the MPC problem of eq. (16) (:class:`muacp.planning.problem.MPCProblem`) is solved
+
+* with ``solver.name: fast`` by the sequential QP of :mod:`muacp.planning.sqp` first, from
+  the last plan's inputs shifted one step; when it fails, IPOPT answers
+  (:mod:`muacp.planning.mpc`) and keeps answering for ``solver.fallback_hold`` steps
+  (alternating solvers made plans flip);
+* by IPOPT, warm-started in primal and dual variables from its shifted last solution
+  (:meth:`~muacp.planning.mpc.OBCAMPC.shift`), or, when there is none, from a rollout of the
+  input guess with closed-form OBCA duals (:func:`muacp.planning.obca.dual_guess`); slots whose
+  neighbour changed get closed-form duals in either case. A fallback with no multipliers to
+  start from is solved cold (plain IPOPT: warm-start options without multipliers made IPOPT
+  fail).
+
+Solvers are built once per MPC spec and shared by every vehicle with an equal spec.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from muacp.config import SolverSettings
+from muacp.models.vehicle import exact_step
+from muacp.planning.mpc import OBCAMPC, WarmStart
+from muacp.planning.obca import dual_guess
+from muacp.planning.problem import MPCProblem, MPCSolution, MPCSpec
+from muacp.planning.sqp import FastMPC
+
+
+@dataclass(frozen=True)
+class ChainResult:
+    """What the chain made of one problem.
+
+    :param solution: the solution of the solver that answered last
+    :param solver: ``fast``, ``ipopt`` or ``reference``: which solver that was
+    :param fallback: IPOPT answered because the fast path failed or is on hold
+    :param solve_time_s: wall time of every solve of the step together [s]
+    """
+
+    solution: MPCSolution
+    solver: str
+    fallback: bool
+    solve_time_s: float
+
+
+class SolverChain:
+    """The fast path, the IPOPT fallback and its hold, and the warm starts between steps."""
+
+    def __init__(self, spec: MPCSpec, settings: SolverSettings) -> None:
+        self.spec = spec
+        self.settings = settings
+        self.mpc = OBCAMPC(spec)
+        self.fast = FastMPC(spec, settings) if settings.name == "fast" else None
+        self.cold = OBCAMPC(replace(spec, solver="reference")) if self.fast else None
+        self._ego_half = np.array([spec.geometry.length / 2, spec.geometry.width / 2])
+        self._hold = 0  # steps left on IPOPT after the fast path failed
+        self._last: MPCSolution | None = None  # IPOPT's last solution, for the warm start
+        self._last_inputs: np.ndarray | None = None
+
+    def solve(self, problem: MPCProblem, changed: tuple[bool, ...]) -> ChainResult:
+        """Solve ``problem``; ``changed`` flags the slots whose neighbour is new."""
+        start = time.perf_counter()
+        sol, solver, fallback = None, self.settings.name, False
+        if self.fast is not None and self._hold == 0:
+            fast = self.fast.solve(problem, self._input_guess(problem.u_prev))
+            if fast.success:
+                sol = fast
+            else:  # stay with IPOPT a while: alternating solvers made plans flip
+                self._hold = self.settings.fallback_hold
+        if sol is None:
+            warm = self._initial_guess(problem, changed)
+            cold = self.cold is not None and warm.lam_x is None
+            sol = (self.cold if cold else self.mpc).solve(problem, warm)
+            if self.fast is not None:
+                solver, fallback = "reference" if cold else "ipopt", True
+                self._hold = max(self._hold - 1, 0)
+        return ChainResult(sol, solver, fallback, time.perf_counter() - start)
+
+    def remember(self, solution: MPCSolution, backup: bool) -> None:
+        """Keep what the next step starts from: nothing after a backup was taken."""
+        self._last = solution if solution.x is not None and not backup else None
+        self._last_inputs = None if backup else solution.inputs
+
+    def _initial_guess(self, problem: MPCProblem, changed: tuple[bool, ...]) -> WarmStart:
+        """Shifted last solution, or a rollout with closed-form duals when there is none."""
+        n, p = self.spec.horizon, problem
+        if self._last is not None:
+            x0, lam_x, lam_g = self.mpc.shift(self._last, p.z0)
+            if self.spec.solver == "reference":
+                lam_x = lam_g = None
+            states = np.vstack([p.z0, x0[4:].reshape(n, -1)[:, 2:6]])
+            new = [j for j in range(self.spec.slots) if changed[j]]
+            if new:
+                gam, mu = self.mpc.unpack_duals(x0)
+                g_new, m_new = dual_guess(states[1:, :3], self._ego_half, p.nb_poses, p.nb_half)
+                gam[:, new], mu[:, new] = g_new[:, new], m_new[:, new]
+                x0 = self.mpc.with_duals(x0, gam, mu)
+            return WarmStart(x0, lam_x, lam_g)
+        inputs = self._input_guess(p.u_prev)
+        states = [p.z0]
+        for s in range(n):
+            states.append(exact_step(states[-1], inputs[s], self.spec.geometry, self.spec.dt))
+        states = np.array(states)
+        gam, mu = dual_guess(states[1:, :3], self._ego_half, p.nb_poses, p.nb_half)
+        gam[:, ~p.active], mu[:, ~p.active] = 0.0, 0.0
+        return WarmStart(self.mpc.pack(states, inputs, gam, mu))
+
+    def _input_guess(self, u_prev: np.ndarray) -> np.ndarray:
+        """``(N, 2)``: the last plan's inputs shifted one step, else ``u_prev`` held."""
+        n = self.spec.horizon
+        if self._last_inputs is not None and len(self._last_inputs) == n:
+            return np.vstack([self._last_inputs[1:], self._last_inputs[-1:]])
+        return np.repeat(np.asarray(u_prev, float)[None], n, axis=0)

@@ -1,0 +1,215 @@
+"""The neighbour set of one vehicle: relevance, predictions, margins and OBCA slots (SPEC 3-4).
+
+Each step the vehicle
+
+1. keeps the tracks of its world view (:func:`muacp.planning.world.world_view`) that can
+   matter: within the neighbour range, or within what two vehicles at ``v_max`` close in the
+   pre-collision check's steps, and the fleet's leader (:func:`relevant_tracks`);
+2. predicts them over the horizon (:func:`predict_tracks`): with the neighbour's broadcast
+   plan when the V2V link delivered it (shifted one step), else at constant velocity from its
+   box;
+3. gives each the margin ``d_kj = d_min + (1 - rho_kj) d_max`` of eq. (21) / (newmargin)
+   (:func:`safety_margin`; ``d_min`` alone for methods without confidence margins);
+4. gives the ``M`` nearest within range an OBCA slot of eq. (14), a neighbour keeping its
+   slot while it stays selected (:class:`SlotAssigner`); unused slots park far behind.
+
+Everything after step 1 is in the driving frame (:mod:`muacp.models.frames`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from muacp.config import PlannerSettings
+from muacp.models.frames import to_local
+from muacp.models.prediction import constant_velocity
+from muacp.planning.interface import PlannerInput
+from muacp.planning.setup import VehicleTask
+from muacp.planning.world import MethodProfile, world_view
+from muacp.sensing import Detection
+from muacp.uncertainty.communication import FusedTrack
+
+FAR_AWAY = 1.0e3
+"""Distance behind the ego at which unused slots park their (ignored) neighbour [m]."""
+
+
+def safety_margin(confidence: float | np.ndarray, d_min: float, d_max: float) -> float | np.ndarray:
+    """Eq. (21) / (newmargin): ``d = d_min + (1 - rho) d_max`` [m]."""
+    return d_min + (1.0 - np.clip(confidence, 0.0, 1.0)) * d_max
+
+
+def predict_tracks(tracks: list[FusedTrack], steps: int, dt: float) -> np.ndarray:
+    """``(J, steps+1, 4)`` global predictions of the tracks for ``0..steps`` from now: a
+    plan broadcast one step ago, shifted one step (its first row is the past) and continued
+    at constant velocity past its end; constant velocity from the box when there is none."""
+    out = np.zeros((len(tracks), steps + 1, 4))
+    if not tracks:
+        return out
+    known = [
+        t.plan[1 : steps + 2] if t.plan is not None and len(t.plan) > 1 else None for t in tracks
+    ]
+    last = np.array(
+        [t.detection.state if k is None else k[-1] for t, k in zip(tracks, known, strict=True)],
+        dtype=float,
+    )
+    ahead = constant_velocity(last, steps, dt)  # from each track's last known state
+    for j, k in enumerate(known):
+        start = 0 if k is None else len(k) - 1
+        out[j, start:] = ahead[j, : steps + 1 - start]
+        if k is not None:
+            out[j, : len(k)] = k
+    return out
+
+
+def relevant_tracks(
+    view: dict[str, FusedTrack], ego: np.ndarray, reach: float, leader: str
+) -> dict[str, FusedTrack]:
+    """The tracks within ``reach`` [m] of the ego's position (global frame), and the
+    ``leader``'s wherever it is (its plan makes the reference)."""
+    if not view:
+        return view
+    where = np.array([track.detection.state[:2] for track in view.values()])
+    near = np.hypot(*(where - ego[:2]).T) <= reach
+    return {
+        vid: track
+        for (vid, track), ok in zip(view.items(), near, strict=True)
+        if ok or vid == leader
+    }
+
+
+@dataclass(frozen=True)
+class Neighbours:
+    """The vehicles a planner considers this step, in the driving frame.
+
+    :param detections: their boxes, in world-view order
+    :param predictions: ``(J, N+1, 4)`` predicted states, row 0 now
+    :param margins: ``(J, N)`` margins for steps ``1..N`` [m]
+    :param leader: the fleet leader's predicted states ``(N+1, 4)``, None when unknown
+    """
+
+    detections: tuple[Detection, ...]
+    predictions: np.ndarray
+    margins: np.ndarray
+    leader: np.ndarray | None
+
+    @property
+    def sizes(self) -> list[tuple[float, float]]:
+        """``(length, width)`` of each [m]."""
+        return [(d.length, d.width) for d in self.detections]
+
+
+@dataclass(frozen=True)
+class Slots:
+    """The ``M`` OBCA slots of one problem (eq. 14).
+
+    :param poses: ``(M, N, 3)`` neighbour poses for steps ``1..N``
+    :param half: ``(M, 2)`` neighbour half sizes [m]
+    :param margins: ``(M, N)`` margins [m] (0 in unused slots)
+    :param active: ``(M,)`` which slots hold a neighbour
+    :param changed: ``(M,)`` which slots hold another vehicle than last step
+    """
+
+    poses: np.ndarray
+    half: np.ndarray
+    margins: np.ndarray
+    active: np.ndarray
+    changed: tuple[bool, ...]
+
+
+class SlotAssigner:
+    """Gives the nearest neighbours within range the ``M`` slots, stable over steps."""
+
+    def __init__(self, slots: int, neighbour_range: float) -> None:
+        self.slots = slots
+        self.neighbour_range = neighbour_range
+        self._ids: list[str | None] = [None] * slots
+        self.changed: tuple[bool, ...] = (True,) * slots
+
+    def assign(self, ego: np.ndarray, dets: tuple[Detection, ...]) -> list[int | None]:
+        """Indices into ``dets`` per slot (None: unused), and remember who holds which."""
+        where = np.array([d.state[:2] for d in dets]).reshape(-1, 2)
+        dist = np.hypot(*(where - ego[:2]).T)
+        order = np.argsort(dist, kind="stable")  # nearest first, ties in detection order
+        chosen = [int(i) for i in order if dist[i] <= self.neighbour_range]
+        chosen = chosen[: self.slots]
+        ids = {dets[i].id: i for i in chosen}
+        slots: list[int | None] = [None] * self.slots
+        for j, vid in enumerate(self._ids):
+            if vid in ids:
+                slots[j] = ids.pop(vid)
+        free = [j for j in range(self.slots) if slots[j] is None]
+        for j, i in zip(free, ids.values(), strict=False):
+            slots[j] = i
+        new_ids = [dets[i].id if i is not None else None for i in slots]
+        self.changed = tuple(a != b for a, b in zip(new_ids, self._ids, strict=True))
+        self._ids = new_ids
+        return slots
+
+    def fill(self, ego: np.ndarray, z0: np.ndarray, nbrs: Neighbours, horizon: int) -> Slots:
+        """The slot arrays of this step: ``ego`` the global state, ``z0`` the driving-frame
+        one."""
+        slots = self.assign(ego, nbrs.detections)
+        m, n = self.slots, horizon
+        poses = np.zeros((m, n, 3))
+        half = np.full((m, 2), 0.5)
+        margins = np.zeros((m, n))
+        active = np.zeros(m, dtype=bool)
+        for j, i in enumerate(slots):
+            if i is None:
+                poses[j, :, 0] = z0[0] - FAR_AWAY
+                continue
+            poses[j] = nbrs.predictions[i][1:, :3]
+            half[j] = (nbrs.detections[i].length / 2, nbrs.detections[i].width / 2)
+            margins[j] = nbrs.margins[i]
+            active[j] = True
+        return Slots(poses, half, margins, active, self.changed)
+
+
+def observe(
+    inp: PlannerInput,
+    task: VehicleTask,
+    profile: MethodProfile,
+    settings: PlannerSettings,
+    reach: float,
+    dt: float,
+) -> Neighbours:
+    """Steps 1-3: the relevant tracks of the method's world view, predicted over the horizon
+    in the driving frame, with their margins; ``reach`` from :func:`reach`."""
+    n = settings.horizon
+    view = world_view(profile, task.id, inp, dt)
+    view = relevant_tracks(view, inp.ego, reach, task.leader)
+    dets = tuple(track.detection for track in view.values())
+    preds = to_local(predict_tracks(list(view.values()), n, dt), task.direction)
+    d_max = settings.d_max if profile.confidence_margin else 0.0
+    confidence = np.array([d.confidence for d in dets], dtype=float)
+    margins = np.repeat(safety_margin(confidence, settings.d_min, d_max)[:, None], n, axis=1)
+    leader = preds[list(view).index(task.leader)] if task.leader in view else None
+    return Neighbours(dets, preds, margins, leader)
+
+
+def reach(settings: PlannerSettings, v_max: float, dt: float) -> float:
+    """How far [m] a track can be and still matter: the neighbour range, or what two
+    vehicles at ``v_max`` [m/s] close in the pre-collision check's steps, whichever is
+    larger."""
+    return max(settings.neighbour_range, 2.0 * v_max * settings.check_steps * dt + 20.0)
+
+
+def traffic_ahead(
+    task: VehicleTask, z0: np.ndarray, y_target: float, nbrs: Neighbours
+) -> tuple[float, float] | None:
+    """The bumper gap [m] to, and the speed [m/s] of, the nearest vehicle ahead that is not
+    in the scenario's fleets, in the ego's lane or its target lane (driving frame); None
+    when there is none."""
+    best: tuple[float, float] | None = None
+    for det, pred in zip(nbrs.detections, nbrs.predictions, strict=True):
+        if det.id in task.cooperative:
+            continue
+        x, y, _, v = pred[0]
+        same = abs(y - z0[1]) < 0.5 * (task.geometry.width + det.width) + 0.3
+        target = abs(y - y_target) < 0.5 * task.lane_width
+        gap = x - z0[0] - 0.5 * (task.geometry.length + det.length)
+        if (same or target) and x > z0[0] and (best is None or gap < best[0]):
+            best = (gap, float(v))
+    return best

@@ -1,0 +1,91 @@
+"""How a vehicle's planner is set up: its task, and one frozen object with all it is told once.
+
+As nuplan-devkit's planner initialization: :class:`PlannerSetup` holds the task, the road,
+the limits of eq. (7)-(9), the weights of eq. (16), the planner and solver settings, the
+step, the number of OBCA slots ``M`` of eq. (14) and the method's profile (Table I);
+:func:`muacp.planning.factory.make_planners` builds one per vehicle from the scenario.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from muacp.config import PlannerSettings, SolverSettings, Weights
+from muacp.models.limits import Limits
+from muacp.models.road import Road
+from muacp.models.vehicle import VehicleGeometry
+from muacp.planning.problem import MPCSpec
+from muacp.planning.world import PROFILES, MethodProfile
+
+
+@dataclass(frozen=True)
+class VehicleTask:
+    """What a vehicle's planner is told once: who it is and what it must do.
+
+    :param id: the ego vehicle
+    :param role: ``LV`` or ``FV``
+    :param leader: id of the fleet's LV (itself for an LV)
+    :param slot: formation slot behind the LV (0 for the LV)
+    :param target_y: centre of the target lane, global frame [m]
+    :param direction: ``+1`` or ``-1``, driving direction of the fleet
+    :param cruise_speed: the LV's cruise speed [m/s]
+    :param geometry: the ego's geometry
+    :param cooperative: ids of every vehicle of the scenario's fleets (the rest is traffic)
+    :param lane_width: width of a lane [m]
+    """
+
+    id: str
+    role: str
+    leader: str
+    slot: int
+    target_y: float
+    direction: int
+    cruise_speed: float
+    geometry: VehicleGeometry
+    cooperative: frozenset[str] = frozenset()
+    lane_width: float = 3.7
+
+
+@dataclass(frozen=True)
+class PlannerSetup:
+    """Everything a vehicle's RC-MPC planner is set up from.
+
+    :param task: the vehicle's task
+    :param road: the road
+    :param limits: actuator and state limits, eq. (7)-(9)
+    :param weights: cost weights, eq. (16)
+    :param planner: planner behaviour
+    :param solver: how the MPC is solved
+    :param dt: step [s]
+    :param slots: OBCA neighbour slots ``M`` (at least 1 is built) [-]
+    :param profile: the method (Table I): MUACP, TCM or SEM
+    :param regularizer: the scenario has rain, so the motion regularizer of eq. (17) is
+        built (used when the profile asks for it)
+    """
+
+    task: VehicleTask
+    road: Road
+    limits: Limits
+    weights: Weights
+    planner: PlannerSettings
+    solver: SolverSettings
+    dt: float
+    slots: int
+    profile: MethodProfile = PROFILES["muacp"]
+    regularizer: bool = False
+
+    def mpc_spec(self) -> MPCSpec:
+        """The spec the vehicle's MPC solvers are built (or shared) from."""
+        return MPCSpec(
+            horizon=self.planner.horizon,
+            slots=max(self.slots, 1),
+            dt=self.dt,
+            geometry=self.task.geometry,
+            limits=self.limits,
+            weights=self.weights,
+            model=self.planner.model,
+            max_iter=self.solver.max_iter,
+            tol=self.solver.tol,
+            regularizer=self.regularizer and self.profile.motion_regularizer,
+            solver=self.solver.name,
+        )

@@ -1,0 +1,131 @@
+"""The run folder on disk: ``episode.npz`` round trip with margins and status flags, and
+loading errors that name the file."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import fields, replace
+
+import numpy as np
+import pytest
+
+from muacp.experiments.outputs import write_run
+from muacp.experiments.run import run_episode
+from muacp.records import (
+    EPISODE,
+    RECORDED_SINCE,
+    RESULT,
+    SCENARIO,
+    TRAJECTORY,
+    TRAJECTORY_COLUMNS,
+    EpisodeFrames,
+    RunFolder,
+    episode_frames,
+    load_frames,
+    save_frames,
+)
+from muacp.scenario import load_scenario
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    """A short noisy Table I episode, its metrics and its run folder."""
+    sc = replace(load_scenario("table1_3"), steps=6)
+    episode, metrics = run_episode(sc, seed=4)
+    out = tmp_path_factory.mktemp("records") / "run"
+    write_run(episode, metrics, out, figures=False)
+    return episode, metrics, out
+
+
+def _equal(a: EpisodeFrames, b: EpisodeFrames) -> None:
+    for f in fields(EpisodeFrames):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray):
+            np.testing.assert_array_equal(x, y, err_msg=f.name)
+        else:
+            assert x == y, f.name
+
+
+def test_episode_file_holds_the_episode(tmp_path, run):
+    episode, _, _ = run
+    frames = episode_frames(episode)
+    np.testing.assert_array_equal(frames.states, episode.states())
+    rec = episode.records[3]
+    k = 1
+    dets = frames.detections[(frames.detections[:, 0] == 3) & (frames.detections[:, 1] == k)]
+    assert len(dets) == len(rec.vehicles[k].detections)
+    np.testing.assert_allclose(dets[0, 2:6], rec.vehicles[k].detections[0].state)
+    np.testing.assert_allclose(frames.plans[3, k], rec.vehicles[k].output.trajectory)
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, states=np.zeros(3))
+    with pytest.raises(ValueError, match="not a muacp episode file"):
+        load_frames(bad)
+
+
+def test_recorded_margins_and_flags_are_the_planners(run):
+    episode, _, _ = run
+    frames = episode_frames(episode)
+    assert len(frames.margins) > 0
+    for t, record in enumerate(episode.records):
+        for k, v in enumerate(record.vehicles):
+            assert frames.margins_at(t, k) == pytest.approx(v.output.margins)
+            assert frames.fallback[t, k] == v.output.status.fallback
+            assert frames.soft[t, k] == v.output.status.soft
+            assert frames.backup[t, k] == v.output.backup
+            assert frames.status[t, k] == str(v.output.status)
+
+
+def test_episode_file_round_trips(tmp_path, run):
+    episode, _, _ = run
+    frames = episode_frames(episode)
+    save_frames(frames, tmp_path / EPISODE)
+    _equal(load_frames(tmp_path / EPISODE), frames)
+
+
+def test_truncated_or_corrupted_episode_file_is_refused_by_name(tmp_path, run):
+    _, _, out = run
+    data = (out / EPISODE).read_bytes()
+    cut = tmp_path / "cut.npz"
+    cut.write_bytes(data[: len(data) // 2])
+    with pytest.raises(ValueError, match="cut.npz"):
+        load_frames(cut)
+    garbled = tmp_path / "garbled.npz"
+    garbled.write_bytes(data[:200] + bytes(len(data) - 200))
+    with pytest.raises(ValueError, match="garbled.npz"):
+        load_frames(garbled)
+    with pytest.raises(ValueError, match="missing.npz"):
+        load_frames(tmp_path / "missing.npz")
+
+
+def test_episode_file_without_margins_is_refused(tmp_path, run):
+    frames = episode_frames(run[0])
+    old = {
+        f.name: getattr(frames, f.name)
+        for f in fields(EpisodeFrames)
+        if f.name not in RECORDED_SINCE
+    }
+    np.savez_compressed(tmp_path / "old.npz", **old)
+    with pytest.raises(ValueError, match=r"old\.npz: an episode file from an older muacp"):
+        load_frames(tmp_path / "old.npz")
+
+
+def test_run_folder_reads_what_the_run_wrote(run):
+    _, metrics, out = run
+    folder = RunFolder.open(out, require=(RESULT, SCENARIO, EPISODE, TRAJECTORY))
+    assert folder.result() == json.loads(metrics.to_json())
+    assert folder.scenario().name == "table1_3" and folder.scenario().steps == 6
+    assert folder.frames().steps == 6 and folder.compare() == []
+    assert "numpy" in folder.versions()
+    rows = folder.trajectory()
+    assert list(rows[0]) == list(TRAJECTORY_COLUMNS) and len(rows) == 3 * 6 + 3
+
+
+def test_run_folder_errors_name_the_file(tmp_path):
+    with pytest.raises(ValueError, match="has no result.json"):
+        RunFolder.open(tmp_path)
+    (tmp_path / RESULT).write_text('{"scenario": "x", ')
+    with pytest.raises(ValueError, match="result.json: not a readable JSON file"):
+        RunFolder.open(tmp_path).result()
+    (tmp_path / TRAJECTORY).write_text("a,b\n1,2\n")
+    with pytest.raises(ValueError, match="trajectory.csv: not a muacp trajectory file"):
+        RunFolder(tmp_path).trajectory()
