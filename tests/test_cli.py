@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import argparse
 import csv
 import json
 import subprocess
 import sys
 
 import pytest
+from tests.experiments.scripted import platoon, scripted, straight
 
-from muacp.cli import main
+from muacp.cli import _print_run, main
+from muacp.experiments.metrics import episode_metrics
 from muacp.scenario import load_scenario
 
 RESULT_KEYS = {
@@ -134,3 +137,19 @@ def test_non_empty_out_is_refused(tmp_path):
     proc = _run_cli("run", "lane_change_3", "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 2 and "--out" in proc.stderr
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
+
+
+def test_the_run_summary_says_why_a_run_failed(capsys):
+    """A 0.06 s final headway (tests/experiments/scripted.py): the verdict names the reason."""
+    xs = (100.0, 94.24, 88.48)
+    metrics = episode_metrics(scripted(platoon(xs), straight(xs, 21.0), ("f1", "f2")))
+    args = argparse.Namespace(method="muacp", sim="2d")
+    _print_run(args, metrics, [])
+    out = capsys.readouterr().out
+    assert out.splitlines()[0].endswith(": FAILURE (headway)")
+    assert "final min headway 0.06 s" in out and "formation time 0.00 s" in out
+    xs = (100.0, 84.5, 69.0)
+    clean = episode_metrics(scripted(platoon(xs), straight(xs, 21.0), ("f1", "f2")))
+    _print_run(args, clean, [metrics])
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].endswith(": SUCCESS") and "compare scripted: FAILURE (headway)" in lines[-1]

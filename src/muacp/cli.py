@@ -244,13 +244,21 @@ def _plant_options(args: argparse.Namespace) -> dict[str, Any]:
     return {}
 
 
-def _nav(metrics: EpisodeMetrics) -> str:
-    nav = metrics.navigation_time
-    return "never" if nav is None else f"{nav:.2f} s"
+def _num(value: float | None, unit: str, digits: int = 2) -> str:
+    """``value`` with its unit, or ``n/a`` when it is None."""
+    return "n/a" if value is None else f"{value:.{digits}f}{unit}"
+
+
+def _when(time_s: float | None) -> str:
+    """A time [s], or ``never``."""
+    return "never" if time_s is None else f"{time_s:.2f} s"
 
 
 def _verdict(metrics: EpisodeMetrics) -> str:
-    return "SUCCESS" if metrics.success else "FAILURE"
+    """``SUCCESS``, or ``FAILURE (reason, ...)``."""
+    if metrics.success:
+        return "SUCCESS"
+    return f"FAILURE ({', '.join(metrics.failure_reasons)})"
 
 
 def _print_run(
@@ -261,12 +269,18 @@ def _print_run(
     head = f"{metrics.scenario} [{args.method}, {args.sim}] seed {metrics.seed}"
     print(f"{head}: {_verdict(metrics)}")
     print(
-        f"  navigation time {_nav(metrics)}, collision {metrics.collision}, "
-        f"min gap {metrics.min_gap:.2f} m, line crossings {metrics.line_crossings}, "
-        f"road departures {metrics.road_departures}"
+        f"  navigation time {_when(metrics.navigation_time)} "
+        f"({metrics.navigation_covered} tested vehicles), "
+        f"formation time {_when(metrics.formation_time)}, "
+        f"final min headway {_num(metrics.final_min_headway, ' s')}"
     )
     print(
-        f"  avg velocity {metrics.avg_velocity:.3f} m/s, avg heading {metrics.avg_heading:.4f} rad"
+        f"  collision {metrics.collision}, min gap {_num(metrics.min_gap, ' m')}, "
+        f"line crossings {metrics.line_crossings}, road departures {metrics.road_departures}"
+    )
+    print(
+        f"  avg velocity {_num(metrics.avg_velocity, ' m/s', 3)}, "
+        f"avg heading {_num(metrics.avg_heading, ' rad', 4)} (navigation windows)"
     )
     print(
         f"  planning time median {st.median:.1f} ms, p95 {st.p95:.1f} ms, "
@@ -284,7 +298,8 @@ def _print_run(
         )
     for other in compare:
         print(
-            f"  compare {other.method}: {_verdict(other)}, navigation time {_nav(other)}, "
+            f"  compare {other.method}: {_verdict(other)}, "
+            f"navigation time {_when(other.navigation_time)}, "
             f"collision {other.collision}, backups {other.backup_activations}"
         )
 

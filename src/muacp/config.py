@@ -63,7 +63,8 @@ class PlannerSettings:
     :param horizon: MPC horizon ``N`` [steps]
     :param model: dynamics inside the MPC: ``exact`` (eq. 2) or ``small_angle`` (eq. 11)
     :param d_min: minimum safe distance between footprints, eq. (13)-(14) [m]
-    :param formation_gap: centre-to-centre gap between formation slots [m]
+    :param formation_gap: a fixed centre-to-centre gap between formation slots (the paper's
+        reading) [m]; None (the default) spaces slots by the ``formation`` block's time gap
     :param max_neighbours: OBCA neighbour slots of each vehicle's MPC, fixed at build [-]
     :param neighbour_range: vehicles farther than this get no slot [m]
     :param check_steps: plan steps checked by the pre-collision check; 0 turns the check off
@@ -85,7 +86,7 @@ class PlannerSettings:
     horizon: int = 20
     model: str = "exact"
     d_min: float = 0.5
-    formation_gap: float = 10.0
+    formation_gap: float | None = None
     max_neighbours: int = 5
     neighbour_range: float = 60.0
     check_steps: int = 10
@@ -114,8 +115,9 @@ class PlannerSettings:
         finite("d_min", self.d_min)
         if self.d_min < 0:
             raise ValueError(f"d_min: must be >= 0 [m], got {self.d_min!r}")
+        if self.formation_gap is not None:
+            positive("formation_gap", self.formation_gap)
         for name in (
-            "formation_gap",
             "neighbour_range",
             "lane_change_factor",
             "gap_time_constant",
@@ -148,6 +150,9 @@ class SolverSettings:
     :param sqp_tolerance: largest hard-constraint violation of an accepted fast plan; a
         margin intrusion beyond it marks the plan soft [m, rad, m/s]
     :param sqp_step_tol: the SQP stops when no input moves more than this [m/s^2 or rad]
+    :param deadline: wall time an IPOPT solve may take (its ``max_wall_time``); past it the
+        solve counts as failed and the backup plan is taken, recorded as ``backup:deadline``
+        [s]; None: no deadline (the benchmark's plain-IPOPT reference)
     """
 
     name: str = "fast"
@@ -158,6 +163,7 @@ class SolverSettings:
     sqp_trust: float = 1.0
     sqp_tolerance: float = 1.0e-3
     sqp_step_tol: float = 1.0e-4
+    deadline: float | None = 0.03
 
     def __post_init__(self) -> None:
         if self.name not in SOLVERS:
@@ -167,12 +173,55 @@ class SolverSettings:
         _integer("fallback_hold", self.fallback_hold, 0)
         for name in ("tol", "sqp_trust", "sqp_tolerance", "sqp_step_tol"):
             positive(name, getattr(self, name))
+        if self.deadline is not None:
+            positive("deadline", self.deadline)
+            finite("deadline", self.deadline)
 
 
 def _integer(name: str, value: object, least: int) -> None:
     """Raise ``ValueError`` naming ``name`` unless ``value`` is an integer ``>= least``."""
     if isinstance(value, bool) or not isinstance(value, int) or value < least:
         raise ValueError(f"{name}: must be an integer >= {least}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class FormationSettings:
+    """The formation manager (:mod:`muacp.planning.formation`) and what a formation is.
+
+    Slots are spaced CACC-style: bumper gap ``standstill_gap + time_gap * v`` at the
+    formation speed ``v``; an FV crosses into a lane only when every vehicle there leaves it
+    ``margin + standstill_gap + accept_time * v``; the MPC keeps ``headway * v`` more than
+    the margin to the vehicle ahead in its lane; at the end of a successful run every bumper
+    gap is at least ``standstill_gap`` and every follower's time headway at least
+    ``min_headway``. Keep ``headway <= accept_time <= min_headway <= time_gap``: a merge the
+    acceptance allows must not violate the headway rows, and slots must make a success.
+
+    :param standstill_gap: bumper gap ``s_0`` at rest [m]
+    :param time_gap: time gap ``T_g`` of the slot spacing [s]
+    :param accept_time: time gap ``T_a`` of the gap acceptance [s]
+    :param headway: time headway ``h`` the MPC keeps to the vehicle ahead in its lane, on top
+        of the margin; 0 turns it off [s]
+    :param min_headway: least final time headway of a successful run [s]
+    """
+
+    standstill_gap: float = 2.0
+    time_gap: float = 0.6
+    accept_time: float = 0.4
+    headway: float = 0.3
+    min_headway: float = 0.5
+
+    def __post_init__(self) -> None:
+        positive("standstill_gap", self.standstill_gap)
+        finite("standstill_gap", self.standstill_gap)
+        for name in ("time_gap", "accept_time", "headway", "min_headway"):
+            finite(name, getattr(self, name))
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name}: must be >= 0 [s], got {getattr(self, name)!r}")
+        if self.time_gap < self.min_headway:
+            raise ValueError(
+                f"time_gap: {self.time_gap} s is below min_headway ({self.min_headway} s): "
+                "the slots could never make a successful formation"
+            )
 
 
 @dataclass(frozen=True)
@@ -279,6 +328,7 @@ class Scenario:
     :param weights: cost weights
     :param planner: RC-MPC settings
     :param solver: how the MPC is solved
+    :param formation: slot spacing, gap acceptance and what a formation is
     :param tested: ids of the vehicles the averaged metrics use (default: all FVs)
     :param perception: how vehicles perceive each other
     :param communication: V2V connectivity
@@ -298,6 +348,7 @@ class Scenario:
     weights: Weights = field(default_factory=Weights)
     planner: PlannerSettings = field(default_factory=PlannerSettings)
     solver: SolverSettings = field(default_factory=SolverSettings)
+    formation: FormationSettings = field(default_factory=FormationSettings)
     tested: tuple[str, ...] | None = None
     perception: PerceptionSettings = field(default_factory=PerceptionSettings)
     communication: CommunicationSettings = field(default_factory=CommunicationSettings)
@@ -317,6 +368,7 @@ class Scenario:
         if not self.vehicles:
             raise ValueError("vehicles: at least one vehicle is needed")
         self._check_vehicles()
+        self._check_formation_gap()
 
     def _check_vehicles(self) -> None:
         ids = [v.id for v in self.vehicles]
@@ -354,6 +406,25 @@ class Scenario:
             for name in self.tested:
                 if name not in ids:
                     raise ValueError(f"tested: unknown vehicle id {name!r}")
+
+    def _check_formation_gap(self) -> None:
+        """A fixed formation gap must hold the two longest vehicles of every fleet (the
+        slots are assigned from the states, so any two may end up neighbours) with the
+        standstill gap between them."""
+        gap = self.planner.formation_gap
+        if gap is None:
+            return
+        for fleet in sorted({v.fleet for v in self.vehicles}):
+            lengths = sorted(v.geometry.length for v in self.vehicles if v.fleet == fleet)
+            if len(lengths) < 2:
+                continue
+            need = 0.5 * (lengths[-1] + lengths[-2]) + self.formation.standstill_gap
+            if gap < need:
+                raise ValueError(
+                    f"planner.formation_gap: {gap} m cannot hold fleet {fleet!r} (needs >= "
+                    f"{need:g} m: vehicles of {lengths[-1]:g} m and {lengths[-2]:g} m with "
+                    f"formation.standstill_gap {self.formation.standstill_gap:g} m between)"
+                )
 
     def vehicle(self, vehicle_id: str) -> VehicleSpec:
         """The spec of ``vehicle_id``."""

@@ -50,6 +50,8 @@ class Message:
     :param plan: the sender's planned trajectory ``(N+1, 4)`` from that step, or None
     :param detections: the sender's own detections at that step
     :param size: the sender's own ``(length, width)`` [m]
+    :param formation: from a fleet's LV, its FVs' ids in slot order (front first); the
+        formation manager's assignment (:mod:`muacp.planning.formation`), else empty
     """
 
     sender: str
@@ -58,6 +60,7 @@ class Message:
     plan: np.ndarray | None = None
     detections: tuple[Detection, ...] = ()
     size: tuple[float, float] = (4.5, 1.8)
+    formation: tuple[str, ...] = ()
 
     def self_report(self, state: np.ndarray) -> Detection:
         """The sender's report of itself at ``state``: its own box, confidence 1."""

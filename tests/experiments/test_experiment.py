@@ -10,8 +10,15 @@ import sys
 import pytest
 
 from muacp.experiments.experiment import run_table1, sweep_from_file, table1_jobs
+from muacp.experiments.formation_check import FAILURE_REASONS
 from muacp.experiments.jobs import Execution, run_jobs, run_seed
-from muacp.experiments.tables import TABLE1_COLUMNS, summarize, wilson_interval
+from muacp.experiments.tables import (
+    FAILURE_COLUMNS,
+    TABLE1_COLUMNS,
+    summarize,
+    table1_markdown,
+    wilson_interval,
+)
 from muacp.scenario import ScenarioError
 
 
@@ -87,6 +94,74 @@ def test_summary_counts_successes():
     assert row["success_rate"] == pytest.approx(2 / 3) and row["collisions"] == 1
     assert row["navigation_time"] == pytest.approx(3.0)
     assert row["rms_jerk"] == pytest.approx(0.2) and row["rms_heading_rate"] is None
+
+
+def _reason_rows():
+    """Four runs as ``runs.csv`` has them: a success, a collision that also timed out, a
+    0.06 s headway and an FV out of order that never merged."""
+    cases = (
+        (True, "", 2.0, 3.0, 0.8),
+        (False, "collision+timeout", 3.0, 4.0, 0.7),
+        (False, "headway", 1.0, 1.5, 0.06),
+        (False, "not_merged+order", None, None, -0.2),
+    )
+    return [
+        {
+            "platoon_size": 3,
+            "method": "muacp",
+            "success": s,
+            "failure_reasons": f,
+            "collision": "collision" in f,
+            "navigation_time": n,
+            "formation_time": t,
+            "avg_velocity": None if n is None else 10.0,
+            "avg_heading": None if n is None else 0.01,
+            "final_min_headway": h,
+            "backup_activations": 0,
+            "min_gap": 1.0,
+            "solve_ms_median": 2.0,
+        }
+        for s, f, n, t, h in cases
+    ]
+
+
+def test_summary_counts_failure_reasons_and_what_the_averages_cover():
+    (row,) = summarize(_reason_rows(), ("platoon_size", "method"))
+    assert row["runs"] == 4 and row["success_rate"] == pytest.approx(0.25)
+    assert (row["success_ci_low"], row["success_ci_high"]) == pytest.approx(wilson_interval(1, 4))
+    counts = {reason: row[f"failed_{reason}"] for reason in FAILURE_REASONS}
+    assert counts == {
+        "collision": 1,
+        "departure": 0,
+        "line": 0,
+        "not_merged": 1,
+        "timeout": 1,
+        "order": 1,
+        "headway": 1,
+    }
+    assert row["collisions"] == 1
+    assert row["navigation_runs"] == 3 and row["navigation_time"] == pytest.approx(2.0)
+    assert row["avg_velocity"] == pytest.approx(10.0)
+    assert row["formation_runs"] == 3 and row["formation_time"] == pytest.approx(8.5 / 3)
+    assert row["final_min_headway"] == pytest.approx(-0.2)
+
+
+def test_summary_reads_reasons_as_lists_and_rows_without_the_column():
+    rows = _reason_rows()
+    rows[1]["failure_reasons"] = ["collision", "timeout"]
+    del rows[2]["failure_reasons"]  # a row written before the column existed
+    (row,) = summarize(rows, ("method",))
+    assert row["failed_collision"] == row["failed_timeout"] == 1 and row["failed_headway"] == 0
+
+
+def test_table1_markdown_shows_the_counts():
+    summary = summarize(_reason_rows(), ("platoon_size", "method"))
+    md = table1_markdown(summary, "t")
+    assert "| Success rate | 0.25 |" in md
+    assert "| Runs the three averages cover | 3 |" in md
+    for reason in FAILURE_REASONS:
+        assert f"| Failed: {reason} | {summary[0][f'failed_{reason}']} |" in md
+    assert set(FAILURE_COLUMNS) <= set(TABLE1_COLUMNS)
 
 
 def test_sweep_file_errors_name_the_field(tmp_path):

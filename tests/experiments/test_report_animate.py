@@ -7,9 +7,11 @@ import re
 import pytest
 import yaml
 from PIL import Image
+from tests.experiments.scripted import platoon, scripted, straight
 from tests.helpers import random_scenario
 
 from muacp.cli import main
+from muacp.experiments.metrics import episode_metrics
 from muacp.experiments.report import build_report
 from muacp.records import load_frames
 from muacp.scenario import bundled_names, dump_scenario, load_scenario, scenario_from_dict
@@ -61,3 +63,14 @@ def test_animate_and_report_refuse_other_folders(tmp_path, capsys):
     assert main(["report", str(tmp_path / "nope")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("muacp: error: DIR:") and "\n" not in err
+
+
+def test_report_of_a_failed_run_names_its_reasons(tmp_path):
+    """A result.json with a 0.06 s final headway (tests/experiments/scripted.py)."""
+    xs = (100.0, 94.24, 88.48)
+    metrics = episode_metrics(scripted(platoon(xs), straight(xs, 21.0), ("f1", "f2")))
+    (tmp_path / "result.json").write_text(metrics.to_json())
+    page = build_report(tmp_path)
+    assert "<title>test [scripted]: FAILURE (headway)</title>" in page
+    assert "<th>failure_reasons</th>" in page and "<td>headway</td>" in page
+    assert "<th>final_min_headway</th>" in page and "<th>formation_time</th>" in page

@@ -33,6 +33,13 @@ def test_margin_follows_eq_21():
 
 
 def test_plan_is_ok_and_starts_a_lane_change(scenario):
+    """The FV level with its slot (15.5 m behind the LV at 15 m/s): the gap is open."""
+    scenario = make_scenario(
+        vehicles=[
+            {"id": "lv", "role": "LV", "lane": 0, "x": 20.0, "v": 15.0},
+            {"id": "fv", "role": "FV", "lane": 1, "x": 4.5, "v": 15.0},
+        ]
+    )
     planners = make_planners(scenario)
     out = planners["fv"].plan(_input(scenario, "fv"))
     assert out.status.outcome is Outcome.OK and not out.backup
@@ -51,9 +58,14 @@ def test_solver_failure_is_a_status_and_backup_follows(scenario):
     assert np.isfinite(out.trajectory).all()
 
 
-def test_broadcast_plan_that_cuts_in_is_avoided(scenario):
+@pytest.mark.parametrize("headway", [0.0, 0.3])
+def test_broadcast_plan_that_cuts_in_is_avoided(scenario, headway):
     """The FV announces it will cut into the LV's lane 5 m ahead of it: the LV must keep
-    the margin from that plan at every checked step, or take its backup."""
+    the margin from that plan at every checked step and yield. With the headway rows on,
+    the margin towards the car now ahead in its lane grows by ``h v`` (5 m at 15 m/s), more
+    than braking within the rate limits can open in 1 s: the plan relaxes it (``ok:margin``,
+    the backup being no safer) but still keeps ``d_min`` and brakes at least as hard."""
+    scenario = replace(scenario, formation=replace(scenario.formation, headway=headway))
     planners = make_planners(scenario)
     lv0 = initial_state(scenario, "lv")
     s = np.arange(22)
@@ -66,7 +78,7 @@ def test_broadcast_plan_that_cuts_in_is_avoided(scenario):
         for k in range(1, 21)
     ]
     free = make_planners(scenario)["lv"].plan(_input(scenario, "lv"))
-    assert out.status.outcome is Outcome.OK
+    assert out.status.outcome is (Outcome.OK if headway == 0.0 else Outcome.MARGIN)
     assert min(gaps) >= scenario.planner.d_min - 1e-3
     assert out.trajectory[-1, 0] < free.trajectory[-1, 0] - 0.1  # it yields: slows down
 

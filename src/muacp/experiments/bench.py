@@ -87,7 +87,9 @@ def bench_scenario(
         steps=steps,
         seed=seed,
         planner=planner,
-        solver=SolverSettings(name=solver),
+        solver=SolverSettings(
+            name=solver, deadline=None if solver == "reference" else SolverSettings().deadline
+        ),
     )
 
 

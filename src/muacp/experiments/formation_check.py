@@ -14,10 +14,12 @@ the whole episode).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from muacp.config import Scenario, formation_slots
 
 FAILURE_REASONS = (
     "collision",
@@ -47,6 +49,62 @@ class FleetEnd:
     direction: int
 
 
+def fleet_ends(scenario: Scenario, broadcast: Mapping[str, Sequence[str]]) -> list[FleetEnd]:
+    """Every fleet's slot order at the end: its LV, then its FVs in the order the LV last
+    broadcast (``PlannerOutput.formation``), or in the nominal order of
+    :func:`muacp.config.formation_slots` when that is empty or does not list exactly the
+    fleet's FVs; the direction is the LV's lane's.
+
+    :param broadcast: the FV ids in slot order (front first) each LV last followed, by LV id
+    """
+    index = {v.id: k for k, v in enumerate(scenario.vehicles)}
+    slots = formation_slots(scenario)
+    ends = []
+    for fleet in dict.fromkeys(v.fleet for v in scenario.vehicles):
+        members = [v for v in scenario.vehicles if v.fleet == fleet]
+        leader = next(v for v in members if v.role == "LV")
+        fvs = [v.id for v in members if v.role == "FV"]
+        order = tuple(broadcast.get(leader.id, ()))
+        if len(order) != len(fvs) or set(order) != set(fvs):
+            order = tuple(sorted(fvs, key=lambda i: slots[i]))
+        ends.append(
+            FleetEnd(
+                (index[leader.id], *(index[i] for i in order)),
+                scenario.road.direction(leader.lane),
+            )
+        )
+    return ends
+
+
+def _bumper_gaps(final: np.ndarray, lengths: np.ndarray, fleet: FleetEnd) -> np.ndarray:
+    """Bumper gaps ``(n-1,)`` from each vehicle to the one before it in slot order, along
+    the driving direction [m] (negative: the follower is beside or ahead of it)."""
+    idx = list(fleet.order)
+    x = final[idx, 0] * fleet.direction
+    half = 0.5 * lengths[idx]
+    return x[:-1] - x[1:] - half[:-1] - half[1:]
+
+
+def final_min_headway(
+    final: np.ndarray, lengths: np.ndarray, fleets: Sequence[FleetEnd]
+) -> float | None:
+    """Smallest follower time headway ``bumper gap / follower speed`` across the fleets, in
+    slot order [s] (negative: a follower ahead of the vehicle before it); None when no
+    fleet has a moving follower (followers at rest have no time headway: the standstill
+    gap judges them).
+
+    :param final: final states ``(V, 4)``
+    :param lengths: body lengths ``(V,)`` [m]
+    :param fleets: every fleet's slot order
+    """
+    headways = []
+    for fleet in fleets:
+        v = final[list(fleet.order[1:]), 3]
+        moving = v > 0.0
+        headways += list(_bumper_gaps(final, lengths, fleet)[moving] / v[moving])
+    return float(min(headways)) if headways else None
+
+
 def formation_faults(
     final: np.ndarray,
     lengths: np.ndarray,
@@ -66,11 +124,10 @@ def formation_faults(
     for fleet in fleets:
         x = final[list(fleet.order), 0] * fleet.direction
         v = final[list(fleet.order), 3]
-        half = 0.5 * lengths[list(fleet.order)]
         if np.any(np.diff(x) >= 0.0):  # each one must be behind the one before it
             faults.add("order")
             continue
-        bumper = x[:-1] - x[1:] - half[:-1] - half[1:]
+        bumper = _bumper_gaps(final, lengths, fleet)
         follower_v = np.maximum(v[1:], 1e-9)
         if np.any(bumper < standstill_gap) or np.any(bumper / follower_v < min_headway):
             faults.add("headway")

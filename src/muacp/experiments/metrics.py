@@ -8,127 +8,71 @@
 * line crossings: steps at which a corner of a vehicle lies beyond the solid centre line,
   on the other direction's side;
 * road departures: vehicle-steps at which a corner of a vehicle lies more than
-  ``ROAD_TOLERANCE`` beyond the road's outer edges (``y = 0`` and ``y = lanes * lane_width``:
-  off the paved road; the planner's road rows keep the corners on it, conservatively);
+  ``ROAD_TOLERANCE`` beyond the road's outer edges (``y = 0`` and
+  ``y = lanes * lane_width``: off the paved road; the planner's road rows keep the corners
+  on it, conservatively);
 * in target lane: centre within 0.5 m of the target lane centre and heading within 0.05 rad
-  of the lane direction; navigation time: the first time all vehicles are in their target
-  lanes [s]; success: that happens, with no collision, no line crossing and no road
-  departure (the last two are our additions to SPEC 7: a vehicle that breaks the traffic
-  rule or leaves the road has not done the task either);
-* averaged velocity / heading: means over the tested vehicles and all steps, heading
-  relative to the lane direction (negative = towards lower-numbered lanes for +x traffic);
+  of the lane direction; formation time: the first time all vehicles are in their target
+  lanes [s]; per vehicle, ``reached_time``: its first time in its target lane [s];
+* navigation time, averaged velocity / heading (the paper's, SPEC 7): over the *tested*
+  vehicles (``Scenario.tested_ids``, by default the FVs) that reach their target lanes, the
+  mean of each one's first time in its lane, and the means of its speed and of its heading
+  relative to its lane direction over its navigation window ``[0, t_nav]`` (negative heading
+  = towards lower-numbered lanes for +x traffic); ``navigation_covered``: how many tested
+  vehicles they cover (0: all three are None);
+* final time headway: at the last step, in every fleet's slot order (the LV, then the FVs in
+  the order of the LV's last ``PlannerOutput.formation``, or the nominal
+  ``formation_slots`` order when that does not list exactly the fleet's FVs), each moving
+  follower's bumper gap to the vehicle before it over its speed; ``final_min_headway`` is
+  the smallest [s] (None: no moving follower);
+* success: no failure reason, i.e. no collision, no road departure, no line crossing, every
+  vehicle in its target lane at the last step, and every fleet a formation at the last step
+  (FVs behind their LV in slot order, bumper gaps >= ``formation.standstill_gap``, time
+  headways >= ``formation.min_headway``); ``failure_reasons`` lists every reason that
+  applies, in the order of
+  :data:`~muacp.experiments.formation_check.FAILURE_REASONS` (the road and line conditions
+  are our additions to the paper: a vehicle that breaks the traffic rule or leaves the road
+  has not done the task either);
 * smoothness: RMS heading rate, commanded jerk and steering rate, measured jerk (tested);
 * solve time per planning call (median / p95 / max) [ms], overall and per vehicle: the whole
   call (``solve_time_ms``) and the optimizer alone (``optimizer_time_ms``, the fast path and
   any IPOPT fallback); solver failures, fallbacks, backups.
 
 :func:`episode_metrics` returns them as a frozen :class:`EpisodeMetrics`: ``to_json()`` is
-``result.json``, ``row()`` the flat row of an experiment's ``runs.csv``.
+``result.json``, ``row()`` the flat row of an experiment's ``runs.csv``. The geometric
+checks and their tolerances live in :mod:`muacp.experiments.ground_truth`, the formation
+checks in :mod:`muacp.experiments.formation_check`.
 """
 
 from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass
-from itertools import combinations
 from typing import Any
 
 import numpy as np
-import shapely
 
-from muacp.models.footprint import corners, corners_of
+from muacp.experiments.formation_check import (
+    FAILURE_REASONS,
+    NavigationAverages,
+    final_min_headway,
+    fleet_ends,
+    formation_faults,
+    lane_faults,
+    navigation_averages,
+)
+from muacp.experiments.ground_truth import (
+    first_true,
+    footprint_polygons,
+    in_target_lane,
+    line_crossings,
+    pair_distances,
+    road_departures,
+    traffic_distances,
+)
 from muacp.models.frames import wrap_angle
 from muacp.planning.interface import PlannerOutput
 from muacp.simulation.simulator import Episode
-
-LANE_TOLERANCE = 0.5
-"""Largest lateral offset from the target lane centre that counts as in the lane [m]."""
-HEADING_TOLERANCE = 0.05
-"""Largest heading error that counts as aligned with the lane [rad]."""
-ROAD_TOLERANCE = 0.05
-"""How far a corner may lie beyond a road edge before it counts as a departure [m]."""
-
-
-def footprint_polygons(states: np.ndarray, lengths: np.ndarray, widths: np.ndarray) -> np.ndarray:
-    """Polygons ``(T, V)`` of all vehicles at all steps from states ``(T, V, 4)``."""
-    t, v = states.shape[:2]
-    pts = np.stack([corners_of(states[:, k], lengths[k], widths[k]) for k in range(v)], axis=1)
-    return shapely.polygons(pts.reshape(t, v, 4, 2))
-
-
-def pair_distances(polys: np.ndarray) -> np.ndarray:
-    """Distances ``(T, P)`` between every pair of vehicles at every step."""
-    pairs = list(combinations(range(polys.shape[1]), 2))
-    if not pairs:
-        return np.full((polys.shape[0], 0), np.inf)
-    return np.stack([shapely.distance(polys[:, i], polys[:, j]) for i, j in pairs], axis=1)
-
-
-def traffic_distances(episode: Episode, fleet: np.ndarray) -> np.ndarray:
-    """Distances ``(T+1, V * M)`` between every fleet vehicle (polygons ``fleet (T+1, V)``)
-    and every traffic vehicle."""
-    ids = episode.traffic_ids
-    if not ids:
-        return np.zeros((len(episode.records) + 1, 0))
-    traffic = footprint_polygons(
-        episode.traffic_states(),
-        np.array([episode.traffic_geometry[i].length for i in ids]),
-        np.array([episode.traffic_geometry[i].width for i in ids]),
-    )
-    return np.stack(
-        [
-            shapely.distance(fleet[:, k], traffic[:, m])
-            for k in range(fleet.shape[1])
-            for m in range(traffic.shape[1])
-        ],
-        axis=1,
-    )
-
-
-def line_crossings(episode: Episode) -> int:
-    """Vehicle-steps with a corner on the wrong side of the solid centre line."""
-    road = episode.scenario.road
-    line = road.centre_line
-    if line is None:
-        return 0
-    states = episode.states()
-    count = 0
-    for k, spec in enumerate(episode.scenario.vehicles):
-        direction = road.direction(spec.lane)
-        for z in states[:, k]:
-            ys = corners(z[0], z[1], z[2], spec.geometry.length, spec.geometry.width)[:, 1]
-            count += bool(np.any(ys > line) if direction > 0 else np.any(ys < line))
-    return count
-
-
-def road_departures(episode: Episode) -> int:
-    """Vehicle-steps with a corner more than ``ROAD_TOLERANCE`` beyond the outer edges."""
-    low, high = -ROAD_TOLERANCE, episode.scenario.road.width + ROAD_TOLERANCE
-    states = episode.states()
-    count = 0
-    for k, spec in enumerate(episode.scenario.vehicles):
-        ys = corners_of(states[:, k], spec.geometry.length, spec.geometry.width)[..., 1]
-        count += int(np.sum(np.any((ys < low) | (ys > high), axis=1)))
-    return count
-
-
-def in_target_lane(episode: Episode) -> np.ndarray:
-    """``(T+1, V)`` booleans: vehicle in its target lane, aligned with it."""
-    sc = episode.scenario
-    states = episode.states()
-    out = np.zeros(states.shape[:2], dtype=bool)
-    for k, spec in enumerate(sc.vehicles):
-        lane = sc.target_lane(spec)
-        dy = np.abs(states[:, k, 1] - sc.road.lane_centre(lane))
-        dphi = np.abs(wrap_angle(states[:, k, 2] - sc.road.heading(lane)))
-        out[:, k] = (dy <= LANE_TOLERANCE) & (dphi <= HEADING_TOLERANCE)
-    return out
-
-
-def first_true(flags: np.ndarray) -> int | None:
-    """Index of the first True, or None."""
-    idx = np.flatnonzero(flags)
-    return int(idx[0]) if idx.size else None
 
 
 @dataclass(frozen=True)
@@ -214,18 +158,23 @@ class VehicleMetrics:
 ROW_FIELDS = (
     "seed",
     "success",
+    "failure_reasons",
     "collision",
     "line_crossings",
     "road_departures",
     "navigation_time",
+    "navigation_covered",
+    "formation_time",
     "avg_velocity",
     "avg_heading",
     "min_gap",
+    "final_min_headway",
     "rms_heading_rate",
     "rms_jerk",
     "rms_steer_rate",
 )
-"""Fields copied as they are into a row, before the solve times."""
+"""Fields copied into a row, before the solve times (``failure_reasons`` joined by ``+``,
+empty on success)."""
 ROW_COUNTS = ("solver_fallbacks", "solver_failures", "backup_activations", "steps")
 """Fields copied into a row after the solve times."""
 
@@ -238,21 +187,29 @@ class EpisodeMetrics:
     :param scenario: scenario name
     :param method: planning method
     :param seed: the run's seed
-    :param success: all vehicles reached their target lanes, with no collision, no line
-        crossing and no road departure
+    :param success: no failure reason
+    :param failure_reasons: why the run failed, in the order of ``FAILURE_REASONS`` (empty
+        on success)
     :param collision: footprints intersect, or the plant reported a crash
     :param line_crossings: vehicle-steps across the solid centre line
     :param road_departures: vehicle-steps off the road
-    :param navigation_time: first time all vehicles are in their target lanes [s] (None:
+    :param navigation_time: mean first time of the tested vehicles in their target lanes
+        [s] (None: none got there)
+    :param navigation_covered: tested vehicles the navigation figures cover
+    :param formation_time: first time all vehicles are in their target lanes [s] (None:
         never)
-    :param avg_velocity: mean speed of the tested vehicles [m/s]
-    :param avg_heading: mean heading of the tested vehicles relative to their lanes [rad]
+    :param avg_velocity: mean speed of the tested vehicles over their navigation windows
+        [m/s] (None: none got there)
+    :param avg_heading: mean heading of the tested vehicles relative to their lanes over
+        their navigation windows [rad] (None: none got there)
     :param rms_heading_rate: [rad/s], see :class:`Smoothness`
     :param rms_jerk: [m/s^3]
     :param rms_steer_rate: [rad/s]
     :param rms_measured_jerk: [m/s^3]
     :param min_gap: smallest gap between two fleet footprints [m] (None: one vehicle)
     :param min_gap_traffic: smallest gap from the fleet to traffic [m] (None: no traffic)
+    :param final_min_headway: smallest follower time headway at the last step [s] (None:
+        no moving follower)
     :param footprint_collision: footprints intersect (the plant's own flag aside)
     :param sim: the simulator that ran
     :param traffic_vehicles: number of the plant's uncontrolled vehicles
@@ -271,18 +228,22 @@ class EpisodeMetrics:
     method: str
     seed: int
     success: bool
+    failure_reasons: tuple[str, ...]
     collision: bool
     line_crossings: int
     road_departures: int
     navigation_time: float | None
-    avg_velocity: float
-    avg_heading: float
+    navigation_covered: int
+    formation_time: float | None
+    avg_velocity: float | None
+    avg_heading: float | None
     rms_heading_rate: float
     rms_jerk: float
     rms_steer_rate: float
     rms_measured_jerk: float
     min_gap: float | None
     min_gap_traffic: float | None
+    final_min_headway: float | None
     footprint_collision: bool
     sim: str
     traffic_vehicles: int
@@ -316,6 +277,7 @@ class EpisodeMetrics:
         return {
             **head,
             **{k: getattr(self, k) for k in ROW_FIELDS},
+            "failure_reasons": "+".join(self.failure_reasons),
             "solve_ms_median": self.solve_time_ms.median,
             "solve_ms_p95": self.solve_time_ms.p95,
             "solve_ms_max": self.solve_time_ms.max,
@@ -351,6 +313,61 @@ def vehicle_metrics(
     return tuple(out)
 
 
+@dataclass(frozen=True)
+class FormationEnd:
+    """The fleets at the last step (:func:`formation_end`).
+
+    :param faults: lane and formation faults (``not_merged`` / ``timeout``, ``order``,
+        ``headway``), in the order of ``FAILURE_REASONS``
+    :param min_headway: smallest follower time headway [s] (None: no moving follower)
+    """
+
+    faults: tuple[str, ...]
+    min_headway: float | None
+
+
+def last_formations(episode: Episode) -> dict[str, tuple[str, ...]]:
+    """Every vehicle's last ``PlannerOutput.formation`` (the FV ids in slot order), by id."""
+    if not episode.records:
+        return {}
+    return {v.id: tuple(v.output.formation) for v in episode.records[-1].vehicles}
+
+
+def formation_end(episode: Episode, in_lane: np.ndarray, lengths: np.ndarray) -> FormationEnd:
+    """Lane faults (``in_lane (T+1, V)`` from :func:`in_target_lane`) and every fleet's
+    formation faults at the last step, in the slot order its LV last broadcast.
+
+    :param lengths: body lengths ``(V,)`` in scenario order [m]
+    """
+    sc = episode.scenario
+    final = episode.states()[-1]
+    fleets = fleet_ends(sc, last_formations(episode))
+    form = sc.formation
+    found = lane_faults(in_lane) + formation_faults(
+        final, lengths, fleets, form.standstill_gap, form.min_headway
+    )
+    return FormationEnd(
+        tuple(r for r in FAILURE_REASONS if r in found),
+        final_min_headway(final, lengths, fleets),
+    )
+
+
+def tested_navigation(episode: Episode, in_lane: np.ndarray) -> NavigationAverages:
+    """The paper's navigation time, averaged velocity and heading over the tested vehicles'
+    navigation windows (:func:`~muacp.experiments.formation_check.navigation_averages`).
+
+    :param in_lane: ``(T+1, V)`` from :func:`in_target_lane`
+    """
+    sc = episode.scenario
+    states = episode.states()
+    tested = [k for k, v in enumerate(sc.vehicles) if v.id in sc.tested_ids()]
+    heading = np.stack(
+        [wrap_angle(states[:, k, 2] - sc.road.heading(sc.vehicles[k].lane)) for k in tested],
+        axis=1,
+    ).reshape(states.shape[0], len(tested))
+    return navigation_averages(states[:, tested, 3], heading, in_lane[:, tested], sc.dt)
+
+
 def episode_metrics(episode: Episode) -> EpisodeMetrics:
     """The metrics of ``result.json`` (see the module docstring)."""
     sc = episode.scenario
@@ -368,30 +385,34 @@ def episode_metrics(episode: Episode) -> EpisodeMetrics:
     crossings = line_crossings(episode)
     departures = road_departures(episode)
     in_lane = in_target_lane(episode)
-    nav_step = first_true(in_lane.all(axis=1))
-    success = nav_step is not None and not collision and crossings == 0 and departures == 0
+    formation_step = first_true(in_lane.all(axis=1))
+    end = formation_end(episode, in_lane, lengths)
+    flags = {"collision": collision, "departure": departures > 0, "line": crossings > 0}
+    found = {r for r, hit in flags.items() if hit} | set(end.faults)
+    reasons = tuple(r for r in FAILURE_REASONS if r in found)
+    nav = tested_navigation(episode, in_lane)
 
     tested = [i for i, v in enumerate(sc.vehicles) if v.id in sc.tested_ids()]
-    rel_heading = np.stack(
-        [wrap_angle(states[:, k, 2] - sc.road.heading(v.lane)) for k, v in enumerate(sc.vehicles)],
-        axis=1,
-    )
     outputs = [[v.output for v in r.vehicles] for r in episode.records]
     flat = [o for row in outputs for o in row]
     return EpisodeMetrics(
         scenario=sc.name,
         method=episode.method,
         seed=episode.seed,
-        success=bool(success),
+        success=not reasons,
+        failure_reasons=reasons,
         collision=collision,
         line_crossings=int(crossings),
         road_departures=departures,
-        navigation_time=None if nav_step is None else nav_step * dt,
-        avg_velocity=float(states[:, tested, 3].mean()),
-        avg_heading=float(rel_heading[:, tested].mean()),
+        navigation_time=nav.navigation_time,
+        navigation_covered=nav.covered,
+        formation_time=None if formation_step is None else formation_step * dt,
+        avg_velocity=nav.avg_velocity,
+        avg_heading=nav.avg_heading,
         **asdict(smoothness(episode, tested)),
         min_gap=float(dists.min()) if dists.size else None,
         min_gap_traffic=float(to_traffic.min()) if to_traffic.size else None,
+        final_min_headway=end.min_headway,
         footprint_collision=footprint_collision,
         sim=episode.plant,
         traffic_vehicles=len(episode.traffic_ids),

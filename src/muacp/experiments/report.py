@@ -27,8 +27,12 @@ RUN_FIELDS = (
     "sim",
     "seed",
     "success",
+    "failure_reasons",
     "collision",
     "navigation_time",
+    "navigation_covered",
+    "formation_time",
+    "final_min_headway",
     "min_gap",
     "min_gap_traffic",
     "line_crossings",
@@ -58,6 +62,8 @@ def _fmt(value: Any) -> str:
         return f"{value:.4g}"
     if isinstance(value, dict):
         return ", ".join(f"{k} {_fmt(v)}" for k, v in value.items())
+    if isinstance(value, list | tuple):  # failure reasons, as runs.csv writes them
+        return "+".join(_fmt(v) for v in value)
     if value is None:
         return "-"
     return str(value)
@@ -125,7 +131,10 @@ def _provenance(folder: Path) -> str:
 
 def _run_body(run: RunFolder) -> tuple[str, str]:
     result = run.result()
+    reasons = ", ".join(result.get("failure_reasons") or ())
     verdict = "SUCCESS" if result.get("success") else "FAILURE"
+    if reasons and not result.get("success"):
+        verdict += f" ({reasons})"
     title = f"{result.get('scenario')} [{result.get('method')}]: {verdict}"
     parts = [
         "<h2>Result</h2>",

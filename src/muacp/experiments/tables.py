@@ -1,4 +1,6 @@
-"""Summaries of experiment rows: success rates with Wilson intervals, Table I layout."""
+"""Summaries of experiment rows: success rates with Wilson intervals, the runs failing for
+each reason (:data:`~muacp.experiments.formation_check.FAILURE_REASONS`), averages with the
+number of runs they cover, Table I layout."""
 
 from __future__ import annotations
 
@@ -10,6 +12,11 @@ from typing import Any
 
 import numpy as np
 
+from muacp.experiments.formation_check import FAILURE_REASONS
+
+FAILURE_COLUMNS = tuple(f"failed_{reason}" for reason in FAILURE_REASONS)
+"""Per reason, the runs that failed for it (a run can fail for several)."""
+
 TABLE1_COLUMNS = (
     "platoon_size",
     "method",
@@ -20,7 +27,12 @@ TABLE1_COLUMNS = (
     "navigation_time",
     "avg_velocity",
     "avg_heading",
+    "navigation_runs",
+    "formation_time",
+    "formation_runs",
     "collisions",
+    *FAILURE_COLUMNS,
+    "final_min_headway",
     "solve_ms_median",
 )
 
@@ -39,18 +51,37 @@ def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float,
 
 
 def _stat(values: list[Any], fn=np.mean) -> float | None:
-    """``fn`` of the values that are numbers (not None, not NaN), or None if there are none."""
-    vals = [float(v) for v in values if v is not None and v == v]
+    """``fn`` of the values that are numbers (not None, not NaN, not an empty CSV cell), or
+    None if there are none."""
+    vals = [float(v) for v in values if v is not None and v == v and v != ""]
     return float(fn(vals)) if vals else None
+
+
+def failure_reasons(row: dict[str, Any]) -> tuple[str, ...]:
+    """The failure reasons of a row: ``runs.csv`` joins them by ``+`` (empty: none); rows
+    written before the column existed have none."""
+    value = row.get("failure_reasons") or ()
+    if isinstance(value, str):
+        value = value.split("+")
+    return tuple(r for r in value if r)
+
+
+def _covered(values: list[Any]) -> int:
+    """How many values are numbers (not None, not NaN, not empty)."""
+    return len([v for v in values if v is not None and v == v and v != ""])
 
 
 def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[str, Any]]:
     """One summary row per distinct ``keys`` combination, in first-seen order.
 
-    Navigation time is averaged over the runs that reached it; velocity and heading over
-    all runs; the smoothness figures (RMS heading rate, commanded jerk and steering rate of
-    the tested vehicles, :func:`muacp.experiments.metrics.smoothness`) and the solve time
-    are medians over the runs (rows written before those columns existed give None).
+    Navigation time, averaged velocity and heading (each run's over its tested vehicles'
+    navigation windows) are averaged over the runs where some tested vehicle reached its
+    lane (``navigation_runs``), the formation time over the runs where every vehicle did
+    (``formation_runs``); ``failed_<reason>`` counts the runs failing for each reason;
+    ``final_min_headway`` is the smallest over the runs; the smoothness figures (RMS heading
+    rate, commanded jerk and steering rate of the tested vehicles,
+    :func:`muacp.experiments.metrics.smoothness`) and the solve time are medians over the
+    runs (rows written before a column existed give None, or 0 for the failure counts).
     """
     groups: dict[tuple, list[dict[str, Any]]] = {}
     for row in rows:
@@ -60,6 +91,9 @@ def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[
         n = len(group)
         wins = sum(bool(r["success"]) for r in group)
         low, high = wilson_interval(wins, n)
+        reasons = [failure_reasons(r) for r in group]
+        nav = [r["navigation_time"] for r in group]
+        formed = [r.get("formation_time") for r in group]
         out.append(
             {
                 **dict(zip(keys, key, strict=True)),
@@ -67,10 +101,18 @@ def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[
                 "success_rate": wins / n,
                 "success_ci_low": low,
                 "success_ci_high": high,
-                "navigation_time": _stat([r["navigation_time"] for r in group]),
+                "navigation_time": _stat(nav),
                 "avg_velocity": _stat([r["avg_velocity"] for r in group]),
                 "avg_heading": _stat([r["avg_heading"] for r in group]),
+                "navigation_runs": _covered(nav),
+                "formation_time": _stat(formed),
+                "formation_runs": _covered(formed),
                 "collisions": sum(bool(r["collision"]) for r in group),
+                **{
+                    col: sum(reason in found for found in reasons)
+                    for col, reason in zip(FAILURE_COLUMNS, FAILURE_REASONS, strict=True)
+                },
+                "final_min_headway": _stat([r.get("final_min_headway") for r in group], np.min),
                 "backup_activations": sum(int(r["backup_activations"]) for r in group),
                 "min_gap": min(float(r["min_gap"]) for r in group),
                 **{k: _stat([r.get(k) for r in group], np.median) for k in SMOOTHNESS},
@@ -100,7 +142,9 @@ def _fmt(value: Any, digits: int = 4) -> str:
 
 
 def table1_markdown(summary: Sequence[dict[str, Any]], title: str) -> str:
-    """The paper's Table I layout: one block per platoon size, one column per method."""
+    """The paper's Table I layout: one block per platoon size, one column per method; after
+    the paper's rows, how many runs the averages cover and the runs failing for each
+    reason."""
     lines = [f"# {title}", ""]
     for size in dict.fromkeys(r["platoon_size"] for r in summary):
         block = [r for r in summary if r["platoon_size"] == size]
@@ -117,7 +161,12 @@ def table1_markdown(summary: Sequence[dict[str, Any]], title: str) -> str:
             ("Navigation time (s)", "navigation_time", 2),
             ("Averaged velocity (m/s)", "avg_velocity", 4),
             ("Averaged heading angle (rad)", "avg_heading", 4),
+            ("Runs the three averages cover", "navigation_runs", 0),
+            ("Formation time (s)", "formation_time", 2),
+            ("Runs the formation time covers", "formation_runs", 0),
             ("Collisions", "collisions", 0),
+            *((f"Failed: {r}", f"failed_{r}", 0) for r in FAILURE_REASONS),
+            ("Min. final time headway (s)", "final_min_headway", 2),
             ("Backup activations", "backup_activations", 0),
             ("Min. ground-truth gap (m)", "min_gap", 2),
             ("Solve time median (ms)", "solve_ms_median", 1),

@@ -20,6 +20,10 @@ def vehicle_tasks(scenario: Scenario) -> dict[str, VehicleTask]:
     tasks = {}
     for spec in scenario.vehicles:
         leader = scenario.leader_of(spec)
+        fleet = sorted(
+            (v.id for v in scenario.vehicles if v.fleet == spec.fleet and v.role == "FV"),
+            key=slots.__getitem__,
+        )
         tasks[spec.id] = VehicleTask(
             id=spec.id,
             role=spec.role,
@@ -31,6 +35,7 @@ def vehicle_tasks(scenario: Scenario) -> dict[str, VehicleTask]:
             geometry=spec.geometry,
             cooperative=cooperative,
             lane_width=road.lane_width,
+            fleet=tuple(fleet),
         )
     return tasks
 
@@ -59,6 +64,7 @@ def make_planners(scenario: Scenario, method: str = "muacp") -> dict[str, Planne
                 slots=slots,
                 profile=profile,
                 regularizer=rain,
+                formation=scenario.formation,
             )
         )
         for vid, task in vehicle_tasks(scenario).items()

@@ -52,6 +52,11 @@ class Outcome(Enum):
     """The check predicted an intrusion the backup plan avoids better: backup taken."""
     BACKUP_SOLVER = "backup:solver"
     """No solver returned a usable plan: backup taken."""
+    BACKUP_CORRIDOR = "backup:corridor"
+    """The plan leaves the lane corridor (the margins and the corridor could not both be
+    kept): backup taken, braking in the current lane."""
+    BACKUP_DEADLINE = "backup:deadline"
+    """The solver ran past its deadline (``solver.deadline``): backup taken."""
 
 
 @dataclass(frozen=True)
@@ -76,12 +81,12 @@ class PlanStatus:
     @property
     def backup(self) -> bool:
         """The backup plan was taken."""
-        return self.outcome in (Outcome.BACKUP_COLLISION, Outcome.BACKUP_SOLVER)
+        return self.outcome.value.startswith("backup:")
 
     @property
     def solver_failed(self) -> bool:
         """No solver returned a usable plan."""
-        return self.outcome is Outcome.BACKUP_SOLVER
+        return self.outcome in (Outcome.BACKUP_SOLVER, Outcome.BACKUP_DEADLINE)
 
     def __str__(self) -> str:
         return self.outcome.value
@@ -98,6 +103,8 @@ class PlannerOutput:
     :param iterations: optimizer iterations
     :param margins: the safety margin ``d_kj,t`` used against each neighbour this step, by
         neighbour id [m] (eq. 21 / newmargin)
+    :param formation: the FVs' ids in slot order (front first) that the planner follows; a
+        fleet's LV broadcasts it (the formation manager, :mod:`muacp.planning.formation`)
     :param compute_time_s: wall time of the whole planning call [s], set by the base class
     :param solve_time_s: wall time of the optimizer alone (fast path and any fallback) [s]
     """
@@ -108,6 +115,7 @@ class PlannerOutput:
     status: PlanStatus = field(default_factory=PlanStatus)
     iterations: int = 0
     margins: dict[str, float] = field(default_factory=dict)
+    formation: tuple[str, ...] = ()
     compute_time_s: float = 0.0
     solve_time_s: float = 0.0
 

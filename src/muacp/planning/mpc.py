@@ -132,6 +132,8 @@ def build_solver(spec: MPCSpec) -> ca.Function:
         "ipopt.max_iter": spec.max_iter,
         "ipopt.tol": spec.tol,
     }
+    if spec.deadline is not None:  # a missed deadline is a failure: the backup is taken
+        opts["ipopt.max_wall_time"] = spec.deadline
     if spec.solver != "reference":  # primal-dual warm start (also the fast path's fallback)
         opts.update(
             {

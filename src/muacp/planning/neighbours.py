@@ -18,13 +18,14 @@ Everything after step 1 is in the driving frame (:mod:`muacp.models.frames`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from muacp.config import PlannerSettings
 from muacp.models.frames import to_local
 from muacp.models.prediction import constant_velocity
+from muacp.planning.formation import headway_margins
 from muacp.planning.interface import PlannerInput
 from muacp.planning.setup import VehicleTask
 from muacp.planning.world import MethodProfile, world_view
@@ -87,12 +88,15 @@ class Neighbours:
     :param predictions: ``(J, N+1, 4)`` predicted states, row 0 now
     :param margins: ``(J, N)`` margins for steps ``1..N`` [m]
     :param leader: the fleet leader's predicted states ``(N+1, 4)``, None when unknown
+    :param planned: which predictions come from a broadcast plan (the rest: constant
+        velocity from a box)
     """
 
     detections: tuple[Detection, ...]
     predictions: np.ndarray
     margins: np.ndarray
     leader: np.ndarray | None
+    planned: tuple[bool, ...] = ()
 
     @property
     def sizes(self) -> list[tuple[float, float]]:
@@ -186,7 +190,8 @@ def observe(
     confidence = np.array([d.confidence for d in dets], dtype=float)
     margins = np.repeat(safety_margin(confidence, settings.d_min, d_max)[:, None], n, axis=1)
     leader = preds[list(view).index(task.leader)] if task.leader in view else None
-    return Neighbours(dets, preds, margins, leader)
+    planned = tuple(t.plan is not None and len(t.plan) > 1 for t in view.values())
+    return Neighbours(dets, preds, margins, leader, planned)
 
 
 def reach(settings: PlannerSettings, v_max: float, dt: float) -> float:
@@ -213,3 +218,14 @@ def traffic_ahead(
         if (same or target) and x > z0[0] and (best is None or gap < best[0]):
             best = (gap, float(v))
     return best
+
+
+def with_headway(nbrs: Neighbours, zref: np.ndarray, width: float, headway: float) -> Neighbours:
+    """The neighbours with the time headway ``h v_ref`` added to the margin of every one
+    ahead in the ego's lane (:func:`muacp.planning.formation.headway_margins`): the OBCA rows
+    and the pre-collision check then keep a headway as well as the margin of eq. (21)."""
+    if headway <= 0.0 or not nbrs.detections:
+        return nbrs
+    widths = np.array([d.width for d in nbrs.detections])
+    extra = headway_margins(zref, width, nbrs.predictions, widths, headway)
+    return replace(nbrs, margins=nbrs.margins + extra)

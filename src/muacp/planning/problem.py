@@ -51,6 +51,7 @@ class MPCSpec:
     :param model: ``exact`` or ``small_angle`` dynamics
     :param max_iter: IPOPT iteration limit [-]
     :param tol: IPOPT tolerance [-]
+    :param deadline: IPOPT's wall-time limit per solve (``max_wall_time``) [s], None: none
     :param regularizer: include the motion regularizer ``alpha ||z_hat - z||^2`` (eq. 17)
     :param solver: ``fast`` or ``ipopt`` (IPOPT warm-started in primal and dual variables; for
         ``fast`` the fallback of :mod:`muacp.planning.sqp`) or
@@ -66,6 +67,7 @@ class MPCSpec:
     model: str = "exact"
     max_iter: int = 150
     tol: float = 1e-6
+    deadline: float | None = None
     regularizer: bool = False
     solver: str = "fast"
 
@@ -156,6 +158,11 @@ class MPCSolution:
     def soft(self) -> bool:
         """The plan relaxes a margin (the SQP's ``:soft`` flag)."""
         return self.status.endswith(":soft")
+
+    @property
+    def timed_out(self) -> bool:
+        """IPOPT stopped at its deadline (``solver.deadline``, IPOPT's ``max_wall_time``)."""
+        return self.status == "Maximum_WallTime_Exceeded"
 
 
 # -- eq. (16): cost --------------------------------------------------------------------------

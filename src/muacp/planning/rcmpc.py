@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from muacp.models.frames import local_bounds, to_global, to_local
+from muacp.models.frames import to_global, to_local
 from muacp.planning.chain import SolverChain
 from muacp.planning.interface import Planner, PlannerInput, PlannerOutput, PlanStatus
 from muacp.planning.neighbours import (
@@ -35,7 +35,9 @@ from muacp.planning.neighbours import (
     reach,
     safety_margin,
     traffic_ahead,
+    with_headway,
 )
+from muacp.planning.platoon import PlatoonRole
 from muacp.planning.problem import MPCProblem
 from muacp.planning.reference import (
     ReferenceSettings,
@@ -82,9 +84,7 @@ class RCMPCPlanner(Planner):
         )
         self.reference = ReferenceSettings.of(st, task.geometry, setup.limits, setup.dt)
         self._reach = reach(st, setup.limits.v_max, setup.dt)
-        half_w = task.geometry.width / 2
-        lo, hi = local_bounds(setup.road.carriageway(task.direction), task.direction)
-        self.y_bounds = (lo + half_w, hi - half_w)
+        self.platoon = PlatoonRole(task, setup.road, setup.formation, st.formation_gap)
         self.y_target = to_local(np.array([0.0, task.target_y, 0.0, 0.0]), task.direction)[1]
         self._lateral: tuple[float, float, float] | None = None
         self.estimator = MismatchEstimator(task.geometry, setup.dt, st.feedback_window)
@@ -95,8 +95,12 @@ class RCMPCPlanner(Planner):
         u_prev = np.asarray(inp.last_input, dtype=float)
         ratios = self.estimator.update(inp.ego, u_prev)
         nbrs = observe(inp, task, self.profile, st, self._reach, self.dt)
+        order = self.platoon.update_order(inp, nbrs)
+        goal = self.platoon.lateral_goal(z0, nbrs, st.horizon, self.dt)
+        corridor = self.platoon.corridor(z0, goal)
+        zref, v_cap = self._reference(z0, u_prev, nbrs, goal)
+        nbrs = with_headway(nbrs, zref, task.geometry.width, self.setup.formation.headway)
         slots = self.slots.fill(inp.ego, z0, nbrs, st.horizon)
-        zref, v_cap = self._reference(z0, u_prev, nbrs)
         alpha = st.alpha * inp.rain_rate / st.alpha_rain if self.spec.regularizer else 0.0
         problem = MPCProblem(
             z0=z0,
@@ -106,13 +110,13 @@ class RCMPCPlanner(Planner):
             nb_half=slots.half,
             margins=slots.margins,
             active=slots.active,
-            y_bounds=self.y_bounds,
+            y_bounds=corridor.bounds,
             v_cap=None if v_cap is None else v_cap + CAP_TOLERANCE,
             regularizer=(alpha, float(ratios[0]), float(ratios[1])),
         )
         result = self.chain.solve(problem, slots.changed)
         sol = result.solution
-        outcome, states, inputs = self.safety.check(sol, z0, u_prev, nbrs)
+        outcome, states, inputs = self.safety.check(sol, z0, u_prev, nbrs, corridor.bounds)
         status = PlanStatus(
             outcome=outcome,
             solver=result.solver,
@@ -128,15 +132,20 @@ class RCMPCPlanner(Planner):
             status=status,
             iterations=sol.iterations,
             margins={d.id: float(nbrs.margins[i, 0]) for i, d in enumerate(nbrs.detections)},
+            formation=order,
             solve_time_s=result.solve_time_s,
         )
 
     def _reference(
-        self, z0: np.ndarray, u_prev: np.ndarray, nbrs: Neighbours
+        self, z0: np.ndarray, u_prev: np.ndarray, nbrs: Neighbours, goal: int
     ) -> tuple[np.ndarray, np.ndarray | None]:
-        """The ``(N+1, 4)`` reference (driving frame) and the IDM speed cap ``(N+1,)``
-        behind traffic [m/s] (None without traffic ahead)."""
+        """The ``(N+1, 4)`` reference (driving frame) towards the centre of lane ``goal``
+        and the IDM speed cap ``(N+1,)`` behind traffic [m/s] (None without traffic
+        ahead)."""
         slot_x, slot_v = self._slot_trajectory(z0, nbrs.leader)
+        y_goal = to_local(
+            np.array([0.0, self.road.lane_centre(goal), 0.0, 0.0]), self.task.direction
+        )[1]
         v_cap = None
         ahead = traffic_ahead(self.task, z0, self.y_target, nbrs)
         if ahead is not None:
@@ -147,9 +156,7 @@ class RCMPCPlanner(Planner):
         start = lateral_start(
             z0, u_prev[1], self._lateral, self.task.geometry, self.settings.reference_reset
         )
-        zref, self._lateral = reference(
-            z0, start, self.y_target, slot_x, slot_v, self.reference, v_cap
-        )
+        zref, self._lateral = reference(z0, start, y_goal, slot_x, slot_v, self.reference, v_cap)
         return zref, v_cap
 
     def _slot_trajectory(
@@ -163,5 +170,4 @@ class RCMPCPlanner(Planner):
             return cruise_slot(z_loc[0], z_loc[3], cruise, n + 1, self.dt, tau)
         if leader is None:  # the leader is unknown this step: keep the speed
             return cruise_slot(z_loc[0], z_loc[3], z_loc[3], n + 1, self.dt, tau)
-        x = leader[:, 0] - self.task.slot * self.settings.formation_gap
-        return x, leader[:, 3]
+        return leader[:, 0] - self.platoon.slot_offset(leader[:, 3]), leader[:, 3]

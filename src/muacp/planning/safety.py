@@ -3,6 +3,8 @@
 After each solve, the first ``check_steps`` states of the plan are checked against the exact
 rectangles of the neighbours' predicted trajectories: a step whose Shapely distance is below
 the margin ``d_kj,t`` (less a small tolerance) predicts a collision. When the solver failed,
+or ran past its deadline, or when the plan leaves the vehicle's lane corridor (the margins and
+the corridor could not both be kept: the vehicle brakes in its lane rather than leaving it),
 or when the check predicts a collision and the backup plan intrudes less into the inflated
 neighbours than the plan does (a noisy box that jumped inside the margin cannot be escaped by
 braking either), the vehicle takes the backup plan: brake and car-follow in its current
@@ -15,6 +17,10 @@ lane, i.e.
 
 every command clipped to the limits of eq. (8)-(9), rolled out over the horizon with the
 exact model so the backup is a plan too (and is broadcast like any plan).
+
+The check is speed-aware: the margins it checks include the time headway ``h v`` towards the
+vehicle ahead in the ego's lane (:func:`muacp.planning.formation.headway_margins`), so a plan
+that closes to a 0.06 s headway at 21 m/s is unsafe even where the footprints keep 0.5 m.
 """
 
 from __future__ import annotations
@@ -32,7 +38,7 @@ from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry, exact_step
 from muacp.planning.interface import Outcome
 from muacp.planning.neighbours import Neighbours
-from muacp.planning.problem import MPCSolution
+from muacp.planning.problem import MPCSolution, corner_row
 
 K_Y = 0.8
 """Lateral gain of the backup's lane keeping [1/s]."""
@@ -177,14 +183,23 @@ class SafetyLayer:
         )
 
     def check(
-        self, solution: MPCSolution, z0: np.ndarray, u_prev: np.ndarray, nbrs: Neighbours
+        self,
+        solution: MPCSolution,
+        z0: np.ndarray,
+        u_prev: np.ndarray,
+        nbrs: Neighbours,
+        corridor: tuple[float, float] | None = None,
     ) -> tuple[Outcome, np.ndarray, np.ndarray]:
         """The plan to execute, ``(outcome, states, inputs)`` (driving frame): the backup
-        when the solver failed, or when the plan intrudes into a margin and the backup
-        intrudes less; the solver's plan otherwise."""
+        when the solver failed or ran past its deadline, when the plan leaves the lane
+        ``corridor`` (bounds on the centre at heading 0, as the MPC's road rows), or when it
+        intrudes into a margin and the backup intrudes less; the solver's plan otherwise."""
         if not solution.success:
-            return (Outcome.BACKUP_SOLVER, *self.backup_for(z0, u_prev, nbrs))
+            failed = Outcome.BACKUP_DEADLINE if solution.timed_out else Outcome.BACKUP_SOLVER
+            return (failed, *self.backup_for(z0, u_prev, nbrs))
         states, inputs = solution.states, solution.inputs
+        if corridor is not None and self.corridor_excess(states, corridor) > self.tolerance:
+            return (Outcome.BACKUP_CORRIDOR, *self.backup_for(z0, u_prev, nbrs))
         shortfall = self.shortfall(states, nbrs)
         if shortfall > 0.0:
             b_states, b_inputs = self.backup_for(z0, u_prev, nbrs)
@@ -192,6 +207,17 @@ class SafetyLayer:
                 return Outcome.BACKUP_COLLISION, b_states, b_inputs
             return Outcome.MARGIN, states, inputs  # the backup would be no safer
         return Outcome.OK, states, inputs
+
+    def corridor_excess(self, states: np.ndarray, corridor: tuple[float, float]) -> float:
+        """How far [m] a plan reaches beyond the corridor over its whole horizon (a plan
+        that means to leave its lane is refused before it gets there), measured on the
+        corner rows ``y -+ (L/2) phi`` (:func:`muacp.planning.problem.corner_row`);
+        ``<= 0`` inside it, ``-inf`` with the check off."""
+        if self.check_steps < 1 or len(states) < 2:
+            return -np.inf
+        y, phi = states[1:, 1], states[1:, 2]
+        rows = np.stack([corner_row(y, phi, side, self.backup.geometry) for side in (1, -1)])
+        return float(max(corridor[0] - rows.min(), rows.max() - corridor[1]))
 
     def backup_for(
         self, z0: np.ndarray, u_prev: np.ndarray, nbrs: Neighbours

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from muacp.config import PlannerSettings, SolverSettings, Weights
+from muacp.config import FormationSettings, PlannerSettings, SolverSettings, Weights
 from muacp.models.limits import Limits
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
@@ -32,6 +32,7 @@ class VehicleTask:
     :param geometry: the ego's geometry
     :param cooperative: ids of every vehicle of the scenario's fleets (the rest is traffic)
     :param lane_width: width of a lane [m]
+    :param fleet: the FVs of its fleet in their nominal slot order (front first)
     """
 
     id: str
@@ -44,6 +45,7 @@ class VehicleTask:
     geometry: VehicleGeometry
     cooperative: frozenset[str] = frozenset()
     lane_width: float = 3.7
+    fleet: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -61,6 +63,7 @@ class PlannerSetup:
     :param profile: the method (Table I): MUACP, TCM or SEM
     :param regularizer: the scenario has rain, so the motion regularizer of eq. (17) is
         built (used when the profile asks for it)
+    :param formation: slot spacing and gap acceptance of the formation manager
     """
 
     task: VehicleTask
@@ -73,6 +76,7 @@ class PlannerSetup:
     slots: int
     profile: MethodProfile = PROFILES["muacp"]
     regularizer: bool = False
+    formation: FormationSettings = FormationSettings()
 
     def mpc_spec(self) -> MPCSpec:
         """The spec the vehicle's MPC solvers are built (or shared) from."""
@@ -86,6 +90,7 @@ class PlannerSetup:
             model=self.planner.model,
             max_iter=self.solver.max_iter,
             tol=self.solver.tol,
+            deadline=self.solver.deadline,
             regularizer=self.regularizer and self.profile.motion_regularizer,
             solver=self.solver.name,
         )

@@ -15,14 +15,15 @@ linearization; :func:`muacp.planning.obca.separating_planes` is the NumPy refere
 then solves the Gauss-Newton QP of eq. (16) in the inputs ``U`` (single shooting: the
 states are the model's rollout, eq. 2 or 11, so every iterate is dynamically exact), with
 the input, rate, heading, speed and road bounds of eq. (7)-(9) and the linearized plane
-constraints, inside a trust region. Margins and road edges are soft, exactly as in the
+constraints, inside a trust region. Margins are soft, exactly as in the
 IPOPT MPC (:mod:`muacp.planning.mpc`: eq. 14a with a slack ``sigma >= 0`` costing
 ``w (sigma + sigma^2)``, ``w`` far above any multiplier, so the plan keeps every margin
 whenever it can): a soft row that the iterate violates gets its slack in the QP, so a noisy
 box inside the margin still gets the plan that intrudes least instead of no plan. A step
 is accepted when the exact merit (cost, the soft rows' penalties, and a heavy penalty on
 violated hard rows) decreases, else the trust region shrinks. The plan is returned only
-when it meets every hard constraint (inputs, rates, heading, speed) at the true rollout
+when it meets every hard constraint (inputs, rates, heading, speed, and the road / lane
+corridor edges, hard here as the lane corridor asks; IPOPT keeps them soft) at the true rollout
 within ``sqp_tolerance``, flagged ``:soft`` when it intrudes into a margin (measured against
 the exact planes); anything else (QP failure, no progress, a hard violation) is a failure
 and the caller falls back to IPOPT.
@@ -159,12 +160,9 @@ class FastMPC:
         self._diff = diff
         self._h_const = np.diag(self._wu) + diff.T @ (self._wdu[:, None] * diff)
         self._radius = float(np.hypot(spec.geometry.length, spec.geometry.width) / 2)
-        # slack columns of the rows after the planes: the road edges', then the hard rows
-        # (heading, speed, rates: -1)
-        self._soft_road = (
-            np.concatenate([np.arange(n), np.full(4 * n, -1)]),
-            np.full(n, w.road_slack),
-        )
+        # the rows after the planes are hard (column -1): the road / lane-corridor edges, then
+        # heading, speed and rates
+        self._hard_columns = np.full(5 * n, -1)
 
     # -- pieces ----------------------------------------------------------------------------
     def _rollout(self, u: np.ndarray, z0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -282,22 +280,18 @@ class FastMPC:
         jac = np.concatenate([jac_gap.reshape(-1, 2 * n), road_jac, s3[:, 2], s3[:, 3], self._diff])
         lo = np.concatenate([np.zeros(4 * k), np.where(upper, -np.inf, y_lo), hard_lo])
         hi = np.concatenate([np.full(4 * k, np.inf), np.where(upper, y_hi, np.inf), hard_hi])
-        # soft rows (eq. 14a and the road edges, as in the IPOPT MPC): slack column per
-        # near pair (its four corners share it) and per road row; -1 marks a hard row
-        road_column, road_weight = self._soft_road
-        column = np.concatenate([np.repeat(np.arange(k), 4), k + road_column])
-        # a road row's slack pushes it back inside from its edge
-        sign = np.concatenate([np.ones(4 * k), edge_sign, np.zeros(4 * n)])
-        weight = np.concatenate([np.full(k, w.margin_slack), road_weight])
-        # the merit's exact penalties, over every active pair and step
+        # soft rows (eq. 14a, as in the IPOPT MPC): a slack column per near pair (its four
+        # corners share it); -1 marks a hard row. The road / lane-corridor edges are hard
+        # here: a plan that leaves the corridor is no plan of the fast path (IPOPT, its
+        # fallback, keeps them soft with a weight above the margins')
+        column = np.concatenate([np.repeat(np.arange(k), 4), self._hard_columns])
+        sign = np.concatenate([np.ones(4 * k), np.zeros(5 * n)])
+        weight = np.full(k, w.margin_slack)
+        # the merit's exact penalty, over every active pair and step
         intrusion = np.maximum(-gaps.min(axis=-1, initial=np.inf), 0.0)
-        edge = np.maximum(np.maximum(y_lo - y, y - y_hi), 0.0)
-        penalty = float(
-            soft_penalty(w.margin_slack, intrusion, np.sum)
-            + soft_penalty(w.road_slack, edge, np.sum)
-        )
-        rest = rows[4 * k + n :]
-        hard_viol = float(np.max(np.maximum(hard_lo - rest, rest - hard_hi), initial=0.0))
+        penalty = float(soft_penalty(w.margin_slack, intrusion, np.sum))
+        rest = rows[4 * k :]
+        hard_viol = float(np.max(np.maximum(lo[4 * k :] - rest, rest - hi[4 * k :]), initial=0.0))
         return Linearization(
             cost,
             grad,

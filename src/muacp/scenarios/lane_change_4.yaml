@@ -8,6 +8,6 @@ seed: 0
 road: {lanes: 3, lane_width: 3.7}
 vehicles:
   - {id: lv, role: LV, lane: 0, x: 30.0, v: 15.0}
-  - {id: fv1, role: FV, lane: 1, x: 20.0, v: 15.0}
-  - {id: fv2, role: FV, lane: 2, x: 10.0, v: 15.0}
-  - {id: fv3, role: FV, lane: 0, x: 0.0, v: 15.0}
+  - {id: fv1, role: FV, lane: 1, x: 14.5, v: 15.0}
+  - {id: fv2, role: FV, lane: 2, x: -1.0, v: 15.0}
+  - {id: fv3, role: FV, lane: 0, x: -16.5, v: 15.0}

@@ -8,7 +8,7 @@ seed: 0
 road: {lanes: 3, lane_width: 3.7}
 vehicles:
   - {id: lv, role: LV, lane: 0, x: 40.0, v: 15.0}
-  - {id: fv1, role: FV, lane: 1, x: 30.0, v: 15.0}
-  - {id: fv2, role: FV, lane: 2, x: 20.0, v: 15.0}
-  - {id: fv3, role: FV, lane: 0, x: 10.0, v: 15.0}
-  - {id: fv4, role: FV, lane: 1, x: 0.0, v: 15.0}
+  - {id: fv1, role: FV, lane: 1, x: 24.5, v: 15.0}
+  - {id: fv2, role: FV, lane: 2, x: 9.0, v: 15.0}
+  - {id: fv3, role: FV, lane: 0, x: -6.5, v: 15.0}
+  - {id: fv4, role: FV, lane: 1, x: -22.0, v: 15.0}

@@ -9,8 +9,8 @@ seed: 0
 road: {lanes: 3, lane_width: 3.7}
 vehicles:
   - {id: lv, role: LV, lane: 0, x: 50.0, v: 15.0}
-  - {id: fv1, role: FV, lane: 1, x: 40.0, v: 15.0}
-  - {id: fv2, role: FV, lane: 2, x: 30.0, v: 15.0}
-  - {id: fv3, role: FV, lane: 0, x: 20.0, v: 15.0}
-  - {id: fv4, role: FV, lane: 1, x: 10.0, v: 15.0}
-  - {id: fv5, role: FV, lane: 2, x: 0.0, v: 15.0}
+  - {id: fv1, role: FV, lane: 1, x: 34.5, v: 15.0}
+  - {id: fv2, role: FV, lane: 2, x: 19.0, v: 15.0}
+  - {id: fv3, role: FV, lane: 0, x: 3.5, v: 15.0}
+  - {id: fv4, role: FV, lane: 1, x: -12.0, v: 15.0}
+  - {id: fv5, role: FV, lane: 2, x: -27.5, v: 15.0}

@@ -5,7 +5,7 @@ description: >-
   FV's box of the LV is fitted to a partial view, shifted and of low confidence; V2V
   connectivity sigma = 0.1 (90% of messages lost).
 dt: 0.05
-steps: 120
+steps: 240
 seed: 0
 road: {lanes: 3, lane_width: 3.7}
 perception: {model: lidar, beams: 720, range: 60.0, range_noise: 0.03}

@@ -18,55 +18,55 @@ vehicles:
 - id: fv1
   role: FV
   lane: 1
-  x: 110.0
+  x: 104.5
   v: 15.0
 - id: fv2
   role: FV
   lane: 2
-  x: 100.0
+  x: 89.0
   v: 15.0
 - id: fv3
   role: FV
   lane: 3
-  x: 90.0
+  x: 73.5
   v: 15.0
 - id: fv4
   role: FV
   lane: 0
-  x: 80.0
+  x: 58.0
   v: 15.0
 - id: fv5
   role: FV
   lane: 1
-  x: 70.0
+  x: 42.5
   v: 15.0
 - id: fv6
   role: FV
   lane: 2
-  x: 60.0
+  x: 27.0
   v: 15.0
 - id: fv7
   role: FV
   lane: 3
-  x: 50.0
+  x: 11.5
   v: 15.0
 - id: fv8
   role: FV
   lane: 0
-  x: 40.0
+  x: -4.0
   v: 15.0
 - id: fv9
   role: FV
   lane: 1
-  x: 30.0
+  x: -19.5
   v: 15.0
 - id: fv10
   role: FV
   lane: 2
-  x: 20.0
+  x: -35.0
   v: 15.0
 - id: fv11
   role: FV
   lane: 3
-  x: 10.0
+  x: -50.5
   v: 15.0

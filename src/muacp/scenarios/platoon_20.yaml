@@ -18,95 +18,95 @@ vehicles:
 - id: fv1
   role: FV
   lane: 1
-  x: 190.0
+  x: 184.5
   v: 15.0
 - id: fv2
   role: FV
   lane: 2
-  x: 180.0
+  x: 169.0
   v: 15.0
 - id: fv3
   role: FV
   lane: 3
-  x: 170.0
+  x: 153.5
   v: 15.0
 - id: fv4
   role: FV
   lane: 0
-  x: 160.0
+  x: 138.0
   v: 15.0
 - id: fv5
   role: FV
   lane: 1
-  x: 150.0
+  x: 122.5
   v: 15.0
 - id: fv6
   role: FV
   lane: 2
-  x: 140.0
+  x: 107.0
   v: 15.0
 - id: fv7
   role: FV
   lane: 3
-  x: 130.0
+  x: 91.5
   v: 15.0
 - id: fv8
   role: FV
   lane: 0
-  x: 120.0
+  x: 76.0
   v: 15.0
 - id: fv9
   role: FV
   lane: 1
-  x: 110.0
+  x: 60.5
   v: 15.0
 - id: fv10
   role: FV
   lane: 2
-  x: 100.0
+  x: 45.0
   v: 15.0
 - id: fv11
   role: FV
   lane: 3
-  x: 90.0
+  x: 29.5
   v: 15.0
 - id: fv12
   role: FV
   lane: 0
-  x: 80.0
+  x: 14.0
   v: 15.0
 - id: fv13
   role: FV
   lane: 1
-  x: 70.0
+  x: -1.5
   v: 15.0
 - id: fv14
   role: FV
   lane: 2
-  x: 60.0
+  x: -17.0
   v: 15.0
 - id: fv15
   role: FV
   lane: 3
-  x: 50.0
+  x: -32.5
   v: 15.0
 - id: fv16
   role: FV
   lane: 0
-  x: 40.0
+  x: -48.0
   v: 15.0
 - id: fv17
   role: FV
   lane: 1
-  x: 30.0
+  x: -63.5
   v: 15.0
 - id: fv18
   role: FV
   lane: 2
-  x: 20.0
+  x: -79.0
   v: 15.0
 - id: fv19
   role: FV
   lane: 3
-  x: 10.0
+  x: -94.5
   v: 15.0

@@ -7,7 +7,7 @@ description: >-
   U[-3, 3] m and speed by U[-1, 1] m/s (our choice: the paper does not say what else
   its random runs vary).
 dt: 0.05
-steps: 100
+steps: 200
 seed: 0
 road: {lanes: 3, lane_width: 3.7}
 planner: {d_max: 2.0}
@@ -17,5 +17,5 @@ start_jitter: {x: 3.0, v: 1.0}
 tested: [fv1]
 vehicles:
   - {id: lv, role: LV, lane: 0, x: 20.0, v: 15.0}
-  - {id: fv1, role: FV, lane: 1, x: 10.0, v: 15.0}
-  - {id: fv2, role: FV, lane: 2, x: 0.0, v: 15.0}
+  - {id: fv1, role: FV, lane: 1, x: 4.5, v: 15.0}
+  - {id: fv2, role: FV, lane: 2, x: -11.0, v: 15.0}

@@ -7,7 +7,7 @@ description: >-
   U[-3, 3] m and speed by U[-1, 1] m/s (our choice: the paper does not say what else
   its random runs vary).
 dt: 0.05
-steps: 100
+steps: 200
 seed: 0
 road: {lanes: 3, lane_width: 3.7}
 planner: {d_max: 2.0}
@@ -17,8 +17,8 @@ start_jitter: {x: 3.0, v: 1.0}
 tested: [fv1, fv4]
 vehicles:
   - {id: lv, role: LV, lane: 0, x: 50.0, v: 15.0}
-  - {id: fv1, role: FV, lane: 1, x: 40.0, v: 15.0}
-  - {id: fv2, role: FV, lane: 2, x: 30.0, v: 15.0}
-  - {id: fv3, role: FV, lane: 0, x: 20.0, v: 15.0}
-  - {id: fv4, role: FV, lane: 1, x: 10.0, v: 15.0}
-  - {id: fv5, role: FV, lane: 2, x: 0.0, v: 15.0}
+  - {id: fv1, role: FV, lane: 1, x: 34.5, v: 15.0}
+  - {id: fv2, role: FV, lane: 2, x: 19.0, v: 15.0}
+  - {id: fv3, role: FV, lane: 0, x: 3.5, v: 15.0}
+  - {id: fv4, role: FV, lane: 1, x: -12.0, v: 15.0}
+  - {id: fv5, role: FV, lane: 2, x: -27.5, v: 15.0}

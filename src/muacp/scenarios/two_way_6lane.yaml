@@ -9,8 +9,8 @@ seed: 0
 road: {lanes: 6, lane_width: 3.7, oncoming_lanes: 3}
 vehicles:
   - {id: a_lv, role: LV, fleet: A, lane: 2, x: 20.0, v: 15.0}
-  - {id: a_fv1, role: FV, fleet: A, lane: 1, x: 10.0, v: 15.0}
-  - {id: a_fv2, role: FV, fleet: A, lane: 0, x: 0.0, v: 15.0}
+  - {id: a_fv1, role: FV, fleet: A, lane: 1, x: 4.5, v: 15.0}
+  - {id: a_fv2, role: FV, fleet: A, lane: 0, x: -11.0, v: 15.0}
   - {id: b_lv, role: LV, fleet: B, lane: 3, x: 80.0, v: 15.0}
-  - {id: b_fv1, role: FV, fleet: B, lane: 4, x: 90.0, v: 15.0}
-  - {id: b_fv2, role: FV, fleet: B, lane: 5, x: 100.0, v: 15.0}
+  - {id: b_fv1, role: FV, fleet: B, lane: 4, x: 95.5, v: 15.0}
+  - {id: b_fv2, role: FV, fleet: B, lane: 5, x: 111.0, v: 15.0}

@@ -307,6 +307,7 @@ def _broadcasts(
             v.output.trajectory,
             v.detections,
             (geometry[v.id].length, geometry[v.id].width),
+            v.output.formation,
         )
         for v in steps_now
     )

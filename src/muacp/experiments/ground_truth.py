@@ -1,0 +1,104 @@
+"""Ground-truth checks of an episode (SPEC section 7): exact footprints and their
+distances (Shapely), solid-line crossings, road departures and the in-target-lane test;
+:mod:`muacp.experiments.metrics` defines what each one means for a run.
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+
+import numpy as np
+import shapely
+
+from muacp.models.footprint import corners, corners_of
+from muacp.models.frames import wrap_angle
+from muacp.simulation.simulator import Episode
+
+LANE_TOLERANCE = 0.5
+"""Largest lateral offset from the target lane centre that counts as in the lane [m]."""
+HEADING_TOLERANCE = 0.05
+"""Largest heading error that counts as aligned with the lane [rad]."""
+ROAD_TOLERANCE = 0.05
+"""How far a corner may lie beyond a road edge before it counts as a departure [m]."""
+
+
+def footprint_polygons(states: np.ndarray, lengths: np.ndarray, widths: np.ndarray) -> np.ndarray:
+    """Polygons ``(T, V)`` of all vehicles at all steps from states ``(T, V, 4)``."""
+    t, v = states.shape[:2]
+    pts = np.stack([corners_of(states[:, k], lengths[k], widths[k]) for k in range(v)], axis=1)
+    return shapely.polygons(pts.reshape(t, v, 4, 2))
+
+
+def pair_distances(polys: np.ndarray) -> np.ndarray:
+    """Distances ``(T, P)`` between every pair of vehicles at every step."""
+    pairs = list(combinations(range(polys.shape[1]), 2))
+    if not pairs:
+        return np.full((polys.shape[0], 0), np.inf)
+    return np.stack([shapely.distance(polys[:, i], polys[:, j]) for i, j in pairs], axis=1)
+
+
+def traffic_distances(episode: Episode, fleet: np.ndarray) -> np.ndarray:
+    """Distances ``(T+1, V * M)`` between every fleet vehicle (polygons ``fleet (T+1, V)``)
+    and every traffic vehicle."""
+    ids = episode.traffic_ids
+    if not ids:
+        return np.zeros((len(episode.records) + 1, 0))
+    traffic = footprint_polygons(
+        episode.traffic_states(),
+        np.array([episode.traffic_geometry[i].length for i in ids]),
+        np.array([episode.traffic_geometry[i].width for i in ids]),
+    )
+    return np.stack(
+        [
+            shapely.distance(fleet[:, k], traffic[:, m])
+            for k in range(fleet.shape[1])
+            for m in range(traffic.shape[1])
+        ],
+        axis=1,
+    )
+
+
+def line_crossings(episode: Episode) -> int:
+    """Vehicle-steps with a corner on the wrong side of the solid centre line."""
+    road = episode.scenario.road
+    line = road.centre_line
+    if line is None:
+        return 0
+    states = episode.states()
+    count = 0
+    for k, spec in enumerate(episode.scenario.vehicles):
+        direction = road.direction(spec.lane)
+        for z in states[:, k]:
+            ys = corners(z[0], z[1], z[2], spec.geometry.length, spec.geometry.width)[:, 1]
+            count += bool(np.any(ys > line) if direction > 0 else np.any(ys < line))
+    return count
+
+
+def road_departures(episode: Episode) -> int:
+    """Vehicle-steps with a corner more than ``ROAD_TOLERANCE`` beyond the outer edges."""
+    low, high = -ROAD_TOLERANCE, episode.scenario.road.width + ROAD_TOLERANCE
+    states = episode.states()
+    count = 0
+    for k, spec in enumerate(episode.scenario.vehicles):
+        ys = corners_of(states[:, k], spec.geometry.length, spec.geometry.width)[..., 1]
+        count += int(np.sum(np.any((ys < low) | (ys > high), axis=1)))
+    return count
+
+
+def in_target_lane(episode: Episode) -> np.ndarray:
+    """``(T+1, V)`` booleans: vehicle in its target lane, aligned with it."""
+    sc = episode.scenario
+    states = episode.states()
+    out = np.zeros(states.shape[:2], dtype=bool)
+    for k, spec in enumerate(sc.vehicles):
+        lane = sc.target_lane(spec)
+        dy = np.abs(states[:, k, 1] - sc.road.lane_centre(lane))
+        dphi = np.abs(wrap_angle(states[:, k, 2] - sc.road.heading(lane)))
+        out[:, k] = (dy <= LANE_TOLERANCE) & (dphi <= HEADING_TOLERANCE)
+    return out
+
+
+def first_true(flags: np.ndarray) -> int | None:
+    """Index of the first True, or None."""
+    idx = np.flatnonzero(flags)
+    return int(idx[0]) if idx.size else None

@@ -1,0 +1,215 @@
+"""One vehicle's side of the formation manager: its slot, its merge and its lane corridor.
+
+Each step, before the MPC (paper Fig. 2, the high-level planner; SPEC section 3):
+
+1. **order** (:meth:`PlatoonRole.update_order`): a fleet's LV assigns the slots from the
+   states it knows (:func:`muacp.planning.formation.assign_slots`) and broadcasts the order;
+   an FV follows the last order its LV's broadcast carried, and, having never heard one
+   (no V2V at all, as SEM), assigns the slots itself from its own view;
+2. **slot** (:meth:`PlatoonRole.slot_trajectory`): the slot's position over the horizon,
+   ``x_LV,s - o_k(v_LV,s)`` with the offset ``o_k`` of :func:`slot_offsets` at the LV's
+   predicted speed (time-gap spacing), or ``k * formation_gap`` when the scenario fixes it;
+3. **merge** (:meth:`PlatoonRole.lateral_goal`): the lane it steers for: the farthest lane
+   towards its target lane whose gap is open (:func:`merge_is_open`, gap acceptance over
+   the neighbours' predictions and margins, slot-ordered), kept once it is under way unless
+   the gap closes while the vehicle is still in its own lane;
+4. **corridor** (:meth:`PlatoonRole.corridor`): the lateral band its MPC must keep its
+   corners in: the lanes its body covers now and the lane it steers for (never a third
+   lane), within its carriageway, as bounds on ``y -+ (L/2) phi`` (:func:`corner_row`).
+
+All states in the driving frame (:mod:`muacp.models.frames`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from muacp.config import FormationSettings
+from muacp.models.frames import local_bounds, to_global, to_local
+from muacp.models.prediction import constant_velocity
+from muacp.models.road import Road
+from muacp.planning.formation import (
+    Member,
+    Neighbour,
+    assign_slots,
+    merge_goal,
+    merge_is_open,
+    slot_offsets,
+)
+from muacp.planning.interface import PlannerInput
+from muacp.planning.neighbours import Neighbours
+from muacp.planning.setup import VehicleTask
+
+LANE_KEEP = 0.3
+"""Lateral offset beyond a lane line at which a body counts as in the next lane [m]."""
+
+
+@dataclass(frozen=True)
+class Corridor:
+    """The lateral band of one step (driving frame).
+
+    :param lanes: ``(low, high)`` lane indices it spans (global numbering)
+    :param bounds: bounds on the centre's lateral position at heading 0 [m]
+    """
+
+    lanes: tuple[int, int]
+    bounds: tuple[float, float]
+
+
+class PlatoonRole:
+    """The formation state of one vehicle: the slot order it follows and the lane it is
+    steering for."""
+
+    def __init__(
+        self, task: VehicleTask, road: Road, settings: FormationSettings, fixed_gap: float | None
+    ) -> None:
+        self.task = task
+        self.road = road
+        self.settings = settings
+        self.fixed_gap = fixed_gap
+        self.order: tuple[str, ...] = task.fleet
+        self.heard = False  # an order from the LV has arrived
+        self.lengths: dict[str, float] = {task.id: task.geometry.length}
+        self.target_lane = road.lane_of(task.target_y)
+        self.goal: int | None = None
+
+    # -- 1. order --------------------------------------------------------------------------
+    def update_order(self, inp: PlannerInput, nbrs: Neighbours) -> tuple[str, ...]:
+        """The slot order this step (FV ids, front first)."""
+        for det in nbrs.detections:
+            self.lengths[det.id] = det.length
+        if self.task.role == "FV":
+            for msg in inp.messages:
+                if msg.sender == self.task.leader and msg.formation:
+                    self.order, self.heard = tuple(msg.formation), True
+            if self.heard:
+                return self.order
+        if nbrs.leader is None and self.task.role == "FV":
+            return self.order  # the leader is unknown this step: keep the order
+        lead = self._ego_local(inp) if self.task.role == "LV" else nbrs.leader[0]
+        seen = assign_slots(
+            float(lead[0]),
+            self.lengths.get(self.task.leader, self.task.geometry.length),
+            self._members(inp, nbrs),
+            self.target_lane,
+            (float(lead[3]), self.settings.standstill_gap, self.settings.time_gap),
+            self.order,
+        )
+        self.order = seen + tuple(vid for vid in self.order if vid not in seen)
+        return self.order
+
+    def _ego_local(self, inp: PlannerInput) -> np.ndarray:
+        return to_local(np.asarray(inp.ego, dtype=float), self.task.direction)
+
+    def _members(self, inp: PlannerInput, nbrs: Neighbours) -> list[Member]:
+        """The fleet's FVs this vehicle knows now (itself included when an FV)."""
+        fleet = set(self.task.fleet)
+        out = []
+        if self.task.id in fleet:
+            z = self._ego_local(inp)
+            out.append(Member(self.task.id, z[0], z[3], self.task.geometry.length, self._lane(z)))
+        for det, pred in zip(nbrs.detections, nbrs.predictions, strict=True):
+            if det.id in fleet:
+                out.append(Member(det.id, pred[0, 0], pred[0, 3], det.length, self._lane(pred[0])))
+        return out
+
+    def _lane(self, z_local: np.ndarray) -> int:
+        """The lane whose centre is nearest a driving-frame state."""
+        return self.road.lane_of(float(to_global(z_local, self.task.direction)[1]))
+
+    # -- 2. slot -----------------------------------------------------------------------------
+    def rank(self, vid: str) -> int | None:
+        """Slot of ``vid`` in the order (0 the LV), None when not of the fleet."""
+        if vid == self.task.leader:
+            return 0
+        return self.order.index(vid) + 1 if vid in self.order else None
+
+    def slot_offset(self, speed: np.ndarray) -> np.ndarray:
+        """Distance from the LV's centre back to the ego's slot at LV speeds ``speed`` [m]."""
+        k = self.rank(self.task.id) or 0
+        if self.fixed_gap is not None:
+            return np.full_like(speed, k * self.fixed_gap, dtype=float)
+        up_to_ego = [self.lengths.get(v, self.task.geometry.length) for v in self.order[:k]]
+        lead = self.lengths.get(self.task.leader, self.task.geometry.length)
+        s0 = self.settings.standstill_gap
+        at_rest = slot_offsets(up_to_ego, lead, 0.0, s0, 0.0)[-1] if k else 0.0
+        return at_rest + k * self.settings.time_gap * np.maximum(speed, 0.0)
+
+    # -- 3. merge ----------------------------------------------------------------------------
+    def lateral_goal(self, z0: np.ndarray, nbrs: Neighbours, horizon: int, dt: float) -> int:
+        """The lane the ego steers for this step (global index).
+
+        A move under way is checked again with half the acceptance time gap (hysteresis, so
+        noisy boxes do not make it flicker), and kept whatever the gap once the ego's body
+        is across the lane line."""
+        current = self._lane(z0)
+        target = self.target_lane
+        if current == target:
+            self.goal = target
+            return target
+        ego = constant_velocity(z0, horizon, dt)
+        others = self._neighbours(nbrs, dt)
+        under_way = self.goal is not None and self.goal != current and self._toward(current)
+        accept = self.settings.accept_time * (0.5 if under_way else 1.0)
+
+        def is_open(lane: int) -> bool:
+            band = local_bounds(self._lane_band(lane), self.task.direction)
+            return merge_is_open(
+                ego[:, 0],
+                ego[:, 3],
+                (self.task.geometry.length, self.rank(self.task.id) or 0),
+                band,
+                others,
+                (self.settings.standstill_gap, accept),
+            )
+
+        goal = merge_goal(current, target, is_open)
+        if goal == current and under_way and self._past_line(z0, current):
+            goal = self.goal  # committed: its body is already across the lane line
+        self.goal = goal
+        return goal
+
+    def _toward(self, current: int) -> bool:
+        return (self.goal - current) * (self.target_lane - current) > 0
+
+    def _past_line(self, z0: np.ndarray, current: int) -> bool:
+        """The ego's body already reaches ``LANE_KEEP`` into the lane it steers for."""
+        lo, hi = local_bounds(self._lane_band(current), self.task.direction)
+        half = 0.5 * self.task.geometry.width
+        return bool(z0[1] - half < lo - LANE_KEEP or z0[1] + half > hi + LANE_KEEP)
+
+    def _neighbours(self, nbrs: Neighbours, dt: float) -> list[Neighbour]:
+        """The neighbours for the merge decision: along their broadcast plans, or, without
+        one, along their lane at their speed (a box's heading error would otherwise sweep
+        its constant-velocity prediction across lanes)."""
+        out = []
+        planned = nbrs.planned or (False,) * len(nbrs.detections)
+        for det, pred, margin, known in zip(
+            nbrs.detections, nbrs.predictions, nbrs.margins, planned, strict=True
+        ):
+            if not known:
+                pred = constant_velocity(pred[0] * [1.0, 1.0, 0.0, 1.0], len(pred) - 1, dt)
+            out.append(Neighbour(pred, det.length, det.width, float(margin[0]), self.rank(det.id)))
+        return out
+
+    def _lane_band(self, lane: int) -> tuple[float, float]:
+        """Global ``(y_low, y_high)`` of a lane [m]."""
+        w = self.road.lane_width
+        return lane * w, (lane + 1) * w
+
+    # -- 4. corridor ---------------------------------------------------------------------------
+    def corridor(self, z0: np.ndarray, goal: int) -> Corridor:
+        """The lanes the ego's body covers now and the ``goal`` lane, as centre bounds."""
+        geometry = self.task.geometry
+        y = float(to_global(z0, self.task.direction)[1])
+        reach = 0.5 * geometry.width + 0.5 * geometry.length * abs(z0[2])  # as the corner rows
+        covered = (self.road.lane_of(y - reach), self.road.lane_of(y + reach))
+        low, high = min(*covered, goal), max(*covered, goal)
+        band = (self._lane_band(low)[0], self._lane_band(high)[1])
+        road_lo, road_hi = self.road.carriageway(self.task.direction)
+        band = (max(band[0], road_lo), min(band[1], road_hi))
+        lo, hi = local_bounds(band, self.task.direction)
+        half = 0.5 * geometry.width
+        return Corridor((low, high), (lo + half, hi - half))
