@@ -1,7 +1,8 @@
 # The interaction suite under the Table I perception noise (dx, dy ~ U[-1, 1] m,
-# dphi ~ U[-0.5, 0.5] rad, dv ~ U[-1, 1] m/s, rho = 0.7) with V2V up 30 % of the time, the
-# errors drawn afresh every step (correlation_time 0, the paper's literal reading) or
-# persisting about 1 s. `muacp experiment sweeps/interaction_noise.yaml --jobs 2`.
+# dphi ~ U[-0.5, 0.5] rad, dv ~ U[-1, 1] m/s, rho = 0.7: the noise model's defaults) with
+# V2V up 30 % of the time, the errors drawn afresh every step (correlation_time 0, the
+# paper's literal reading) or persisting about 1 s.
+# `muacp experiment sweeps/interaction_noise.yaml --jobs 2`; README, "Interaction suite".
 name: interaction_noise
 scenarios:
   - interaction_interleave
@@ -15,6 +16,5 @@ runs: 50
 seed: 0
 grid:
   communication.sigma: [0.3]
-  perception:
-    - {model: noise, dx: 1.0, dy: 1.0, dphi: 0.5, dv: 1.0, confidence: 0.7, correlation_time: 0.0}
-    - {model: noise, dx: 1.0, dy: 1.0, dphi: 0.5, dv: 1.0, confidence: 0.7, correlation_time: 1.0}
+  perception.model: [noise]
+  perception.correlation_time: [0.0, 1.0]

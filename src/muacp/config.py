@@ -72,6 +72,8 @@ class PlannerSettings:
     :param check_tolerance: distance below the margin tolerated by the check [m]
     :param lane_change_factor: lane-change duration over the jerk-limited minimum [-]
     :param gap_time_constant: time constant for closing a formation-slot error [s]
+    :param slot_catch_up: largest speed offset the reference uses to close a slot error, as
+        a fraction of the slot's speed (at least 2 m/s) [-]
     :param d_max: margin added at zero detection confidence, ``d_max_k`` of eq. (21) [m]
     :param backup_decel: the least braking of the backup plan [m/s^2]
     :param lane_change_heading: largest heading the lane-change reference asks for [rad]
@@ -92,7 +94,8 @@ class PlannerSettings:
     check_steps: int = 10
     check_tolerance: float = 0.05
     lane_change_factor: float = 1.6
-    gap_time_constant: float = 2.0
+    gap_time_constant: float = 1.0
+    slot_catch_up: float = 0.4
     d_max: float = 2.0
     backup_decel: float = 2.0
     lane_change_heading: float = 0.25
@@ -121,6 +124,7 @@ class PlannerSettings:
             "neighbour_range",
             "lane_change_factor",
             "gap_time_constant",
+            "slot_catch_up",
             "lane_change_heading",
             "lane_change_accel",
             "reference_reset",
@@ -142,7 +146,8 @@ class SolverSettings:
     :param name: ``fast`` (sequential QP with fixed separating planes, IPOPT as fallback),
         ``ipopt`` (primal-dual warm-started IPOPT) or ``reference`` (plain IPOPT, primal
         warm start only; the benchmark's baseline)
-    :param max_iter: IPOPT iteration limit per solve [-]
+    :param max_iter: IPOPT iteration limit per solve: the planning call's deterministic
+        deadline (a solve that reaches it is a missed deadline, ``backup:deadline``) [-]
     :param tol: IPOPT convergence tolerance [-]
     :param fallback_hold: steps IPOPT keeps planning after the fast path failed [steps]
     :param sqp_iterations: most SQP iterations per fast solve [-]
@@ -150,20 +155,22 @@ class SolverSettings:
     :param sqp_tolerance: largest hard-constraint violation of an accepted fast plan; a
         margin intrusion beyond it marks the plan soft [m, rad, m/s]
     :param sqp_step_tol: the SQP stops when no input moves more than this [m/s^2 or rad]
-    :param deadline: wall time an IPOPT solve may take (its ``max_wall_time``); past it the
-        solve counts as failed and the backup plan is taken, recorded as ``backup:deadline``
-        [s]; None: no deadline (the benchmark's plain-IPOPT reference)
+    :param deadline: wall time an IPOPT solve may take (its ``max_wall_time``), the safety
+        net behind ``max_iter`` on a loaded machine (it makes a run depend on the machine's
+        speed, so it sits above what ``max_iter`` iterations take); past it the solve counts
+        as failed and the backup plan is taken, ``backup:deadline`` [s]; None: no deadline
+        (the benchmark's plain-IPOPT reference)
     """
 
     name: str = "fast"
-    max_iter: int = 150
+    max_iter: int = 25
     tol: float = 1.0e-6
     fallback_hold: int = 10
     sqp_iterations: int = 6
     sqp_trust: float = 1.0
     sqp_tolerance: float = 1.0e-3
     sqp_step_tol: float = 1.0e-4
-    deadline: float | None = 0.03
+    deadline: float | None = 0.06
 
     def __post_init__(self) -> None:
         if self.name not in SOLVERS:

@@ -172,3 +172,15 @@ def test_headway_margins_only_ahead_in_the_lane() -> None:
     assert extra.shape == (3, 20)
     assert np.allclose(extra[0], 0.3 * 20.0) and np.allclose(extra[1:], 0.0)
     assert headway_margins(ref, 1.8, np.zeros((0, 21, 4)), np.zeros(0), 0.3).shape == (0, 20)
+
+
+def test_a_vehicle_out_of_sight_keeps_its_slot():
+    """The LV loses sight of the FV in slot 2 (hidden behind another): the others are
+    matched to the remaining slots and the hidden one keeps slot 2."""
+    a = Member("a", -20.0, 20.0, 4.5, lane=1)
+    c = Member("c", -60.0, 20.0, 4.5, lane=2)
+    order = assign_slots(0.0, 4.5, [c, a], 0, SPACING, previous=("a", "b", "c"))
+    assert order == ("a", "b", "c")
+    # even where 'c' alone would be matched to slot 2 by position
+    near = Member("c", -40.0, 20.0, 4.5, lane=2)
+    assert assign_slots(0.0, 4.5, [near, a], 0, SPACING, previous=("a", "b", "c"))[1] == "b"

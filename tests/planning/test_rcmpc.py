@@ -49,12 +49,26 @@ def test_plan_is_ok_and_starts_a_lane_change(scenario):
     assert out.compute_time_s > 0
 
 
-def test_solver_failure_is_a_status_and_backup_follows(scenario):
+def test_the_iteration_cap_is_a_deadline_and_backup_follows(scenario):
+    """``solver.max_iter`` bounds the planning time deterministically: reaching it is a
+    missed deadline, and the vehicle brakes."""
     sc = replace(scenario, solver=replace(scenario.solver, max_iter=1, name="ipopt"))
     out = make_planners(sc)["fv"].plan(_input(sc, "fv"))
-    assert out.status.outcome is Outcome.BACKUP_SOLVER and out.backup
-    assert out.status.detail == "Maximum_Iterations_Exceeded"
+    assert out.status.outcome is Outcome.BACKUP_DEADLINE and out.backup
+    assert out.status.detail == "Maximum_Iterations_Exceeded" and out.status.solver_failed
     assert out.control[0] <= 0.0  # brakes
+    assert np.isfinite(out.trajectory).all()
+
+
+def test_solver_failure_is_a_status_and_backup_follows(scenario):
+    """Beyond the heading bound no input meets eq. (7) at the next step: IPOPT finds the
+    problem infeasible, and the vehicle takes its backup."""
+    sc = replace(scenario, solver=replace(scenario.solver, name="ipopt"))
+    inp = _input(sc, "fv")
+    inp = replace(inp, ego=inp.ego + np.array([0.0, 0.0, 0.9, 0.0]))
+    out = make_planners(sc)["fv"].plan(inp)
+    assert out.status.outcome in (Outcome.BACKUP_SOLVER, Outcome.BACKUP_DEADLINE) and out.backup
+    assert out.status.detail != "Solve_Succeeded"
     assert np.isfinite(out.trajectory).all()
 
 

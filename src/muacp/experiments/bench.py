@@ -87,9 +87,7 @@ def bench_scenario(
         steps=steps,
         seed=seed,
         planner=planner,
-        solver=SolverSettings(
-            name=solver, deadline=None if solver == "reference" else SolverSettings().deadline
-        ),
+        solver=_solver_settings(solver),
     )
 
 
@@ -103,6 +101,14 @@ def _closed_loop_cost(scenario: Scenario, states: np.ndarray, controls: np.ndarr
         + np.sum(controls**2 * np.array(w.q_u))
         + np.sum(du**2 * np.array(w.q_du))
     )
+
+
+def _solver_settings(name: str) -> SolverSettings:
+    """The benchmark's solver: the project's defaults, or, for the plain-IPOPT reference,
+    IPOPT without deadline or the planner's iteration cap (it runs to convergence)."""
+    if name == "reference":
+        return SolverSettings(name=name, max_iter=150, deadline=None)
+    return SolverSettings(name=name)
 
 
 CONFIGS = {"reference": "reference", "default": SolverSettings().name}

@@ -209,8 +209,10 @@ def write_provenance(folder: Path, jobs: list[Job]) -> None:
     (folder / VERSIONS).write_text(json.dumps(versions(), indent=2) + "\n")
     (folder / "scenarios").mkdir()
     files: dict[str, str] = {}  # scenario text -> file name
-    for key in dict.fromkeys((job.scenario, job.overrides) for job in jobs):
-        scenario = load_scenario(key[0], dict(key[1]) or None)
+    # grid values may be YAML mappings (a whole block): keyed by their JSON text
+    distinct = {(j.scenario, json.dumps(j.overrides, sort_keys=True)): j for j in jobs}
+    for job in distinct.values():
+        scenario = load_scenario(job.scenario, dict(job.overrides) or None)
         text = dump_scenario(scenario)
         if text in files:
             continue

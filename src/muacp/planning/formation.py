@@ -94,45 +94,54 @@ def assign_slots(
 ) -> tuple[str, ...]:
     """The FVs' ids in slot order (front first), matched to the slots behind the LV.
 
+    Vehicles of ``previous`` that are not among ``members`` (not seen this step) keep their
+    slots; the members share the others.
+
     :param leader_x: the LV's position [m]
     :param leader_length: the LV's length [m]
-    :param members: the FVs
+    :param members: the FVs seen this step
     :param target_lane: the formation's lane
     :param spacing: ``(speed [m/s], standstill gap [m], time gap [s])`` of the slots
-    :param previous: the last order (ids), whose slots get the hysteresis bonus
+    :param previous: the last order (ids), kept unless clearly worse (hysteresis)
     """
     if not members:
-        return ()
+        return tuple(previous)
+    ids = {m.id for m in members}
+    unseen = {k: vid for k, vid in enumerate(previous) if vid not in ids}
+    total = len(members) + len(unseen)
+    free = [k for k in range(total) if k not in unseen]
     speed, s0, tg = spacing
     nominal = float(np.mean([m.length for m in members]))
-    slot_x = leader_x - slot_offsets([nominal] * len(members), leader_length, speed, s0, tg)
+    slot_x = leader_x - slot_offsets([nominal] * total, leader_length, speed, s0, tg)[free]
     outside = np.array([m.lane != target_lane for m in members], dtype=float)
     ahead = np.array([m.x + (m.v - speed) * ARRIVAL_TIME for m in members])
     ahead -= OUT_OF_LANE_BIAS * outside
     cost = (ahead[:, None] - slot_x[None, :]) ** 2
     rows, cols = linear_sum_assignment(cost)
-    best = {members[i].id: int(k) for i, k in zip(rows, cols, strict=True)}
-    held = {vid: k for k, vid in enumerate(previous) if vid in best}
-    if sorted(held.values()) == list(range(len(members))):
+    best = {members[i].id: free[k] for i, k in zip(rows, cols, strict=True)}
+    held = {vid: k for k, vid in enumerate(previous) if vid in ids}
+    if sorted(held.values()) == free:
         # keep the held order unless the new one gains more than a swap of two neighbours
         # that are HYSTERESIS metres out of order would (2 S h, S the slot spacing)
         index = {m.id: i for i, m in enumerate(members)}
-        kept = sum(cost[index[vid], k] for vid, k in held.items())
+        kept = sum(cost[index[vid], free.index(k)] for vid, k in held.items())
         swap = 2.0 * slot_spacing(nominal, nominal, speed, s0, tg) * HYSTERESIS
         if kept - cost[rows, cols].sum() <= swap:
             best = held
-    return _keep_lane_order(members, best)
+    slot_of = {**_keep_lane_order(members, best), **{vid: k for k, vid in unseen.items()}}
+    return tuple(sorted(slot_of, key=slot_of.__getitem__))
 
 
-def _keep_lane_order(members: Sequence[Member], slot_of: dict[str, int]) -> tuple[str, ...]:
+def _keep_lane_order(members: Sequence[Member], slot_of: dict[str, int]) -> dict[str, int]:
     """Reassign the slots held by the vehicles of each lane in their order along the lane
     (front vehicle, front slot): vehicles in one lane cannot pass each other."""
+    slot_of = dict(slot_of)
     for lane in {m.lane for m in members}:
         group = sorted((m for m in members if m.lane == lane), key=lambda m: -m.x)
         slots = sorted(slot_of[m.id] for m in group)
         for m, k in zip(group, slots, strict=True):
             slot_of[m.id] = k
-    return tuple(sorted(slot_of, key=slot_of.__getitem__))
+    return slot_of
 
 
 @dataclass(frozen=True)

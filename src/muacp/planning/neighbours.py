@@ -204,20 +204,19 @@ def reach(settings: PlannerSettings, v_max: float, dt: float) -> float:
 def traffic_ahead(
     task: VehicleTask, z0: np.ndarray, y_target: float, nbrs: Neighbours
 ) -> tuple[float, float] | None:
-    """The bumper gap [m] to, and the speed [m/s] of, the nearest vehicle ahead that is not
-    in the scenario's fleets, in the ego's lane or its target lane (driving frame); None
-    when there is none."""
-    best: tuple[float, float] | None = None
+    """The bumper gap [m] to, and the speed [m/s] of, the nearest vehicle ahead in the ego's
+    lane or its target lane (driving frame) when it is not of the scenario's fleets; None
+    when there is none, or when the nearest is a fleet vehicle (whose plan the ego follows:
+    the traffic beyond it is that vehicle's to follow)."""
+    best: tuple[float, float, bool] | None = None
     for det, pred in zip(nbrs.detections, nbrs.predictions, strict=True):
-        if det.id in task.cooperative:
-            continue
         x, y, _, v = pred[0]
         same = abs(y - z0[1]) < 0.5 * (task.geometry.width + det.width) + 0.3
         target = abs(y - y_target) < 0.5 * task.lane_width
         gap = x - z0[0] - 0.5 * (task.geometry.length + det.length)
         if (same or target) and x > z0[0] and (best is None or gap < best[0]):
-            best = (gap, float(v))
-    return best
+            best = (gap, float(v), det.id in task.cooperative)
+    return None if best is None or best[2] else (best[0], best[1])
 
 
 def with_headway(nbrs: Neighbours, zref: np.ndarray, width: float, headway: float) -> Neighbours:

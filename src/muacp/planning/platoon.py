@@ -74,6 +74,7 @@ class PlatoonRole:
         self.lengths: dict[str, float] = {task.id: task.geometry.length}
         self.target_lane = road.lane_of(task.target_y)
         self.goal: int | None = None
+        self.abandoned: int | None = None  # the lane of a move just given up
 
     # -- 1. order --------------------------------------------------------------------------
     def update_order(self, inp: PlannerInput, nbrs: Neighbours) -> tuple[str, ...]:
@@ -97,7 +98,7 @@ class PlatoonRole:
             (float(lead[3]), self.settings.standstill_gap, self.settings.time_gap),
             self.order,
         )
-        self.order = seen + tuple(vid for vid in self.order if vid not in seen)
+        self.order = seen
         return self.order
 
     def _ego_local(self, inp: PlannerInput) -> np.ndarray:
@@ -168,6 +169,8 @@ class PlatoonRole:
         goal = merge_goal(current, target, is_open)
         if goal == current and under_way and self._past_line(z0, current):
             goal = self.goal  # committed: its body is already across the lane line
+        if under_way and goal != self.goal:
+            self.abandoned = self.goal  # given up: the corridor allows for the motion left
         self.goal = goal
         return goal
 
@@ -201,12 +204,20 @@ class PlatoonRole:
 
     # -- 4. corridor ---------------------------------------------------------------------------
     def corridor(self, z0: np.ndarray, goal: int) -> Corridor:
-        """The lanes the ego's body covers now and the ``goal`` lane, as centre bounds."""
+        """The lanes the ego's body covers now, the ``goal`` lane, and, while the ego still
+        moves towards it, the lane of a move it has just given up (a move under way cannot
+        stop at once), as centre bounds."""
         geometry = self.task.geometry
         y = float(to_global(z0, self.task.direction)[1])
         reach = 0.5 * geometry.width + 0.5 * geometry.length * abs(z0[2])  # as the corner rows
-        covered = (self.road.lane_of(y - reach), self.road.lane_of(y + reach))
-        low, high = min(*covered, goal), max(*covered, goal)
+        lanes = [self.road.lane_of(y - reach), self.road.lane_of(y + reach), goal]
+        if self.abandoned is not None:
+            towards = self.task.direction * np.sin(z0[2]) * (self.abandoned - self._lane(z0))
+            if towards > 0.0:
+                lanes.append(self.abandoned)
+            else:
+                self.abandoned = None
+        low, high = min(lanes), max(lanes)
         band = (self._lane_band(low)[0], self._lane_band(high)[1])
         road_lo, road_hi = self.road.carriageway(self.task.direction)
         band = (max(band[0], road_lo), min(band[1], road_hi))

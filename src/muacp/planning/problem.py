@@ -128,6 +128,14 @@ class MPCProblem:
     regularizer: tuple[float, float, float] = NO_REGULARIZER
 
 
+TIMEOUT_STATUSES = (
+    "Maximum_Iterations_Exceeded",
+    "Maximum_WallTime_Exceeded",
+    "Maximum_CpuTime_Exceeded",
+)
+"""IPOPT's statuses for a solve stopped by its iteration or time limit."""
+
+
 @dataclass(frozen=True)
 class MPCSolution:
     """One solve, by either solver.
@@ -161,8 +169,9 @@ class MPCSolution:
 
     @property
     def timed_out(self) -> bool:
-        """IPOPT stopped at its deadline (``solver.deadline``, IPOPT's ``max_wall_time``)."""
-        return self.status == "Maximum_WallTime_Exceeded"
+        """IPOPT stopped at its deadline: its iteration cap (``solver.max_iter``) or its wall
+        time (``solver.deadline``)."""
+        return self.status in TIMEOUT_STATUSES
 
 
 # -- eq. (16): cost --------------------------------------------------------------------------

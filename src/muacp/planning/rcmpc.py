@@ -52,8 +52,20 @@ from muacp.uncertainty.motion import MismatchEstimator
 
 __all__ = ["RCMPCPlanner", "VehicleTask", "PlannerSetup", "predict_tracks", "safety_margin"]
 
+REST_SPEED = 0.05
+"""Speed below which a vehicle is at rest [m/s]."""
 CAP_TOLERANCE = 0.05
 """Slack of the MPC's speed bound above the IDM cap behind traffic [m/s]."""
+
+
+def at_rest(u_prev: np.ndarray, z0: np.ndarray) -> np.ndarray:
+    """The previous input the rate limits of eq. (9) start from: at rest a braking command
+    decelerates nothing (the brake holds the car), so it counts as ``a = 0``; otherwise a
+    backup's braking at rest would leave no plan that starts within the rate limit and
+    keeps ``v >= 0``, and the vehicle would stay stopped for good."""
+    if z0[3] <= REST_SPEED and u_prev[0] < 0.0:
+        return np.array([0.0, u_prev[1]])
+    return u_prev
 
 
 class RCMPCPlanner(Planner):
@@ -94,6 +106,7 @@ class RCMPCPlanner(Planner):
         z0 = to_local(np.asarray(inp.ego, dtype=float), task.direction)
         u_prev = np.asarray(inp.last_input, dtype=float)
         ratios = self.estimator.update(inp.ego, u_prev)
+        u_prev = at_rest(u_prev, z0)
         nbrs = observe(inp, task, self.profile, st, self._reach, self.dt)
         order = self.platoon.update_order(inp, nbrs)
         goal = self.platoon.lateral_goal(z0, nbrs, st.horizon, self.dt)

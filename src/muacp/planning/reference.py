@@ -31,8 +31,8 @@ from muacp.models.vehicle import VehicleGeometry
 
 MIN_LANE_CHANGE_TIME = 1.0
 """Shortest lane-change reference [s], so that the last centimetres are not rushed."""
-MAX_SPEED_OFFSET = 5.0
-"""Largest speed offset used to close a slot error [m/s]."""
+MIN_SPEED_OFFSET = 2.0
+"""Least of the largest speed offsets used to close a slot error [m/s] (at low speeds)."""
 
 
 @dataclass(frozen=True)
@@ -46,15 +46,18 @@ class ReferenceSettings:
     :param gap_time_constant: time constant ``tau`` for closing a slot error [s]
     :param lane_change_heading: largest heading the lane change asks for [rad]
     :param lane_change_accel: largest lateral acceleration the lane change asks for [m/s^2]
+    :param slot_catch_up: largest speed offset used to close a slot error, as a fraction of
+        the slot's speed (at least ``MIN_SPEED_OFFSET``) [-]
     """
 
     dt: float
     geometry: VehicleGeometry
     limits: Limits
     lane_change_factor: float = 1.6
-    gap_time_constant: float = 2.0
+    gap_time_constant: float = 1.0
     lane_change_heading: float = 0.25
     lane_change_accel: float = 3.0
+    slot_catch_up: float = 0.4
 
     @classmethod
     def of(
@@ -67,6 +70,7 @@ class ReferenceSettings:
             limits=limits,
             lane_change_factor=settings.lane_change_factor,
             gap_time_constant=settings.gap_time_constant,
+            slot_catch_up=settings.slot_catch_up,
             lane_change_heading=settings.lane_change_heading,
             lane_change_accel=settings.lane_change_accel,
         )
@@ -208,7 +212,8 @@ def reference(
     duration = lane_change_duration(start, y_target, z0[3], settings)
     y_ref, vy_ref, ay_ref = quintic(y0, vy0, ay0, y_target, duration, times)
     error = float(slot_x[0] - z0[0])
-    offset = np.clip(error / gap_time_constant, -MAX_SPEED_OFFSET, MAX_SPEED_OFFSET)
+    most = max(MIN_SPEED_OFFSET, settings.slot_catch_up * float(slot_v[0]))
+    offset = np.clip(error / gap_time_constant, -most, most)
     v_ref = np.clip(slot_v + offset * np.exp(-times / gap_time_constant), 0.0, limits.v_max)
     if v_cap is not None:
         v_ref = np.minimum(v_ref, v_cap)

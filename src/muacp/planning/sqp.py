@@ -67,6 +67,9 @@ from muacp.planning.qp import ROW_BUCKET, SLACK_BUCKET, Buffered, qp_solver
 
 PENALTY = 1.0e5
 """Weight of constraint violations in the merit function."""
+EDGE_TOLERANCE = 0.05
+"""How far a corner row of an accepted plan may reach beyond the road / corridor [m] (the
+pre-collision check's tolerance)."""
 ROW_SLACK = 0.1
 """Rows whose bound is this much beyond what the QP's box can reach are still kept [-]."""
 
@@ -160,9 +163,9 @@ class FastMPC:
         self._diff = diff
         self._h_const = np.diag(self._wu) + diff.T @ (self._wdu[:, None] * diff)
         self._radius = float(np.hypot(spec.geometry.length, spec.geometry.width) / 2)
-        # the rows after the planes are hard (column -1): the road / lane-corridor edges, then
-        # heading, speed and rates
-        self._hard_columns = np.full(5 * n, -1)
+        # the rows after the planes are hard (column -1): the road / lane-corridor edges (an
+        # upper and a lower row per step), then heading, speed and rates
+        self._hard_columns = np.full(6 * n, -1)
 
     # -- pieces ----------------------------------------------------------------------------
     def _rollout(self, u: np.ndarray, z0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -268,30 +271,37 @@ class FastMPC:
         s3 = sens.reshape(n, 4, 2 * n)
         gaps, plane, jac_gap = self._plane_rows(u, states, s3, planes, fixed.active)
         k = len(plane) // 4
-        # road edges, as the IPOPT MPC's corner rows: one row per step, for the edge the
-        # centre is nearer, the one of its two rows that reaches furthest towards it
+        # road / corridor edges, as the IPOPT MPC's corner rows: per step the corner row
+        # that reaches furthest up against the upper edge, and furthest down against the
+        # lower one
         (y_lo, y_hi), hard_lo, hard_hi = fixed.bounds
-        upper = states[:, 1] > 0.5 * (y_lo + y_hi)
-        edge_sign = np.where(upper, -1.0, 1.0)  # -1 upper edge, +1 lower edge
-        side = -edge_sign * np.where(states[:, 2] >= 0.0, 1.0, -1.0)
-        y = corner_row(states[:, 1], states[:, 2], side, self.spec.geometry)
-        road_jac = s3[:, 1] + (side * self.spec.geometry.length / 2)[:, None] * s3[:, 2]
-        rows = np.concatenate([plane, y, states[:, 2], states[:, 3], du])
+        up = np.where(states[:, 2] >= 0.0, 1.0, -1.0)
+        half_l = self.spec.geometry.length / 2
+        edges = [
+            (corner_row(states[:, 1], states[:, 2], s, self.spec.geometry), s) for s in (up, -up)
+        ]
+        road = np.concatenate([y for y, _ in edges])
+        road_jac = np.concatenate([s3[:, 1] + (s * half_l)[:, None] * s3[:, 2] for _, s in edges])
+        rows = np.concatenate([plane, road, states[:, 2], states[:, 3], du])
         jac = np.concatenate([jac_gap.reshape(-1, 2 * n), road_jac, s3[:, 2], s3[:, 3], self._diff])
-        lo = np.concatenate([np.zeros(4 * k), np.where(upper, -np.inf, y_lo), hard_lo])
-        hi = np.concatenate([np.full(4 * k, np.inf), np.where(upper, y_hi, np.inf), hard_hi])
+        lo = np.concatenate([np.zeros(4 * k), np.full(n, -np.inf), np.full(n, y_lo), hard_lo])
+        hi = np.concatenate([np.full(4 * k, np.inf), np.full(n, y_hi), np.full(n, np.inf), hard_hi])
         # soft rows (eq. 14a, as in the IPOPT MPC): a slack column per near pair (its four
         # corners share it); -1 marks a hard row. The road / lane-corridor edges are hard
         # here: a plan that leaves the corridor is no plan of the fast path (IPOPT, its
         # fallback, keeps them soft with a weight above the margins')
         column = np.concatenate([np.repeat(np.arange(k), 4), self._hard_columns])
-        sign = np.concatenate([np.ones(4 * k), np.zeros(5 * n)])
+        sign = np.concatenate([np.ones(4 * k), np.zeros(6 * n)])
         weight = np.full(k, w.margin_slack)
         # the merit's exact penalty, over every active pair and step
         intrusion = np.maximum(-gaps.min(axis=-1, initial=np.inf), 0.0)
-        penalty = float(soft_penalty(w.margin_slack, intrusion, np.sum))
         rest = rows[4 * k :]
-        hard_viol = float(np.max(np.maximum(lo[4 * k :] - rest, rest - hi[4 * k :]), initial=0.0))
+        viol = np.maximum(lo[4 * k :] - rest, rest - hi[4 * k :])
+        # the corridor rows are nonlinear in the inputs: their violation is summed into the
+        # merit (as the margins' are) and tolerated up to EDGE_TOLERANCE in a plan
+        edge = np.maximum(viol[: 2 * n], 0.0)
+        penalty = float(soft_penalty(w.margin_slack, intrusion, np.sum) + PENALTY * edge.sum())
+        hard_viol = float(max(np.max(viol[2 * n :], initial=0.0), edge.max() - EDGE_TOLERANCE))
         return Linearization(
             cost,
             grad,
