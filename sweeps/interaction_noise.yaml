@@ -12,7 +12,7 @@ scenarios:
   - interaction_standstill
   - interaction_two_way
 methods: [muacp, tcm, sem]
-runs: 50
+runs: 20
 seed: 0
 grid:
   communication.sigma: [0.3]

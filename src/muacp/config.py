@@ -165,12 +165,12 @@ class SolverSettings:
     name: str = "fast"
     max_iter: int = 25
     tol: float = 1.0e-6
-    fallback_hold: int = 10
+    fallback_hold: int = 0
     sqp_iterations: int = 6
     sqp_trust: float = 1.0
     sqp_tolerance: float = 1.0e-3
     sqp_step_tol: float = 1.0e-4
-    deadline: float | None = 0.06
+    deadline: float | None = 0.05
 
     def __post_init__(self) -> None:
         if self.name not in SOLVERS:

@@ -42,6 +42,10 @@ from muacp.planning.interface import PlannerInput
 from muacp.planning.neighbours import Neighbours
 from muacp.planning.setup import VehicleTask
 
+EDGE_BUFFER = 0.1
+"""How far inside the road's outer edges and the solid centre line the corridor ends [m]:
+the corner rows are linearized, and a neighbour's margin may press the ego to the
+corridor's edge."""
 LANE_KEEP = 0.3
 """Lateral offset beyond a lane line at which a body counts as in the next lane [m]."""
 
@@ -105,16 +109,29 @@ class PlatoonRole:
         return to_local(np.asarray(inp.ego, dtype=float), self.task.direction)
 
     def _members(self, inp: PlannerInput, nbrs: Neighbours) -> list[Member]:
-        """The fleet's FVs this vehicle knows now (itself included when an FV)."""
+        """The fleet's FVs this vehicle knows now, at any range (the formation reaches
+        further back than the neighbour set): itself when an FV, the boxes of the
+        neighbour set, the senders of this step's V2V messages (their own state), and its
+        other detections."""
         fleet = set(self.task.fleet)
-        out = []
+        known: dict[str, tuple[np.ndarray, float]] = {}
         if self.task.id in fleet:
-            z = self._ego_local(inp)
-            out.append(Member(self.task.id, z[0], z[3], self.task.geometry.length, self._lane(z)))
+            known[self.task.id] = (self._ego_local(inp), self.task.geometry.length)
         for det, pred in zip(nbrs.detections, nbrs.predictions, strict=True):
             if det.id in fleet:
-                out.append(Member(det.id, pred[0, 0], pred[0, 3], det.length, self._lane(pred[0])))
-        return out
+                known.setdefault(det.id, (pred[0], det.length))
+        for msg in inp.messages:
+            if msg.sender in fleet and msg.step == inp.step - 1:
+                state = to_local(np.asarray(msg.state, dtype=float), self.task.direction)
+                known.setdefault(msg.sender, (state, msg.size[0]))
+        for det in inp.detections:
+            if det.id in fleet:
+                state = to_local(np.asarray(det.state, dtype=float), self.task.direction)
+                known.setdefault(det.id, (state, det.length))
+        return [
+            Member(vid, float(z[0]), float(z[3]), length, self._lane(z))
+            for vid, (z, length) in known.items()
+        ]
 
     def _lane(self, z_local: np.ndarray) -> int:
         """The lane whose centre is nearest a driving-frame state."""
@@ -220,7 +237,7 @@ class PlatoonRole:
         low, high = min(lanes), max(lanes)
         band = (self._lane_band(low)[0], self._lane_band(high)[1])
         road_lo, road_hi = self.road.carriageway(self.task.direction)
-        band = (max(band[0], road_lo), min(band[1], road_hi))
+        band = (max(band[0], road_lo + EDGE_BUFFER), min(band[1], road_hi - EDGE_BUFFER))
         lo, hi = local_bounds(band, self.task.direction)
         half = 0.5 * geometry.width
         return Corridor((low, high), (lo + half, hi - half))
