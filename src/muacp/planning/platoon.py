@@ -6,16 +6,18 @@ Each step, before the MPC (paper Fig. 2, the high-level planner; SPEC section 3)
    states it knows (:func:`muacp.planning.formation.assign_slots`) and broadcasts the order;
    an FV follows the last order its LV's broadcast carried, and, having never heard one
    (no V2V at all, as SEM), assigns the slots itself from its own view;
-2. **slot** (:meth:`PlatoonRole.slot_trajectory`): the slot's position over the horizon,
+2. **slot** (:meth:`PlatoonRole.slot_offset`): the slot's position over the horizon,
    ``x_LV,s - o_k(v_LV,s)`` with the offset ``o_k`` of :func:`slot_offsets` at the LV's
    predicted speed (time-gap spacing), or ``k * formation_gap`` when the scenario fixes it;
 3. **merge** (:meth:`PlatoonRole.lateral_goal`): the lane it steers for: the farthest lane
    towards its target lane whose gap is open (:func:`merge_is_open`, gap acceptance over
-   the neighbours' predictions and margins, slot-ordered), kept once it is under way unless
-   the gap closes while the vehicle is still in its own lane;
+   the neighbours' predictions and margins, slot-ordered); a move under way is checked with
+   half the acceptance time gap and kept once the body is across the lane line;
 4. **corridor** (:meth:`PlatoonRole.corridor`): the lateral band its MPC must keep its
    corners in: the lanes its body covers now and the lane it steers for (never a third
-   lane), within its carriageway, as bounds on ``y -+ (L/2) phi`` (:func:`corner_row`).
+   lane), and the lane of a move just given up while it still moves that way, within its
+   carriageway less ``EDGE_BUFFER``, as bounds on ``y -+ (L/2) phi``
+   (:func:`muacp.planning.problem.corner_row`).
 
 All states in the driving frame (:mod:`muacp.models.frames`).
 """
