@@ -180,3 +180,19 @@ def test_solver_block_is_settable_strict_and_round_trips():
         load_scenario("lane_change_3", {"planner.solver": "fast"})
     with pytest.raises(ScenarioError, match=r"^solver\.name: must be one of"):
         load_scenario("lane_change_3", {"solver.name": "osqp"})
+
+
+def test_a_formation_gap_that_cannot_hold_the_fleet_is_refused():
+    """Two 12 m trucks need 12 m + the 2 m standstill gap between their centres."""
+    with pytest.raises(ScenarioError, match=r"planner\.formation_gap: 10\.0 m .*needs >= 14 m"):
+        load_scenario("interaction_trucks", {"planner.formation_gap": 10.0})
+    ok = load_scenario("interaction_trucks", {"planner.formation_gap": 14.0})
+    assert ok.planner.formation_gap == 14.0
+    assert load_scenario("interaction_trucks").planner.formation_gap is None  # time-gap slots
+
+
+def test_slots_that_could_never_make_a_formation_are_refused():
+    with pytest.raises(ScenarioError, match="time_gap"):
+        load_scenario("lane_change_3", {"formation.time_gap": 0.4})
+    with pytest.raises(ScenarioError, match="standstill_gap"):
+        load_scenario("lane_change_3", {"formation.standstill_gap": 0.0})
