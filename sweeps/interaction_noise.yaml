@@ -1,7 +1,7 @@
 # The interaction suite under the Table I perception noise (dx, dy ~ U[-1, 1] m,
 # dphi ~ U[-0.5, 0.5] rad, dv ~ U[-1, 1] m/s, rho = 0.7: the noise model's defaults) with
 # V2V up 30 % of the time, the errors drawn afresh every step (correlation_time 0, the
-# paper's literal reading) or persisting about 1 s; 20 runs per noise setting (40 per scenario).
+# paper's literal reading) or persisting about 1 s; 10 runs per noise setting (20 per scenario).
 # `muacp experiment sweeps/interaction_noise.yaml --jobs 2`; README, "Interaction suite".
 name: interaction_noise
 scenarios:
@@ -12,7 +12,7 @@ scenarios:
   - interaction_standstill
   - interaction_two_way
 methods: [muacp, tcm, sem]
-runs: 20
+runs: 10
 seed: 0
 grid:
   communication.sigma: [0.3]
