@@ -6,8 +6,9 @@ A folder written by ``muacp run`` holds
   :class:`muacp.experiments.metrics.EpisodeMetrics`);
 * ``scenario.yaml``: the complete scenario that ran;
 * ``trajectory.csv``: one row per vehicle and step (:data:`TRAJECTORY_COLUMNS`), the
-  planner's status as its legacy text (``ok``, ``ok:margin``, ``backup:collision``,
-  ``backup:solver``) and a last ``final`` row per vehicle;
+  planner's outcome as text (``ok``, ``ok:margin``, ``backup:collision``,
+  ``backup:solver``, ``backup:corridor``, ``backup:deadline``) and a last ``final`` row per
+  vehicle;
 * ``episode.npz``: the frames, as plain arrays (no pickles): ground truth of the fleet and of
   the plant's traffic, applied inputs, every planned horizon, every detection with its
   confidence, which V2V broadcasts arrived, the safety margin ``d_kj,t`` each planner used

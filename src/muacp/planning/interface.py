@@ -59,6 +59,17 @@ class Outcome(Enum):
     """The solver ran past its deadline (``solver.deadline``): backup taken."""
 
 
+BACKUPS = frozenset(
+    {
+        Outcome.BACKUP_COLLISION,
+        Outcome.BACKUP_SOLVER,
+        Outcome.BACKUP_CORRIDOR,
+        Outcome.BACKUP_DEADLINE,
+    }
+)
+"""The outcomes in which the backup plan was taken."""
+
+
 @dataclass(frozen=True)
 class PlanStatus:
     """How one planning call went: the safety layer's outcome plus the solver's flags.
@@ -81,7 +92,7 @@ class PlanStatus:
     @property
     def backup(self) -> bool:
         """The backup plan was taken."""
-        return self.outcome.value.startswith("backup:")
+        return self.outcome in BACKUPS
 
     @property
     def solver_failed(self) -> bool:
