@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import argparse
 import csv
+import importlib.util
 import json
+import os
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 import pytest
 from tests.experiments.scripted import platoon, scripted, straight
@@ -58,7 +62,7 @@ def test_run_writes_all_outputs(tmp_path, capsys):
     result = json.loads((out / "result.json").read_text())
     assert result.keys() >= RESULT_KEYS
     assert result["seed"] == 3 and result["steps"] == 12 and result["method"] == "muacp"
-    assert set(result["solve_time_ms"]) == {"median", "p95", "max"}
+    assert set(result["solve_time_ms"]) == {"median", "p95", "p99", "max"}
     with open(out / "trajectory.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == [
@@ -153,3 +157,123 @@ def test_the_run_summary_says_why_a_run_failed(capsys):
     _print_run(args, clean, [metrics])
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].endswith(": SUCCESS") and "compare scripted: FAILURE (headway)" in lines[-1]
+
+
+def _unwritable(tmp_path):
+    """Places no one can write: under a regular file, and (Linux, even as root) /sys."""
+    (tmp_path / "afile").write_text("x")
+    places = [tmp_path / "afile" / "sub"]
+    sys_dir = Path("/sys")
+    if sys_dir.is_dir():
+        try:
+            (sys_dir / "muacp-probe").mkdir()
+        except OSError:
+            places.append(sys_dir / "muacp-out")
+    return places
+
+
+def _no_simulation(monkeypatch):
+    """Fail the test if an episode or a benchmark starts."""
+    from muacp.experiments import bench, jobs, run
+
+    def refuse(*args, **kw):
+        raise AssertionError("simulated before checking the output location")
+
+    for module, name in ((run, "run_episode"), (jobs, "run_job"), (bench, "solver_bench")):
+        monkeypatch.setattr(module, name, refuse)
+
+
+@pytest.mark.parametrize("command", ["run", "experiment", "bench"])
+def test_unwritable_outputs_are_refused_before_simulating(tmp_path, monkeypatch, capsys, command):
+    _no_simulation(monkeypatch)
+    for place in _unwritable(tmp_path):
+        args = {
+            "run": ["run", "lane_change_3", "--steps", "3", "--quiet", "--out", str(place)],
+            "experiment": ["experiment", "table1", "--runs", "1", "--quiet", "--out", str(place)],
+            "bench": ["bench", "--quick", "--json", str(place / "b.json")],
+        }[command]
+        assert main(args) == 2
+        err = capsys.readouterr().err.strip()
+        assert "\n" not in err and err.startswith("muacp: error: --") and str(place) in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+def test_bench_json_is_strict_and_written_whole(tmp_path, monkeypatch, capsys):
+    from muacp.experiments import bench
+
+    row = {"config": "default", "N": 20, "neighbours": 5, "median_ms": 1.0, "p95_ms": 1.0}
+    row |= {"p99_ms": 1.0, "max_ms": 1.0, "iterations": 1.0, "failures": 0, "fallbacks": 0}
+    row |= {"plan_median_ms": 1.0, "cost": float("nan"), "min_margin_slack": float("inf")}
+    monkeypatch.setattr(
+        bench, "solver_bench", lambda *a, **k: [row, {**row, "config": "reference"}]
+    )
+    out = tmp_path / "deep" / "b.json"
+    assert main(["bench", "--quick", "--json", str(out)]) == 0
+    text = out.read_text()
+    rows = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-strict JSON {c}"))
+    assert rows[0]["cost"] is None and rows[0]["min_margin_slack"] is None
+    assert sorted(p.name for p in out.parent.iterdir()) == ["b.json"]
+    capsys.readouterr()
+
+
+def _exit_code(args):
+    """``main``'s exit code, argparse's errors included."""
+    try:
+        return main(args)
+    except SystemExit as exc:
+        return exc.code
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["table1", "--runs", "100001"], "argument --runs: must be at most 100000"),
+        (["table1", "--set", "solver.max_iter=5", "--set", "solver.max_iter=9"], "given twice"),
+        (["table1", "--resume", "elsewhere"], "--out: not with --resume"),
+        ([], "config: give 'table1' or a sweep YAML file, or --resume DIR"),
+        (["sweep.yaml", "--runs", "3"], "--runs: only with table1"),
+        (["sweep.yaml", "--seed", "3"], "--seed: only with table1"),
+    ],
+)
+def test_experiment_option_errors_are_one_line(tmp_path, monkeypatch, capsys, args, needle):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "sweep.yaml").write_text("name: s\nscenarios: [lane_change_3]\n")
+    assert _exit_code(["experiment", *args, "--out", "o"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and "\n" not in err and not (tmp_path / "o").exists()
+
+
+def test_experiment_jobs_are_capped_at_the_cpu_count(tmp_path, monkeypatch, capsys):
+    from muacp.experiments import jobs
+
+    started = []
+    real = jobs.ProcessPoolExecutor
+    monkeypatch.setattr(
+        jobs, "ProcessPoolExecutor", lambda n, **kw: started.append(n) or real(n, **kw)
+    )
+    monkeypatch.setattr(jobs, "cpu_count", lambda: 2)
+    args = ["experiment", "table1", "--runs", "1", "--steps", "2", "--quiet"]
+    assert main([*args, "--jobs", "1000", "--out", str(tmp_path / "a")]) == 0
+    assert started == [2]
+    err = capsys.readouterr().err
+    assert "--jobs 1000 is more than the 2 CPUs here; using 2 (--force-jobs to insist)" in err
+    assert main([*args, "--jobs", "3", "--force-jobs", "--out", str(tmp_path / "b")]) == 0
+    assert started == [2, 3] and "CPUs" not in capsys.readouterr().err
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="needs muacp[ray]")
+def test_a_bad_ray_address_fails_at_once_and_writes_nothing(tmp_path):
+    start = time.monotonic()
+    proc = subprocess.run(
+        [sys.executable, "-m", "muacp.cli", "experiment", "table1", "--runs", "1", "--steps", "2"]
+        + ["--backend", "ray", "--out", "o", "--quiet"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env={**os.environ, "RAY_ADDRESS": "bogus:1"},
+        timeout=120,
+    )
+    assert proc.returncode == 2 and time.monotonic() - start < 60
+    (line,) = proc.stderr.strip().splitlines()
+    assert line.startswith("muacp: error: RAY_ADDRESS: cannot reach 'bogus:1' (")
+    assert list(tmp_path.iterdir()) == []

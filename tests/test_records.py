@@ -21,7 +21,9 @@ from muacp.records import (
     EpisodeFrames,
     RunFolder,
     episode_frames,
+    json_text,
     load_frames,
+    read_csv_rows,
     save_frames,
 )
 from muacp.scenario import load_scenario
@@ -129,3 +131,41 @@ def test_run_folder_errors_name_the_file(tmp_path):
     (tmp_path / TRAJECTORY).write_text("a,b\n1,2\n")
     with pytest.raises(ValueError, match="trajectory.csv: not a muacp trajectory file"):
         RunFolder(tmp_path).trajectory()
+
+
+def _strict(text: str):
+    """JSON that a strict parser accepts (no NaN, Infinity)."""
+    return json.loads(text, parse_constant=lambda c: pytest.fail(f"not strict JSON: {c}"))
+
+
+def test_json_is_strict_nan_and_infinity_become_null(run):
+    _, metrics, _ = run
+    value = {"a": float("nan"), "b": [np.float64("inf"), 1.5, (2, np.int64(3))], "c": None}
+    assert _strict(json_text(value)) == {"a": None, "b": [None, 1.5, [2, 3]], "c": None}
+    broken = replace(metrics, rms_jerk=float("nan"), min_gap=float("-inf"))
+    result = _strict(broken.to_json())
+    assert result["rms_jerk"] is None and result["min_gap"] is None
+    assert result["seed"] == metrics.seed
+
+
+def test_ragged_or_empty_csv_is_refused_naming_the_file_and_line(tmp_path):
+    path = tmp_path / "runs.csv"
+    path.write_text("a,b\n1,2\n3\n")
+    with pytest.raises(ValueError, match=r"runs\.csv: line 3 has 1 cells, the header 2"):
+        read_csv_rows(path)
+    path.write_text("")
+    with pytest.raises(ValueError, match=r"runs\.csv: empty"):
+        read_csv_rows(path)
+    path.write_text("a,b\n1,2\n")
+    assert read_csv_rows(path) == [{"a": "1", "b": "2"}]
+
+
+def test_episode_file_whose_arrays_do_not_fit_is_refused(tmp_path, run):
+    frames = episode_frames(run[0])
+    bad = replace(frames, plans=frames.plans[:-1], states=frames.states[:-1])
+    save_frames(bad, tmp_path / "short.npz")
+    with pytest.raises(ValueError, match=r"short\.npz: states has shape"):
+        load_frames(tmp_path / "short.npz")
+    save_frames(replace(frames, plans=frames.plans[:-1]), tmp_path / "plans.npz")
+    with pytest.raises(ValueError, match=r"plans\.npz: plans has shape"):
+        load_frames(tmp_path / "plans.npz")

@@ -7,6 +7,7 @@ exits with code 2.
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import sys
 import time
@@ -22,6 +23,8 @@ if TYPE_CHECKING:
     from muacp.experiments.metrics import EpisodeMetrics
 
 EXIT_BAD_INPUT = 2
+
+log = logging.getLogger(__name__)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -44,6 +47,19 @@ def _int_at_least(low: int):
     return parse
 
 
+def _int_in(low: int, high: int):
+    """An argparse type: an integer in ``[low, high]``."""
+    at_least = _int_at_least(low)
+
+    def parse(text: str) -> int:
+        value = at_least(text)
+        if value > high:
+            raise argparse.ArgumentTypeError(f"must be at most {high}, got {text!r}")
+        return value
+
+    return parse
+
+
 _seed = _int_at_least(0)
 _positive_int = _int_at_least(1)
 
@@ -51,6 +67,7 @@ _positive_int = _int_at_least(1)
 def build_parser() -> argparse.ArgumentParser:
     from muacp import __version__
     from muacp.config import SOLVERS
+    from muacp.experiments.experiment import MAX_RUNS
     from muacp.planning.factory import METHODS
 
     parser = _Parser(prog="muacp", description="Multi-uncertainty aware cooperative planning.")
@@ -116,21 +133,32 @@ def build_parser() -> argparse.ArgumentParser:
         "communication.sigma=0.5 (repeatable; the run's scenario.yaml has the result)",
     )
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument(
+        "--no-criticality",
+        action="store_true",
+        help="skip the CommonRoad-CriMe criticality in result.json (computed when "
+        "muacp[commonroad] is installed)",
+    )
+    run.add_argument(
+        "-q", "--quiet", action="store_true", help="no progress bar, warnings and errors only"
+    )
     run.add_argument(
         "--progress",
         action="store_true",
         help="show the progress bar even when stderr is not a terminal",
     )
     exp = sub.add_parser("experiment", help="run a Monte Carlo experiment")
-    exp.add_argument("config", help="'table1' (the paper's Table I) or a sweep YAML file")
+    exp.add_argument(
+        "config",
+        nargs="?",
+        help="'table1' (the paper's Table I) or a sweep YAML file (optional with --resume)",
+    )
     exp.add_argument(
         "--runs",
-        type=_positive_int,
-        default=20,
+        type=_int_in(1, MAX_RUNS),
         help="runs per method and platoon size (table1; default 20)",
     )
-    exp.add_argument("--seed", type=_seed, default=0, help="experiment seed (table1)")
+    exp.add_argument("--seed", type=_seed, help="experiment seed (table1; default 0)")
     exp.add_argument(
         "--solver",
         choices=list(SOLVERS),
@@ -145,7 +173,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="table1: override a scenario field of every episode by its dotted key, e.g. "
         "planner.horizon=30 (repeatable; the title and scenarios/*.yaml record it)",
     )
-    exp.add_argument("--jobs", type=_positive_int, default=1, help="parallel worker processes")
+    exp.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=1,
+        help="parallel worker processes (at most the CPU count unless --force-jobs)",
+    )
+    exp.add_argument("--force-jobs", action="store_true", help="allow --jobs above the CPU count")
+    exp.add_argument(
+        "--resume",
+        type=Path,
+        metavar="DIR",
+        help="continue the stopped experiment in DIR: its finished episodes are kept, the "
+        "others run (the experiment is DIR's; options given must agree with it)",
+    )
     exp.add_argument(
         "--backend",
         default="process",
@@ -155,7 +196,9 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument(
         "--out", type=Path, help="output folder (default: runs/<experiment>-<timestamp>/)"
     )
-    exp.add_argument("--quiet", action="store_true", help="no progress bar")
+    exp.add_argument(
+        "-q", "--quiet", action="store_true", help="no progress bar, warnings and errors only"
+    )
     anim = sub.add_parser("animate", help="animate a run folder as a GIF (and MP4)")
     anim.add_argument("run_dir", type=Path, help="a folder written by muacp run")
     anim.add_argument("--every", type=_positive_int, default=2, help="steps per frame (default 2)")
@@ -183,7 +226,71 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="show the progress bar even when stderr is not a terminal",
     )
+    stats = sub.add_parser(
+        "perception-stats",
+        help="how well each perception model's confidence tracks its box error",
+    )
+    stats.add_argument("scenario", help="a bundled scenario name or a path to a YAML file")
+    stats.add_argument("--seed", type=_seed, help="seed of the run (default: the scenario's)")
+    stats.add_argument(
+        "--steps", type=_positive_int, help="episode length in steps (default: the scenario's)"
+    )
+    stats.add_argument(
+        "--set",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        help="override one scenario field by its dotted key, e.g. perception.range=40",
+    )
+    _add_commonroad_commands(sub)
+    _add_logging_options(sub)
     return parser
+
+
+def _add_commonroad_commands(sub: Any) -> None:
+    """``muacp export commonroad RUN_DIR`` and ``muacp import commonroad FILE``."""
+    export = sub.add_parser("export", help="write a run folder in another format")
+    export.add_argument("format", choices=["commonroad"], help="the format")
+    export.add_argument("run_dir", type=Path, help="a folder written by muacp run")
+    export.add_argument(
+        "-o", "--out", type=Path, help="output folder (default: RUN_DIR/commonroad/)"
+    )
+    imp = sub.add_parser("import", help="make a muacp scenario of another format's file")
+    imp.add_argument("format", choices=["commonroad"], help="the format")
+    imp.add_argument("file", type=Path, help="a CommonRoad scenario XML file")
+    imp.add_argument("-o", "--out", type=Path, help="scenario YAML to write (default: stdout)")
+
+
+def _add_logging_options(sub: Any) -> None:
+    """``-v/--verbose`` (repeatable) and ``-q/--quiet`` on every subcommand."""
+    for command in sub.choices.values():
+        command.add_argument(
+            "-v",
+            "--verbose",
+            action="count",
+            default=0,
+            help="log what happens (-v: info, -vv: debug) on stderr",
+        )
+        if "--quiet" not in command._option_string_actions:
+            command.add_argument(
+                "-q", "--quiet", action="store_true", help="warnings and errors only"
+            )
+
+
+def configure_logging(verbose: int = 0, quiet: bool = False) -> int:
+    """Send the ``muacp`` loggers to stderr at the level the options ask for: warnings by
+    default, info with ``-v``, debug with ``-vv``, errors only with ``--quiet``; return it.
+    A handler of an earlier call is replaced (it may write to a stream gone since)."""
+    level = logging.ERROR if quiet else max(logging.DEBUG, logging.WARNING - 10 * verbose)
+    logger = logging.getLogger("muacp")
+    for handler in [h for h in logger.handlers if getattr(h, "muacp_cli", False)]:
+        logger.removeHandler(handler)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("muacp: %(levelname)s: %(message)s"))
+    handler.muacp_cli = True  # type: ignore[attr-defined]
+    logger.addHandler(handler)
+    logger.setLevel(level)
+    return level
 
 
 def _cmd_scenarios() -> int:
@@ -224,9 +331,23 @@ def _run_scenario(args: argparse.Namespace) -> Scenario:
     overrides = dict(parse_override(text) for text in args.set)
     if args.solver:
         overrides["solver.name"] = args.solver
-    scenario = load_scenario(args.scenario, overrides or None)
+    if str(args.scenario).lower().endswith(".xml") and args.scenario not in bundled_names():
+        scenario = _commonroad_scenario(Path(args.scenario), overrides)
+    else:
+        scenario = load_scenario(args.scenario, overrides or None)
     if args.steps is not None:
         scenario = replace(scenario, steps=args.steps)
+    return scenario
+
+
+def _commonroad_scenario(path: Path, overrides: dict[str, Any]) -> Scenario:
+    """The start configuration of a CommonRoad file, with ``--set`` overrides."""
+    from muacp.adapters.commonroad_import import scenario_from_commonroad
+    from muacp.scenario import apply_overrides, scenario_from_dict, scenario_to_dict
+
+    scenario = scenario_from_commonroad(path)
+    if overrides:
+        scenario = scenario_from_dict(apply_overrides(scenario_to_dict(scenario), overrides))
     return scenario
 
 
@@ -283,7 +404,7 @@ def _print_run(
         f"avg heading {_num(metrics.avg_heading, ' rad', 4)} (navigation windows)"
     )
     print(
-        f"  planning time median {st.median:.1f} ms, p95 {st.p95:.1f} ms, "
+        f"  planning time median {st.median:.1f} ms, p95 {st.p95:.1f} ms, p99 {st.p99:.1f} ms, "
         f"max {st.max:.1f} ms (optimizer median {opt.median:.1f} ms); "
         f"solver failures {metrics.solver_failures}, "
         f"fallbacks {metrics.solver_fallbacks}, backups {metrics.backup_activations}"
@@ -305,14 +426,24 @@ def _print_run(
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from muacp.experiments.outputs import write_run
+    from muacp.experiments.outputs import check_writable, write_run
     from muacp.experiments.run import make_plant, run_episode
 
     scenario = _run_scenario(args)
     out = args.out if args.out is not None else _default_out(scenario.name)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ScenarioError(f"--out: {out} exists and is not an empty folder")
+    check_writable(out, "--out", folder=True)  # before the simulation, not after it
     options = _plant_options(args)
+    log.info(
+        "run %s: method %s, simulator %s, %d steps of %g s, %d vehicles",
+        scenario.name,
+        args.method,
+        args.sim,
+        scenario.steps,
+        scenario.dt,
+        len(scenario.vehicles),
+    )
 
     def simulate(method: str):
         plant = make_plant(scenario, args.sim, **options)
@@ -329,6 +460,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         frames = plant.frames
         extra.append(lambda folder: write_gif(frames, folder / "highway.gif", scenario.dt))
+    if not args.no_criticality:
+        from muacp.adapters.criticality import criticality_writer
+
+        writer = criticality_writer()  # None without muacp[commonroad]
+        if writer is not None:
+            extra.append(writer)
     write_run(episode, metrics, out, figures=not args.no_figures, compare=compare, extra=extra)
     if args.animate:
         from muacp.visualization.animation import animate_run
@@ -339,38 +476,197 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         write_report(out)
     _print_run(args, metrics, [m for _, m in compare])
+    _print_criticality(out)
     print(f"  wrote {out}/")
     return 0
 
 
-def _cmd_experiment(args: argparse.Namespace) -> int:
-    from muacp.experiments.experiment import run_sweep, run_table1, sweep_from_file
-    from muacp.experiments.jobs import Execution
+def _print_criticality(out: Path) -> None:
+    """The criticality lines of the summary, when ``result.json`` has them (n/a: no such
+    encounter)."""
+    from muacp.records import RunFolder
 
-    progress = _show_progress(args)
-    if args.config == "table1":
-        out = args.out if args.out is not None else _default_out("table1")
-        overrides = dict(parse_override(text) for text in args.set)
-        run_table1(
-            out,
-            args.runs,
-            args.seed,
-            args.steps,
-            args.solver,
-            overrides,
-            Execution(args.jobs, args.backend, progress),
+    values = RunFolder(out).result().get("criticality")
+    for vid, m in (values or {}).items():
+        print(
+            f"  criticality {vid} (CommonRoad-CriMe, episode minimum): "
+            f"TTC {_num(m.get('ttc'), ' s')}, THW {_num(m.get('thw'), ' s')}, "
+            f"DCE {_num(m.get('dce'), ' m')}"
         )
-        print((out / "table1.md").read_text())
-    else:
-        if args.set:
-            raise ScenarioError("--set: only with table1; a sweep file sets fields in its grid")
-        config = sweep_from_file(args.config)
-        if args.steps is not None:
-            config = replace(config, steps=args.steps)
-        out = args.out if args.out is not None else _default_out(config.name)
-        run_sweep(config, out, Execution(args.jobs, args.backend, progress))
-        print((out / "summary.md").read_text())
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from muacp.adapters.commonroad import export_run
+
+    files = export_run(args.run_dir, args.out)
+    print(f"wrote {files.scenario}")
+    print(f"wrote {files.solution}")
+    return 0
+
+
+def _cmd_import(args: argparse.Namespace) -> int:
+    from muacp.adapters.commonroad_import import scenario_from_commonroad
+    from muacp.scenario import dump_scenario
+
+    text = dump_scenario(scenario_from_commonroad(args.file))
+    if args.out is None:
+        sys.stdout.write(text)
+        return 0
+    if args.out.exists() and args.out.is_dir():
+        raise ScenarioError(f"--out: {args.out} is a folder")
+    try:
+        args.out.write_text(text)
+    except OSError as exc:
+        raise ScenarioError(f"--out: cannot write {args.out} ({exc.strerror})") from None
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _workers(args: argparse.Namespace) -> int:
+    """``--jobs``, capped at the CPU count unless ``--force-jobs`` (said on stderr)."""
+    from muacp.experiments.jobs import cpu_count
+
+    cpus = cpu_count()
+    if args.jobs > cpus and not args.force_jobs:
+        print(
+            f"muacp: --jobs {args.jobs} is more than the {cpus} CPUs here; using {cpus} "
+            "(--force-jobs to insist)",
+            file=sys.stderr,
+        )
+        return cpus
+    return args.jobs
+
+
+def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
+    """What ``muacp experiment`` asks for: the definition fields given on the command line
+    (with ``--resume``, each must agree with the folder's) and the sweep, if a file names
+    one.
+
+    :raises ScenarioError: a bad or repeated option, naming it
+    """
+    from muacp.experiments.experiment import sweep_from_file, sweep_plan
+
+    if args.config is None and args.resume is None:
+        raise ScenarioError("config: give 'table1' or a sweep YAML file, or --resume DIR")
+    if args.resume is not None and args.out is not None and args.out != args.resume:
+        raise ScenarioError("--out: not with --resume (the experiment stays in its folder)")
+    overrides: dict[str, Any] = {}
+    for text in args.set:
+        key, value = parse_override(text)
+        if key in overrides:
+            raise ScenarioError(f"--set {key}: given twice")
+        overrides[key] = value
+    given: dict[str, Any] = {
+        k: v
+        for k, v in (
+            ("runs", args.runs),
+            ("seed", args.seed),
+            ("steps", args.steps),
+            ("solver", args.solver),
+            ("overrides", overrides or None),
+        )
+        if v is not None
+    }
+    if args.config in (None, "table1"):
+        return ({"kind": "table1", **given} if args.config else given), None
+    flags = {"runs": "--runs", "seed": "--seed", "solver": "--solver", "overrides": "--set"}
+    for key, flag in flags.items():
+        if key in given:
+            raise ScenarioError(f"{flag}: only with table1; a sweep file sets it")
+    config = sweep_from_file(args.config)
+    if args.steps is not None:
+        config = replace(config, steps=args.steps)
+    definition = dict(sweep_plan(config).definition)
+    if args.steps is None:
+        definition.pop("steps")  # resuming: the folder's
+    return definition, config
+
+
+def _resume_command(folder: Path, args: argparse.Namespace, workers: int) -> str:
+    import shlex
+
+    command = f"muacp experiment --resume {shlex.quote(str(folder))}"
+    if workers > 1:
+        command += f" --jobs {workers}"
+    if args.backend != "process":
+        command += f" --backend {args.backend}"
+    return command
+
+
+def _cmd_experiment(args: argparse.Namespace) -> int:
+    import signal
+
+    from muacp.experiments.experiment import resume_experiment, sweep_plan, table1_plan
+    from muacp.experiments.jobs import Execution
+    from muacp.experiments.journal import MANIFEST
+    from muacp.experiments.runner import ExperimentFailed, ExperimentInterrupted, run_plan
+
+    given, config = _experiment_request(args)
+    workers = _workers(args)
+    execution = Execution(workers, args.backend, _show_progress(args))
+    try:
+        if args.resume is not None:
+            out = args.resume
+            plan, _ = resume_experiment(out, execution, given)
+        else:
+            if config is None:
+                plan = table1_plan(
+                    given.get("runs", 20),
+                    given.get("seed", 0),
+                    args.steps,
+                    args.solver,
+                    given.get("overrides"),
+                )
+            else:
+                plan = sweep_plan(config)
+            name = "table1" if config is None else config.name
+            out = args.out if args.out is not None else _default_out(name)
+            run_plan(plan, out, execution)
+    except ExperimentInterrupted as stop:
+        why = f"muacp: interrupted ({signal.Signals(stop.signum).name})"
+        if (stop.folder / MANIFEST).is_file():
+            print(
+                f"{why}: kept {stop.kept} of {stop.total} episodes in {stop.folder}; "
+                f"continue with: {_resume_command(stop.folder, args, workers)}",
+                file=sys.stderr,
+            )
+        else:
+            print(f"{why} before any episode finished; nothing kept", file=sys.stderr)
+        return 128 + stop.signum
+    except ExperimentFailed as exc:
+        print(
+            f"muacp: error: the experiment stopped: {exc}; kept {exc.kept} of {exc.total} "
+            f"episodes in {exc.folder}; continue with: "
+            f"{_resume_command(exc.folder, args, workers)}",
+            file=sys.stderr,
+        )
+        return 1
+    print((out / f"{plan.summary}.md").read_text())
     print(f"wrote {out}/")
+    return 0
+
+
+def _cmd_perception_stats(args: argparse.Namespace) -> int:
+    from muacp.experiments.perception_stats import perception_stats
+
+    overrides = dict(parse_override(text) for text in args.set)
+    scenario = load_scenario(args.scenario, overrides or None)
+    if args.steps is not None:
+        scenario = replace(scenario, steps=args.steps)
+    rows = perception_stats(scenario, args.seed)
+    print(f"{scenario.name}: confidence rho against the position error e [m] of every box")
+    print(f"{'model':<14} {'boxes':>6} {'pairs':>6} {'mean rho':>8} {'mean e':>7} "
+          f"{'pearson':>8} {'spearman':>8}  mean e per rho bin")  # fmt: skip
+    for r in rows:
+        corr = [f"{c:8.3f}" if c is not None else f"{'-':>8}" for c in (r.pearson, r.spearman)]
+        bins = ", ".join(
+            f"[{lo:.2f}, {hi:.2f}) {n}: {'-' if e is None else f'{e:.2f}'}"
+            for lo, hi, n, e in r.binned
+        )
+        print(
+            f"{r.model:<14} {r.detections:>6} {r.pairs:>6} {r.mean_confidence:8.3f} "
+            f"{r.mean_error:7.3f} {corr[0]} {corr[1]}  {bins}"
+        )
     return 0
 
 
@@ -392,12 +688,12 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    import json
-
     from muacp.experiments.bench import episode_bench, ratios, solver_bench
+    from muacp.experiments.outputs import check_writable
+    from muacp.records import json_text
 
-    if args.json is not None and args.json.exists() and args.json.is_dir():
-        raise ScenarioError(f"--json: {args.json} is a folder")
+    if args.json is not None:
+        check_writable(args.json, "--json")  # before minutes of benchmarking
 
     def show(row: dict) -> None:
         if "scenario" in row:
@@ -429,8 +725,13 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if not args.quick:
         rows += episode_bench(progress=show)
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(rows, indent=2) + "\n")
+        try:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            staged = args.json.with_name(f".{args.json.name}.tmp")
+            staged.write_text(json_text(rows))  # strict JSON: a NaN is written as null
+            staged.replace(args.json)
+        except OSError as exc:
+            raise ScenarioError(f"--json: cannot write {args.json} ({exc.strerror})") from None
         print(f"wrote {args.json}")
     return 0
 
@@ -438,7 +739,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``muacp`` console script."""
     args = build_parser().parse_args(argv)
+    configure_logging(args.verbose, args.quiet)
     try:
+        if args.command == "export":
+            return _cmd_export(args)
+        if args.command == "import":
+            return _cmd_import(args)
         if args.command == "scenarios":
             return _cmd_scenarios()
         if args.command == "experiment":
@@ -449,6 +755,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_animate(args)
         if args.command == "report":
             return _cmd_report(args)
+        if args.command == "perception-stats":
+            return _cmd_perception_stats(args)
         return _cmd_run(args)
     except (ScenarioError, FileExistsError, ValueError) as exc:
         print(f"muacp: error: {exc}", file=sys.stderr)

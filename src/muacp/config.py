@@ -11,7 +11,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from muacp.models.checks import finite, nonneg_vector, positive
+from muacp.models.checks import (
+    at_most,
+    finite,
+    identifier,
+    in_range,
+    nonneg_vector,
+    positive,
+    short_repr,
+)
 from muacp.models.limits import Limits
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
@@ -19,14 +27,27 @@ from muacp.uncertainty.settings import (
     CommunicationSettings,
     PerceptionSettings,
     StartJitter,
+    TrackingSettings,
     WeatherSettings,
 )
 
 ROLES = ("LV", "FV")
+REGULARIZER_NORMS = ("unweighted", "q_weighted", "lateral")
+"""Norms of the motion regularizer of eq. (17)
+(:func:`muacp.planning.problem.regularizer_weights`)."""
 SOLVERS = ("fast", "ipopt", "reference")
 """MPC solvers: the sequential-QP fast path with warm-started IPOPT as its fallback
 (:mod:`muacp.planning.sqp`, the default), warm-started IPOPT alone, and plain IPOPT (the
 benchmark's reference configuration)."""
+
+MAX_VEHICLES = 200
+"""Most vehicles of a scenario (and of its uncontrolled traffic) [-]."""
+MAX_STEPS = 100_000
+"""Longest episode [steps] (5000 s at the default 0.05 s step)."""
+MAX_HORIZON = 200
+"""Longest MPC horizon [steps]."""
+MAX_WEIGHT = 1.0e12
+"""Largest cost weight [-]."""
 
 
 @dataclass(frozen=True)
@@ -54,6 +75,33 @@ class Weights:
         nonneg_vector("q_du", self.q_du, 2)
         positive("road_slack", self.road_slack)
         positive("margin_slack", self.margin_slack)
+        for name in ("q_z", "q_u", "q_du", "road_slack", "margin_slack"):
+            value = getattr(self, name)
+            at_most(name, max(value) if isinstance(value, tuple) else value, MAX_WEIGHT)
+
+
+_PLANNER_CAPS = (
+    ("horizon", MAX_HORIZON, "[steps]"),
+    ("max_neighbours", 50, "[-]"),
+    ("check_steps", MAX_HORIZON, "[steps]"),
+    ("feedback_window", 10_000, "[steps]"),
+    ("plan_memory", MAX_STEPS, "[steps]"),
+    ("d_min", 50.0, "[m]"),
+    ("d_max", 50.0, "[m]"),
+    ("formation_gap", 1000.0, "[m]"),
+    ("neighbour_range", 10_000.0, "[m]"),
+    ("check_tolerance", 10.0, "[m]"),
+    ("lane_change_factor", 100.0, "[-]"),
+    ("gap_time_constant", 1000.0, "[s]"),
+    ("slot_catch_up", 10.0, "[-]"),
+    ("backup_decel", 20.0, "[m/s^2]"),
+    ("lane_change_heading", 1.5, "[rad]"),
+    ("lane_change_accel", 50.0, "[m/s^2]"),
+    ("reference_reset", 100.0, "[m]"),
+    ("alpha", 1.0e6, "[-]"),
+    ("alpha_rain", 500.0, "[mm/h]"),
+)
+"""Plausibility bounds of :class:`PlannerSettings` (name, largest value, unit)."""
 
 
 @dataclass(frozen=True)
@@ -81,8 +129,16 @@ class PlannerSettings:
     :param reference_reset: lateral error that restarts the reference from the state [m]
     :param alpha: the motion regularizer's penalty index ``alpha_t`` at rain rate
         ``alpha_rain`` (eq. 17); ``alpha_t = alpha * r_t / alpha_rain`` [-]
-    :param alpha_rain: rain rate at which ``alpha_t = alpha`` [mm/h]
+    :param alpha_rain: rain rate at which ``alpha_t = alpha`` [mm/h]; None (the default):
+        the scenario's reference heavy rain ``weather.rain_ref`` (SPEC 4; until December
+        2026 it was 1 mm/h, i.e. ``alpha`` per mm/h)
+    :param regularizer_norm: the norm of ``||z_hat - z||^2`` in eq. (17): ``unweighted``
+        (the default, the paper's), ``q_weighted`` (with ``Q_z``) or ``lateral`` (the
+        lateral position only)
     :param feedback_window: steps of wheel feedback the mismatch estimate uses [-]
+    :param plan_memory: how many steps a neighbour's last broadcast plan still predicts it
+        when no fresh message arrives (V2V loss), the plan read at its age; 0 uses only the
+        last step's messages, the paper's literal reading [steps]
     """
 
     horizon: int = 20
@@ -102,8 +158,10 @@ class PlannerSettings:
     lane_change_accel: float = 3.0
     reference_reset: float = 0.75
     alpha: float = 0.1
-    alpha_rain: float = 1.0
+    alpha_rain: float | None = None
+    regularizer_norm: str = "unweighted"
     feedback_window: int = 20
+    plan_memory: int = 10
 
     def __post_init__(self) -> None:
         for name in ("d_max", "backup_decel", "alpha"):
@@ -113,6 +171,7 @@ class PlannerSettings:
         for name in ("horizon", "max_neighbours", "feedback_window"):
             _integer(name, getattr(self, name), 1)
         _integer("check_steps", self.check_steps, 0)
+        _integer("plan_memory", self.plan_memory, 0)
         if self.model not in ("exact", "small_angle"):
             raise ValueError(f"model: must be 'exact' or 'small_angle', got {self.model!r}")
         finite("d_min", self.d_min)
@@ -128,14 +187,22 @@ class PlannerSettings:
             "lane_change_heading",
             "lane_change_accel",
             "reference_reset",
-            "alpha_rain",
         ):
             positive(name, getattr(self, name))
+        if self.alpha_rain is not None:
+            positive("alpha_rain", self.alpha_rain)
+        if self.regularizer_norm not in REGULARIZER_NORMS:
+            raise ValueError(
+                f"regularizer_norm: must be one of {', '.join(REGULARIZER_NORMS)}, "
+                f"got {short_repr(self.regularizer_norm)}"
+            )
         finite("check_tolerance", self.check_tolerance)
         if self.check_tolerance < 0:
             raise ValueError(f"check_tolerance: must be >= 0 [m], got {self.check_tolerance!r}")
         if self.lane_change_factor < 1:
             raise ValueError(f"lane_change_factor: must be >= 1, got {self.lane_change_factor!r}")
+        for name, high, unit in _PLANNER_CAPS:
+            at_most(name, getattr(self, name), high, unit)
 
 
 @dataclass(frozen=True)
@@ -155,11 +222,13 @@ class SolverSettings:
     :param sqp_tolerance: largest hard-constraint violation of an accepted fast plan; a
         margin intrusion beyond it marks the plan soft [m, rad, m/s]
     :param sqp_step_tol: the SQP stops when no input moves more than this [m/s^2 or rad]
-    :param deadline: wall time an IPOPT solve may take (its ``max_wall_time``), the safety
-        net behind ``max_iter`` on a loaded machine (it makes a run depend on the machine's
-        speed, so it sits above what ``max_iter`` iterations take); past it the solve counts
-        as failed and the backup plan is taken, ``backup:deadline`` [s]; None: no deadline
-        (the benchmark's plain-IPOPT reference)
+    :param deadline: wall time a planning call may take: an IPOPT fallback stops once the
+        call has run ``deadline`` less 5 ms (kept for the safety check), and no IPOPT solve
+        runs longer than ``deadline`` (its ``max_wall_time``); the safety net behind
+        ``max_iter`` on a loaded machine (it makes a run depend on the machine's speed, so
+        it sits above what ``max_iter`` iterations take); past it the solve counts as failed
+        and the backup plan is taken, ``backup:deadline`` [s]; None: no deadline (the
+        benchmark's plain-IPOPT reference)
     """
 
     name: str = "fast"
@@ -174,7 +243,8 @@ class SolverSettings:
 
     def __post_init__(self) -> None:
         if self.name not in SOLVERS:
-            raise ValueError(f"name: must be one of {', '.join(SOLVERS)}, got {self.name!r}")
+            shown = short_repr(self.name)
+            raise ValueError(f"name: must be one of {', '.join(SOLVERS)}, got {shown}")
         _integer("max_iter", self.max_iter, 1)
         _integer("sqp_iterations", self.sqp_iterations, 1)
         _integer("fallback_hold", self.fallback_hold, 0)
@@ -183,12 +253,23 @@ class SolverSettings:
         if self.deadline is not None:
             positive("deadline", self.deadline)
             finite("deadline", self.deadline)
+        for name, high in (
+            ("max_iter", 10_000),  # IPOPT takes an int32; past this a solve never ends
+            ("sqp_iterations", 1000),
+            ("fallback_hold", MAX_STEPS),
+            ("tol", 1.0),
+            ("sqp_trust", 100.0),
+            ("sqp_tolerance", 10.0),
+            ("sqp_step_tol", 10.0),
+            ("deadline", 3600.0),
+        ):
+            at_most(name, getattr(self, name), high)
 
 
 def _integer(name: str, value: object, least: int) -> None:
     """Raise ``ValueError`` naming ``name`` unless ``value`` is an integer ``>= least``."""
     if isinstance(value, bool) or not isinstance(value, int) or value < least:
-        raise ValueError(f"{name}: must be an integer >= {least}, got {value!r}")
+        raise ValueError(f"{name}: must be an integer >= {least}, got {short_repr(value)}")
 
 
 @dataclass(frozen=True)
@@ -209,6 +290,10 @@ class FormationSettings:
     :param headway: time headway ``h`` the MPC keeps to the vehicle ahead in its lane, on top
         of the margin; 0 turns it off [s]
     :param min_headway: least final time headway of a successful run [s]
+    :param closing: add to the headway the distance the ego needs to brake down to the speed
+        of the vehicle ahead, ``max(v^2 - v_ahead^2, 0) / (2 b)`` with ``b = -a_min``
+        (the RSS rule with both braking alike), so that a follower closing fast on a
+        braking vehicle brakes early; false keeps the pure time headway
     """
 
     standstill_gap: float = 2.0
@@ -216,14 +301,19 @@ class FormationSettings:
     accept_time: float = 0.4
     headway: float = 0.3
     min_headway: float = 0.5
+    closing: bool = True
 
     def __post_init__(self) -> None:
         positive("standstill_gap", self.standstill_gap)
         finite("standstill_gap", self.standstill_gap)
+        at_most("standstill_gap", self.standstill_gap, 100.0, "[m]")
         for name in ("time_gap", "accept_time", "headway", "min_headway"):
             finite(name, getattr(self, name))
             if getattr(self, name) < 0:
                 raise ValueError(f"{name}: must be >= 0 [s], got {getattr(self, name)!r}")
+            at_most(name, getattr(self, name), 10.0, "[s]")
+        if not isinstance(self.closing, bool):
+            raise ValueError(f"closing: must be true or false, got {self.closing!r}")
         if self.time_gap < self.min_headway:
             raise ValueError(
                 f"time_gap: {self.time_gap} s is below min_headway ({self.min_headway} s): "
@@ -235,17 +325,18 @@ class FormationSettings:
 class VehicleSpec:
     """One vehicle of the scenario and its task.
 
-    :param id: unique name
+    :param id: unique name, an identifier (:data:`muacp.models.checks.IDENTIFIER`)
     :param role: ``LV`` (leader, one per fleet) or ``FV`` (follower)
-    :param fleet: name of the platoon the vehicle belongs to
+    :param fleet: name of the platoon the vehicle belongs to, an identifier
     :param lane: start lane index
-    :param x: start longitudinal position [m]
-    :param v: start speed [m/s]
+    :param x: start longitudinal position, in [-1e5, 1e5] [m]
+    :param v: start speed, in [0, 100] and at most ``limits.v_max`` [m/s]
     :param target_lane: lane of the formation (FV default: its LV's target lane; LV: own lane)
-    :param y_offset: start lateral offset from the lane centre [m]
-    :param heading: start heading relative to the lane direction [rad]
+    :param y_offset: start lateral offset from the lane centre, in [-20, 20] [m]
+    :param heading: start heading relative to the lane direction, at most
+        ``limits.phi_max`` in magnitude [rad]
     :param slot: formation slot behind the LV, 1 = right behind (default: by start position)
-    :param speed: desired cruise speed of an LV [m/s] (default: start speed)
+    :param speed: desired cruise speed of an LV, in (0, 100] [m/s] (default: start speed)
     :param geometry: body and axle geometry
     """
 
@@ -263,23 +354,24 @@ class VehicleSpec:
     geometry: VehicleGeometry = field(default_factory=VehicleGeometry)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.id, str) or not self.id:
-            raise ValueError(f"id: must be a non-empty string, got {self.id!r}")
+        identifier("id", self.id)
         if self.role not in ROLES:
-            raise ValueError(f"role: must be 'LV' or 'FV', got {self.role!r}")
-        if not isinstance(self.fleet, str) or not self.fleet:
-            raise ValueError(f"fleet: must be a non-empty string, got {self.fleet!r}")
-        for name in ("x", "y_offset", "heading"):
-            finite(name, getattr(self, name))
-        finite("v", self.v)
-        if self.v < 0:
-            raise ValueError(f"v: must be >= 0 [m/s], got {self.v!r}")
+            raise ValueError(f"role: must be 'LV' or 'FV', got {short_repr(self.role)}")
+        identifier("fleet", self.fleet)
+        in_range("x", self.x, -1.0e5, 1.0e5, "[m]")
+        in_range("y_offset", self.y_offset, -20.0, 20.0, "[m]")
+        finite("heading", self.heading)  # and below limits.phi_max, checked by the scenario
+        in_range("v", self.v, 0.0, 100.0, "[m/s]")
         if self.speed is not None:
-            positive("speed", self.speed)
+            in_range("speed", self.speed, 0.0, 100.0, "[m/s]", open_low=True)
         if self.slot is not None and (
-            isinstance(self.slot, bool) or not isinstance(self.slot, int) or self.slot < 1
+            isinstance(self.slot, bool)
+            or not isinstance(self.slot, int)
+            or not 1 <= self.slot <= MAX_VEHICLES
         ):
-            raise ValueError(f"slot: must be an integer >= 1, got {self.slot!r}")
+            raise ValueError(
+                f"slot: must be an integer in [1, {MAX_VEHICLES}], got {short_repr(self.slot)}"
+            )
         if self.role == "LV" and self.slot is not None:
             raise ValueError("slot: only followers (FV) have a formation slot")
 
@@ -292,10 +384,11 @@ class TrafficSettings:
     The fleet perceives it like any other vehicle but never hears it over V2V. The embedded
     2D simulator has no driver model for such vehicles and refuses a scenario with traffic.
 
-    :param vehicles: how many [-]
-    :param speed: range their initial (and desired) speeds are drawn from [m/s]
+    :param vehicles: how many, at most 200 [-]
+    :param speed: range their initial (and desired) speeds are drawn from, within [0, 100]
+        [m/s]
     :param spacing: spacing ratio of highway-env's generator (1 = its default, 2 = twice as
-        sparse) [-]
+        sparse), in (0, 100] [-]
     :param lanes: lanes they may start in (default: every lane of the road)
     """
 
@@ -308,15 +401,22 @@ class TrafficSettings:
         if (
             isinstance(self.vehicles, bool)
             or not isinstance(self.vehicles, int)
-            or self.vehicles < 0
+            or not 0 <= self.vehicles <= MAX_VEHICLES
         ):
-            raise ValueError(f"vehicles: must be an integer >= 0, got {self.vehicles!r}")
-        lo, hi = self.speed
-        if not (isinstance(lo, int | float) and isinstance(hi, int | float) and 0 <= lo <= hi):
             raise ValueError(
-                f"speed: must be [low, high] with 0 <= low <= high, got {self.speed!r}"
+                f"vehicles: must be an integer in [0, {MAX_VEHICLES}], got "
+                f"{short_repr(self.vehicles)}"
+            )
+        lo, hi = self.speed
+        if not (
+            isinstance(lo, int | float) and isinstance(hi, int | float) and 0 <= lo <= hi <= 100
+        ):
+            raise ValueError(
+                f"speed: must be [low, high] with 0 <= low <= high <= 100 [m/s], got "
+                f"{short_repr(self.speed)}"
             )
         positive("spacing", self.spacing)
+        at_most("spacing", self.spacing, 100.0)
         if self.lanes is not None and not self.lanes:
             raise ValueError("lanes: must list at least one lane")
 
@@ -325,23 +425,26 @@ class TrafficSettings:
 class Scenario:
     """A complete, validated scenario.
 
-    :param name: short name, used for output folders
-    :param vehicles: the vehicles, at least one LV per fleet
+    :param name: short name, used for output folders: an identifier
+        (:data:`muacp.models.checks.IDENTIFIER`)
+    :param vehicles: the vehicles (at most 200), exactly one LV per fleet
     :param road: the road
-    :param dt: control and simulation step [s]
-    :param steps: episode length ``T`` [steps]
-    :param seed: seed of every random stream of the run
+    :param dt: control and simulation step, in [0.001, 1] [s]
+    :param steps: episode length ``T``, at most 100000 [steps]
+    :param seed: seed of every random stream of the run, in [0, 2^64 - 1]
     :param limits: actuator and state limits
     :param weights: cost weights
     :param planner: RC-MPC settings
     :param solver: how the MPC is solved
     :param formation: slot spacing, gap acceptance and what a formation is
-    :param tested: ids of the vehicles the averaged metrics use (default: all FVs)
+    :param tested: ids of the vehicles the averaged metrics use, at least one (default, left
+        out: all FVs)
     :param perception: how vehicles perceive each other
     :param communication: V2V connectivity
     :param weather: rain and grip
     :param start_jitter: random offsets of the start states, drawn per run from its seed
     :param traffic: uncontrolled traffic of an outside simulator
+    :param tracking: the Kalman filter and covariance margin of the ``cov`` method
     :param description: free text
     """
 
@@ -362,26 +465,41 @@ class Scenario:
     weather: WeatherSettings = field(default_factory=WeatherSettings)
     start_jitter: StartJitter = field(default_factory=StartJitter)
     traffic: TrafficSettings = field(default_factory=TrafficSettings)
+    tracking: TrackingSettings = field(default_factory=TrackingSettings)
     description: str = ""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name:
-            raise ValueError(f"name: must be a non-empty string, got {self.name!r}")
-        positive("dt", self.dt)
-        if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 1:
-            raise ValueError(f"steps: must be an integer >= 1, got {self.steps!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed: must be an integer >= 0, got {self.seed!r}")
+        identifier("name", self.name)
+        in_range("dt", self.dt, 1.0e-3, 1.0, "[s]")
+        if (
+            isinstance(self.steps, bool)
+            or not isinstance(self.steps, int)
+            or not 1 <= self.steps <= MAX_STEPS
+        ):
+            raise ValueError(
+                f"steps: must be an integer in [1, {MAX_STEPS}], got {short_repr(self.steps)}"
+            )
+        if (
+            isinstance(self.seed, bool)
+            or not isinstance(self.seed, int)
+            or not 0 <= self.seed < 2**64
+        ):
+            raise ValueError(
+                f"seed: must be an integer in [0, 2^64 - 1], got {short_repr(self.seed)}"
+            )
         if not self.vehicles:
             raise ValueError("vehicles: at least one vehicle is needed")
+        if len(self.vehicles) > MAX_VEHICLES:
+            raise ValueError(f"vehicles: at most {MAX_VEHICLES} vehicles, got {len(self.vehicles)}")
         self._check_vehicles()
         self._check_formation_gap()
 
     def _check_vehicles(self) -> None:
-        ids = [v.id for v in self.vehicles]
+        ids: set[str] = set()
         for i, spec in enumerate(self.vehicles):
-            if spec.id in ids[:i]:
+            if spec.id in ids:
                 raise ValueError(f"vehicles[{i}].id: duplicate id {spec.id!r}")
+            ids.add(spec.id)
             self.road.check_lane(spec.lane, f"vehicles[{i}].lane")
             if spec.target_lane is not None:
                 self.road.check_lane(spec.target_lane, f"vehicles[{i}].target_lane")
@@ -394,25 +512,33 @@ class Scenario:
                 raise ValueError(f"vehicles[{i}].v: above limits.v_max ({self.limits.v_max})")
             if abs(spec.heading) > self.limits.phi_max:
                 raise ValueError(f"vehicles[{i}].heading: above limits.phi_max")
-        fleets = {v.fleet for v in self.vehicles}
-        for fleet in sorted(fleets):
-            leaders = [v for v in self.vehicles if v.fleet == fleet and v.role == "LV"]
-            if len(leaders) != 1:
+        leaders: dict[str, list[VehicleSpec]] = {}
+        for spec in self.vehicles:
+            leaders.setdefault(spec.fleet, [])
+            if spec.role == "LV":
+                leaders[spec.fleet].append(spec)
+        for fleet in sorted(leaders):
+            if len(leaders[fleet]) != 1:
                 raise ValueError(
-                    f"vehicles: fleet {fleet!r} needs exactly one LV, has {len(leaders)}"
+                    f"vehicles: fleet {fleet!r} needs exactly one LV, has {len(leaders[fleet])}"
                 )
-            lv_dir = self.road.direction(leaders[0].lane)
-            for i, spec in enumerate(self.vehicles):
-                if spec.fleet == fleet and self.road.direction(spec.lane) != lv_dir:
-                    raise ValueError(
-                        f"vehicles[{i}].lane: fleet {fleet!r} must drive in one direction"
-                    )
+        for i, spec in enumerate(self.vehicles):
+            if self.road.direction(spec.lane) != self.road.direction(leaders[spec.fleet][0].lane):
+                raise ValueError(
+                    f"vehicles[{i}].lane: fleet {spec.fleet!r} must drive in one direction"
+                )
         for k, lane in enumerate(self.traffic.lanes or ()):
             self.road.check_lane(lane, f"traffic.lanes[{k}]")
         if self.tested is not None:
+            if not self.tested:
+                raise ValueError("tested: must name at least one vehicle (leave it out: all FVs)")
+            listed: set[str] = set()
             for name in self.tested:
                 if name not in ids:
-                    raise ValueError(f"tested: unknown vehicle id {name!r}")
+                    raise ValueError(f"tested: unknown vehicle id {short_repr(name)}")
+                if name in listed:
+                    raise ValueError(f"tested: {name!r} is listed twice")
+                listed.add(name)
 
     def _check_formation_gap(self) -> None:
         """A fixed formation gap must hold the two longest vehicles of every fleet (the

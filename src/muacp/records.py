@@ -259,7 +259,45 @@ def load_frames(path: Path) -> EpisodeFrames:
     if missing:
         raise ValueError(f"{path}: not a muacp episode file (missing {', '.join(sorted(missing))})")
     fields["method"], fields["plant"] = str(fields["method"]), str(fields["plant"])
-    return EpisodeFrames(**{k: fields[k] for k in names})
+    frames = EpisodeFrames(**{k: fields[k] for k in names})
+    _check_shapes(frames, path)
+    return frames
+
+
+def _check_shapes(frames: EpisodeFrames, path: Path) -> None:
+    """Refuse arrays whose shapes do not fit together (a corrupted file).
+
+    :raises ValueError: naming the file and the first array that does not fit
+    """
+    vehicles, steps = len(frames.ids), frames.controls.shape[0] if frames.controls.ndim else 0
+    traffic = len(frames.traffic_ids)
+    expected = {
+        "ids": (vehicles,),
+        "states": (steps + 1, vehicles, 4),
+        "controls": (steps, vehicles, 2),
+        "status": (steps, vehicles),
+        "fallback": (steps, vehicles),
+        "soft": (steps, vehicles),
+        "sizes": (vehicles, 2),
+        "received": (steps, vehicles, vehicles),
+        "traffic_states": (steps + 1, traffic, 4),
+        "traffic_sizes": (traffic, 2),
+    }
+    for name, shape in expected.items():
+        if getattr(frames, name).shape != shape:
+            raise ValueError(
+                f"{path}: {name} has shape {getattr(frames, name).shape}, expected {shape} "
+                "(a corrupted episode file)"
+            )
+    plans = frames.plans
+    if plans.ndim != 4 or plans.shape[:2] != (steps, vehicles) or plans.shape[3] != 4:
+        raise ValueError(f"{path}: plans has shape {plans.shape} (a corrupted episode file)")
+    for table, ids, columns in (
+        (frames.detections, frames.detection_ids, DETECTION_COLUMNS),
+        (frames.margins, frames.margin_ids, MARGIN_COLUMNS),
+    ):
+        if table.ndim != 2 or table.shape[1] != len(columns) or ids.shape != (len(table),):
+            raise ValueError(f"{path}: detections or margins do not fit (a corrupted episode file)")
 
 
 def trajectory_rows(episode: Episode) -> list[dict[str, Any]]:
@@ -304,6 +342,53 @@ def write_trajectory(episode: Episode, path: Path) -> None:
         writer = csv.DictWriter(fh, fieldnames=TRAJECTORY_COLUMNS)
         writer.writeheader()
         writer.writerows(trajectory_rows(episode))
+
+
+def finite_or_none(value: Any) -> Any:
+    """A copy of ``value`` that strict JSON can hold: NaN and infinities become None,
+    NumPy scalars and arrays plain Python values, tuples lists (mappings and lists are
+    copied recursively)."""
+    if isinstance(value, np.generic | np.ndarray):
+        value = value.tolist()
+    if isinstance(value, float):
+        return value if np.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite_or_none(v) for v in value]
+    return value
+
+
+def json_text(value: Any, indent: int | None = 2) -> str:
+    """Strict JSON text of ``value`` (no ``NaN`` / ``Infinity``: written as null, see
+    :func:`finite_or_none`), ending in a newline when indented."""
+    text = json.dumps(finite_or_none(value), indent=indent, allow_nan=False)
+    return text + "\n" if indent is not None else text
+
+
+def read_csv_rows(path: Path) -> list[dict[str, str]]:
+    """The rows of a CSV file with a header, as text.
+
+    :raises ValueError: missing, unreadable, empty (no header) or ragged (a row with more
+        or fewer cells than the header), naming the file and line
+    """
+    try:
+        with open(path, newline="") as fh:
+            reader = csv.reader(fh)
+            header = next(reader, None)
+            if not header:
+                raise ValueError(f"{path}: empty (no header row)")
+            rows = []
+            for row in reader:
+                if len(row) != len(header):
+                    raise ValueError(
+                        f"{path}: line {reader.line_num} has {len(row)} cells, the header "
+                        f"{len(header)} (a truncated or corrupted file)"
+                    )
+                rows.append(dict(zip(header, row, strict=True)))
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise ValueError(f"{path}: not a readable CSV file ({exc})") from None
+    return rows
 
 
 def read_json(path: Path) -> Any:
@@ -366,11 +451,14 @@ class RunFolder:
     def scenario(self) -> Scenario:
         """The scenario that ran (``scenario.yaml``).
 
-        :raises ValueError: missing; :class:`muacp.scenario.ScenarioError` when invalid
+        :raises ValueError: missing, or invalid (naming the file and the field)
         """
         if not self.has(SCENARIO):
             raise ValueError(f"RUN_DIR: {self.path} has no {SCENARIO} (not a muacp run folder)")
-        return load_scenario(self.path / SCENARIO)
+        try:
+            return load_scenario(self.path / SCENARIO)
+        except ValueError as exc:  # ScenarioError: the field, and here the file
+            raise ValueError(f"{self.path / SCENARIO}: {exc}") from None
 
     def frames(self) -> EpisodeFrames:
         """The frames (``episode.npz``)."""

@@ -5,6 +5,15 @@ The file is read with PyYAML's safe loader, taught YAML 1.2's floats (``1e6`` an
 Every mapping must only use the fields of the dataclass it becomes; unknown keys, wrong
 types and bad values raise :class:`ScenarioError`, a one-line message that names the
 offending field, e.g. ``vehicles[2].lane: must be a lane index in [0, 2], got 5``.
+
+Hostile input is refused before it costs much: files above :data:`MAX_BYTES`, a key given
+twice in one mapping, nesting deeper than :data:`MAX_DEPTH`, and documents of more than
+:data:`MAX_NODES` nodes once every alias is expanded (a "billion laughs" alias bomb), or
+with an alias inside the node it names. Messages show a value as at most 80 characters.
+
+A ``str`` source that is a bundled scenario's name is that bundled scenario, whatever the
+working directory holds; anything else (``./lane_change_3``, ``my.yaml``, a
+:class:`~pathlib.Path`) is a file path.
 """
 
 from __future__ import annotations
@@ -20,10 +29,17 @@ from typing import Any
 
 import yaml
 
-from muacp.config import Scenario, VehicleSpec, formation_slots
+from muacp.config import MAX_VEHICLES, Scenario, VehicleSpec, formation_slots
+from muacp.models.checks import short_repr
 from muacp.uncertainty.settings import Schedule
 
 BUNDLED_PACKAGE = "muacp.scenarios"
+MAX_BYTES = 1_000_000
+"""Largest scenario or sweep file [bytes]."""
+MAX_NODES = 100_000
+"""Most YAML nodes of one document, every alias expanded [-]."""
+MAX_DEPTH = 64
+"""Deepest nesting of YAML collections [-]."""
 
 
 class ScenarioError(ValueError):
@@ -32,7 +48,71 @@ class ScenarioError(ValueError):
 
 class _Loader(yaml.SafeLoader):
     """``yaml.SafeLoader`` that also reads ``1e6`` and ``1.0e6`` (no dot or no exponent
-    sign, which YAML 1.1 requires) as floats."""
+    sign, which YAML 1.1 requires) as floats, refuses duplicate keys, and caps the
+    document's nesting and its size with every alias expanded (see the module docstring)."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._nodes = 0  # nodes so far, aliases counted as the nodes they expand to
+        self._depth = 0
+        self._sizes: dict[int, int] = {}  # id(node) -> its expanded size, once complete
+
+    def _count(self, nodes: int, mark: Any) -> None:
+        self._nodes += nodes
+        if self._nodes > MAX_NODES:
+            raise yaml.composer.ComposerError(
+                None, None, f"more than {MAX_NODES} nodes with every alias expanded", mark
+            )
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            node = self.anchors.get(event.anchor)
+            if node is not None:  # else PyYAML reports the undefined alias
+                size = self._sizes.get(id(node))
+                if size is None:  # still being composed: the alias is inside its anchor
+                    raise yaml.composer.ComposerError(
+                        None,
+                        None,
+                        f"alias *{event.anchor} is inside the node it names",
+                        event.start_mark,
+                    )
+                self._count(size, event.start_mark)
+            return super().compose_node(parent, index)
+        self._depth += 1
+        if self._depth > MAX_DEPTH:
+            raise yaml.composer.ComposerError(
+                None, None, f"nested deeper than {MAX_DEPTH} levels", event.start_mark
+            )
+        self._count(1, event.start_mark)
+        node = super().compose_node(parent, index)
+        self._depth -= 1
+        children: list[Any] = []
+        if isinstance(node, yaml.SequenceNode):
+            children = node.value
+        elif isinstance(node, yaml.MappingNode):
+            children = [n for pair in node.value for n in pair]
+            _refuse_duplicate_keys(node)
+        self._sizes[id(node)] = 1 + sum(self._sizes[id(c)] for c in children)
+        return node
+
+
+def _refuse_duplicate_keys(node: yaml.MappingNode) -> None:
+    """A mapping that gives one scalar key twice (a merge key's keys may be overridden, as
+    YAML says: they are not the mapping's own)."""
+    seen: set[tuple[str, str]] = set()
+    for key_node, _ in node.value:
+        if not isinstance(key_node, yaml.ScalarNode) or key_node.tag.endswith(":merge"):
+            continue
+        key = (key_node.tag, key_node.value)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                "while constructing a mapping",
+                node.start_mark,
+                f"duplicate key {short_repr(key_node.value)}",
+                key_node.start_mark,
+            )
+        seen.add(key)
 
 
 _Loader.add_implicit_resolver(
@@ -49,23 +129,39 @@ _Loader.add_implicit_resolver(
 )
 
 
+def _float(value: Any, path: str) -> float:
+    """``float(value)`` of a number; an int too large for a float is refused by name."""
+    try:
+        return float(value)
+    except OverflowError:
+        raise ScenarioError(f"{path}: must be a finite number, got {short_repr(value)}") from None
+
+
 def _schedule(value: Any, path: str) -> Schedule:
     """A number, or a list of ``[time_s, value]`` pairs."""
     try:
         if isinstance(value, int | float) and not isinstance(value, bool):
-            return Schedule.constant(float(value))
+            return Schedule.constant(_float(value, path))
         if isinstance(value, list) and all(
             isinstance(p, list)
             and len(p) == 2
             and all(isinstance(x, int | float) and not isinstance(x, bool) for x in p)
             for p in value
         ):
-            return Schedule(tuple((float(t), float(v)) for t, v in value))
+            return Schedule(tuple((_float(t, path), _float(v, path)) for t, v in value))
+    except ScenarioError:
+        raise
     except ValueError as exc:
         raise ScenarioError(f"{path}: {exc}") from None
     raise ScenarioError(
-        f"{path}: must be a number or a list of [time_s, value] pairs, got {value!r}"
+        f"{path}: must be a number or a list of [time_s, value] pairs, got {short_repr(value)}"
     )
+
+
+def _key(key: Any) -> str:
+    """A mapping key as a message shows it."""
+    plain = isinstance(key, str) and len(key) <= 64 and key.isprintable() and key.strip() == key
+    return key if plain and key else short_repr(key)
 
 
 def _convert(value: Any, hint: Any, path: str) -> Any:
@@ -84,7 +180,7 @@ def _convert(value: Any, hint: Any, path: str) -> Any:
     if origin is tuple:
         args = typing.get_args(hint)
         if not isinstance(value, list | tuple):
-            raise ScenarioError(f"{path}: must be a list, got {value!r}")
+            raise ScenarioError(f"{path}: must be a list, got {short_repr(value)}")
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_convert(v, args[0], f"{path}[{i}]") for i, v in enumerate(value))
         if len(value) != len(args):
@@ -93,15 +189,19 @@ def _convert(value: Any, hint: Any, path: str) -> Any:
         return tuple(_convert(v, a, f"{path}[{i}]") for i, (v, a) in pairs)
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ScenarioError(f"{path}: must be a number, got {value!r}")
-        return float(value)
+            raise ScenarioError(f"{path}: must be a number, got {short_repr(value)}")
+        return _float(value, path)
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ScenarioError(f"{path}: must be an integer, got {value!r}")
+            raise ScenarioError(f"{path}: must be an integer, got {short_repr(value)}")
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{path}: must be true or false, got {short_repr(value)}")
         return value
     if hint is str:
         if isinstance(value, bool) or not isinstance(value, str | int | float):
-            raise ScenarioError(f"{path}: must be a string, got {value!r}")
+            raise ScenarioError(f"{path}: must be a string, got {short_repr(value)}")
         return str(value)
     raise TypeError(f"unsupported field type {hint!r} at {path}")  # a bug, not bad input
 
@@ -110,13 +210,13 @@ def _build(cls: type, data: Any, path: str) -> Any:
     """Build dataclass ``cls`` from mapping ``data``; errors are prefixed with ``path``."""
     prefix = f"{path}." if path else ""
     if not isinstance(data, dict):
-        raise ScenarioError(f"{path or 'scenario'}: must be a mapping, got {data!r}")
+        raise ScenarioError(f"{path or 'scenario'}: must be a mapping, got {short_repr(data)}")
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     for key in data:
         if key not in fields:
             raise ScenarioError(
-                f"{prefix}{key}: unknown key (expected one of {', '.join(sorted(fields))})"
+                f"{prefix}{_key(key)}: unknown key (expected one of {', '.join(sorted(fields))})"
             )
     for name, f in fields.items():
         no_default = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
@@ -126,8 +226,8 @@ def _build(cls: type, data: Any, path: str) -> Any:
     try:
         return cls(**kwargs)
     except ValueError as exc:
-        message = str(exc)
-        if isinstance(exc, ScenarioError) or message.startswith(("vehicles", "tested")):
+        message = _clip(str(exc), 300)  # a block may show a long string whole
+        if isinstance(exc, ScenarioError):  # already names its field from the root
             raise ScenarioError(message) from None
         raise ScenarioError(f"{prefix}{message}") from None
 
@@ -139,12 +239,18 @@ def scenario_from_dict(data: Any) -> Scenario:
     fields = {f.name for f in dataclasses.fields(Scenario)}
     for key in data:
         if key not in fields:
-            raise ScenarioError(f"{key}: unknown key (expected one of {', '.join(sorted(fields))})")
+            raise ScenarioError(
+                f"{_key(key)}: unknown key (expected one of {', '.join(sorted(fields))})"
+            )
     for required in ("name", "vehicles"):
         if required not in data:
             raise ScenarioError(f"{required}: missing")
     if not isinstance(data["vehicles"], list):
         raise ScenarioError("vehicles: must be a list of vehicles")
+    if len(data["vehicles"]) > MAX_VEHICLES:
+        raise ScenarioError(
+            f"vehicles: at most {MAX_VEHICLES} vehicles, got {len(data['vehicles'])}"
+        )
     vehicles = tuple(
         _build(VehicleSpec, v, f"vehicles[{i}]") for i, v in enumerate(data["vehicles"])
     )
@@ -154,7 +260,12 @@ def scenario_from_dict(data: Any) -> Scenario:
         scenario = Scenario(vehicles=vehicles, **kwargs)
         formation_slots(scenario)
     except ValueError as exc:
-        raise ScenarioError(str(exc)) from None
+        raise ScenarioError(_clip(str(exc), 300)) from None
+    if len(vehicles) < 2:  # the library runs one, but a lone vehicle has no gap to measure
+        raise ScenarioError(
+            "vehicles: a scenario needs at least two vehicles (an LV and a vehicle it leads "
+            "or meets), got 1"
+        )
     return scenario
 
 
@@ -167,36 +278,62 @@ def bundled_names() -> list[str]:
 def read_yaml(source: str | Path, what: str = "scenario") -> Any:
     """Parse a bundled scenario (by name) or a YAML file (by path).
 
-    :raises ScenarioError: missing file or bad YAML
+    A ``str`` that is a bundled scenario's name (no ``/``, no ``.yaml``) always means the
+    bundled scenario, even when the working directory holds a file or folder of that name
+    (``./NAME`` is that file); any other source is a path.
+
+    :raises ScenarioError: missing or too large file, or bad YAML
     """
-    text: str
-    path = Path(source)
-    if (
-        what == "scenario"
-        and isinstance(source, str)
-        and source in bundled_names()
-        and (not path.exists())
-    ):
+    if what == "scenario" and isinstance(source, str) and source in bundled_names():
         text = resources.files(BUNDLED_PACKAGE).joinpath(f"{source}.yaml").read_text()
-    else:
-        if not path.is_file():
-            hint = ""
-            if what == "scenario":
-                hint = (
-                    f" and no bundled scenario of that name (bundled: {', '.join(bundled_names())})"
-                )
-            raise ScenarioError(f"{what}: no file {str(source)!r}{hint}")
-        try:
-            text = path.read_text()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ScenarioError(f"{what}: cannot read {str(source)!r}: {exc}") from None
+        return parse_yaml(text, what)
+    path = Path(source)
+    shown = repr(_clip(str(source), 200))
+    if not path.is_file():
+        hint = ""
+        if what == "scenario":
+            hint = f" and no bundled scenario of that name (bundled: {', '.join(bundled_names())})"
+        raise ScenarioError(f"{what}: no file {shown}{hint}")
+    try:
+        with path.open("rb") as fh:
+            raw = fh.read(MAX_BYTES + 1)
+        if len(raw) > MAX_BYTES:
+            raise ScenarioError(f"{what}: {shown} is larger than {MAX_BYTES} bytes")
+        text = raw.decode("utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{what}: cannot read {shown}: {short_repr(str(exc))}") from None
+    return parse_yaml(text, what)
+
+
+def parse_yaml(text: str, what: str = "scenario") -> Any:
+    """Parse YAML text with the scenario loader (see the module docstring for its limits).
+
+    :param what: the message's first word
+    :raises ScenarioError: bad or refused YAML
+    """
+    try:
+        return _load(text)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{what}: bad YAML{exc}") from None
+
+
+def _load(text: str) -> Any:
+    """:func:`parse_yaml` without the message's first word."""
     try:
         return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""
         problem = getattr(exc, "problem", None) or "invalid YAML"
-        raise ScenarioError(f"{what}: bad YAML{where}: {problem}") from None
+        raise ScenarioError(f"{where}: {_clip(problem)}") from None
+    except (ValueError, OverflowError) as exc:  # e.g. a date past 9999, a 5000-digit int
+        raise ScenarioError(f": {_clip(str(exc))}") from None
+
+
+def _clip(text: str, limit: int = 160) -> str:
+    """``text`` on one line, cut to ``limit`` characters."""
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def apply_overrides(data: Any, overrides: dict[str, Any]) -> Any:
@@ -212,14 +349,16 @@ def apply_overrides(data: Any, overrides: dict[str, Any]) -> Any:
         for depth, part in enumerate(parts):
             last = depth == len(parts) - 1
             if isinstance(node, list):
-                if not part.isdigit() or int(part) >= len(node):
-                    where = ".".join(parts[:depth]) or "scenario"
+                if not re.fullmatch(r"[0-9]{1,9}", part) or int(part) >= len(node):
+                    where = _clip(".".join(parts[:depth]), 80) or "scenario"
                     raise ScenarioError(
-                        f"{key}: {where} has {len(node)} entries, {part!r} is not an index"
+                        f"{_clip(key, 80)}: {where} has {len(node)} entries, "
+                        f"{short_repr(part)} is not an index"
                     )
                 part = int(part)
             elif not isinstance(node, dict):
-                raise ScenarioError(f"{key}: {'.'.join(parts[:depth])} is not a mapping")
+                where = _clip(".".join(parts[:depth]), 80)
+                raise ScenarioError(f"{_clip(key, 80)}: {where} is not a mapping")
             if last:
                 node[part] = value
             else:
@@ -237,11 +376,13 @@ def parse_override(text: str) -> tuple[str, Any]:
     key, sep, value = text.partition("=")
     key = key.strip()
     if not sep or not key or any(not part for part in key.split(".")):
-        raise ScenarioError(f"--set: expected KEY=VALUE with a dotted KEY, got {text!r}")
+        raise ScenarioError(f"--set: expected KEY=VALUE with a dotted KEY, got {short_repr(text)}")
     try:
-        return key, yaml.load(value, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError:
-        raise ScenarioError(f"--set {key}: value is not valid YAML: {value!r}") from None
+        return key, _load(value)
+    except ScenarioError as exc:
+        raise ScenarioError(
+            f"--set {_clip(key, 80)}: value is not valid YAML{exc}; got {short_repr(value)}"
+        ) from None
 
 
 def load_scenario(source: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:

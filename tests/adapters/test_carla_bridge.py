@@ -1,5 +1,7 @@
-"""CARLA bridge offline: frames both ways, waypoint lists to lanes, control mapping, weather.
-The live test runs only when ``CARLA_HOST`` names a server."""
+"""CARLA bridge offline: frames both ways, waypoint lists to lanes, control mapping, weather,
+the lane walk, the road's height and the plant itself on a fake map with CARLA's lane-id
+rules (tests/adapters/fake_carla.py). The live test runs only when ``CARLA_HOST`` names a
+server."""
 
 from __future__ import annotations
 
@@ -10,21 +12,32 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from tests.adapters.fake_carla import FakeRoad, fake_carla
 
 from muacp.adapters.carla_bridge import (
+    SPAWN_CLEARANCE,
+    CarlaPlant,
+    CarlaSettings,
+    LaneMap,
     RoadFrame,
     SpeedController,
     WaypointRecord,
     carla_to_muacp,
+    cross_section,
     delta_from_steer,
+    ground_at,
+    lane_tracks,
     muacp_to_carla,
     rain_weather,
     road_from_waypoints,
+    spectator_pose,
     steer_from_delta,
     vehicle_control,
 )
 from muacp.models.limits import Limits
+from muacp.models.road import Road
 from muacp.scenario import load_scenario
+from muacp.simulation.simulator import initial_state
 
 
 def test_frame_by_hand():
@@ -159,3 +172,124 @@ def test_live_carla_episode():  # pragma: no cover - never run on these machines
     sc = replace(load_scenario("lane_change_3"), steps=40)
     _, metrics = run_episode(sc, plant=CarlaPlant(sc))
     assert metrics.sim == "carla" and not metrics.collision
+
+
+# -- lanes of a fake map with CARLA's lane-id rules ----------------------------------------
+def _driving(wp):
+    return wp.lane_type == "Driving"
+
+
+@pytest.mark.parametrize("start_lane", [-1, -2, -3, 1, 3])
+def test_cross_section_visits_every_driving_lane_once(start_lane):
+    road = FakeRoad(right=3, left=3)
+    near, far = cross_section(road.waypoint(start_lane, 100.0), _driving)
+    side = 1 if start_lane > 0 else -1
+    assert [w.lane_id for w in near] == [3 * side, 2 * side, 1 * side]  # outer lane first
+    assert [w.lane_id for w in far] == [-side, -2 * side, -3 * side]  # from the centre out
+    # what the old walk (get_left_lane from the start, any lane) collected: -1 and 1 again
+    wp, seen = road.waypoint(-3, 100.0), []
+    while wp is not None and len(seen) < 6:
+        seen.append(wp.lane_id)
+        wp = wp.get_left_lane()
+    assert seen == [-3, -2, -1, 1, -1, 1]
+
+
+def test_two_way_tracks_make_the_scenarios_road():
+    fake = FakeRoad(width=3.5, right=3, left=3, psi=-37.0)
+    road = Road(lanes=5, lane_width=3.5, oncoming_lanes=2)
+    tracks = lane_tracks(fake.waypoint(-2, 50.0), road, 200.0, _driving)
+    assert [t[0].lane_id for t in tracks] == [-2, -3, -1, 1, 2]
+    lane_map = road_from_waypoints(tracks)
+    assert lane_map.road == road
+    assert lane_map.lanes == {(7, -3): 0, (7, -2): 1, (7, -1): 2, (7, 1): 3, (7, 2): 4}
+    # the oncoming lanes were sampled backwards: every lane covers the same stretch ahead
+    xs = [[carla_to_muacp(lane_map.frame, w.x, w.y, w.yaw)[0] for w in t] for t in tracks]
+    for x in xs:
+        assert min(x) == pytest.approx(0.0, abs=1e-6) and max(x) == pytest.approx(200.0)
+    # a one-way road: the start's lane and the lanes left of it, never across the centre
+    one_way = lane_tracks(fake.waypoint(-3, 50.0), Road(lanes=3, lane_width=3.5), 100.0, _driving)
+    assert [t[0].lane_id for t in one_way] == [-3, -2, -1]
+    innermost = lane_tracks(fake.waypoint(-1, 50.0), Road(lanes=3, lane_width=3.5), 100, _driving)
+    assert [t[0].lane_id for t in innermost] == [-1]  # too few lanes: the candidate fails
+
+
+def test_ground_follows_the_road_height_and_slope():
+    fake = FakeRoad(width=3.7, right=3, left=3, grade=0.05, base=(10.0, 20.0, 7.0))
+    road = Road(lanes=4, lane_width=3.7, oncoming_lanes=1)
+    lane_map = road_from_waypoints(lane_tracks(fake.waypoint(-1, 0.0), road, 300.0, _driving))
+    slope = math.degrees(math.atan(0.05))
+    for lane, x in ((0, 12.3), (2, 151.0), (3, 77.7)):
+        z = np.array([x, road.lane_centre(lane), road.heading(lane), 0.0])
+        cx, cy, yaw = muacp_to_carla(lane_map.frame, z)
+        height, pitch = ground_at(lane_map, cx, cy, yaw)
+        truth = fake.nearest(cx, cy)
+        assert height == pytest.approx(truth.transform.location.z, abs=1e-6)
+        assert pitch == pytest.approx(slope if road.direction(lane) > 0 else -slope, abs=1e-6)
+    assert ground_at(LaneMap(road, lane_map.frame), 0.0, 0.0, 0.0) == (0.0, 0.0)
+
+
+def test_spectator_sits_behind_the_fleet_looking_ahead():
+    frame = RoadFrame((5.0, -3.0), 0.4)
+    states = [np.array([10.0, 2.0, 0.0, 9.0]), np.array([30.0, 6.0, 0.0, 9.0])]
+    x, y, z, pitch, yaw = spectator_pose(frame, states, ground=4.0, behind=30.0, height=20.0)
+    back = carla_to_muacp(frame, x, y, yaw)
+    assert back[:3] == pytest.approx([-10.0, 4.0, 0.0], abs=1e-9)  # 30 m behind the centre
+    assert z == 24.0 and pitch == pytest.approx(-math.degrees(math.atan2(20.0, 30.0)))
+
+
+# -- the live plant against a fake client ----------------------------------------------------
+def _fake_plant(name, steps=6, **settings):
+    sc = replace(load_scenario(name), steps=steps)
+    fake = fake_carla(FakeRoad(width=sc.road.lane_width, right=3, left=3))
+    fake.world.map.get_spawn_points = lambda: [
+        fake.world.map.road.waypoint(lane, 150.0).transform for lane in (-1, -3)
+    ]
+    return sc, fake, CarlaPlant(sc, CarlaSettings(**settings), carla=fake)
+
+
+def test_fake_carla_episode_spawns_on_the_road_with_its_traffic():
+    from muacp.experiments.run import run_episode
+
+    sc, fake, plant = _fake_plant("highway_traffic_3")
+    episode, metrics = run_episode(sc, plant=plant)
+    world = fake.world
+    fleet = [a for a in world.actors if a.blueprint == "vehicle.tesla.model3"]
+    traffic = [a for a in world.actors if a.blueprint == "vehicle.audi.a2"]
+    assert len(fleet) == 3 and len(traffic) == sc.traffic.vehicles == 8
+    assert metrics.traffic_vehicles == 8 and episode.traffic_states().shape == (7, 8, 4)
+    tm = fake.managers[8000]
+    assert tm.synchronous is False  # handed back at close
+    for actor in traffic:  # autopilots at the drawn speed, in the scenario's speed range
+        assert actor.autopilot == (True, 8000)
+        assert sc.traffic.speed[0] <= tm.speeds[id(actor)] / 3.6 <= sc.traffic.speed[1]
+    for actor in fleet:  # physics read once, whatever the number of steps
+        assert actor.physics_reads == 1 and len(actor.controls) == sc.steps
+        assert actor.destroyed
+    # spawned on the road's surface: its height + clearance, its slope as pitch
+    slope = math.degrees(math.atan(world.map.road.grade))
+    for actor in fleet + traffic:
+        first = actor.spawned_at
+        truth = world.map.road.nearest(first.location.x, first.location.y).transform
+        assert first.location.z == pytest.approx(truth.location.z + SPAWN_CLEARANCE, abs=0.01)
+        assert first.rotation.pitch == pytest.approx(slope, abs=1e-6)
+    assert len(world.spectator_moves) == sc.steps + 1  # at reset and after every step
+    x0 = carla_to_muacp(plant.lane_map.frame, *_xy_yaw(world.spectator_moves[-1]))[0]
+    assert x0 < episode.states()[-1, :, 0].mean() - 20.0
+
+
+def _xy_yaw(transform):
+    return transform.location.x, transform.location.y, transform.rotation.yaw
+
+
+def test_fake_carla_two_way_road_maps_each_lane_once():
+    sc, fake, plant = _fake_plant("interaction_two_way", steps=2, follow=False)
+    plant.reset({v.id: initial_state(sc, v.id) for v in sc.vehicles}, np.random.default_rng(0))
+    try:
+        assert plant.lane_map.road == sc.road
+        assert sorted(plant.lane_map.lanes.values()) == [0, 1, 2, 3]
+        assert fake.world.spectator_moves == []
+        states = plant._read()
+        for v in sc.vehicles:  # each vehicle is where the scenario put it, on its lane
+            assert states[v.id][1] == pytest.approx(sc.road.lane_centre(v.lane) + v.y_offset)
+    finally:
+        plant.close()

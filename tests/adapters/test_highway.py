@@ -12,22 +12,29 @@ import pytest
 pytest.importorskip("highway_env")
 
 from highway_env import utils  # noqa: E402
+from highway_env.vehicle.behavior import IDMVehicle  # noqa: E402
 from highway_env.vehicle.kinematics import Vehicle  # noqa: E402
 from PIL import Image  # noqa: E402
 
 from muacp.adapters.highway import (  # noqa: E402
+    ENV_ID,
     HighwayPlant,
     HighwaySettings,
+    MuacpHighwayEnv,
     highway_lane_index,
+    idm_desired_gap,
     matched_steering,
     normalized_action,
+    render_frame,
     road_network,
+    traffic_starts,
 )
 from muacp.cli import main  # noqa: E402
 from muacp.experiments.run import make_plant, run_episode  # noqa: E402
 from muacp.models.road import Road  # noqa: E402
 from muacp.models.vehicle import VehicleGeometry, exact_step  # noqa: E402
 from muacp.scenario import load_scenario  # noqa: E402
+from muacp.simulation.simulator import initial_state  # noqa: E402
 
 
 def _highway_step(z, accel, steering, length, dt):
@@ -128,12 +135,98 @@ def test_cli_highway_gif(tmp_path):
     gif = Image.open(out / "highway.gif")
     assert gif.size == HighwaySettings().screen
     # 11 rendered frames (start + 10 steps), every second one, 0.1 s each; Pillow merges
-    # identical consecutive frames (the camera follows the fleet) but keeps their time
-    total = 0
+    # identical consecutive frames but keeps their time
+    total, frames = 0, []
     for i in range(gif.n_frames):
         gif.seek(i)
         total += gif.info["duration"]
+        frames.append(np.asarray(gif.convert("RGB"), dtype=float))
     assert total == 600
+    assert len(frames) == 6  # the fleet moves on the road: no two frames alike
+    for frame in frames:
+        assert frame.mean() > 40.0  # highway-env's grey road, not an all-black frame
+        green = (frame[..., 1] > 150) & (frame[..., 0] < 100) & (frame[..., 2] < 60)
+        assert green.sum() > 50  # the fleet's colour, FLEET_COLOURS[0]
+    assert all(np.abs(a - b).mean() > 0.01 for a, b in zip(frames, frames[1:], strict=False))
+
+
+def test_frames_are_drawn_even_with_sdl_dummy(monkeypatch):
+    """highway-env's viewer stops drawing when SDL_VIDEODRIVER is 'dummy' (the old
+    adapter's setting, which gave one black frame): render_frame keeps it drawing."""
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    env = MuacpHighwayEnv({"scenario": "lane_change_3"}, render_mode="rgb_array")
+    try:
+        assert env.render().max() == 0  # highway-env's own behaviour under dummy
+        frame = render_frame(env)
+        assert frame.shape == (220, 900, 3) and frame.mean() > 40.0
+    finally:
+        env.close()
+
+
+def test_gym_make_wraps_and_rewards_progress_and_safety():
+    gym = pytest.importorskip("gymnasium")
+    env = gym.make(ENV_ID, config={"scenario": "lane_change_3"}, render_mode="rgb_array")
+    env = gym.wrappers.RecordEpisodeStatistics(gym.wrappers.RenderCollection(env))
+    obs, _ = env.reset(seed=3)
+    base = env.unwrapped
+    assert isinstance(base, MuacpHighwayEnv) and len(obs) == 3  # one observation per vehicle
+    sc = base.scenario
+    cruise = {v.id: (0.0, 0.0) for v in sc.vehicles}
+    _, reward, terminated, truncated, info = env.step(base.muacp_action(cruise))
+    terms = info["rewards"]
+    # 15 m/s of 30 along the lanes; only the LV starts in its target lane
+    assert terms["progress"] == pytest.approx(0.5, abs=0.01)
+    assert terms["lane"] == pytest.approx(1 / 3)
+    assert terms["collision"] == terms["off_road"] == 0.0
+    assert reward == pytest.approx(0.5 * terms["progress"] + 0.5 * terms["lane"])
+    assert not terminated and not truncated
+    faster = {v.id: (4.0, 0.0) for v in sc.vehicles}
+    for _ in range(10):
+        _, reward_fast, *_ = env.step(base.muacp_action(faster))
+    assert reward_fast > reward  # progress pays
+    frames = env.render()  # RenderCollection: every frame since the reset
+    assert len(frames) == 12 and frames[-1].mean() > 40.0
+    # a crash ends the episode, and costs
+    base.controlled_vehicles[1].position = base.controlled_vehicles[0].position.copy()
+    _, crashed_reward, terminated, _, info = env.step(base.muacp_action(cruise))
+    assert terminated and info["rewards"]["collision"] > 0 and crashed_reward < 0
+    env.close()
+
+
+def test_episode_is_truncated_after_the_scenarios_steps():
+    gym = pytest.importorskip("gymnasium")
+    sc = replace(load_scenario("lane_change_3"), steps=3)
+    env = gym.make("muacp.adapters.platoon_env:muacp-platoon-v0", config={"scenario": sc})
+    env.reset(seed=0)
+    cruise = {v.id: (0.0, 0.0) for v in sc.vehicles}
+    flags = [env.step(env.unwrapped.muacp_action(cruise))[3] for _ in range(3)]
+    assert flags == [False, False, True]
+    env.close()
+
+
+def test_traffic_starts_outside_the_idm_gap_of_the_car_behind():
+    assert idm_desired_gap(12.0, 12.0) == pytest.approx(
+        IDMVehicle.DISTANCE_WANTED - Vehicle.LENGTH + 12.0 * IDMVehicle.TIME_WANTED
+    )
+    assert -IDMVehicle.COMFORT_ACC_MAX * IDMVehicle.COMFORT_ACC_MIN == 15.0
+    sc = load_scenario("highway_traffic_3")
+    start = {v.id: initial_state(sc, v.id) for v in sc.vehicles}
+    for seed in range(20):
+        starts = traffic_starts(sc, start, np.random.default_rng(seed))
+        assert len(starts) == sc.traffic.vehicles
+        cars = [(v.lane, start[v.id][0], start[v.id][3], v.geometry.length) for v in sc.vehicles]
+        cars += [(s.lane, s.x, s.v, 5.0) for s in starts]
+        for lane in range(sc.road.lanes):
+            queue = sorted((c for c in cars if c[0] == lane), key=lambda c: c[1])
+            for (_, xb, vb, lb), (_, xa, va, la) in zip(queue, queue[1:], strict=False):
+                gap = xa - xb - 0.5 * (la + lb)
+                assert gap >= idm_desired_gap(vb, va) - 1e-9
+        assert all(sc.traffic.speed[0] <= s.v <= sc.traffic.speed[1] for s in starts)
+    # the first car of highway_traffic_3 used to start 13.6 m ahead of the LV: now further
+    first = traffic_starts(sc, start, np.random.default_rng(0))
+    lv = start["lv"]
+    ahead = [s.x - lv[0] - 0.5 * (4.5 + 5.0) for s in first if s.lane == 0]
+    assert min(ahead) >= idm_desired_gap(15.0, 12.0)
 
 
 @pytest.mark.slow

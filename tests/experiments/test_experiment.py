@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import csv
 import importlib.util
+import json
 import subprocess
 import sys
 
 import pytest
+from tests.experiments.rows import untimed
 
 from muacp.experiments.experiment import run_table1, sweep_from_file, table1_jobs
 from muacp.experiments.formation_check import FAILURE_REASONS
@@ -64,8 +66,7 @@ def test_tiny_table1_is_laid_out_and_reproducible(tmp_path):
         (str(n), m) for n in (3, 6) for m in ("muacp", "tcm", "sem")
     ]
     assert len(_read(tmp_path / "a" / "runs.csv")) == 6
-    strip = [{k: v for k, v in r.items() if k != "solve_ms_median"} for r in a]
-    assert strip == [{k: v for k, v in r.items() if k != "solve_ms_median"} for r in b]
+    assert untimed(a) == untimed(b)
     md = (tmp_path / "a" / "table1.md").read_text()
     assert "## 3 AVs" in md and "| Success rate |" in md
 
@@ -224,10 +225,7 @@ def test_ray_backend_gives_the_same_rows():
     jobs = table1_jobs(runs=1, seed=1, steps=4)[:3]
     local = run_jobs(jobs, workers=1)
     remote = run_jobs(jobs, backend="ray")
-    drop = ("solve_ms_median", "solve_ms_p95", "solve_ms_max", "optimizer_ms_median")
-    assert [{k: v for k, v in r.items() if k not in drop} for r in local] == [
-        {k: v for k, v in r.items() if k not in drop} for r in remote
-    ]
+    assert untimed(local) == untimed(remote)
 
 
 def test_the_shipped_sweep_files_are_valid():
@@ -239,3 +237,113 @@ def test_the_shipped_sweep_files_are_valid():
     for path in files:
         config = sweep_from_file(path)
         assert config.points() and config.runs > 0
+
+
+TEN = list(range(1, 11))
+BIG_GRID = json.dumps({**{f"weights.q_z.{i}": TEN for i in range(4)}, "planner.horizon": [10, 11]})
+"""20000 points: refused before a scenario is loaded."""
+
+
+def _sweep(tmp_path, text):
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_an_episode_that_raises_is_a_failed_row_and_the_others_are_kept(tmp_path, monkeypatch):
+    from muacp.experiments import run as run_module
+    from muacp.experiments.experiment import run_sweep
+
+    real = run_module.run_episode
+
+    def flaky(scenario, method, seed=None, plant=None, **kw):
+        if method == "sem" and seed == first_seed:
+            raise RuntimeError("solver\nexploded")
+        return real(scenario, method, seed=seed, plant=plant, **kw)
+
+    monkeypatch.setattr(run_module, "run_episode", flaky)
+    text = "name: s\nscenarios: [lane_change_3]\nmethods: [muacp, sem]\nruns: 2\nsteps: 3\n"
+    config = sweep_from_file(_sweep(tmp_path, text))
+    first_seed = run_seed(config.seed, 0, 0)
+    summary = run_sweep(config, tmp_path / "out")
+    rows = _read(tmp_path / "out" / "runs.csv")
+    assert [(r["method"], r["run"]) for r in rows] == [
+        ("muacp", "0"),
+        ("sem", "0"),
+        ("muacp", "1"),
+        ("sem", "1"),
+    ]
+    assert rows[1]["error"] == "RuntimeError: solver exploded" and rows[1]["success"] == ""
+    assert [r["error"] for r in rows if r is not rows[1]] == ["", "", ""]
+    assert all(r["steps"] == "3" for r in rows if r is not rows[1])
+    by_method = {r["method"]: r for r in summary}
+    assert (by_method["sem"]["runs"], by_method["sem"]["errors"]) == (1, 1)
+    assert (by_method["muacp"]["runs"], by_method["muacp"]["errors"]) == (2, 0)
+
+
+def test_a_group_of_failed_episodes_summarizes_to_none():
+    (row,) = summarize([{"method": "m", "error": "RuntimeError: x"}], ("method",))
+    assert row["runs"] == 0 and row["errors"] == 1
+    assert row["success_rate"] is None and row["min_gap"] is None
+    assert "| Episodes that raised (not in the rows below) |" in table1_markdown(
+        [{**row, "platoon_size": 3}], "t"
+    )
+
+
+def test_every_grid_point_is_checked_against_the_simulator_before_anything_runs(tmp_path):
+    path = _sweep(tmp_path, "name: s\nscenarios: [highway_traffic_3]\nmethods: [muacp]\n")
+    with pytest.raises(ScenarioError, match=r"^highway_traffic_3: traffic\.vehicles: "):
+        sweep_from_file(path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("scenarios: [lane_change_3, lane_change_3]", "scenarios: lane_change_3 is listed twice"),
+        ("scenarios: [lane_change_3]\nmethods: [muacp, muacp]", "methods: muacp is listed twice"),
+        (
+            "scenarios: [lane_change_3]\ngrid: {communication.sigma: [0.1, 0.5, 0.1]}",
+            "grid: communication.sigma lists 0.1 twice",
+        ),
+        ("scenarios: [a.yaml, b.yaml]", "are both named 'twin'"),
+        ("scenarios: [lane_change_3]\nruns: 100001", "runs: at most 100000"),
+        (f"scenarios: [lane_change_3]\ngrid: {BIG_GRID}", "grid: at most 10000 points, got 20000"),
+        (
+            "scenarios: [lane_change_3]\nruns: 100000\n"
+            "grid: {communication.sigma: [0.1, 0.2, 0.3, 0.4]}",
+            "would run 1200000 episodes",
+        ),
+    ],
+)
+def test_sweeps_refuse_repeats_shared_names_and_absurd_sizes(tmp_path, text, message):
+    from importlib import resources
+
+    bundled = resources.files("muacp.scenarios").joinpath("lane_change_3.yaml").read_text()
+    for name in ("a", "b"):
+        (tmp_path / f"{name}.yaml").write_text(bundled.replace("name: lane_change_3", "name: twin"))
+    with pytest.raises(ScenarioError, match=message.replace(".", r"\.")):
+        sweep_from_file(_sweep(tmp_path, f"name: s\n{text}\n"))
+
+
+def test_table1_runs_are_capped():
+    from muacp.experiments.experiment import MAX_RUNS
+
+    with pytest.raises(ScenarioError, match="runs: at most"):
+        table1_jobs(runs=MAX_RUNS + 1, seed=0)
+
+
+def test_workers_never_outnumber_the_jobs(monkeypatch):
+    from muacp.experiments import jobs as jobs_module
+
+    started = []
+    real = jobs_module.ProcessPoolExecutor
+
+    def pool(workers, **kw):
+        started.append(workers)
+        return real(workers, **kw)
+
+    monkeypatch.setattr(jobs_module, "ProcessPoolExecutor", pool)
+    jobs = table1_jobs(runs=1, seed=0, steps=2)[:3]
+    rows = run_jobs(jobs, workers=64)
+    assert started == [3] and [r["method"] for r in rows] == ["muacp", "tcm", "sem"]

@@ -122,7 +122,7 @@ def metrics() -> EpisodeMetrics:
 def test_result_json_keeps_its_keys_and_order(metrics):
     data = json.loads(metrics.to_json())
     assert list(data) == RESULT_ORDER
-    assert list(data["solve_time_ms"]) == ["median", "p95", "max"]
+    assert list(data["solve_time_ms"]) == ["median", "p95", "p99", "max"]
     assert list(data["vehicles"][0]) == [f.name for f in dataclasses.fields(VehicleMetrics)]
     assert data == json.loads(json.dumps(metrics.as_dict()))
     assert metrics.to_json() == json.dumps(metrics.as_dict(), indent=2) + "\n"
@@ -160,6 +160,7 @@ def test_row_is_the_dict_it_replaced(metrics):
         rms_steer_rate=m["rms_steer_rate"],
         solve_ms_median=m["solve_time_ms"]["median"],
         solve_ms_p95=m["solve_time_ms"]["p95"],
+        solve_ms_p99=m["solve_time_ms"]["p99"],
         solve_ms_max=m["solve_time_ms"]["max"],
         optimizer_ms_median=m["optimizer_time_ms"]["median"],
         solver_fallbacks=m["solver_fallbacks"],

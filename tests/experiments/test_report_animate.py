@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 
 import pytest
 import yaml
@@ -74,3 +75,74 @@ def test_report_of_a_failed_run_names_its_reasons(tmp_path):
     assert "<title>test [scripted]: FAILURE (headway)</title>" in page
     assert "<th>failure_reasons</th>" in page and "<td>headway</td>" in page
     assert "<th>final_min_headway</th>" in page and "<th>formation_time</th>" in page
+
+
+@pytest.fixture(scope="module")
+def folders(tmp_path_factory):
+    """A short run folder and a tiny Table I folder, to be copied and broken."""
+    root = tmp_path_factory.mktemp("sources")
+    run, t1 = root / "run", root / "t1"
+    quiet = ["--steps", "2", "--quiet", "--out"]
+    assert main(["run", "lane_change_3", "--no-figures", *quiet, str(run)]) == 0
+    assert main(["experiment", "table1", "--runs", "1", *quiet, str(t1)]) == 0
+    return {"run": run, "t1": t1}
+
+
+def _other_vehicles(path):
+    scenario = load_scenario(path)
+    fewer = replace(scenario, vehicles=scenario.vehicles[:2])
+    path.write_text(dump_scenario(fewer))
+
+
+def _truncate(path):
+    path.write_bytes(path.read_bytes()[:-200])
+
+
+def _shapes(path):
+    import numpy as np
+
+    data = dict(np.load(path))
+    data["states"] = data["states"][:-1]  # one state short of the controls
+    np.savez(path, **data)
+
+
+BROKEN = [
+    ("report", "run", "result.json", lambda p: p.write_text("[1, 2, 3]")),
+    ("report", "run", "result.json", lambda p: p.write_text('{"vehicles": 5}')),
+    ("report", "run", "result.json", lambda p: p.write_text('{"solve_time_ms": [1]}')),
+    ("report", "run", "result.json", lambda p: p.write_text('{"failure_reasons": 3}')),
+    ("report", "run", "versions.json", lambda p: p.write_text("[1]")),
+    ("report", "t1", "table1.md", lambda p: p.write_text("")),
+    ("report", "t1", "table1.csv", lambda p: p.write_text("")),
+    ("report", "t1", "runs.csv", lambda p: p.write_text(p.read_text() + "1,2\n")),
+    ("report", "t1", "runs.csv", lambda p: p.write_text("")),
+    ("report", "t1", "versions.json", lambda p: p.write_text('"x"')),
+    ("animate", "run", "episode.npz", _truncate),
+    ("animate", "run", "episode.npz", _shapes),
+    ("animate", "run", "scenario.yaml", lambda p: p.write_text("name: [")),
+    ("animate", "run", "scenario.yaml", _other_vehicles),
+]
+
+
+@pytest.mark.parametrize("case", BROKEN)
+def test_a_corrupted_file_is_one_line_naming_it(tmp_path, capsys, folders, case):
+    import shutil
+
+    command, source, name, damage = case
+    folder = tmp_path / source
+    shutil.copytree(folders[source], folder)
+    damage(folder / name)
+    before = sorted(p.name for p in folder.iterdir())
+    assert main([command, str(folder)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("muacp: error: ") and "\n" not in err
+    assert name in err, err
+    assert sorted(p.name for p in folder.iterdir()) == before  # nothing written
+
+
+def test_report_of_an_unfinished_experiment_says_how_to_finish_it(tmp_path, capsys):
+    (tmp_path / "experiment.json").write_text('{"definition": {"kind": "table1"}}')
+    (tmp_path / "runs.jsonl").write_text("")
+    assert main(["report", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith(f"finish it with: muacp experiment --resume {tmp_path}")

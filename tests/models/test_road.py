@@ -30,9 +30,11 @@ def test_two_way_road():
 @pytest.mark.parametrize(
     ("kwargs", "field"),
     [
-        ({"lanes": 0}, "road.lanes"),
-        ({"lane_width": -1.0}, "road.lane_width"),
-        ({"lanes": 2, "oncoming_lanes": 2}, "road.oncoming_lanes"),
+        ({"lanes": 0}, "^lanes: "),
+        ({"lanes": 17}, r"^lanes: must be an integer in \[1, 16\]"),
+        ({"lane_width": -1.0}, "^lane_width: "),
+        ({"lane_width": math.inf}, "^lane_width: "),
+        ({"lanes": 2, "oncoming_lanes": 2}, "^oncoming_lanes: "),
     ],
 )
 def test_bad_roads(kwargs, field):

@@ -184,3 +184,19 @@ def test_a_vehicle_out_of_sight_keeps_its_slot():
     # even where 'c' alone would be matched to slot 2 by position
     near = Member("c", -40.0, 20.0, 4.5, lane=2)
     assert assign_slots(0.0, 4.5, [near, a], 0, SPACING, previous=("a", "b", "c"))[1] == "b"
+
+
+def test_headway_margins_add_the_distance_to_brake_down_to_a_slower_vehicle() -> None:
+    """Ego at 20 m/s now, a car ahead in its lane at 12 m/s, braking b = 4 m/s^2: the
+    RSS-style closing term adds (20^2 - 12^2) / (2 * 4) = 32 m to the 0.3 s headway; a
+    faster car ahead adds nothing; without ``brake`` the term is off."""
+    ref = _cruise(0.0, 20.0)
+    slow, fast = _at(15.0, 0.0, 12.0), _at(15.0, 0.0, 25.0)
+    extra = headway_margins(ref, 1.8, np.stack([slow, fast]), np.full(2, 1.8), 0.3, 4.0, 20.0)
+    assert np.allclose(extra[0], 0.3 * 20.0 + 32.0)
+    assert np.allclose(extra[1], 0.3 * 20.0)
+    plain = headway_margins(ref, 1.8, np.stack([slow]), np.full(1, 1.8), 0.3)
+    assert np.allclose(plain, 0.3 * 20.0)
+    # the ego's speed now, not the reference's, sets the term: at 12 m/s it vanishes
+    level = headway_margins(ref, 1.8, np.stack([slow]), np.full(1, 1.8), 0.3, 4.0, 12.0)
+    assert np.allclose(level, 0.3 * 20.0)

@@ -73,6 +73,26 @@ def test_the_corridor_holds_when_a_neighbours_margin_pushes(monkeypatch):
     assert corners_of(dodge.trajectory, 4.5, 1.8)[..., 1].max() > 2 * 3.7 + 0.2
 
 
+def test_a_body_reaching_into_the_next_lane_does_not_widen_the_corridor_to_it():
+    """An FV whose centre is in lane 1 (y = 6.6 m) but whose body reaches 0.1 m into lane 2
+    (target lane 0, not open): the corridor ends at its body (centre bound 6.6 m), not at the
+    far side of lane 2, so a margin that pushes cannot walk it into lane 2 step by step."""
+    sc = _two(4.5)
+    planners = make_planners(sc)
+    role = planners["fv"].platoon
+    z0 = np.array([0.0, 6.6, 0.0, 15.0])
+    corridor = role.corridor(z0, 1)
+    assert corridor.lanes == (1, 1)
+    assert corridor.bounds == pytest.approx((3.7 + 0.9, 6.6))
+    # inside its lane the corridor is the lane
+    inside = role.corridor(np.array([0.0, 5.55, 0.0, 15.0]), 1)
+    assert inside.bounds == pytest.approx((3.7 + 0.9, 7.4 - 0.9))
+    # while merging towards lane 0 it spans lanes 0 and 1 only
+    merging = role.corridor(np.array([0.0, 4.2, -0.05, 15.0]), 0)
+    assert merging.lanes == (0, 1)
+    assert merging.bounds == pytest.approx((0.1 + 0.9, 7.4 - 0.9))
+
+
 def test_the_lv_keeps_its_lane():
     """The same push on an LV: it keeps its own lane."""
     sc = make_scenario(vehicles=[{"id": "lv", "role": "LV", "lane": 1, "x": 0.0, "v": 15.0}])
@@ -105,5 +125,29 @@ def test_a_missed_deadline_is_a_backup():
     sc = replace(sc, solver=replace(sc.solver, name="ipopt", deadline=1e-6))
     out = make_planners(sc)["fv"].plan(_input(sc, "fv"))
     assert out.status.outcome is Outcome.BACKUP_DEADLINE and out.backup
-    assert out.status.detail == "Maximum_WallTime_Exceeded"
+    assert out.status.detail == "User_Requested_Stop"  # stopped by the call's deadline
     assert out.status.solver_failed and np.isfinite(out.trajectory).all()
+
+
+def test_the_deadline_counts_from_the_start_of_the_planning_call(monkeypatch):
+    """A fast path that fails after using up the call's 40 ms: the IPOPT fallback gets no
+    time of its own (its ``max_wall_time`` alone would allow 40 ms more) and stops at its
+    first iteration, and the vehicle takes the backup."""
+    import time
+
+    from muacp.planning.sqp import FastMPC
+
+    sc = _two(4.5)
+    sc = replace(sc, solver=replace(sc.solver, deadline=0.04))
+    planner = make_planners(sc)["fv"]
+    real = FastMPC.solve
+
+    def slow_failure(self, problem, guess):
+        time.sleep(0.045)
+        return replace(real(self, problem, guess), success=False, status="slow")
+
+    monkeypatch.setattr(FastMPC, "solve", slow_failure)
+    out = planner.plan(_input(sc, "fv"))
+    assert out.status.fallback and out.status.detail == "User_Requested_Stop"
+    assert out.iterations <= 1
+    assert out.status.outcome is Outcome.BACKUP_DEADLINE and out.backup

@@ -76,10 +76,12 @@ def test_solver_failure_is_a_status_and_backup_follows(scenario):
 def test_broadcast_plan_that_cuts_in_is_avoided(scenario, headway):
     """The FV announces it will cut into the LV's lane 5 m ahead of it: the LV must keep
     the margin from that plan at every checked step and yield. With the headway rows on,
-    the margin towards the car now ahead in its lane grows by ``h v`` (5 m at 15 m/s), more
-    than braking within the rate limits can open in 1 s: the plan relaxes it (``ok:margin``,
-    the backup being no safer) but still keeps ``d_min`` and brakes at least as hard."""
-    scenario = replace(scenario, formation=replace(scenario.formation, headway=headway))
+    the margin towards the car now ahead in its lane grows by ``h v`` (5 m at 15 m/s) and
+    by the distance to brake from 15 to its 14 m/s (3.6 m), more than braking within the
+    rate limits can open in 1 s: the plan relaxes it (``ok:margin``, the backup being no
+    safer) but still keeps ``d_min`` and brakes at least as hard."""
+    rows = replace(scenario.formation, headway=headway, closing=headway > 0.0)
+    scenario = replace(scenario, formation=rows)
     planners = make_planners(scenario)
     lv0 = initial_state(scenario, "lv")
     s = np.arange(22)

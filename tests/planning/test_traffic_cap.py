@@ -45,10 +45,11 @@ def test_planner_slows_behind_traffic_not_behind_its_fleet():
         traffic=TrafficSettings(vehicles=1),
     )
     ego = [20.0, sc.road.lane_centre(0), 0.0, 15.0]
-    ahead = [38.0, sc.road.lane_centre(0), 0.0, 8.0]
+    # 35.5 m bumper gap: more than the closing rows ask (0.3 s * 15 + (15^2 - 8^2) / 8 m)
+    ahead = [60.0, sc.road.lane_centre(0), 0.0, 8.0]
     lv = make_planners(sc)["lv"]
     out = lv.plan(_input("lv", ego, {"hw0": ahead}))
-    cap = following_speed(15.0, 0.0, 15.0, 38.0 - 20.0 - 4.5, 8.0, 21, sc.dt, sc.limits)
+    cap = following_speed(15.0, 0.0, 15.0, 60.0 - 20.0 - 4.5, 8.0, 21, sc.dt, sc.limits)
     assert out.status.outcome is Outcome.OK
     assert np.all(out.trajectory[1:, 3] <= cap[1:] + 0.05 + 1e-6)  # the bound held
     assert out.trajectory[-1, 3] < 14.0

@@ -50,3 +50,37 @@ def test_methods_see_the_world_differently():
     assert muacp.plan is not None and muacp.detection.confidence == 1.0
     assert tcm.plan is not None and tcm.detection.confidence == pytest.approx(0.7)
     assert sem.plan is None and sem.detection.state[0] == pytest.approx(10.5)
+
+
+def _plan_from(step: int, x0: float, rows: int = 21, v: float = 10.0, dt: float = 0.1):
+    t = np.arange(rows) * dt
+    return np.stack([x0 + v * t, np.full(rows, 1.85), np.zeros(rows), np.full(rows, v)], 1)
+
+
+def test_a_lost_message_leaves_the_last_plan_read_at_its_age():
+    """j's plan sent at step 4 arrives at step 5; at steps 6 and 7 the link is down: the
+    track keeps that plan, read so that its row for the current step comes first after the
+    one-step shift of :func:`predict_tracks`; past ``plan_memory`` steps it is forgotten."""
+    from muacp.planning.neighbours import predict_tracks
+    from muacp.planning.world import PlanMemory
+
+    plan = _plan_from(4, 9.0)
+    msg = Message("j", 4, plan[0], plan, ())
+    memory = PlanMemory(steps=2)
+    box = (_det("j", 30.0, 0.7, "k"),)  # a noisy box far from where j is
+    heard = PlannerInput(5, np.zeros(4), np.zeros(2), box, (msg,))
+    fresh = memory.recall(world_view(PROFILES["tcm"], "k", heard, 0.1), heard)
+    assert fresh["j"].plan is plan  # fresh: untouched
+    for step in (6, 7):
+        lost = PlannerInput(step, np.zeros(4), np.zeros(2), box, ())
+        view = memory.recall(world_view(PROFILES["tcm"], "k", lost, 0.1), lost)
+        predicted = predict_tracks([view["j"]], 3, 0.1)[0]
+        assert predicted[0] == pytest.approx(plan[step - 4])  # j's planned state now
+        assert predicted[3] == pytest.approx(plan[step - 4 + 3])
+        assert view["j"].detection.state[0] == pytest.approx(30.0)  # the box is kept
+    late = PlannerInput(8, np.zeros(4), np.zeros(2), box, ())
+    assert memory.recall(world_view(PROFILES["tcm"], "k", late, 0.1), late)["j"].plan is None
+    off = PlanMemory(steps=0)
+    off.recall({}, heard)
+    lost = PlannerInput(6, np.zeros(4), np.zeros(2), box, ())
+    assert off.recall(world_view(PROFILES["tcm"], "k", lost, 0.1), lost)["j"].plan is None

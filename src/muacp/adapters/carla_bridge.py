@@ -1,268 +1,84 @@
 """A muacp fleet in CARLA (optional extra ``muacp[carla]``, the ``carla`` 0.9.16 client).
 
-Frames. CARLA's world is left-handed (x forward, y to the right, z up, yaw in degrees
-turning x towards y); muacp's road frame is right-handed (x along the road, y to the left,
-angles counter-clockwise). A :class:`RoadFrame` holds the muacp origin and road direction in
-CARLA's frame mirrored to right-handed, ``p = (X, -Y)``, ``theta = -yaw``; then
-``x = (p - p0) . e``, ``y = (p - p0) . n`` with ``e = (cos theta, sin theta)``, ``n`` its left
-normal, and ``phi = -yaw - theta`` (:func:`carla_to_muacp`, :func:`muacp_to_carla`).
+Frames, lanes and the road's height: :mod:`muacp.adapters.carla_lanes` (its names, and
+those of :mod:`muacp.adapters.carla_control`, are importable from here too).
 
-Lanes. A straight stretch is read from recorded waypoints (:class:`WaypointRecord`, one list
-per lane, e.g. sampled along Town04's highway with ``Waypoint.next``): lanes whose waypoints
-point along the reference lane drive ``+x``, the others ``-x``; muacp lane 0 is the lane
-furthest to the right of ``+x`` traffic; every lane must be straight (lateral spread within a
-tolerance) and one lane width apart (:func:`road_from_waypoints`).
+Control (steering, pedals, weather): :mod:`muacp.adapters.carla_control`; ``max_steer``
+comes from the vehicle's physics, read once at spawn.
 
-Control. ``delta`` (muacp, positive = left) becomes ``steer = -delta / max_steer`` (CARLA,
-positive = right); the acceleration command becomes throttle / brake through a speed
-controller: the commands integrate into a speed reference, tracked by feed-forward
-``a / a_max`` (or ``a / |a_min|`` for braking) plus PI on the speed error
-(:class:`SpeedController`).
-
-Rain. ``r`` [mm/h] sets CARLA's precipitation, deposits and wetness, saturating at
-``RAIN_FULL`` mm/h (:func:`rain_weather`).
-
-Only the live :class:`CarlaPlant` needs a server (synchronous mode, ``fixed_delta_seconds =
-dt``, Town04); everything else is pure and tested offline.
+The live :class:`CarlaPlant` (synchronous mode, ``fixed_delta_seconds = dt``, Town04)
+spawns the fleet on the road's surface (height and pitch of the recorded waypoints), the
+scenario's ``traffic:`` as Traffic Manager autopilots placed by
+:func:`muacp.adapters.traffic.traffic_starts` (their desired speed the drawn one), and
+moves the spectator behind the fleet every step. Everything but the connection is tested
+offline against a fake map with CARLA's lane-id rules.
 """
 
 from __future__ import annotations
 
+import logging
 import math
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from muacp.adapters.carla_control import (
+    DEFAULT_MAX_STEER,
+    RAIN_FULL,
+    PedalCommand,
+    SpeedController,
+    delta_from_steer,
+    rain_weather,
+    steer_from_delta,
+    vehicle_control,
+)
+from muacp.adapters.carla_lanes import (
+    LaneMap,
+    RoadFrame,
+    WaypointRecord,
+    carla_to_muacp,
+    cross_section,
+    ground_at,
+    lane_tracks,
+    muacp_to_carla,
+    road_from_waypoints,
+    spectator_pose,
+)
+from muacp.adapters.traffic import TrafficStart, traffic_starts
 from muacp.config import Scenario
-from muacp.models.limits import Limits
-from muacp.models.road import Road
-from muacp.simulation.plant import Plant
+from muacp.models.vehicle import VehicleGeometry
+from muacp.simulation.plant import Plant, TrafficVehicle
 
-RAIN_FULL = 50.0
-"""Rain rate at which CARLA's precipitation reaches 100 [mm/h]."""
-DEFAULT_MAX_STEER = math.radians(70.0)
-"""Front-wheel steering angle at ``steer = 1`` when the vehicle's physics say nothing [rad]."""
+__all__ = [
+    "DEFAULT_MAX_STEER",
+    "RAIN_FULL",
+    "CarlaPlant",
+    "CarlaSettings",
+    "LaneMap",
+    "PedalCommand",
+    "RoadFrame",
+    "SpeedController",
+    "WaypointRecord",
+    "carla_to_muacp",
+    "cross_section",
+    "delta_from_steer",
+    "ground_at",
+    "lane_tracks",
+    "muacp_to_carla",
+    "rain_weather",
+    "road_from_waypoints",
+    "spectator_pose",
+    "steer_from_delta",
+    "vehicle_control",
+]
 
+SPAWN_CLEARANCE = 0.3
+"""Height above the road a vehicle is spawned at (it settles in the first tick) [m]."""
 
-# -- frames ------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class RoadFrame:
-    """muacp's road frame inside CARLA's world.
-
-    :param origin: muacp's origin in CARLA's frame mirrored to right-handed ``(X, -Y)`` [m]
-    :param theta: direction of muacp's ``+x``, right-handed [rad] (``= -yaw``)
-    """
-
-    origin: tuple[float, float]
-    theta: float
-
-    @property
-    def axes(self) -> tuple[np.ndarray, np.ndarray]:
-        e = np.array([math.cos(self.theta), math.sin(self.theta)])
-        return e, np.array([-e[1], e[0]])
-
-
-def carla_to_muacp(
-    frame: RoadFrame, x: float, y: float, yaw_deg: float, speed: float = 0.0
-) -> np.ndarray:
-    """muacp state ``[x, y, phi, v]`` of a CARLA pose (location ``x, y`` [m], yaw [deg])."""
-    e, n = frame.axes
-    d = np.array([x, -y]) - np.asarray(frame.origin)
-    phi = math.remainder(-math.radians(yaw_deg) - frame.theta, 2 * math.pi)
-    return np.array([d @ e, d @ n, phi, speed])
-
-
-def muacp_to_carla(frame: RoadFrame, z: Sequence[float]) -> tuple[float, float, float]:
-    """CARLA location ``x, y`` [m] and yaw [deg] of muacp state ``z``."""
-    e, n = frame.axes
-    p = np.asarray(frame.origin) + z[0] * e + z[1] * n
-    yaw = -math.degrees(frame.theta + z[2])
-    return float(p[0]), float(-p[1]), math.remainder(yaw, 360.0)
-
-
-# -- lanes ---------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class WaypointRecord:
-    """A CARLA waypoint as recorded (CARLA's frame).
-
-    :param x: location x [m]
-    :param y: location y [m]
-    :param yaw: rotation yaw [deg]
-    :param road_id: CARLA road id
-    :param lane_id: CARLA lane id (sign gives the side of the road's reference line)
-    :param lane_width: lane width [m]
-    """
-
-    x: float
-    y: float
-    yaw: float
-    road_id: int
-    lane_id: int
-    lane_width: float
-
-    @classmethod
-    def of(cls, waypoint: Any) -> WaypointRecord:
-        """Record a live ``carla.Waypoint``."""
-        t = waypoint.transform
-        return cls(
-            t.location.x,
-            t.location.y,
-            t.rotation.yaw,
-            waypoint.road_id,
-            waypoint.lane_id,
-            waypoint.lane_width,
-        )
-
-
-@dataclass(frozen=True)
-class LaneMap:
-    """A straight stretch of CARLA road as muacp sees it.
-
-    :param road: muacp's road
-    :param frame: where it lies in CARLA
-    :param lanes: muacp lane index of each CARLA ``(road_id, lane_id)``
-    """
-
-    road: Road
-    frame: RoadFrame
-    lanes: Mapping[tuple[int, int], int] = field(default_factory=dict)
-
-
-def road_from_waypoints(
-    lanes: Sequence[Sequence[WaypointRecord]], tolerance: float = 0.3
-) -> LaneMap:
-    """The muacp road of a straight stretch, from one list of waypoints per lane.
-
-    The first lane's direction (first to last waypoint) is muacp's ``+x``.
-
-    :param tolerance: allowed lateral spread within a lane and error of lane spacing [m]
-    :raises ValueError: too few waypoints, a lane that is not straight, lanes not one lane
-        width apart, or oncoming lanes to the right of ``+x`` traffic
-    """
-    if not lanes or any(len(lane) < 2 for lane in lanes):
-        raise ValueError("waypoints: every lane needs at least two waypoints")
-    first = lanes[0]
-    a = np.array([first[0].x, -first[0].y])
-    b = np.array([first[-1].x, -first[-1].y])
-    theta = math.atan2(*(b - a)[::-1])
-    frame = RoadFrame((float(a[0]), float(a[1])), theta)
-    e, n = frame.axes
-    offsets, directions, widths = [], [], []
-    for k, lane in enumerate(lanes):
-        pts = np.array([[w.x, -w.y] for w in lane]) - a
-        lateral = pts @ n
-        if np.ptp(lateral) > tolerance:
-            raise ValueError(
-                f"waypoints: lane {k} is not straight (lateral spread {np.ptp(lateral):.2f} m)"
-            )
-        heading = np.array(
-            [math.cos(-math.radians(lane[0].yaw)), math.sin(-math.radians(lane[0].yaw))]
-        )
-        offsets.append(float(lateral.mean()))
-        directions.append(1 if heading @ e > 0 else -1)
-        widths.append(float(np.median([w.lane_width for w in lane])))
-    width = float(np.median(widths))
-    order = np.argsort(offsets)
-    sorted_offsets = np.array(offsets)[order]
-    if np.any(np.abs(np.diff(sorted_offsets) - width) > tolerance):
-        raise ValueError(
-            f"waypoints: lanes are not one lane width ({width:.2f} m) apart: offsets "
-            f"{np.round(sorted_offsets, 2).tolist()}"
-        )
-    dirs = [directions[i] for i in order]
-    oncoming = sum(d < 0 for d in dirs)
-    if dirs != sorted(dirs, reverse=True):
-        raise ValueError("waypoints: oncoming lanes must lie left of the +x lanes")
-    # origin: the right edge of muacp lane 0, level with the first waypoint of lane 0
-    origin = a + (sorted_offsets[0] - width / 2.0) * n
-    frame = RoadFrame((float(origin[0]), float(origin[1])), theta)
-    mapping = {(lanes[i][0].road_id, lanes[i][0].lane_id): rank for rank, i in enumerate(order)}
-    road = Road(lanes=len(lanes), lane_width=width, oncoming_lanes=oncoming)
-    return LaneMap(road, frame, mapping)
-
-
-# -- control -----------------------------------------------------------------------------
-@dataclass(frozen=True)
-class PedalCommand:
-    """CARLA's normalized vehicle control.
-
-    :param steer: [-1, 1], positive turns right
-    :param throttle: [0, 1]
-    :param brake: [0, 1]
-    """
-
-    steer: float
-    throttle: float
-    brake: float
-
-
-def steer_from_delta(delta: float, max_steer: float = DEFAULT_MAX_STEER) -> float:
-    """CARLA ``steer`` for muacp front-wheel angle ``delta`` [rad] (left positive)."""
-    return float(np.clip(-delta / max_steer, -1.0, 1.0))
-
-
-def delta_from_steer(steer: float, max_steer: float = DEFAULT_MAX_STEER) -> float:
-    """muacp front-wheel angle [rad] of CARLA ``steer`` (inverse of :func:`steer_from_delta`)."""
-    return float(-steer * max_steer)
-
-
-@dataclass
-class SpeedController:
-    """Throttle / brake from acceleration commands: the commanded accelerations integrate
-    into a speed reference ``v_ref += a dt`` (started at, and pulled back to within
-    ``RESET`` of, the measured speed), tracked by feed-forward ``a / a_max`` (``a / |a_min|``
-    when braking) plus PI on ``v_ref - v``.
-
-    :param limits: the acceleration range of the feed-forward [m/s^2]
-    :param dt: control step [s]
-    :param kp: proportional gain [1 / (m/s)]
-    :param ki: integral gain [1 / m]
-    """
-
-    RESET = 2.0
-    """Largest lead of the speed reference over the measured speed [m/s]."""
-
-    limits: Limits
-    dt: float
-    kp: float = 0.5
-    ki: float = 0.2
-    _integral: float = 0.0
-    _reference: float | None = None
-
-    def command(self, a: float, delta: float, speed: float, max_steer: float) -> PedalCommand:
-        """Pedals and steering for command ``(a, delta)`` at measured ``speed`` [m/s]."""
-        ref = speed if self._reference is None else self._reference
-        ref = float(np.clip(ref, speed - self.RESET, speed + self.RESET))
-        error = ref - speed
-        self._integral = float(np.clip(self._integral + error * self.dt, -2.0, 2.0))
-        feed = a / self.limits.a_max if a >= 0 else a / -self.limits.a_min
-        u = float(np.clip(feed + self.kp * error + self.ki * self._integral, -1.0, 1.0))
-        self._reference = max(ref + a * self.dt, 0.0)
-        return PedalCommand(
-            steer=steer_from_delta(delta, max_steer),
-            throttle=max(u, 0.0),
-            brake=max(-u, 0.0),
-        )
-
-
-def vehicle_control(command: PedalCommand, carla_module: Any) -> Any:
-    """The ``carla.VehicleControl`` of a pedal command (``carla_module`` is ``carla``)."""
-    return carla_module.VehicleControl(
-        throttle=command.throttle, steer=command.steer, brake=command.brake
-    )
-
-
-def rain_weather(rain_rate: float) -> dict[str, float]:
-    """CARLA ``WeatherParameters`` fields for a rain rate [mm/h]."""
-    level = float(np.clip(100.0 * rain_rate / RAIN_FULL, 0.0, 100.0))
-    return {
-        "cloudiness": max(10.0, level),
-        "precipitation": level,
-        "precipitation_deposits": 0.8 * level,
-        "wetness": level,
-    }
+log = logging.getLogger(__name__)
 
 
 # -- the live plant -----------------------------------------------------------------------
@@ -276,6 +92,9 @@ class CarlaSettings:
     :param anchor: a CARLA location ``(x, y)`` on the straight stretch to use (default: the
         first spawn point whose lanes make a straight road like the scenario's)
     :param blueprint: vehicle blueprint of the fleet
+    :param traffic_blueprint: vehicle blueprint of the traffic
+    :param traffic_manager_port: port of CARLA's Traffic Manager (drives the traffic)
+    :param follow: move the spectator behind the fleet every step
     :param timeout: client timeout [s]
     """
 
@@ -284,67 +103,72 @@ class CarlaSettings:
     town: str = "Town04"
     anchor: tuple[float, float] | None = None
     blueprint: str = "vehicle.tesla.model3"
+    traffic_blueprint: str = "vehicle.audi.a2"
+    traffic_manager_port: int = 8000
+    follow: bool = True
     timeout: float = 10.0
 
 
+def connect(carla: Any, settings: CarlaSettings) -> tuple[Any, Any]:
+    """The client and world of a CARLA server, with ``settings.town`` loaded.
+
+    :raises ValueError: no server answers
+    """
+    host = settings.host or os.environ.get("CARLA_HOST", "localhost")
+    try:
+        client = carla.Client(host, settings.port)
+        client.set_timeout(settings.timeout)
+        world = client.get_world()
+        if not world.get_map().name.endswith(settings.town):
+            world = client.load_world(settings.town)
+    except RuntimeError as exc:
+        raise ValueError(
+            f"--sim carla: no CARLA server at {host}:{settings.port} ({exc})"
+        ) from None
+    return client, world
+
+
 class CarlaPlant(Plant):
-    """Ground truth moved by a CARLA server in synchronous mode (not run here: no server)."""
+    """Ground truth moved by a CARLA server in synchronous mode (never run here: no server;
+    its calls are tested against a fake client)."""
 
     name = "carla"
 
-    def __init__(self, scenario: Scenario, settings: CarlaSettings | None = None) -> None:
-        try:
-            import carla
-        except ImportError:
-            raise ValueError(
-                "--sim carla: needs the CARLA client; install it with: pip install 'muacp[carla]'"
-            ) from None
-        import os
-
+    def __init__(
+        self, scenario: Scenario, settings: CarlaSettings | None = None, carla: Any = None
+    ) -> None:
+        if carla is None:
+            try:
+                import carla
+            except ImportError:
+                raise ValueError(
+                    "--sim carla: needs the CARLA client; install it with: "
+                    "pip install 'muacp[carla]'"
+                ) from None
         self.carla = carla
         self.scenario = scenario
         self.settings = settings or CarlaSettings()
-        host = self.settings.host or os.environ.get("CARLA_HOST", "localhost")
-        try:
-            self.client = carla.Client(host, self.settings.port)
-            self.client.set_timeout(self.settings.timeout)
-            self.world = self.client.get_world()
-            if not self.world.get_map().name.endswith(self.settings.town):
-                self.world = self.client.load_world(self.settings.town)
-        except RuntimeError as exc:
-            raise ValueError(
-                f"--sim carla: no CARLA server at {host}:{self.settings.port} ({exc})"
-            ) from None
+        self.client, self.world = connect(carla, self.settings)
         self.actors: dict[str, Any] = {}
+        self.traffic_actors: dict[str, Any] = {}
+        self._traffic_speed: dict[str, float] = {}
         self.sensors: list[Any] = []
         self.collisions: dict[str, int] = {}
         self.controllers: dict[str, SpeedController] = {}
+        self.max_steer: dict[str, float] = {}
         self.lane_map: LaneMap | None = None
+        self.traffic_manager: Any = None
         self._original_settings = self.world.get_settings()
         self._step = 0
         self._rain: float | None = None
 
-    def _lanes_at(self, start: Any) -> list[list[WaypointRecord]]:
-        """Waypoint lists of ``start``'s lane and the driving lanes to its left."""
-        sc = self.scenario
-        length = sc.limits.v_max * sc.steps * sc.dt + 100.0
-        lanes, wp = [], start
-        while wp is not None and len(lanes) < sc.road.lanes:
-            if wp.lane_type == self.carla.LaneType.Driving:
-                track, cur = [WaypointRecord.of(wp)], wp
-                for _ in range(int(length / 5.0)):
-                    nxt = cur.next(5.0)
-                    if not nxt:
-                        break
-                    cur = nxt[0]
-                    track.append(WaypointRecord.of(cur))
-                lanes.append(track)
-            wp = wp.get_left_lane()
-        return lanes
+    def _driving(self, waypoint: Any) -> bool:
+        return waypoint.lane_type == self.carla.LaneType.Driving
 
-    def _stretch(self) -> LaneMap:
+    def _stretch(self, ahead: float = 0.0) -> LaneMap:
         """The straight stretch the fleet drives on: from the anchor when one is set, else
-        the first spawn point whose lanes form a straight road like the scenario's."""
+        the first spawn point whose lanes form a straight road like the scenario's; long
+        enough for the episode beyond ``ahead`` [m] (the farthest start)."""
         sc = self.scenario
         cmap = self.world.get_map()
         if self.settings.anchor is not None:
@@ -352,16 +176,25 @@ class CarlaPlant(Plant):
             starts = [cmap.get_waypoint(self.carla.Location(x=x, y=y, z=0.0))]
         else:
             starts = [cmap.get_waypoint(p.location) for p in cmap.get_spawn_points()]
+        length = (
+            max(ahead, *(v.x for v in sc.vehicles)) + sc.limits.v_max * sc.steps * sc.dt + 100.0
+        )
+        back = max(0.0, -min(v.x for v in sc.vehicles)) + 30.0  # the fleet starts behind x=0
         problem = "no spawn point"
         for start in starts:
+            tracks = lane_tracks(start, sc.road, length, self._driving, back)
+            if len(tracks) != sc.road.lanes:
+                problem = f"{len(tracks)} driving lanes fit the scenario's road"
+                continue
             try:
-                lane_map = road_from_waypoints(self._lanes_at(start))
+                lane_map = road_from_waypoints(tracks, level_with=WaypointRecord.of(start))
             except ValueError as exc:
                 problem = str(exc)
                 continue
             road = lane_map.road
-            if road.lanes == sc.road.lanes and math.isclose(
-                road.lane_width, sc.road.lane_width, abs_tol=0.3
+            if road == sc.road or (
+                (road.lanes, road.oncoming_lanes) == (sc.road.lanes, sc.road.oncoming_lanes)
+                and math.isclose(road.lane_width, sc.road.lane_width, abs_tol=0.3)
             ):
                 return lane_map
             problem = f"{road.lanes} lanes of {road.lane_width:.2f} m"
@@ -370,49 +203,106 @@ class CarlaPlant(Plant):
             f"{self.settings.town} (last candidate: {problem})"
         )
 
-    def reset(
-        self, states: Mapping[str, np.ndarray], rng: np.random.Generator
-    ) -> dict[str, np.ndarray]:
+    def _transform(self, z: np.ndarray) -> Any:
+        """The CARLA transform of muacp state ``z``: on the road's surface (its height plus
+        :data:`SPAWN_CLEARANCE`, its pitch along the car)."""
+        assert self.lane_map is not None
+        carla = self.carla
+        x, y, yaw = muacp_to_carla(self.lane_map.frame, z)
+        ground, pitch = ground_at(self.lane_map, x, y, yaw)
+        return carla.Transform(
+            carla.Location(x=x, y=y, z=ground + SPAWN_CLEARANCE),
+            carla.Rotation(pitch=pitch, yaw=yaw),
+        )
+
+    def _launch(self, actor: Any, speed: float) -> None:
+        """Give ``actor`` its start ``speed`` [m/s] along its heading, slope included."""
+        f = actor.get_transform().get_forward_vector()
+        actor.set_target_velocity(self.carla.Vector3D(x=speed * f.x, y=speed * f.y, z=speed * f.z))
+
+    def _spawn_fleet(self, states: Mapping[str, np.ndarray]) -> None:
         carla, sc = self.carla, self.scenario
-        settings = self.world.get_settings()
-        settings.synchronous_mode = True
-        settings.fixed_delta_seconds = sc.dt
-        self.world.apply_settings(settings)
-        self.lane_map = self._stretch()
-        bp = self.world.get_blueprint_library().find(self.settings.blueprint)
+        library = self.world.get_blueprint_library()
+        bp = library.find(self.settings.blueprint)
         for vid, z in states.items():
-            x, y, yaw = muacp_to_carla(self.lane_map.frame, z)
-            transform = carla.Transform(carla.Location(x=x, y=y, z=0.5), carla.Rotation(yaw=yaw))
-            actor = self.world.spawn_actor(bp, transform)
+            actor = self.world.spawn_actor(bp, self._transform(np.asarray(z, float)))
             self.actors[vid] = actor
             self.controllers[vid] = SpeedController(sc.limits, sc.dt)
+            physics = actor.get_physics_control()  # once: a server round trip
+            self.max_steer[vid] = (
+                math.radians(physics.wheels[0].max_steer_angle) or DEFAULT_MAX_STEER
+            )
             sensor = self.world.spawn_actor(
-                self.world.get_blueprint_library().find("sensor.other.collision"),
-                carla.Transform(),
-                attach_to=actor,
+                library.find("sensor.other.collision"), carla.Transform(), attach_to=actor
             )
             sensor.listen(lambda event, vid=vid: self.collisions.setdefault(vid, self._step))
             self.sensors.append(sensor)
+
+    def _spawn_traffic(self, starts: list[TrafficStart], rng: np.random.Generator) -> None:
+        """The scenario's traffic as Traffic Manager autopilots (module docstring)."""
+        sc = self.scenario
+        if not starts:
+            return
+        tm = self.client.get_trafficmanager(self.settings.traffic_manager_port)
+        tm.set_synchronous_mode(True)
+        tm.set_random_device_seed(int(rng.integers(2**31 - 1)))
+        self.traffic_manager = tm
+        bp = self.world.get_blueprint_library().find(self.settings.traffic_blueprint)
+        for k, start in enumerate(starts):
+            z = np.array([start.x, sc.road.lane_centre(start.lane), sc.road.heading(start.lane), 0])
+            actor = self.world.try_spawn_actor(bp, self._transform(z))
+            if actor is None:
+                log.warning("traffic: no room to spawn car %d at x = %.1f m", k, start.x)
+                continue
+            actor.set_autopilot(True, tm.get_port())
+            tm.set_desired_speed(actor, 3.6 * start.v)  # [km/h]
+            self.traffic_actors[f"carla{k}"] = actor
+            self._traffic_speed[f"carla{k}"] = start.v
+
+    def reset(
+        self, states: Mapping[str, np.ndarray], rng: np.random.Generator
+    ) -> dict[str, np.ndarray]:
+        settings = self.world.get_settings()
+        settings.synchronous_mode = True
+        settings.fixed_delta_seconds = self.scenario.dt
+        self.world.apply_settings(settings)
+        starts = traffic_starts(self.scenario, states, rng)
+        self.lane_map = self._stretch(max((abs(s.x) for s in starts), default=0.0))
+        self._spawn_fleet(states)
+        self._spawn_traffic(starts, rng)
         self.world.tick()
         for vid, z in states.items():
-            yaw = math.radians(self.actors[vid].get_transform().rotation.yaw)
-            v = float(z[3])
-            self.actors[vid].set_target_velocity(
-                carla.Vector3D(x=v * math.cos(yaw), y=v * math.sin(yaw), z=0.0)
-            )
+            self._launch(self.actors[vid], float(z[3]))
+        for tid, actor in self.traffic_actors.items():
+            self._launch(actor, self._traffic_speed[tid])
         self.world.tick()
-        return self._read()
+        out = self._read()
+        self._follow(out)
+        return out
+
+    def _state(self, actor: Any) -> np.ndarray:
+        assert self.lane_map is not None
+        t, vel = actor.get_transform(), actor.get_velocity()
+        speed = math.hypot(vel.x, vel.y)
+        return carla_to_muacp(
+            self.lane_map.frame, t.location.x, t.location.y, t.rotation.yaw, speed
+        )
 
     def _read(self) -> dict[str, np.ndarray]:
-        assert self.lane_map is not None
-        out = {}
-        for vid, actor in self.actors.items():
-            t, vel = actor.get_transform(), actor.get_velocity()
-            speed = math.hypot(vel.x, vel.y)
-            out[vid] = carla_to_muacp(
-                self.lane_map.frame, t.location.x, t.location.y, t.rotation.yaw, speed
-            )
-        return out
+        return {vid: self._state(actor) for vid, actor in self.actors.items()}
+
+    def _follow(self, states: Mapping[str, np.ndarray]) -> None:
+        """Move the spectator behind the fleet (``follow``)."""
+        if not self.settings.follow or not states or self.lane_map is None:
+            return
+        carla = self.carla
+        centre = np.mean([z[:2] for z in states.values()], axis=0)
+        cx, cy, yaw = muacp_to_carla(self.lane_map.frame, [centre[0], centre[1], 0.0, 0.0])
+        ground, _ = ground_at(self.lane_map, cx, cy, yaw)
+        x, y, z, pitch, yaw = spectator_pose(self.lane_map.frame, list(states.values()), ground)
+        self.world.get_spectator().set_transform(
+            carla.Transform(carla.Location(x=x, y=y, z=z), carla.Rotation(pitch=pitch, yaw=yaw))
+        )
 
     def step(
         self, commands: Mapping[str, np.ndarray], time: float, rng: np.random.Generator
@@ -422,30 +312,48 @@ class CarlaPlant(Plant):
             self.world.set_weather(self.carla.WeatherParameters(**rain_weather(rain)))
             self._rain = rain
         for vid, actor in self.actors.items():
-            physics = actor.get_physics_control()
-            max_steer = math.radians(physics.wheels[0].max_steer_angle) or DEFAULT_MAX_STEER
             vel = actor.get_velocity()
             pedals = self.controllers[vid].command(
                 float(commands[vid][0]),
                 float(commands[vid][1]),
                 math.hypot(vel.x, vel.y),
-                max_steer,
+                self.max_steer[vid],
             )
             actor.apply_control(vehicle_control(pedals, self.carla))
         self.world.tick()
         self._step += 1
-        return self._read()
+        out = self._read()
+        self._follow(out)
+        return out
+
+    def traffic(self) -> dict[str, TrafficVehicle]:
+        """The Traffic Manager's cars now, with their bounding boxes as bodies."""
+        out = {}
+        for tid, actor in self.traffic_actors.items():
+            ext = actor.bounding_box.extent
+            length, width = 2.0 * float(ext.x), 2.0 * float(ext.y)
+            geometry = VehicleGeometry(length=length, width=width, lf=length / 2, lr=length / 2)
+            out[tid] = TrafficVehicle(self._state(actor), geometry)
+        return out
 
     def events(self) -> dict[str, Any]:
-        """CARLA's collision sensor: the fleet vehicles that collided, and when."""
-        return {"crashed": sorted(self.collisions), "crashed_at_step": dict(self.collisions)}
+        """CARLA's collision sensor: the fleet vehicles that collided, and when; how many
+        traffic cars were spawned (a place already taken is skipped, with a warning)."""
+        return {
+            "crashed": sorted(self.collisions),
+            "crashed_at_step": dict(self.collisions),
+            "traffic_spawned": len(self.traffic_actors),
+        }
 
     def close(self) -> None:
         for sensor in self.sensors:
             sensor.stop()
             sensor.destroy()
-        for actor in self.actors.values():
+        for actor in [*self.actors.values(), *self.traffic_actors.values()]:
             actor.destroy()
-        self.sensors, self.actors = [], {}
+        self.sensors, self.actors, self.traffic_actors = [], {}, {}
+        if self.traffic_manager is not None:
+            self.traffic_manager.set_synchronous_mode(False)
+            self.traffic_manager = None
         if getattr(self, "_original_settings", None) is not None:
             self.world.apply_settings(self._original_settings)

@@ -16,31 +16,40 @@ A sweep file::
       communication.sigma: [0.1, 0.5, 1.0]
       perception.confidence: [0.5, 0.9]
 
-Outputs: ``runs.csv`` (one row per episode) and ``summary.csv`` / ``summary.md`` (one row per
-scenario, method and grid point); ``table1`` writes ``table1.csv`` / ``table1.md`` in the
-paper's layout instead of the summary.
+Outputs: ``runs.csv`` (one row per episode; an episode that raised has its message in
+``error``) and ``summary.csv`` / ``summary.md`` (one row per scenario, method and grid point);
+``table1`` writes ``table1.csv`` / ``table1.md`` in the paper's layout instead of the summary.
+Everything is validated before the first episode runs: every scenario at every grid point
+(loaded, and checked against the simulator), no scenario, method or grid value listed twice,
+no two scenarios sharing a name, at most :data:`MAX_RUNS` runs, :data:`MAX_POINTS` grid
+points and :data:`MAX_EPISODES` episodes. While it runs, the folder holds the manifest and
+the journal of :mod:`muacp.experiments.journal`; a stopped experiment keeps every finished
+episode and :func:`resume_experiment` runs the rest.
 """
 
 from __future__ import annotations
 
 import itertools
 import json
+import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from muacp.experiments.jobs import Execution, Job, run_jobs, run_seed
-from muacp.experiments.outputs import staged_dir
-from muacp.experiments.tables import (
-    TABLE1_COLUMNS,
-    summarize,
-    table1_markdown,
-    write_csv,
-)
+from muacp.experiments.jobs import Execution, Job, Row, run_seed
+from muacp.experiments.journal import MANIFEST, read_manifest
+from muacp.experiments.runner import ExperimentPlan, plain, run_plan, scenario_digests
 from muacp.planning.factory import METHODS
 from muacp.scenario import ScenarioError, load_scenario, read_yaml
 
 TABLE1_SCENARIOS = ("table1_3", "table1_6")
+MAX_RUNS = 100_000
+"""Most runs per scenario, method and grid point."""
+MAX_POINTS = 10_000
+"""Most points of a sweep's grid."""
+MAX_EPISODES = 1_000_000
+"""Most episodes of one experiment."""
 
 
 @dataclass(frozen=True)
@@ -65,6 +74,11 @@ class SweepConfig:
     grid: dict[str, tuple[Any, ...]] = field(default_factory=dict)
     steps: int | None = None
     sim: str = "2d"
+
+    @property
+    def point_count(self) -> int:
+        """How many grid points there are (without listing them)."""
+        return math.prod(len(values) for values in self.grid.values())
 
     def points(self) -> list[dict[str, Any]]:
         """Every combination of the grid's values."""
@@ -115,7 +129,7 @@ def sweep_from_file(path: str | Path) -> SweepConfig:
     if sim not in ("2d", "highway"):
         raise ScenarioError(f"sim: must be '2d' or 'highway', got {sim!r}")
     base = Path(path).parent
-    resolved = tuple(str(base / s) if (base / s).is_file() else s for s in scenarios)
+    resolved = tuple(str((base / s).resolve()) if (base / s).is_file() else s for s in scenarios)
     config = SweepConfig(
         data["name"],
         resolved,
@@ -126,13 +140,59 @@ def sweep_from_file(path: str | Path) -> SweepConfig:
         data.get("steps"),
         sim,
     )
-    for scenario in config.scenarios:
-        for point in config.points():
-            try:
-                load_scenario(scenario, _overrides(point, config.steps))
-            except ScenarioError as exc:
-                raise ScenarioError(f"{scenario} {json.dumps(point)}: {exc}") from None
+    check_sweep(config)
+    scenario_digests(
+        (s, _overrides(point, config.steps), sim)
+        for s in config.scenarios
+        for point in config.points()
+    )
     return config
+
+
+def _twice(values: Iterable[Any]) -> Any | None:
+    """The first value listed twice (compared as JSON), or None."""
+    seen: set[str] = set()
+    for value in values:
+        text = json.dumps(value, sort_keys=True, default=str)
+        if text in seen:
+            return value
+        seen.add(text)
+    return None
+
+
+def check_size(runs: int, points: int, episodes: int) -> None:
+    """Refuse an experiment too large to mean anything but a typo.
+
+    :raises ScenarioError: more than :data:`MAX_RUNS` runs, :data:`MAX_POINTS` grid points
+        or :data:`MAX_EPISODES` episodes
+    """
+    if runs > MAX_RUNS:
+        raise ScenarioError(f"runs: at most {MAX_RUNS} per scenario, method and point, got {runs}")
+    if points > MAX_POINTS:
+        raise ScenarioError(f"grid: at most {MAX_POINTS} points, got {points}")
+    if episodes > MAX_EPISODES:
+        raise ScenarioError(
+            f"runs: the experiment would run {episodes} episodes, at most {MAX_EPISODES}"
+        )
+
+
+def check_sweep(config: SweepConfig) -> None:
+    """Refuse a sweep that lists a scenario, method or grid value twice (its summary would
+    count those runs twice, or merge them), or one too large (:func:`check_size`).
+
+    :raises ScenarioError: naming the field
+    """
+    for key, values in (("scenarios", config.scenarios), ("methods", config.methods)):
+        again = _twice(values)
+        if again is not None:
+            raise ScenarioError(f"{key}: {again} is listed twice")
+    for key, values in config.grid.items():
+        again = _twice(values)
+        if again is not None:
+            raise ScenarioError(f"grid: {key} lists {json.dumps(again, default=str)} twice")
+    points = config.point_count
+    episodes = points * config.runs * len(config.scenarios) * len(config.methods)
+    check_size(config.runs, points, episodes)
 
 
 def _overrides(point: dict[str, Any], steps: int | None) -> dict[str, Any]:
@@ -180,6 +240,7 @@ def table1_jobs(
     :raises ScenarioError: an override that makes a Table I scenario invalid
     """
     config = SweepConfig("table1", TABLE1_SCENARIOS, ("muacp", "tcm", "sem"), runs, seed, {}, steps)
+    check_sweep(config)
     extra = dict(overrides or {})
     if solver is not None:
         extra["solver.name"] = solver
@@ -199,26 +260,88 @@ def table1_jobs(
     ]
 
 
-def write_provenance(folder: Path, jobs: list[Job]) -> None:
-    """``versions.json`` and ``scenarios/<name>.yaml``: every distinct scenario the jobs
-    ran (overrides applied, every default spelled out)."""
-    from muacp.experiments.outputs import versions
-    from muacp.records import VERSIONS
-    from muacp.scenario import dump_scenario, load_scenario
+def table1_plan(
+    runs: int,
+    seed: int,
+    steps: int | None = None,
+    solver: str | None = None,
+    overrides: dict[str, Any] | None = None,
+) -> ExperimentPlan:
+    """The plan of Table I (arguments as :func:`table1_jobs`)."""
+    jobs = table1_jobs(runs, seed, steps, solver, overrides)
+    title = f"Table I: {runs} runs per method and platoon size, seed {seed}"
+    if overrides:
+        title += ", " + ", ".join(f"{k} = {v}" for k, v in overrides.items())
+    definition = {
+        "kind": "table1",
+        "runs": runs,
+        "seed": seed,
+        "steps": steps,
+        "solver": solver,
+        "overrides": dict(overrides or {}),
+    }
+    return ExperimentPlan(definition, tuple(jobs), ("platoon_size", "method"), "table1", title)
 
-    (folder / VERSIONS).write_text(json.dumps(versions(), indent=2) + "\n")
-    (folder / "scenarios").mkdir()
-    files: dict[str, str] = {}  # scenario text -> file name
-    # grid values may be YAML mappings (a whole block): keyed by their JSON text
-    distinct = {(j.scenario, json.dumps(j.overrides, sort_keys=True)): j for j in jobs}
-    for job in distinct.values():
-        scenario = load_scenario(job.scenario, dict(job.overrides) or None)
-        text = dump_scenario(scenario)
-        if text in files:
-            continue
-        same = sum(f == scenario.name or f.startswith(f"{scenario.name}-") for f in files.values())
-        files[text] = scenario.name if same == 0 else f"{scenario.name}-{same}"
-        (folder / "scenarios" / f"{files[text]}.yaml").write_text(text)
+
+def sweep_plan(config: SweepConfig) -> ExperimentPlan:
+    """The plan of a sweep (checked by :func:`check_sweep`)."""
+    check_sweep(config)
+    definition = {
+        "kind": "sweep",
+        "name": config.name,
+        "scenarios": list(config.scenarios),
+        "methods": list(config.methods),
+        "runs": config.runs,
+        "seed": config.seed,
+        "grid": {k: list(v) for k, v in config.grid.items()},
+        "steps": config.steps,
+        "sim": config.sim,
+    }
+    keys = ("scenario", "method") + (("point",) if config.grid else ())
+    return ExperimentPlan(definition, tuple(sweep_jobs(config)), keys, "summary", config.name)
+
+
+def plan_from_definition(definition: dict[str, Any]) -> ExperimentPlan:
+    """The plan a manifest's ``definition`` describes.
+
+    :raises ValueError: not a definition muacp wrote
+    """
+    fields = dict(definition)
+    kind = fields.pop("kind", None)
+    try:
+        if kind == "table1":
+            return table1_plan(**fields)
+        if kind == "sweep":
+            grid = {k: tuple(v) for k, v in fields.pop("grid").items()}
+            scenarios, methods = tuple(fields.pop("scenarios")), tuple(fields.pop("methods"))
+            config = SweepConfig(scenarios=scenarios, methods=methods, grid=grid, **fields)
+            return sweep_plan(config)
+    except (TypeError, KeyError, AttributeError) as exc:
+        raise ValueError(f"{MANIFEST}: not a muacp experiment definition ({exc})") from None
+    raise ValueError(f"{MANIFEST}: unknown experiment kind {kind!r}")
+
+
+def resume_experiment(
+    folder: Path, execution: Execution | None = None, expect: dict[str, Any] | None = None
+) -> tuple[ExperimentPlan, list[Row]]:
+    """Continue the experiment of ``folder`` (see :func:`run_plan`).
+
+    :param expect: definition fields the caller asked for (e.g. ``{"runs": 50}``): each
+        must be the folder's
+    :returns: the plan and its summary rows
+    :raises ValueError: not an experiment folder, one that is complete, or ``expect``
+        differs, naming the field
+    """
+    folder = Path(folder)
+    definition = read_manifest(folder)["definition"]
+    for key, value in (expect or {}).items():
+        if plain(value) != definition.get(key):
+            raise ValueError(
+                f"--resume: {key} is {plain(value)!r} here but {definition.get(key)!r} in "
+                f"{folder / MANIFEST}"
+            )
+    plan = plan_from_definition(definition)
+    return plan, run_plan(plan, folder, execution, resume=True)
 
 
 def run_table1(
@@ -231,48 +354,20 @@ def run_table1(
     execution: Execution | None = None,
 ) -> list[dict[str, Any]]:
     """Run Table I and write ``runs.csv``, ``table1.csv`` and ``table1.md`` into ``out``
-    (``steps``, ``solver``, ``overrides``: see :func:`table1_jobs`).
+    (``steps``, ``solver``, ``overrides``: see :func:`table1_jobs`; the rest: see
+    :func:`run_plan`).
 
     :param execution: workers, backend and progress bar (default: one local process, quiet)
     """
-    ex = execution or Execution()
-    jobs = table1_jobs(runs, seed, steps, solver, overrides)
-    with staged_dir(out) as tmp:
-        rows = run_jobs(jobs, ex.workers, ex.backend, ex.progress, desc="table1")
-        summary = summarize(rows, ("platoon_size", "method"))
-        write_csv(tmp / "runs.csv", rows)
-        write_csv(tmp / "table1.csv", summary, TABLE1_COLUMNS)
-        title = f"Table I: {runs} runs per method and platoon size, seed {seed}"
-        if overrides:
-            title += ", " + ", ".join(f"{k} = {v}" for k, v in overrides.items())
-        (tmp / "table1.md").write_text(table1_markdown(summary, title) + "\n")
-        write_provenance(tmp, jobs)
-    return summary
+    return run_plan(table1_plan(runs, seed, steps, solver, overrides), out, execution)
 
 
 def run_sweep(
     config: SweepConfig, out: Path, execution: Execution | None = None
 ) -> list[dict[str, Any]]:
-    """Run a sweep and write ``runs.csv``, ``summary.csv`` and ``summary.md`` into ``out``.
+    """Run a sweep and write ``runs.csv``, ``summary.csv`` and ``summary.md`` into ``out``
+    (see :func:`run_plan`).
 
     :param execution: workers, backend and progress bar (default: one local process, quiet)
     """
-    ex = execution or Execution()
-    jobs = sweep_jobs(config)
-    with staged_dir(out) as tmp:
-        rows = run_jobs(jobs, ex.workers, ex.backend, ex.progress, desc=config.name)
-        keys = ("scenario", "method") + (("point",) if config.grid else ())
-        summary = summarize(rows, keys)
-        write_csv(tmp / "runs.csv", rows)
-        write_csv(tmp / "summary.csv", summary)
-        cols = list(summary[0].keys())
-        md = [f"# {config.name}", "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-        for r in summary:
-            md.append(
-                "| "
-                + " | ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in r.values())
-                + " |"
-            )
-        (tmp / "summary.md").write_text("\n".join(md) + "\n")
-        write_provenance(tmp, jobs)
-    return summary
+    return run_plan(sweep_plan(config), out, execution)

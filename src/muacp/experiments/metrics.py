@@ -34,7 +34,7 @@
   are our additions to the paper: a vehicle that breaks the traffic rule or leaves the road
   has not done the task either);
 * smoothness: RMS heading rate, commanded jerk and steering rate, measured jerk (tested);
-* solve time per planning call (median / p95 / max) [ms], overall and per vehicle: the whole
+* solve time per planning call (median / p95 / p99 / max) [ms], overall and per vehicle: the whole
   call (``solve_time_ms``) and the optimizer alone (``optimizer_time_ms``, the fast path and
   any IPOPT fallback); solver failures, fallbacks, backups.
 
@@ -46,7 +46,6 @@ checks in :mod:`muacp.experiments.formation_check`.
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -72,6 +71,7 @@ from muacp.experiments.ground_truth import (
 )
 from muacp.models.frames import wrap_angle
 from muacp.planning.interface import PlannerOutput
+from muacp.records import json_text
 from muacp.simulation.simulator import Episode
 
 
@@ -117,18 +117,21 @@ class TimeStats:
 
     :param median: median [ms]
     :param p95: 95th percentile [ms]
+    :param p99: 99th percentile [ms]
     :param max: maximum [ms]
     """
 
     median: float
     p95: float
+    p99: float
     max: float
 
 
 def time_stats(times_ms: np.ndarray | list[float]) -> TimeStats:
-    """Median, 95th percentile and maximum of planning times [ms]."""
+    """Median, 95th and 99th percentiles and maximum of planning times [ms]."""
     t = np.asarray(times_ms, dtype=float)
-    return TimeStats(float(np.median(t)), float(np.percentile(t, 95)), float(t.max()))
+    p95, p99 = np.percentile(t, [95, 99])
+    return TimeStats(float(np.median(t)), float(p95), float(p99), float(t.max()))
 
 
 @dataclass(frozen=True)
@@ -262,8 +265,8 @@ class EpisodeMetrics:
         return asdict(self)
 
     def to_json(self) -> str:
-        """The text of ``result.json``."""
-        return json.dumps(self.as_dict(), indent=2) + "\n"
+        """The text of ``result.json`` (strict JSON: a NaN or infinity is written as null)."""
+        return json_text(self.as_dict())
 
     def row(self, run: int | None = None) -> dict[str, Any]:
         """The flat per-episode row of ``runs.csv`` (experiment jobs and tables).
@@ -280,6 +283,7 @@ class EpisodeMetrics:
             "failure_reasons": "+".join(self.failure_reasons),
             "solve_ms_median": self.solve_time_ms.median,
             "solve_ms_p95": self.solve_time_ms.p95,
+            "solve_ms_p99": self.solve_time_ms.p99,
             "solve_ms_max": self.solve_time_ms.max,
             "optimizer_ms_median": self.optimizer_time_ms.median,
             **{k: getattr(self, k) for k in ROW_COUNTS},

@@ -8,7 +8,6 @@ only when complete, so a failed run leaves nothing half-written.
 
 from __future__ import annotations
 
-import json
 import platform
 import shutil
 import tempfile
@@ -42,18 +41,55 @@ def versions() -> dict[str, str]:
     return out
 
 
+def check_writable(path: Path, what: str, folder: bool = False) -> None:
+    """Refuse, before any work, a file or folder ``path`` that could not be written: a
+    folder where a file is meant (or the reverse), a file that cannot be opened for
+    writing, a folder a file cannot be made in, or (for a path that does not exist yet) a
+    nearest existing ancestor that is not a writable folder.
+
+    :param what: the option that named it, e.g. ``--json``
+    :param folder: ``path`` is to be a folder
+    :raises ValueError: naming ``what`` and the path
+    """
+    path = Path(path)
+    try:
+        if path.is_dir() and not folder:
+            raise ValueError(f"{what}: {path} is a folder")
+        if path.exists() and folder and not path.is_dir():
+            raise ValueError(f"{what}: {path} is a file, not a folder")
+        if path.is_dir():
+            with tempfile.TemporaryFile(dir=path):
+                return
+        if path.exists():
+            with open(path, "a"):
+                return
+        ancestor = path.parent
+        while not ancestor.exists() and ancestor != ancestor.parent:
+            ancestor = ancestor.parent
+        if not ancestor.is_dir():
+            raise ValueError(f"{what}: cannot write {path} ({ancestor} is not a folder)")
+        with tempfile.TemporaryFile(dir=ancestor):
+            return
+    except OSError as exc:
+        raise ValueError(f"{what}: cannot write {path} ({exc.strerror or exc})") from None
+
+
 @contextmanager
 def staged_dir(out_dir: Path) -> Iterator[Path]:
     """A temporary folder beside ``out_dir`` that becomes ``out_dir`` when the block ends
     without error, and is removed otherwise: outputs are never left half-written.
 
     :raises FileExistsError: ``out_dir`` exists and is not an empty folder
+    :raises ValueError: ``out_dir`` cannot be made
     """
     out_dir = Path(out_dir)
     if out_dir.exists() and (not out_dir.is_dir() or any(out_dir.iterdir())):
         raise FileExistsError(f"--out: {out_dir} exists and is not an empty folder")
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}-", dir=out_dir.parent))
+    try:
+        out_dir.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}-", dir=out_dir.parent))
+    except OSError as exc:
+        raise ValueError(f"--out: cannot write to {out_dir} ({exc.strerror or exc})") from None
     try:
         yield tmp
         if out_dir.exists():
@@ -82,11 +118,11 @@ def write_run(
     with staged_dir(out_dir) as tmp:
         (tmp / records.RESULT).write_text(metrics.to_json())
         (tmp / records.SCENARIO).write_text(dump_scenario(episode.scenario))
-        (tmp / records.VERSIONS).write_text(json.dumps(versions(), indent=2) + "\n")
+        (tmp / records.VERSIONS).write_text(records.json_text(versions()))
         records.save_frames(records.episode_frames(episode), tmp / records.EPISODE)
         if compare:
             others = [m.as_dict() for _, m in compare]
-            (tmp / records.COMPARE).write_text(json.dumps(others, indent=2) + "\n")
+            (tmp / records.COMPARE).write_text(records.json_text(others))
         records.write_trajectory(episode, tmp / records.TRAJECTORY)
         if figures:
             plot_trajectories(episode, tmp / "trajectories.png")

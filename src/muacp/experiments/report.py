@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import base64
 import contextlib
-import csv
 import html
 import time
 from pathlib import Path
 from typing import Any
 
-from muacp.records import RESULT, SCENARIO, RunFolder
+from muacp.experiments.journal import MANIFEST
+from muacp.records import COMPARE, RESULT, SCENARIO, VERSIONS, RunFolder, read_csv_rows
 
 IMAGE_TYPES = {".png": "image/png", ".gif": "image/gif"}
 RUN_FIELDS = (
@@ -83,8 +83,9 @@ def html_table(rows: list[dict[str, Any]], columns: list[str] | None = None) -> 
 
 
 def _csv_rows(path: Path) -> list[dict[str, Any]]:
-    with open(path, newline="") as fh:
-        rows = list(csv.DictReader(fh))
+    """A CSV file's rows, numbers converted (:func:`muacp.records.read_csv_rows` refuses
+    empty and ragged files)."""
+    rows: list[dict[str, Any]] = list(read_csv_rows(path))
     for row in rows:
         for k, v in row.items():
             with contextlib.suppress(TypeError, ValueError):
@@ -118,9 +119,11 @@ def _provenance(folder: Path) -> str:
     for path in scenarios:
         parts += [
             f"<h2>Scenario {html.escape(path.stem)}</h2>",
-            f"<pre>{html.escape(path.read_text())}</pre>",
+            f"<pre>{html.escape(_text(path))}</pre>",
         ]
     found, label = run.versions(), "Versions used"
+    if found is not None and not isinstance(found, dict):
+        raise ValueError(f"{folder / VERSIONS}: not a muacp versions file (not a mapping)")
     if found is None:
         from muacp.experiments.outputs import versions
 
@@ -129,9 +132,40 @@ def _provenance(folder: Path) -> str:
     return "\n".join(parts)
 
 
+def _text(path: Path) -> str:
+    """A text file of the folder.
+
+    :raises ValueError: unreadable, naming the file
+    """
+    try:
+        return path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: not a readable text file ({exc})") from None
+
+
+def _mapping(value: Any, path: Path, key: str) -> dict[str, Any]:
+    """``value`` (the entry ``key`` of the JSON file ``path``) when it is a mapping.
+
+    :raises ValueError: it is not, naming the file and key
+    """
+    if not isinstance(value, dict):
+        raise ValueError(f"{path}: {key} is not a mapping (a corrupted muacp result)")
+    return value
+
+
 def _run_body(run: RunFolder) -> tuple[str, str]:
     result = run.result()
-    reasons = ", ".join(result.get("failure_reasons") or ())
+    path = run.path / RESULT
+    times = _mapping(result.get("solve_time_ms", {}), path, "solve_time_ms")
+    events = _mapping(result.get("plant_events") or {}, path, "plant_events")
+    vehicles = result.get("vehicles", [])
+    if not isinstance(vehicles, list):
+        raise ValueError(f"{path}: vehicles is not a list (a corrupted muacp result)")
+    for k, entry in enumerate(vehicles):
+        _mapping(entry, path, f"vehicles[{k}]")
+    if not isinstance(result.get("failure_reasons") or [], list):
+        raise ValueError(f"{path}: failure_reasons is not a list (a corrupted muacp result)")
+    reasons = ", ".join(str(r) for r in result.get("failure_reasons") or ())
     verdict = "SUCCESS" if result.get("success") else "FAILURE"
     if reasons and not result.get("success"):
         verdict += f" ({reasons})"
@@ -140,14 +174,15 @@ def _run_body(run: RunFolder) -> tuple[str, str]:
         "<h2>Result</h2>",
         html_table([{k: result.get(k) for k in RUN_FIELDS if k in result}]),
         "<h2>Solve time [ms]</h2>",
-        html_table([result.get("solve_time_ms", {})]),
+        html_table([times]),
     ]
-    if result.get("plant_events"):
-        parts += ["<h2>Simulator events</h2>", html_table([result["plant_events"]])]
-    vehicles = result.get("vehicles", [])
+    if events:
+        parts += ["<h2>Simulator events</h2>", html_table([events])]
     if vehicles:
         parts += ["<h2>Vehicles</h2>", html_table(vehicles)]
     others = run.compare()
+    for k, other in enumerate(others):
+        _mapping(other, run.path / COMPARE, f"entry {k}")
     if others:
         parts += [
             "<h2>Compared methods</h2>",
@@ -162,7 +197,10 @@ def _experiment_body(folder: Path) -> tuple[str, str]:
         title = "Table I"
         md = folder / "table1.md"
         if md.is_file():
-            title = md.read_text().splitlines()[0].lstrip("# ").strip() or title
+            lines = _text(md).splitlines()
+            if not lines or not lines[0].strip():
+                raise ValueError(f"{md}: empty or no title line (a truncated muacp table)")
+            title = lines[0].lstrip("# ").strip() or title
         parts += ["<h2>Table I</h2>", html_table(_csv_rows(folder / "table1.csv"))]
     else:
         title = f"Experiment {folder.name}"
@@ -185,6 +223,11 @@ def build_report(folder: Path) -> str:
         title, body = _run_body(RunFolder(folder))
     elif (folder / "runs.csv").is_file():
         title, body = _experiment_body(folder)
+    elif (folder / MANIFEST).is_file():
+        raise ValueError(
+            f"DIR: {folder} is an experiment that has not finished (no runs.csv yet); "
+            f"finish it with: muacp experiment --resume {folder}"
+        )
     else:
         raise ValueError(
             f"DIR: {folder} is not a muacp run (result.json) or experiment (runs.csv) folder"
@@ -201,10 +244,18 @@ def build_report(folder: Path) -> str:
 
 
 def write_report(folder: Path) -> Path:
-    """Write ``report.html`` into ``folder`` (atomically) and return its path."""
+    """Write ``report.html`` into ``folder`` (atomically) and return its path.
+
+    :raises ValueError: not a run or experiment folder, a corrupted file in it (named), or
+        a folder that cannot be written
+    """
     page = build_report(folder)
     target = Path(folder) / "report.html"
     tmp = target.with_name(".report.html.tmp")
-    tmp.write_text(page, encoding="utf-8")
-    tmp.replace(target)
+    try:
+        tmp.write_text(page, encoding="utf-8")
+        tmp.replace(target)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise ValueError(f"DIR: cannot write {target} ({exc.strerror or exc})") from None
     return target

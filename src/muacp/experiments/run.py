@@ -14,33 +14,50 @@ SIMULATORS = ("2d", "highway", "carla")
 """What ``--sim`` takes: the embedded simulator, highway-env, a CARLA server."""
 
 
-def make_plant(scenario: Scenario, sim: str = "2d", **options: Any) -> Plant:
-    """The plant of simulator ``sim``; ``options`` go to the adapter's settings.
+def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
+    """What :func:`make_plant` would refuse, checked without building the plant (an
+    experiment checks every grid point before it runs one): an unknown simulator, traffic
+    in the 2D simulator, highway-env missing or a step it cannot take (``1/dt`` must be an
+    integer number of Hz).
 
-    :raises ValueError: unknown simulator, a missing optional extra, or a scenario the
-        simulator cannot run (traffic in the 2D simulator)
+    :raises ValueError: naming the field or option
     """
-    if sim == "2d":
-        if scenario.traffic.vehicles:
-            raise ValueError(
-                "traffic.vehicles: uncontrolled traffic runs only in highway-env "
-                "(--sim highway); the 2D simulator has no driver model for it"
-            )
-        return KinematicPlant(scenario)
+    if sim not in SIMULATORS:
+        raise ValueError(f"--sim: unknown simulator {sim!r} (choose from {', '.join(SIMULATORS)})")
+    if sim == "2d" and scenario.traffic.vehicles:
+        raise ValueError(
+            "traffic.vehicles: uncontrolled traffic runs only in highway-env "
+            "(--sim highway); the 2D simulator has no driver model for it"
+        )
     if sim == "highway":
         try:
-            from muacp.adapters.highway import HighwayPlant, HighwaySettings
+            import muacp.adapters.highway  # noqa: F401
         except ImportError as exc:
             raise ValueError(
                 f"--sim highway: needs highway-env ({exc.name} is missing); "
                 "install it with: pip install 'muacp[highway]'"
             ) from None
-        return HighwayPlant(scenario, HighwaySettings(**options))
-    if sim == "carla":
-        from muacp.adapters.carla_bridge import CarlaPlant, CarlaSettings
+        hz = 1.0 / scenario.dt
+        if abs(hz - round(hz)) > 1e-9:
+            raise ValueError(f"dt: highway-env needs 1/dt to be an integer [Hz], got {scenario.dt}")
 
-        return CarlaPlant(scenario, CarlaSettings(**options))
-    raise ValueError(f"--sim: unknown simulator {sim!r} (choose from {', '.join(SIMULATORS)})")
+
+def make_plant(scenario: Scenario, sim: str = "2d", **options: Any) -> Plant:
+    """The plant of simulator ``sim``; ``options`` go to the adapter's settings.
+
+    :raises ValueError: unknown simulator, a missing optional extra, or a scenario the
+        simulator cannot run (see :func:`check_simulator`)
+    """
+    check_simulator(scenario, sim)
+    if sim == "2d":
+        return KinematicPlant(scenario)
+    if sim == "highway":
+        from muacp.adapters.highway import HighwayPlant, HighwaySettings
+
+        return HighwayPlant(scenario, HighwaySettings(**options))
+    from muacp.adapters.carla_bridge import CarlaPlant, CarlaSettings  # sim == "carla"
+
+    return CarlaPlant(scenario, CarlaSettings(**options))
 
 
 def run_episode(

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.stats import binomtest, norm
 
 from muacp.experiments.formation_check import FAILURE_REASONS
 
@@ -21,6 +22,7 @@ TABLE1_COLUMNS = (
     "platoon_size",
     "method",
     "runs",
+    "errors",
     "success_rate",
     "success_ci_low",
     "success_ci_high",
@@ -41,13 +43,14 @@ SMOOTHNESS = ("rms_heading_rate", "rms_jerk", "rms_steer_rate")
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """95% Wilson score interval of a binomial proportion."""
+    """Wilson score interval of a binomial proportion, 95% at the default ``z``: SciPy's
+    ``binomtest(successes, n).proportion_ci(method="wilson")`` at the confidence level
+    ``2 Phi(z) - 1`` of ``z``; NaN for ``n = 0``."""
     if n == 0:
         return math.nan, math.nan
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
+    level = 2.0 * float(norm.cdf(z)) - 1.0
+    ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=level, method="wilson")
+    return max(0.0, float(ci.low)), min(1.0, float(ci.high))
 
 
 def _stat(values: list[Any], fn=np.mean) -> float | None:
@@ -82,15 +85,18 @@ def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[
     rate, commanded jerk and steering rate of the tested vehicles,
     :func:`muacp.experiments.metrics.smoothness`) and the solve time are medians over the
     runs (rows written before a column existed give None, or 0 for the failure counts).
+    Episodes that raised (a non-empty ``error``) are counted in ``errors`` and left out of
+    everything else (``runs`` included); a group of nothing else has None figures.
     """
     groups: dict[tuple, list[dict[str, Any]]] = {}
     for row in rows:
         groups.setdefault(tuple(row[k] for k in keys), []).append(row)
     out = []
-    for key, group in groups.items():
+    for key, everything in groups.items():
+        group = [r for r in everything if not r.get("error")]
         n = len(group)
         wins = sum(bool(r["success"]) for r in group)
-        low, high = wilson_interval(wins, n)
+        low, high = wilson_interval(wins, n) if n else (None, None)
         reasons = [failure_reasons(r) for r in group]
         nav = [r["navigation_time"] for r in group]
         formed = [r.get("formation_time") for r in group]
@@ -98,7 +104,8 @@ def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[
             {
                 **dict(zip(keys, key, strict=True)),
                 "runs": n,
-                "success_rate": wins / n,
+                "errors": len(everything) - n,
+                "success_rate": wins / n if n else None,
                 "success_ci_low": low,
                 "success_ci_high": high,
                 "navigation_time": _stat(nav),
@@ -114,9 +121,11 @@ def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[
                 },
                 "final_min_headway": _stat([r.get("final_min_headway") for r in group], np.min),
                 "backup_activations": sum(int(r["backup_activations"]) for r in group),
-                "min_gap": min(float(r["min_gap"]) for r in group),
+                "min_gap": _stat([r.get("min_gap") for r in group], np.min),
                 **{k: _stat([r.get(k) for r in group], np.median) for k in SMOOTHNESS},
-                "solve_ms_median": float(np.median([r["solve_ms_median"] for r in group])),
+                "solve_ms_median": _stat([r["solve_ms_median"] for r in group], np.median),
+                "solve_ms_p99": _stat([r.get("solve_ms_p99") for r in group], np.max),
+                "solve_ms_max": _stat([r.get("solve_ms_max") for r in group], np.max),
             }
         )
     return out
@@ -156,6 +165,7 @@ def table1_markdown(summary: Sequence[dict[str, Any]], title: str) -> str:
         ]
         rows = [
             ("Runs", "runs", 0),
+            ("Episodes that raised (not in the rows below)", "errors", 0),
             ("Success rate", "success_rate", 2),
             ("Success 95% CI (Wilson)", None, 2),
             ("Navigation time (s)", "navigation_time", 2),
@@ -173,7 +183,10 @@ def table1_markdown(summary: Sequence[dict[str, Any]], title: str) -> str:
         ]
         for label, key, digits in rows:
             if key is None:
-                cells = [f"[{r['success_ci_low']:.2f}, {r['success_ci_high']:.2f}]" for r in block]
+                cells = [
+                    f"[{_fmt(r['success_ci_low'], 2)}, {_fmt(r['success_ci_high'], 2)}]"
+                    for r in block
+                ]
             else:
                 cells = [_fmt(r[key], digits) for r in block]
             lines.append(f"| {label} | " + " | ".join(cells) + " |")

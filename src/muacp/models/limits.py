@@ -12,20 +12,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from muacp.models.checks import finite, positive
+from muacp.models.checks import at_most, finite, positive
 
 
 @dataclass(frozen=True)
 class Limits:
     """Actuator and state limits, eq. (7)-(9).
 
-    :param a_min: lowest acceleration [m/s^2]
-    :param a_max: highest acceleration [m/s^2]
-    :param da_max: largest change of acceleration between two steps [m/s^2 per step]
-    :param delta_max: largest steering angle magnitude [rad]
-    :param ddelta_max: largest steering rate magnitude [rad/s]
-    :param v_max: highest speed [m/s] (the lowest is 0)
-    :param phi_max: largest heading magnitude relative to the lane direction [rad]
+    :param a_min: lowest acceleration, in [-20, 0) [m/s^2]
+    :param a_max: highest acceleration, in (0, 20] [m/s^2]
+    :param da_max: largest change of acceleration between two steps, in (0, 20]
+        [m/s^2 per step]
+    :param delta_max: largest steering angle magnitude, in (0, pi/2) [rad]
+    :param ddelta_max: largest steering rate magnitude, in (0, 10] [rad/s]
+    :param v_max: highest speed, in (0, 100] [m/s] (the lowest is 0)
+    :param phi_max: largest heading magnitude relative to the lane direction, in (0, pi/2)
+        [rad]
     """
 
     a_min: float = -4.0
@@ -45,6 +47,14 @@ class Limits:
             positive(name, getattr(self, name))
         if self.phi_max >= math.pi / 2:
             raise ValueError(f"phi_max: must be below pi/2 [rad], got {self.phi_max!r}")
+        if self.delta_max >= math.pi / 2:
+            raise ValueError(f"delta_max: must be below pi/2 [rad], got {self.delta_max!r}")
+        if self.a_min < -20.0:
+            raise ValueError(f"a_min: must be at least -20 [m/s^2], got {self.a_min!r}")
+        at_most("a_max", self.a_max, 20.0, "[m/s^2]")
+        at_most("da_max", self.da_max, 20.0, "[m/s^2 per step]")
+        at_most("ddelta_max", self.ddelta_max, 10.0, "[rad/s]")
+        at_most("v_max", self.v_max, 100.0, "[m/s]")
 
 
 def clip_command(

@@ -15,13 +15,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from muacp.models.checks import in_range, short_repr
+
+MAX_LANES = 16
+"""Most lanes of a road (both directions) [-]."""
+
 
 @dataclass(frozen=True)
 class Road:
     """A straight road along ``x``.
 
-    :param lanes: total number of lanes (both directions) [-]
-    :param lane_width: width of every lane [m]
+    :param lanes: total number of lanes (both directions), 1 to 16 [-]
+    :param lane_width: width of every lane, in [1, 10] [m]
     :param oncoming_lanes: lanes at the top that carry traffic in ``-x`` [-]
     """
 
@@ -30,18 +35,23 @@ class Road:
     oncoming_lanes: int = 0
 
     def __post_init__(self) -> None:
-        if not isinstance(self.lanes, int) or isinstance(self.lanes, bool) or self.lanes < 1:
-            raise ValueError(f"road.lanes: must be an integer >= 1, got {self.lanes!r}")
-        if not isinstance(self.lane_width, int | float) or not self.lane_width > 0:
-            raise ValueError(f"road.lane_width: must be positive [m], got {self.lane_width!r}")
+        if (
+            not isinstance(self.lanes, int)
+            or isinstance(self.lanes, bool)
+            or not 1 <= self.lanes <= MAX_LANES
+        ):
+            raise ValueError(
+                f"lanes: must be an integer in [1, {MAX_LANES}], got {short_repr(self.lanes)}"
+            )
+        in_range("lane_width", self.lane_width, 1.0, 10.0, "[m]")
         if (
             not isinstance(self.oncoming_lanes, int)
             or isinstance(self.oncoming_lanes, bool)
             or not 0 <= self.oncoming_lanes < self.lanes
         ):
             raise ValueError(
-                f"road.oncoming_lanes: must be an integer in [0, lanes-1], got "
-                f"{self.oncoming_lanes!r}"
+                f"oncoming_lanes: must be an integer in [0, lanes-1], got "
+                f"{short_repr(self.oncoming_lanes)}"
             )
 
     @property
@@ -74,7 +84,7 @@ class Road:
         """Raise ``ValueError`` naming ``field`` when ``lane`` is not on this road."""
         if not isinstance(lane, int) or isinstance(lane, bool) or not 0 <= lane < self.lanes:
             raise ValueError(
-                f"{field}: must be a lane index in [0, {self.lanes - 1}], got {lane!r}"
+                f"{field}: must be a lane index in [0, {self.lanes - 1}], got {short_repr(lane)}"
             )
 
     def direction(self, lane: int) -> int:

@@ -18,16 +18,17 @@ from dataclasses import dataclass
 from typing import Any
 
 from muacp.models.backend import ops
+from muacp.models.checks import in_range
 
 
 @dataclass(frozen=True)
 class VehicleGeometry:
     """Body and axle geometry of one vehicle.
 
-    :param length: body length [m]
-    :param width: body width [m]
-    :param lf: distance from the centre of gravity to the front axle [m]
-    :param lr: distance from the centre of gravity to the rear axle [m]
+    :param length: body length, in [0.5, 30] [m]
+    :param width: body width, in [0.5, 30] [m]
+    :param lf: distance from the centre of gravity to the front axle, in [0.1, 15] [m]
+    :param lr: distance from the centre of gravity to the rear axle, in [0.1, 15] [m]
     """
 
     length: float = 4.5
@@ -36,10 +37,10 @@ class VehicleGeometry:
     lr: float = 1.423
 
     def __post_init__(self) -> None:
-        for name in ("length", "width", "lf", "lr"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and value > 0):
-                raise ValueError(f"{name}: must be a positive number [m], got {value!r}")
+        for name in ("length", "width"):
+            in_range(name, getattr(self, name), 0.5, 30.0, "[m]")
+        for name in ("lf", "lr"):
+            in_range(name, getattr(self, name), 0.1, 15.0, "[m]")
 
     @property
     def wheelbase(self) -> float:

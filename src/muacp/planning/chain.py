@@ -13,6 +13,10 @@ Every step the MPC problem of eq. (16) (:class:`muacp.planning.problem.MPCProble
   start from is solved cold (plain IPOPT: warm-start options without multipliers made IPOPT
   fail).
 
+A fallback stops at the planning call's deadline (``solver.deadline`` after the call began,
+less a reserve for the safety check), however long the fast path before it took: a missed
+deadline is a failed solve, and the safety layer takes the backup (``backup:deadline``).
+
 Solvers are built once per MPC spec and shared by every vehicle with an equal spec.
 """
 
@@ -61,8 +65,11 @@ class SolverChain:
         self._last: MPCSolution | None = None  # IPOPT's last solution, for the warm start
         self._last_inputs: np.ndarray | None = None
 
-    def solve(self, problem: MPCProblem, changed: tuple[bool, ...]) -> ChainResult:
-        """Solve ``problem``; ``changed`` flags the slots whose neighbour is new."""
+    def solve(
+        self, problem: MPCProblem, changed: tuple[bool, ...], until: float | None = None
+    ) -> ChainResult:
+        """Solve ``problem``; ``changed`` flags the slots whose neighbour is new; IPOPT stops
+        at the ``time.perf_counter()`` instant ``until`` (the planning call's deadline)."""
         start = time.perf_counter()
         sol, solver, fallback = None, self.settings.name, False
         if self.fast is not None and self._hold == 0:
@@ -74,7 +81,7 @@ class SolverChain:
         if sol is None:
             warm = self._initial_guess(problem, changed)
             cold = self.cold is not None and warm.lam_x is None
-            sol = (self.cold if cold else self.mpc).solve(problem, warm)
+            sol = (self.cold if cold else self.mpc).solve(problem, warm, until)
             if self.fast is not None:
                 solver, fallback = "reference" if cold else "ipopt", True
                 self._hold = max(self._hold - 1, 0)

@@ -9,7 +9,24 @@ from muacp.planning.setup import PlannerSetup, VehicleTask
 from muacp.planning.world import PROFILES
 
 METHODS = PROFILES
-"""Planning methods by the name ``--method`` takes: ``muacp``, ``tcm``, ``sem``."""
+"""Planning methods by the name ``--method`` takes: ``muacp``, ``tcm``, ``sem`` (Table I)
+and ``cov`` (tracker and covariance margins, extra ``muacp[tracking]``)."""
+
+
+def check_method(method: str) -> None:
+    """``method`` is known and what it needs is installed (``cov``: filterpy).
+
+    :raises ValueError: naming the method
+    """
+    if method not in METHODS:
+        raise ValueError(f"method: unknown {method!r} (choose from {', '.join(METHODS)})")
+    if METHODS[method].tracking:
+        try:
+            import filterpy  # noqa: F401
+        except ImportError:
+            raise ValueError(
+                f"method: {method} needs filterpy; install it with: pip install 'muacp[tracking]'"
+            ) from None
 
 
 def vehicle_tasks(scenario: Scenario) -> dict[str, VehicleTask]:
@@ -45,8 +62,7 @@ def make_planners(scenario: Scenario, method: str = "muacp") -> dict[str, Planne
 
     :raises ValueError: unknown ``method``
     """
-    if method not in METHODS:
-        raise ValueError(f"method: unknown {method!r} (choose from {', '.join(METHODS)})")
+    check_method(method)
     profile = METHODS[method]
     others = len(scenario.vehicles) - 1 + scenario.traffic.vehicles
     slots = min(scenario.planner.max_neighbours, max(others, 1))
@@ -65,6 +81,8 @@ def make_planners(scenario: Scenario, method: str = "muacp") -> dict[str, Planne
                 profile=profile,
                 regularizer=rain,
                 formation=scenario.formation,
+                tracking=scenario.tracking,
+                rain_ref=scenario.weather.rain_ref,
             )
         )
         for vid, task in vehicle_tasks(scenario).items()

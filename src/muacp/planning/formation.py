@@ -268,20 +268,33 @@ def headway_margins(
     neighbours: np.ndarray,
     widths: np.ndarray,
     headway: float,
+    brake: float | None = None,
+    speed: float | None = None,
 ) -> np.ndarray:
-    """Extra margins ``(J, N)`` [m] for steps ``1..N``: ``h v_ref`` towards every neighbour
-    that is ahead of the ego's reference in its lane (their bodies overlap laterally), so
-    the OBCA distance of eq. (14) keeps a time headway ``h`` as well as the margin of
-    eq. (21), and 0 towards the others.
+    """Extra margins ``(J, N)`` [m] for steps ``1..N`` towards every neighbour that is ahead
+    of the ego's reference in its lane (their bodies overlap laterally), 0 towards the
+    others: the time headway ``h v_ref``, so the OBCA distance of eq. (14) keeps a headway
+    as well as the margin of eq. (21), and, with ``brake`` ``b`` [m/s^2], the distance the
+    ego needs to brake from its speed now ``v_0`` to the
+    neighbour's predicted speed, ``max(v_0^2 - v_j^2, 0) / (2 b)``: a follower closing
+    fast keeps room to match the speed of the vehicle ahead even if that one brakes as
+    hard as it can (the RSS rule with equal braking).
 
     :param ego_ref: the ego's reference ``(N+1, 4)`` (driving frame)
     :param neighbours: their predictions ``(J, N+1, 4)`` on the same steps
     :param widths: their widths ``(J,)`` [m]
     :param headway: ``h`` [s]
+    :param brake: ``b`` [m/s^2]; None leaves the closing term out
+    :param speed: ``v_0`` [m/s] (default: the reference's row 0)
     """
     if len(neighbours) == 0:
         return np.zeros((0, len(ego_ref) - 1))
     dx = neighbours[:, 1:, 0] - ego_ref[None, 1:, 0]
     dy = np.abs(neighbours[:, 1:, 1] - ego_ref[None, 1:, 1])
     overlap = dy < 0.5 * (ego_width + np.asarray(widths, dtype=float)[:, None])
-    return np.where((dx > 0.0) & overlap, headway * np.maximum(ego_ref[None, 1:, 3], 0.0), 0.0)
+    extra = headway * np.maximum(ego_ref[None, 1:, 3], 0.0)
+    if brake is not None:
+        v0 = max(float(ego_ref[0, 3] if speed is None else speed), 0.0)
+        v_ahead = np.maximum(neighbours[:, 1:, 3], 0.0)
+        extra = extra + np.maximum(v0**2 - v_ahead**2, 0.0) / (2.0 * brake)
+    return np.where((dx > 0.0) & overlap, extra, 0.0)

@@ -29,6 +29,7 @@ without rebuilding.
 from __future__ import annotations
 
 import functools
+import time
 from dataclasses import dataclass
 
 import casadi as ca
@@ -43,6 +44,7 @@ from muacp.planning.problem import (
     corner_row,
     input_bounds,
     input_cost,
+    motion_cost,
     rate_bounds,
     soft_penalty,
     speed_caps,
@@ -69,9 +71,48 @@ class WarmStart:
     lam_g: np.ndarray | None = None
 
 
+class WallClockStop(ca.Callback):
+    """IPOPT's per-iteration hook (CasADi's ``iteration_callback``): asks IPOPT to stop
+    (``User_Requested_Stop``, a missed deadline) once ``until``, a ``time.perf_counter()``
+    instant, has passed, so that a fallback solve ends within the planning call's deadline
+    whatever the steps before it took (``max_wall_time`` counts from the solve's own start).
+    Shared with its solver; set ``until`` before each solve."""
+
+    def __init__(self, sizes: dict[str, int]) -> None:
+        ca.Callback.__init__(self)
+        self.sizes = sizes
+        self.until = float("inf")
+        self.construct("wall_clock_stop", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "stop"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        name = ca.nlpsol_out(i)
+        return ca.Sparsity.scalar() if name == "f" else ca.Sparsity.dense(self.sizes[name])
+
+    def has_eval_buffer(self) -> bool:
+        return True
+
+    def eval_buffer(self, arg, res) -> int:
+        """Writes 1 (stop) past ``until``, else 0; reads none of its inputs."""
+        memoryview(res[0]).cast("d")[0] = 1.0 if time.perf_counter() > self.until else 0.0
+        return 0
+
+
 @functools.lru_cache(maxsize=32)
-def build_solver(spec: MPCSpec) -> ca.Function:
-    """The IPOPT solver of ``spec``, built once per distinct spec and process."""
+def build_solver(spec: MPCSpec) -> tuple[ca.Function, WallClockStop]:
+    """The IPOPT solver of ``spec`` and its deadline hook, built once per distinct spec and
+    process."""
     n, m = spec.horizon, spec.slots
     step = MODELS[spec.model]
     qz, qu, qdu = (ca.DM(spec.weights.q_z), ca.DM(spec.weights.q_u), ca.DM(spec.weights.q_du))
@@ -119,13 +160,18 @@ def build_solver(spec: MPCSpec) -> ca.Function:
         cost += soft_penalty(spec.weights.margin_slack, sigma, ca.sum1)
         if spec.regularizer:  # eq. (17): the motion the road will really give
             z_hat = step(z_hat, ca.vertcat(reg[1] * u[0], reg[2] * u[1]), spec.geometry, spec.dt)
-            cost += reg[0] * ca.sumsqr(z_hat - zs)
+            cost += reg[0] * motion_cost(z_hat, zs, ca.DM(spec.regularizer_weights))
         z.append(zs)
         u_last = u
 
     params = ca.vertcat(u_prev, ca.vec(zref), nb, nb_half, reg)
     nlp = {"x": w, "p": params, "f": cost, "g": ca.vertcat(*g)}
+    rows = nlp["g"].numel()
+    stop = WallClockStop(
+        {"x": w.numel(), "lam_x": w.numel(), "g": rows, "lam_g": rows, "lam_p": params.numel()}
+    )
     opts = {
+        "iteration_callback": stop,
         "print_time": False,
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
@@ -143,7 +189,7 @@ def build_solver(spec: MPCSpec) -> ca.Function:
                 "ipopt.mu_init": 1e-2,
             }
         )
-    return ca.nlpsol("obca_mpc", "ipopt", nlp, opts)
+    return ca.nlpsol("obca_mpc", "ipopt", nlp, opts), stop
 
 
 class OBCAMPC:
@@ -151,7 +197,7 @@ class OBCAMPC:
 
     def __init__(self, spec: MPCSpec) -> None:
         self.spec = spec
-        self._solver = build_solver(spec)
+        self._solver, self._stop = build_solver(spec)
         self._lbx, self._ubx = self._variable_bounds()
         self._lbg, self._ubg = self._constraint_bounds()
 
@@ -210,9 +256,12 @@ class OBCAMPC:
         ghi[:, 10::4] = -(problem.margins * active[:, None]).T
         return lbx, ubx, lbg, ubg
 
-    def solve(self, problem: MPCProblem, start: WarmStart) -> MPCSolution:
-        """Solve once from ``start`` (clipped into the bounds); a failed evaluation is a
-        status in the solution, never an exception."""
+    def solve(
+        self, problem: MPCProblem, start: WarmStart, until: float | None = None
+    ) -> MPCSolution:
+        """Solve once from ``start`` (clipped into the bounds), stopping at the
+        ``time.perf_counter()`` instant ``until`` (a missed deadline, None: no such stop); a
+        failed evaluation is a status in the solution, never an exception."""
         p = problem
         lbx, ubx, lbg, ubg = self.bounds(p)
         params = np.concatenate(
@@ -234,6 +283,7 @@ class OBCAMPC:
         }
         if start.lam_x is not None and start.lam_g is not None:
             args["lam_x0"], args["lam_g0"] = start.lam_x, start.lam_g
+        self._stop.until = float("inf") if until is None else until
         try:
             result = self._solver(**args)
         except RuntimeError as exc:  # a failed evaluation: a status, never an exception

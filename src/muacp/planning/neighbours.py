@@ -6,10 +6,14 @@ Each step the vehicle
    matter: within the neighbour range, or within what two vehicles at ``v_max`` close in the
    pre-collision check's steps, and the fleet's leader (:func:`relevant_tracks`);
 2. predicts them over the horizon (:func:`predict_tracks`): with the neighbour's broadcast
-   plan when the V2V link delivered it (shifted one step), else at constant velocity from its
-   box;
+   plan when the V2V link delivered it (shifted one step), or its last plan read at its age
+   for up to ``plan_memory`` steps after a loss (:class:`muacp.planning.world.PlanMemory`),
+   else at constant velocity from its box;
 3. gives each the margin ``d_kj = d_min + (1 - rho_kj) d_max`` of eq. (21) / (newmargin)
-   (:func:`safety_margin`; ``d_min`` alone for methods without confidence margins);
+   (:func:`safety_margin`; ``d_min`` alone for methods without confidence margins), or, for
+   a method that tracks (``cov``), the chance-constraint margin ``d_min + k sigma_kj``
+   (:func:`covariance_margin`), ``sigma_kj`` the track's position standard deviation along
+   the line between the two vehicles (:func:`line_std`);
 4. gives the ``M`` nearest within range an OBCA slot of eq. (14), a neighbour keeping its
    slot while it stays selected (:class:`SlotAssigner`); unused slots park far behind.
 
@@ -19,6 +23,7 @@ Everything after step 1 is in the driving frame (:mod:`muacp.models.frames`).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,9 +33,12 @@ from muacp.models.prediction import constant_velocity
 from muacp.planning.formation import headway_margins
 from muacp.planning.interface import PlannerInput
 from muacp.planning.setup import VehicleTask
-from muacp.planning.world import MethodProfile, world_view
+from muacp.planning.world import MethodProfile, PlanMemory, tracked_view, world_view
 from muacp.sensing import Detection
 from muacp.uncertainty.communication import FusedTrack
+
+if TYPE_CHECKING:  # filterpy is an extra: the tracker is imported where it is built
+    from muacp.uncertainty.tracking import Tracker
 
 FAR_AWAY = 1.0e3
 """Distance behind the ego at which unused slots park their (ignored) neighbour [m]."""
@@ -39,6 +47,25 @@ FAR_AWAY = 1.0e3
 def safety_margin(confidence: float | np.ndarray, d_min: float, d_max: float) -> float | np.ndarray:
     """Eq. (21) / (newmargin): ``d = d_min + (1 - rho) d_max`` [m]."""
     return d_min + (1.0 - np.clip(confidence, 0.0, 1.0)) * d_max
+
+
+def line_std(cov: np.ndarray, ego: np.ndarray, target: np.ndarray) -> float:
+    """Standard deviation [m] of a position of covariance ``cov`` ``(2, 2)`` [m^2] along the
+    line from ``ego`` to ``target`` (positions first, [m]): ``sqrt(u^T P u)``, ``u`` the unit
+    vector between them; the largest one when the two coincide."""
+    d = np.asarray(target, float)[:2] - np.asarray(ego, float)[:2]
+    norm = float(np.hypot(d[0], d[1]))
+    if norm < 1e-9:
+        return float(np.sqrt(max(np.linalg.eigvalsh(cov)[-1], 0.0)))
+    u = d / norm
+    return float(np.sqrt(max(u @ cov @ u, 0.0)))
+
+
+def covariance_margin(sigma: float | np.ndarray, d_min: float, k: float) -> float | np.ndarray:
+    """The chance-constraint margin ``d = d_min + k sigma`` [m] of a track whose position
+    standard deviation along the line between the two vehicles is ``sigma`` [m] (for a
+    Gaussian error, ``k = 2`` keeps ``d_min`` with about 97.7 % probability)."""
+    return d_min + k * np.asarray(sigma, dtype=float)
 
 
 def predict_tracks(tracks: list[FusedTrack], steps: int, dt: float) -> np.ndarray:
@@ -178,17 +205,32 @@ def observe(
     settings: PlannerSettings,
     reach: float,
     dt: float,
+    memory: PlanMemory | None = None,
+    tracker: Tracker | None = None,
 ) -> Neighbours:
     """Steps 1-3: the relevant tracks of the method's world view, predicted over the horizon
-    in the driving frame, with their margins; ``reach`` from :func:`reach`."""
+    in the driving frame, with their margins; ``reach`` from :func:`reach`; a cooperative
+    method's tracks without a fresh plan take their sender's last plan from ``memory``; with
+    a ``tracker`` the view's boxes are filtered and the margins come from the tracks'
+    covariances."""
     n = settings.horizon
     view = world_view(profile, task.id, inp, dt)
+    covs = None
+    if tracker is not None:
+        view, covs = tracked_view(view, tracker, inp.step)
+    if memory is not None and profile.cooperative:
+        view = memory.recall(view, inp)
     view = relevant_tracks(view, inp.ego, reach, task.leader)
     dets = tuple(track.detection for track in view.values())
     preds = to_local(predict_tracks(list(view.values()), n, dt), task.direction)
-    d_max = settings.d_max if profile.confidence_margin else 0.0
-    confidence = np.array([d.confidence for d in dets], dtype=float)
-    margins = np.repeat(safety_margin(confidence, settings.d_min, d_max)[:, None], n, axis=1)
+    if covs is None or tracker is None:
+        d_max = settings.d_max if profile.confidence_margin else 0.0
+        confidence = np.array([d.confidence for d in dets], dtype=float)
+        margin = safety_margin(confidence, settings.d_min, d_max)
+    else:
+        sigma = np.array([line_std(covs[d.id], inp.ego, d.state) for d in dets], dtype=float)
+        margin = covariance_margin(sigma, settings.d_min, tracker.settings.margin_k)
+    margins = np.repeat(np.asarray(margin, dtype=float)[:, None], n, axis=1)
     leader = preds[list(view).index(task.leader)] if task.leader in view else None
     planned = tuple(t.plan is not None and len(t.plan) > 1 for t in view.values())
     return Neighbours(dets, preds, margins, leader, planned)
@@ -219,12 +261,23 @@ def traffic_ahead(
     return None if best is None or best[2] else (best[0], best[1])
 
 
-def with_headway(nbrs: Neighbours, zref: np.ndarray, width: float, headway: float) -> Neighbours:
-    """The neighbours with the time headway ``h v_ref`` added to the margin of every one
-    ahead in the ego's lane (:func:`muacp.planning.formation.headway_margins`): the OBCA rows
-    and the pre-collision check then keep a headway as well as the margin of eq. (21)."""
-    if headway <= 0.0 or not nbrs.detections:
+def with_headway(
+    nbrs: Neighbours,
+    zref: np.ndarray,
+    ego: tuple[float, float],
+    headway: float,
+    brake: float | None,
+) -> Neighbours:
+    """The neighbours with the headway of :func:`muacp.planning.formation.headway_margins`
+    (time headway ``h v_ref``, and with ``brake`` the distance to brake down to their speed)
+    added to the margin of every one ahead in the ego's lane: the OBCA rows and the
+    pre-collision check then keep a headway as well as the margin of eq. (21).
+
+    :param ego: the ego's ``(width [m], speed now [m/s])``
+    """
+    if (headway <= 0.0 and brake is None) or not nbrs.detections:
         return nbrs
     widths = np.array([d.width for d in nbrs.detections])
-    extra = headway_margins(zref, width, nbrs.predictions, widths, headway)
+    width, speed = ego
+    extra = headway_margins(zref, width, nbrs.predictions, widths, headway, brake, speed)
     return replace(nbrs, margins=nbrs.margins + extra)

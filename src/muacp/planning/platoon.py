@@ -14,8 +14,9 @@ Each step, before the MPC (paper Fig. 2, the high-level planner; SPEC section 3)
    the neighbours' predictions and margins, slot-ordered); a move under way is checked with
    half the acceptance time gap and kept once the body is across the lane line;
 4. **corridor** (:meth:`PlatoonRole.corridor`): the lateral band its MPC must keep its
-   corners in: the lanes its body covers now and the lane it steers for (never a third
-   lane), and the lane of a move just given up while it still moves that way, within its
+   corners in: the lane its centre is in and the lane it steers for (never a third lane),
+   widened to its body where the body already reaches beyond them, and the lane of a move
+   just given up while it still moves that way, within its
    carriageway less ``EDGE_BUFFER``, as bounds on ``y -+ (L/2) phi``
    (:func:`muacp.planning.problem.corner_row`).
 
@@ -223,13 +224,15 @@ class PlatoonRole:
 
     # -- 4. corridor ---------------------------------------------------------------------------
     def corridor(self, z0: np.ndarray, goal: int) -> Corridor:
-        """The lanes the ego's body covers now, the ``goal`` lane, and, while the ego still
-        moves towards it, the lane of a move it has just given up (a move under way cannot
-        stop at once), as centre bounds."""
+        """The lane the ego's centre is in, the ``goal`` lane, and, while the ego still moves
+        towards it, the lane of a move it has just given up (a move under way cannot stop at
+        once), as centre bounds; where the ego's body already reaches beyond those lanes the
+        corridor ends at the body, not at the far side of the lane it reaches into (so a
+        margin that pushes cannot walk the ego into a third lane step by step)."""
         geometry = self.task.geometry
         y = float(to_global(z0, self.task.direction)[1])
         reach = 0.5 * geometry.width + 0.5 * geometry.length * abs(z0[2])  # as the corner rows
-        lanes = [self.road.lane_of(y - reach), self.road.lane_of(y + reach), goal]
+        lanes = [self._lane(z0), goal]
         if self.abandoned is not None:
             towards = self.task.direction * np.sin(z0[2]) * (self.abandoned - self._lane(z0))
             if towards > 0.0:
@@ -237,7 +240,10 @@ class PlatoonRole:
             else:
                 self.abandoned = None
         low, high = min(lanes), max(lanes)
-        band = (self._lane_band(low)[0], self._lane_band(high)[1])
+        band = (
+            min(self._lane_band(low)[0], y - reach),
+            max(self._lane_band(high)[1], y + reach),
+        )
         road_lo, road_hi = self.road.carriageway(self.task.direction)
         band = (max(band[0], road_lo + EDGE_BUFFER), min(band[1], road_hi - EDGE_BUFFER))
         lo, hi = local_bounds(band, self.task.direction)

@@ -12,7 +12,10 @@ Both transcriptions read it from here: IPOPT over states, inputs, slacks and OBC
 * The cost of eq. (16), per step ``s``: :func:`tracking_cost`
   ``||z_s - z_ref,s||^2_Qz`` and :func:`input_cost` ``||u_s||^2_Qu + ||u_s - u_{s-1}||^2_Qdu``;
   the exact penalty :func:`soft_penalty` ``w (e + e^2)`` of the slacks ``e >= 0`` of the road
-  rows and of the margins of eq. (14a) (:func:`soft_penalty_qp` its halved QP form).
+  rows and of the margins of eq. (14a) (:func:`soft_penalty_qp` its halved QP form); the
+  motion regularizer of eq. (17), :func:`motion_cost` ``alpha_t ||z_hat_s - z_s||^2_W``, ``W``
+  from :func:`regularizer_weights` (``planner.regularizer_norm``: the paper's unweighted
+  norm ``W = I`` by default, ``Q_z``, or the lateral position alone).
 * The bounds of eq. (7)-(9), from :class:`~muacp.models.limits.Limits`: :func:`input_bounds`
   (eq. 8), :func:`rate_bounds` (eq. 9, per step), :func:`state_bounds` (heading and speed,
   eq. 7) and :func:`speed_caps`; the road rows :func:`corner_row`.
@@ -30,7 +33,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from muacp.config import Weights
+from muacp.config import REGULARIZER_NORMS, Weights
 from muacp.models.limits import Limits
 from muacp.models.vehicle import VehicleGeometry
 
@@ -52,7 +55,9 @@ class MPCSpec:
     :param max_iter: IPOPT iteration limit [-]
     :param tol: IPOPT tolerance [-]
     :param deadline: IPOPT's wall-time limit per solve (``max_wall_time``) [s], None: none
-    :param regularizer: include the motion regularizer ``alpha ||z_hat - z||^2`` (eq. 17)
+    :param regularizer: include the motion regularizer ``alpha ||z_hat - z||^2_W`` (eq. 17)
+    :param regularizer_weights: the diagonal ``W`` of its norm
+        (:func:`regularizer_weights`) [-]
     :param solver: ``fast`` or ``ipopt`` (IPOPT warm-started in primal and dual variables; for
         ``fast`` the fallback of :mod:`muacp.planning.sqp`) or
         ``reference`` (plain IPOPT, primal warm start only), the benchmark's baseline
@@ -70,6 +75,7 @@ class MPCSpec:
     deadline: float | None = None
     regularizer: bool = False
     solver: str = "fast"
+    regularizer_weights: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
 
     @property
     def block_x(self) -> int:
@@ -132,8 +138,10 @@ TIMEOUT_STATUSES = (
     "Maximum_Iterations_Exceeded",
     "Maximum_WallTime_Exceeded",
     "Maximum_CpuTime_Exceeded",
+    "User_Requested_Stop",
 )
-"""IPOPT's statuses for a solve stopped by its iteration or time limit."""
+"""IPOPT's statuses for a solve stopped by its iteration or time limit (the last: by the
+planning call's deadline, :class:`muacp.planning.mpc.WallClockStop`)."""
 
 
 @dataclass(frozen=True)
@@ -193,6 +201,31 @@ def horizon_cost(
     the diagonals ``(Q_z, Q_u, Q_du)`` tiled to those lengths."""
     w_z, w_u, w_du = weights
     return float(err @ (w_z * err) + u @ (w_u * u) + du @ (w_du * du))
+
+
+def regularizer_weights(norm: str, q_z: tuple[float, ...]) -> tuple[float, float, float, float]:
+    """The diagonal ``W`` of the motion regularizer's norm ``||z_hat - z||^2_W`` (eq. 17):
+    ``unweighted`` ``W = I`` (the paper's ``||z_hat - z||^2``, metres, radians and m/s
+    alike), ``q_weighted`` ``W = Q_z`` (the tracking weights of eq. 16), ``lateral``
+    ``W = diag(0, 1, 0, 0)`` (only the lateral position the grip loss costs, not the
+    longitudinal one).
+
+    :raises ValueError: an unknown ``norm``
+    """
+    if norm == "unweighted":
+        return (1.0, 1.0, 1.0, 1.0)
+    if norm == "q_weighted":
+        w = tuple(float(q) for q in q_z)
+        return (w[0], w[1], w[2], w[3])
+    if norm == "lateral":
+        return (0.0, 1.0, 0.0, 0.0)
+    raise ValueError(f"regularizer_norm: must be one of {', '.join(REGULARIZER_NORMS)}")
+
+
+def motion_cost(z_hat: Any, z: Any, w: Any) -> Any:
+    """``||z_hat - z||^2_W`` of one step, ``W`` the diagonal ``w`` (CasADi; the SQP sums
+    the same over the horizon with ``w`` tiled, :meth:`muacp.planning.sqp.FastMPC._objective`)."""
+    return ca.dot(w, (z_hat - z) ** 2)
 
 
 def soft_penalty(weight: float, slack: Any, total: Callable[[Any], Any] | None = None) -> Any:

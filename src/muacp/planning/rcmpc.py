@@ -4,16 +4,23 @@ Each step the vehicle runs the pipeline of Fig. 2, one part per job:
 
 1. its neighbour set (:mod:`muacp.planning.neighbours`): the method's world view
    (:mod:`muacp.planning.world`), the tracks that can matter, their predictions over the
-   horizon (broadcast plans when the V2V link delivered them, else constant velocity) and
-   margins ``d_kj = d_min + (1 - rho_kj) d_max`` (eq. 21), and the ``M`` OBCA slots;
+   horizon (broadcast plans when the V2V link delivered them or, after a loss, the last
+   plan heard, else constant velocity), margins ``d_kj = d_min + (1 - rho_kj) d_max``
+   (eq. 21) plus, towards the vehicle ahead in the lane, a time headway and the distance to
+   brake down to its speed, and the ``M`` OBCA slots; a method that tracks (``cov``) owns a
+   Kalman filter per target (:class:`muacp.uncertainty.tracking.Tracker`) and takes its
+   margins from its covariances instead of eq. (21);
 2. its reference from the LV's broadcast (:mod:`muacp.planning.reference`); behind a vehicle
    that is not in the scenario's fleets (uncontrolled traffic, whose plan nobody knows) in
    its lane or its target lane, the reference speed and the MPC's speed bound are capped by
    the Intelligent Driver Model, so the short horizon does not meet a slower car too late (no
    such cap exists without traffic, as in all of the paper's scenarios);
 3. its MPC problem (:mod:`muacp.planning.problem`), with the motion regularizer's weight
-   ``alpha_t = alpha r_t / alpha_rain`` of eq. (17), solved by the solver chain
-   (:mod:`muacp.planning.chain`: fast path, IPOPT fallback and hold, warm starts);
+   ``alpha_t = alpha r_t / alpha_rain`` of eq. (17) (``alpha_rain`` the scenario's
+   reference heavy rain ``weather.rain_ref`` unless ``planner.alpha_rain`` is set), solved by
+   the solver chain
+   (:mod:`muacp.planning.chain`: fast path, IPOPT fallback and hold, warm starts), an
+   IPOPT fallback stopped at the call's deadline;
 4. the safety layer (:mod:`muacp.planning.safety`): the pre-collision check, and the backup
    plan when it predicts a collision or the solver failed.
 
@@ -21,6 +28,9 @@ It never raises for a well-formed input: failures are statuses in the output.
 """
 
 from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -48,7 +58,11 @@ from muacp.planning.reference import (
 )
 from muacp.planning.safety import BackupSettings, SafetyLayer
 from muacp.planning.setup import PlannerSetup, VehicleTask
+from muacp.planning.world import PlanMemory
 from muacp.uncertainty.motion import MismatchEstimator
+
+if TYPE_CHECKING:  # filterpy is an extra: the tracker is imported where it is built
+    from muacp.uncertainty.tracking import Tracker
 
 __all__ = ["RCMPCPlanner", "VehicleTask", "PlannerSetup", "predict_tracks", "safety_margin"]
 
@@ -56,6 +70,8 @@ REST_SPEED = 0.05
 """Speed below which a vehicle is at rest [m/s]."""
 CAP_TOLERANCE = 0.05
 """Slack of the MPC's speed bound above the IDM cap behind traffic [m/s]."""
+DEADLINE_RESERVE = 0.005
+"""What of the planning call's deadline is kept for the safety check after the solve [s]."""
 
 
 def at_rest(u_prev: np.ndarray, z0: np.ndarray) -> np.ndarray:
@@ -100,21 +116,32 @@ class RCMPCPlanner(Planner):
         self.y_target = to_local(np.array([0.0, task.target_y, 0.0, 0.0]), task.direction)[1]
         self._lateral: tuple[float, float, float] | None = None
         self.estimator = MismatchEstimator(task.geometry, setup.dt, st.feedback_window)
+        self.memory = PlanMemory(st.plan_memory)
+        self.tracker: Tracker | None = None
+        if setup.profile.tracking:  # filterpy is an extra: imported only when it is used
+            from muacp.uncertainty.tracking import Tracker
+
+            self.tracker = Tracker(setup.tracking, setup.dt)
 
     def _plan(self, inp: PlannerInput) -> PlannerOutput:
+        started = time.perf_counter()
         task, st = self.task, self.settings
         z0 = to_local(np.asarray(inp.ego, dtype=float), task.direction)
         u_prev = np.asarray(inp.last_input, dtype=float)
         ratios = self.estimator.update(inp.ego, u_prev)
         u_prev = at_rest(u_prev, z0)
-        nbrs = observe(inp, task, self.profile, st, self._reach, self.dt)
+        nbrs = observe(inp, task, self.profile, st, self._reach, self.dt, self.memory, self.tracker)
         order = self.platoon.update_order(inp, nbrs)
         goal = self.platoon.lateral_goal(z0, nbrs, st.horizon, self.dt)
         corridor = self.platoon.corridor(z0, goal)
         zref, v_cap = self._reference(z0, u_prev, nbrs, goal)
-        nbrs = with_headway(nbrs, zref, task.geometry.width, self.setup.formation.headway)
+        form = self.setup.formation
+        brake = -self.limits.a_min if form.closing else None
+        ego = (task.geometry.width, float(z0[3]))
+        nbrs = with_headway(nbrs, zref, ego, form.headway, brake)
         slots = self.slots.fill(inp.ego, z0, nbrs, st.horizon)
-        alpha = st.alpha * inp.rain_rate / st.alpha_rain if self.spec.regularizer else 0.0
+        rain = inp.rain_rate / self.setup.alpha_rain
+        alpha = st.alpha * rain if self.spec.regularizer else 0.0
         problem = MPCProblem(
             z0=z0,
             u_prev=u_prev,
@@ -127,7 +154,7 @@ class RCMPCPlanner(Planner):
             v_cap=None if v_cap is None else v_cap + CAP_TOLERANCE,
             regularizer=(alpha, float(ratios[0]), float(ratios[1])),
         )
-        result = self.chain.solve(problem, slots.changed)
+        result = self.chain.solve(problem, slots.changed, self._until(started))
         sol = result.solution
         outcome, states, inputs = self.safety.check(sol, z0, u_prev, nbrs, corridor.bounds)
         status = PlanStatus(
@@ -148,6 +175,12 @@ class RCMPCPlanner(Planner):
             formation=order,
             solve_time_s=result.solve_time_s,
         )
+
+    def _until(self, started: float) -> float | None:
+        """The instant IPOPT must stop at: the deadline after the call ``started``, less what
+        the safety check after the solve needs."""
+        deadline = self.setup.solver.deadline
+        return None if deadline is None else started + max(deadline - DEADLINE_RESERVE, 0.0)
 
     def _reference(
         self, z0: np.ndarray, u_prev: np.ndarray, nbrs: Neighbours, goal: int

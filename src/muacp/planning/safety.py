@@ -19,8 +19,10 @@ every command clipped to the limits of eq. (8)-(9), rolled out over the horizon 
 exact model so the backup is a plan too (and is broadcast like any plan).
 
 The check is speed-aware: the margins it checks include the time headway ``h v`` towards the
-vehicle ahead in the ego's lane (:func:`muacp.planning.formation.headway_margins`), so a plan
-that closes to a 0.06 s headway at 21 m/s is unsafe even where the footprints keep 0.5 m.
+vehicle ahead in the ego's lane and the distance to brake from the ego's speed down to that
+vehicle's, ``max(v^2 - v_ahead^2, 0) / (2 b)`` (:func:`muacp.planning.formation.headway_margins`),
+so a plan that closes to a 0.06 s headway at 21 m/s, or closes fast on a braking car, is
+unsafe even where the footprints keep 0.5 m.
 """
 
 from __future__ import annotations

@@ -14,8 +14,9 @@ from muacp.config import FormationSettings, PlannerSettings, SolverSettings, Wei
 from muacp.models.limits import Limits
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
-from muacp.planning.problem import MPCSpec
+from muacp.planning.problem import MPCSpec, regularizer_weights
 from muacp.planning.world import PROFILES, MethodProfile
+from muacp.uncertainty.settings import TrackingSettings
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,10 @@ class PlannerSetup:
     :param regularizer: the scenario has rain, so the motion regularizer of eq. (17) is
         built (used when the profile asks for it)
     :param formation: slot spacing and gap acceptance of the formation manager
+    :param tracking: the per-target Kalman filter and margin of a method that tracks
+        (``cov``)
+    :param rain_ref: the scenario's reference heavy rain ``weather.rain_ref`` [mm/h], where
+        ``alpha_t = alpha`` unless ``planner.alpha_rain`` says otherwise
     """
 
     task: VehicleTask
@@ -77,6 +82,15 @@ class PlannerSetup:
     profile: MethodProfile = PROFILES["muacp"]
     regularizer: bool = False
     formation: FormationSettings = FormationSettings()
+    tracking: TrackingSettings = TrackingSettings()
+    rain_ref: float = 50.0
+
+    @property
+    def alpha_rain(self) -> float:
+        """Rain rate at which the regularizer's ``alpha_t = alpha`` [mm/h]:
+        ``planner.alpha_rain``, else the reference heavy rain ``rain_ref``."""
+        given = self.planner.alpha_rain
+        return self.rain_ref if given is None else given
 
     def mpc_spec(self) -> MPCSpec:
         """The spec the vehicle's MPC solvers are built (or shared) from."""
@@ -93,4 +107,7 @@ class PlannerSetup:
             deadline=self.solver.deadline,
             regularizer=self.regularizer and self.profile.motion_regularizer,
             solver=self.solver.name,
+            regularizer_weights=regularizer_weights(
+                self.planner.regularizer_norm, self.weights.q_z
+            ),
         )

@@ -159,6 +159,7 @@ class FastMPC:
         self._wz = np.tile(w.q_z, n)  # per state entry, step-major
         self._wu = np.tile(w.q_u, n)
         self._wdu = np.tile(w.q_du, n)
+        self._wreg = np.tile(spec.regularizer_weights, n)  # the norm of eq. (17)
         diff = np.eye(2 * n) - np.eye(2 * n, k=-2)  # (D U)_k = u_k - u_{k-1}
         self._diff = diff
         self._h_const = np.diag(self._wu) + diff.T @ (self._wdu[:, None] * diff)
@@ -207,11 +208,12 @@ class FastMPC:
         cost = horizon_cost(err, u, du, (self._wz, self._wu, self._wdu))
         grad = sens.T @ (self._wz * err) + self._wu * u + self._diff.T @ (self._wdu * du)
         hess = sens.T @ (self._wz[:, None] * sens) + self._h_const
-        if motion is not None:  # eq. (17): alpha ||z_hat - z||^2, Gauss-Newton as well
+        if motion is not None:  # eq. (17): alpha ||z_hat - z||^2_W, Gauss-Newton as well
             alpha, mismatch, jac_mismatch = motion
-            cost += alpha * float(mismatch @ mismatch)
-            grad = grad + alpha * (jac_mismatch.T @ mismatch)
-            hess = hess + alpha * (jac_mismatch.T @ jac_mismatch)
+            weighted = self._wreg * mismatch
+            cost += alpha * float(mismatch @ weighted)
+            grad = grad + alpha * (jac_mismatch.T @ weighted)
+            hess = hess + alpha * (jac_mismatch.T @ (self._wreg[:, None] * jac_mismatch))
         return cost, grad, hess, du
 
     def _plane_rows(

@@ -6,17 +6,27 @@
 * ``tcm``, traditional cooperative MPC: V2V plans when delivered, its own detections taken as
   exact otherwise, fixed margin ``d_min``, no fusion, no regularizer;
 * ``sem``, single ego MPC: no V2V at all, its own detections at constant velocity, fixed
-  margin ``d_min``.
+  margin ``d_min``;
+* ``cov`` (not in the paper): MUACP's cooperative, fused world view passed through a
+  constant-velocity Kalman filter per target (:mod:`muacp.uncertainty.tracking`, needs
+  ``muacp[tracking]``), which also keeps a target it lost predicted for a while, and the
+  chance-constraint margin ``d_min + k sigma`` of :func:`muacp.planning.neighbours.
+  covariance_margin` instead of eq. (21); the motion regularizer as MUACP's.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from muacp.planning.interface import PlannerInput
+from muacp.sensing import Message
 from muacp.uncertainty.communication import FusedTrack, max_score_fusion
+
+if TYPE_CHECKING:  # filterpy is an extra: the tracker is imported where it is built
+    from muacp.uncertainty.tracking import Tracker
 
 
 @dataclass(frozen=True)
@@ -28,6 +38,8 @@ class MethodProfile:
     :param fusion: max-score late fusion of received detections and self-reports
     :param confidence_margin: margins ``d_min + (1 - rho) d_max``, else ``d_min``
     :param motion_regularizer: the rain regularizer ``alpha_t ||z_hat - z||^2``
+    :param tracking: a Kalman filter per target between the world view and planning, and
+        the margin ``d_min + k sigma`` from its covariance (instead of eq. 21)
     """
 
     name: str
@@ -35,12 +47,14 @@ class MethodProfile:
     fusion: bool
     confidence_margin: bool
     motion_regularizer: bool
+    tracking: bool = False
 
 
 PROFILES = {
     "muacp": MethodProfile("muacp", True, True, True, True),
     "tcm": MethodProfile("tcm", True, False, False, False),
     "sem": MethodProfile("sem", False, False, False, False),
+    "cov": MethodProfile("cov", True, True, False, True, tracking=True),
 }
 """The methods ``--method`` takes."""
 
@@ -62,3 +76,51 @@ def world_view(
             det = msg.self_report(np.array(msg.plan[1], dtype=float))
             view[sender] = FusedTrack(det, msg.plan)
     return view
+
+
+def tracked_view(
+    view: dict[str, FusedTrack], tracker: Tracker, step: int
+) -> tuple[dict[str, FusedTrack], dict[str, np.ndarray]]:
+    """The world view through ``tracker``: every tracked target's filtered box (with its
+    fresh plan when the view has one), targets lost for up to ``max_coast`` steps included,
+    and each one's ``(2, 2)`` position covariance [m^2]."""
+    tracks = tracker.step(step, {vid: track.detection for vid, track in view.items()})
+    out = {
+        vid: FusedTrack(track.detection(), view[vid].plan if vid in view else None)
+        for vid, track in tracks.items()
+    }
+    return out, {vid: track.position_cov for vid, track in tracks.items()}
+
+
+class PlanMemory:
+    """The last plan heard from each sender, so that a lost message does not turn a
+    cooperative neighbour into a noisy box at constant velocity (SPEC 4: the V2V outage of
+    eq. 18-19 drops messages; what arrived before is still known).
+
+    A plan sent at step ``s`` predicts its sender at step ``t`` by its row ``t - s``; it is
+    used up to ``steps`` steps after the last message, while it still has rows left."""
+
+    def __init__(self, steps: int) -> None:
+        self.steps = steps
+        self._heard: dict[str, Message] = {}
+
+    def recall(self, view: dict[str, FusedTrack], inp: PlannerInput) -> dict[str, FusedTrack]:
+        """``view`` with every track that has no fresh plan given its sender's last plan
+        read at its age (as :func:`muacp.planning.neighbours.predict_tracks` reads a fresh
+        one one step on); remembers this step's messages."""
+        for msg in inp.messages:
+            if msg.plan is not None and len(msg.plan) > 1:
+                last = self._heard.get(msg.sender)
+                if last is None or msg.step >= last.step:
+                    self._heard[msg.sender] = msg
+        if self.steps < 1:
+            return view
+        out = dict(view)
+        for vid, track in view.items():
+            msg = self._heard.get(vid)
+            if track.plan is not None or msg is None:
+                continue
+            age = inp.step - msg.step
+            if 1 < age <= self.steps + 1 and age < len(msg.plan) - 1:
+                out[vid] = replace(track, plan=msg.plan[age - 1 :])
+        return out

@@ -8,6 +8,13 @@
   Gauss-Markov process ``g_t = a g_{t-1} + sqrt(1 - a^2) e_t``, ``a = exp(-dt / tau)``,
   ``g_0, e_t ~ N(0, 1)`` (a Gaussian copula: every ``c_t`` is still exactly
   ``U[-h, h]``, but an error persists for about ``tau``, as a detector's does).
+  With ``confidence_model: coupled`` the confidence tracks the error: each detection gets
+  ``rho = (1 - hidden) max(0, 1 - r / range)`` (:func:`coupled_confidence`), ``r`` the
+  centre distance and ``hidden`` the fraction of the target's angular extent, seen from the
+  observer's centre, that lies behind other vehicles' boxes (:func:`hidden_fraction`,
+  exact, with Shapely shadows), and its deviation is ``(1 - rho) / (1 - rho_0) c``,
+  ``rho_0`` the configured ``confidence``: the Table I ranges at ``rho = rho_0``, none at
+  ``rho = 1``, ``1 / (1 - rho_0)`` times them for a target out of range or fully hidden.
 * :class:`LidarPerception`: every vehicle carries a 2D lidar at its centre; beams are cast
   against the exact rectangles of all other vehicles (so vehicles occlude each other by
   geometry), ranges get Gaussian noise, and a box is fitted to each vehicle's returns by
@@ -29,6 +36,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
+import shapely
 from scipy.special import erf
 
 from muacp.models.footprint import corners
@@ -87,6 +95,8 @@ class NoisePerception(Perception):
         geometry: Mapping[str, VehicleGeometry],
         rng: np.random.Generator,
     ) -> tuple[Detection, ...]:
+        if self.settings.confidence_model == "coupled":
+            return self._detect_coupled(ego, truth, geometry, rng)
         out = []
         for vid, z in truth.items():
             if vid == ego:
@@ -99,6 +109,105 @@ class NoisePerception(Perception):
                 )
             )
         return tuple(out)
+
+    def _detect_coupled(
+        self,
+        ego: str,
+        truth: Mapping[str, np.ndarray],
+        geometry: Mapping[str, VehicleGeometry],
+        rng: np.random.Generator,
+    ) -> tuple[Detection, ...]:
+        """Detections whose confidence comes from range and occlusion, and whose deviation
+        scales with ``(1 - rho) / (1 - confidence)``."""
+        boxes = {
+            vid: corners(z[0], z[1], z[2], geometry[vid].length, geometry[vid].width)
+            for vid, z in truth.items()
+        }
+        origin = np.asarray(truth[ego][:2], dtype=float)
+        out = []
+        for vid, z in truth.items():
+            if vid == ego:
+                continue
+            blockers = [b for other, b in boxes.items() if other not in (ego, vid)]
+            rho = coupled_confidence(
+                float(np.hypot(*(np.asarray(z[:2], float) - origin))),
+                hidden_fraction(origin, boxes[vid], blockers),
+                self.settings.range,
+            )
+            scale = (1.0 - rho) / (1.0 - self.settings.confidence)
+            state = np.asarray(z, dtype=float) + scale * self.deviation(ego, vid, rng)
+            state[3] = max(state[3], 0.0)
+            out.append(Detection(vid, state, geometry[vid].length, geometry[vid].width, rho, ego))
+        return tuple(out)
+
+
+def coupled_confidence(distance: float, hidden: float, max_range: float) -> float:
+    """``rho = (1 - hidden) max(0, 1 - distance / max_range)`` of the coupled noise model.
+
+    :param distance: centre distance from observer to target [m]
+    :param hidden: the hidden fraction of the target's angular extent [-]
+    :param max_range: the range at which the confidence reaches 0 [m]
+    """
+    return float((1.0 - hidden) * max(0.0, 1.0 - distance / max_range))
+
+
+def _angles(origin: np.ndarray, points: np.ndarray, base: float) -> np.ndarray:
+    """Bearings of ``points`` ``(n, 2)`` from ``origin``, relative to ``base`` [rad]."""
+    d = np.asarray(points, float) - origin
+    return wrap_angle(np.arctan2(d[:, 1], d[:, 0]) - base)
+
+
+def shadow(origin: np.ndarray, box: np.ndarray, scale: float) -> shapely.Polygon:
+    """The region behind ``box`` (``(4, 2)`` corners) seen from ``origin``, out to ``scale``
+    times each corner's distance: the convex hull of the box and its image under the
+    homothety of centre ``origin`` and ratio ``scale`` (exactly the points ``o + t (q - o)``,
+    ``q`` in the box, ``1 <= t <= scale``: a ray from ``origin`` that meets the box is
+    blocked from there on)."""
+    far = origin + scale * (np.asarray(box, float) - origin)
+    return shapely.convex_hull(shapely.multipoints(np.vstack([box, far])))
+
+
+def hidden_fraction(origin: np.ndarray, target: np.ndarray, blockers: list[np.ndarray]) -> float:
+    """The fraction of ``target``'s angular extent, seen from ``origin``, that the boxes
+    ``blockers`` hide (each ``(4, 2)`` corners; the observer's own body does not occlude, as
+    for the lidar at its centre).
+
+    Along each ray the shadow of a convex box is a tail of the ray, so the visible part of
+    the target (the target less the union of the shadows) covers exactly the bearings at
+    which the target is the first thing the ray meets; the fraction is one less the measure
+    of those bearings over the target's extent. 0 when the observer is inside the target."""
+    body = shapely.polygons(target)
+    if body.contains(shapely.Point(origin)):
+        return 0.0
+    centre = np.asarray(target, float).mean(axis=0) - origin
+    base = float(np.arctan2(centre[1], centre[0]))
+    bearing = _angles(origin, target, base)
+    low, high = float(bearing.min()), float(bearing.max())
+    reach = float(np.hypot(*(np.asarray(target, float) - origin).T).max())
+    shadows = []
+    for box in blockers:
+        if shapely.polygons(box).contains(shapely.Point(origin)):
+            continue  # the observer inside another box: it sees nothing through it
+        b = _angles(origin, box, base)
+        near = float(np.hypot(*(np.asarray(box, float) - origin).T).min())
+        wraps = b.max() - b.min() >= np.pi  # behind the observer, across the cut at +-pi
+        if not wraps and b.max() > low and b.min() < high and near < reach:
+            shadows.append(shadow(origin, box, 2.0 * reach / max(near, 1e-6) + 1.0))
+    if not shadows:
+        return 0.0
+    seen = body.difference(shapely.union_all(shadows))
+    parts = [g for g in getattr(seen, "geoms", [seen]) if not g.is_empty and g.area > 1e-12]
+    spans = sorted(
+        (float(a.min()), float(a.max()))
+        for a in (_angles(origin, np.asarray(g.exterior.coords), base) for g in parts)
+    )
+    visible, end = 0.0, -np.inf
+    for lo, hi in spans:  # the measure of the union of the bearing intervals
+        lo = max(lo, end)
+        if hi > lo:
+            visible += hi - lo
+            end = hi
+    return float(np.clip(1.0 - visible / (high - low), 0.0, 1.0))
 
 
 def ray_cast(

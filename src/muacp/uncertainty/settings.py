@@ -10,7 +10,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from muacp.models.checks import short_repr
+
 PERCEPTION_MODELS = ("perfect", "noise", "lidar")
+CONFIDENCE_MODELS = ("constant", "coupled")
+"""How the ``noise`` model sets ``rho``: given, or drawn from range and occlusion."""
+MAX_SCHEDULE_POINTS = 1000
+MAX_TIME = 1.0e6
+"""Latest time of a schedule point [s]."""
 
 
 def _number(name: str, value: object, low: float = -math.inf, high: float = math.inf) -> None:
@@ -20,7 +27,8 @@ def _number(name: str, value: object, low: float = -math.inf, high: float = math
         or not math.isfinite(value)
         or not low <= value <= high
     ):
-        raise ValueError(f"{name}: must be a number in [{low}, {high}], got {value!r}")
+        shown = short_repr(value)
+        raise ValueError(f"{name}: must be a number in [{low:g}, {high:g}], got {shown}")
 
 
 @dataclass(frozen=True)
@@ -39,7 +47,13 @@ class Schedule:
     def __post_init__(self) -> None:
         if not self.points:
             raise ValueError("must have at least one [time, value] point")
+        if len(self.points) > MAX_SCHEDULE_POINTS:
+            raise ValueError(
+                f"at most {MAX_SCHEDULE_POINTS} [time, value] points, got {len(self.points)}"
+            )
         times = [p[0] for p in self.points]
+        if any(not 0.0 <= t <= MAX_TIME for t in times):
+            raise ValueError(f"times must lie in [0, {MAX_TIME:g}] s")
         if times[0] != 0.0 or any(b <= a for a, b in zip(times, times[1:], strict=False)):
             raise ValueError("times must start at 0 and increase")
 
@@ -68,6 +82,13 @@ class PerceptionSettings:
     :param confidence: confidence ``rho`` of every noisy detection, or the low end of a
         uniform draw when ``confidence_high`` is set [-]
     :param confidence_high: high end of the uniform confidence draw, or None [-]
+    :param confidence_model: ``constant`` (the default: ``rho`` is ``confidence``, or drawn
+        uniformly up to ``confidence_high``, whatever the geometry) or ``coupled`` (noise):
+        each observer-target detection gets ``rho = (1 - hidden) max(0, 1 - r / range)``
+        from the centre distance ``r`` and the fraction ``hidden`` of the target's angular
+        extent behind other vehicles' boxes, and its deviation is scaled by
+        ``(1 - rho) / (1 - confidence)``: the configured ranges hold at ``rho = confidence``
+        (which must then be below 1), and the error grows with ``1 - rho``
     :param correlation_time: how long a deviation persists [s] (noise): 0 draws a fresh
         deviation every step; ``tau > 0`` makes each observer-target deviation a stationary
         Gauss-Markov process with correlation ``exp(-dt / tau)`` per step, mapped to the
@@ -85,6 +106,7 @@ class PerceptionSettings:
     dv: float = 1.0
     confidence: float = 0.7
     confidence_high: float | None = None
+    confidence_model: str = "constant"
     correlation_time: float = 0.0
     beams: int = 720
     range: float = 60.0
@@ -96,15 +118,44 @@ class PerceptionSettings:
             raise ValueError(
                 f"model: must be one of {', '.join(PERCEPTION_MODELS)}, got {self.model!r}"
             )
-        for name in ("dx", "dy", "dphi", "dv", "range_noise", "correlation_time"):
-            _number(name, getattr(self, name), 0.0)
+        for name in ("dx", "dy", "dv"):
+            _number(name, getattr(self, name), 0.0, 100.0)
+        _number("dphi", self.dphi, 0.0, math.pi)
+        _number("range_noise", self.range_noise, 0.0, 10.0)
+        _number("correlation_time", self.correlation_time, 0.0, MAX_TIME)
         _number("confidence", self.confidence, 0.0, 1.0)
         if self.confidence_high is not None:
             _number("confidence_high", self.confidence_high, self.confidence, 1.0)
-        if isinstance(self.beams, bool) or not isinstance(self.beams, int) or self.beams < 8:
-            raise ValueError(f"beams: must be an integer >= 8, got {self.beams!r}")
-        _number("range", self.range, 1.0)
-        _number("full_view_points", self.full_view_points, 1.0)
+        self._check_coupling()
+        if (
+            isinstance(self.beams, bool)
+            or not isinstance(self.beams, int)
+            or not 8 <= self.beams <= 10_000
+        ):
+            raise ValueError(
+                f"beams: must be an integer in [8, 10000], got {short_repr(self.beams)}"
+            )
+        _number("range", self.range, 1.0, 1000.0)
+        _number("full_view_points", self.full_view_points, 1.0, 10_000.0)
+
+    def _check_coupling(self) -> None:
+        if self.confidence_model not in CONFIDENCE_MODELS:
+            raise ValueError(
+                f"confidence_model: must be one of {', '.join(CONFIDENCE_MODELS)}, "
+                f"got {short_repr(self.confidence_model)}"
+            )
+        if self.confidence_model != "coupled":
+            return
+        if self.confidence >= 1.0:
+            raise ValueError(
+                "confidence: must be below 1 with confidence_model coupled (it is the "
+                f"confidence at which the configured deviations hold), got {self.confidence!r}"
+            )
+        if self.confidence_high is not None:
+            raise ValueError(
+                "confidence_high: not used with confidence_model coupled (rho comes from "
+                "range and occlusion); leave it out"
+            )
 
 
 @dataclass(frozen=True)
@@ -144,10 +195,10 @@ class WeatherSettings:
 
     def __post_init__(self) -> None:
         self.rain.check("rain", 0.0, 500.0)
-        _number("rain_ref", self.rain_ref, 1e-6)
+        _number("rain_ref", self.rain_ref, 1e-6, 500.0)
         _number("grip_loss", self.grip_loss, 0.0, 0.95)
-        _number("accel_noise", self.accel_noise, 0.0)
-        _number("steer_noise", self.steer_noise, 0.0)
+        _number("accel_noise", self.accel_noise, 0.0, 20.0)
+        _number("steer_noise", self.steer_noise, 0.0, 1.0)
 
     def severity(self, time: float) -> float:
         """``min(r_t / rain_ref, 1)`` in [0, 1]."""
@@ -168,9 +219,68 @@ class StartJitter:
     v: float = 0.0
 
     def __post_init__(self) -> None:
-        _number("x", self.x, 0.0)
-        _number("v", self.v, 0.0)
+        _number("x", self.x, 0.0, 1000.0)
+        _number("v", self.v, 0.0, 100.0)
 
     @property
     def active(self) -> bool:
         return self.x > 0 or self.v > 0
+
+
+@dataclass(frozen=True)
+class TrackingSettings:
+    """The per-target Kalman filter of the ``cov`` method and its chance-constraint margin
+    (:mod:`muacp.uncertainty.tracking`).
+
+    A box of confidence ``rho`` is a measurement whose standard deviations are
+    ``std_ref (floor + (1 - rho) / (1 - reference_confidence))``: ``std_ref`` at the
+    reference confidence, ``floor std_ref`` for a report of confidence 1 (a V2V self-report).
+    The defaults match the Table I protocol: ``U[-1, 1]`` has the standard deviation
+    ``1 / sqrt(3) = 0.577`` at ``rho = 0.7`` (``U[-0.5, 0.5]`` rad: 0.289).
+
+    :param position_std: position standard deviation of a box at ``reference_confidence``,
+        per axis [m]
+    :param heading_std: heading standard deviation at ``reference_confidence`` [rad]
+    :param speed_std: speed standard deviation at ``reference_confidence`` [m/s]
+    :param reference_confidence: the confidence at which those hold [-], below 1
+    :param floor: the standard deviations at ``rho = 1``, as a fraction of them [-]
+    :param accel_std: process noise of the constant-velocity model: standard deviation of
+        the white acceleration on each axis [m/s^2]
+    :param max_coast: steps a track is predicted without a measurement before it is
+        dropped [steps]
+    :param margin_k: the margin is ``d_min + margin_k sigma``, ``sigma`` the track's
+        position standard deviation along the line between the two vehicles [-]
+    """
+
+    position_std: float = 0.577
+    heading_std: float = 0.289
+    speed_std: float = 0.577
+    reference_confidence: float = 0.7
+    floor: float = 0.05
+    accel_std: float = 2.0
+    max_coast: int = 20
+    margin_k: float = 2.0
+
+    def __post_init__(self) -> None:
+        _number("position_std", self.position_std, 1e-6, 100.0)
+        _number("heading_std", self.heading_std, 1e-6, math.pi)
+        _number("speed_std", self.speed_std, 1e-6, 100.0)
+        _number("reference_confidence", self.reference_confidence, 0.0, 0.99)
+        _number("floor", self.floor, 1e-6, 10.0)
+        _number("accel_std", self.accel_std, 1e-6, 100.0)
+        _number("margin_k", self.margin_k, 0.0, 10.0)
+        if (
+            isinstance(self.max_coast, bool)
+            or not isinstance(self.max_coast, int)
+            or not 0 <= self.max_coast <= 100_000
+        ):
+            raise ValueError(
+                f"max_coast: must be an integer in [0, 100000], got {short_repr(self.max_coast)}"
+            )
+
+    def stds(self, confidence: float) -> tuple[float, float, float]:
+        """Position [m], heading [rad] and speed [m/s] standard deviations of a box of
+        confidence ``confidence``."""
+        rho = min(max(float(confidence), 0.0), 1.0)
+        scale = self.floor + (1.0 - rho) / (1.0 - self.reference_confidence)
+        return (scale * self.position_std, scale * self.heading_std, scale * self.speed_std)

@@ -227,14 +227,24 @@ def animate_run(
     """Animate a run folder written by ``muacp run`` (its ``scenario.yaml`` and
     ``episode.npz``); the files appear only when complete.
 
-    :raises ValueError: not a run folder, or a bad observer
+    :raises ValueError: not a run folder, a missing, truncated or corrupted file in it
+        (named), a folder that cannot be written, or a bad observer
     """
     import tempfile
 
     folder = RunFolder.open(run_dir, require=(SCENARIO, EPISODE))
     run_dir = folder.path
     scenario, frames = folder.scenario(), folder.frames()
-    with tempfile.TemporaryDirectory(prefix=".animate-", dir=run_dir) as tmp:
+    if sorted(str(i) for i in frames.ids) != sorted(v.id for v in scenario.vehicles):
+        raise ValueError(
+            f"RUN_DIR: {run_dir / EPISODE} and {SCENARIO} name different vehicles "
+            "(not written by the same run)"
+        )
+    try:  # before drawing a frame
+        staging = tempfile.TemporaryDirectory(prefix=".animate-", dir=run_dir)
+    except OSError as exc:
+        raise ValueError(f"RUN_DIR: cannot write to {run_dir} ({exc.strerror or exc})") from None
+    with staging as tmp:
         written = animate(frames, scenario, Path(tmp), every, observer, mp4)
         final = []
         for path in written:

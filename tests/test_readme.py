@@ -1,0 +1,46 @@
+"""The README's code runs as written: the Python API example and the gymnasium example."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def _python_block(after: str) -> str:
+    """The first ```python block after the line ``after`` in the README."""
+    text = README.read_text()
+    start = text.index(after)
+    match = re.search(r"```python\n(.*?)```", text[start:], re.S)
+    assert match is not None, f"no python block after {after!r}"
+    return match.group(1)
+
+
+def test_python_api_example_runs_as_written(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    names: dict = {}
+    exec(compile(_python_block("## Python API"), "README.md", "exec"), names)
+    metrics = names["metrics"]
+    assert metrics.success and metrics.collision is False
+    assert 2.0 < metrics.formation_time < 5.0 and metrics.min_gap > 5.0
+    assert [v.target_lane for v in metrics.vehicles] == [0, 0, 0]
+    assert names["episode"].states().shape == (101, 3, 4)
+    assert (tmp_path / "runs" / "my_merge" / "result.json").is_file()
+    printed = capsys.readouterr().out.splitlines()
+    assert printed[0].startswith("True ")
+
+
+def test_gymnasium_example_runs_as_written():
+    pytest.importorskip("highway_env")
+    names: dict = {}
+    exec(compile(_python_block("**As a gymnasium environment.**"), "README.md", "exec"), names)
+    assert names["terminated"] is False and set(names["info"]["rewards"]) == {
+        "progress",
+        "lane",
+        "collision",
+        "off_road",
+    }
+    names["env"].close()
