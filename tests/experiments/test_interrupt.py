@@ -79,6 +79,13 @@ SLOW_POOL = textwrap.dedent(
 )
 
 
+def _sigint_as_usual() -> None:
+    """In the child before it starts Python: SIGINT back to its default. A test run started
+    in the background of a non-interactive shell (``.ci/run &``) inherits SIGINT ignored,
+    and Python then keeps ignoring it (as ``nohup muacp experiment ... &`` should)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
 @pytest.mark.parametrize(
     "signum", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL], ids=["INT", "TERM", "KILL"]
@@ -87,7 +94,11 @@ def test_a_signal_stops_the_pool_workers_at_once(signum):
     """Two workers busy for two minutes: a signal to the experiment's process ends it and
     both workers within seconds (after SIGKILL, the workers see their parent gone)."""
     proc = subprocess.Popen(
-        [sys.executable, "-c", SLOW_POOL], stdout=subprocess.PIPE, text=True, env=_env()
+        [sys.executable, "-c", SLOW_POOL],
+        stdout=subprocess.PIPE,
+        text=True,
+        env=_env(),
+        preexec_fn=_sigint_as_usual,
     )
     try:
         assert proc.stdout.readline().strip() == "row"  # job 0 done, two workers sleeping
@@ -186,7 +197,14 @@ def test_sigint_to_a_table1_run_keeps_its_episodes_and_resume_finishes_it(tmp_pa
     out = tmp_path / "t1"
     command = [sys.executable, "-m", "muacp.cli", "experiment", "table1", "--runs", "2"]
     command += ["--steps", "10", "--jobs", "2", "--quiet", "--out", str(out)]
-    proc = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=_env(), cwd=tmp_path)
+    proc = subprocess.Popen(
+        command,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=_env(),
+        cwd=tmp_path,
+        preexec_fn=_sigint_as_usual,
+    )
     try:
         journal = out / JOURNAL
         while proc.poll() is None and not (journal.is_file() and journal.read_text()):
