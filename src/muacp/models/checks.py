@@ -82,6 +82,13 @@ def at_most(name: str, value: object, high: float, unit: str = "") -> None:
         raise ValueError(f"{name}: must be at most {high:g}{suffix}, got {short_repr(value)}")
 
 
+def integer(name: str, value: object, low: int, high: int) -> None:
+    """Raise ``ValueError`` naming ``name`` unless ``value`` is an integer (not a bool) in
+    ``[low, high]``."""
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise ValueError(f"{name}: must be an integer in [{low}, {high}], got {short_repr(value)}")
+
+
 def identifier(name: str, value: object) -> None:
     """``value`` is an :data:`IDENTIFIER`: safe as a file name and as a plot label."""
     if not isinstance(value, str) or not IDENTIFIER.fullmatch(value) or ".." in value:

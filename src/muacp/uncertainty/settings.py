@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from muacp.models.checks import short_repr
+from muacp.models.checks import integer, short_repr
 
 PERCEPTION_MODELS = ("perfect", "noise", "lidar")
 CONFIDENCE_MODELS = ("constant", "coupled")
@@ -127,14 +127,7 @@ class PerceptionSettings:
         if self.confidence_high is not None:
             _number("confidence_high", self.confidence_high, self.confidence, 1.0)
         self._check_coupling()
-        if (
-            isinstance(self.beams, bool)
-            or not isinstance(self.beams, int)
-            or not 8 <= self.beams <= 10_000
-        ):
-            raise ValueError(
-                f"beams: must be an integer in [8, 10000], got {short_repr(self.beams)}"
-            )
+        integer("beams", self.beams, 8, 10_000)
         _number("range", self.range, 1.0, 1000.0)
         _number("full_view_points", self.full_view_points, 1.0, 10_000.0)
 
@@ -269,14 +262,7 @@ class TrackingSettings:
         _number("floor", self.floor, 1e-6, 10.0)
         _number("accel_std", self.accel_std, 1e-6, 100.0)
         _number("margin_k", self.margin_k, 0.0, 10.0)
-        if (
-            isinstance(self.max_coast, bool)
-            or not isinstance(self.max_coast, int)
-            or not 0 <= self.max_coast <= 100_000
-        ):
-            raise ValueError(
-                f"max_coast: must be an integer in [0, 100000], got {short_repr(self.max_coast)}"
-            )
+        integer("max_coast", self.max_coast, 0, 100_000)
 
     def stds(self, confidence: float) -> tuple[float, float, float]:
         """Position [m], heading [rad] and speed [m/s] standard deviations of a box of
