@@ -204,6 +204,8 @@ def test_bench_json_is_strict_and_written_whole(tmp_path, monkeypatch, capsys):
     row = {"config": "default", "N": 20, "neighbours": 5, "median_ms": 1.0, "p95_ms": 1.0}
     row |= {"p99_ms": 1.0, "max_ms": 1.0, "iterations": 1.0, "failures": 0, "fallbacks": 0}
     row |= {"plan_median_ms": 1.0, "cost": float("nan"), "min_margin_slack": float("inf")}
+    row |= dict.fromkeys(("overhead_median_ms", "cpu_median_ms", "cpu_p99_ms"), 1.0)
+    row |= dict.fromkeys(("plan_cpu_median_ms", "overhead_cpu_median_ms"), 1.0)
     monkeypatch.setattr(
         bench, "solver_bench", lambda *a, **k: [row, {**row, "config": "reference"}]
     )
@@ -230,9 +232,14 @@ def _exit_code(args):
         (["table1", "--runs", "100001"], "argument --runs: must be at most 100000"),
         (["table1", "--set", "solver.max_iter=5", "--set", "solver.max_iter=9"], "given twice"),
         (["table1", "--resume", "elsewhere"], "--out: not with --resume"),
-        ([], "config: give 'table1' or a sweep YAML file, or --resume DIR"),
-        (["sweep.yaml", "--runs", "3"], "--runs: only with table1"),
-        (["sweep.yaml", "--seed", "3"], "--seed: only with table1"),
+        ([], "config: give 'table1', 'margins' or a sweep YAML file, or --resume DIR"),
+        (["sweep.yaml", "--runs", "3"], "--runs: only with table1 or margins"),
+        (["sweep.yaml", "--seed", "3"], "--seed: only with table1 or margins"),
+        (["table1", "--sigma", "0.3"], "--sigma: only with margins"),
+        (["margins", "--solver", "ipopt"], "--solver: only with table1"),
+        (["margins", "--sigma", "0.3,2"], "argument --sigma: must be comma-separated numbers"),
+        (["margins", "--tau", "1,1"], "--tau: a value is listed twice"),
+        (["margins", "--set", "planner.d_max=3"], "--set planner.d_max: the margins experiment"),
     ],
 )
 def test_experiment_option_errors_are_one_line(tmp_path, monkeypatch, capsys, args, needle):

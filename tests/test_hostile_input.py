@@ -142,14 +142,20 @@ def test_a_file_above_the_size_limit_is_refused_unread(tmp_path):
     assert load_scenario(path).name == "t"
 
 
-def test_a_large_vehicle_list_is_refused_in_bounded_time(tmp_path):
-    """A 1 MB list of 20000 vehicles: refused by the node cap, not validated pairwise."""
+def test_a_large_vehicle_list_is_refused_before_validation(tmp_path, monkeypatch):
+    """A 1 MB list of 20000 vehicles: refused by the YAML node cap while it is read, so the
+    (pairwise) validation of the vehicles never starts (checked by making it fail, not by
+    a wall-clock bound, which a loaded machine breaks)."""
+    import muacp.scenario
+
+    def never(*args, **kwargs):
+        raise AssertionError("the vehicles were validated")
+
+    monkeypatch.setattr(muacp.scenario, "scenario_from_dict", never)
     rows = "".join(f"  - {{id: v{i}, role: FV, lane: 0, x: {i}, v: 1}}\n" for i in range(20000))
     text = ("name: big\nvehicles:\n" + rows)[: MAX_BYTES - 100]
     path = _write(tmp_path, text[: text.rfind("\n") + 1])
-    start = time.perf_counter()
-    _refused(path)
-    assert time.perf_counter() - start < 10.0
+    assert f"more than {MAX_NODES} nodes" in _refused(path)
 
 
 def test_vehicles_are_capped_and_the_cap_loads():

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import os
 import sys
 import time
@@ -60,6 +61,23 @@ def _int_in(low: int, high: int):
     return parse
 
 
+def _floats_in(low: float, high: float):
+    """An argparse type: comma-separated numbers, each in ``[low, high]``."""
+
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            values = (math.nan,)
+        if not all(low <= v <= high for v in values):
+            raise argparse.ArgumentTypeError(
+                f"must be comma-separated numbers in [{low:g}, {high:g}], got {text!r}"
+            )
+        return values
+
+    return parse
+
+
 _seed = _int_at_least(0)
 _positive_int = _int_at_least(1)
 
@@ -68,13 +86,15 @@ def build_parser() -> argparse.ArgumentParser:
     from muacp import __version__
     from muacp.config import SOLVERS
     from muacp.experiments.experiment import MAX_RUNS
+    from muacp.experiments.margins import RUNS as MARGIN_RUNS
+    from muacp.experiments.margins import SIGMAS, TAUS
     from muacp.planning.factory import METHODS
 
     parser = _Parser(prog="muacp", description="Multi-uncertainty aware cooperative planning.")
     parser.add_argument("--version", action="version", version=f"muacp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     sub.add_parser("scenarios", help="list the bundled scenarios")
-    run = sub.add_parser("run", help="run one scenario (2D simulator, highway-env or CARLA)")
+    run = sub.add_parser("run", help="run one scenario (2D simulator, highway-env, SUMO or CARLA)")
     run.add_argument("scenario", help="a bundled scenario name or a path to a YAML file")
     run.add_argument("--seed", type=_seed, help="seed of the run (default: the scenario's)")
     run.add_argument(
@@ -99,8 +119,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--sim",
         default="2d",
-        choices=["2d", "highway", "carla"],
-        help="simulator: the embedded 2D one (default), highway-env, or a CARLA server",
+        choices=["2d", "highway", "sumo", "carla"],
+        help="simulator: the embedded 2D one (default), highway-env, SUMO, or a CARLA server",
     )
     run.add_argument(
         "--steering",
@@ -110,6 +130,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--gif", action="store_true", help="highway-env: also write its rendered frames as a GIF"
+    )
+    run.add_argument(
+        "--sumo-port",
+        type=_positive_int,
+        help="SUMO: TraCI port of a running sumo / sumo-gui (default: $MUACP_SUMO_PORT, "
+        "else libsumo in-process)",
     )
     run.add_argument("--carla-host", help="CARLA server host (default: $CARLA_HOST or localhost)")
     run.add_argument("--carla-port", type=_positive_int, default=2000, help="CARLA server port")
@@ -151,14 +177,16 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument(
         "config",
         nargs="?",
-        help="'table1' (the paper's Table I) or a sweep YAML file (optional with --resume)",
+        help="'table1' (the paper's Table I), 'margins' (the margin trade-off on the "
+        "interaction suite) or a sweep YAML file (optional with --resume)",
     )
     exp.add_argument(
         "--runs",
         type=_int_in(1, MAX_RUNS),
-        help="runs per method and platoon size (table1; default 20)",
+        help="runs per method and platoon size (table1; default 20), per noise setting and "
+        f"arm (margins; default {MARGIN_RUNS})",
     )
-    exp.add_argument("--seed", type=_seed, help="experiment seed (table1; default 0)")
+    exp.add_argument("--seed", type=_seed, help="experiment seed (table1, margins; default 0)")
     exp.add_argument(
         "--solver",
         choices=list(SOLVERS),
@@ -170,8 +198,20 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         action="append",
         default=[],
-        help="table1: override a scenario field of every episode by its dotted key, e.g. "
-        "planner.horizon=30 (repeatable; the title and scenarios/*.yaml record it)",
+        help="table1, margins: override a scenario field of every episode by its dotted key, "
+        "e.g. planner.horizon=30 (repeatable; the title and scenarios/*.yaml record it)",
+    )
+    exp.add_argument(
+        "--sigma",
+        type=_floats_in(0.0, 1.0),
+        help="margins: V2V connectivity probabilities, comma-separated (default "
+        f"{','.join(f'{v:g}' for v in SIGMAS)})",
+    )
+    exp.add_argument(
+        "--tau",
+        type=_floats_in(0.0, 1.0e6),
+        help="margins: perception error correlation times [s], comma-separated (default "
+        f"{','.join(f'{v:g}' for v in TAUS)})",
     )
     exp.add_argument(
         "--jobs",
@@ -212,15 +252,37 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--quick",
         action="store_true",
-        help="N = 20 with 5 neighbours only, both configurations, no episodes",
+        help="N = 20 with 5 neighbours only, both configurations, no episodes; with "
+        "--scaling: 10 steps per point",
     )
     bench.add_argument(
         "--steps",
         type=_positive_int,
-        default=60,
         help="receding-horizon steps per solver run (default 60)",
     )
     bench.add_argument("--json", type=Path, help="write every row to this JSON file")
+    bench.add_argument(
+        "--scaling",
+        action="store_true",
+        help="solve time vs N (10..60, 5 neighbours) and vs neighbours (0..10, N = 30), "
+        "the fitted growth exponents and scaling.png; the default solver only",
+    )
+    bench.add_argument(
+        "--reference",
+        action="store_true",
+        help="--scaling: also the plain-IPOPT reference, interleaved in the same run",
+    )
+    bench.add_argument(
+        "--out",
+        type=Path,
+        help="--scaling: folder of scaling.png and scaling.json (default: next to --json, "
+        "else runs/bench-scaling-<timestamp>/)",
+    )
+    bench.add_argument(
+        "--episodes",
+        help="only these bundled scenarios' episodes, comma-separated (no solver part), "
+        "e.g. platoon_20,platoon_50",
+    )
     exp.add_argument(
         "--progress",
         action="store_true",
@@ -362,6 +424,8 @@ def _plant_options(args: argparse.Namespace) -> dict[str, Any]:
         return {"steering": args.steering, "record": args.gif}
     if args.sim == "carla":
         return {"host": args.carla_host, "port": args.carla_port}
+    if args.sim == "sumo" and args.sumo_port is not None:
+        return {"port": args.sumo_port}
     return {}
 
 
@@ -547,7 +611,9 @@ def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
     from muacp.experiments.experiment import sweep_from_file, sweep_plan
 
     if args.config is None and args.resume is None:
-        raise ScenarioError("config: give 'table1' or a sweep YAML file, or --resume DIR")
+        raise ScenarioError(
+            "config: give 'table1', 'margins' or a sweep YAML file, or --resume DIR"
+        )
     if args.resume is not None and args.out is not None and args.out != args.resume:
         raise ScenarioError("--out: not with --resume (the experiment stays in its folder)")
     overrides: dict[str, Any] = {}
@@ -567,12 +633,24 @@ def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
         )
         if v is not None
     }
+    if args.config != "margins":
+        for key, flag in (("sigma", "--sigma"), ("tau", "--tau")):
+            if getattr(args, key) is not None:
+                raise ScenarioError(f"{flag}: only with margins")
+    if args.config == "margins" or (args.config is None and (args.sigma or args.tau)):
+        if args.solver is not None:
+            raise ScenarioError("--solver: only with table1 (margins runs the default solver)")
+        given.update(
+            (k, list(v)) for k, v in (("sigmas", args.sigma), ("taus", args.tau)) if v is not None
+        )
+        return ({"kind": "margins", **given} if args.config else given), None
     if args.config in (None, "table1"):
         return ({"kind": "table1", **given} if args.config else given), None
     flags = {"runs": "--runs", "seed": "--seed", "solver": "--solver", "overrides": "--set"}
     for key, flag in flags.items():
         if key in given:
-            raise ScenarioError(f"{flag}: only with table1; a sweep file sets it")
+            where = "table1" if key == "solver" else "table1 or margins"
+            raise ScenarioError(f"{flag}: only with {where}; a sweep file sets it")
     config = sweep_from_file(args.config)
     if args.steps is not None:
         config = replace(config, steps=args.steps)
@@ -599,6 +677,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     from muacp.experiments.experiment import resume_experiment, sweep_plan, table1_plan
     from muacp.experiments.jobs import Execution
     from muacp.experiments.journal import MANIFEST
+    from muacp.experiments.margins import margins_plan
     from muacp.experiments.runner import ExperimentFailed, ExperimentInterrupted, run_plan
 
     given, config = _experiment_request(args)
@@ -609,7 +688,10 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
             out = args.resume
             plan, _ = resume_experiment(out, execution, given)
         else:
-            if config is None:
+            if given.get("kind") == "margins":
+                fields = {k: v for k, v in given.items() if k != "kind"}
+                plan = margins_plan(**fields)
+            elif config is None:
                 plan = table1_plan(
                     given.get("runs", 20),
                     given.get("seed", 0),
@@ -619,7 +701,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
                 )
             else:
                 plan = sweep_plan(config)
-            name = "table1" if config is None else config.name
+            name = str(plan.definition.get("name", plan.summary))
             out = args.out if args.out is not None else _default_out(name)
             run_plan(plan, out, execution)
     except ExperimentInterrupted as stop:
@@ -690,7 +772,6 @@ def _cmd_report(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from muacp.experiments.bench import episode_bench, ratios, solver_bench
     from muacp.experiments.outputs import check_writable
-    from muacp.records import json_text
 
     if args.json is not None:
         check_writable(args.json, "--json")  # before minutes of benchmarking
@@ -700,7 +781,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             print(
                 f"episode {row['scenario']:<14} {row['vehicles']:>3} vehicles: "
                 f"{row['wall_s']:.2f} s wall for {row['sim_s']:.2f} s simulated "
-                f"({row['real_time_factor']:.2f}x real time)",
+                f"({row['real_time_factor']:.2f}x real time); CPU {row['cpu_s']:.2f} s "
+                f"({row['cpu_real_time_factor']:.2f}x)",
                 flush=True,
             )
         else:
@@ -710,12 +792,24 @@ def _cmd_bench(args: argparse.Namespace) -> int:
                 f"p99 {row['p99_ms']:6.2f}  max {row['max_ms']:6.2f}  "
                 f"iter {row['iterations']:5.1f}  failures {row['failures']}  "
                 f"fallbacks {row['fallbacks']}  plan median {row['plan_median_ms']:6.2f}  "
-                f"cost {row['cost']:9.1f}  min slack {row['min_margin_slack']:.2f} m",
+                f"plan-solve {row['overhead_median_ms']:5.2f}  cpu: solve median "
+                f"{row['cpu_median_ms']:6.2f} p99 {row['cpu_p99_ms']:6.2f} plan "
+                f"{row['plan_cpu_median_ms']:6.2f} "
+                f"plan-solve {row['overhead_cpu_median_ms']:5.2f}  cost {row['cost']:9.1f}  "
+                f"min slack {row['min_margin_slack']:.2f} m",
                 flush=True,
             )
 
+    if args.scaling:
+        return _bench_scaling(args, show)
+    if args.reference or args.out is not None:
+        raise ScenarioError(f"{'--reference' if args.reference else '--out'}: only with --scaling")
+    if args.episodes is not None:
+        rows = episode_bench(_scenario_names(args.episodes), progress=show)
+        _write_bench_json(args.json, rows)
+        return 0
     horizons, neighbours = ((20,), (5,)) if args.quick else ((20, 40), (2, 5, 10))
-    rows = solver_bench(horizons, neighbours, args.steps, progress=show)
+    rows = solver_bench(horizons, neighbours, args.steps or 60, progress=show)
     for r in ratios(rows):
         print(
             f"ratio reference/default N={r['N']} M={r['neighbours']}: median "
@@ -724,15 +818,56 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         )
     if not args.quick:
         rows += episode_bench(progress=show)
-    if args.json is not None:
-        try:
-            args.json.parent.mkdir(parents=True, exist_ok=True)
-            staged = args.json.with_name(f".{args.json.name}.tmp")
-            staged.write_text(json_text(rows))  # strict JSON: a NaN is written as null
-            staged.replace(args.json)
-        except OSError as exc:
-            raise ScenarioError(f"--json: cannot write {args.json} ({exc.strerror})") from None
-        print(f"wrote {args.json}")
+    _write_bench_json(args.json, rows)
+    return 0
+
+
+def _scenario_names(text: str) -> tuple[str, ...]:
+    from muacp.scenario import bundled_names
+
+    names = tuple(n.strip() for n in text.split(","))
+    known = set(bundled_names())
+    for name in names:
+        if name not in known:
+            raise ScenarioError(f"--episodes: no bundled scenario {name!r}")
+    return names
+
+
+def _write_bench_json(path: Path | None, value: Any, what: str = "--json") -> None:
+    from muacp.records import json_text
+
+    if path is None:
+        return
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        staged = path.with_name(f".{path.name}.tmp")
+        staged.write_text(json_text(value))  # strict JSON: a NaN is written as null
+        staged.replace(path)
+    except OSError as exc:
+        raise ScenarioError(f"{what}: cannot write {path} ({exc.strerror})") from None
+    print(f"wrote {path}")
+
+
+def _bench_scaling(args: argparse.Namespace, show: Any) -> int:
+    from muacp.experiments.outputs import check_writable
+    from muacp.experiments.scaling import scaling_bench, scaling_fits, table, write_scaling
+
+    if args.episodes is not None:
+        raise ScenarioError("--episodes: not with --scaling")
+    out = args.out
+    if out is None:
+        out = args.json.parent if args.json is not None else _default_out("bench-scaling")
+    check_writable(out, "--out", folder=True)
+    steps = args.steps or (10 if args.quick else 60)
+    rows = scaling_bench(steps=steps, reference=args.reference, progress=show)
+    fits = scaling_fits(rows)
+    print(table(rows, fits))
+    data = args.json or out / "scaling.json"
+    try:
+        write_scaling(rows, fits, out / "scaling.png", data)
+    except OSError as exc:
+        raise ScenarioError(f"--out: cannot write {out} ({exc.strerror})") from None
+    print(f"wrote {out / 'scaling.png'} and {data}")
     return 0
 
 

@@ -23,6 +23,7 @@ from muacp.models.checks import (
 from muacp.models.limits import Limits
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
+from muacp.uncertainty.faults import FaultSettings
 from muacp.uncertainty.settings import (
     CommunicationSettings,
     PerceptionSettings,
@@ -445,6 +446,7 @@ class Scenario:
     :param start_jitter: random offsets of the start states, drawn per run from its seed
     :param traffic: uncontrolled traffic of an outside simulator
     :param tracking: the Kalman filter and covariance margin of the ``cov`` method
+    :param faults: injected faults (:mod:`muacp.uncertainty.faults`), all off by default
     :param description: free text
     """
 
@@ -466,6 +468,7 @@ class Scenario:
     start_jitter: StartJitter = field(default_factory=StartJitter)
     traffic: TrafficSettings = field(default_factory=TrafficSettings)
     tracking: TrackingSettings = field(default_factory=TrackingSettings)
+    faults: FaultSettings = field(default_factory=FaultSettings)
     description: str = ""
 
     def __post_init__(self) -> None:
@@ -527,6 +530,9 @@ class Scenario:
                 raise ValueError(
                     f"vehicles[{i}].lane: fleet {spec.fleet!r} must drive in one direction"
                 )
+        for name, vid in self.faults.vehicle_ids():
+            if vid not in ids:
+                raise ValueError(f"faults.{name}: unknown vehicle id {short_repr(vid)}")
         for k, lane in enumerate(self.traffic.lanes or ()):
             self.road.check_lane(lane, f"traffic.lanes[{k}]")
         if self.tested is not None:

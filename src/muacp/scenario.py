@@ -31,6 +31,7 @@ import yaml
 
 from muacp.config import MAX_VEHICLES, Scenario, VehicleSpec, formation_slots
 from muacp.models.checks import short_repr
+from muacp.uncertainty.faults import FaultSettings
 from muacp.uncertainty.settings import Schedule
 
 BUNDLED_PACKAGE = "muacp.scenarios"
@@ -412,8 +413,13 @@ def _plain(value: Any) -> Any:
 
 def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
     """The complete scenario, every default spelled out, as a YAML-safe document:
-    ``scenario_from_dict(scenario_to_dict(s)) == s``."""
-    return _plain(scenario)
+    ``scenario_from_dict(scenario_to_dict(s)) == s``. A ``faults`` block with no fault on is
+    left out, so a scenario without faults dumps (and digests) as it did before the block
+    existed."""
+    out = _plain(scenario)
+    if scenario.faults == FaultSettings():
+        del out["faults"]
+    return out
 
 
 def dump_scenario(scenario: Scenario) -> str:

@@ -35,5 +35,17 @@ def test_solver_bench_rows_pair_reference_and_default():
     assert [r["config"] for r in rows] == ["reference", "default"]
     assert all(r.keys() >= KEYS for r in rows)
     assert all(r["failures"] == 0 and r["median_ms"] > 0 for r in rows)
+    for r in rows:  # the planning call split into the solve and the rest
+        assert 0 < r["cpu_median_ms"] <= r["plan_cpu_median_ms"]
+        assert r["overhead_cpu_median_ms"] > 0 and r["overhead_median_ms"] > 0
     (ratio,) = ratios(rows)
     assert ratio["N"] == 10 and ratio["median_ratio"] > 0
+
+
+def test_bench_scenario_with_fewer_than_two_neighbours_keeps_the_ego_lv():
+    one, none = bench_scenario(20, 1, 10, "fast"), bench_scenario(20, 0, 10, "fast")
+    assert [v.id for v in one.vehicles] == [v.id for v in none.vehicles] == ["gap_front", "ego"]
+    lv, ego = initial_state(none, "gap_front"), initial_state(none, "ego")
+    assert one.planner.neighbour_range > 50.0
+    assert none.planner.neighbour_range < abs(lv[:2] - ego[:2]).max()  # the one slot stays empty
+    assert one.planner.max_neighbours == none.planner.max_neighbours == 1

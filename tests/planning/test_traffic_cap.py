@@ -44,6 +44,9 @@ def test_planner_slows_behind_traffic_not_behind_its_fleet():
         ],
         traffic=TrafficSettings(vehicles=1),
     )
+    # no wall-clock deadline: a cold first solve on a loaded machine must not turn the plan
+    # into the backup (this test is about the speed bound, not about time)
+    sc = replace(sc, solver=replace(sc.solver, deadline=None))
     ego = [20.0, sc.road.lane_centre(0), 0.0, 15.0]
     # 35.5 m bumper gap: more than the closing rows ask (0.3 s * 15 + (15^2 - 8^2) / 8 m)
     ahead = [60.0, sc.road.lane_centre(0), 0.0, 8.0]

@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import shapely
 
 from muacp.models.footprint import corners
 from muacp.models.vehicle import VehicleGeometry
 from muacp.uncertainty.perception import (
     NoisePerception,
+    _inside,
     coupled_confidence,
     hidden_fraction,
     ray_cast,
@@ -49,6 +51,31 @@ def test_hidden_fraction_matches_a_ray_cast_reference():
         assert hidden == pytest.approx(_hidden_by_rays(origin, target, blockers), abs=2e-3)
         checked += 0.0 < hidden < 1.0
     assert checked >= 3  # partial occlusions were among the cases, not only 0 and 1
+
+
+def test_inside_agrees_with_shapely_contains():
+    """The cheap point-in-box test the occlusion prefilter uses is Shapely's ``contains``
+    (strict interior) on boxes of either orientation, a corner not inside."""
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        box = _box(*rng.uniform([-3, -3, -np.pi], [3, 3, np.pi]))
+        box = box if rng.random() < 0.5 else box[::-1]
+        for point in (*rng.uniform(-5, 5, (4, 2)), box[2]):
+            expected = shapely.polygons(box).contains(shapely.Point(point))
+            assert _inside(np.asarray(point), box) == expected
+
+
+def test_blockers_off_the_line_of_sight_change_nothing():
+    """Boxes behind the observer, beside it or beyond the target are dropped by the bearing
+    prefilter and leave the hidden fraction exactly as without them."""
+    origin = np.zeros(2)
+    target = _box(20.0, 2.0)
+    front = _box(10.0, 0.0)
+    others = [_box(-10.0, 0.0), _box(0.0, 6.0), _box(35.0, 0.0), _box(20.0, -7.4)]
+    alone = hidden_fraction(origin, target, [front])
+    assert 0.0 < alone < 1.0
+    assert hidden_fraction(origin, target, [front, *others]) == alone
+    assert hidden_fraction(origin, target, others) == 0.0
 
 
 def test_occlusion_lowers_the_confidence():

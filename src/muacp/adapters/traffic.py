@@ -57,7 +57,10 @@ def idm_desired_gap(v: float, v_lead: float) -> float:
 
 
 def traffic_starts(
-    scenario: Scenario, start: Mapping[str, np.ndarray], rng: np.random.Generator
+    scenario: Scenario,
+    start: Mapping[str, np.ndarray],
+    rng: np.random.Generator,
+    vehicles: int | None = None,
 ) -> list[TrafficStart]:
     """The starts of the scenario's traffic: highway-env's ``create_random`` rule (a
     random lane of ``traffic.lanes``, a speed drawn from ``traffic.speed``, placed ahead
@@ -67,20 +70,13 @@ def traffic_starts(
     (:func:`idm_desired_gap`) behind it.
 
     :param start: the fleet's start states ``[x, y, phi, v]`` by id
+    :param vehicles: how many (default ``traffic.vehicles``)
     """
     road, traffic = scenario.road, scenario.traffic
     lanes = traffic.lanes if traffic.lanes is not None else tuple(range(road.lanes))
-    placed = [  # (lane, x, v, length) of every vehicle so far
-        (
-            road.lane_of(float(start[s.id][1])),
-            float(start[s.id][0]),
-            float(start[s.id][3]),
-            s.geometry.length,
-        )
-        for s in scenario.vehicles
-    ]
+    placed = _fleet_places(scenario, start)
     out: list[TrafficStart] = []
-    for _ in range(traffic.vehicles):
+    for _ in range(traffic.vehicles if vehicles is None else vehicles):
         lane = int(rng.choice(lanes))
         v = float(rng.uniform(*traffic.speed))
         d = road.direction(lane)
@@ -91,6 +87,49 @@ def traffic_starts(
         if behind:
             s_b, v_b, length_b = max(behind)
             s = max(s, s_b + 0.5 * (length_b + TRAFFIC_LENGTH) + idm_desired_gap(v_b, v))
+        placed.append((lane, d * s, v, TRAFFIC_LENGTH))
+        out.append(TrafficStart(lane, d * s, v))
+    return out
+
+
+def _fleet_places(
+    scenario: Scenario, start: Mapping[str, np.ndarray]
+) -> list[tuple[int, float, float, float]]:
+    """``(lane, x, v, length)`` of every fleet vehicle at its start."""
+    road = scenario.road
+    return [
+        (
+            road.lane_of(float(start[s.id][1])),
+            float(start[s.id][0]),
+            float(start[s.id][3]),
+            s.geometry.length,
+        )
+        for s in scenario.vehicles
+    ]
+
+
+def traffic_behind(
+    scenario: Scenario, start: Mapping[str, np.ndarray], rng: np.random.Generator, vehicles: int
+) -> list[TrafficStart]:
+    """``vehicles`` traffic starts behind the fleet: :func:`traffic_starts`'s rule mirrored
+    (each car behind every vehicle so far in its direction, by the same spacing, and pulled
+    further back where needed so that it starts at least its own IDM desired gap behind the
+    vehicle ahead of it in its lane)."""
+    road, traffic = scenario.road, scenario.traffic
+    lanes = traffic.lanes if traffic.lanes is not None else tuple(range(road.lanes))
+    placed = _fleet_places(scenario, start)
+    out: list[TrafficStart] = []
+    for _ in range(vehicles):
+        lane = int(rng.choice(lanes))
+        v = float(rng.uniform(*traffic.speed))
+        d = road.direction(lane)
+        n = sum(road.direction(i) == d for i in range(road.lanes))
+        offset = traffic.spacing * (12.0 + v) * math.exp(-5.0 / 40.0 * n)
+        s = min(d * x for _, x, _, _ in placed) - offset * float(rng.uniform(0.9, 1.1))
+        ahead = [(d * x, va, length) for ln, x, va, length in placed if ln == lane]
+        if ahead:
+            s_a, v_a, length_a = min(ahead)
+            s = min(s, s_a - 0.5 * (length_a + TRAFFIC_LENGTH) - idm_desired_gap(v, v_a))
         placed.append((lane, d * s, v, TRAFFIC_LENGTH))
         out.append(TrafficStart(lane, d * s, v))
     return out

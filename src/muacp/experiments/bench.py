@@ -3,23 +3,31 @@
 Solver part: for horizon ``N`` and neighbour count ``M``, one ego vehicle runs a fixed,
 seeded receding-horizon lane change (``steps`` steps, default 60) from the middle lane into
 an 8.5 m gap between two cars in the bottom lane, with ``M - 2`` more cars (seeded positions)
-in the other lanes; every other car drives at constant speed. The ``reference`` configuration
-(plain IPOPT with primal warm start) and the project's ``default`` configuration (the
-sequential-QP fast path, IPOPT as its fallback) run in the same process, interleaved
-(reference, default, reference, ...), and the ratio of their medians is reported. Figures
-per configuration: solve time (the optimizer, fallback included) median / p95 / p99 / max
-[ms], the whole planning call's median and p99, fallbacks to IPOPT,
-mean iterations, failures, the closed-loop cost ``sum_t ||z_t - z_ref||^2_Qz + ||u_t||^2_Qu +
-||du_t||^2_Qdu`` with ``z_ref`` the target lane centre at the gap's speed, and the minimum
-margin slack ``min_t (gap_t - d_min)`` on the ground truth.
+in the other lanes; every other car drives at constant speed. ``M = 1`` keeps only the car
+ahead of the gap (the ego's LV); ``M = 0`` keeps it too (the fleet needs its LV) but outside
+``planner.neighbour_range``, so the MPC's one slot (the fewest it builds) stays empty: the
+LV still sets the reference and the pre-collision check still sees it. The ``reference``
+configuration (plain IPOPT with primal warm start) and the project's ``default``
+configuration (the sequential-QP fast path, IPOPT as its fallback) run in the same process,
+interleaved (reference, default, reference, ...), and the ratio of their medians is
+reported. Figures per configuration: solve time (the optimizer, fallback included) median /
+p95 / p99 / max [ms], the whole planning call's median and p99, the median of its part
+outside the optimizer (``plan - solve`` per step: world view, fusion, reference, safety
+check), and the same in process CPU time (``time.process_time``, solve median / p99, call
+median, ``plan - solve`` median: what a loaded machine inflates far less than wall time),
+fallbacks to IPOPT, mean iterations, failures, the closed-loop cost ``sum_t ||z_t -
+z_ref||^2_Qz + ||u_t||^2_Qu + ||du_t||^2_Qdu`` with ``z_ref`` the target lane centre at the
+gap's speed, and the minimum margin slack ``min_t (gap_t - d_min)`` on the ground truth.
 
-Episode part: wall time of whole episodes (``lane_change_6``, ``platoon_12``, ``platoon_20``)
-against simulated time.
+Episode part: wall time (and process CPU time) of whole episodes (``lane_change_6``,
+``platoon_12``, ``platoon_20``, ``platoon_50``), building the solvers included, against
+simulated time.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -35,7 +43,7 @@ from muacp.simulation.simulator import Simulator
 
 GAP = 8.5
 """Bumper-to-bumper gap the ego merges into [m]."""
-EPISODES = ("lane_change_6", "platoon_12", "platoon_20")
+EPISODES = ("lane_change_6", "platoon_12", "platoon_20", "platoon_50")
 
 
 class Cruise(Planner):
@@ -61,8 +69,9 @@ def bench_scenario(
     vehicles = [
         VehicleSpec(id="gap_front", role="LV", fleet="A", lane=0, x=front, v=15.0),
         VehicleSpec(id="ego", role="FV", fleet="A", lane=1, x=0.0, v=15.0),
-        VehicleSpec(id="gap_back", role="LV", fleet="T0", lane=0, x=-front, v=15.0),
     ]
+    if neighbours >= 2:
+        vehicles.append(VehicleSpec(id="gap_back", role="LV", fleet="T0", lane=0, x=-front, v=15.0))
     taken = {0: [front, -front], 1: [0.0], 2: []}
     for k in range(max(neighbours - 2, 0)):
         for _ in range(200):
@@ -78,7 +87,7 @@ def bench_scenario(
         horizon=horizon,
         max_neighbours=max(neighbours, 1),
         formation_gap=front,
-        neighbour_range=100.0,
+        neighbour_range=100.0 if neighbours > 0 else 1.0,
     )
     return Scenario(
         name=f"bench_N{horizon}_M{neighbours}",
@@ -116,18 +125,55 @@ CONFIGS = {"reference": "reference", "default": SolverSettings().name}
 the project's default (the sequential-QP fast path with its IPOPT fallback)."""
 
 
-def _solver_row(config: str, horizon: int, neighbours: int, steps: int) -> dict[str, Any]:
+@dataclass
+class CpuClock(Planner):
+    """Delegates to ``inner`` and keeps the process CPU time [s] of each of its planning
+    calls and, for an MPC planner, of its solver chain's solve in that call (its ``chain``'s
+    ``solve``, wrapped on this instance only); the wall times are ``inner``'s own."""
+
+    inner: Planner
+    plan_cpu_s: list[float] = field(default_factory=list)
+    solve_cpu_s: list[float] = field(default_factory=list)
+    method = "cpu_clock"
+
+    def __post_init__(self) -> None:
+        chain = getattr(self.inner, "chain", None)
+        if chain is not None:
+            solve = chain.solve
+
+            def timed(*args: Any, **kwargs: Any) -> Any:
+                start = time.process_time()
+                result = solve(*args, **kwargs)
+                self.solve_cpu_s[-1] += time.process_time() - start
+                return result
+
+            chain.solve = timed
+
+    def plan(self, planner_input: PlannerInput) -> PlannerOutput:
+        self.solve_cpu_s.append(0.0)
+        start = time.process_time()
+        output = self.inner.plan(planner_input)
+        self.plan_cpu_s.append(time.process_time() - start)
+        return output
+
+    def _plan(self, planner_input: PlannerInput) -> PlannerOutput:
+        return self.inner.plan(planner_input)  # pragma: no cover - plan() is overridden
+
+
+def solver_row(config: str, horizon: int, neighbours: int, steps: int) -> dict[str, Any]:
+    """One configuration's figures for horizon ``N`` and ``M`` neighbours (see the module
+    docstring)."""
     sc = bench_scenario(horizon, neighbours, steps, CONFIGS[config])
-    mpc_planners = make_planners(sc)
+    ego = CpuClock(make_planners(sc)["ego"])
     planners = {
-        v.id: (mpc_planners[v.id] if v.id == "ego" else Cruise(sc.planner.horizon, sc.dt))
-        for v in sc.vehicles
+        v.id: (ego if v.id == "ego" else Cruise(sc.planner.horizon, sc.dt)) for v in sc.vehicles
     }
     ep = Simulator(sc).run(planners, config)
     k = ep.ids.index("ego")
     outs = [r.vehicles[k].output for r in ep.records]
     ms = np.array([o.solve_time_s * 1e3 for o in outs])
     plan_ms = np.array([o.compute_time_s * 1e3 for o in outs])
+    plan_cpu, solve_cpu = np.array(ego.plan_cpu_s) * 1e3, np.array(ego.solve_cpu_s) * 1e3
     states = ep.states()
     lengths = np.array([v.geometry.length for v in sc.vehicles])
     widths = np.array([v.geometry.width for v in sc.vehicles])
@@ -148,6 +194,11 @@ def _solver_row(config: str, horizon: int, neighbours: int, steps: int) -> dict[
         "max_ms": float(ms.max()),
         "plan_median_ms": float(np.median(plan_ms)),
         "plan_p99_ms": float(np.percentile(plan_ms, 99)),
+        "overhead_median_ms": float(np.median(plan_ms - ms)),
+        "cpu_median_ms": float(np.median(solve_cpu)),
+        "cpu_p99_ms": float(np.percentile(solve_cpu, 99)),
+        "plan_cpu_median_ms": float(np.median(plan_cpu)),
+        "overhead_cpu_median_ms": float(np.median(plan_cpu - solve_cpu)),
         "fallbacks": int(sum(o.status.fallback for o in outs)),
         "iterations": float(np.mean([o.iterations for o in outs])),
         "failures": int(sum(o.status.solver_failed for o in outs)),
@@ -165,22 +216,23 @@ def solver_bench(
     for n in horizons:
         for m in neighbours:
             for config in CONFIGS:
-                rows.append(_solver_row(config, n, m, steps))
+                rows.append(solver_row(config, n, m, steps))
                 if progress:
                     progress(rows[-1])
     return rows
 
 
 def episode_bench(names=EPISODES, progress=None) -> list[dict[str, Any]]:
-    """Wall time of whole episodes of bundled scenarios against simulated time."""
+    """Wall and process CPU time of whole episodes of bundled scenarios (the solvers' build
+    included) against simulated time."""
     rows = []
     for name in names:
         sc = load_scenario(name)
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         planners = make_planners(sc)
         build = time.perf_counter() - start
         ep = Simulator(sc).run(planners, "muacp")
-        wall = time.perf_counter() - start
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
         rows.append(
             {
                 "config": "default",
@@ -191,6 +243,8 @@ def episode_bench(names=EPISODES, progress=None) -> list[dict[str, Any]]:
                 "wall_s": wall,
                 "sim_s": len(ep.records) * sc.dt,
                 "real_time_factor": wall / (len(ep.records) * sc.dt),
+                "cpu_s": cpu,
+                "cpu_real_time_factor": cpu / (len(ep.records) * sc.dt),
             }
         )
         if progress:

@@ -63,7 +63,7 @@ class SweepConfig:
     :param seed: experiment seed
     :param grid: dotted scenario field -> list of values
     :param steps: episode length override (None: each scenario's own)
-    :param sim: the simulator every episode runs in (``2d`` or ``highway``)
+    :param sim: the simulator every episode runs in (``2d``, ``highway`` or ``sumo``)
     """
 
     name: str
@@ -126,8 +126,8 @@ def sweep_from_file(path: str | Path) -> SweepConfig:
     if not isinstance(grid, dict) or any(not isinstance(v, list) or not v for v in grid.values()):
         raise ScenarioError("grid: must map dotted scenario fields to non-empty lists")
     sim = data.get("sim", "2d")
-    if sim not in ("2d", "highway"):
-        raise ScenarioError(f"sim: must be '2d' or 'highway', got {sim!r}")
+    if sim not in ("2d", "highway", "sumo"):
+        raise ScenarioError(f"sim: must be '2d', 'highway' or 'sumo', got {sim!r}")
     base = Path(path).parent
     resolved = tuple(str((base / s).resolve()) if (base / s).is_file() else s for s in scenarios)
     config = SweepConfig(
@@ -311,6 +311,10 @@ def plan_from_definition(definition: dict[str, Any]) -> ExperimentPlan:
     try:
         if kind == "table1":
             return table1_plan(**fields)
+        if kind == "margins":
+            from muacp.experiments.margins import margins_plan  # it imports this module
+
+            return margins_plan(**fields)
         if kind == "sweep":
             grid = {k: tuple(v) for k, v in fields.pop("grid").items()}
             scenarios, methods = tuple(fields.pop("scenarios")), tuple(fields.pop("methods"))

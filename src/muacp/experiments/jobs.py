@@ -58,7 +58,7 @@ class Job:
     :param run: run number within its group
     :param overrides: dotted-key field overrides of the scenario
     :param labels: extra columns copied into the result row (e.g. the grid point)
-    :param sim: the simulator (``2d`` or ``highway``)
+    :param sim: the simulator (``2d``, ``highway`` or ``sumo``)
     """
 
     index: int

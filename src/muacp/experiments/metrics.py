@@ -36,7 +36,11 @@
 * smoothness: RMS heading rate, commanded jerk and steering rate, measured jerk (tested);
 * solve time per planning call (median / p95 / p99 / max) [ms], overall and per vehicle: the whole
   call (``solve_time_ms``) and the optimizer alone (``optimizer_time_ms``, the fast path and
-  any IPOPT fallback); solver failures, fallbacks, backups.
+  any IPOPT fallback); solver failures, fallbacks, backups;
+* faults (only for a scenario with a ``faults:`` block, or when a receiver refused a message):
+  per kind its counters and the vehicle-steps it acted on, and per vehicle the V2V messages
+  its plausibility check rejected (:func:`fault_summary`); in a row, ``fault_steps`` (every
+  kind's vehicle-steps together) and ``rejected_messages``.
 
 :func:`episode_metrics` returns them as a frozen :class:`EpisodeMetrics`: ``to_json()`` is
 ``result.json``, ``row()`` the flat row of an experiment's ``runs.csv``. The geometric
@@ -225,6 +229,9 @@ class EpisodeMetrics:
     :param steps: episode length
     :param dt: step [s]
     :param vehicles: per-vehicle entries, in scenario order
+    :param faults: what injected faults did and the messages receivers rejected
+        (:func:`fault_summary`); None, and left out of ``result.json`` and the row, when
+        the scenario has no faults and no message was rejected
     """
 
     scenario: str
@@ -259,10 +266,15 @@ class EpisodeMetrics:
     steps: int
     dt: float
     vehicles: tuple[VehicleMetrics, ...]
+    faults: dict[str, Any] | None = None
 
     def as_dict(self) -> dict[str, Any]:
-        """The nested mapping of ``result.json``, keys in field order."""
-        return asdict(self)
+        """The nested mapping of ``result.json``, keys in field order (``faults`` only when
+        there is something to say)."""
+        out = asdict(self)
+        if self.faults is None:
+            del out["faults"]
+        return out
 
     def to_json(self) -> str:
         """The text of ``result.json`` (strict JSON: a NaN or infinity is written as null)."""
@@ -287,7 +299,36 @@ class EpisodeMetrics:
             "solve_ms_max": self.solve_time_ms.max,
             "optimizer_ms_median": self.optimizer_time_ms.median,
             **{k: getattr(self, k) for k in ROW_COUNTS},
+            **fault_columns(self.faults),
         }
+
+
+def fault_columns(faults: dict[str, Any] | None) -> dict[str, int]:
+    """The row's fault columns: none without faults."""
+    if faults is None:
+        return {}
+    return {
+        "fault_steps": sum(faults["vehicle_steps"].values()),
+        "rejected_messages": sum(faults["rejected_messages"].values()),
+    }
+
+
+def fault_summary(episode: Episode, outputs: list[list[PlannerOutput]]) -> dict[str, Any] | None:
+    """``{"kinds": {kind: counters}, "vehicle_steps": {kind: n}, "rejected_messages":
+    {vehicle: n}}``, or None when the scenario has no faults and no message was rejected.
+
+    :param outputs: planner outputs ``[step][vehicle]``
+    """
+    ids = episode.ids
+    rejected = {vid: int(sum(len(row[k].rejected) for row in outputs)) for k, vid in enumerate(ids)}
+    record = episode.faults
+    if record is None and not any(rejected.values()):
+        return None
+    return {
+        "kinds": {} if record is None else {k: dict(c) for k, c in record.counts.items()},
+        "vehicle_steps": {} if record is None else record.vehicle_steps(),
+        "rejected_messages": rejected,
+    }
 
 
 def vehicle_metrics(
@@ -429,4 +470,5 @@ def episode_metrics(episode: Episode) -> EpisodeMetrics:
         steps=len(episode.records),
         dt=dt,
         vehicles=vehicle_metrics(episode, in_lane, outputs),
+        faults=fault_summary(episode, outputs),
     )

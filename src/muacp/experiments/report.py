@@ -3,9 +3,10 @@
 The page embeds every figure and animation of the folder as ``data:`` URIs and inlines its
 tables and text, so it opens from disk with no server and no other file: a run folder
 (``result.json``) gives its metrics, per-vehicle table and figures; an experiment folder
-(``runs.csv`` with ``table1.csv`` or ``summary.csv``) gives Table I or the sweep summary
-and the per-run table. Both end with the scenario(s) and the package versions used. A run
-folder is read through :class:`muacp.records.RunFolder`.
+(``runs.csv`` with ``table1.csv``, ``margins.csv`` or ``summary.csv``) gives Table I, the
+margin trade-off (figure and table) or the sweep summary, and the per-run table. Both
+end with the scenario(s) and the package versions used. A run folder is read through
+:class:`muacp.records.RunFolder`.
 """
 
 from __future__ import annotations
@@ -202,6 +203,12 @@ def _experiment_body(folder: Path) -> tuple[str, str]:
                 raise ValueError(f"{md}: empty or no title line (a truncated muacp table)")
             title = lines[0].lstrip("# ").strip() or title
         parts += ["<h2>Table I</h2>", html_table(_csv_rows(folder / "table1.csv"))]
+    elif (folder / "margins.csv").is_file():
+        title = f"Margins {folder.name}"
+        parts += ["<h2>Margin trade-off</h2>"]
+        if (folder / "margins.png").is_file():
+            parts.append(embedded_image(folder / "margins.png"))
+        parts.append(html_table(_csv_rows(folder / "margins.csv")))
     else:
         title = f"Experiment {folder.name}"
         if (folder / "summary.csv").is_file():

@@ -10,15 +10,15 @@ from muacp.planning.factory import make_planners
 from muacp.simulation.plant import KinematicPlant, Plant
 from muacp.simulation.simulator import Episode, Simulator
 
-SIMULATORS = ("2d", "highway", "carla")
-"""What ``--sim`` takes: the embedded simulator, highway-env, a CARLA server."""
+SIMULATORS = ("2d", "highway", "carla", "sumo")
+"""What ``--sim`` takes: the embedded simulator, highway-env, a CARLA server, SUMO."""
 
 
 def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
     """What :func:`make_plant` would refuse, checked without building the plant (an
     experiment checks every grid point before it runs one): an unknown simulator, traffic
-    in the 2D simulator, highway-env missing or a step it cannot take (``1/dt`` must be an
-    integer number of Hz).
+    in the 2D simulator, highway-env or SUMO missing or a step highway-env cannot take
+    (``1/dt`` must be an integer number of Hz).
 
     :raises ValueError: naming the field or option
     """
@@ -26,8 +26,8 @@ def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
         raise ValueError(f"--sim: unknown simulator {sim!r} (choose from {', '.join(SIMULATORS)})")
     if sim == "2d" and scenario.traffic.vehicles:
         raise ValueError(
-            "traffic.vehicles: uncontrolled traffic runs only in highway-env "
-            "(--sim highway); the 2D simulator has no driver model for it"
+            "traffic.vehicles: uncontrolled traffic runs only in an outside simulator "
+            "(--sim highway, sumo or carla); the 2D simulator has no driver model for it"
         )
     if sim == "highway":
         try:
@@ -40,6 +40,14 @@ def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
         hz = 1.0 / scenario.dt
         if abs(hz - round(hz)) > 1e-9:
             raise ValueError(f"dt: highway-env needs 1/dt to be an integer [Hz], got {scenario.dt}")
+    if sim == "sumo":
+        try:
+            import muacp.adapters.sumo  # noqa: F401
+        except ImportError as exc:
+            raise ValueError(
+                f"--sim sumo: needs SUMO ({exc.name} is missing); "
+                "install it with: pip install 'muacp[sumo]'"
+            ) from None
 
 
 def make_plant(scenario: Scenario, sim: str = "2d", **options: Any) -> Plant:
@@ -55,6 +63,10 @@ def make_plant(scenario: Scenario, sim: str = "2d", **options: Any) -> Plant:
         from muacp.adapters.highway import HighwayPlant, HighwaySettings
 
         return HighwayPlant(scenario, HighwaySettings(**options))
+    if sim == "sumo":
+        from muacp.adapters.sumo import SumoPlant, SumoSettings
+
+        return SumoPlant(scenario, SumoSettings(**options))
     from muacp.adapters.carla_bridge import CarlaPlant, CarlaSettings  # sim == "carla"
 
     return CarlaPlant(scenario, CarlaSettings(**options))

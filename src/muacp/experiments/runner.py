@@ -24,9 +24,16 @@ from typing import Any
 from muacp.experiments.jobs import Execution, Job, Row, check_backend, run_jobs, stop_on_sigterm
 from muacp.experiments.journal import MANIFEST, Journal, publish, read_manifest
 from muacp.experiments.run import check_simulator
-from muacp.experiments.tables import TABLE1_COLUMNS, summarize, table1_markdown, write_csv
+from muacp.experiments.tables import (
+    TABLE1_COLUMNS,
+    margins_markdown,
+    summarize,
+    table1_markdown,
+    write_csv,
+)
 from muacp.records import VERSIONS, json_text
 from muacp.scenario import ScenarioError, dump_scenario, load_scenario
+from muacp.visualization.plots import plot_margin_tradeoff
 
 
 @dataclass(frozen=True)
@@ -225,6 +232,10 @@ def _write_outputs(plan: ExperimentPlan, rows: list[Row], summary: list[Row], fo
     if plan.summary == "table1":
         write_csv(folder / "table1.csv", summary, TABLE1_COLUMNS)
         md = table1_markdown(summary, plan.title)
+    elif plan.summary == "margins":
+        write_csv(folder / "margins.csv", summary)
+        md = margins_markdown(summary, plan.title)
+        plot_margin_tradeoff(summary, folder / "margins.png")
     else:
         write_csv(folder / "summary.csv", summary)
         cols = list(summary[0].keys())

@@ -77,6 +77,7 @@ def _covered(values: list[Any]) -> int:
 def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[str, Any]]:
     """One summary row per distinct ``keys`` combination, in first-seen order.
 
+    Success and collision rates come with Wilson intervals (:func:`wilson_interval`).
     Navigation time, averaged velocity and heading (each run's over its tested vehicles'
     navigation windows) are averaged over the runs where some tested vehicle reached its
     lane (``navigation_runs``), the formation time over the runs where every vehicle did
@@ -97,6 +98,8 @@ def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[
         n = len(group)
         wins = sum(bool(r["success"]) for r in group)
         low, high = wilson_interval(wins, n) if n else (None, None)
+        crashes = sum(bool(r["collision"]) for r in group)
+        crash_low, crash_high = wilson_interval(crashes, n) if n else (None, None)
         reasons = [failure_reasons(r) for r in group]
         nav = [r["navigation_time"] for r in group]
         formed = [r.get("formation_time") for r in group]
@@ -114,7 +117,10 @@ def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[
                 "navigation_runs": _covered(nav),
                 "formation_time": _stat(formed),
                 "formation_runs": _covered(formed),
-                "collisions": sum(bool(r["collision"]) for r in group),
+                "collisions": crashes,
+                "collision_rate": crashes / n if n else None,
+                "collision_ci_low": crash_low,
+                "collision_ci_high": crash_high,
                 **{
                     col: sum(reason in found for found in reasons)
                     for col, reason in zip(FAILURE_COLUMNS, FAILURE_REASONS, strict=True)
@@ -190,5 +196,53 @@ def table1_markdown(summary: Sequence[dict[str, Any]], title: str) -> str:
             else:
                 cells = [_fmt(r[key], digits) for r in block]
             lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+MARGINS_COLUMNS = (
+    ("arm", "arm", None),
+    ("runs", "runs", 0),
+    ("collision rate [95% CI]", "collision", 3),
+    ("success rate [95% CI]", "success", 3),
+    ("navigation time [s]", "navigation_time", 2),
+    ("averaged velocity [m/s]", "avg_velocity", 2),
+    ("backups", "backup_activations", 0),
+    ("min gap [m]", "min_gap", 2),
+    ("min final headway [s]", "final_min_headway", 2),
+    ("raised", "errors", 0),
+)
+"""The margins table: label, summary column (or rate prefix), digits."""
+
+
+def _rate(row: dict[str, Any], prefix: str, digits: int) -> str:
+    rate = row[f"{prefix}_rate"]
+    if rate is None:
+        return "n/a"
+    low, high = row[f"{prefix}_ci_low"], row[f"{prefix}_ci_high"]
+    return f"{rate:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+
+def margins_markdown(summary: Sequence[dict[str, Any]], title: str) -> str:
+    """One table per noise setting, one row per arm (:mod:`muacp.experiments.margins`):
+    collision and success rates with their Wilson intervals, navigation time and averaged
+    velocity (means over the runs where a tested vehicle reached its lane), backups, the
+    smallest gap and final headway over the runs."""
+    lines = [f"# {title}", ""]
+    for noise in dict.fromkeys(r["noise"] for r in summary):
+        lines += [
+            f"## {noise}",
+            "",
+            "| " + " | ".join(c[0] for c in MARGINS_COLUMNS) + " |",
+            "|" + "---|" * len(MARGINS_COLUMNS),
+        ]
+        for row in (r for r in summary if r["noise"] == noise):
+            cells = [
+                _rate(row, key, digits)
+                if key in ("collision", "success")
+                else (str(row[key]) if digits is None else _fmt(row[key], digits))
+                for _, key, digits in MARGINS_COLUMNS
+            ]
+            lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)

@@ -118,6 +118,8 @@ class PlannerOutput:
         fleet's LV broadcasts it (the formation manager, :mod:`muacp.planning.formation`)
     :param compute_time_s: wall time of the whole planning call [s], set by the base class
     :param solve_time_s: wall time of the optimizer alone (fast path and any fallback) [s]
+    :param rejected: senders of the messages its plausibility check refused this step
+        (:class:`muacp.planning.world.MessageScreen`)
     """
 
     control: np.ndarray
@@ -129,6 +131,7 @@ class PlannerOutput:
     formation: tuple[str, ...] = ()
     compute_time_s: float = 0.0
     solve_time_s: float = 0.0
+    rejected: tuple[str, ...] = ()
 
     @property
     def backup(self) -> bool:
@@ -147,9 +150,28 @@ class Planner(ABC):
         output = self._plan(planner_input)
         return replace(output, compute_time_s=time.perf_counter() - start)
 
+    def plan_failed(self, planner_input: PlannerInput) -> PlannerOutput:
+        """Plan one step as if the optimizer had returned nothing (an injected fault,
+        :mod:`muacp.simulation.faults`): the method's own fallback; timed as :meth:`plan`."""
+        start = time.perf_counter()
+        output = self._plan_failed(planner_input)
+        return replace(output, compute_time_s=time.perf_counter() - start)
+
     @abstractmethod
     def _plan(self, planner_input: PlannerInput) -> PlannerOutput:
         """Method-specific planning; must not raise for any input it can be given."""
+
+    def _plan_failed(self, planner_input: PlannerInput) -> PlannerOutput:
+        """The fallback when the optimizer failed; a method without a backup plan of its own
+        holds its last input (``backup:solver``). :class:`muacp.planning.rcmpc.RCMPCPlanner`
+        takes its safety layer's backup plan."""
+        u = np.asarray(planner_input.last_input, dtype=float).copy()
+        return PlannerOutput(
+            control=u,
+            trajectory=np.asarray(planner_input.ego, dtype=float)[None].copy(),
+            inputs=u[None],
+            status=PlanStatus(Outcome.BACKUP_SOLVER, detail="fault:planner"),
+        )
 
 
 def actuator_command(

@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from muacp.models.frames import to_global, to_local
-from muacp.planning.chain import SolverChain
+from muacp.planning.chain import ChainResult, SolverChain
 from muacp.planning.interface import Planner, PlannerInput, PlannerOutput, PlanStatus
 from muacp.planning.neighbours import (
     Neighbours,
@@ -48,7 +48,7 @@ from muacp.planning.neighbours import (
     with_headway,
 )
 from muacp.planning.platoon import PlatoonRole
-from muacp.planning.problem import MPCProblem
+from muacp.planning.problem import MPCProblem, MPCSolution
 from muacp.planning.reference import (
     ReferenceSettings,
     cruise_slot,
@@ -58,7 +58,7 @@ from muacp.planning.reference import (
 )
 from muacp.planning.safety import BackupSettings, SafetyLayer
 from muacp.planning.setup import PlannerSetup, VehicleTask
-from muacp.planning.world import PlanMemory
+from muacp.planning.world import MessageScreen, PlanMemory
 from muacp.uncertainty.motion import MismatchEstimator
 
 if TYPE_CHECKING:  # filterpy is an extra: the tracker is imported where it is built
@@ -72,6 +72,8 @@ CAP_TOLERANCE = 0.05
 """Slack of the MPC's speed bound above the IDM cap behind traffic [m/s]."""
 DEADLINE_RESERVE = 0.005
 """What of the planning call's deadline is kept for the safety check after the solve [s]."""
+_FAILED = MPCSolution(np.zeros((0, 4)), np.zeros((0, 2)), False, "fault:planner", 0, np.nan)
+"""The solution of an optimizer forced to fail (:meth:`RCMPCPlanner.plan_failed`)."""
 
 
 def at_rest(u_prev: np.ndarray, z0: np.ndarray) -> np.ndarray:
@@ -117,6 +119,7 @@ class RCMPCPlanner(Planner):
         self._lateral: tuple[float, float, float] | None = None
         self.estimator = MismatchEstimator(task.geometry, setup.dt, st.feedback_window)
         self.memory = PlanMemory(st.plan_memory)
+        self.screen = MessageScreen(task.id, setup.limits, setup.dt)
         self.tracker: Tracker | None = None
         if setup.profile.tracking:  # filterpy is an extra: imported only when it is used
             from muacp.uncertainty.tracking import Tracker
@@ -124,8 +127,17 @@ class RCMPCPlanner(Planner):
             self.tracker = Tracker(setup.tracking, setup.dt)
 
     def _plan(self, inp: PlannerInput) -> PlannerOutput:
+        return self._step(inp, solve=True)
+
+    def _plan_failed(self, inp: PlannerInput) -> PlannerOutput:
+        """The whole pipeline but the optimizer, which is taken to have failed: the safety
+        layer takes the backup plan (``backup:solver``, detail ``fault:planner``)."""
+        return self._step(inp, solve=False)
+
+    def _step(self, inp: PlannerInput, solve: bool) -> PlannerOutput:
         started = time.perf_counter()
         task, st = self.task, self.settings
+        inp, rejected = self.screen.screen(inp)
         z0 = to_local(np.asarray(inp.ego, dtype=float), task.direction)
         u_prev = np.asarray(inp.last_input, dtype=float)
         ratios = self.estimator.update(inp.ego, u_prev)
@@ -154,7 +166,10 @@ class RCMPCPlanner(Planner):
             v_cap=None if v_cap is None else v_cap + CAP_TOLERANCE,
             regularizer=(alpha, float(ratios[0]), float(ratios[1])),
         )
-        result = self.chain.solve(problem, slots.changed, self._until(started))
+        if solve:
+            result = self.chain.solve(problem, slots.changed, self._until(started))
+        else:
+            result = ChainResult(_FAILED, "", False, 0.0)
         sol = result.solution
         outcome, states, inputs = self.safety.check(sol, z0, u_prev, nbrs, corridor.bounds)
         status = PlanStatus(
@@ -174,6 +189,7 @@ class RCMPCPlanner(Planner):
             margins={d.id: float(nbrs.margins[i, 0]) for i, d in enumerate(nbrs.detections)},
             formation=order,
             solve_time_s=result.solve_time_s,
+            rejected=rejected,
         )
 
     def _until(self, started: float) -> float | None:

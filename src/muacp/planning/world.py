@@ -12,21 +12,33 @@
   ``muacp[tracking]``), which also keeps a target it lost predicted for a while, and the
   chance-constraint margin ``d_min + k sigma`` of :func:`muacp.planning.neighbours.
   covariance_margin` instead of eq. (21); the motion regularizer as MUACP's.
+
+Every method's planner screens what it receives first (:class:`MessageScreen`): a message
+that cannot be true (:func:`implausible`: not finite, beyond the speed limits, or farther or
+faster than its sender could have got since its last message) is dropped and counted.
 """
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from muacp.models.limits import Limits
 from muacp.planning.interface import PlannerInput
 from muacp.sensing import Message
 from muacp.uncertainty.communication import FusedTrack, max_score_fusion
 
 if TYPE_CHECKING:  # filterpy is an extra: the tracker is imported where it is built
     from muacp.uncertainty.tracking import Tracker
+
+LOG = logging.getLogger(__name__)
+SPEED_TOLERANCE = 1.0
+"""How far a reported speed may lie outside ``[0, v_max]`` and still be believed [m/s]."""
+JUMP_TOLERANCE = 1.0
+"""Slack of the reach and speed-change bounds between two messages of one sender [m, m/s]."""
 
 
 @dataclass(frozen=True)
@@ -124,3 +136,91 @@ class PlanMemory:
             if 1 < age <= self.steps + 1 and age < len(msg.plan) - 1:
                 out[vid] = replace(track, plan=msg.plan[age - 1 :])
         return out
+
+
+def _finite(msg: Message) -> bool:
+    """Every number of the message (state, plan, the detections it relays) is finite: one
+    check over them all (every receiver screens every message, so this runs N^2 times a
+    step, over N detections each)."""
+    parts = [np.ravel(msg.state)]
+    if msg.plan is not None:
+        parts.append(np.ravel(msg.plan))
+    parts.extend(np.ravel(d.state) for d in msg.detections)
+    return bool(np.isfinite(np.concatenate(parts)).all())
+
+
+def implausible(msg: Message, last: Message | None, limits: Limits, dt: float) -> str | None:
+    """Why a received message cannot be true, or None when it can (a pure check against
+    bad data, injected or real).
+
+    A message is refused when a number of its state, plan or detections is not finite, its
+    speed lies beyond ``[0, v_max]`` by more than :data:`SPEED_TOLERANCE`, or, against the
+    last message accepted from the same sender (``last``), sent ``tau = |s - s_last| dt``
+    earlier, it moved farther than ``max(v, v_last) tau + a tau^2 / 2`` or changed speed
+    by more than ``a tau`` (``a = max(a_max, -a_min)``), each with
+    :data:`JUMP_TOLERANCE` of slack.
+
+    :param dt: the step [s]
+    """
+    if not _finite(msg):
+        return "not finite"
+    v = float(msg.state[3])
+    if not -SPEED_TOLERANCE <= v <= limits.v_max + SPEED_TOLERANCE:
+        return f"speed {v:.3g} m/s beyond [0, v_max]"
+    if last is None:
+        return None
+    tau = abs(msg.step - last.step) * dt
+    accel = max(limits.a_max, -limits.a_min)
+    v_last = float(last.state[3])
+    moved = float(np.hypot(*(np.asarray(msg.state[:2]) - np.asarray(last.state[:2]))))
+    reach = max(v, v_last) * tau + 0.5 * accel * tau**2 + JUMP_TOLERANCE
+    if moved > reach:
+        return f"moved {moved:.3g} m in {tau:.3g} s (at most {reach:.3g} m)"
+    if abs(v - v_last) > accel * tau + JUMP_TOLERANCE:
+        return f"speed changed {abs(v - v_last):.3g} m/s in {tau:.3g} s"
+    return None
+
+
+class MessageScreen:
+    """The receiver's plausibility check (:func:`implausible`) over each step's messages.
+
+    It keeps the last accepted message of each sender to check the next one against, and
+    the last refused one: a message that fails against the accepted one but agrees with
+    the refused one before it is accepted (two messages in a row agree, so the one they
+    contradict was the bad one; otherwise a bad first message would lock a sender out)."""
+
+    def __init__(self, receiver: str, limits: Limits, dt: float) -> None:
+        self.receiver, self.limits, self.dt = receiver, limits, dt
+        self._last: dict[str, Message] = {}
+        self._refused: dict[str, Message] = {}
+
+    def screen(self, inp: PlannerInput) -> tuple[PlannerInput, tuple[str, ...]]:
+        """``inp`` without the implausible messages, and the senders of those refused
+        (each logged at debug level)."""
+        kept, refused = [], []
+        for msg in inp.messages:
+            reason = implausible(msg, self._last.get(msg.sender), self.limits, self.dt)
+            previous = self._refused.get(msg.sender)
+            if reason is not None and previous is not None:
+                reason = implausible(msg, previous, self.limits, self.dt) and reason
+            if reason is None:
+                kept.append(msg)
+                self._refused.pop(msg.sender, None)
+                last = self._last.get(msg.sender)
+                if last is None or msg.step >= last.step:
+                    self._last[msg.sender] = msg
+                continue
+            refused.append(msg.sender)
+            if np.all(np.isfinite(np.asarray(msg.state, dtype=float))):
+                self._refused[msg.sender] = msg
+            LOG.debug(
+                "%s: step %d: rejected the message of %s sent at step %d: %s",
+                self.receiver,
+                inp.step,
+                msg.sender,
+                msg.step,
+                reason,
+            )
+        if not refused:
+            return inp, ()
+        return replace(inp, messages=tuple(kept)), tuple(refused)

@@ -35,6 +35,29 @@ class TrafficVehicle:
     geometry: VehicleGeometry
 
 
+def kinematic_step(
+    scenario: Scenario,
+    geometry: Mapping[str, VehicleGeometry],
+    states: Mapping[str, np.ndarray],
+    commands: Mapping[str, np.ndarray],
+    time: float,
+    rng: np.random.Generator,
+) -> dict[str, np.ndarray]:
+    """One ``dt`` of the paper's vehicle model for every vehicle of ``states``: the commands
+    through the grip (:func:`muacp.uncertainty.motion.actuate`, clipped to eq. 8), the exact
+    bicycle of eq. (2), speed kept ``>= 0``. Plants that move the fleet by muacp's own model
+    (the 2D simulator, SUMO) share it."""
+    new = {}
+    for vid, z in states.items():
+        applied = actuate(
+            np.asarray(commands[vid], float), time, scenario.weather, scenario.limits, rng
+        )
+        z_next = exact_step(z, applied, geometry[vid], scenario.dt)
+        z_next[3] = max(z_next[3], 0.0)
+        new[vid] = z_next
+    return new
+
+
 class Plant(ABC):
     """Moves the ground truth of the fleet (and of any traffic the plant owns)."""
 
@@ -87,12 +110,5 @@ class KinematicPlant(Plant):
     def step(
         self, commands: Mapping[str, np.ndarray], time: float, rng: np.random.Generator
     ) -> dict[str, np.ndarray]:
-        sc = self.scenario
-        new = {}
-        for vid, z in self._truth.items():
-            applied = actuate(np.asarray(commands[vid], float), time, sc.weather, sc.limits, rng)
-            z_next = exact_step(z, applied, self.geometry[vid], sc.dt)
-            z_next[3] = max(z_next[3], 0.0)
-            new[vid] = z_next
-        self._truth = new
-        return {i: z.copy() for i, z in new.items()}
+        self._truth = kinematic_step(self.scenario, self.geometry, self._truth, commands, time, rng)
+        return {i: z.copy() for i, z in self._truth.items()}

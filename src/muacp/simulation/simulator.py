@@ -6,7 +6,9 @@ simulator (highway-env, CARLA) through :mod:`muacp.adapters`. Every vehicle perc
 others, fleet and the plant's uncontrolled traffic alike, through the scenario's perception
 model, and hears the fleet's broadcasts of the previous step through its V2V channel.
 Perception, V2V delivery and grip each draw from their own random stream spawned from the
-run's seed, so every method sees the same noise for the same seed. The simulator talks to
+run's seed, so every method sees the same noise for the same seed; so do the scenario's
+injected faults (:mod:`muacp.simulation.faults`), which wrap the perception, the channel,
+the planners and the commands only when the scenario has any. The simulator talks to
 planners only through :class:`muacp.planning.interface.Planner`; it knows nothing of how
 they plan.
 """
@@ -25,6 +27,7 @@ from muacp.models.limits import clip_command
 from muacp.models.vehicle import VehicleGeometry
 from muacp.planning.interface import Planner, PlannerInput, PlannerOutput
 from muacp.sensing import Channel, Detection, Message, Perception
+from muacp.simulation.faults import FaultInjector, FaultRecord
 from muacp.simulation.plant import KinematicPlant, Plant
 from muacp.simulation.setup import make_channel, make_perception
 
@@ -75,6 +78,7 @@ class Episode:
     :param traffic_geometry: bodies of the plant's uncontrolled vehicles
     :param final_traffic: their states after the last step
     :param plant_events: what the plant itself reported (e.g. its crash flags)
+    :param faults: what the injected faults did (None: the scenario has none)
     """
 
     scenario: Scenario
@@ -86,6 +90,7 @@ class Episode:
     traffic_geometry: Mapping[str, VehicleGeometry] = field(default_factory=dict)
     final_traffic: Mapping[str, np.ndarray] = field(default_factory=dict)
     plant_events: Mapping[str, object] = field(default_factory=dict)
+    faults: FaultRecord | None = None
 
     @property
     def ids(self) -> tuple[str, ...]:
@@ -180,19 +185,23 @@ class Simulator:
         """
         sc = self.scenario
         seed = sc.seed if seed is None else seed
-        perception_rng, channel_rng, motion_rng, start_rng = (
-            np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4)
+        # the fault stream is the fifth child: the first four draw as they always did
+        perception_rng, channel_rng, motion_rng, start_rng, fault_rng = (
+            np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(5)
         )
         plant = self.plant
         self.perception.reset()
         truth = plant.reset(start_states(sc, start_rng), start_rng)
         traffic = plant.traffic()
+        faults = FaultInjector(sc, fault_rng) if sc.faults.active else None
         loop = _Loop(
-            planners,
+            faults.planners(planners) if faults else planners,
             {v.id: v.geometry for v in sc.vehicles},
             {k: t.geometry for k, t in traffic.items()},
             perception_rng,
             channel_rng,
+            faults.perception(self.perception) if faults else self.perception,
+            faults.channel(self.channel) if faults else self.channel,
         )
         last_input = {v.id: np.zeros(2) for v in sc.vehicles}
         broadcasts: tuple[Message, ...] = ()
@@ -206,6 +215,8 @@ class Simulator:
             leave=False,
         ):
             seen = {**truth, **{k: v.state for k, v in traffic.items()}}
+            if faults:
+                faults.begin(t)
             steps_now = self._plan_all(loop, t, truth, seen, last_input, broadcasts)
             records.append(
                 StepRecord(t, tuple(steps_now), tuple((k, v.state) for k, v in traffic.items()))
@@ -214,6 +225,8 @@ class Simulator:
             commands = {v.id: np.asarray(v.output.control, dtype=float) for v in steps_now}
             for vid, command in commands.items():
                 last_input[vid] = clip_command(command, sc.limits)
+            if faults:  # after last_input: the planner knows what it commanded
+                commands = faults.commands(t, commands)
             truth = plant.step(commands, t * sc.dt, motion_rng)
             traffic = plant.traffic()
             if set(traffic) != set(loop.traffic_geometry):
@@ -228,6 +241,7 @@ class Simulator:
             traffic_geometry=loop.traffic_geometry,
             final_traffic={k: v.state for k, v in traffic.items()},
             plant_events=plant.events(),
+            faults=faults.record() if faults else None,
         )
 
     def _plan_all(
@@ -252,8 +266,8 @@ class Simulator:
         seen_geometry = loop.seen_geometry
         out = []
         for i in loop.geometry:
-            detections = self.perception.detect(i, seen, seen_geometry, loop.perception_rng)
-            received = self.channel.deliver(i, broadcasts, time, loop.channel_rng)
+            detections = loop.perception.detect(i, seen, seen_geometry, loop.perception_rng)
+            received = loop.channel.deliver(i, broadcasts, time, loop.channel_rng)
             inp = PlannerInput(
                 step=t,
                 ego=truth[i].copy(),
@@ -278,6 +292,8 @@ class _Loop:
     :param traffic_geometry: bodies of the plant's traffic
     :param perception_rng: the perception stream
     :param channel_rng: the V2V delivery stream
+    :param perception: the perception model (with any injected detector faults)
+    :param channel: the V2V channel (with any injected message faults)
     """
 
     planners: Mapping[str, Planner]
@@ -285,6 +301,8 @@ class _Loop:
     traffic_geometry: Mapping[str, VehicleGeometry]
     perception_rng: np.random.Generator
     channel_rng: np.random.Generator
+    perception: Perception
+    channel: Channel
 
     @property
     def seen_geometry(self) -> dict[str, VehicleGeometry]:

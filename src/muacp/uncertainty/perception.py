@@ -167,6 +167,16 @@ def shadow(origin: np.ndarray, box: np.ndarray, scale: float) -> shapely.Polygon
     return shapely.convex_hull(shapely.multipoints(np.vstack([box, far])))
 
 
+def _inside(point: np.ndarray, box: np.ndarray) -> bool:
+    """``point`` strictly inside the convex polygon ``box`` (corners in order, either way
+    round): every edge's cross product with it has the same strict sign (Shapely's
+    ``contains``: a point on the boundary is not inside)."""
+    edges = np.roll(box, -1, axis=0) - box
+    to_point = point - box
+    cross = edges[:, 0] * to_point[:, 1] - edges[:, 1] * to_point[:, 0]
+    return bool((cross > 0).all() or (cross < 0).all())
+
+
 def hidden_fraction(origin: np.ndarray, target: np.ndarray, blockers: list[np.ndarray]) -> float:
     """The fraction of ``target``'s angular extent, seen from ``origin``, that the boxes
     ``blockers`` hide (each ``(4, 2)`` corners; the observer's own body does not occlude, as
@@ -175,27 +185,34 @@ def hidden_fraction(origin: np.ndarray, target: np.ndarray, blockers: list[np.nd
     Along each ray the shadow of a convex box is a tail of the ray, so the visible part of
     the target (the target less the union of the shadows) covers exactly the bearings at
     which the target is the first thing the ray meets; the fraction is one less the measure
-    of those bearings over the target's extent. 0 when the observer is inside the target."""
-    body = shapely.polygons(target)
-    if body.contains(shapely.Point(origin)):
+    of those bearings over the target's extent. 0 when the observer is inside the target.
+    Blockers outside the target's bearings or beyond its far corner are dropped, all at
+    once, before any polygon is built."""
+    origin = np.asarray(origin, float)
+    target = np.asarray(target, float)
+    if _inside(origin, target):
         return 0.0
-    centre = np.asarray(target, float).mean(axis=0) - origin
+    centre = target.mean(axis=0) - origin
     base = float(np.arctan2(centre[1], centre[0]))
     bearing = _angles(origin, target, base)
     low, high = float(bearing.min()), float(bearing.max())
-    reach = float(np.hypot(*(np.asarray(target, float) - origin).T).max())
-    shadows = []
-    for box in blockers:
-        if shapely.polygons(box).contains(shapely.Point(origin)):
-            continue  # the observer inside another box: it sees nothing through it
-        b = _angles(origin, box, base)
-        near = float(np.hypot(*(np.asarray(box, float) - origin).T).min())
-        wraps = b.max() - b.min() >= np.pi  # behind the observer, across the cut at +-pi
-        if not wraps and b.max() > low and b.min() < high and near < reach:
-            shadows.append(shadow(origin, box, 2.0 * reach / max(near, 1e-6) + 1.0))
+    reach = float(np.hypot(*(target - origin).T).max())
+    if not blockers:
+        return 0.0
+    boxes = np.asarray(blockers, float).reshape(-1, 4, 2)
+    rel = boxes - origin
+    b = wrap_angle(np.arctan2(rel[..., 1], rel[..., 0]) - base)
+    near = np.hypot(rel[..., 0], rel[..., 1]).min(axis=1)
+    wraps = b.max(axis=1) - b.min(axis=1) >= np.pi  # behind the observer, across +-pi
+    overlaps = ~wraps & (b.max(axis=1) > low) & (b.min(axis=1) < high) & (near < reach)
+    shadows = [
+        shadow(origin, boxes[i], 2.0 * reach / max(float(near[i]), 1e-6) + 1.0)
+        for i in np.flatnonzero(overlaps)
+        if not _inside(origin, boxes[i])  # the observer inside another box sees nothing
+    ]
     if not shadows:
         return 0.0
-    seen = body.difference(shapely.union_all(shadows))
+    seen = shapely.polygons(target).difference(shapely.union_all(shadows))
     parts = [g for g in getattr(seen, "geoms", [seen]) if not g.is_empty and g.area > 1e-12]
     spans = sorted(
         (float(a.min()), float(a.max()))

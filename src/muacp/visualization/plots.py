@@ -6,12 +6,16 @@
   (paper Fig. 4 / 5b-c);
 * :func:`plot_detections`: what one vehicle perceives, with the margins its planner used
   (paper Fig. 2c/2d, eq. 21);
-* :func:`plot_comparison`: episodes of one scenario overlaid (paper Fig. 6).
+* :func:`plot_comparison`: episodes of one scenario overlaid (paper Fig. 6);
+* :func:`plot_margin_tradeoff`: collision and success rate against navigation time, one
+  curve per method, from the margins experiment's summary.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -303,6 +307,74 @@ def plot_comparison(episodes: list[Episode], path: Path) -> None:
     axes[0, 0].legend(fontsize=7, ncol=2)
     methods = " vs ".join(ep.method for ep in episodes)
     fig.suptitle(f"{sc.name}: {methods} (solid, dashed)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+
+
+def _interval(rows: list[dict[str, Any]], prefix: str) -> np.ndarray:
+    """Wilson error bars (below, above) of the rows' ``prefix`` rate."""
+    rate = np.array([r[f"{prefix}_rate"] for r in rows], dtype=float)
+    low = np.array([r[f"{prefix}_ci_low"] for r in rows], dtype=float)
+    high = np.array([r[f"{prefix}_ci_high"] for r in rows], dtype=float)
+    return np.vstack([rate - low, high - rate])
+
+
+def plot_margin_tradeoff(summary: Sequence[dict[str, Any]], path: Path) -> None:
+    """The margin trade-off (:mod:`muacp.experiments.margins`): per noise setting (columns),
+    collision rate (top) and success rate (bottom) against navigation time, with 95 %
+    Wilson intervals; one curve per method through its arms in margin order, each point
+    labelled with its margin parameter. Arms no run of which reached its lane are left
+    out."""
+    rows = [r for r in summary if r.get("navigation_time") is not None and r["runs"]]
+    settings = list(dict.fromkeys(r["noise"] for r in summary))
+    families = list(dict.fromkeys(r["family"] for r in summary))
+    colours = dict(zip(families, _colours(len(families)), strict=True))
+    fig, axes = plt.subplots(
+        2, len(settings), figsize=(4.6 * len(settings), 7), squeeze=False, sharey="row"
+    )
+    for col, noise in enumerate(settings):
+        for family in families:
+            arms = [r for r in rows if r["noise"] == noise and r["family"] == family]
+            arms.sort(key=lambda r: -1.0 if r["margin"] in (None, "") else float(r["margin"]))
+            if not arms:
+                continue
+            x = np.array([r["navigation_time"] for r in arms], dtype=float)
+            for row, prefix in ((0, "collision"), (1, "success")):
+                ax = axes[row, col]
+                y = np.array([r[f"{prefix}_rate"] for r in arms], dtype=float)
+                ax.errorbar(
+                    x,
+                    y,
+                    yerr=_interval(arms, prefix),
+                    color=colours[family],
+                    marker="o",
+                    ms=4,
+                    lw=1.2,
+                    capsize=3,
+                    label=family.upper(),
+                )
+                for r, xi, yi in zip(arms, x, y, strict=True):
+                    if r["margin"] not in (None, ""):
+                        ax.annotate(
+                            f"{float(r['margin']):g}",
+                            (xi, yi),
+                            textcoords="offset points",
+                            xytext=(4, 4),
+                            fontsize=7,
+                            color=colours[family],
+                        )
+        axes[0, col].set_title(noise)
+        axes[1, col].set_xlabel("navigation time [s]")
+        for ax in axes[:, col]:
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("collision rate")
+    axes[1, 0].set_ylabel("success rate")
+    if axes[0, 0].get_legend_handles_labels()[0]:
+        axes[0, 0].legend(fontsize=8)
+    fig.suptitle(
+        "Margin trade-off (labels: MUACP d_max, TCM d_min, COV k [m / -]; bars: 95 % Wilson)"
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=130, bbox_inches="tight")
     plt.close(fig)
