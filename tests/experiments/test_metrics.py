@@ -12,6 +12,7 @@ import pytest
 from tests.experiments.scripted import LANE_1, platoon, scripted, straight
 from tests.helpers import make_scenario
 
+from muacp.experiments.formation_check import AT_REST, FleetEnd, final_min_headway
 from muacp.experiments.metrics import EpisodeMetrics, VehicleMetrics, episode_metrics
 from muacp.models.footprint import polygon
 from muacp.models.vehicle import VehicleGeometry
@@ -258,3 +259,19 @@ def test_navigation_figures_are_the_tested_vehicles_windows():
     assert m.avg_velocity == pytest.approx((np.mean(20.0 + np.arange(8)) + 20.0) / 2)
     assert m.avg_heading == pytest.approx((6 * 0.04 / 8 + 0.0) / 2)
     assert m.success
+
+
+def test_a_follower_at_rest_has_no_time_headway():
+    """A follower at a numerically zero speed (a planner's 1e-18 m/s) beside the car it
+    follows used to give a headway of -1e17 s; below AT_REST it has none (the standstill
+    gap and the order check judge it), a follower just above it still counts."""
+    final = np.array([[100.0, 0.0, 0.0, 10.0], [98.0, 3.7, 0.0, 1e-18], [80.0, 0.0, 0.0, 10.0]])
+    lengths = np.full(3, 4.5)
+    fleet = FleetEnd((0, 1, 2), 1)
+    assert final_min_headway(final, lengths, [fleet]) == pytest.approx((98.0 - 80.0 - 4.5) / 10.0)
+    final[1, 3] = AT_REST
+    assert final_min_headway(final, lengths, [fleet]) == pytest.approx(
+        (100.0 - 98.0 - 4.5) / AT_REST
+    )
+    final[[1, 2], 3] = 0.0
+    assert final_min_headway(final, lengths, [fleet]) is None

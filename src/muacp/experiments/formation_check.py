@@ -85,13 +85,18 @@ def _bumper_gaps(final: np.ndarray, lengths: np.ndarray, fleet: FleetEnd) -> np.
     return x[:-1] - x[1:] - half[:-1] - half[1:]
 
 
+AT_REST = 0.1
+"""A follower slower than this has no time headway (the standstill gap judges it): a
+planner's numerically zero speed (1e-18 m/s) would give ``gap / v`` of +-1e17 s [m/s]."""
+
+
 def final_min_headway(
     final: np.ndarray, lengths: np.ndarray, fleets: Sequence[FleetEnd]
 ) -> float | None:
     """Smallest follower time headway ``bumper gap / follower speed`` across the fleets, in
     slot order [s] (negative: a follower ahead of the vehicle before it); None when no
-    fleet has a moving follower (followers at rest have no time headway: the standstill
-    gap judges them).
+    fleet has a moving follower (followers at rest, below :data:`AT_REST`, have no time
+    headway: the standstill gap judges them).
 
     :param final: final states ``(V, 4)``
     :param lengths: body lengths ``(V,)`` [m]
@@ -100,7 +105,7 @@ def final_min_headway(
     headways = []
     for fleet in fleets:
         v = final[list(fleet.order[1:]), 3]
-        moving = v > 0.0
+        moving = v >= AT_REST
         headways += list(_bumper_gaps(final, lengths, fleet)[moving] / v[moving])
     return float(min(headways)) if headways else None
 
