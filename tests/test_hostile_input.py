@@ -4,6 +4,7 @@ folder; accepted values are finite and plausible."""
 
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 import sys
@@ -455,3 +456,19 @@ def test_sweep_files_share_the_limits(tmp_path):
     with pytest.raises(ScenarioError, match=r"^experiment: bad YAML \(line 2\): duplicate key"):
         read_yaml(path, what="experiment")
     assert apply_overrides({"vehicles": [1]}, {"vehicles.0": 2}) == {"vehicles": [2]}
+
+
+@pytest.mark.parametrize("name", ["../escape", "a/b", "/abs", ".hidden", ""])
+def test_a_sweep_name_is_an_identifier_not_a_path(tmp_path, monkeypatch, capsys, name):
+    """The sweep's name names its default output folder runs/<name>-<timestamp>/: a path
+    in it would write outside runs/ (issue 14, item 1, for sweeps)."""
+    from muacp.experiments.experiment import sweep_from_file
+
+    path = tmp_path / "s.yaml"
+    path.write_text(f"name: {json.dumps(name)}\nscenarios: [lane_change_3]\n")
+    with pytest.raises(ScenarioError, match=r"^name: must be 1-64 letters"):
+        sweep_from_file(path)
+    monkeypatch.chdir(tmp_path)
+    assert main(["experiment", str(path), "--quiet"]) == 2
+    assert capsys.readouterr().err.startswith("muacp: error: name: must be")
+    assert not (tmp_path / "runs").exists() and not (tmp_path.parent / "escape").exists()

@@ -40,6 +40,7 @@ from typing import Any
 from muacp.experiments.jobs import Execution, Job, Row, run_seed
 from muacp.experiments.journal import MANIFEST, read_manifest
 from muacp.experiments.runner import ExperimentPlan, plain, run_plan, scenario_digests
+from muacp.models.checks import identifier
 from muacp.planning.factory import METHODS
 from muacp.scenario import ScenarioError, load_scenario, read_yaml
 
@@ -105,6 +106,10 @@ def sweep_from_file(path: str | Path) -> SweepConfig:
             )
     if not isinstance(data.get("name"), str):
         raise ScenarioError("name: missing or not a string")
+    try:  # it names the output folder, runs/<name>-<timestamp>/
+        identifier("name", data["name"])
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
     scenarios = data.get("scenarios")
     if (
         not isinstance(scenarios, list)
