@@ -89,6 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
     from muacp.experiments.margins import RUNS as MARGIN_RUNS
     from muacp.experiments.margins import SIGMAS, TAUS
     from muacp.planning.factory import METHODS
+    from muacp.uncertainty.settings import MAX_TIME
 
     parser = _Parser(prog="muacp", description="Multi-uncertainty aware cooperative planning.")
     parser.add_argument("--version", action="version", version=f"muacp {__version__}")
@@ -209,7 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     exp.add_argument(
         "--tau",
-        type=_floats_in(0.0, 1.0e6),
+        type=_floats_in(0.0, MAX_TIME),
         help="margins: perception error correlation times [s], comma-separated (default "
         f"{','.join(f'{v:g}' for v in TAUS)})",
     )
