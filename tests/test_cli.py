@@ -218,6 +218,21 @@ def test_bench_json_is_strict_and_written_whole(tmp_path, monkeypatch, capsys):
     capsys.readouterr()
 
 
+def test_bench_horizons_and_neighbours_choose_the_solver_part(monkeypatch, capsys):
+    from muacp.experiments import bench
+
+    seen = []
+    monkeypatch.setattr(bench, "solver_bench", lambda h, m, *a, **k: seen.append((h, m)) or [])
+    monkeypatch.setattr(bench, "episode_bench", lambda *a, **k: pytest.fail("no episodes"))
+    assert main(["bench", "--quick"]) == 0
+    assert main(["bench", "--horizons", "20,30", "--neighbours", "0,5"]) == 0
+    assert seen == [((20, 30), (5,)), ((20, 30), (0, 5))]
+    for bad in (["--horizons", "20,x"], ["--horizons", "1"], ["--neighbours", "-1"]):
+        assert _exit_code(["bench", *bad]) == 2
+        err = capsys.readouterr().err.strip().splitlines()[-1]
+        assert f"argument {bad[0]}: must be comma-separated integers" in err
+
+
 def _exit_code(args):
     """``main``'s exit code, argparse's errors included."""
     try:

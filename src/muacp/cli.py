@@ -82,6 +82,23 @@ _seed = _int_at_least(0)
 _positive_int = _int_at_least(1)
 
 
+def _ints_in(low: int, high: int):
+    """An argparse type: comma-separated integers, each in ``[low, high]``."""
+
+    def parse(text: str) -> tuple[int, ...]:
+        try:
+            values = tuple(int(v) for v in text.split(","))
+        except ValueError:
+            values = (low - 1,)
+        if not all(low <= v <= high for v in values):
+            raise argparse.ArgumentTypeError(
+                f"must be comma-separated integers in [{low}, {high}], got {text!r}"
+            )
+        return values
+
+    return parse
+
+
 def build_parser() -> argparse.ArgumentParser:
     from muacp import __version__
     from muacp.config import SOLVERS
@@ -253,8 +270,19 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--quick",
         action="store_true",
-        help="N = 20 with 5 neighbours only, both configurations, no episodes; with "
+        help="N = 20 and 30 with 5 neighbours only, both configurations, no episodes; with "
         "--scaling: 10 steps per point",
+    )
+    bench.add_argument(
+        "--horizons",
+        type=_ints_in(2, 200),
+        help="horizons N of the solver part, comma-separated (default 20,30,40; --quick 20,30)",
+    )
+    bench.add_argument(
+        "--neighbours",
+        type=_ints_in(0, 20),
+        help="neighbour counts M of the solver part, comma-separated (default 2,5,10; "
+        "--quick 5)",
     )
     bench.add_argument(
         "--steps",
@@ -809,15 +837,16 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         rows = episode_bench(_scenario_names(args.episodes), progress=show)
         _write_bench_json(args.json, rows)
         return 0
-    horizons, neighbours = ((20,), (5,)) if args.quick else ((20, 40), (2, 5, 10))
+    horizons, neighbours = ((20, 30), (5,)) if args.quick else ((20, 30, 40), (2, 5, 10))
+    horizons, neighbours = args.horizons or horizons, args.neighbours or neighbours
     rows = solver_bench(horizons, neighbours, args.steps or 60, progress=show)
     for r in ratios(rows):
         print(
             f"ratio reference/default N={r['N']} M={r['neighbours']}: median "
-            f"{r['median_ratio']:.2f}x, p99 {r['p99_ratio']:.2f}x; cost default/reference "
-            f"{r['cost_ratio']:.4f}"
+            f"{r['median_ratio']:.2f}x, p99 {r['p99_ratio']:.2f}x, CPU median "
+            f"{r['cpu_median_ratio']:.2f}x; cost default/reference {r['cost_ratio']:.4f}"
         )
-    if not args.quick:
+    if not args.quick and args.horizons is None and args.neighbours is None:
         rows += episode_bench(progress=show)
     _write_bench_json(args.json, rows)
     return 0

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from muacp.experiments.bench import GAP, bench_scenario, ratios, solver_bench
+from muacp.experiments.bench import GAP, bench_episode, bench_scenario, ratios, solver_bench
 from muacp.models.footprint import polygon
 from muacp.simulation.simulator import initial_state
 
@@ -49,3 +49,16 @@ def test_bench_scenario_with_fewer_than_two_neighbours_keeps_the_ego_lv():
     assert one.planner.neighbour_range > 50.0
     assert none.planner.neighbour_range < abs(lv[:2] - ego[:2]).max()  # the one slot stays empty
     assert one.planner.max_neighbours == none.planner.max_neighbours == 1
+
+
+def test_bench_ego_really_changes_lanes():
+    # the gap must pass the gap acceptance, or the benchmark times an ego cruising in its
+    # lane with zero inputs (trivial QPs): it did until session 8 (8.5 m gap)
+    sc = bench_scenario(20, 5, 60, "fast")
+    ep, clock = bench_episode(sc)
+    k = ep.ids.index("ego")
+    y = ep.states()[:, k, 1]
+    assert abs(y[0] - sc.road.lane_centre(1)) < 1e-9
+    assert abs(y[-1] - sc.road.lane_centre(0)) < 0.1  # in the bottom lane's centre
+    assert abs(ep.controls()[:, k, 1]).max() > 0.01  # it steered
+    assert len(clock.plan_cpu_s) == 60

@@ -2,7 +2,10 @@
 
 Solver part: for horizon ``N`` and neighbour count ``M``, one ego vehicle runs a fixed,
 seeded receding-horizon lane change (``steps`` steps, default 60) from the middle lane into
-an 8.5 m gap between two cars in the bottom lane, with ``M - 2`` more cars (seeded positions)
+a 25 m gap between two cars in the bottom lane (10.25 m free each side of the ego, above
+the gap acceptance ``margin + s_0 + T_a v`` of :class:`muacp.config.FormationSettings` at
+15 m/s, so the ego does merge: it is across by step 46; a gap the planner refuses would
+time an ego cruising in its lane), with ``M - 2`` more cars (seeded positions)
 in the other lanes; every other car drives at constant speed. ``M = 1`` keeps only the car
 ahead of the gap (the ego's LV); ``M = 0`` keeps it too (the fleet needs its LV) but outside
 ``planner.neighbour_range``, so the MPC's one slot (the fewest it builds) stays empty: the
@@ -39,10 +42,12 @@ from muacp.models.road import Road
 from muacp.planning.factory import make_planners
 from muacp.planning.interface import Planner, PlannerInput, PlannerOutput
 from muacp.scenario import load_scenario
-from muacp.simulation.simulator import Simulator
+from muacp.simulation.simulator import Episode, Simulator
 
-GAP = 8.5
-"""Bumper-to-bumper gap the ego merges into [m]."""
+GAP = 25.0
+"""Bumper-to-bumper gap the ego merges into [m] (until session 8 it was 8.5 m, which the gap
+acceptance of the interaction work refuses: the ego then cruised in its lane with zero
+inputs and the benchmark timed trivial QPs)."""
 EPISODES = ("lane_change_6", "platoon_12", "platoon_20", "platoon_50")
 
 
@@ -160,15 +165,21 @@ class CpuClock(Planner):
         return self.inner.plan(planner_input)  # pragma: no cover - plan() is overridden
 
 
-def solver_row(config: str, horizon: int, neighbours: int, steps: int) -> dict[str, Any]:
-    """One configuration's figures for horizon ``N`` and ``M`` neighbours (see the module
-    docstring)."""
-    sc = bench_scenario(horizon, neighbours, steps, CONFIGS[config])
+def bench_episode(sc: Scenario, label: str = "bench") -> tuple[Episode, CpuClock]:
+    """The solver benchmark's episode of ``sc``: the ego's MPC (on a :class:`CpuClock`)
+    among cars that cruise; the episode and the ego's clock."""
     ego = CpuClock(make_planners(sc)["ego"])
     planners = {
         v.id: (ego if v.id == "ego" else Cruise(sc.planner.horizon, sc.dt)) for v in sc.vehicles
     }
-    ep = Simulator(sc).run(planners, config)
+    return Simulator(sc).run(planners, label), ego
+
+
+def solver_row(config: str, horizon: int, neighbours: int, steps: int) -> dict[str, Any]:
+    """One configuration's figures for horizon ``N`` and ``M`` neighbours (see the module
+    docstring)."""
+    sc = bench_scenario(horizon, neighbours, steps, CONFIGS[config])
+    ep, ego = bench_episode(sc, config)
     k = ep.ids.index("ego")
     outs = [r.vehicles[k].output for r in ep.records]
     ms = np.array([o.solve_time_s * 1e3 for o in outs])
@@ -209,7 +220,7 @@ def solver_row(config: str, horizon: int, neighbours: int, steps: int) -> dict[s
 
 
 def solver_bench(
-    horizons=(20, 40), neighbours=(2, 5, 10), steps: int = 60, progress=None
+    horizons=(20, 30, 40), neighbours=(2, 5, 10), steps: int = 60, progress=None
 ) -> list[dict[str, Any]]:
     """Reference and default configuration, interleaved, for every ``N`` and ``M``."""
     rows = []
@@ -253,7 +264,8 @@ def episode_bench(names=EPISODES, progress=None) -> list[dict[str, Any]]:
 
 
 def ratios(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Reference over default median and p99, per ``N`` and ``M``."""
+    """Reference over default: wall median and p99, CPU median, per ``N`` and ``M``; and
+    the closed-loop cost of the default over the reference's."""
     out = []
     for ref in (r for r in rows if r["config"] == "reference"):
         dflt = next(
@@ -269,6 +281,7 @@ def ratios(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 "neighbours": ref["neighbours"],
                 "median_ratio": ref["median_ms"] / dflt["median_ms"],
                 "p99_ratio": ref["p99_ms"] / dflt["p99_ms"],
+                "cpu_median_ratio": ref["cpu_median_ms"] / dflt["cpu_median_ms"],
                 "cost_ratio": dflt["cost"] / ref["cost"],
             }
         )

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from muacp.planning.compiled import compiled
 from muacp.planning.problem import MPCSpec
 
 CORNER_SIGNS = ((1.0, 1.0), (1.0, -1.0), (-1.0, -1.0), (-1.0, 1.0))
@@ -34,9 +35,11 @@ def _best(candidates: list[tuple], better) -> tuple:
     return best
 
 
-def plane_function(spec: MPCSpec, exact: bool = True) -> ca.Function:
-    """The separating plane of every (neighbour, step) pair: unit normals ``(2, M N)`` from
-    the neighbour towards the ego, and the neighbour's support ``max_{q in nb} n . q``.
+def pair_function(exact: bool = True) -> ca.Function:
+    """The separating plane of one (ego, neighbour) pair: ``(ego pose, neighbour pose,
+    neighbour half extents, ego half extents) -> (unit normal from the neighbour towards the
+    ego, the neighbour's support max_{q in nb} n . q)``; the same for every spec, so that a build
+    serves every spec with the same pair count (:func:`plane_function`).
 
     The separating-axis test in closed form: along an edge normal ``a`` of either box the
     gap is ``|a . (p_ego - p_nb)|`` less both boxes' extents along ``a``; of the four edge
@@ -47,12 +50,12 @@ def plane_function(spec: MPCSpec, exact: bool = True) -> ca.Function:
     disjoint rectangles are a corner of one and the nearest point of the other, found by
     clamping the corner into the other box's frame (8 candidates).
     :func:`muacp.planning.obca.separating_planes` is the NumPy reference (corner-to-edge
-    search). One pair is built symbolically and mapped over the ``M N`` pairs (columns
-    ``j N + k``)."""
+    search)."""
     ego = ca.SX.sym("ego", 3)
     nb = ca.SX.sym("nb", 3)
     nb_half = ca.SX.sym("nb_half", 2)
-    el, ew = spec.geometry.length / 2, spec.geometry.width / 2
+    ego_half = ca.SX.sym("ego_half", 2)
+    el, ew = ego_half[0], ego_half[1]
     bl, bw = nb_half[0], nb_half[1]
     ce, se = ca.cos(ego[2]), ca.sin(ego[2])
     cb, sb = ca.cos(nb[2]), ca.sin(nb[2])
@@ -91,7 +94,18 @@ def plane_function(spec: MPCSpec, exact: bool = True) -> ca.Function:
     support = (
         nx * nb[0] + ny * nb[1] + bl * ca.fabs(nx * cb + ny * sb) + bw * ca.fabs(ny * cb - nx * sb)
     )
-    pair = ca.Function(
-        "fast_plane" if exact else "fast_axis", [ego, nb, nb_half], [ca.vertcat(nx, ny), support]
+    return ca.Function(
+        "muacp_plane" if exact else "muacp_axis",
+        [ego, nb, nb_half, ego_half],
+        [ca.vertcat(nx, ny), support],
     )
-    return pair.map(spec.slots * spec.horizon)
+
+
+def plane_function(spec: MPCSpec, exact: bool = True) -> ca.Function:
+    """The separating plane of every (neighbour, step) pair of ``spec``: inputs the ego
+    poses ``(3, M N)``, the neighbour poses ``(3, M N)`` and half extents ``(2, M N)``
+    (columns ``j N + k``) and the ego's half extents ``(2,)``; outputs the unit normals
+    ``(2, M N)`` and supports ``(1, M N)``: :func:`pair_function` mapped over the ``M N``
+    pairs, compiled where a C compiler is at hand (one build per pair count)."""
+    name = "fast_plane" if exact else "fast_axis"
+    return compiled(pair_function(exact).map(name, "serial", spec.slots * spec.horizon, [3], []))

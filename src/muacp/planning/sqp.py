@@ -164,6 +164,7 @@ class FastMPC:
         self._diff = diff
         self._h_const = np.diag(self._wu) + diff.T @ (self._wdu[:, None] * diff)
         self._radius = float(np.hypot(spec.geometry.length, spec.geometry.width) / 2)
+        self._ego_half = np.array([spec.geometry.length / 2, spec.geometry.width / 2])
         # the rows after the planes are hard (column -1): the road / lane-corridor edges (an
         # upper and a lower row per step), then heading, speed and rates
         self._hard_columns = np.full(6 * n, -1)
@@ -189,7 +190,9 @@ class FastMPC:
         # CasADi reads matrices column-major: a C-order (K, 3) array is the (3, K) matrix
         ego = np.tile(states[:, :3], (m, 1))  # pair j N + k
         halves = np.repeat(np.asarray(nb_half, float), n, axis=0)
-        normals, support = self._planes_fn[exact](ego, nb_poses.reshape(-1, 3), halves)
+        normals, support = self._planes_fn[exact](
+            ego, nb_poses.reshape(-1, 3), halves, self._ego_half
+        )
         return normals.reshape(m, n, 2).copy(), support.reshape(m, n) + margins
 
     def _objective(
