@@ -383,7 +383,7 @@ class FastMPC:
         h_arg[:nu, :nu] = lin.hess
         # the QP is eq. (16) halved (gradient S'W e, Hessian S'W S): so are the penalties
         h_slack, g_slack = soft_penalty_qp(wt)
-        h_arg[range(nu, nv), range(nu, nv)] = np.concatenate([h_slack, np.ones(pad)])
+        h_arg.reshape(-1)[nu * (nv + 1) :: nv + 1] = np.concatenate([h_slack, np.ones(pad)])
         buf.args[index["g"]][:] = np.concatenate([lin.grad, g_slack, np.zeros(pad)])
         buf.args[index["lbx"]][:] = np.concatenate([lbx, np.zeros(nv - nu)])
         buf.args[index["ubx"]][:] = np.concatenate([ubx, np.full(len(used), np.inf), np.zeros(pad)])
