@@ -14,6 +14,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -65,6 +66,21 @@ class Message:
     def self_report(self, state: np.ndarray) -> Detection:
         """The sender's report of itself at ``state``: its own box, confidence 1."""
         return Detection(self.sender, state, self.size[0], self.size[1], 1.0, self.sender)
+
+    @cached_property
+    def all_finite(self) -> bool:
+        """Every number of the message (state, plan, the detections it relays) is finite.
+
+        Worked out once per message: a broadcast reaches every receiver as the same
+        object, and every receiver screens it (:func:`muacp.planning.world.implausible`),
+        so asking each time cost ``N^2`` tests over ``N`` detections each a step (in
+        ``platoon_50`` most of the planning time). A message is never changed in place
+        (a fault that corrupts one makes a new one, ``dataclasses.replace``)."""
+        parts = [np.ravel(self.state)]
+        if self.plan is not None:
+            parts.append(np.ravel(self.plan))
+        parts.extend(np.ravel(d.state) for d in self.detections)
+        return bool(np.isfinite(np.concatenate(parts)).all())
 
 
 class Perception(ABC):

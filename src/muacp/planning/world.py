@@ -138,17 +138,6 @@ class PlanMemory:
         return out
 
 
-def _finite(msg: Message) -> bool:
-    """Every number of the message (state, plan, the detections it relays) is finite: one
-    check over them all (every receiver screens every message, so this runs N^2 times a
-    step, over N detections each)."""
-    parts = [np.ravel(msg.state)]
-    if msg.plan is not None:
-        parts.append(np.ravel(msg.plan))
-    parts.extend(np.ravel(d.state) for d in msg.detections)
-    return bool(np.isfinite(np.concatenate(parts)).all())
-
-
 def implausible(msg: Message, last: Message | None, limits: Limits, dt: float) -> str | None:
     """Why a received message cannot be true, or None when it can (a pure check against
     bad data, injected or real).
@@ -162,7 +151,7 @@ def implausible(msg: Message, last: Message | None, limits: Limits, dt: float) -
 
     :param dt: the step [s]
     """
-    if not _finite(msg):
+    if not msg.all_finite:
         return "not finite"
     v = float(msg.state[3])
     if not -SPEED_TOLERANCE <= v <= limits.v_max + SPEED_TOLERANCE:

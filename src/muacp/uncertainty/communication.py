@@ -78,9 +78,11 @@ def max_score_fusion(
         else:
             own_state = advance(msg.state, age)
         report = msg.self_report(own_state)
-        if report.id not in best or report.confidence > best[report.id].confidence:
+        held = best.get(report.id)
+        if held is None or report.confidence > held.confidence:
             best[report.id] = report
         for d in msg.detections:  # moved to the present only when it wins
-            if d.id != ego and (d.id not in best or d.confidence > best[d.id].confidence):
+            held = best.get(d.id)
+            if (held is None or d.confidence > held.confidence) and d.id != ego:
                 best[d.id] = replace(d, state=advance(d.state, age))
     return {vid: FusedTrack(det, plans.get(vid)) for vid, det in best.items()}
