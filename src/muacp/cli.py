@@ -281,8 +281,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--neighbours",
         type=_ints_in(0, 20),
-        help="neighbour counts M of the solver part, comma-separated (default 2,5,10; "
-        "--quick 5)",
+        help="neighbour counts M of the solver part, comma-separated (default 2,5,10; --quick 5)",
     )
     bench.add_argument(
         "--steps",
