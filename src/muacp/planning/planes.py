@@ -107,5 +107,6 @@ def plane_function(spec: MPCSpec, exact: bool = True) -> ca.Function:
     (columns ``j N + k``) and the ego's half extents ``(2,)``; outputs the unit normals
     ``(2, M N)`` and supports ``(1, M N)``: :func:`pair_function` mapped over the ``M N``
     pairs, compiled where a C compiler is at hand (one build per pair count)."""
-    name = "fast_plane" if exact else "fast_axis"
-    return compiled(pair_function(exact).map(name, "serial", spec.slots * spec.horizon, [3], []))
+    pairs = spec.slots * spec.horizon
+    name = f"{'fast_plane' if exact else 'fast_axis'}_{pairs}"  # one symbol per library
+    return compiled(pair_function(exact).map(name, "serial", pairs, [3], []))
