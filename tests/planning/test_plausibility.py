@@ -42,6 +42,21 @@ def test_anything_not_finite_is_rejected(bad):
     assert implausible(bad, None, LIMITS, DT) == "not finite"
 
 
+def test_finiteness_is_worked_out_once_per_message(monkeypatch):
+    good = msg(1, 0.75, detections=(Detection("c", np.array([1.0, 2.0, 0.0, 1.0]), 4.5, 1.8),))
+    calls = []
+    real = np.isfinite
+    monkeypatch.setattr(np, "isfinite", lambda a: calls.append(a.size) or real(a))
+    for _ in range(5):  # five receivers screen the same broadcast
+        assert good.all_finite
+    assert calls == [8]  # one test over its state and the detection it relays
+    # a corrupting fault makes a new message (dataclasses.replace): judged afresh
+    from dataclasses import replace
+
+    bad = replace(good, state=np.full(4, np.nan))
+    assert not bad.all_finite and good.all_finite and len(calls) == 2
+
+
 def test_impossible_speeds_and_jumps_are_rejected():
     assert "speed" in implausible(msg(1, 0.75, v=45.0), msg(0, 0.0), LIMITS, DT)
     assert "speed" in implausible(msg(1, 0.75, v=-3.0), None, LIMITS, DT)
