@@ -218,6 +218,21 @@ def test_bench_json_is_strict_and_written_whole(tmp_path, monkeypatch, capsys):
     capsys.readouterr()
 
 
+def test_bench_planes_prints_and_writes_its_rows(tmp_path, monkeypatch, capsys):
+    from muacp.experiments import bench
+
+    row = {"function": "planes", "pairs": 150, "calls": 1, "compiled": True, "vm_us": 2.0}
+    row |= {"compiled_us": 1.0, "speedup": 2.0, "identical": True}
+    monkeypatch.setattr(bench, "plane_bench", lambda: [row])
+    out = tmp_path / "p.json"
+    assert main(["bench", "--planes", "--json", str(out)]) == 0
+    assert json.loads(out.read_text()) == [row]
+    assert (
+        "planes 150 pairs: virtual machine 2.0 us, compiled 1.0 us (2.0x)"
+        in capsys.readouterr().out
+    )
+
+
 def test_bench_horizons_and_neighbours_choose_the_solver_part(monkeypatch, capsys):
     from muacp.experiments import bench
 

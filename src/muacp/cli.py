@@ -307,6 +307,12 @@ def build_parser() -> argparse.ArgumentParser:
         "else runs/bench-scaling-<timestamp>/)",
     )
     bench.add_argument(
+        "--planes",
+        action="store_true",
+        help="only the plane functions of the fast path: CPU time a call, compiled and "
+        "uncompiled (N = 30, 5 neighbours), and whether they agree bit for bit",
+    )
+    bench.add_argument(
         "--episodes",
         help="only these bundled scenarios' episodes, comma-separated (no solver part), "
         "e.g. platoon_20,platoon_50",
@@ -832,6 +838,19 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         return _bench_scaling(args, show)
     if args.reference or args.out is not None:
         raise ScenarioError(f"{'--reference' if args.reference else '--out'}: only with --scaling")
+    if args.planes:
+        from muacp.experiments.bench import plane_bench
+
+        rows = plane_bench()
+        for r in rows:
+            print(
+                f"{r['function']:<6} {r['pairs']} pairs: virtual machine {r['vm_us']:.1f} us, "
+                f"compiled {r['compiled_us']:.1f} us ({r['speedup']:.1f}x"
+                f"{'' if r['compiled'] else ', no compiler: both uncompiled'}); "
+                f"identical: {r['identical']}"
+            )
+        _write_bench_json(args.json, rows)
+        return 0
     if args.episodes is not None:
         rows = episode_bench(_scenario_names(args.episodes), progress=show)
         _write_bench_json(args.json, rows)

@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
-from muacp.experiments.bench import GAP, bench_episode, bench_scenario, ratios, solver_bench
+from muacp.experiments.bench import (
+    GAP,
+    bench_episode,
+    bench_scenario,
+    plane_bench,
+    ratios,
+    solver_bench,
+)
 from muacp.models.footprint import polygon
 from muacp.simulation.simulator import initial_state
 
@@ -62,3 +69,13 @@ def test_bench_ego_really_changes_lanes():
     assert abs(y[-1] - sc.road.lane_centre(0)) < 0.1  # in the bottom lane's centre
     assert abs(ep.controls()[:, k, 1]).max() > 0.01  # it steered
     assert len(clock.plan_cpu_s) == 60
+
+
+def test_plane_bench_times_both_and_checks_they_agree():
+    from muacp.planning.compiled import compiler
+
+    rows = plane_bench(horizon=5, slots=2, calls=5)
+    assert [r["function"] for r in rows] == ["planes", "axes"]
+    for r in rows:
+        assert r["pairs"] == 10 and r["vm_us"] > 0 and r["compiled_us"] > 0
+        assert r["identical"] and r["compiled"] == (compiler() is not None)

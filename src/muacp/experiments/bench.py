@@ -263,6 +263,58 @@ def episode_bench(names=EPISODES, progress=None) -> list[dict[str, Any]]:
     return rows
 
 
+def plane_bench(
+    horizon: int = 30, slots: int = 5, calls: int = 2000, seed: int = 0
+) -> list[dict[str, Any]]:
+    """CPU time [us] of one call of the fast path's plane functions (exact planes and
+    separating axes, :mod:`muacp.planning.planes`) over ``slots * horizon`` seeded pairs,
+    compiled (:mod:`muacp.planning.compiled`) and run by CasADi's virtual machine, and
+    whether the two give the same numbers bit for bit."""
+    from muacp.planning.compiled import compiled
+    from muacp.planning.planes import pair_function
+    from muacp.planning.qp import Buffered
+
+    rng = np.random.default_rng(seed)
+    k = slots * horizon
+
+    def poses() -> np.ndarray:
+        return np.column_stack(
+            [rng.uniform(-20, 20, k), rng.uniform(-6, 6, k), rng.normal(0.0, 0.3, k)]
+        )
+
+    args = (poses(), poses(), np.column_stack([rng.uniform(1, 8, k), rng.uniform(0.8, 1.3, k)]))
+    args += (np.array([2.25, 0.9]),)
+    rows = []
+    for exact in (True, False):
+        vm = pair_function(exact).map(
+            f"bench_{'plane' if exact else 'axis'}_{k}", "serial", k, [3], []
+        )
+        fns = {"vm": vm, "compiled": compiled(vm)}
+        us, outs = {}, {}
+        for label, fn in fns.items():
+            buf = Buffered(fn)
+            outs[label] = [r.copy() for r in buf(*args)]
+            start = time.process_time()
+            for _ in range(calls):
+                buf.run()
+            us[label] = (time.process_time() - start) / calls * 1e6
+        rows.append(
+            {
+                "function": "planes" if exact else "axes",
+                "pairs": k,
+                "calls": calls,
+                "compiled": fns["compiled"] is not vm,
+                "vm_us": us["vm"],
+                "compiled_us": us["compiled"],
+                "speedup": us["vm"] / us["compiled"],
+                "identical": all(
+                    np.array_equal(a, b) for a, b in zip(outs["vm"], outs["compiled"], strict=True)
+                ),
+            }
+        )
+    return rows
+
+
 def ratios(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Reference over default: wall median and p99, CPU median, per ``N`` and ``M``; and
     the closed-loop cost of the default over the reference's."""
