@@ -231,6 +231,9 @@ def test_bench_planes_prints_and_writes_its_rows(tmp_path, monkeypatch, capsys):
         "planes 150 pairs: virtual machine 2.0 us, compiled 1.0 us (2.0x)"
         in capsys.readouterr().out
     )
+    for other in (["--quick"], ["--episodes", "platoon_20"], ["--horizons", "20"]):
+        assert main(["bench", "--planes", *other]) == 2
+        assert capsys.readouterr().err.strip() == f"muacp: error: {other[0]}: not with --planes"
 
 
 def test_bench_horizons_and_neighbours_choose_the_solver_part(monkeypatch, capsys):

@@ -841,6 +841,15 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if args.planes:
         from muacp.experiments.bench import plane_bench
 
+        for flag, given in (
+            ("--quick", args.quick),
+            ("--episodes", args.episodes is not None),
+            ("--horizons", args.horizons is not None),
+            ("--neighbours", args.neighbours is not None),
+        ):
+            if given:
+                raise ScenarioError(f"{flag}: not with --planes")
+
         rows = plane_bench()
         for r in rows:
             print(

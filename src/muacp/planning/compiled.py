@@ -4,7 +4,8 @@ compiler, cached on disk.
 The fast path (:mod:`muacp.planning.sqp`) evaluates the separating plane of eq. (14) for
 every (neighbour, step) pair at every SQP iteration (:func:`muacp.planning.planes.pair_function`,
 mapped over the ``M N`` pairs). CasADi's virtual machine spends about a microsecond a pair
-there; the same expression graph compiled to C takes a fifth of that (``muacp bench``). The C
+there; the same expression graph compiled to C takes a quarter to an eighth of that
+(``muacp bench --planes``, which also checks that the two agree bit for bit). The C
 code is CasADi's own code generation of the function; it is built with ``-O2
 -ffp-contract=off`` (no fused multiply-adds, so the compiled function computes exactly what
 the virtual machine computes: the same operations in the same order, IEEE double) and the
@@ -12,9 +13,10 @@ shared library is named by the hash of the code and the compiler command, so a c
 function builds anew and every process (a process pool, Ray workers) shares one build.
 
 Where no C compiler is found, or the build fails, the function is used as it is (the same
-results, slower), and that is logged once. ``MUACP_COMPILE=0`` turns compiling off;
-``MUACP_CACHE`` names the cache folder (default ``$XDG_CACHE_HOME/muacp`` or
-``~/.cache/muacp``); ``CC`` names the compiler (default ``cc``, then ``gcc``, then ``clang``).
+results, slower): logged at info level (no compiler) or as a warning (a failed build).
+``MUACP_COMPILE=0`` turns compiling off; ``MUACP_CACHE`` names the cache folder (default
+``$XDG_CACHE_HOME/muacp`` or ``~/.cache/muacp``); ``CC`` names the compiler (default ``cc``,
+then ``gcc``, then ``clang``).
 """
 
 from __future__ import annotations
