@@ -17,6 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from muacp.planning.threads import limit_blas_threads
 from muacp.scenario import ScenarioError, bundled_names, load_scenario, parse_override
 
 if TYPE_CHECKING:
@@ -932,6 +933,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``muacp`` console script."""
     args = build_parser().parse_args(argv)
     configure_logging(args.verbose, args.quiet)
+    limit_blas_threads()
     try:
         if args.command == "export":
             return _cmd_export(args)

@@ -95,8 +95,10 @@ def run_job(job: Job) -> Row:
     episode raised, the exception's type and message (the row then has only the job's
     labels, scenario, method, sim, run and seed)."""
     from muacp.experiments.run import make_plant, run_episode
+    from muacp.planning.threads import limit_blas_threads
     from muacp.scenario import load_scenario
 
+    limit_blas_threads()  # pool and Ray workers: one process per episode, one BLAS thread
     name = job.scenario
     try:
         scenario = load_scenario(job.scenario, dict(job.overrides))
