@@ -40,7 +40,7 @@ class Buffered:
         return self.res
 
 
-@functools.lru_cache(maxsize=64)
+@functools.lru_cache(maxsize=128)
 def qp_solver(variables: int, rows: int) -> ca.Function:
     """A dense DAQP solver for ``variables`` unknowns and ``rows`` constraint rows."""
     return ca.conic(
@@ -51,7 +51,10 @@ def qp_solver(variables: int, rows: int) -> ca.Function:
     )
 
 
-ROW_BUCKET = 64
-"""QP solvers are built for row counts in multiples of this, the spare rows left free."""
+ROW_BUCKET = 32
+"""QP solvers are built for row counts in multiples of this, the spare rows left free (zero
+rows without bounds: they never bind, but DAQP still transforms them, so fewer spare rows are
+faster; 32 instead of 64 cut the N = 30 bench solve by ~16 %, the same plans bit for bit,
+README "Session 9"; a solver costs ~0.4 ms to build, once per size and process)."""
 SLACK_BUCKET = 8
 """... and for slack counts in multiples of this, the spare slacks fixed at 0."""
