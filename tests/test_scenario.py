@@ -69,9 +69,9 @@ def test_exponent_floats_are_numbers(tmp_path):
 def test_overrides_reach_nested_fields_and_list_entries(tmp_path):
     path = _write(tmp_path, GOOD)
     sc = load_scenario(
-        path, {"planner.horizon": 30, "vehicles.1.x": 4.0, "communication.sigma": 0.5}
+        path, {"planner.horizon": 40, "vehicles.1.x": 4.0, "communication.sigma": 0.5}
     )
-    assert sc.planner.horizon == 30 and sc.vehicle("fv1").x == 4.0
+    assert sc.planner.horizon == 40 and sc.vehicle("fv1").x == 4.0
     assert sc.communication.sigma.value(0.0) == 0.5
     with pytest.raises(ScenarioError, match=r"^vehicles.2.x: vehicles has 2 entries"):
         load_scenario(path, {"vehicles.2.x": 1.0})

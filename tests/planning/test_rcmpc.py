@@ -43,7 +43,8 @@ def test_plan_is_ok_and_starts_a_lane_change(scenario):
     planners = make_planners(scenario)
     out = planners["fv"].plan(_input(scenario, "fv"))
     assert out.status.outcome is Outcome.OK and not out.backup
-    assert out.trajectory.shape == (21, 4) and out.inputs.shape == (20, 2)
+    n = scenario.planner.horizon
+    assert out.trajectory.shape == (n + 1, 4) and out.inputs.shape == (n, 2)
     assert out.trajectory[0] == pytest.approx(initial_state(scenario, "fv"))
     assert out.trajectory[-1, 1] < out.trajectory[0, 1]  # heading for lane 0
     assert out.compute_time_s > 0
@@ -110,8 +111,10 @@ def test_two_way_fleet_plans_in_its_own_frame():
     out = make_planners(sc)["lv"].plan(_input(sc, "lv"))
     assert out.status.outcome is Outcome.OK
     assert out.trajectory[-1, 0] < out.trajectory[0, 0]  # drives towards -x
-    assert out.trajectory[:, 1] == pytest.approx(np.full(21, sc.road.lane_centre(3)), abs=1e-3)
-    assert out.trajectory[:, 2] == pytest.approx(np.full(21, np.pi), abs=1e-3)
+    assert out.trajectory[:, 1] == pytest.approx(
+        np.full(sc.planner.horizon + 1, sc.road.lane_centre(3)), abs=1e-3
+    )
+    assert out.trajectory[:, 2] == pytest.approx(np.full(sc.planner.horizon + 1, np.pi), abs=1e-3)
 
 
 def test_predictions_shift_plans_and_extend_at_constant_velocity():

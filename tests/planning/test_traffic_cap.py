@@ -52,7 +52,9 @@ def test_planner_slows_behind_traffic_not_behind_its_fleet():
     ahead = [60.0, sc.road.lane_centre(0), 0.0, 8.0]
     lv = make_planners(sc)["lv"]
     out = lv.plan(_input("lv", ego, {"hw0": ahead}))
-    cap = following_speed(15.0, 0.0, 15.0, 60.0 - 20.0 - 4.5, 8.0, 21, sc.dt, sc.limits)
+    cap = following_speed(
+        15.0, 0.0, 15.0, 60.0 - 20.0 - 4.5, 8.0, sc.planner.horizon + 1, sc.dt, sc.limits
+    )
     assert out.status.outcome is Outcome.OK
     assert np.all(out.trajectory[1:, 3] <= cap[1:] + 0.05 + 1e-6)  # the bound held
     assert out.trajectory[-1, 3] < 14.0
