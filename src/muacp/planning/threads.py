@@ -20,6 +20,7 @@ calls it in its worker; a program that drives the planner itself calls it once (
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 
 THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 """Environment variables by which a user chooses the BLAS thread count themselves."""
@@ -27,7 +28,7 @@ THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"
 _applied = False
 
 
-def user_chose_threads(environ: os._Environ[str] | dict[str, str] | None = None) -> bool:
+def user_chose_threads(environ: Mapping[str, str] | None = None) -> bool:
     """Whether the environment sets a BLAS thread count (then it is not overridden)."""
     env = os.environ if environ is None else environ
     return any(env.get(name, "").strip() for name in THREAD_VARIABLES)
