@@ -10,12 +10,15 @@ run's seed, so every method sees the same noise for the same seed; so do the sce
 injected faults (:mod:`muacp.simulation.faults`), which wrap the perception, the channel,
 the planners and the commands only when the scenario has any. The simulator talks to
 planners only through :class:`muacp.planning.interface.Planner`; it knows nothing of how
-they plan.
+they plan. Python's garbage collector runs between steps, not inside the planning calls
+(:func:`garbage_between_steps`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import gc
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -207,30 +210,32 @@ class Simulator:
         broadcasts: tuple[Message, ...] = ()
         records = []
         n_steps = sc.steps if steps is None else steps
-        for t in tqdm(
-            range(n_steps),
-            desc=f"{sc.name} [{method}, {plant.name}]",
-            unit="step",
-            disable=not progress,
-            leave=False,
-        ):
-            seen = {**truth, **{k: v.state for k, v in traffic.items()}}
-            if faults:
-                faults.begin(t)
-            steps_now = self._plan_all(loop, t, truth, seen, last_input, broadcasts)
-            records.append(
-                StepRecord(t, tuple(steps_now), tuple((k, v.state) for k, v in traffic.items()))
-            )
-            broadcasts = _broadcasts(steps_now, t, truth, loop.geometry)
-            commands = {v.id: np.asarray(v.output.control, dtype=float) for v in steps_now}
-            for vid, command in commands.items():
-                last_input[vid] = clip_command(command, sc.limits)
-            if faults:  # after last_input: the planner knows what it commanded
-                commands = faults.commands(t, commands)
-            truth = plant.step(commands, t * sc.dt, motion_rng)
-            traffic = plant.traffic()
-            if set(traffic) != set(loop.traffic_geometry):
-                raise RuntimeError(f"{plant.name}: the set of traffic vehicles changed")
+        with garbage_between_steps() as between_steps:
+            for t in tqdm(
+                range(n_steps),
+                desc=f"{sc.name} [{method}, {plant.name}]",
+                unit="step",
+                disable=not progress,
+                leave=False,
+            ):
+                seen = {**truth, **{k: v.state for k, v in traffic.items()}}
+                if faults:
+                    faults.begin(t)
+                steps_now = self._plan_all(loop, t, truth, seen, last_input, broadcasts)
+                records.append(
+                    StepRecord(t, tuple(steps_now), tuple((k, v.state) for k, v in traffic.items()))
+                )
+                broadcasts = _broadcasts(steps_now, t, truth, loop.geometry)
+                commands = {v.id: np.asarray(v.output.control, dtype=float) for v in steps_now}
+                for vid, command in commands.items():
+                    last_input[vid] = clip_command(command, sc.limits)
+                if faults:  # after last_input: the planner knows what it commanded
+                    commands = faults.commands(t, commands)
+                truth = plant.step(commands, t * sc.dt, motion_rng)
+                traffic = plant.traffic()
+                if set(traffic) != set(loop.traffic_geometry):
+                    raise RuntimeError(f"{plant.name}: the set of traffic vehicles changed")
+                between_steps()
         return Episode(
             sc,
             method,
@@ -329,3 +334,24 @@ def _broadcasts(
         )
         for v in steps_now
     )
+
+
+@contextmanager
+def garbage_between_steps() -> Iterator[Callable[[], None]]:
+    """Python's cyclic garbage collector held to the gaps between steps for one run.
+
+    Left automatic, a full collection can start inside any planning call and stop it for
+    tens of milliseconds (the interaction suite on the quiet machine: 10 of 35 episodes had a
+    solve above 50 ms with no fallback, none with the collector off; README "Session 9").
+    Inside the block automatic collection is off; the callable it yields collects the
+    youngest generation (what the last step left) and is called between steps, after the
+    planning calls; on leaving, a full collection runs and the collector is as it was.
+    Nothing computed changes: the collector frees memory, it never touches a value."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield lambda: gc.collect(0)
+    finally:
+        if was_enabled:
+            gc.enable()
+        gc.collect()
