@@ -54,7 +54,8 @@ def qp_solver(variables: int, rows: int) -> ca.Function:
 ROW_BUCKET = 32
 """QP solvers are built for row counts in multiples of this, the spare rows left free (zero
 rows without bounds: they never bind, but DAQP still transforms them, so fewer spare rows are
-faster; 32 instead of 64 cut the N = 30 bench solve by ~16 %, the same plans bit for bit,
-README "Session 9"; a solver costs ~0.4 ms to build, once per size and process)."""
+faster; 32 instead of 64 cut the N = 30 bench solve's CPU by 8 % on a quiet machine and 16 %
+under load, the same plans bit for bit, ``docs/bench/session9/row_bucket.py``; a solver costs
+~0.4 ms to build, once per size and process)."""
 SLACK_BUCKET = 8
 """... and for slack counts in multiples of this, the spare slacks fixed at 0."""

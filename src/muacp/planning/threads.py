@@ -4,9 +4,10 @@ The fast path's linear algebra (the Gauss-Newton Hessian ``S^T Q_z S`` of eq. 16
 reach ``|A| x_max``) is small dense BLAS work: ``(2N x 4N)`` by ``(4N x 2N)`` at horizon
 ``N``. From about ``N = 40`` OpenBLAS splits such products over its threads, which costs
 more than it saves on matrices this size, and oversubscribes the cores when several
-episodes run side by side (``muacp experiment --jobs``): on this 2-core machine with an
-experiment beside it, a ``N = 60`` bench episode took 13-16 s with one BLAS thread and
-30-57 s with OpenBLAS's default (README, "One BLAS thread"). Parallelism in this project is
+episodes run side by side (``muacp experiment --jobs``): on a 2-core machine with an
+experiment beside it, the bench's median solve at ``N = 40`` took 3.5-3.9 ms of CPU with
+one BLAS thread and 28-30 ms with two (``muacp bench --scaling --quick``, with and without
+``OPENBLAS_NUM_THREADS=2``; README, "Session 9: one BLAS thread"). Parallelism in this project is
 one process per episode (the process pool, Ray), never threads inside a solve.
 
 :func:`limit_blas_threads` caps BLAS at one thread through ``threadpoolctl`` (it works after
@@ -34,10 +35,10 @@ def user_chose_threads(environ: Mapping[str, str] | None = None) -> bool:
     return any(env.get(name, "").strip() for name in THREAD_VARIABLES)
 
 
-def limit_blas_threads(threads: int = 1) -> bool:
-    """Cap the BLAS libraries loaded in this process at ``threads`` threads, once per
-    process; False (nothing done) when the environment chose a count or ``threadpoolctl``
-    is missing, True when the cap is in place."""
+def limit_blas_threads() -> bool:
+    """Cap the BLAS libraries loaded in this process at one thread, once per process; False
+    (nothing done) when the environment chose a count or ``threadpoolctl`` is missing, True
+    when the cap is in place."""
     global _applied
     if _applied:
         return True
@@ -49,6 +50,6 @@ def limit_blas_threads(threads: int = 1) -> bool:
         from threadpoolctl import threadpool_limits
     except ImportError:  # pragma: no cover - a core dependency; kept optional for embedders
         return False
-    threadpool_limits(limits=threads, user_api="blas")
+    threadpool_limits(limits=1, user_api="blas")
     _applied = True
     return True

@@ -345,7 +345,8 @@ def garbage_between_steps() -> Iterator[Callable[[], None]]:
     solve above 50 ms with no fallback, none with the collector off; README "Session 9").
     Inside the block automatic collection is off; the callable it yields collects the
     youngest generation (what the last step left) and is called between steps, after the
-    planning calls; on leaving, a full collection runs and the collector is as it was.
+    planning calls; cycles that outlive it wait for the full collection that runs on leaving,
+    after which the collector is as it was.
     Nothing computed changes: the collector frees memory, it never touches a value."""
     was_enabled = gc.isenabled()
     gc.disable()
