@@ -155,6 +155,28 @@ def test_later_slots_yield_to_earlier_ones() -> None:
     assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, traffic, (2.0, 0.3))
 
 
+def test_an_earlier_slot_without_a_plan_counts_on_its_way_to_the_target_lane() -> None:
+    """No V2V: the rank-1 FV in lane 0, 1 m ahead of the ego (rank 2, lane 2), is predicted
+    along its lane and never enters lane 1's band. Bound for the fleet's target lane 1
+    (``bound_for`` from its centre to lane 1's), it counts: the ego does not merge beside
+    it. A later slot bound the same way, or a span that stops short of the band, does not."""
+    ego_x, ego_v = _cruise(0.0, 20.0)[:, 0], np.full(21, 20.0)
+    along_lane = _at(1.0, 1.85, 20.0)
+    band = (3.7, 7.4)
+    silent = [Neighbour(along_lane, 4.5, 1.8, 0.5, 1)]
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, silent, (2.0, 0.3))
+    bound = [Neighbour(along_lane, 4.5, 1.8, 0.5, 1, (1.85, 5.55))]
+    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, bound, (2.0, 0.3))
+    later = [Neighbour(along_lane, 4.5, 1.8, 0.5, 3, (1.85, 5.55))]
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, later, (2.0, 0.3))
+    # its body (half width 0.9 m) stops 0.05 m short of the band: not in the way
+    short = [Neighbour(along_lane, 4.5, 1.8, 0.5, 1, (1.85, 3.7 - 0.95))]
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, short, (2.0, 0.3))
+    # far enough ahead, the gap is open again: the ego merges behind it
+    ahead = [Neighbour(_at(15.0, 1.85, 20.0), 4.5, 1.8, 0.5, 1, (1.85, 5.55))]
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, ahead, (2.0, 0.3))
+
+
 def test_merge_goal_stops_before_the_first_closed_lane() -> None:
     assert merge_goal(2, 0, lambda lane: True) == 0
     assert merge_goal(2, 0, lambda lane: lane != 0) == 1

@@ -12,6 +12,7 @@ from tests.helpers import make_scenario
 from muacp.models.footprint import corners_of
 from muacp.planning.factory import make_planners
 from muacp.planning.interface import Outcome, PlannerInput
+from muacp.planning.neighbours import Neighbours
 from muacp.planning.platoon import Corridor, PlatoonRole
 from muacp.sensing import Detection, Message
 from muacp.simulation.simulator import initial_state
@@ -118,6 +119,79 @@ def test_fvs_follow_the_slot_order_their_lv_broadcasts():
     assert out.formation == ("b", "a")  # the LV's word counts: "a" now has slot 2
     out = planners["a"].plan(_input(sc, "a"))
     assert out.formation == ("b", "a")  # and is kept while no new broadcast arrives
+
+
+def test_without_v2v_two_fvs_merging_from_both_sides_take_turns(monkeypatch):
+    """The LV in lane 1, FV "a" (slot 1) in lane 0 and FV "b" (slot 2) in lane 2, 3.5 m
+    behind it, no messages (as SEM): both are predicted along their lanes, yet "b" waits for
+    "a", which is bound for lane 1 too, while "a" heads for lane 1. Without the rule (the
+    bound left out) "b" would go beside it."""
+    sc = make_scenario(
+        vehicles=[
+            {"id": "lv", "role": "LV", "lane": 1, "x": 40.0, "v": 15.0},
+            {"id": "a", "role": "FV", "lane": 0, "x": 24.5, "v": 15.0},
+            {"id": "b", "role": "FV", "lane": 2, "x": 21.0, "v": 15.0},
+        ]
+    )
+    planners = make_planners(sc)
+    out_a = planners["a"].plan(_input(sc, "a"))
+    out_b = planners["b"].plan(_input(sc, "b"))
+    assert out_a.formation == ("a", "b") and out_b.formation == ("a", "b")
+    assert planners["a"].platoon.goal == 1 and out_a.trajectory[-1, 1] > 1.85 + 0.1
+    assert planners["b"].platoon.goal == 2
+    assert np.abs(out_b.trajectory[:, 1] - 9.25).max() < 0.05  # keeps lane 2
+    seen = {}
+    unbound = PlatoonRole._neighbours
+
+    def without_bounds(self, nbrs, dt):
+        out = unbound(self, nbrs, dt)
+        seen.update({n.rank: n.bound_for for n in out})
+        return [replace(n, bound_for=None) for n in out]
+
+    monkeypatch.setattr(PlatoonRole, "_neighbours", without_bounds)
+    blind = make_planners(sc)["b"]
+    out = blind.plan(_input(sc, "b"))
+    assert seen[1] == pytest.approx((1.85, 5.55))  # "a": from lane 0 to lane 1's centre
+    assert seen[0] is None  # the LV is in the target lane already
+    assert blind.platoon.goal == 1 and out.trajectory[-1, 1] < 9.25 - 0.1  # goes beside "a"
+
+
+def test_an_fv_that_loses_its_lv_keeps_its_slot_behind_its_predecessor():
+    """LV, "a" (slot 1) and "b" (slot 2) in one lane at 15 m/s. With the LV in view, b's slot
+    is 2 x (4.5 + 2 + 0.6 x 15) = 31 m behind the LV; with only "a" in view, it is the
+    spacing of one slot, 4.5 + 2 + 9 = 15.5 m, behind a's prediction, at a's speed; with
+    nobody in view, b keeps its own speed."""
+    sc = make_scenario(
+        vehicles=[
+            {"id": "lv", "role": "LV", "lane": 0, "x": 60.0, "v": 15.0},
+            {"id": "a", "role": "FV", "lane": 0, "x": 44.0, "v": 15.0},
+            {"id": "b", "role": "FV", "lane": 0, "x": 20.0, "v": 14.0},
+        ]
+    )
+    planner = make_planners(sc)["b"]
+    planner.plan(_input(sc, "b"))  # the order: a, b
+    assert planner.platoon.rank("a") == 1 and planner.platoon.rank("b") == 2
+    n = sc.planner.horizon
+    times = np.arange(n + 1) * sc.dt
+
+    def cruising(x0, v):
+        states = np.zeros((n + 1, 4))
+        states[:, 0], states[:, 1], states[:, 3] = x0 + v * times, 1.85, v
+        return states
+
+    lv, a = cruising(60.0, 15.0), cruising(44.0, 15.0)
+    det = {vid: Detection(vid, st[0], 4.5, 1.8, 1.0, "b") for vid, st in (("lv", lv), ("a", a))}
+    z0 = np.array([20.0, 1.85, 0.0, 14.0])
+    margins = np.full((1, n), 0.5)
+    with_lv = Neighbours((det["lv"],), lv[None], margins, lv, (True,))
+    slot_x, slot_v = planner._slot_trajectory(z0, with_lv)
+    assert slot_x == pytest.approx(lv[:, 0] - 31.0) and slot_v == pytest.approx(lv[:, 3])
+    only_a = Neighbours((det["a"],), a[None], margins, None, (True,))
+    slot_x, slot_v = planner._slot_trajectory(z0, only_a)
+    assert slot_x == pytest.approx(a[:, 0] - 15.5) and slot_v == pytest.approx(a[:, 3])
+    alone = Neighbours((), np.zeros((0, n + 1, 4)), np.zeros((0, n)), None, ())
+    slot_x, slot_v = planner._slot_trajectory(z0, alone)
+    assert slot_v == pytest.approx(np.full(n + 1, 14.0)) and slot_x[0] == pytest.approx(20.0)
 
 
 def test_a_missed_deadline_is_a_backup():

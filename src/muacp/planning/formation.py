@@ -203,6 +203,9 @@ class Neighbour:
     :param width: body width [m]
     :param margin: safety margin the ego keeps to it [m]
     :param rank: its slot in the ego's formation (0 the LV), None when not of the fleet
+    :param bound_for: for a fleet member with no broadcast plan that has yet to reach the
+        fleet's target lane, the lateral span ``(lo, hi)`` [m] from its centre to that lane's
+        centre, which the formation will send it across; None otherwise
     """
 
     states: np.ndarray
@@ -210,6 +213,7 @@ class Neighbour:
     width: float
     margin: float
     rank: int | None = None
+    bound_for: tuple[float, float] | None = None
 
 
 def merge_is_open(
@@ -224,10 +228,13 @@ def merge_is_open(
 
     Vehicles in the band now count, and so do those whose prediction enters it if they are
     not of the fleet or hold an earlier slot (later slots yield: a fixed merge order, so two
-    FVs never wait for each other). Fleet members in the band must lie on the side of the
-    ego their slot says (earlier slots ahead): merging past them would leave the ego out of
-    order in a lane where it cannot overtake. Then every one of them must leave the gap of
-    :func:`gap_is_open`.
+    FVs never wait for each other). A fleet member with no broadcast plan (no V2V) is
+    predicted along its lane, so its merge does not show in its prediction: one with an
+    earlier slot counts when its way to the target lane (``bound_for``) crosses the band,
+    so two FVs merging from both sides into one gap do not both go. Fleet members in the
+    band must lie on the side of the ego their slot says (earlier slots ahead): merging past
+    them would leave the ego out of order in a lane where it cannot overtake. Then every one
+    of them must leave the gap of :func:`gap_is_open`.
 
     :param ego_x: the ego's predicted positions ``(K,)`` [m]
     :param ego_speed: its predicted speeds ``(K,)`` [m/s]
@@ -241,12 +248,20 @@ def merge_is_open(
     for nb in neighbours:
         inside = in_band(nb.states[:, 1], nb.width, band)
         now = bool(inside[0])
-        if not (now or (inside.any() and (nb.rank is None or nb.rank < rank))):
+        enters = bool(inside.any()) or (
+            nb.bound_for is not None and _spans(nb.bound_for, nb.width, band)
+        )
+        if not (now or (enters and (nb.rank is None or nb.rank < rank))):
             continue
         if now and nb.rank is not None and (nb.states[0, 0] > ego_x[0]) != (nb.rank < rank):
             return False
         occupants.append(LaneOccupant(nb.states, nb.length, nb.margin))
     return gap_is_open(ego_x, ego_speed, length, occupants, *gaps)
+
+
+def _spans(span: tuple[float, float], width: float, band: tuple[float, float]) -> bool:
+    """Whether a body of ``width`` whose centre sweeps ``span`` overlaps ``band``."""
+    return span[1] + 0.5 * width > band[0] and span[0] - 0.5 * width < band[1]
 
 
 def merge_goal(current: int, target: int, is_open) -> int:

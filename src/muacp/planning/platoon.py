@@ -9,10 +9,15 @@ Each step, before the MPC (paper Fig. 2, the high-level planner; SPEC section 3)
 2. **slot** (:meth:`PlatoonRole.slot_offset`): the slot's position over the horizon,
    ``x_LV,s - o_k(v_LV,s)`` with the offset ``o_k`` of :func:`slot_offsets` at the LV's
    predicted speed (time-gap spacing), or ``k * formation_gap`` when the scenario fixes it;
+   an FV that has lost its LV (out of sight, messages lost) keeps its slot behind the fleet
+   member in view with the nearest earlier slot ``j`` (:meth:`PlatoonRole.predecessor`),
+   ``x_j,s - (o_k - o_j)(v_j,s)``;
 3. **merge** (:meth:`PlatoonRole.lateral_goal`): the lane it steers for: the farthest lane
    towards its target lane whose gap is open (:func:`merge_is_open`, gap acceptance over
-   the neighbours' predictions and margins, slot-ordered); a move under way is checked with
-   half the acceptance time gap and kept once the body is across the lane line;
+   the neighbours' predictions and margins, slot-ordered; a fleet member with an earlier
+   slot and no broadcast plan counts in every lane between it and the target lane); a move
+   under way is checked with half the acceptance time gap and kept once the body is
+   across the lane line;
 4. **corridor** (:meth:`PlatoonRole.corridor`): the lateral band its MPC must keep its
    corners in: the lane its centre is in and the lane it steers for (never a third lane),
    widened to its body where the body already reaches beyond them, and the lane of a move
@@ -147,9 +152,10 @@ class PlatoonRole:
             return 0
         return self.order.index(vid) + 1 if vid in self.order else None
 
-    def slot_offset(self, speed: np.ndarray) -> np.ndarray:
-        """Distance from the LV's centre back to the ego's slot at LV speeds ``speed`` [m]."""
-        k = self.rank(self.task.id) or 0
+    def slot_offset(self, speed: np.ndarray, rank: int | None = None) -> np.ndarray:
+        """Distance from the LV's centre back to the ego's slot (or to slot ``rank``) at LV
+        speeds ``speed`` [m]."""
+        k = (self.rank(self.task.id) or 0) if rank is None else rank
         if self.fixed_gap is not None:
             return np.full_like(speed, k * self.fixed_gap, dtype=float)
         up_to_ego = [self.lengths.get(v, self.task.geometry.length) for v in self.order[:k]]
@@ -157,6 +163,20 @@ class PlatoonRole:
         s0 = self.settings.standstill_gap
         at_rest = slot_offsets(up_to_ego, lead, 0.0, s0, 0.0)[-1] if k else 0.0
         return at_rest + k * self.settings.time_gap * np.maximum(speed, 0.0)
+
+    def predecessor(self, nbrs: Neighbours) -> tuple[int, np.ndarray] | None:
+        """``(rank, predicted states)`` of the fleet member in view with the nearest earlier
+        slot than the ego's (not the LV), None when there is none: whom an FV that has lost
+        its LV keeps its slot behind."""
+        own = self.rank(self.task.id)
+        if not own:
+            return None
+        best = None
+        for det, pred in zip(nbrs.detections, nbrs.predictions, strict=True):
+            rank = self.rank(det.id)
+            if rank is not None and 0 < rank < own and (best is None or rank > best[0]):
+                best = (rank, pred)
+        return best
 
     # -- 3. merge ----------------------------------------------------------------------------
     def lateral_goal(self, z0: np.ndarray, nbrs: Neighbours, horizon: int, dt: float) -> int:
@@ -209,12 +229,19 @@ class PlatoonRole:
         its constant-velocity prediction across lanes)."""
         out = []
         planned = nbrs.planned or (False,) * len(nbrs.detections)
+        target_y = local_bounds(self._lane_band(self.target_lane), self.task.direction)
+        target_y = 0.5 * (target_y[0] + target_y[1])
         for det, pred, margin, known in zip(
             nbrs.detections, nbrs.predictions, nbrs.margins, planned, strict=True
         ):
+            rank = self.rank(det.id)
+            bound_for = None
             if not known:
                 pred = constant_velocity(pred[0] * [1.0, 1.0, 0.0, 1.0], len(pred) - 1, dt)
-            out.append(Neighbour(pred, det.length, det.width, float(margin[0]), self.rank(det.id)))
+                if rank is not None and self._lane(pred[0]) != self.target_lane:
+                    y = float(pred[0, 1])
+                    bound_for = (min(y, target_y), max(y, target_y))
+            out.append(Neighbour(pred, det.length, det.width, float(margin[0]), rank, bound_for))
         return out
 
     def _lane_band(self, lane: int) -> tuple[float, float]:

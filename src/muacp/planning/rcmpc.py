@@ -204,7 +204,7 @@ class RCMPCPlanner(Planner):
         """The ``(N+1, 4)`` reference (driving frame) towards the centre of lane ``goal``
         and the IDM speed cap ``(N+1,)`` behind traffic [m/s] (None without traffic
         ahead)."""
-        slot_x, slot_v = self._slot_trajectory(z0, nbrs.leader)
+        slot_x, slot_v = self._slot_trajectory(z0, nbrs)
         y_goal = to_local(
             np.array([0.0, self.road.lane_centre(goal), 0.0, 0.0]), self.task.direction
         )[1]
@@ -221,15 +221,23 @@ class RCMPCPlanner(Planner):
         zref, self._lateral = reference(z0, start, y_goal, slot_x, slot_v, self.reference, v_cap)
         return zref, v_cap
 
-    def _slot_trajectory(
-        self, z_loc: np.ndarray, leader: np.ndarray | None
-    ) -> tuple[np.ndarray, ...]:
-        """The slot's ``x`` and ``v`` over the horizon, from the leader's predicted states
-        ``leader`` (driving frame; None when the leader is unknown this step)."""
+    def _slot_trajectory(self, z_loc: np.ndarray, nbrs: Neighbours) -> tuple[np.ndarray, ...]:
+        """The slot's ``x`` and ``v`` over the horizon (driving frame), from the leader's
+        predicted states; when the leader is unknown this step (out of sight, its messages
+        lost), behind the fleet member in view with the nearest earlier slot, at the
+        spacing between the two slots (a CACC following its predecessor); with neither,
+        at the ego's own speed."""
         n, tau = self.settings.horizon, self.settings.gap_time_constant
         cruise = self.task.cruise_speed
         if self.task.role == "LV":
             return cruise_slot(z_loc[0], z_loc[3], cruise, n + 1, self.dt, tau)
-        if leader is None:  # the leader is unknown this step: keep the speed
-            return cruise_slot(z_loc[0], z_loc[3], z_loc[3], n + 1, self.dt, tau)
-        return leader[:, 0] - self.platoon.slot_offset(leader[:, 3]), leader[:, 3]
+        leader = nbrs.leader
+        if leader is not None:
+            return leader[:, 0] - self.platoon.slot_offset(leader[:, 3]), leader[:, 3]
+        ahead = self.platoon.predecessor(nbrs)
+        if ahead is not None:
+            rank, states = ahead
+            v = states[:, 3]
+            spacing = self.platoon.slot_offset(v) - self.platoon.slot_offset(v, rank)
+            return states[:, 0] - spacing, v
+        return cruise_slot(z_loc[0], z_loc[3], z_loc[3], n + 1, self.dt, tau)
