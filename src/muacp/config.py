@@ -109,8 +109,7 @@ _PLANNER_CAPS = (
 class PlannerSettings:
     """Settings of the RC-MPC planner shared by every vehicle of a scenario.
 
-    :param horizon: MPC horizon ``N`` [steps]; 30 (1.5 s) by default since session 10
-        (20 before; README, "Session 10")
+    :param horizon: MPC horizon ``N`` [steps]
     :param model: dynamics inside the MPC: ``exact`` (eq. 2) or ``small_angle`` (eq. 11)
     :param d_min: minimum safe distance between footprints, eq. (13)-(14) [m]
     :param formation_gap: a fixed centre-to-centre gap between formation slots (the paper's
@@ -143,7 +142,7 @@ class PlannerSettings:
         last step's messages, the paper's literal reading [steps]
     """
 
-    horizon: int = 30
+    horizon: int = 20
     model: str = "exact"
     d_min: float = 0.5
     formation_gap: float | None = None
