@@ -85,6 +85,8 @@ class PlatoonRole:
         self.heard = False  # an order from the LV has arrived
         self.lengths: dict[str, float] = {task.id: task.geometry.length}
         self.target_lane = road.lane_of(task.target_y)
+        centre = np.array([0.0, road.lane_centre(self.target_lane), 0.0, 0.0])
+        self._target_y = float(to_local(centre, task.direction)[1])  # driving frame
         self.goal: int | None = None
         self.abandoned: int | None = None  # the lane of a move just given up
 
@@ -229,8 +231,7 @@ class PlatoonRole:
         its constant-velocity prediction across lanes)."""
         out = []
         planned = nbrs.planned or (False,) * len(nbrs.detections)
-        target_y = local_bounds(self._lane_band(self.target_lane), self.task.direction)
-        target_y = 0.5 * (target_y[0] + target_y[1])
+        target_y = self._target_y
         for det, pred, margin, known in zip(
             nbrs.detections, nbrs.predictions, nbrs.margins, planned, strict=True
         ):
