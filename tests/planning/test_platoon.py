@@ -9,11 +9,14 @@ import numpy as np
 import pytest
 from tests.helpers import make_scenario
 
+from muacp.experiments.run import run_episode
 from muacp.models.footprint import corners_of
+from muacp.planning import rcmpc
 from muacp.planning.factory import make_planners
 from muacp.planning.interface import Outcome, PlannerInput
 from muacp.planning.neighbours import Neighbours
 from muacp.planning.platoon import Corridor, PlatoonRole
+from muacp.scenario import load_scenario
 from muacp.sensing import Detection, Message
 from muacp.simulation.simulator import initial_state
 
@@ -184,14 +187,69 @@ def test_an_fv_that_loses_its_lv_keeps_its_slot_behind_its_predecessor():
     z0 = np.array([20.0, 1.85, 0.0, 14.0])
     margins = np.full((1, n), 0.5)
     with_lv = Neighbours((det["lv"],), lv[None], margins, lv, (True,))
-    slot_x, slot_v = planner._slot_trajectory(z0, with_lv)
+    slot_x, slot_v, _ = planner._slot_trajectory(z0, with_lv)
     assert slot_x == pytest.approx(lv[:, 0] - 31.0) and slot_v == pytest.approx(lv[:, 3])
     only_a = Neighbours((det["a"],), a[None], margins, None, (True,))
-    slot_x, slot_v = planner._slot_trajectory(z0, only_a)
+    slot_x, slot_v, _ = planner._slot_trajectory(z0, only_a)
     assert slot_x == pytest.approx(a[:, 0] - 15.5) and slot_v == pytest.approx(a[:, 3])
     alone = Neighbours((), np.zeros((0, n + 1, 4)), np.zeros((0, n)), None, ())
-    slot_x, slot_v = planner._slot_trajectory(z0, alone)
+    slot_x, slot_v, _ = planner._slot_trajectory(z0, alone)
     assert slot_v == pytest.approx(np.full(n + 1, 14.0)) and slot_x[0] == pytest.approx(20.0)
+
+
+def test_an_fv_never_aims_past_the_slot_behind_its_predecessor_in_its_lane():
+    """LV at 60 m, "a" (slot 1) 14.5 m short of its slot at 29.5 m, "b" (slot 2) at 5 m, all
+    at 15 m/s in lane 0. b's slot from the LV is 31 m behind it (29 m), past "a"; the slot
+    behind "a" is 15.5 m behind a's prediction (14 m): b takes that one, and says it is
+    following. With "a" in the next lane b takes it too (it must end behind "a") but does
+    not follow it; with "a" behind b (its slot order yet to be made) b keeps the LV's."""
+    sc = make_scenario(
+        vehicles=[
+            {"id": "lv", "role": "LV", "lane": 0, "x": 60.0, "v": 15.0},
+            {"id": "a", "role": "FV", "lane": 0, "x": 29.5, "v": 15.0},
+            {"id": "b", "role": "FV", "lane": 0, "x": 5.0, "v": 15.0},
+        ]
+    )
+    planner = make_planners(sc)["b"]
+    planner.plan(_input(sc, "b"))  # the order: a, b
+    n = sc.planner.horizon
+    times = np.arange(n + 1) * sc.dt
+
+    def cruising(x0, y):
+        states = np.zeros((n + 1, 4))
+        states[:, 0], states[:, 1], states[:, 3] = x0 + 15.0 * times, y, 15.0
+        return states
+
+    lv = cruising(60.0, 1.85)
+    z0 = np.array([5.0, 1.85, 0.0, 15.0])
+    margins = np.full((2, n), 0.5)
+    for x_a, y_a, nearer, following in (
+        (29.5, 1.85, True, True),
+        (29.5, 5.55, True, False),
+        (0.0, 5.55, False, False),
+    ):
+        a = cruising(x_a, y_a)
+        dets = tuple(Detection(i, st[0], 4.5, 1.8, 1.0, "b") for i, st in (("lv", lv), ("a", a)))
+        nbrs = Neighbours(dets, np.stack([lv, a]), margins, lv, (True, True))
+        slot_x, slot_v, flag = planner._slot_trajectory(z0, nbrs)
+        expected = a[:, 0] - 15.5 if nearer else lv[:, 0] - 31.0
+        assert slot_x == pytest.approx(expected) and slot_v == pytest.approx(15.0)
+        assert flag is following
+
+
+@pytest.mark.slow
+def test_closing_on_a_predecessor_keeps_the_braking_rows_and_the_lane(monkeypatch):
+    """Table I, six vehicles, the paper's noise, TCM, N = 30, a seed where fv4 and fv5 fall
+    30 m behind their slots while merging and then close up at 18 m/s (no deadline, so it
+    replays exactly): with the slot error closed at the following time constant every
+    vehicle ends in its lane; closed at the free 1 s, fv5's soft solutions (the braking rows
+    to fv4 infeasible) slide it 0.6 m sideways and it ends out of its lane (``timeout``)."""
+    sc = load_scenario("table1_6", {"planner.horizon": 30, "solver.deadline": None})
+    _, metrics = run_episode(sc, "tcm", seed=2995780640)
+    assert metrics.success
+    monkeypatch.setattr(rcmpc, "following_time_constant", lambda tau, v, b, horizon: tau)
+    _, metrics = run_episode(sc, "tcm", seed=2995780640)
+    assert not metrics.success and metrics.failure_reasons == ("timeout",)
 
 
 def test_a_missed_deadline_is_a_backup():

@@ -9,7 +9,10 @@ from muacp.models.limits import Limits
 from muacp.models.vehicle import VehicleGeometry
 from muacp.planning.reference import (
     ReferenceSettings,
+    following_time_constant,
+    in_lane_ahead,
     lane_change_duration,
+    nearer_slot,
     quintic,
     reference,
 )
@@ -84,3 +87,45 @@ def test_duration_is_the_shortest_within_the_limits_by_dense_sampling():
     # already there: the shortest allowed duration (MIN_LANE_CHANGE_TIME, on the 0.1 s grid)
     at_rest = lane_change_duration((1.85, 0.0, 0.0), 1.85, 15.0, _settings(factor, heading, accel))
     assert 1.0 - 1e-9 <= at_rest <= 1.1 + 1e-9
+
+
+def test_nearer_slot_takes_the_slot_behind_the_predecessor_where_it_is_nearer():
+    """Step by step: x from whichever slot is behind, v from the same one."""
+    slot = (np.array([10.0, 11.0, 12.0]), np.array([20.0, 20.0, 20.0]))
+    behind = (np.array([12.0, 11.0, 10.0]), np.array([15.0, 15.0, 15.0]))
+    x, v = nearer_slot(slot, behind)
+    assert x.tolist() == [10.0, 11.0, 10.0] and v.tolist() == [20.0, 20.0, 15.0]
+
+
+def test_in_lane_ahead_needs_a_lateral_overlap_and_a_lead():
+    ego = np.array([0.0, 1.85, 0.0, 15.0])
+    assert in_lane_ahead(ego, 1.8, np.array([15.0, 2.5, 0.0, 15.0]), 1.8)  # 0.65 m < 1.8 m
+    assert not in_lane_ahead(ego, 1.8, np.array([15.0, 3.7, 0.0, 15.0]), 1.8)  # 1.85 m apart
+    assert not in_lane_ahead(ego, 1.8, np.array([-15.0, 1.85, 0.0, 15.0]), 1.8)  # behind
+
+
+def _closing_rows_hold(tau, v0, e, brake, horizon, dt=0.05):
+    """Roll the slot-error law ``v_ref = v_j + (e / tau) exp(-t / tau)`` (ego at ``v0 = v_j +
+    e / tau`` now, the vehicle ahead at ``v_j``) and check the rows that the closing term adds
+    at every step: what the gap has shrunk by leaves the braking distance
+    ``(v0^2 - v_j^2) / (2 b)`` of the ``e`` the ego is behind its slot."""
+    dv = e / tau
+    vj = v0 - dv
+    t = np.arange(1, round(horizon / dt) + 1) * dt
+    shrunk = np.cumsum(dv * np.exp(-(t - dt) / tau) * dt)
+    return bool(np.all(e - shrunk >= (v0**2 - vj**2) / (2 * brake) - 1e-9))
+
+
+@pytest.mark.parametrize("v0", [5.0, 15.0, 17.0, 30.0])
+@pytest.mark.parametrize("e", [0.5, 3.0, 10.0, 40.0])
+@pytest.mark.parametrize("brake,horizon", [(4.0, 1.0), (4.0, 1.5), (8.0, 3.0)])
+def test_the_following_time_constant_keeps_the_closing_rows_feasible(v0, e, brake, horizon):
+    """The claim of :func:`following_time_constant`, rolled out step by step: closing any
+    slot error with its time constant never asks for more than the braking-distance rows
+    allow, where the free slot error's 1 s does at highway speed."""
+    tau = following_time_constant(1.0, v0, brake, horizon)
+    assert tau == pytest.approx(max(1.0, v0 / brake + horizon))
+    if e / tau < v0:  # the vehicle ahead drives forwards
+        assert _closing_rows_hold(tau, v0, e, brake, horizon)
+    if v0 >= 15.0 and 3.0 <= e < v0:
+        assert not _closing_rows_hold(1.0, v0, e, brake, horizon)

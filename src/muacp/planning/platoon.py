@@ -11,7 +11,10 @@ Each step, before the MPC (paper Fig. 2, the high-level planner; SPEC section 3)
    predicted speed (time-gap spacing), or ``k * formation_gap`` when the scenario fixes it;
    an FV that has lost its LV (out of sight, messages lost) keeps its slot behind the fleet
    member in view with the nearest earlier slot ``j`` (:meth:`PlatoonRole.predecessor`),
-   ``x_j,s - (o_k - o_j)(v_j,s)``;
+   ``x_j,s - (o_k - o_j)(v_j,s)``, and with its LV in view never aims past that slot while
+   ``j`` is ahead in its lane (a predecessor still short of its own slot is closed up to,
+   not overtaken through its headway rows;
+   :func:`muacp.planning.reference.nearer_slot`);
 3. **merge** (:meth:`PlatoonRole.lateral_goal`): the lane it steers for: the farthest lane
    towards its target lane whose gap is open (:func:`merge_is_open`, gap acceptance over
    the neighbours' predictions and margins, slot-ordered; a fleet member with an earlier
@@ -166,10 +169,11 @@ class PlatoonRole:
         at_rest = slot_offsets(up_to_ego, lead, 0.0, s0, 0.0)[-1] if k else 0.0
         return at_rest + k * self.settings.time_gap * np.maximum(speed, 0.0)
 
-    def predecessor(self, nbrs: Neighbours) -> tuple[int, np.ndarray] | None:
-        """``(rank, predicted states)`` of the fleet member in view with the nearest earlier
-        slot than the ego's (not the LV), None when there is none: whom an FV that has lost
-        its LV keeps its slot behind."""
+    def predecessor(self, nbrs: Neighbours) -> tuple[int, np.ndarray, float] | None:
+        """``(rank, predicted states, width [m])`` of the fleet member in view with the
+        nearest earlier slot than the ego's (not the LV), None when there is none: whom an
+        FV that has lost its LV keeps its slot behind, and whom no FV aims to pass in its
+        lane."""
         own = self.rank(self.task.id)
         if not own:
             return None
@@ -177,7 +181,7 @@ class PlatoonRole:
         for det, pred in zip(nbrs.detections, nbrs.predictions, strict=True):
             rank = self.rank(det.id)
             if rank is not None and 0 < rank < own and (best is None or rank > best[0]):
-                best = (rank, pred)
+                best = (rank, pred, det.width)
         return best
 
     # -- 3. merge ----------------------------------------------------------------------------

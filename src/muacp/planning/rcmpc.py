@@ -53,7 +53,10 @@ from muacp.planning.reference import (
     ReferenceSettings,
     cruise_slot,
     following_speed,
+    following_time_constant,
+    in_lane_ahead,
     lateral_start,
+    nearer_slot,
     reference,
 )
 from muacp.planning.safety import BackupSettings, SafetyLayer
@@ -204,7 +207,15 @@ class RCMPCPlanner(Planner):
         """The ``(N+1, 4)`` reference (driving frame) towards the centre of lane ``goal``
         and the IDM speed cap ``(N+1,)`` behind traffic [m/s] (None without traffic
         ahead)."""
-        slot_x, slot_v = self._slot_trajectory(z0, nbrs)
+        slot_x, slot_v, following = self._slot_trajectory(z0, nbrs)
+        tau = None
+        if following and self.setup.formation.closing:
+            tau = following_time_constant(
+                self.settings.gap_time_constant,
+                float(z0[3]),
+                -self.limits.a_min,
+                self.settings.horizon * self.dt,
+            )
         y_goal = to_local(
             np.array([0.0, self.road.lane_centre(goal), 0.0, 0.0]), self.task.direction
         )[1]
@@ -218,26 +229,39 @@ class RCMPCPlanner(Planner):
         start = lateral_start(
             z0, u_prev[1], self._lateral, self.task.geometry, self.settings.reference_reset
         )
-        zref, self._lateral = reference(z0, start, y_goal, slot_x, slot_v, self.reference, v_cap)
+        zref, self._lateral = reference(
+            z0, start, y_goal, slot_x, slot_v, self.reference, v_cap, tau
+        )
         return zref, v_cap
 
-    def _slot_trajectory(self, z_loc: np.ndarray, nbrs: Neighbours) -> tuple[np.ndarray, ...]:
+    def _slot_trajectory(
+        self, z_loc: np.ndarray, nbrs: Neighbours
+    ) -> tuple[np.ndarray, np.ndarray, bool]:
         """The slot's ``x`` and ``v`` over the horizon (driving frame), from the leader's
-        predicted states; when the leader is unknown this step (out of sight, its messages
-        lost), behind the fleet member in view with the nearest earlier slot, at the
-        spacing between the two slots (a CACC following its predecessor); with neither,
-        at the ego's own speed."""
+        predicted states, but never ahead of the slot behind the predecessor (the fleet
+        member in view with the nearest earlier slot) when that one is ahead, in whatever
+        lane (:func:`nearer_slot`: an FV beside its slot waits behind a predecessor that is
+        short of its own instead of beside it); when the leader is unknown this step (out
+        of sight, its messages lost), behind the predecessor wherever it is (a CACC
+        following its predecessor); with neither, at the ego's own speed. The flag says
+        whether the predecessor is ahead in the ego's lane."""
         n, tau = self.settings.horizon, self.settings.gap_time_constant
-        cruise = self.task.cruise_speed
         if self.task.role == "LV":
-            return cruise_slot(z_loc[0], z_loc[3], cruise, n + 1, self.dt, tau)
-        leader = nbrs.leader
-        if leader is not None:
-            return leader[:, 0] - self.platoon.slot_offset(leader[:, 3]), leader[:, 3]
+            x, v = cruise_slot(z_loc[0], z_loc[3], self.task.cruise_speed, n + 1, self.dt, tau)
+            return x, v, False
+        behind, before, in_lane = None, False, False
         ahead = self.platoon.predecessor(nbrs)
         if ahead is not None:
-            rank, states = ahead
+            rank, states, width = ahead
             v = states[:, 3]
             spacing = self.platoon.slot_offset(v) - self.platoon.slot_offset(v, rank)
-            return states[:, 0] - spacing, v
-        return cruise_slot(z_loc[0], z_loc[3], z_loc[3], n + 1, self.dt, tau)
+            behind = states[:, 0] - spacing, v
+            before = bool(states[0, 0] > z_loc[0])
+            in_lane = in_lane_ahead(z_loc, self.task.geometry.width, states[0], width)
+        leader = nbrs.leader
+        if leader is not None:
+            slot = leader[:, 0] - self.platoon.slot_offset(leader[:, 3]), leader[:, 3]
+            return (*(nearer_slot(slot, behind) if before else slot), in_lane)
+        if behind is not None:
+            return (*behind, in_lane)
+        return (*cruise_slot(z_loc[0], z_loc[3], z_loc[3], n + 1, self.dt, tau), False)

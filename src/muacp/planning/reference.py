@@ -13,7 +13,10 @@ cannot drive the MPC into the road edge:
   speed stays below ``v tan(phi_lc)`` (the lane-change heading setting); heading follows the
   lateral velocity, ``phi_ref = atan(vy_ref / v_ref)``;
 * longitudinal: the slot error ``e`` is closed with time constant ``tau``,
-  ``v_ref = v_slot + clip(e / tau) exp(-t / tau)``, ``x_ref`` the integral of ``v_ref``.
+  ``v_ref = v_slot + clip(e / tau) exp(-t / tau)``, ``x_ref`` the integral of ``v_ref``;
+  behind a vehicle ahead in the lane, with ``tau`` at least ``v / b + T``
+  (:func:`following_time_constant`), so that the closing speed it asks for stays within
+  the braking-distance rows of the headway (:func:`muacp.planning.formation.headway_margins`).
 
 All functions work in the driving frame (see :mod:`muacp.models.frames`).
 """
@@ -193,6 +196,7 @@ def reference(
     slot_v: np.ndarray,
     settings: ReferenceSettings,
     v_cap: np.ndarray | None = None,
+    time_constant: float | None = None,
 ) -> tuple[np.ndarray, tuple[float, float, float]]:
     """The ``(N+1, 4)`` reference ``[x, y, phi, v]`` for one vehicle, and the lateral state
     ``(y, vy, ay)`` the reference has one step ahead (the next step's ``previous``).
@@ -204,8 +208,11 @@ def reference(
     :param slot_v: the slot's speed over the horizon ``(N+1,)`` [m/s]
     :param settings: step, geometry, limits and the lane-change settings
     :param v_cap: a speed cap over the horizon ``(N+1,)`` (see :func:`following_speed`)
+    :param time_constant: the slot error's time constant ``tau`` [s] (default the
+        settings'; :func:`following_time_constant` behind a vehicle in the lane)
     """
-    dt, limits, gap_time_constant = settings.dt, settings.limits, settings.gap_time_constant
+    dt, limits = settings.dt, settings.limits
+    gap_time_constant = settings.gap_time_constant if time_constant is None else time_constant
     n1 = len(slot_x)
     times = np.arange(n1) * dt
     y0, vy0, ay0 = start
@@ -259,3 +266,41 @@ def cruise_slot(
     v = v_des + (v0 - v_des) * np.exp(-times / tau)
     x = x0 + np.concatenate([[0.0], np.cumsum(v[:-1] * dt)])
     return x, v
+
+
+def in_lane_ahead(ego: np.ndarray, ego_width: float, other: np.ndarray, other_width: float) -> bool:
+    """Whether ``other``'s state is ahead of ``ego``'s with the bodies overlapping
+    laterally (driving frame): the one the ego follows in its lane."""
+    return bool(other[0] > ego[0] and abs(other[1] - ego[1]) < 0.5 * (ego_width + other_width))
+
+
+def following_time_constant(tau: float, speed: float, brake: float, horizon: float) -> float:
+    """The slot error's time constant behind a vehicle ahead in the lane when the headway
+    rows keep the distance to brake down to its speed (``FormationSettings.closing``):
+    ``max(tau, v / b + T)`` [s], ``v`` the ego's speed [m/s], ``b`` the braking
+    deceleration [m/s^2], ``T`` the horizon [s].
+
+    Closing an error ``e`` as ``v_ref = v_slot + (e / tau) exp(-t / tau)`` asks for the
+    closing speed ``dv = e / tau`` now, whose braking distance ``v dv / b`` every row of
+    the horizon keeps, while the gap shrinks by ``dv tau (1 - exp(-T / tau))``: the rows
+    stay feasible for every ``e`` when ``exp(-T / tau) >= v / (b tau)``, which
+    ``tau >= v / b + T`` satisfies (``1 - T / tau >= v / (b tau)``). With ``tau`` = 1 s,
+    as the free slot error uses, a follower closing on its predecessor at 17 m/s asked
+    for more than the rows allow: its soft solution slid sideways (the separating planes
+    reward it) and it ended out of its lane."""
+    return max(tau, speed / brake + horizon)
+
+
+def nearer_slot(
+    slot: tuple[np.ndarray, np.ndarray], behind: tuple[np.ndarray, np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Step by step the nearer of two slot trajectories ``(x, v)`` (driving frame): the
+    slot from the LV's plan, and the slot ``behind`` the predecessor in the ego's lane. A
+    follower whose predecessor is still short of its own slot then closes up to the
+    predecessor at its speed instead of running at the LV's slot, through the
+    predecessor's headway rows (a CACC takes the predecessor's state, not only the
+    leader's)."""
+    x, v = slot
+    bx, bv = behind
+    nearer = bx < x
+    return np.where(nearer, bx, x), np.where(nearer, bv, v)
