@@ -51,7 +51,7 @@ def test_two_way_scenario_has_two_fleets_on_their_sides():
 
 def test_good_file_and_defaults(tmp_path):
     sc = load_scenario(_write(tmp_path, GOOD))
-    assert sc.steps == 100 and sc.dt == 0.05 and sc.planner.horizon == 20
+    assert sc.steps == 100 and sc.dt == 0.05 and sc.planner.horizon == 30
     assert sc.target_lane(sc.vehicle("fv1")) == 0
     assert formation_slots(sc) == {"fv1": 1}
 

@@ -109,7 +109,8 @@ _PLANNER_CAPS = (
 class PlannerSettings:
     """Settings of the RC-MPC planner shared by every vehicle of a scenario.
 
-    :param horizon: MPC horizon ``N`` [steps]
+    :param horizon: MPC horizon ``N`` [steps]; 30 (1.5 s) by default since session 11 (20
+        before; README, "Session 11")
     :param model: dynamics inside the MPC: ``exact`` (eq. 2) or ``small_angle`` (eq. 11)
     :param d_min: minimum safe distance between footprints, eq. (13)-(14) [m]
     :param formation_gap: a fixed centre-to-centre gap between formation slots (the paper's
@@ -142,7 +143,7 @@ class PlannerSettings:
         last step's messages, the paper's literal reading [steps]
     """
 
-    horizon: int = 20
+    horizon: int = 30
     model: str = "exact"
     d_min: float = 0.5
     formation_gap: float | None = None
