@@ -12,8 +12,8 @@ Each step, before the MPC (paper Fig. 2, the high-level planner; SPEC section 3)
    an FV that has lost its LV (out of sight, messages lost) keeps its slot behind the fleet
    member in view with the nearest earlier slot ``j`` (:meth:`PlatoonRole.predecessor`),
    ``x_j,s - (o_k - o_j)(v_j,s)``, and with its LV in view never aims past that slot while
-   ``j`` is ahead in its lane (a predecessor still short of its own slot is closed up to,
-   not overtaken through its headway rows;
+   ``j`` is ahead of it, in any lane (a predecessor still short of its own slot is closed
+   up to, not run past through its headway rows or waited beside;
    :func:`muacp.planning.reference.nearer_slot`);
 3. **merge** (:meth:`PlatoonRole.lateral_goal`): the lane it steers for: the farthest lane
    towards its target lane whose gap is open (:func:`merge_is_open`, gap acceptance over
@@ -172,8 +172,7 @@ class PlatoonRole:
     def predecessor(self, nbrs: Neighbours) -> tuple[int, np.ndarray, float] | None:
         """``(rank, predicted states, width [m])`` of the fleet member in view with the
         nearest earlier slot than the ego's (not the LV), None when there is none: whom an
-        FV that has lost its LV keeps its slot behind, and whom no FV aims to pass in its
-        lane."""
+        FV that has lost its LV keeps its slot behind, and whom no FV aims to pass."""
         own = self.rank(self.task.id)
         if not own:
             return None

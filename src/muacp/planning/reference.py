@@ -286,8 +286,8 @@ def following_time_constant(tau: float, speed: float, brake: float, horizon: flo
     stay feasible for every ``e`` when ``exp(-T / tau) >= v / (b tau)``, which
     ``tau >= v / b + T`` satisfies (``1 - T / tau >= v / (b tau)``). With ``tau`` = 1 s,
     as the free slot error uses, a follower closing on its predecessor at 17 m/s asked
-    for more than the rows allow: its soft solution slid sideways (the separating planes
-    reward it) and it ended out of its lane."""
+    for more than the rows allow: its soft solutions slid it sideways and it ended out of
+    its lane (README, "Session 11")."""
     return max(tau, speed / brake + horizon)
 
 
@@ -295,10 +295,10 @@ def nearer_slot(
     slot: tuple[np.ndarray, np.ndarray], behind: tuple[np.ndarray, np.ndarray]
 ) -> tuple[np.ndarray, np.ndarray]:
     """Step by step the nearer of two slot trajectories ``(x, v)`` (driving frame): the
-    slot from the LV's plan, and the slot ``behind`` the predecessor in the ego's lane. A
-    follower whose predecessor is still short of its own slot then closes up to the
-    predecessor at its speed instead of running at the LV's slot, through the
-    predecessor's headway rows (a CACC takes the predecessor's state, not only the
+    slot from the LV's plan, and the slot ``behind`` the predecessor. A follower whose
+    predecessor is still short of its own slot then closes up to the predecessor at its
+    speed instead of running at the LV's slot through the predecessor's headway rows, or
+    waiting beside it in the next lane (a CACC takes the predecessor's state, not only the
     leader's)."""
     x, v = slot
     bx, bv = behind
