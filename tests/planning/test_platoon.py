@@ -30,6 +30,14 @@ def _two(fv_x: float):
     )
 
 
+def _cruising(scenario, x0, y, v=15.0):
+    """Predicted states ``(N+1, 4)`` of a car at constant speed ``v`` along ``y``."""
+    times = np.arange(scenario.planner.horizon + 1) * scenario.dt
+    states = np.zeros((len(times), 4))
+    states[:, 0], states[:, 1], states[:, 3] = x0 + v * times, y, v
+    return states
+
+
 def _input(scenario, ego, dets=None, messages=()):
     if dets is None:
         dets = tuple(
@@ -175,14 +183,7 @@ def test_an_fv_that_loses_its_lv_keeps_its_slot_behind_its_predecessor():
     planner.plan(_input(sc, "b"))  # the order: a, b
     assert planner.platoon.rank("a") == 1 and planner.platoon.rank("b") == 2
     n = sc.planner.horizon
-    times = np.arange(n + 1) * sc.dt
-
-    def cruising(x0, v):
-        states = np.zeros((n + 1, 4))
-        states[:, 0], states[:, 1], states[:, 3] = x0 + v * times, 1.85, v
-        return states
-
-    lv, a = cruising(60.0, 15.0), cruising(44.0, 15.0)
+    lv, a = _cruising(sc, 60.0, 1.85), _cruising(sc, 44.0, 1.85)
     det = {vid: Detection(vid, st[0], 4.5, 1.8, 1.0, "b") for vid, st in (("lv", lv), ("a", a))}
     z0 = np.array([20.0, 1.85, 0.0, 14.0])
     margins = np.full((1, n), 0.5)
@@ -197,7 +198,7 @@ def test_an_fv_that_loses_its_lv_keeps_its_slot_behind_its_predecessor():
     assert slot_v == pytest.approx(np.full(n + 1, 14.0)) and slot_x[0] == pytest.approx(20.0)
 
 
-def test_an_fv_never_aims_past_the_slot_behind_its_predecessor_in_its_lane():
+def test_an_fv_never_aims_past_the_slot_behind_its_predecessor():
     """LV at 60 m, "a" (slot 1) 14.5 m short of its slot at 29.5 m, "b" (slot 2) at 5 m, all
     at 15 m/s in lane 0. b's slot from the LV is 31 m behind it (29 m), past "a"; the slot
     behind "a" is 15.5 m behind a's prediction (14 m): b takes that one, and says it is
@@ -213,14 +214,7 @@ def test_an_fv_never_aims_past_the_slot_behind_its_predecessor_in_its_lane():
     planner = make_planners(sc)["b"]
     planner.plan(_input(sc, "b"))  # the order: a, b
     n = sc.planner.horizon
-    times = np.arange(n + 1) * sc.dt
-
-    def cruising(x0, y):
-        states = np.zeros((n + 1, 4))
-        states[:, 0], states[:, 1], states[:, 3] = x0 + 15.0 * times, y, 15.0
-        return states
-
-    lv = cruising(60.0, 1.85)
+    lv = _cruising(sc, 60.0, 1.85)
     z0 = np.array([5.0, 1.85, 0.0, 15.0])
     margins = np.full((2, n), 0.5)
     for x_a, y_a, nearer, following in (
@@ -228,7 +222,7 @@ def test_an_fv_never_aims_past_the_slot_behind_its_predecessor_in_its_lane():
         (29.5, 5.55, True, False),
         (0.0, 5.55, False, False),
     ):
-        a = cruising(x_a, y_a)
+        a = _cruising(sc, x_a, y_a)
         dets = tuple(Detection(i, st[0], 4.5, 1.8, 1.0, "b") for i, st in (("lv", lv), ("a", a)))
         nbrs = Neighbours(dets, np.stack([lv, a]), margins, lv, (True, True))
         slot_x, slot_v, flag = planner._slot_trajectory(z0, nbrs)
