@@ -1,16 +1,23 @@
 """The dense QP of the fast path (:mod:`muacp.planning.sqp`) and CasADi's buffer interface.
 
-The Gauss-Newton QP of eq. (16) in the inputs is solved by DAQP, built once per size bucket;
-every call goes through CasADi's buffer interface (:class:`Buffered`), so nothing on the step
-path converts matrices.
+The Gauss-Newton QP of eq. (16) in the inputs (and the slacks of the margins it relaxes) is
+solved by DAQP (Arnström, Bemporad, Axehill, "A dual active-set solver for embedded quadratic
+programming using recursive LDL' updates", IEEE TAC 2022) through its own Python interface
+(:func:`solve_dense`): the rows of each QP as they are, no solver to build per size. Through
+CasADi's ``conic`` interface the same QPs cost about four times as long a call (CasADi's
+argument handling around the same solver; session 12, ``docs/bench/session12/qp_call.py``).
+The rollout and the plane functions are CasADi functions, called through its buffer
+interface (:class:`Buffered`), so nothing on the step path converts matrices.
 """
 
 from __future__ import annotations
 
-import functools
-
 import casadi as ca
+import daqp
 import numpy as np
+
+OPTIMAL = (1, 2)
+"""DAQP's exit flags of a solved QP (2: optimal with soft constraints, which are not used)."""
 
 
 class Buffered:
@@ -40,22 +47,19 @@ class Buffered:
         return self.res
 
 
-@functools.lru_cache(maxsize=128)
-def qp_solver(variables: int, rows: int) -> ca.Function:
-    """A dense DAQP solver for ``variables`` unknowns and ``rows`` constraint rows."""
-    return ca.conic(
-        "fast_qp",
-        "daqp",
-        {"h": ca.Sparsity.dense(variables, variables), "a": ca.Sparsity.dense(rows, variables)},
-        {"error_on_fail": False, "print_time": False},
+def solve_dense(
+    h: np.ndarray,
+    g: np.ndarray,
+    a: np.ndarray,
+    bounds: tuple[np.ndarray, np.ndarray],
+    box: tuple[np.ndarray, np.ndarray],
+) -> tuple[np.ndarray, bool]:
+    """``min 1/2 x'Hx + g'x`` s.t. ``lo <= A x <= hi`` (``bounds``) and ``lbx <= x <= ubx``
+    (``box``), by DAQP; ``H`` symmetric positive definite ``(n, n)``, ``A`` ``(m, n)``,
+    infinite bounds allowed. The solution and whether DAQP solved it (infeasible, cycling or
+    out of iterations: False, the solution then meaningless)."""
+    (lo, hi), (lbx, ubx) = bounds, box
+    x, _fval, flag, _info = daqp.solve(
+        h, g, a, np.concatenate([ubx, hi]), np.concatenate([lbx, lo])
     )
-
-
-ROW_BUCKET = 32
-"""QP solvers are built for row counts in multiples of this, the spare rows left free (zero
-rows without bounds: they never bind, but DAQP still transforms them, so fewer spare rows are
-faster; 32 instead of 64 cut the N = 30 bench solve's CPU by 8 % on a quiet machine and 16 %
-under load, the same plans bit for bit, ``docs/bench/session9/row_bucket.py``; a solver costs
-~0.4 ms to build, once per size and process)."""
-SLACK_BUCKET = 8
-"""... and for slack counts in multiples of this, the spare slacks fixed at 0."""
+    return x, flag in OPTIMAL

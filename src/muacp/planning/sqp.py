@@ -63,7 +63,7 @@ from muacp.planning.problem import (
     speed_caps,
     state_bounds,
 )
-from muacp.planning.qp import ROW_BUCKET, SLACK_BUCKET, Buffered, qp_solver
+from muacp.planning.qp import Buffered, solve_dense
 
 PENALTY = 1.0e5
 """Weight of constraint violations in the merit function."""
@@ -76,12 +76,12 @@ ROW_SLACK = 0.1
 
 class Fixed(NamedTuple):
     """What stays fixed over one SQP solve: previous input, reference, active slots and
-    the bounds of :meth:`FastMPC._bounds`."""
+    the bounds of the rows after the planes (:meth:`FastMPC._bounds`)."""
 
     u_prev: np.ndarray
     zref: np.ndarray
     active: np.ndarray
-    bounds: tuple[tuple[float, float], np.ndarray, np.ndarray]
+    bounds: tuple[np.ndarray, np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -150,7 +150,6 @@ class FastMPC:
         self.fn = build_fast(spec)
         self._sens = Buffered(self.fn.sensitivity)
         self._planes_fn = {True: Buffered(self.fn.planes), False: Buffered(self.fn.axes)}
-        self._qps: dict[int, tuple[Buffered, dict[str, int]]] = {}
         n, w = spec.horizon, spec.weights
         lo_u, hi_u = input_bounds(spec.limits)
         self._lbu, self._ubu = np.tile(lo_u, n), np.tile(hi_u, n)
@@ -204,10 +203,11 @@ class FastMPC:
     ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
         """Eq. (16) (and eq. 17's regularizer) with its gradient and Gauss-Newton Hessian in
         the inputs, and the input differences ``du``."""
-        n = self.spec.horizon
         states, sens = rollout
         err = (states - fixed.zref[1:]).reshape(-1)
-        du = self._diff @ u - np.concatenate([fixed.u_prev, np.zeros(2 * n - 2)])
+        du = u.copy()  # (D U)_k - [u_prev, 0, ...]: u_k - u_{k-1}, u_{-1} = u_prev
+        du[2:] -= u[:-2]
+        du[:2] -= fixed.u_prev
         cost = horizon_cost(err, u, du, (self._wz, self._wu, self._wdu))
         grad = sens.T @ (self._wz * err) + self._wu * u + self._diff.T @ (self._wdu * du)
         hess = sens.T @ (self._wz[:, None] * sens) + self._h_const
@@ -247,8 +247,11 @@ class FastMPC:
         dphi = nx * (-s[step, None] * cx - c[step, None] * cy) + ny * (
             c[step, None] * cx - s[step, None] * cy
         )  # (K, 4): n . dp/dphi per corner
-        sk = s3[step]  # (K, 4, 2N): the sensitivity of x, y, phi, v at each pair's step
-        jac_gap = (nx * sk[:, 0] + ny * sk[:, 1])[:, None] + dphi[:, :, None] * sk[:, None, 2]
+        # (K, 4, 2N): per corner [n_x, n_y, n . dp/dphi] times the sensitivity of x, y, phi
+        # at the pair's step
+        coef = np.empty((len(step), 4, 3))
+        coef[..., 0], coef[..., 1], coef[..., 2] = nx, ny, dphi
+        jac_gap = coef @ s3[step, :3]
         return gaps, gaps[pair, step].reshape(-1), jac_gap
 
     def _linearize(
@@ -279,7 +282,7 @@ class FastMPC:
         # road / corridor edges, as the IPOPT MPC's corner rows: per step the corner row
         # that reaches furthest up against the upper edge, and furthest down against the
         # lower one
-        (y_lo, y_hi), hard_lo, hard_hi = fixed.bounds
+        hard_lo, hard_hi = fixed.bounds
         up = np.where(states[:, 2] >= 0.0, 1.0, -1.0)
         half_l = self.spec.geometry.length / 2
         edges = [
@@ -289,8 +292,8 @@ class FastMPC:
         road_jac = np.concatenate([s3[:, 1] + (s * half_l)[:, None] * s3[:, 2] for _, s in edges])
         rows = np.concatenate([plane, road, states[:, 2], states[:, 3], du])
         jac = np.concatenate([jac_gap.reshape(-1, 2 * n), road_jac, s3[:, 2], s3[:, 3], self._diff])
-        lo = np.concatenate([np.zeros(4 * k), np.full(n, -np.inf), np.full(n, y_lo), hard_lo])
-        hi = np.concatenate([np.full(4 * k, np.inf), np.full(n, y_hi), np.full(n, np.inf), hard_hi])
+        lo = np.concatenate([np.zeros(4 * k), hard_lo])
+        hi = np.concatenate([np.full(4 * k, np.inf), hard_hi])
         # soft rows (eq. 14a, as in the IPOPT MPC): a slack column per near pair (its four
         # corners share it); -1 marks a hard row. The road / lane-corridor edges are hard
         # here: a plan that leaves the corridor is no plan of the fast path (IPOPT, its
@@ -326,20 +329,15 @@ class FastMPC:
 
     def _bounds(
         self, y_bounds: tuple[float, float], v_cap: np.ndarray | None
-    ) -> tuple[tuple[float, float], np.ndarray, np.ndarray]:
-        """The road edges (soft), and the bounds of the hard rows: heading, speed, rates."""
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The bounds of the rows after the planes, in :meth:`_linearize`'s order: the road /
+        corridor edges (an upper row per step, then a lower one), heading, speed, rates."""
         n, (lo_s, hi_s) = self.spec.horizon, self._state
+        y_lo, y_hi = float(y_bounds[0]), float(y_bounds[1])
         v_hi = speed_caps(self.spec.limits, v_cap, n)
-        lo = np.concatenate([np.full(n, lo_s[0]), np.full(n, lo_s[1]), -self._rate])
-        hi = np.concatenate([np.full(n, hi_s[0]), v_hi, self._rate])
-        return (float(y_bounds[0]), float(y_bounds[1])), lo, hi
-
-    def _qp(self, slacks: int, rows: int) -> tuple[Buffered, dict[str, int]]:
-        key = (-(-slacks // SLACK_BUCKET) * SLACK_BUCKET, -(-rows // ROW_BUCKET) * ROW_BUCKET)
-        if key not in self._qps:
-            fn = qp_solver(2 * self.spec.horizon + key[0], key[1])
-            self._qps[key] = (Buffered(fn), {name: fn.index_in(name) for name in fn.name_in()})
-        return self._qps[key]
+        lo = [np.full(n, -np.inf), np.full(n, y_lo), np.full(n, lo_s[0]), np.full(n, lo_s[1])]
+        hi = [np.full(n, y_hi), np.full(n, np.inf), np.full(n, hi_s[0]), v_hi]
+        return np.concatenate([*lo, -self._rate]), np.concatenate([*hi, self._rate])
 
     def _solve_qp(self, lin: Linearization, lbx, ubx) -> tuple[np.ndarray, bool]:
         """The QP step in the inputs: ``min 1/2 x'Hx + g'x + 1/2 sum w (e + e^2)`` (eq. 16
@@ -356,52 +354,35 @@ class FastMPC:
         # only soft rows violated at the iterate get their slack: the zero step (with that
         # violation as slack) is then feasible, and rows that hold now keep holding
         violated = (col_k >= 0) & ((lo_k > 0.0) | (hi_k < 0.0))
-        if violated.any():
-            mark = np.zeros(lin.weight.size, bool)
-            mark[col_k[violated]] = True
-            col_k = np.where((col_k >= 0) & mark[col_k], col_k, -1)
-            used = np.flatnonzero(mark)
-            slot = (np.cumsum(mark) - 1)[col_k[col_k >= 0]]
-        else:
-            col_k = np.full(col_k.size, -1)
-            used = slot = np.zeros(0, int)
-        buf, index = self._qp(len(used), len(lo_k))
-        k, size = len(lo_k), buf.args[index["lba"]].size
-        nv = buf.args[index["g"]].size
-        pad = nv - nu - len(used)
-        # write into the solver's own argument arrays; x0 and multipliers stay zero
-        a_arg = buf.args[index["a"]].reshape(nv, size)  # column-major (size, variables)
-        a_arg[:] = 0.0
-        a_arg[:nu, :k] = a_k.T
-        soft_rows = np.nonzero(col_k >= 0)[0]
-        a_arg[nu + slot, soft_rows] = sign_k[soft_rows]
-        for name, value, fill in (("lba", lo_k, -np.inf), ("uba", hi_k, np.inf)):
-            buf.args[index[name]][:k], buf.args[index[name]][k:] = value, fill
-        wt = lin.weight[used]
-        h_arg = buf.args[index["h"]].reshape(nv, nv)
-        h_arg[:] = 0.0
-        h_arg[:nu, :nu] = lin.hess
+        if not violated.any():
+            return solve_dense(lin.hess, lin.grad, a_k, (lo_k, hi_k), (lbx, ubx))
+        mark = np.zeros(lin.weight.size, bool)
+        mark[col_k[violated]] = True
+        col_k = np.where((col_k >= 0) & mark[col_k], col_k, -1)
+        used = np.flatnonzero(mark)
+        soft_rows = np.flatnonzero(col_k >= 0)
+        slot = (np.cumsum(mark) - 1)[col_k[soft_rows]]
+        nv = nu + used.size
+        # variables: the step, then one slack per relaxed pair (its rows share it)
+        h = np.zeros((nv, nv))
+        h[:nu, :nu] = lin.hess
         # the QP is eq. (16) halved (gradient S'W e, Hessian S'W S): so are the penalties
-        h_slack, g_slack = soft_penalty_qp(wt)
-        h_arg.reshape(-1)[nu * (nv + 1) :: nv + 1] = np.concatenate([h_slack, np.ones(pad)])
-        buf.args[index["g"]][:] = np.concatenate([lin.grad, g_slack, np.zeros(pad)])
-        buf.args[index["lbx"]][:] = np.concatenate([lbx, np.zeros(nv - nu)])
-        buf.args[index["ubx"]][:] = np.concatenate([ubx, np.full(len(used), np.inf), np.zeros(pad)])
-        x = buf.run()[0].copy()
-        # the solver's own flag is not kept on the buffer path: check the answer instead
-        step, slack = x[:nu], np.zeros(len(lo_k))
-        slack[soft_rows] = sign_k[soft_rows] * x[nu + slot]
-        ax, tol = a_k @ step + slack, 1e-6
-        ok = bool(
-            np.all(np.isfinite(x))
-            and np.all(ax >= lo_k - tol)
-            and np.all(ax <= hi_k + tol)
-            and np.all(step >= lbx - tol)
-            and np.all(step <= ubx + tol)
-            and np.all(x[nu : nu + len(used)] >= -tol)
+        h_slack, g_slack = soft_penalty_qp(lin.weight[used])
+        h[np.arange(nu, nv), np.arange(nu, nv)] = h_slack
+        a_full = np.zeros((len(lo_k), nv))
+        a_full[:, :nu] = a_k
+        a_full[soft_rows, nu + slot] = sign_k[soft_rows]
+        x, ok = solve_dense(
+            h,
+            np.concatenate([lin.grad, g_slack]),
+            a_full,
+            (lo_k, hi_k),
+            (
+                np.concatenate([lbx, np.zeros(used.size)]),
+                np.concatenate([ubx, np.full(used.size, np.inf)]),
+            ),
         )
-        # rows left out hold by construction: |a x| <= reach < their distance to a bound
-        return step, ok
+        return x[:nu], ok
 
     # -- the solve ---------------------------------------------------------------------------
     def solve(self, problem: MPCProblem, u_guess: np.ndarray) -> MPCSolution:
