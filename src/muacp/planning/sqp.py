@@ -29,12 +29,13 @@ the exact planes); anything else (QP failure, no progress, a hard violation) is 
 and the caller falls back to IPOPT.
 
 Built once per MPC spec: a CasADi function for the rollout and its sensitivity
-``S = dZ/dU``, two for the planes of all pairs (exact and separating axes, closed-form
-and mapped over the pairs), and the QP solver (DAQP, dense,
-``2N`` variables). The linearization is assembled from ``S`` with NumPy: the plane
-constraint of corner ``i`` has gradient ``[n_x, n_y, n . R'(phi_k) c_i] S_k``, the cost's
-Gauss-Newton Hessian is ``S^T Q_z S + Q_u + D^T Q_du D``. Every call goes through CasADi's
-buffer interface, so nothing on the step path converts matrices.
+``S = dZ/dU`` and two for the planes of all pairs (exact and separating axes, closed-form
+and mapped over the pairs), called through CasADi's buffer interface, so nothing on the
+step path converts matrices. The linearization is assembled from ``S`` with NumPy: the
+plane constraint of corner ``i`` has gradient ``[n_x, n_y, n . R'(phi_k) c_i] S_k``, the
+cost's Gauss-Newton Hessian is ``S^T Q_z S + Q_u + D^T Q_du D``. The QP (dense, ``2N``
+inputs and a slack per relaxed pair) is solved by DAQP through its own interface
+(:func:`muacp.planning.qp.solve_dense`).
 """
 
 from __future__ import annotations
