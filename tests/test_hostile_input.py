@@ -213,6 +213,7 @@ def test_short_repr_is_bounded_for_shared_structures():
         ("traffic.vehicles=100000", "traffic.vehicles: must be an integer in [0, 200]"),
         ("vehicles.0.x=1" + "0" * 400, "vehicles[0].x: must be a finite number, got 1000"),
         ("formation.closing=yes please", "formation.closing: must be true or false"),
+        ("solver.qp_warm_start=2", "solver.qp_warm_start: must be true or false"),
     ],
 )
 def test_implausible_values_exit_2_naming_the_field(tmp_path, capsys, monkeypatch, override, field):
@@ -233,8 +234,8 @@ def test_the_steps_flag_is_bounded_too(tmp_path, capsys, monkeypatch):
 
 
 def test_booleans_load_and_round_trip():
-    sc = load_scenario("lane_change_3", {"formation.closing": False})
-    assert sc.formation.closing is False
+    sc = load_scenario("lane_change_3", {"formation.closing": False, "solver.qp_warm_start": True})
+    assert sc.formation.closing is False and sc.solver.qp_warm_start is True
     assert scenario_from_dict(scenario_to_dict(sc)) == sc
 
 

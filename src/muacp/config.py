@@ -231,6 +231,12 @@ class SolverSettings:
         it sits above what ``max_iter`` iterations take); past it the solve counts as failed
         and the backup plan is taken, ``backup:deadline`` [s]; None: no deadline (the
         benchmark's plain-IPOPT reference)
+    :param qp_warm_start: start each QP of a fast solve after the first from the last QP's
+        multipliers, matched row by row (:mod:`muacp.planning.sqp`): far fewer DAQP
+        iterations where many rows bind (soft margins), the same QP optima within DAQP's
+        tolerances (plans can differ at the SQP's step tolerance where the penalized
+        objective is flat); off by default until the suites have been rerun with it
+        (README, "Session 12")
     """
 
     name: str = "fast"
@@ -242,6 +248,7 @@ class SolverSettings:
     sqp_tolerance: float = 1.0e-3
     sqp_step_tol: float = 1.0e-4
     deadline: float | None = 0.05
+    qp_warm_start: bool = False
 
     def __post_init__(self) -> None:
         if self.name not in SOLVERS:
@@ -252,6 +259,8 @@ class SolverSettings:
         _integer("fallback_hold", self.fallback_hold, 0)
         for name in ("tol", "sqp_trust", "sqp_tolerance", "sqp_step_tol"):
             positive(name, getattr(self, name))
+        if not isinstance(self.qp_warm_start, bool):
+            raise ValueError(f"qp_warm_start: must be true or false, got {self.qp_warm_start!r}")
         if self.deadline is not None:
             positive("deadline", self.deadline)
             finite("deadline", self.deadline)

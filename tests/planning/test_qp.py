@@ -15,7 +15,7 @@ INF = np.inf
 def test_a_hand_solved_qp():
     # min 1/2 |x|^2 + x1 + x2  s.t.  x1 + x2 >= 1, x in [-5, 5]^2: the unconstrained
     # minimum (-1, -1) violates the row; on x1 + x2 = 1 by symmetry x = (0.5, 0.5)
-    x, ok = solve_dense(
+    x, ok, _lam = solve_dense(
         np.eye(2),
         np.ones(2),
         np.array([[1.0, 1.0]]),
@@ -27,7 +27,7 @@ def test_a_hand_solved_qp():
 
 
 def test_box_bounds_bind_without_rows():
-    x, ok = solve_dense(
+    x, ok, _lam = solve_dense(
         np.diag([1.0, 4.0]),
         np.array([-3.0, 8.0]),
         np.zeros((0, 2)),
@@ -52,7 +52,7 @@ def test_random_qps_match_scipy(seed):
     hi = a @ centre + rng.uniform(0.0, 1.0, m)
     lo[:3], hi[3:6] = -INF, INF  # one-sided rows too
     box = (np.full(n, -1.0), np.full(n, 1.0))
-    x, ok = solve_dense(h, g, a, (lo, hi), box)
+    x, ok, _lam = solve_dense(h, g, a, (lo, hi), box)
     ref = minimize(
         lambda v: 0.5 * v @ h @ v + g @ v,
         centre,
@@ -71,7 +71,7 @@ def test_random_qps_match_scipy(seed):
 
 def test_an_infeasible_qp_is_reported():
     # x1 + x2 >= 3 cannot hold inside the unit box
-    _, ok = solve_dense(
+    _, ok, _lam = solve_dense(
         np.eye(2),
         np.zeros(2),
         np.array([[1.0, 1.0]]),

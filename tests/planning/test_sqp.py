@@ -214,3 +214,42 @@ def test_road_edges_hold_the_corners_not_only_the_centre(solver):
     # while it still turns, the corner, not the centre, is what the edge holds: the centre
     # stays more than 10 cm inside the centre-only bound y = 0.9
     assert np.any(sol.states[binding, 1] - 0.9 > 0.1)
+
+
+@pytest.mark.parametrize("start", [[2.0, 3.2, 0.0, 15.0], [-2.0, 3.5, 0.0, 16.0]])
+def test_warm_started_qps_give_the_cold_plan(start, monkeypatch):
+    """``solver.qp_warm_start``: every QP after a solve's first starts from the last one's
+    multipliers (matched by row), and the plan is as good as the cold one: here, with soft
+    margins, where most rows bind, the penalized objective (margins' slack penalties ~1e4
+    times the rest) is flat along some inputs, and a warm-started QP stops at another point
+    of its optimum within DAQP's tolerances (the same objective to 12 digits), so the
+    plans agree to the SQP's step tolerance (1e-4), not to round-off."""
+    from muacp.config import SolverSettings
+    from muacp.planning import sqp
+
+    spec = make_mpc_spec(horizon=15, slots=2)
+    nbs = [constant_velocity(np.array(start), 15, 0.05)]
+    p = _problem(spec, nbs)
+    starts = []
+    inner = sqp.solve_dense
+
+    def spy(h, g, a, bounds, box, dual_start=None):
+        starts.append(dual_start)
+        if dual_start is not None:
+            assert dual_start.shape == (h.shape[0] + a.shape[0],)
+        return inner(h, g, a, bounds, box, dual_start)
+
+    monkeypatch.setattr(sqp, "solve_dense", spy)
+    cold = FastMPC(spec, SolverSettings()).solve(p, np.zeros((15, 2)))
+    assert all(s is None for s in starts)
+    starts.clear()
+    warm = FastMPC(spec, SolverSettings(qp_warm_start=True)).solve(p, np.zeros((15, 2)))
+    assert starts[0] is None and len(starts) > 1
+    assert all(s is not None for s in starts[1:])
+    assert any(np.any(s != 0) for s in starts[1:])  # binding rows carried over
+    assert warm.success and cold.success and warm.status == cold.status
+    assert warm.status.endswith(":soft")
+    np.testing.assert_allclose(warm.inputs, cold.inputs, atol=1e-3)
+    ours = _penalized_objective(spec, p, warm.states, warm.inputs, nbs)
+    theirs = _penalized_objective(spec, p, cold.states, cold.inputs, nbs)
+    assert ours == pytest.approx(theirs, rel=1e-6)

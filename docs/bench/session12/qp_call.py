@@ -25,9 +25,9 @@ def capture(horizon: int) -> list[tuple]:
     calls = []
     inner = qp.solve_dense
 
-    def keep(h, g, a, bounds, box):
+    def keep(h, g, a, bounds, box, dual_start=None):
         calls.append((h.copy(), g.copy(), a.copy(), bounds, box))
-        return inner(h, g, a, bounds, box)
+        return inner(h, g, a, bounds, box, dual_start)
 
     sqp.solve_dense = keep
     try:

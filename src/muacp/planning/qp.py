@@ -53,13 +53,24 @@ def solve_dense(
     a: np.ndarray,
     bounds: tuple[np.ndarray, np.ndarray],
     box: tuple[np.ndarray, np.ndarray],
-) -> tuple[np.ndarray, bool]:
+    dual_start: np.ndarray | None = None,
+) -> tuple[np.ndarray, bool, np.ndarray]:
     """``min 1/2 x'Hx + g'x`` s.t. ``lo <= A x <= hi`` (``bounds``) and ``lbx <= x <= ubx``
     (``box``), by DAQP; ``H`` symmetric positive definite ``(n, n)``, ``A`` ``(m, n)``,
-    infinite bounds allowed. The solution and whether DAQP solved it (infeasible, cycling or
-    out of iterations: False, the solution then meaningless)."""
+    infinite bounds allowed. The solution, whether DAQP solved it (infeasible, cycling or
+    out of iterations: False, the solution then meaningless) and the multipliers ``(n + m,)``
+    (the box's first, then the rows'; negative at a lower bound, positive at an upper one).
+
+    :param dual_start: multipliers to start from (the same layout): DAQP starts from the
+        active set they mark (a start it cannot use is retried cold); the answer is the
+        QP's optimum either way, within DAQP's tolerances (where the objective is nearly
+        flat, two answers can differ more than round-off at the same objective)
+    """
     (lo, hi), (lbx, ubx) = bounds, box
-    x, _fval, flag, _info = daqp.solve(
-        h, g, a, np.concatenate([ubx, hi]), np.concatenate([lbx, lo])
-    )
-    return x, flag in OPTIMAL
+    upper, lower = np.concatenate([ubx, hi]), np.concatenate([lbx, lo])
+    if dual_start is not None:
+        x, _fval, flag, info = daqp.solve(h, g, a, upper, lower, dual_start=dual_start)
+        if flag in OPTIMAL:
+            return x, True, info["lam"]
+    x, _fval, flag, info = daqp.solve(h, g, a, upper, lower)
+    return x, flag in OPTIMAL, info["lam"]

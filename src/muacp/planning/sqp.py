@@ -101,7 +101,10 @@ class Linearization(NamedTuple):
     Hessian in the inputs; constraint rows ``lo <= rows + jac dU (+ sign e) <= hi`` where
     ``column`` names the slack ``e`` of a soft row (-1: hard) and ``weight`` its
     penalty ``w (e + e^2)``; the exact penalty of the soft rows, the largest margin
-    intrusion [m] and the largest hard violation at the iterate itself."""
+    intrusion [m] and the largest hard violation at the iterate itself; ``keys`` names
+    each row (a plane row by its pair and corner, a hard row by its place) and
+    ``pair_keys`` each slack column's pair, so that a QP can start from the multipliers of
+    the last one (``solver.qp_warm_start``)."""
 
     cost: float
     grad: np.ndarray
@@ -117,11 +120,52 @@ class Linearization(NamedTuple):
     intrusion: float
     hard_viol: float
     states: np.ndarray
+    keys: np.ndarray
+    pair_keys: np.ndarray
 
     @property
     def merit(self) -> float:
         """Objective, soft penalties, and a heavy penalty on hard violations."""
         return self.cost + self.penalty + PENALTY * self.hard_viol
+
+
+class QPRecord(NamedTuple):
+    """What the next QP of a solve can start from: the keys of this QP's rows and of its
+    slacks' pairs (:class:`Linearization`), and DAQP's multipliers (the box's: inputs, then
+    slacks; then the rows')."""
+
+    keys: np.ndarray
+    slack_keys: np.ndarray
+    lam: np.ndarray
+
+
+def _matched(keys: np.ndarray, known: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """``values`` of the ``known`` keys at ``keys``, 0 where a key is new (keys unique)."""
+    out = np.zeros(keys.size)
+    if keys.size == 0 or known.size == 0:
+        return out
+    order = np.argsort(known)
+    at = np.minimum(np.searchsorted(known[order], keys), known.size - 1)
+    found = known[order][at] == keys
+    out[found] = values[order][at][found]
+    return out
+
+
+def _dual_start(
+    start: QPRecord | None, inputs: int, slack_keys: np.ndarray, keys: np.ndarray
+) -> np.ndarray | None:
+    """The multipliers a QP with these slacks and rows starts from: the last QP's, matched
+    by key (the inputs' box by position); None without a last QP."""
+    if start is None:
+        return None
+    box = inputs + start.slack_keys.size
+    return np.concatenate(
+        [
+            start.lam[:inputs],
+            _matched(slack_keys, start.slack_keys, start.lam[inputs:box]),
+            _matched(keys, start.keys, start.lam[box:]),
+        ]
+    )
 
 
 @functools.lru_cache(maxsize=32)
@@ -168,6 +212,7 @@ class FastMPC:
         # the rows after the planes are hard (column -1): the road / lane-corridor edges (an
         # upper and a lower row per step), then heading, speed and rates
         self._hard_columns = np.full(6 * n, -1)
+        self._hard_keys = -1 - np.arange(6 * n)  # plane rows' keys are >= 0
 
     # -- pieces ----------------------------------------------------------------------------
     def _rollout(self, u: np.ndarray, z0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -227,11 +272,11 @@ class FastMPC:
         s3: np.ndarray,
         planes: tuple[np.ndarray, np.ndarray],
         active: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The fixed-plane rows ``n . (p_k + R(phi_k) c_i) - required >= 0`` of the active
         slots: every gap ``(M_active, N, 4)``, and the rows ``(4K,)`` of the ``K`` pairs
         that can bind with their Jacobian ``(K, 4, 2N)`` (``s3`` the sensitivity
-        ``(N, 4, 2N)``)."""
+        ``(N, 4, 2N)``) and the pairs' keys ``slot N + step`` ``(K,)``."""
         normals, required = planes
         c, s = np.cos(states[:, 2]), np.sin(states[:, 2])
         cx, cy = self.fn.corners[:, 0], self.fn.corners[:, 1]
@@ -253,7 +298,8 @@ class FastMPC:
         coef = np.empty((len(step), 4, 3))
         coef[..., 0], coef[..., 1], coef[..., 2] = nx, ny, dphi
         jac_gap = coef @ s3[step, :3]
-        return gaps, gaps[pair, step].reshape(-1), jac_gap
+        keys = np.flatnonzero(active)[pair] * self.spec.horizon + step
+        return gaps, gaps[pair, step].reshape(-1), jac_gap, keys
 
     def _linearize(
         self,
@@ -278,7 +324,7 @@ class FastMPC:
         states, sens = rollout
         cost, grad, hess, du = self._objective(u, rollout, fixed, motion)
         s3 = sens.reshape(n, 4, 2 * n)
-        gaps, plane, jac_gap = self._plane_rows(u, states, s3, planes, fixed.active)
+        gaps, plane, jac_gap, pair_keys = self._plane_rows(u, states, s3, planes, fixed.active)
         k = len(plane) // 4
         # road / corridor edges, as the IPOPT MPC's corner rows: per step the corner row
         # that reaches furthest up against the upper edge, and furthest down against the
@@ -326,6 +372,8 @@ class FastMPC:
             float(intrusion.max(initial=0.0)),
             hard_viol,
             states,
+            np.concatenate([(4 * pair_keys[:, None] + np.arange(4)).reshape(-1), self._hard_keys]),
+            pair_keys,
         )
 
     def _bounds(
@@ -340,12 +388,16 @@ class FastMPC:
         hi = [np.full(n, y_hi), np.full(n, np.inf), np.full(n, hi_s[0]), v_hi]
         return np.concatenate([*lo, -self._rate]), np.concatenate([*hi, self._rate])
 
-    def _solve_qp(self, lin: Linearization, lbx, ubx) -> tuple[np.ndarray, bool]:
+    def _solve_qp(
+        self, lin: Linearization, lbx, ubx, start: QPRecord | None = None
+    ) -> tuple[np.ndarray, bool, QPRecord]:
         """The QP step in the inputs: ``min 1/2 x'Hx + g'x + 1/2 sum w (e + e^2)`` (eq. 16
         and its penalties, halved as the Gauss-Newton ``H, g`` are) subject to
         the linearized rows and the trust box ``lbx <= x <= ubx``, where the soft rows
         that the iterate violates are relaxed by their slack ``e >= 0``. Rows that cannot
-        bind inside the box (``|a|_1 max|x|`` from the bound) are left out."""
+        bind inside the box (``|a|_1 max|x|`` from the bound) are left out. With ``start``
+        (the last QP's record) DAQP starts from its multipliers, row by row; the record of
+        this QP is returned with the step."""
         nu = lbx.size
         a, lba, uba = lin.jac, lin.lo - lin.rows, lin.hi - lin.rows
         reach = np.abs(a) @ np.maximum(np.abs(lbx), np.abs(ubx))
@@ -355,8 +407,18 @@ class FastMPC:
         # only soft rows violated at the iterate get their slack: the zero step (with that
         # violation as slack) is then feasible, and rows that hold now keep holding
         violated = (col_k >= 0) & ((lo_k > 0.0) | (hi_k < 0.0))
+        keys = lin.keys[keep]
         if not violated.any():
-            return solve_dense(lin.hess, lin.grad, a_k, (lo_k, hi_k), (lbx, ubx))
+            none = np.zeros(0, int)
+            x, ok, lam = solve_dense(
+                lin.hess,
+                lin.grad,
+                a_k,
+                (lo_k, hi_k),
+                (lbx, ubx),
+                _dual_start(start, nu, none, keys),
+            )
+            return x, ok, QPRecord(keys, none, lam)
         mark = np.zeros(lin.weight.size, bool)
         mark[col_k[violated]] = True
         col_k = np.where((col_k >= 0) & mark[col_k], col_k, -1)
@@ -373,7 +435,8 @@ class FastMPC:
         a_full = np.zeros((len(lo_k), nv))
         a_full[:, :nu] = a_k
         a_full[soft_rows, nu + slot] = sign_k[soft_rows]
-        x, ok = solve_dense(
+        slack_keys = lin.pair_keys[used]
+        x, ok, lam = solve_dense(
             h,
             np.concatenate([lin.grad, g_slack]),
             a_full,
@@ -382,8 +445,9 @@ class FastMPC:
                 np.concatenate([lbx, np.zeros(used.size)]),
                 np.concatenate([ubx, np.full(used.size, np.inf)]),
             ),
+            _dual_start(start, nu, slack_keys, keys),
         )
-        return x[:nu], ok
+        return x[:nu], ok, QPRecord(keys, slack_keys, lam)
 
     # -- the solve ---------------------------------------------------------------------------
     def solve(self, problem: MPCProblem, u_guess: np.ndarray) -> MPCSolution:
@@ -434,12 +498,14 @@ class FastMPC:
         # the first linearization uses the separating axes; every later iterate, and the
         # plan returned, the exact planes
         lin = at(u, exact=False)
-        exact = False
+        exact, record = False, None
         trust, status, it = st.sqp_trust, "max_iterations", 0
         for it in range(1, st.sqp_iterations + 1):  # noqa: B007 - the count is reported
             lbx = np.maximum(self._lbu - u, -trust)
             ubx = np.minimum(self._ubu - u, trust)
-            step, ok = self._solve_qp(lin, lbx, ubx)
+            step, ok, last = self._solve_qp(lin, lbx, ubx, record)
+            if ok and st.qp_warm_start:
+                record = last
             if not ok:
                 trust *= 0.5
                 if trust < 1e-3:
