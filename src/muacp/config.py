@@ -235,8 +235,8 @@ class SolverSettings:
         multipliers, matched row by row (:mod:`muacp.planning.sqp`): far fewer DAQP
         iterations where many rows bind (soft margins), the same QP optima within DAQP's
         tolerances (plans can differ at the SQP's step tolerance where the penalized
-        objective is flat); off by default until the suites have been rerun with it
-        (README, "Session 12")
+        objective is flat); off by default: with it on, the suites keep their successes
+        but the fast path falls back to IPOPT more often (README, "Session 12")
     """
 
     name: str = "fast"

@@ -240,7 +240,7 @@ def test_warm_started_qps_give_the_cold_plan(start, monkeypatch):
         return inner(h, g, a, bounds, box, dual_start)
 
     monkeypatch.setattr(sqp, "solve_dense", spy)
-    cold = FastMPC(spec, SolverSettings()).solve(p, np.zeros((15, 2)))
+    cold = FastMPC(spec, SolverSettings(qp_warm_start=False)).solve(p, np.zeros((15, 2)))
     assert all(s is None for s in starts)
     starts.clear()
     warm = FastMPC(spec, SolverSettings(qp_warm_start=True)).solve(p, np.zeros((15, 2)))
