@@ -221,9 +221,10 @@ def test_warm_started_qps_give_the_cold_plan(start, monkeypatch):
     """``solver.qp_warm_start``: every QP after a solve's first starts from the last one's
     multipliers (matched by row), and the plan is as good as the cold one: here, with soft
     margins, where most rows bind, the penalized objective (slack weight ``margin_slack``
-    1e5 against tracking weights of 0.1-100) is flat along some inputs, and a warm-started QP stops at another point
-    of its optimum within DAQP's tolerances (the same QP objective to round-off), so the
-    plans agree to the SQP's step tolerance (1e-4), not to round-off."""
+    1e5 against tracking weights of 0.1-100) is flat along some inputs, and a warm-started
+    QP stops at another point of its optimum within DAQP's tolerances (the same QP
+    objective to round-off), so the plans agree to the SQP's step tolerance (1e-4), not to
+    round-off."""
     from muacp.config import SolverSettings
     from muacp.planning import sqp
 
