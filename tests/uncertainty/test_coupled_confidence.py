@@ -14,6 +14,8 @@ from muacp.uncertainty.perception import (
     _inside,
     coupled_confidence,
     hidden_fraction,
+    hidden_fraction_shapely,
+    hidden_fractions,
     ray_cast,
 )
 from muacp.uncertainty.settings import PerceptionSettings
@@ -51,6 +53,32 @@ def test_hidden_fraction_matches_a_ray_cast_reference():
         assert hidden == pytest.approx(_hidden_by_rays(origin, target, blockers), abs=2e-3)
         checked += 0.0 < hidden < 1.0
     assert checked >= 3  # partial occlusions were among the cases, not only 0 and 1
+
+
+def test_bearing_computation_matches_polygon_clipping():
+    """The bearing-interval computation equals the Shapely one (target less the union of the
+    blockers' shadow polygons) on 3000 random scenes of mixed sizes and headings, overlapping
+    boxes (the clipping fallback) and observers inside a box included; every box of a scene
+    is the target once, the others its blockers."""
+    rng = np.random.default_rng(11)
+    kinds = {"partial": 0, "fallback": 0}
+    for _ in range(3000):
+        n = int(rng.integers(1, 7))
+        states = rng.uniform([-30, -8, -np.pi], [40, 8, np.pi], (n, 3))
+        sizes = rng.uniform([4.0, 1.8], [12.0, 2.6], (n, 2))
+        boxes = np.array([corners(*z, *g) for z, g in zip(states, sizes, strict=True)])
+        origin = rng.uniform(-5, 5, 2)
+        fast = hidden_fractions(origin, boxes)
+        for i in range(n):
+            others = [boxes[j] for j in range(n) if j != i]
+            expected = hidden_fraction_shapely(origin, boxes[i], others)
+            assert fast[i] == pytest.approx(expected, abs=1e-12)
+            assert hidden_fraction(origin, boxes[i], others) == fast[i]
+            kinds["partial"] += 0.0 < expected < 1.0
+            kinds["fallback"] += any(
+                shapely.polygons(boxes[i]).intersects(shapely.polygons(b)) for b in others
+            )
+    assert kinds["partial"] >= 100 and kinds["fallback"] >= 100  # both paths exercised
 
 
 def test_inside_agrees_with_shapely_contains():

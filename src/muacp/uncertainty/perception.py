@@ -12,9 +12,10 @@
   ``rho = (1 - hidden) max(0, 1 - r / range)`` (:func:`coupled_confidence`), ``r`` the
   centre distance and ``hidden`` the fraction of the target's angular extent, seen from the
   observer's centre, that lies behind other vehicles' boxes (:func:`hidden_fraction`,
-  exact, with Shapely shadows), and its deviation is ``(1 - rho) / (1 - rho_0) c``,
-  ``rho_0`` the configured ``confidence``: the Table I ranges at ``rho = rho_0``, none at
-  ``rho = 1``, ``1 / (1 - rho_0)`` times them for a target out of range or fully hidden.
+  exact, in bearings; :func:`hidden_fraction_shapely` the same by polygon clipping), and
+  its deviation is ``(1 - rho) / (1 - rho_0) c``, ``rho_0`` the configured ``confidence``:
+  the Table I ranges at ``rho = rho_0``, none at ``rho = 1``, ``1 / (1 - rho_0)`` times
+  them for a target out of range or fully hidden.
 * :class:`LidarPerception`: every vehicle carries a 2D lidar at its centre; beams are cast
   against the exact rectangles of all other vehicles (so vehicles occlude each other by
   geometry), ranges get Gaussian noise, and a box is fitted to each vehicle's returns by
@@ -39,7 +40,7 @@ import numpy as np
 import shapely
 from scipy.special import erf
 
-from muacp.models.footprint import corners
+from muacp.models.footprint import corners, corners_of
 from muacp.models.frames import wrap_angle
 from muacp.models.vehicle import VehicleGeometry
 from muacp.sensing import Detection, Perception
@@ -119,20 +120,19 @@ class NoisePerception(Perception):
     ) -> tuple[Detection, ...]:
         """Detections whose confidence comes from range and occlusion, and whose deviation
         scales with ``(1 - rho) / (1 - confidence)``."""
-        boxes = {
-            vid: corners(z[0], z[1], z[2], geometry[vid].length, geometry[vid].width)
-            for vid, z in truth.items()
-        }
+        others = [vid for vid in truth if vid != ego]
         origin = np.asarray(truth[ego][:2], dtype=float)
+        boxes = corners_of(
+            np.array([truth[v][:3] for v in others], dtype=float).reshape(-1, 3),
+            np.array([geometry[v].length for v in others], dtype=float),
+            np.array([geometry[v].width for v in others], dtype=float),
+        )
+        hidden = hidden_fractions(origin, boxes)
         out = []
-        for vid, z in truth.items():
-            if vid == ego:
-                continue
-            blockers = [b for other, b in boxes.items() if other not in (ego, vid)]
+        for vid, h in zip(others, hidden.tolist(), strict=True):
+            z = truth[vid]
             rho = coupled_confidence(
-                float(np.hypot(*(np.asarray(z[:2], float) - origin))),
-                hidden_fraction(origin, boxes[vid], blockers),
-                self.settings.range,
+                float(np.hypot(*(np.asarray(z[:2], float) - origin))), h, self.settings.range
             )
             scale = (1.0 - rho) / (1.0 - self.settings.confidence)
             state = np.asarray(z, dtype=float) + scale * self.deviation(ego, vid, rng)
@@ -180,14 +180,100 @@ def _inside(point: np.ndarray, box: np.ndarray) -> bool:
 def hidden_fraction(origin: np.ndarray, target: np.ndarray, blockers: list[np.ndarray]) -> float:
     """The fraction of ``target``'s angular extent, seen from ``origin``, that the boxes
     ``blockers`` hide (each ``(4, 2)`` corners; the observer's own body does not occlude, as
-    for the lidar at its centre).
+    for the lidar at its centre). 0 when the observer is inside the target. One target of
+    :func:`hidden_fractions`."""
+    boxes = np.concatenate(
+        [np.asarray(target, float)[None], np.asarray(blockers, float).reshape(-1, 4, 2)]
+    )
+    return float(hidden_fractions(origin, boxes)[0])
+
+
+def hidden_fractions(origin: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """:func:`hidden_fraction` of each of the rectangles ``boxes`` ``(n, 4, 2)`` (corners in
+    order), the others hiding it, all at once.
+
+    Computed in bearings alone: two disjoint convex boxes seen from a point outside both meet
+    every common ray in two disjoint intervals, always in the same order (an order that
+    changed between two bearings would make the intervals cross in between, i.e. the boxes
+    overlap), so a blocker hides exactly the common bearings when it is in front on the ray
+    through their middle, and nothing otherwise. A target's fraction is the measure of the
+    union of its hidden bearing intervals over its extent. A target that a candidate blocker
+    overlaps or touches (separating-axis test) is computed by
+    :func:`hidden_fraction_shapely` instead; blockers that contain the observer do not
+    occlude; a blocker across the bearing +-pi from the target is behind the observer."""
+    origin = np.asarray(origin, float)
+    boxes = np.asarray(boxes, float).reshape(-1, 4, 2)
+    n = len(boxes)
+    out = np.zeros(n)
+    if n < 2:
+        return out
+    rel = boxes - origin
+    edges = np.roll(boxes, -1, axis=1) - boxes
+    cross = edges[..., 0] * -rel[..., 1] - edges[..., 1] * -rel[..., 0]
+    inside = (cross > 0).all(axis=1) | (cross < 0).all(axis=1)  # :func:`_inside`, each box
+    centre = rel.mean(axis=1)
+    base = np.arctan2(centre[:, 1], centre[:, 0])
+    b = wrap_angle(np.arctan2(rel[..., 1], rel[..., 0])[None] - base[:, None, None])
+    bmin, bmax = b.min(axis=2), b.max(axis=2)  # [i, j]: box j's bearings from target i's
+    low, high = np.diagonal(bmin).copy(), np.diagonal(bmax).copy()
+    lo = np.maximum(bmin, low[:, None])
+    hi = np.minimum(bmax, high[:, None])
+    candidate = (bmax - bmin < np.pi) & (hi > lo) & ~np.eye(n, dtype=bool) & ~inside[None]
+    axes = np.concatenate(  # [i, j]: the edge directions (= normals) of box i and box j
+        [
+            np.broadcast_to(edges[:, None, :2], (n, n, 2, 2)),
+            np.broadcast_to(edges[None, :, :2], (n, n, 2, 2)),
+        ],
+        axis=2,
+    )
+    p = np.einsum("ijad,icd->ijac", axes, boxes)
+    q = np.einsum("ijad,jcd->ijac", axes, boxes)
+    apart = ((p.max(axis=3) < q.min(axis=3)) | (q.max(axis=3) < p.min(axis=3))).any(axis=2)
+    mid = base[:, None] + 0.5 * (lo + hi)
+    d = np.stack([np.cos(mid), np.sin(mid)], axis=-1)[:, :, None, :]  # (n, n, 1, 2)
+    front = _entry(d, rel[None], edges[None]) < _entry(d, rel[:, None], edges[:, None])
+    for i in np.flatnonzero(~inside):
+        row = candidate[i]
+        if not row.any():
+            continue
+        if not apart[i, row].all():
+            out[i] = hidden_fraction_shapely(origin, boxes[i], list(boxes[row]))
+            continue
+        hidden, end = 0.0, -np.inf
+        shade = row & front[i]
+        for a, c in sorted(zip(lo[i, shade].tolist(), hi[i, shade].tolist(), strict=True)):
+            a = max(a, end)
+            if c > a:  # the measure of the union of the hidden intervals
+                hidden += c - a
+                end = c
+        out[i] = min(max(hidden / (high[i] - low[i]), 0.0), 1.0)
+    return out
+
+
+def _entry(d: np.ndarray, rel: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Distance along unit directions ``d`` ``(..., 1, 2)`` from the observer to the first
+    edge of a box it meets (corners ``rel`` ``(..., 4, 2)`` relative to the observer, edges
+    ``edges``), ``inf`` for a miss: :func:`ray_cast`'s formula, broadcast."""
+    denom = d[..., 0] * edges[..., 1] - d[..., 1] * edges[..., 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (rel[..., 0] * edges[..., 1] - rel[..., 1] * edges[..., 0]) / denom
+        u = (rel[..., 0] * d[..., 1] - rel[..., 1] * d[..., 0]) / denom
+    valid = (np.abs(denom) > 1e-12) & (t > 0) & (u >= 0) & (u <= 1)
+    return np.where(valid, t, np.inf).min(axis=-1)
+
+
+def hidden_fraction_shapely(
+    origin: np.ndarray, target: np.ndarray, blockers: list[np.ndarray]
+) -> float:
+    """:func:`hidden_fraction` by polygon clipping: exact for any boxes, overlapping ones
+    included (what :func:`hidden_fraction` falls back to when a blocker overlaps the target).
 
     Along each ray the shadow of a convex box is a tail of the ray, so the visible part of
     the target (the target less the union of the shadows) covers exactly the bearings at
     which the target is the first thing the ray meets; the fraction is one less the measure
     of those bearings over the target's extent. 0 when the observer is inside the target.
-    Blockers outside the target's bearings or beyond its far corner are dropped, all at
-    once, before any polygon is built."""
+    Blockers outside the target's bearings or farther than its far corner are dropped, all
+    at once, before any shadow is built."""
     origin = np.asarray(origin, float)
     target = np.asarray(target, float)
     if _inside(origin, target):
@@ -202,7 +288,10 @@ def hidden_fraction(origin: np.ndarray, target: np.ndarray, blockers: list[np.nd
     boxes = np.asarray(blockers, float).reshape(-1, 4, 2)
     rel = boxes - origin
     b = wrap_angle(np.arctan2(rel[..., 1], rel[..., 0]) - base)
-    near = np.hypot(rel[..., 0], rel[..., 1]).min(axis=1)
+    # the distance to the box itself, not to its nearest corner: a shadow as long as
+    # ``scale`` times the corners' distances must pass the target on every ray, also on one
+    # that meets a long face much nearer than the corners
+    near = shapely.distance(shapely.points(origin), shapely.polygons(boxes))
     wraps = b.max(axis=1) - b.min(axis=1) >= np.pi  # behind the observer, across +-pi
     overlaps = ~wraps & (b.max(axis=1) > low) & (b.min(axis=1) < high) & (near < reach)
     shadows = [
