@@ -106,7 +106,11 @@ def test_the_same_seed_gives_the_same_tables_and_the_plan_rebuilds(tmp_path):
         run_plan(plan, tmp_path / name)
         assert (tmp_path / name / "margins.png").is_file()
         md = (tmp_path / name / "margins.md").read_text()
-        assert md.count("\n| ") == len(ARMS) + 1  # the header and one row per arm
+        summary, paired = md.split("against muacp d_max=2 on the same seeds")
+        assert summary.count("\n| ") == len(ARMS) + 1  # the header and one row per arm
+        assert paired.count("\n| ") == len(ARMS)  # the header and every other arm
         tables.append(untimed(read_csv(tmp_path / name / "margins.csv")))
-    assert tables[0] == tables[1]
+        tables.append(read_csv(tmp_path / name / "margins_paired.csv"))
+    assert tables[0] == tables[2]
+    assert tables[1] == tables[3]
     assert [r["arm"] for r in tables[0]] == [a.label for a in ARMS]

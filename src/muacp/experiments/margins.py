@@ -20,7 +20,9 @@ adding an arm or a ``--set`` changes no other arm's episodes. The summary
 per noise setting and arm, the collision and success rates with Wilson intervals against
 navigation time and averaged velocity (the paper's metrics, of the tested vehicles);
 ``margins.png`` (:func:`muacp.visualization.plots.plot_margin_tradeoff`) plots collision
-and success rate against navigation time, one curve per method.
+and success rate against navigation time, one curve per method; ``margins_paired.csv``
+(:func:`muacp.experiments.tables.margins_paired`) compares every arm with MUACP at the
+paper's ``d_max`` seed by seed.
 """
 
 from __future__ import annotations

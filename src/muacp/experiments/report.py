@@ -209,6 +209,11 @@ def _experiment_body(folder: Path) -> tuple[str, str]:
         if (folder / "margins.png").is_file():
             parts.append(embedded_image(folder / "margins.png"))
         parts.append(html_table(_csv_rows(folder / "margins.csv")))
+        if (folder / "margins_paired.csv").is_file():
+            parts += [
+                "<h2>Each arm against the reference arm, seed by seed</h2>",
+                html_table(_csv_rows(folder / "margins_paired.csv")),
+            ]
     else:
         title = f"Experiment {folder.name}"
         if (folder / "summary.csv").is_file():

@@ -27,6 +27,8 @@ from muacp.experiments.run import check_simulator
 from muacp.experiments.tables import (
     TABLE1_COLUMNS,
     margins_markdown,
+    margins_paired,
+    margins_paired_markdown,
     summarize,
     table1_markdown,
     write_csv,
@@ -235,6 +237,10 @@ def _write_outputs(plan: ExperimentPlan, rows: list[Row], summary: list[Row], fo
     elif plan.summary == "margins":
         write_csv(folder / "margins.csv", summary)
         md = margins_markdown(summary, plan.title)
+        paired = margins_paired(rows)
+        if paired:
+            write_csv(folder / "margins_paired.csv", paired)
+            md += "\n" + margins_paired_markdown(paired)
         plot_margin_tradeoff(summary, folder / "margins.png")
     else:
         write_csv(folder / "summary.csv", summary)

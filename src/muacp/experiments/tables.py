@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 from scipy.stats import binomtest, norm
+from scipy.stats import t as t_dist
 
 from muacp.experiments.formation_check import FAILURE_REASONS
 
@@ -246,3 +247,154 @@ def margins_markdown(summary: Sequence[dict[str, Any]], title: str) -> str:
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)
+
+
+PAIRED_REFERENCE = "muacp d_max=2"
+"""The arm every other arm of a margins experiment is compared with, seed by seed: MUACP at
+the paper's ``d_max``."""
+
+
+def paired_difference_interval(
+    both: int, arm_only: int, reference_only: int, neither: int, z: float = 1.959964
+) -> tuple[float, float, float]:
+    """The difference ``p_arm - p_ref`` of two proportions measured on the same units, and
+    its 95 % interval (at the default ``z``) by Newcombe's method 10 (R. G. Newcombe,
+    "Improved confidence intervals for the difference between binomial proportions based
+    on paired data", Stat. Med. 17, 1998): the Wilson intervals of the two proportions,
+    combined with the phi correlation of the paired outcomes. NaN for no pairs.
+
+    :param both: units where both outcomes are positive (``a`` of the 2x2 table)
+    :param arm_only: positive for the arm only (``b``)
+    :param reference_only: positive for the reference only (``c``)
+    :param neither: negative for both (``d``)
+    """
+    a, b, c, d = both, arm_only, reference_only, neither
+    n = a + b + c + d
+    if n == 0:
+        return math.nan, math.nan, math.nan
+    p1, p2 = (a + b) / n, (a + c) / n
+    l1, u1 = wilson_interval(a + b, n, z)
+    l2, u2 = wilson_interval(a + c, n, z)
+    denominator = (a + b) * (c + d) * (a + c) * (b + d)
+    phi = (a * d - b * c) / math.sqrt(denominator) if denominator > 0 else 0.0
+    delta = p1 - p2
+    low = delta - math.sqrt(
+        max((p1 - l1) ** 2 - 2 * phi * (p1 - l1) * (u2 - p2) + (u2 - p2) ** 2, 0.0)
+    )
+    high = delta + math.sqrt(
+        max((u1 - p1) ** 2 - 2 * phi * (u1 - p1) * (p2 - l2) + (p2 - l2) ** 2, 0.0)
+    )
+    return delta, max(low, -1.0), min(high, 1.0)
+
+
+def _flag(value: Any) -> bool:
+    """A boolean cell: a bool, or ``runs.csv``'s ``True`` / ``False`` text."""
+    return value.strip().lower() in ("true", "1") if isinstance(value, str) else bool(value)
+
+
+def _number(value: Any) -> float | None:
+    """A numeric cell, or None when empty or NaN."""
+    if value is None or value == "":
+        return None
+    value = float(value)
+    return None if math.isnan(value) else value
+
+
+def margins_paired(
+    rows: Sequence[dict[str, Any]], reference: str = PAIRED_REFERENCE
+) -> list[dict[str, Any]]:
+    """Every arm of a margins experiment against ``reference`` on the same seeds, per noise
+    setting (runs matched by ``run`` and ``seed``; episodes that raised are left out):
+    the success and collision differences (arm less reference) with Newcombe's paired
+    interval (:func:`paired_difference_interval`), the runs only the arm / only the
+    reference succeeded in, the exact McNemar p-value of the success difference (two-sided
+    binomial test of the discordant runs), and the mean navigation-time difference over the
+    runs where both have one, with its Student-t 95 % interval (None for fewer than two).
+    Settings without the reference arm give no rows."""
+    out = []
+    for noise in dict.fromkeys(r["noise"] for r in rows):
+        setting = [r for r in rows if r["noise"] == noise and not r.get("error")]
+        base = {(r["run"], r["seed"]): r for r in setting if r["arm"] == reference}
+        if not base:
+            continue
+        for arm in dict.fromkeys(r["arm"] for r in setting if r["arm"] != reference):
+            pairs = [
+                (r, base[(r["run"], r["seed"])])
+                for r in setting
+                if r["arm"] == arm and (r["run"], r["seed"]) in base
+            ]
+            row: dict[str, Any] = {"noise": noise, "arm": arm, "reference": reference}
+            row["pairs"] = len(pairs)
+            for outcome in ("success", "collision"):
+                flags = [(_flag(x[outcome]), _flag(y[outcome])) for x, y in pairs]
+                table = [sum(f == cell for f in flags) for cell in _CELLS]
+                diff, low, high = paired_difference_interval(*table)
+                row |= {f"{outcome}_diff": diff, f"{outcome}_low": low, f"{outcome}_high": high}
+                if outcome == "success":
+                    row |= {"arm_only": table[1], "reference_only": table[2]}
+                    discordant = table[1] + table[2]
+                    row["mcnemar_p"] = (
+                        float(binomtest(table[1], discordant).pvalue) if discordant else 1.0
+                    )
+            times = [
+                (_number(x["navigation_time"]), _number(y["navigation_time"])) for x, y in pairs
+            ]
+            delta = np.array([t - u for t, u in times if t is not None and u is not None])
+            row["navigation_pairs"] = int(delta.size)
+            row["navigation_diff"] = float(delta.mean()) if delta.size else None
+            if delta.size >= 2:
+                half = float(t_dist.ppf(0.975, delta.size - 1) * delta.std(ddof=1))
+                half /= math.sqrt(delta.size)
+                row |= {
+                    "navigation_low": row["navigation_diff"] - half,
+                    "navigation_high": row["navigation_diff"] + half,
+                }
+            else:
+                row |= {"navigation_low": None, "navigation_high": None}
+            out.append(row)
+    return out
+
+
+_CELLS = ((True, True), (True, False), (False, True), (False, False))
+"""The 2x2 table's cells in :func:`paired_difference_interval`'s order: (arm, reference)."""
+
+
+def margins_paired_markdown(paired: Sequence[dict[str, Any]]) -> str:
+    """The tables of :func:`margins_paired`, one per noise setting ("" for none)."""
+    lines: list[str] = []
+    for noise in dict.fromkeys(r["noise"] for r in paired):
+        group = [r for r in paired if r["noise"] == noise]
+        lines += [
+            f"## {noise}: each arm against {group[0]['reference']} on the same seeds",
+            "",
+            "| arm | pairs | success difference [95% CI] | succeeded only here / only in the "
+            "reference | McNemar p | collision difference [95% CI] | navigation-time "
+            "difference [s] [95% CI] (pairs) |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for r in group:
+            nav = "n/a"
+            if r["navigation_diff"] is not None:
+                nav = f"{r['navigation_diff']:+.2f}"
+                if r["navigation_low"] is not None:
+                    nav += f" [{r['navigation_low']:+.2f}, {r['navigation_high']:+.2f}]"
+                nav += f" ({r['navigation_pairs']})"
+            cells = [
+                r["arm"],
+                str(r["pairs"]),
+                _signed(r, "success"),
+                f"{r['arm_only']} / {r['reference_only']}",
+                f"{r['mcnemar_p']:.3f}",
+                _signed(r, "collision"),
+                nav,
+            ]
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _signed(row: dict[str, Any], prefix: str) -> str:
+    diff = row[f"{prefix}_diff"]
+    if diff is None or math.isnan(diff):
+        return "n/a"
+    return f"{diff:+.3f} [{row[f'{prefix}_low']:+.3f}, {row[f'{prefix}_high']:+.3f}]"
