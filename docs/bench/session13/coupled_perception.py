@@ -17,20 +17,13 @@ import time
 
 import numpy as np
 
+from muacp.experiments.margins import MARGIN_SCENARIOS
 from muacp.experiments.run import run_episode
 from muacp.models.footprint import corners_of
 from muacp.scenario import load_scenario
 from muacp.uncertainty.perception import hidden_fraction_shapely, hidden_fractions
 
-SCENARIOS = (
-    "interaction_interleave",
-    "interaction_four_lane",
-    "interaction_trucks",
-    "interaction_slow_lv",
-    "interaction_standstill",
-    "interaction_two_way",
-    "occlusion_3",
-)
+SCENARIOS = (*MARGIN_SCENARIOS, "occlusion_3")
 NOISE = {
     "perception.model": "noise",
     "perception.confidence_model": "coupled",
