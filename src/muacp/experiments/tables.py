@@ -300,6 +300,10 @@ def _number(value: Any) -> float | None:
     return None if math.isnan(value) else value
 
 
+_CELLS = ((True, True), (True, False), (False, True), (False, False))
+"""The 2x2 table's cells in :func:`paired_difference_interval`'s order: (arm, reference)."""
+
+
 def margins_paired(
     rows: Sequence[dict[str, Any]], reference: str = PAIRED_REFERENCE
 ) -> list[dict[str, Any]]:
@@ -353,10 +357,6 @@ def margins_paired(
                 row |= {"navigation_low": None, "navigation_high": None}
             out.append(row)
     return out
-
-
-_CELLS = ((True, True), (True, False), (False, True), (False, False))
-"""The 2x2 table's cells in :func:`paired_difference_interval`'s order: (arm, reference)."""
 
 
 def margins_paired_markdown(paired: Sequence[dict[str, Any]]) -> str:

@@ -169,12 +169,17 @@ def shadow(origin: np.ndarray, box: np.ndarray, scale: float) -> shapely.Polygon
 
 def _inside(point: np.ndarray, box: np.ndarray) -> bool:
     """``point`` strictly inside the convex polygon ``box`` (corners in order, either way
-    round): every edge's cross product with it has the same strict sign (Shapely's
-    ``contains``: a point on the boundary is not inside)."""
-    edges = np.roll(box, -1, axis=0) - box
-    to_point = point - box
-    cross = edges[:, 0] * to_point[:, 1] - edges[:, 1] * to_point[:, 0]
-    return bool((cross > 0).all() or (cross < 0).all())
+    round; Shapely's ``contains``: a point on the boundary is not inside)."""
+    return bool(_inside_each(point, np.asarray(box, float)[None])[0])
+
+
+def _inside_each(point: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """:func:`_inside` for each of the convex polygons ``boxes`` ``(n, k, 2)``: every edge's
+    cross product with the point has the same strict sign."""
+    edges = np.roll(boxes, -1, axis=1) - boxes
+    to_point = point - boxes
+    cross = edges[..., 0] * to_point[..., 1] - edges[..., 1] * to_point[..., 0]
+    return (cross > 0).all(axis=1) | (cross < 0).all(axis=1)
 
 
 def hidden_fraction(origin: np.ndarray, target: np.ndarray, blockers: list[np.ndarray]) -> float:
@@ -209,8 +214,7 @@ def hidden_fractions(origin: np.ndarray, boxes: np.ndarray) -> np.ndarray:
         return out
     rel = boxes - origin
     edges = np.roll(boxes, -1, axis=1) - boxes
-    cross = edges[..., 0] * -rel[..., 1] - edges[..., 1] * -rel[..., 0]
-    inside = (cross > 0).all(axis=1) | (cross < 0).all(axis=1)  # :func:`_inside`, each box
+    inside = _inside_each(origin, boxes)
     centre = rel.mean(axis=1)
     base = np.arctan2(centre[:, 1], centre[:, 0])
     b = wrap_angle(np.arctan2(rel[..., 1], rel[..., 0])[None] - base[:, None, None])
