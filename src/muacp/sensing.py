@@ -82,6 +82,13 @@ class Message:
         parts.extend(np.ravel(d.state) for d in self.detections)
         return bool(np.isfinite(np.concatenate(parts)).all())
 
+    @cached_property
+    def kinematics(self) -> tuple[float, float, float]:
+        """The sender's ``(x, y, v)`` as floats, for the receivers' plausibility test
+        (:func:`muacp.planning.world.implausible`): read from the array once per message
+        instead of by each receiver, the test itself on floats."""
+        return float(self.state[0]), float(self.state[1]), float(self.state[3])
+
 
 class Perception(ABC):
     """Turns the ground truth into the detections of one vehicle."""

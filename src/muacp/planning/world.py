@@ -21,6 +21,7 @@ faster than its sender could have got since its last message) is dropped and cou
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
@@ -153,15 +154,15 @@ def implausible(msg: Message, last: Message | None, limits: Limits, dt: float) -
     """
     if not msg.all_finite:
         return "not finite"
-    v = float(msg.state[3])
+    x, y, v = msg.kinematics
     if not -SPEED_TOLERANCE <= v <= limits.v_max + SPEED_TOLERANCE:
         return f"speed {v:.3g} m/s beyond [0, v_max]"
     if last is None:
         return None
     tau = abs(msg.step - last.step) * dt
     accel = max(limits.a_max, -limits.a_min)
-    v_last = float(last.state[3])
-    moved = float(np.hypot(*(np.asarray(msg.state[:2]) - np.asarray(last.state[:2]))))
+    x_last, y_last, v_last = last.kinematics
+    moved = math.hypot(x - x_last, y - y_last)
     reach = max(v, v_last) * tau + 0.5 * accel * tau**2 + JUMP_TOLERANCE
     if moved > reach:
         return f"moved {moved:.3g} m in {tau:.3g} s (at most {reach:.3g} m)"
