@@ -63,6 +63,12 @@ def test_impossible_speeds_and_jumps_are_rejected():
     # 30 m/s at most for 0.05 s, 1 m of slack: 2.5 m is too far, 2.0 m is not
     assert "moved" in implausible(msg(1, 2.5, v=15.0), msg(0, 0.0), LIMITS, DT)
     assert implausible(msg(1, 1.7, v=15.0), msg(0, 0.0), LIMITS, DT) is None
+    # the distance is Euclidean: 15 m/s for 0.05 s, 4 m/s^2, 1 m of slack reach 1.755 m,
+    # so (1.2, 1.6) m away (2.0 m) is too far and (0.9, 1.2) m (1.5 m) is not
+    moved = Message("b", 1, np.array([1.2, 1.85 + 1.6, 0.0, 15.0]))
+    assert "moved 2 m" in implausible(moved, msg(0, 0.0), LIMITS, DT)
+    near = Message("b", 1, np.array([0.9, 1.85 + 1.2, 0.0, 15.0]))
+    assert implausible(near, msg(0, 0.0), LIMITS, DT) is None
     # a 3 m/s speed change in 0.05 s needs 60 m/s^2
     assert "speed changed" in implausible(msg(1, 0.75, v=18.0), msg(0, 0.0), LIMITS, DT)
 
