@@ -10,7 +10,6 @@ Run it once with this tree and once with ``backup_keeps_road.diff`` applied to a
 
 from __future__ import annotations
 
-import csv
 import json
 import sys
 from pathlib import Path
@@ -20,29 +19,15 @@ from muacp.scenario import load_scenario
 
 
 def departed(run_dir: Path) -> list[tuple[str, str, str, dict, int]]:
-    """``(arm, scenario, method, overrides, seed)`` of every run that left the road."""
-    experiment = json.loads((run_dir / "experiment.json").read_text())
-    overrides = {}
-    for name, text, *_ in experiment["scenarios"]:
-        overrides.setdefault(name, []).append(json.loads(text))
+    """``(arm, scenario, method, overrides, seed)`` of every run that left the road, the
+    overrides exactly as the experiment's journal (``runs.jsonl``) recorded them."""
     out = []
-    with open(run_dir / "runs.csv") as f:
-        for row in csv.DictReader(f):
-            if "departure" not in row["failure_reasons"]:
-                continue
-            key = "planner.d_max" if row["family"] == "muacp" else "planner.d_min"
-            if row["family"] == "cov":
-                key = "tracking.margin_k"
-            if row["family"] == "sem":
-                key = None
-            for ov in overrides[row["scenario"]]:
-                if key is None and not any(
-                    k in ov for k in ("planner.d_max", "planner.d_min", "tracking.margin_k")
-                ):
-                    break
-                if key is not None and ov.get(key) == float(row["margin"]):
-                    break
-            out.append((row["arm"], row["scenario"], row["method"], ov, int(row["seed"])))
+    for line in (run_dir / "runs.jsonl").read_text().splitlines():
+        entry = json.loads(line)
+        row = entry["row"]
+        if "departure" in (row["failure_reasons"] or ""):
+            name, pairs, method, _run, seed = entry["key"]
+            out.append((row["arm"], name, method, dict(json.loads(pairs)), int(seed)))
     return out
 
 
