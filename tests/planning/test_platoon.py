@@ -277,3 +277,26 @@ def test_the_deadline_counts_from_the_start_of_the_planning_call(monkeypatch):
     assert out.status.fallback and out.status.detail == "User_Requested_Stop"
     assert out.iterations <= 1
     assert out.status.outcome is Outcome.BACKUP_DEADLINE and out.backup
+
+
+def test_sem_hears_no_v2v_not_even_its_leaders_slot_order():
+    """SEM has no V2V at all (SPEC 6), in its formation layer too: under noisy perception an
+    SEM episode is the same whether every link is up or none is (until session 15 its FVs
+    took the LV's broadcast slot order and the senders' exact states, and this episode
+    parted at step 2); a cooperative method's episode is not (the check can fail)."""
+    noisy = {
+        "perception.model": "noise",
+        "perception.confidence_model": "coupled",
+        "solver.deadline": None,
+        "steps": 12,
+    }
+
+    def finals(method: str, sigma: float) -> dict:
+        sc = load_scenario("interaction_interleave", noisy | {"communication.sigma": sigma})
+        episode, _ = run_episode(sc, method, seed=4088532484)
+        return {vid: z.copy() for vid, z in episode.final.items()}
+
+    linked, alone = finals("sem", 1.0), finals("sem", 0.0)
+    assert all(np.array_equal(linked[v], alone[v]) for v in linked)
+    heard, unheard = finals("tcm", 1.0), finals("tcm", 0.0)
+    assert any(not np.array_equal(heard[v], unheard[v]) for v in heard)

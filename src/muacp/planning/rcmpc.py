@@ -24,12 +24,17 @@ Each step the vehicle runs the pipeline of Fig. 2, one part per job:
 4. the safety layer (:mod:`muacp.planning.safety`): the pre-collision check, and the backup
    plan when it predicts a collision or the solver failed.
 
+A method without V2V (SEM, :attr:`muacp.planning.world.MethodProfile.cooperative` false)
+drops every message it is delivered before step 1, so no part of it hears one: not its
+world view, not its formation layer (the LV's slot order, the senders' states).
+
 It never raises for a well-formed input: failures are statuses in the output.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -140,6 +145,8 @@ class RCMPCPlanner(Planner):
     def _step(self, inp: PlannerInput, solve: bool) -> PlannerOutput:
         started = time.perf_counter()
         task, st = self.task, self.settings
+        if not self.profile.cooperative:  # SEM has no V2V at all (SPEC 6): nor its formation
+            inp = replace(inp, messages=())
         inp, rejected = self.screen.screen(inp)
         z0 = to_local(np.asarray(inp.ego, dtype=float), task.direction)
         u_prev = np.asarray(inp.last_input, dtype=float)
