@@ -10,6 +10,10 @@ succeed only before / only after, failure reasons after, collisions, and the mea
 navigation time over the runs both complete. Rows go to ``OUT.jsonl`` if given.
 
 usage: python docs/bench/session15/sem_rerun.py RUN_DIR [RUN_DIR ...] [--out OUT.jsonl]
+
+(``docs/bench/session15/sem_rerun.jsonl.gz`` is this session's output, gzipped; the
+experiment journals it read are ``docs/margins/sigma1_tau*/runs.jsonl.gz``: ``gunzip -c``
+one into ``RUN_DIR/runs.jsonl`` to replay from it.)
 """
 
 from __future__ import annotations
