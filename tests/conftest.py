@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tests.helpers import make_scenario
 
 from muacp.config import PlannerSettings, Scenario, SolverSettings
+from tests.helpers import make_scenario
 
 
 @pytest.fixture

@@ -13,11 +13,11 @@ import time
 from pathlib import Path
 
 import pytest
-from tests.experiments.scripted import platoon, scripted, straight
 
 from muacp.cli import _print_run, main
 from muacp.experiments.metrics import episode_metrics
 from muacp.scenario import load_scenario
+from tests.experiments.scripted import platoon, scripted, straight
 
 RESULT_KEYS = {
     "scenario",
