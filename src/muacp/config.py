@@ -20,6 +20,7 @@ from muacp.models.checks import (
     positive,
     short_repr,
 )
+from muacp.models.driver import DriverSettings, DriverSpread
 from muacp.models.limits import Limits
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
@@ -32,10 +33,14 @@ from muacp.uncertainty.settings import (
     WeatherSettings,
 )
 
-ROLES = ("LV", "FV")
+ROLES = ("LV", "FV", "HV")
+"""Vehicle roles: a fleet's leader and followers, and human-driven vehicles (in no fleet)."""
 REGULARIZER_NORMS = ("unweighted", "q_weighted", "lateral")
 """Norms of the motion regularizer of eq. (17)
 (:func:`muacp.planning.problem.regularizer_weights`)."""
+MARGIN_SOURCES = ("prediction", "confidence")
+"""How an uncertainty-aware method's margin of eq. (21) is fed
+(:func:`muacp.planning.neighbours.margin_confidence`)."""
 SOLVERS = ("fast", "ipopt", "reference")
 """MPC solvers: the sequential-QP fast path with warm-started IPOPT as its fallback
 (:mod:`muacp.planning.sqp`, the default), warm-started IPOPT alone, and plain IPOPT (the
@@ -141,6 +146,12 @@ class PlannerSettings:
     :param plan_memory: how many steps a neighbour's last broadcast plan still predicts it
         when no fresh message arrives (V2V loss), the plan read at its age; 0 uses only the
         last step's messages, the paper's literal reading [steps]
+    :param margin_source: what the ``rho`` of eq. (21) is for an uncertainty-aware method
+        (MUACP): ``prediction`` (the default) follows the source of each neighbour's
+        prediction, the plan's age for one predicted from a broadcast plan (fresh or
+        remembered), the fused box's confidence for one predicted from perception;
+        ``confidence``, the literal reading, takes the fused box's confidence whatever
+        predicts the neighbour (:func:`muacp.planning.neighbours.margin_confidence`)
     """
 
     horizon: int = 30
@@ -164,8 +175,14 @@ class PlannerSettings:
     regularizer_norm: str = "unweighted"
     feedback_window: int = 20
     plan_memory: int = 10
+    margin_source: str = "prediction"
 
     def __post_init__(self) -> None:
+        if self.margin_source not in MARGIN_SOURCES:
+            raise ValueError(
+                f"margin_source: must be one of {', '.join(MARGIN_SOURCES)}, "
+                f"got {short_repr(self.margin_source)}"
+            )
         for name in ("d_max", "backup_decel", "alpha"):
             finite(name, getattr(self, name))
             if getattr(self, name) < 0:
@@ -337,8 +354,11 @@ class VehicleSpec:
     """One vehicle of the scenario and its task.
 
     :param id: unique name, an identifier (:data:`muacp.models.checks.IDENTIFIER`)
-    :param role: ``LV`` (leader, one per fleet) or ``FV`` (follower)
-    :param fleet: name of the platoon the vehicle belongs to, an identifier
+    :param role: ``LV`` (leader, one per fleet), ``FV`` (follower) or ``HV`` (human-driven:
+        in no fleet, never sends or hears V2V, driven by its ``driver``; known to the fleet
+        only through perception)
+    :param fleet: name of the platoon the vehicle belongs to, an identifier (not used for
+        an HV)
     :param lane: start lane index
     :param x: start longitudinal position, in [-1e5, 1e5] [m]
     :param v: start speed, in [0, 100] and at most ``limits.v_max`` [m/s]
@@ -347,8 +367,11 @@ class VehicleSpec:
     :param heading: start heading relative to the lane direction, at most
         ``limits.phi_max`` in magnitude [rad]
     :param slot: formation slot behind the LV, 1 = right behind (default: by start position)
-    :param speed: desired cruise speed of an LV, in (0, 100] [m/s] (default: start speed)
+    :param speed: desired cruise speed of an LV or an HV, in (0, 100] [m/s] (default: start
+        speed)
     :param geometry: body and axle geometry
+    :param driver: an HV's driver model (:class:`muacp.models.driver.DriverSettings`;
+        default: the ``normal`` style)
     """
 
     id: str
@@ -363,11 +386,18 @@ class VehicleSpec:
     slot: int | None = None
     speed: float | None = None
     geometry: VehicleGeometry = field(default_factory=VehicleGeometry)
+    driver: DriverSettings | None = None
 
     def __post_init__(self) -> None:
         identifier("id", self.id)
         if self.role not in ROLES:
-            raise ValueError(f"role: must be 'LV' or 'FV', got {short_repr(self.role)}")
+            raise ValueError(f"role: must be 'LV', 'FV' or 'HV', got {short_repr(self.role)}")
+        if self.role == "HV":
+            for name in ("target_lane", "slot"):
+                if getattr(self, name) is not None:
+                    raise ValueError(f"{name}: a human-driven vehicle (HV) has no {name}")
+        elif self.driver is not None:
+            raise ValueError("driver: only a human-driven vehicle (role HV) has a driver model")
         identifier("fleet", self.fleet)
         in_range("x", self.x, -1.0e5, 1.0e5, "[m]")
         in_range("y_offset", self.y_offset, -20.0, 20.0, "[m]")
@@ -387,13 +417,25 @@ class VehicleSpec:
             raise ValueError("slot: only followers (FV) have a formation slot")
 
 
+TRUCK = VehicleGeometry(length=12.0, width=2.5, lf=3.5, lr=3.5)
+"""Body of a truck among the ``traffic:`` block's cars [m]."""
+
+
 @dataclass(frozen=True)
 class TrafficSettings:
-    """Uncontrolled traffic, owned by an outside simulator (``--sim highway``: highway-env's
-    own IDM / MOBIL vehicles, placed by its ``create_random`` ahead of the fleet).
+    """Traffic that is not part of any fleet.
 
-    The fleet perceives it like any other vehicle but never hears it over V2V. The embedded
-    2D simulator has no driver model for such vehicles and refuses a scenario with traffic.
+    In the embedded 2D simulator these are human-driven cars (IDM and MOBIL,
+    :mod:`muacp.models.driver`), drawn per run from the run's seed: ``density`` cars per
+    kilometre in every lane of ``lanes`` (or ``vehicles`` cars in all, spread over them),
+    placed uniformly at random between ``extent[0]`` behind the rearmost and ``extent[1]``
+    ahead of the foremost fleet vehicle of their direction, anywhere a car fits (inside the
+    gaps the fleet merges into too): every bumper gap at least ``min_start_gap`` plus
+    ``start_headway`` times the speed of the car behind, and every footprint at least 1 m
+    from every other. Outside simulators own their traffic (``--sim highway``: highway-env's
+    IDM / MOBIL vehicles placed by its ``create_random`` ahead of the fleet; ``sumo``: SUMO's
+    cars around it) and take ``vehicles`` only. The fleet perceives traffic like any other
+    vehicle but never hears it over V2V.
 
     :param vehicles: how many, at most 200 [-]
     :param speed: range their initial (and desired) speeds are drawn from, within [0, 100]
@@ -401,12 +443,31 @@ class TrafficSettings:
     :param spacing: spacing ratio of highway-env's generator (1 = its default, 2 = twice as
         sparse), in (0, 100] [-]
     :param lanes: lanes they may start in (default: every lane of the road)
+    :param density: human-driven cars per kilometre and lane (2D), in [0, 150] [1/km]
+    :param extent: ``(behind, ahead)`` of the fleet over which the 2D simulator places them
+        [m]
+    :param speed_offset: when set, each car's speed is drawn from this range around the
+        mean start speed of the fleet vehicles of its direction instead of from ``speed``
+        [m/s] (2D)
+    :param trucks: share of the cars that are trucks (12 m x 2.5 m), in [0, 1] [-] (2D)
+    :param driver: the distribution their drivers are drawn from (2D)
+    :param min_start_gap: least bumper gap between two cars of one lane at the start [m]
+        (2D)
+    :param start_headway: time headway added to it at the start, times the speed of the
+        car behind [s] (2D)
     """
 
     vehicles: int = 0
     speed: tuple[float, float] = (10.0, 15.0)
     spacing: float = 1.0
     lanes: tuple[int, ...] | None = None
+    density: float = 0.0
+    extent: tuple[float, float] = (100.0, 150.0)
+    speed_offset: tuple[float, float] | None = None
+    trucks: float = 0.0
+    driver: DriverSpread = field(default_factory=DriverSpread)
+    min_start_gap: float = 3.0
+    start_headway: float = 0.5
 
     def __post_init__(self) -> None:
         if (
@@ -430,6 +491,23 @@ class TrafficSettings:
         at_most("spacing", self.spacing, 100.0)
         if self.lanes is not None and not self.lanes:
             raise ValueError("lanes: must list at least one lane")
+        in_range("density", self.density, 0.0, 150.0, "[1/km]")
+        for k, value in enumerate(self.extent):
+            in_range(f"extent[{k}]", value, 0.0, 10_000.0, "[m]")
+        if self.speed_offset is not None:
+            lo, hi = self.speed_offset
+            in_range("speed_offset[0]", lo, -100.0, 100.0, "[m/s]")
+            in_range("speed_offset[1]", hi, lo, 100.0, "[m/s]")
+        in_range("trucks", self.trucks, 0.0, 1.0)
+        in_range("min_start_gap", self.min_start_gap, 0.0, 100.0, "[m]")
+        in_range("start_headway", self.start_headway, 0.0, 10.0, "[s]")
+        if self.density > 0 and self.vehicles > 0:
+            raise ValueError("density: give density or vehicles, not both")
+
+    @property
+    def active(self) -> bool:
+        """The block asks for any car."""
+        return self.vehicles > 0 or self.density > 0
 
 
 @dataclass(frozen=True)
@@ -458,6 +536,9 @@ class Scenario:
     :param tracking: the Kalman filter and covariance margin of the ``cov`` method
     :param faults: injected faults (:mod:`muacp.uncertainty.faults`), all off by default
     :param description: free text
+    :param humans: the human-driven vehicles (``role: HV``); a vehicle of ``vehicles`` with
+        that role is moved here when the scenario is made, so ``vehicles`` holds the fleets
+        alone (in YAML both are listed under ``vehicles``)
     """
 
     name: str
@@ -480,9 +561,18 @@ class Scenario:
     tracking: TrackingSettings = field(default_factory=TrackingSettings)
     faults: FaultSettings = field(default_factory=FaultSettings)
     description: str = ""
+    humans: tuple[VehicleSpec, ...] = ()
 
     def __post_init__(self) -> None:
         identifier("name", self.name)
+        if any(v.role == "HV" for v in self.vehicles):  # the fleets apart from the humans
+            object.__setattr__(
+                self, "humans", self.humans + tuple(v for v in self.vehicles if v.role == "HV")
+            )
+            object.__setattr__(self, "vehicles", tuple(v for v in self.vehicles if v.role != "HV"))
+        for k, spec in enumerate(self.humans):
+            if spec.role != "HV":
+                raise ValueError(f"humans[{k}].role: must be HV, got {short_repr(spec.role)}")
         in_range("dt", self.dt, 1.0e-3, 1.0, "[s]")
         if (
             isinstance(self.steps, bool)
@@ -501,13 +591,23 @@ class Scenario:
                 f"seed: must be an integer in [0, 2^64 - 1], got {short_repr(self.seed)}"
             )
         if not self.vehicles:
-            raise ValueError("vehicles: at least one vehicle is needed")
-        if len(self.vehicles) > MAX_VEHICLES:
-            raise ValueError(f"vehicles: at most {MAX_VEHICLES} vehicles, got {len(self.vehicles)}")
+            raise ValueError("vehicles: at least one fleet vehicle (an LV) is needed")
+        total = len(self.vehicles) + len(self.humans)
+        if total > MAX_VEHICLES:
+            raise ValueError(f"vehicles: at most {MAX_VEHICLES} vehicles, got {total}")
         self._check_vehicles()
         self._check_formation_gap()
 
     def _check_vehicles(self) -> None:
+        fleet_ids = {v.id for v in self.vehicles}
+        humans: set[str] = set()
+        for k, spec in enumerate(self.humans):
+            if spec.id in humans or spec.id in fleet_ids:
+                raise ValueError(f"humans[{k}].id: duplicate id {spec.id!r}")
+            humans.add(spec.id)
+            self.road.check_lane(spec.lane, f"humans[{k}].lane")
+            if abs(spec.heading) > self.limits.phi_max:
+                raise ValueError(f"humans[{k}].heading: above limits.phi_max")
         ids: set[str] = set()
         for i, spec in enumerate(self.vehicles):
             if spec.id in ids:
@@ -576,8 +676,8 @@ class Scenario:
                 )
 
     def vehicle(self, vehicle_id: str) -> VehicleSpec:
-        """The spec of ``vehicle_id``."""
-        for spec in self.vehicles:
+        """The spec of ``vehicle_id`` (a fleet vehicle or a human-driven one)."""
+        for spec in (*self.vehicles, *self.humans):
             if spec.id == vehicle_id:
                 return spec
         raise KeyError(vehicle_id)

@@ -29,10 +29,11 @@ from typing import Any
 
 import yaml
 
-from muacp.config import MAX_VEHICLES, Scenario, VehicleSpec, formation_slots
+from muacp.config import MAX_VEHICLES, Scenario, TrafficSettings, VehicleSpec, formation_slots
 from muacp.models.checks import short_repr
+from muacp.models.driver import Spread
 from muacp.uncertainty.faults import FaultSettings
-from muacp.uncertainty.settings import Schedule
+from muacp.uncertainty.settings import Schedule, SensorFailures
 
 BUNDLED_PACKAGE = "muacp.scenarios"
 MAX_BYTES = 1_000_000
@@ -41,6 +42,16 @@ MAX_NODES = 100_000
 """Most YAML nodes of one document, every alias expanded [-]."""
 MAX_DEPTH = 64
 """Deepest nesting of YAML collections [-]."""
+_TRAFFIC_2D = (
+    "density",
+    "extent",
+    "speed_offset",
+    "trucks",
+    "driver",
+    "min_start_gap",
+    "start_headway",
+)
+"""The ``traffic`` fields of the 2D simulator's human-driven cars."""
 
 
 class ScenarioError(ValueError):
@@ -159,6 +170,19 @@ def _schedule(value: Any, path: str) -> Schedule:
     )
 
 
+def _spread(value: Any, path: str) -> Spread:
+    """A number (fixed) or ``[low, high]`` (uniform)."""
+    numbers = value if isinstance(value, list) else [value, value]
+    if len(numbers) != 2 or any(
+        isinstance(x, bool) or not isinstance(x, int | float) for x in numbers
+    ):
+        raise ScenarioError(f"{path}: must be a number or [low, high], got {short_repr(value)}")
+    try:
+        return Spread(_float(numbers[0], path), _float(numbers[1], path))
+    except ValueError as exc:
+        raise ScenarioError(f"{path}: {exc}") from None
+
+
 def _key(key: Any) -> str:
     """A mapping key as a message shows it."""
     plain = isinstance(key, str) and len(key) <= 64 and key.isprintable() and key.strip() == key
@@ -176,6 +200,8 @@ def _convert(value: Any, hint: Any, path: str) -> Any:
         return _convert(value, inner[0], path)
     if hint is Schedule:
         return _schedule(value, path)
+    if hint is Spread:
+        return _spread(value, path)
     if dataclasses.is_dataclass(hint):  # every settings block, found from the type hints
         return _build(hint, value, path)
     if origin is tuple:
@@ -252,6 +278,10 @@ def scenario_from_dict(data: Any) -> Scenario:
         raise ScenarioError(
             f"vehicles: at most {MAX_VEHICLES} vehicles, got {len(data['vehicles'])}"
         )
+    if "humans" in data:
+        raise ScenarioError(
+            "humans: unknown key (list human-driven vehicles under vehicles, with role: HV)"
+        )
     vehicles = tuple(
         _build(VehicleSpec, v, f"vehicles[{i}]") for i, v in enumerate(data["vehicles"])
     )
@@ -261,13 +291,29 @@ def scenario_from_dict(data: Any) -> Scenario:
         scenario = Scenario(vehicles=vehicles, **kwargs)
         formation_slots(scenario)
     except ValueError as exc:
-        raise ScenarioError(_clip(str(exc), 300)) from None
+        message = _yaml_indices(str(exc), vehicles)
+        raise ScenarioError(_clip(message, 300)) from None
     if len(vehicles) < 2:  # the library runs one, but a lone vehicle has no gap to measure
         raise ScenarioError(
             "vehicles: a scenario needs at least two vehicles (an LV and a vehicle it leads "
             "or meets), got 1"
         )
     return scenario
+
+
+def _yaml_indices(message: str, vehicles: tuple[VehicleSpec, ...]) -> str:
+    """A message of :class:`Scenario` with its ``vehicles[i]`` (an index among the fleet
+    vehicles) and ``humans[k]`` (among the human-driven ones) turned into the index of the
+    vehicle in the file's ``vehicles`` list."""
+    fleet = [i for i, v in enumerate(vehicles) if v.role != "HV"]
+    humans = [i for i, v in enumerate(vehicles) if v.role == "HV"]
+
+    def index(match: re.Match[str]) -> str:
+        k = int(match.group(2))
+        order = humans if match.group(1) == "humans" else fleet
+        return f"vehicles[{order[k]}]" if k < len(order) else match.group(0)
+
+    return re.sub(r"\b(vehicles|humans)\[([0-9]+)\]", index, message)
 
 
 def bundled_names() -> list[str]:
@@ -404,6 +450,8 @@ def _plain(value: Any) -> Any:
         if len(value.points) == 1:
             return value.points[0][1]
         return [[t, v] for t, v in value.points]
+    if isinstance(value, Spread):
+        return value.low if value.low == value.high else [value.low, value.high]
     if dataclasses.is_dataclass(value):
         return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value) if f.init}
     if isinstance(value, tuple | list):
@@ -419,6 +467,22 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
     out = _plain(scenario)
     if scenario.faults == FaultSettings():
         del out["faults"]
+    out["vehicles"] = out["vehicles"] + out.pop("humans")  # YAML lists all under vehicles
+    if scenario.traffic == TrafficSettings(
+        vehicles=scenario.traffic.vehicles,
+        speed=scenario.traffic.speed,
+        spacing=scenario.traffic.spacing,
+        lanes=scenario.traffic.lanes,
+    ):
+        for key in _TRAFFIC_2D:  # a scenario without 2D traffic digests as it did before
+            del out["traffic"][key]
+    for vehicle in out["vehicles"]:
+        if vehicle["driver"] is None:
+            del vehicle["driver"]
+    if scenario.perception.failures == SensorFailures():  # idealised sensors: as before
+        del out["perception"]["failures"]
+    if out["planner"]["margin_source"] == "prediction":  # the default, written only when not
+        del out["planner"]["margin_source"]
     return out
 
 

@@ -104,14 +104,14 @@ def test_traffic_is_perceived_but_never_heard():
     assert episode.traffic_states().shape == (9, 8, 4)
 
 
-def test_2d_simulator_refuses_traffic(tmp_path, capsys):
+def test_2d_simulator_drives_the_traffic_as_humans():
     sc = load_scenario("highway_traffic_3")
-    with pytest.raises(ValueError, match="traffic.vehicles"):
-        make_plant(sc, "2d")
-    assert main(["run", "highway_traffic_3", "--out", str(tmp_path / "x"), "--quiet"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("muacp: error: traffic.vehicles") and "\n" not in err
-    assert not (tmp_path / "x").exists()
+    plant = make_plant(sc, "2d")
+    fleet = {v.id: initial_state(sc, v.id) for v in sc.vehicles}
+    plant.reset(fleet, np.random.default_rng(0))
+    placed = len(plant.traffic())
+    assert placed + plant.events()["traffic_unplaced"] == sc.traffic.vehicles
+    assert placed > 0 and not set(plant.traffic()) & set(fleet)
 
 
 def test_cli_highway_gif(tmp_path):

@@ -84,3 +84,31 @@ def test_a_lost_message_leaves_the_last_plan_read_at_its_age():
     off.recall({}, heard)
     lost = PlannerInput(6, np.zeros(4), np.zeros(2), box, ())
     assert off.recall(world_view(PROFILES["tcm"], "k", lost, 0.1), lost)["j"].plan is None
+
+
+def test_the_margin_follows_the_source_of_the_prediction():
+    """A remembered plan's margin comes from its age, not from the noisy box beside it; a
+    neighbour known from perception alone keeps its box's confidence; the literal reading
+    takes the box's confidence for all."""
+    from muacp.planning.neighbours import margin_confidence, plan_confidence
+    from muacp.planning.world import PlanMemory
+
+    # plan_memory 10: age 1 (fresh) 1, age 2 1 - 1/11, age 11 (the oldest kept) 1/11
+    assert plan_confidence(np.array([1, 2, 11]), 10) == pytest.approx([1.0, 10 / 11, 1 / 11])
+    plan = _plan_from(4, 9.0)
+    memory = PlanMemory(steps=10)
+    box = (_det("j", 30.0, 0.7, "k"), _det("p", 50.0, 0.4, "k"))
+    heard = PlannerInput(5, np.zeros(4), np.zeros(2), box, (Message("j", 4, plan[0], plan, ()),))
+    fresh = memory.recall(world_view(PROFILES["muacp"], "k", heard, 0.1), heard)
+    assert fresh["j"].plan_age == 1 and fresh["p"].plan_age == 0
+    lost = PlannerInput(7, np.zeros(4), np.zeros(2), box, ())
+    view = memory.recall(world_view(PROFILES["muacp"], "k", lost, 0.1), lost)
+    assert view["j"].plan_age == 3 and view["j"].detection.confidence == pytest.approx(0.7)
+    rho = [t.detection.confidence for t in view.values()]
+    ages = [t.plan_age for t in view.values()]
+    by_source = margin_confidence(np.array(rho), np.array(ages), 10, "prediction")
+    assert by_source == pytest.approx([1 - 2 / 11, 0.4])
+    literal = margin_confidence(np.array(rho), np.array(ages), 10, "confidence")
+    assert literal == pytest.approx([0.7, 0.4])
+    margins = safety_margin(by_source, 0.5, 2.0)
+    assert margins == pytest.approx([0.5 + 2 / 11 * 2.0, 0.5 + 0.6 * 2.0])

@@ -102,3 +102,49 @@ def first_true(flags: np.ndarray) -> int | None:
     """Index of the first True, or None."""
     idx = np.flatnonzero(flags)
     return int(idx[0]) if idx.size else None
+
+
+def first_contacts(distances: np.ndarray) -> list[tuple[int, int]]:
+    """``(pair, step)`` of the first contact (distance ``<= 0``) of every column of
+    ``distances`` ``(T, P)`` that ever touches."""
+    touched = distances <= 0.0
+    return [(int(p), int(np.argmax(touched[:, p]))) for p in np.flatnonzero(touched.any(axis=0))]
+
+
+def closing_speeds(z_a: np.ndarray, z_b: np.ndarray) -> tuple[float, float]:
+    """How fast each of two vehicles ``[x, y, phi, v]`` moves towards the other's centre
+    [m/s]: the projection of its velocity on the unit vector to the other."""
+    d = np.asarray(z_b[:2], float) - np.asarray(z_a[:2], float)
+    norm = float(np.hypot(*d))
+    if norm == 0.0:
+        return 0.0, 0.0
+    u = d / norm
+    va = z_a[3] * np.array([np.cos(z_a[2]), np.sin(z_a[2])])
+    vb = z_b[3] * np.array([np.cos(z_b[2]), np.sin(z_b[2])])
+    return float(va @ u), float(-(vb @ u))
+
+
+def min_time_to_collision(
+    fleet: np.ndarray, fleet_sizes: np.ndarray, others: np.ndarray, other_sizes: np.ndarray
+) -> float | None:
+    """Smallest longitudinal time to collision [s] between a fleet vehicle and another
+    vehicle over an episode: at every step, for every pair whose bodies overlap laterally
+    (``|dy| < (w_a + w_b) / 2``) and close in on each other along ``x``, the bumper gap
+    over the closing speed. None when no pair ever closes in.
+
+    :param fleet: ``(T, V, 4)`` states; ``fleet_sizes`` ``(V, 2)`` lengths and widths
+    :param others: ``(T, M, 4)``; ``other_sizes`` ``(M, 2)``
+    """
+    if fleet.shape[1] == 0 or others.shape[1] == 0:
+        return None
+    dx = others[:, None, :, 0] - fleet[:, :, None, 0]  # (T, V, M), other ahead when > 0
+    dy = np.abs(others[:, None, :, 1] - fleet[:, :, None, 1])
+    vx_f = fleet[:, :, None, 3] * np.cos(fleet[:, :, None, 2])
+    vx_o = others[:, None, :, 3] * np.cos(others[:, None, :, 2])
+    lateral = dy < 0.5 * (fleet_sizes[None, :, None, 1] + other_sizes[None, None, :, 1])
+    gap = np.abs(dx) - 0.5 * (fleet_sizes[None, :, None, 0] + other_sizes[None, None, :, 0])
+    closing = np.sign(dx) * (vx_f - vx_o)  # the one behind faster than the one ahead
+    ok = lateral & (gap > 0.0) & (closing > 1e-6)
+    if not ok.any():
+        return None
+    return float(np.min(gap[ok] / closing[ok]))

@@ -37,6 +37,15 @@
 * solve time per planning call (median / p95 / p99 / max) [ms], overall and per vehicle: the whole
   call (``solve_time_ms``) and the optimizer alone (``optimizer_time_ms``, the fast path and
   any IPOPT fallback); solver failures, fallbacks, backups;
+* humans (only when the run has human-driven vehicles, :mod:`muacp.simulation.humans`):
+  the collisions split by who struck whom, each pair counted once at its first contact:
+  ``fleet_fleet`` (two fleet vehicles), ``fleet_into_human`` and ``human_into_fleet`` (the
+  striker is the vehicle moving faster towards the other's centre at first contact,
+  :func:`~muacp.experiments.ground_truth.closing_speeds`), ``human_human`` (reported by the
+  plant; not a failure of the fleet, and not in ``collision``); the smallest gap and
+  longitudinal time to collision between a fleet vehicle and a human
+  (:func:`~muacp.experiments.ground_truth.min_time_to_collision`) [m, s]; in a row, each as
+  a ``human_*`` column;
 * faults (only for a scenario with a ``faults:`` block, or when a receiver refused a message):
   per kind its counters and the vehicle-steps it acted on, and per vehicle the V2V messages
   its plausibility check rejected (:func:`fault_summary`); in a row, ``fault_steps`` (every
@@ -65,10 +74,13 @@ from muacp.experiments.formation_check import (
     navigation_averages,
 )
 from muacp.experiments.ground_truth import (
+    closing_speeds,
+    first_contacts,
     first_true,
     footprint_polygons,
     in_target_lane,
     line_crossings,
+    min_time_to_collision,
     pair_distances,
     road_departures,
     traffic_distances,
@@ -229,6 +241,9 @@ class EpisodeMetrics:
     :param steps: episode length
     :param dt: step [s]
     :param vehicles: per-vehicle entries, in scenario order
+    :param humans: the collisions split by kind and the closest approach to human-driven
+        vehicles (module docstring); None, and left out of ``result.json`` and the row,
+        without humans
     :param faults: what injected faults did and the messages receivers rejected
         (:func:`fault_summary`); None, and left out of ``result.json`` and the row, when
         the scenario has no faults and no message was rejected
@@ -267,13 +282,15 @@ class EpisodeMetrics:
     dt: float
     vehicles: tuple[VehicleMetrics, ...]
     faults: dict[str, Any] | None = None
+    humans: dict[str, Any] | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """The nested mapping of ``result.json``, keys in field order (``faults`` only when
         there is something to say)."""
         out = asdict(self)
-        if self.faults is None:
-            del out["faults"]
+        for key in ("faults", "humans"):
+            if out[key] is None:
+                del out[key]
         return out
 
     def to_json(self) -> str:
@@ -300,6 +317,7 @@ class EpisodeMetrics:
             "optimizer_ms_median": self.optimizer_time_ms.median,
             **{k: getattr(self, k) for k in ROW_COUNTS},
             **fault_columns(self.faults),
+            **{f"human_{k}": v for k, v in (self.humans or {}).items()},
         }
 
 
@@ -471,4 +489,44 @@ def episode_metrics(episode: Episode) -> EpisodeMetrics:
         dt=dt,
         vehicles=vehicle_metrics(episode, in_lane, outputs),
         faults=fault_summary(episode, outputs),
+        humans=human_summary(episode, states, dists),
     )
+
+
+def human_summary(
+    episode: Episode, states: np.ndarray, fleet_distances: np.ndarray
+) -> dict[str, Any] | None:
+    """The ``humans`` block of the metrics (module docstring); None when the plant has no
+    human-driven vehicles (its events carry ``human_collisions`` when it has).
+
+    :param states: the fleet's ground truth ``(T+1, V, 4)``
+    :param fleet_distances: fleet pair distances ``(T+1, P)``
+    """
+    if "human_collisions" not in episode.plant_events:
+        return None
+    sc = episode.scenario
+    sizes = np.array([[v.geometry.length, v.geometry.width] for v in sc.vehicles])
+    ids = episode.traffic_ids
+    traffic = episode.traffic_states()
+    traffic_sizes = np.array(
+        [[episode.traffic_geometry[i].length, episode.traffic_geometry[i].width] for i in ids]
+    ).reshape(len(ids), 2)
+    polys = footprint_polygons(states, sizes[:, 0], sizes[:, 1])
+    to_traffic = traffic_distances(episode, polys)
+    into_human = into_fleet = 0
+    for pair, step in first_contacts(to_traffic):
+        k, m = divmod(pair, len(ids))
+        fleet_speed, human_speed = closing_speeds(states[step, k], traffic[step, m])
+        if fleet_speed >= human_speed:
+            into_human += 1
+        else:
+            into_fleet += 1
+    return {
+        "vehicles": len(ids),
+        "fleet_fleet": len(first_contacts(fleet_distances)),
+        "fleet_into_human": into_human,
+        "human_into_fleet": into_fleet,
+        "human_human": len(episode.plant_events["human_collisions"]),
+        "min_gap": float(to_traffic.min()) if to_traffic.size else None,
+        "min_ttc": min_time_to_collision(states, sizes, traffic, traffic_sizes),
+    }

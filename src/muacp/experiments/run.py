@@ -16,18 +16,23 @@ SIMULATORS = ("2d", "highway", "carla", "sumo")
 
 def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
     """What :func:`make_plant` would refuse, checked without building the plant (an
-    experiment checks every grid point before it runs one): an unknown simulator, traffic
-    in the 2D simulator, highway-env or SUMO missing or a step highway-env cannot take
-    (``1/dt`` must be an integer number of Hz).
+    experiment checks every grid point before it runs one): an unknown simulator,
+    human-driven vehicles or a traffic density outside the 2D simulator, highway-env or SUMO
+    missing or a step highway-env cannot take (``1/dt`` must be an integer number of Hz).
 
     :raises ValueError: naming the field or option
     """
     if sim not in SIMULATORS:
         raise ValueError(f"--sim: unknown simulator {sim!r} (choose from {', '.join(SIMULATORS)})")
-    if sim == "2d" and scenario.traffic.vehicles:
+    if sim != "2d" and scenario.humans:
         raise ValueError(
-            "traffic.vehicles: uncontrolled traffic runs only in an outside simulator "
-            "(--sim highway, sumo or carla); the 2D simulator has no driver model for it"
+            f"vehicles: human-driven vehicles (role HV, e.g. {scenario.humans[0].id!r}) run only "
+            "in the 2D simulator (--sim 2d)"
+        )
+    if sim != "2d" and scenario.traffic.density > 0:
+        raise ValueError(
+            "traffic.density: runs only in the 2D simulator (--sim 2d); "
+            f"{sim} takes traffic.vehicles"
         )
     if sim == "highway":
         try:

@@ -64,7 +64,9 @@ def make_planners(scenario: Scenario, method: str = "muacp") -> dict[str, Planne
     """
     check_method(method)
     profile = METHODS[method]
-    others = len(scenario.vehicles) - 1 + scenario.traffic.vehicles
+    others = len(scenario.vehicles) - 1 + len(scenario.humans) + scenario.traffic.vehicles
+    if scenario.traffic.density > 0:  # how many is drawn per run: as many slots as allowed
+        others = scenario.planner.max_neighbours
     slots = min(scenario.planner.max_neighbours, max(others, 1))
     rain = any(v > 0 for _, v in scenario.weather.rain.points)
     return {

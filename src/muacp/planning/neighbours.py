@@ -10,7 +10,11 @@ Each step the vehicle
    for up to ``plan_memory`` steps after a loss (:class:`muacp.planning.world.PlanMemory`),
    else at constant velocity from its box;
 3. gives each the margin ``d_kj = d_min + (1 - rho_kj) d_max`` of eq. (21) / (newmargin)
-   (:func:`safety_margin`; ``d_min`` alone for methods without confidence margins), or, for
+   (:func:`safety_margin`; ``d_min`` alone for methods without confidence margins), ``rho_kj``
+   following the source of the prediction (:func:`margin_confidence`: the plan's age for a
+   neighbour predicted from its broadcast plan, the fused box's confidence for one predicted
+   from perception; ``planner.margin_source: confidence`` takes the box's confidence for
+   all, the literal reading), or, for
    a method that tracks (``cov``), the chance-constraint margin ``d_min + k sigma_kj``
    (:func:`covariance_margin`), ``sigma_kj`` the track's position standard deviation along
    the line between the two vehicles (:func:`line_std`);
@@ -47,6 +51,29 @@ FAR_AWAY = 1.0e3
 def safety_margin(confidence: float | np.ndarray, d_min: float, d_max: float) -> float | np.ndarray:
     """Eq. (21) / (newmargin): ``d = d_min + (1 - rho) d_max`` [m]."""
     return d_min + (1.0 - np.clip(confidence, 0.0, 1.0)) * d_max
+
+
+def plan_confidence(age: np.ndarray, memory: int) -> np.ndarray:
+    """The ``rho`` of a prediction read from a broadcast plan ``age`` steps old:
+    ``1 - (age - 1) / (memory + 1)``, 1 for a fresh plan (sent last step), falling linearly
+    to ``1 / (memory + 1)`` for the oldest plan :class:`muacp.planning.world.PlanMemory`
+    still uses (``memory`` = ``planner.plan_memory``) [-]."""
+    age = np.asarray(age, dtype=float)
+    return np.clip(1.0 - (age - 1.0) / (memory + 1.0), 0.0, 1.0)
+
+
+def margin_confidence(
+    confidence: np.ndarray, plan_age: np.ndarray, memory: int, source: str
+) -> np.ndarray:
+    """The ``rho`` eq. (21) takes for each neighbour: with ``source`` ``prediction``, the
+    plan's :func:`plan_confidence` where the neighbour is predicted from a plan
+    (``plan_age > 0``), its fused box's ``confidence`` where it is predicted from
+    perception; with ``confidence`` (the literal reading) the box's confidence always."""
+    confidence = np.asarray(confidence, dtype=float)
+    if source == "confidence":
+        return confidence
+    plan_age = np.asarray(plan_age)
+    return np.where(plan_age > 0, plan_confidence(plan_age, memory), confidence)
 
 
 def line_std(cov: np.ndarray, ego: np.ndarray, target: np.ndarray) -> float:
@@ -225,7 +252,12 @@ def observe(
     preds = to_local(predict_tracks(list(view.values()), n, dt), task.direction)
     if covs is None or tracker is None:
         d_max = settings.d_max if profile.confidence_margin else 0.0
-        confidence = np.array([d.confidence for d in dets], dtype=float)
+        confidence = margin_confidence(
+            np.array([d.confidence for d in dets], dtype=float),
+            np.array([t.plan_age for t in view.values()], dtype=int),
+            settings.plan_memory,
+            settings.margin_source,
+        )
         margin = safety_margin(confidence, settings.d_min, d_max)
     else:
         sigma = np.array([line_std(covs[d.id], inp.ego, d.state) for d in dets], dtype=float)

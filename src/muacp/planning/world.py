@@ -83,11 +83,14 @@ def world_view(
     if profile.fusion:
         return max_score_fusion(ego, own, fresh, inp.step, dt)
     plans = {m.sender: m for m in fresh if m.plan is not None and len(m.plan) > 1}
-    view = {d.id: FusedTrack(d, plans[d.id].plan if d.id in plans else None) for d in own}
+    view = {
+        d.id: FusedTrack(d, plans[d.id].plan, 1) if d.id in plans else FusedTrack(d, None)
+        for d in own
+    }
     for sender, msg in plans.items():  # heard but not seen: known from its plan alone
         if sender not in view:
             det = msg.self_report(np.array(msg.plan[1], dtype=float))
-            view[sender] = FusedTrack(det, msg.plan)
+            view[sender] = FusedTrack(det, msg.plan, 1)
     return view
 
 
@@ -99,7 +102,9 @@ def tracked_view(
     and each one's ``(2, 2)`` position covariance [m^2]."""
     tracks = tracker.step(step, {vid: track.detection for vid, track in view.items()})
     out = {
-        vid: FusedTrack(track.detection(), view[vid].plan if vid in view else None)
+        vid: FusedTrack(track.detection(), view[vid].plan, view[vid].plan_age)
+        if vid in view
+        else FusedTrack(track.detection(), None)
         for vid, track in tracks.items()
     }
     return out, {vid: track.position_cov for vid, track in tracks.items()}
@@ -135,7 +140,7 @@ class PlanMemory:
                 continue
             age = inp.step - msg.step
             if 1 < age <= self.steps + 1 and age < len(msg.plan) - 1:
-                out[vid] = replace(track, plan=msg.plan[age - 1 :])
+                out[vid] = replace(track, plan=msg.plan[age - 1 :], plan_age=age)
         return out
 
 

@@ -4,7 +4,9 @@ A :class:`Plant` takes the fleet's commands each step and returns where the vehi
 are. The embedded one, :class:`KinematicPlant`, is the paper's own model: the commanded
 inputs pass through the road's grip (rain, :func:`muacp.uncertainty.motion.actuate`), are
 clipped to the actuator ranges of eq. (8), and move the exact kinematic bicycle, eq. (2),
-by ``dt``; speed is kept ``>= 0`` (a braking car stops, it does not reverse). Outside
+by ``dt``; speed is kept ``>= 0`` (a braking car stops, it does not reverse). Its traffic
+are the scenario's human-driven vehicles (:mod:`muacp.simulation.humans`: IDM and MOBIL
+drivers, placed at reset from the run's start stream). Outside
 simulators (:mod:`muacp.adapters`) implement the same interface and may add uncontrolled
 traffic, which the fleet perceives like any other vehicle but never hears over V2V.
 """
@@ -20,6 +22,7 @@ import numpy as np
 
 from muacp.config import Scenario
 from muacp.models.vehicle import VehicleGeometry, exact_step
+from muacp.simulation.humans import HumanTraffic, place_humans
 from muacp.uncertainty.motion import actuate
 
 
@@ -92,7 +95,8 @@ class Plant(ABC):
 
 
 class KinematicPlant(Plant):
-    """The embedded 2D simulator: exact kinematic bicycle with the rain grip model."""
+    """The embedded 2D simulator: exact kinematic bicycle with the rain grip model, and the
+    scenario's human-driven vehicles as its traffic."""
 
     name = "2d"
 
@@ -100,15 +104,45 @@ class KinematicPlant(Plant):
         self.scenario = scenario
         self.geometry = {v.id: v.geometry for v in scenario.vehicles}
         self._truth: dict[str, np.ndarray] = {}
+        self.humans: HumanTraffic | None = None
+        self._unplaced = 0
+
+    @property
+    def has_humans(self) -> bool:
+        """The scenario has human-driven vehicles (``role: HV`` or a ``traffic:`` block)."""
+        return bool(self.scenario.humans) or self.scenario.traffic.active
 
     def reset(
         self, states: Mapping[str, np.ndarray], rng: np.random.Generator
     ) -> dict[str, np.ndarray]:
         self._truth = {i: np.array(z, dtype=float) for i, z in states.items()}
+        self.humans = None
+        if self.has_humans:  # only then is the start stream drawn from here
+            starts, self._unplaced = place_humans(self.scenario, self._truth, rng)
+            self.humans = HumanTraffic(self.scenario, starts)
         return {i: z.copy() for i, z in self._truth.items()}
 
     def step(
         self, commands: Mapping[str, np.ndarray], time: float, rng: np.random.Generator
     ) -> dict[str, np.ndarray]:
+        before = self._truth
         self._truth = kinematic_step(self.scenario, self.geometry, self._truth, commands, time, rng)
+        if self.humans is not None:  # they decide on the states at the start of the step
+            self.humans.step(before, self.geometry, time)
         return {i: z.copy() for i, z in self._truth.items()}
+
+    def traffic(self) -> dict[str, TrafficVehicle]:
+        if self.humans is None:
+            return {}
+        geometry = self.humans.geometry
+        return {i: TrafficVehicle(z, geometry[i]) for i, z in self.humans.states().items()}
+
+    def events(self) -> dict[str, Any]:
+        """With humans: their contacts among themselves (``human_collisions``, ``[a, b, t]``)
+        and the traffic cars that found no start place (``traffic_unplaced``)."""
+        if self.humans is None:
+            return {}
+        return {
+            "human_collisions": [list(c) for c in self.humans.contacts],
+            "traffic_unplaced": self._unplaced,
+        }

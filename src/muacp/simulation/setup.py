@@ -6,10 +6,20 @@ from muacp.config import Scenario
 from muacp.sensing import Channel, Perception, PerfectChannel, PerfectPerception
 from muacp.uncertainty.communication import BernoulliChannel
 from muacp.uncertainty.perception import LidarPerception, NoisePerception
+from muacp.uncertainty.sensor_failures import FailingPerception
 
 
 def make_perception(scenario: Scenario) -> Perception:
-    """Perfect, noisy-box or lidar perception, per ``scenario.perception.model``."""
+    """Perfect, noisy-box or lidar perception, per ``scenario.perception.model``, failing
+    per ``perception.failures`` when it has any (:mod:`muacp.uncertainty.sensor_failures`)."""
+    settings = scenario.perception
+    model = _model(scenario)
+    if settings.failures.active:
+        return FailingPerception(model, settings.failures, settings.range, scenario.road)
+    return model
+
+
+def _model(scenario: Scenario) -> Perception:
     settings = scenario.perception
     if settings.model == "noise":
         return NoisePerception(settings, scenario.dt)

@@ -50,10 +50,13 @@ class FusedTrack:
 
     :param detection: the max-score box (state now, size, fused confidence, its source)
     :param plan: ``j``'s broadcast plan when the link ``j -> k`` was up, else None
+    :param plan_age: steps since ``plan`` was sent (1: fresh, sent last step; more: a
+        remembered plan, :class:`muacp.planning.world.PlanMemory`; 0: no plan)
     """
 
     detection: Detection
     plan: np.ndarray | None
+    plan_age: int = 0
 
 
 def max_score_fusion(
@@ -85,4 +88,6 @@ def max_score_fusion(
             held = best.get(d.id)
             if (held is None or d.confidence > held.confidence) and d.id != ego:
                 best[d.id] = replace(d, state=advance(d.state, age))
-    return {vid: FusedTrack(det, plans.get(vid)) for vid, det in best.items()}
+    return {
+        vid: FusedTrack(det, plans.get(vid), 1 if vid in plans else 0) for vid, det in best.items()
+    }

@@ -8,7 +8,7 @@ piecewise constant from each time on.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from muacp.models.checks import integer, short_repr
 
@@ -70,6 +70,49 @@ class Schedule:
             _number(name, v, low, high)
 
 
+DETECTION_MODELS = ("always", "range_occlusion")
+"""Whether a sensor reports every vehicle (``always``, idealised) or misses some."""
+
+
+@dataclass(frozen=True)
+class SensorFailures:
+    """How a sensor fails (:mod:`muacp.uncertainty.sensor_failures`), on top of any
+    perception model; all off by default (the idealised sensors).
+
+    :param detection: ``always`` (every vehicle is reported, the idealised sensor) or
+        ``range_occlusion``: each vehicle is reported with probability
+        ``p_d = detect_max (1 - hidden) max(0, 1 - (r / range)^2)``, ``r`` the centre
+        distance, ``hidden`` the occluded share of its angular extent, ``range`` the
+        perception range: a fully hidden car or one beyond range is never reported
+    :param detect_max: ``p_d`` of a near, fully visible vehicle, in (0, 1] [-]
+    :param false_positives: mean number of ghost boxes per observer and step (Poisson), in
+        [0, 10] [-]; each lies uniformly within range on the road, with the nominal car's
+        size, the lane's heading, the observer's speed +-3 m/s and a confidence drawn in
+        [0.1, 0.5]
+    :param size_error: half range of the relative error of each box's length and width,
+        uniform, in [0, 0.9] [-]
+    """
+
+    detection: str = "always"
+    detect_max: float = 0.99
+    false_positives: float = 0.0
+    size_error: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.detection not in DETECTION_MODELS:
+            raise ValueError(
+                f"detection: must be one of {', '.join(DETECTION_MODELS)}, "
+                f"got {short_repr(self.detection)}"
+            )
+        _number("detect_max", self.detect_max, 1e-6, 1.0)
+        _number("false_positives", self.false_positives, 0.0, 10.0)
+        _number("size_error", self.size_error, 0.0, 0.9)
+
+    @property
+    def active(self) -> bool:
+        return self.detection != "always" or self.false_positives > 0 or self.size_error > 0
+
+
 @dataclass(frozen=True)
 class PerceptionSettings:
     """How vehicles perceive each other, eq. (21)-(22).
@@ -97,6 +140,8 @@ class PerceptionSettings:
     :param range: lidar range [m]
     :param range_noise: standard deviation of the lidar range noise [m]
     :param full_view_points: lidar returns that give confidence ``1 - 1/e`` [-]
+    :param failures: misses, false positives and box-size errors on top of the model
+        (:class:`SensorFailures`; off by default); ``range`` is their perception range
     """
 
     model: str = "perfect"
@@ -112,6 +157,7 @@ class PerceptionSettings:
     range: float = 60.0
     range_noise: float = 0.03
     full_view_points: float = 12.0
+    failures: SensorFailures = field(default_factory=SensorFailures)
 
     def __post_init__(self) -> None:
         if self.model not in PERCEPTION_MODELS:

@@ -1,0 +1,519 @@
+"""Human-driven vehicles of the embedded 2D simulator (SPEC section 8).
+
+A scenario's ``role: HV`` vehicles and the cars of its ``traffic:`` block belong to no
+fleet: they never send or hear V2V, and the fleet knows them only through perception. Each
+is driven by its own driver (:mod:`muacp.models.driver`):
+
+* **Longitudinal, IDM.** The leader of a vehicle is the nearest vehicle ahead (fleet or
+  human) whose body reaches at least :data:`LANE_INTRUSION` into the vehicle's lane; while
+  it changes lanes, the lane it leaves and the lane it enters both count (the harder
+  braking wins). A human reacts to a fleet vehicle exactly as to another human.
+* **Yielding.** A vehicle in a neighbouring lane, ahead, moving towards the driver's lane
+  faster than :data:`INTENT_SPEED` is *merging*. The driver brakes for it before it is in
+  the lane only when that costs at most ``politeness * decel`` (politeness 0: never).
+* **Lane changes, MOBIL**, decided every :data:`DECISION_INTERVAL` when not changing lanes,
+  to the neighbouring lanes of the same direction; every acceleration in the criterion by
+  the IDM with the driver's own parameters (its model of the others); a change is also
+  refused when either new neighbour's body already overlaps the driver's. The lateral
+  path is a quintic from lane centre to lane centre over the driver's
+  ``lane_change_time``, followed by pure pursuit (look-ahead ``max(v * 1 s, 5 m)``); a
+  change is aborted back to the lane it left when, before half way, the new follower
+  would have to brake harder than ``safe_decel``.
+* **Motion.** The commands ``[a, delta]`` (``a`` within ``[-max_brake, accel]``,
+  ``delta`` within the scenario's ``limits.delta_max``) move the exact kinematic bicycle
+  of eq. (2) by ``dt``, speed kept ``>= 0``. Humans take no grip noise (rain): their
+  motion draws nothing from the run's random streams, so the fleet's draws are those of
+  the same run without humans.
+
+Every human decides from the states at the start of the step (fleet and humans alike),
+then all move. Placement (:func:`place_humans`) draws from the run's start stream, after
+the fleet's start jitter, and only when there are humans.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from muacp.config import TRUCK, Scenario
+from muacp.models.driver import (
+    DriverParams,
+    DriverSettings,
+    MobilAccelerations,
+    idm_of,
+    mobil_incentive,
+    mobil_safe,
+)
+from muacp.models.footprint import polygon
+from muacp.models.vehicle import VehicleGeometry, exact_step
+
+LANE_INTRUSION = 0.3
+"""How far a body must reach into a lane to occupy it (be a leader or follower there) [m]."""
+INTENT_SPEED = 0.3
+"""Lateral speed towards a lane above which a vehicle next to it counts as merging [m/s]."""
+DECISION_INTERVAL = 0.5
+"""Time between two MOBIL decisions of one driver [s]."""
+LOOKAHEAD_TIME = 1.0
+"""Pure pursuit's look-ahead time [s] (at least :data:`MIN_LOOKAHEAD`)."""
+MIN_LOOKAHEAD = 5.0
+"""Shortest pure-pursuit look-ahead distance [m]."""
+START_CLEARANCE = 1.0
+"""Least gap between two start footprints [m] (the fleet's start rule)."""
+PLACEMENT_TRIES = 50
+"""Draws of a position for one traffic car before it is left out."""
+
+
+@dataclass(frozen=True)
+class HumanStart:
+    """A human-driven vehicle at the start of a run.
+
+    :param id: its id (never a fleet vehicle's)
+    :param state: ``[x, y, phi, v]``
+    :param geometry: its body
+    :param params: its driver
+    :param lane: the lane it starts in
+    """
+
+    id: str
+    state: np.ndarray
+    geometry: VehicleGeometry
+    params: DriverParams
+    lane: int
+
+
+@dataclass(frozen=True)
+class _Body:
+    """A vehicle as a driver sees it."""
+
+    id: str
+    state: np.ndarray
+    length: float
+    width: float
+
+
+@dataclass
+class _Driver:
+    """The mutable state of one human driver."""
+
+    start: HumanStart
+    state: np.ndarray
+    lane: int
+    target: int  # == lane unless changing lanes
+    change_start: float = 0.0
+    change_from_y: float = 0.0
+    change_duration: float = 0.0
+    next_decision: float = 0.0
+
+
+def quintic(s: float) -> float:
+    """The smooth blend ``10 s^3 - 15 s^4 + 6 s^5`` of ``s`` clipped to ``[0, 1]``: zero
+    slope and curvature at both ends."""
+    s = min(max(s, 0.0), 1.0)
+    return s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+def pure_pursuit(
+    state: np.ndarray, target: np.ndarray, lookahead: float, wheelbase: float
+) -> float:
+    """Steering angle [rad] that puts the bicycle's arc through ``target`` ``(x, y)``:
+    ``atan(2 L sin(alpha) / l_d)``, ``alpha`` the bearing of the target from the heading."""
+    dx, dy = target[0] - state[0], target[1] - state[1]
+    alpha = math.atan2(dy, dx) - state[2]
+    alpha = math.atan2(math.sin(alpha), math.cos(alpha))
+    return math.atan(2.0 * wheelbase * math.sin(alpha) / lookahead)
+
+
+def lateral_extent(body: _Body, lane_heading: float) -> float:
+    """Half the lateral extent of a body across a lane of heading ``lane_heading`` [m]."""
+    rel = body.state[2] - lane_heading
+    return 0.5 * (body.width * abs(math.cos(rel)) + body.length * abs(math.sin(rel)))
+
+
+class HumanTraffic:
+    """The human-driven vehicles of one run, stepped by their drivers (module docstring)."""
+
+    def __init__(self, scenario: Scenario, starts: list[HumanStart]) -> None:
+        self.scenario = scenario
+        self.road = scenario.road
+        self.drivers = {s.id: _Driver(s, np.array(s.state, float), s.lane, s.lane) for s in starts}
+        self.contacts: list[tuple[str, str, float]] = []
+        self._touching: set[tuple[str, str]] = set()
+
+    @property
+    def geometry(self) -> dict[str, VehicleGeometry]:
+        return {i: d.start.geometry for i, d in self.drivers.items()}
+
+    def states(self) -> dict[str, np.ndarray]:
+        return {i: d.state.copy() for i, d in self.drivers.items()}
+
+    def step(
+        self,
+        fleet: Mapping[str, np.ndarray],
+        fleet_geometry: Mapping[str, VehicleGeometry],
+        time: float,
+    ) -> None:
+        """Move every human by one ``dt`` from the states at ``time`` (fleet: ``fleet``)."""
+        bodies = [
+            _Body(i, np.asarray(z, float), fleet_geometry[i].length, fleet_geometry[i].width)
+            for i, z in fleet.items()
+        ] + [
+            _Body(i, d.state, d.start.geometry.length, d.start.geometry.width)
+            for i, d in self.drivers.items()
+        ]
+        commands = {i: self._command(d, bodies, time) for i, d in self.drivers.items()}
+        dt = self.scenario.dt
+        for i, d in self.drivers.items():
+            z = exact_step(d.state, commands[i], d.start.geometry, dt)
+            z[3] = max(float(z[3]), 0.0)
+            d.state = np.asarray(z, float)
+        self._record_contacts(time + dt)
+
+    # -- the driver ------------------------------------------------------------------
+
+    def _command(self, d: _Driver, bodies: list[_Body], time: float) -> np.ndarray:
+        p, me = d.start.params, self._body(d)
+        if d.target == d.lane and time >= d.next_decision:
+            d.next_decision = time + DECISION_INTERVAL
+            self._decide(d, me, bodies, time)
+        elif d.target != d.lane:
+            self._maybe_abort(d, me, bodies, time)
+        lanes = {d.lane, d.target}
+        a = min(self._idm(p, me, self.leader(me, lane, bodies)) for lane in lanes)
+        a = min(a, self._yield(p, me, d.lane, bodies))
+        a = min(max(a, -p.max_brake), p.accel)
+        return np.array([a, self._steer(d, time)])
+
+    def _body(self, d: _Driver) -> _Body:
+        g = d.start.geometry
+        return _Body(d.start.id, d.state, g.length, g.width)
+
+    def _along(self, lane: int, body: _Body) -> tuple[float, float]:
+        """Position and speed of ``body`` along the direction of ``lane``."""
+        direction = self.road.direction(lane)
+        z = body.state
+        speed = z[3] * math.cos(z[2] - self.road.heading(lane))
+        return direction * z[0], speed
+
+    def occupies(self, body: _Body, lane: int) -> bool:
+        """``body`` reaches at least :data:`LANE_INTRUSION` into ``lane``."""
+        half = 0.5 * self.road.lane_width + lateral_extent(body, self.road.heading(lane))
+        return abs(body.state[1] - self.road.lane_centre(lane)) < half - LANE_INTRUSION
+
+    def leader(self, me: _Body, lane: int, bodies: list[_Body]) -> tuple[float, float] | None:
+        """Bumper gap [m] and speed [m/s] of the nearest vehicle ahead of ``me`` in
+        ``lane`` (None: a free road)."""
+        return self._neighbour(me, lane, bodies, ahead=True)
+
+    def follower(
+        self, me: _Body, lane: int, bodies: list[_Body]
+    ) -> tuple[float, float, _Body] | None:
+        """Bumper gap, speed and body of the nearest vehicle behind ``me`` in ``lane``."""
+        found = self._neighbour(me, lane, bodies, ahead=False, with_body=True)
+        return found  # type: ignore[return-value]
+
+    def _neighbour(self, me, lane, bodies, ahead: bool, with_body: bool = False):
+        s_me, _ = self._along(lane, me)
+        best = None
+        for b in bodies:
+            if b.id == me.id or not self.occupies(b, lane):
+                continue
+            s, v = self._along(lane, b)
+            ds = s - s_me if ahead else s_me - s
+            if ds <= 0.0:
+                continue
+            gap = ds - 0.5 * (me.length + b.length)
+            if best is None or gap < best[0]:
+                best = (gap, v, b) if with_body else (gap, v)
+        return best
+
+    @staticmethod
+    def _idm(p: DriverParams, me: _Body, lead: tuple[float, float] | None) -> float:
+        v = float(me.state[3])
+        if lead is None:
+            return idm_of(p, v, None, 0.0)
+        return idm_of(p, v, lead[0], lead[1])
+
+    def _yield(self, p: DriverParams, me: _Body, lane: int, bodies: list[_Body]) -> float:
+        """The IDM acceleration towards the merging vehicles it yields to (``inf``: none)."""
+        out = math.inf
+        s_me, _ = self._along(lane, me)
+        centre, heading = self.road.lane_centre(lane), self.road.heading(lane)
+        for b in bodies:
+            if b.id == me.id or self.occupies(b, lane):
+                continue
+            offset = b.state[1] - centre
+            if abs(offset) > 1.5 * self.road.lane_width:
+                continue
+            lateral = b.state[3] * math.sin(b.state[2] - heading) * self.road.direction(lane)
+            towards = -math.copysign(1.0, offset) * self.road.direction(lane)
+            if lateral * towards <= INTENT_SPEED:
+                continue
+            s, v = self._along(lane, b)
+            gap = s - s_me - 0.5 * (me.length + b.length)
+            if s - s_me <= 0.0:
+                continue
+            a = self._idm(p, me, (gap, v))
+            if a >= -p.politeness * p.decel:
+                out = min(out, a)
+        return out
+
+    def _lanes_beside(self, lane: int) -> list[int]:
+        direction = self.road.direction(lane)
+        return [
+            k
+            for k in (lane - 1, lane + 1)
+            if 0 <= k < self.road.lanes and self.road.direction(k) == direction
+        ]
+
+    def mobil(self, d: _Driver, me: _Body, lane: int, bodies: list[_Body]) -> float | None:
+        """MOBIL's incentive [m/s^2] of a change of ``d`` to ``lane``, None when it is not
+        safe or a new neighbour already overlaps."""
+        p = d.start.params
+        new_lead = self.leader(me, lane, bodies)
+        new_follow = self.follower(me, lane, bodies)
+        if (new_lead is not None and new_lead[0] <= 0.0) or (
+            new_follow is not None and new_follow[0] <= 0.0
+        ):
+            return None
+        old_lead = self.leader(me, d.lane, bodies)
+        old_follow = self.follower(me, d.lane, bodies)
+        v_me = float(me.state[3])
+        acc = MobilAccelerations(
+            own=self._idm(p, me, old_lead),
+            own_after=self._idm(p, me, new_lead),
+        )
+        if new_follow is not None:
+            gap_n, _v_n, body_n = new_follow
+            to_lead = None if new_lead is None else (gap_n + me.length + new_lead[0], new_lead[1])
+            acc = _with(acc, new_follower=self._idm(p, body_n, to_lead))
+            acc = _with(acc, new_follower_after=self._idm(p, body_n, (gap_n, v_me)))
+        if old_follow is not None:
+            gap_o, _v_o, body_o = old_follow
+            to_lead = None if old_lead is None else (gap_o + me.length + old_lead[0], old_lead[1])
+            acc = _with(acc, old_follower=self._idm(p, body_o, (gap_o, v_me)))
+            acc = _with(acc, old_follower_after=self._idm(p, body_o, to_lead))
+        if not mobil_safe(acc, p.safe_decel):
+            return None
+        return mobil_incentive(acc, p.politeness)
+
+    def _decide(self, d: _Driver, me: _Body, bodies: list[_Body], time: float) -> None:
+        best, choice = d.start.params.threshold, None
+        for lane in self._lanes_beside(d.lane):
+            gain = self.mobil(d, me, lane, bodies)
+            if gain is not None and gain > best:
+                best, choice = gain, lane
+        if choice is not None:
+            self._begin(d, choice, time)
+
+    def _begin(self, d: _Driver, lane: int, time: float) -> None:
+        d.target = lane
+        d.change_start = time
+        d.change_from_y = float(d.state[1])
+        d.change_duration = d.start.params.lane_change_time
+
+    def _maybe_abort(self, d: _Driver, me: _Body, bodies: list[_Body], time: float) -> None:
+        progress = (time - d.change_start) / d.change_duration
+        if progress >= 0.5:
+            return
+        follow = self.follower(me, d.target, bodies)
+        if follow is None:
+            return
+        gap, _v, body = follow
+        a = self._idm(d.start.params, body, (max(gap, 0.0), float(me.state[3])))
+        if a < -d.start.params.safe_decel:
+            d.lane, d.target = d.target, d.lane  # back to the lane it left
+            d.change_start = time
+            d.change_from_y = float(d.state[1])
+            d.change_duration = max(progress, 0.2) * d.start.params.lane_change_time
+
+    def _reference_y(self, d: _Driver, time: float) -> float:
+        end = self.road.lane_centre(d.target)
+        if d.target == d.lane:
+            return end
+        s = (time - d.change_start) / d.change_duration
+        return d.change_from_y + (end - d.change_from_y) * quintic(s)
+
+    def _steer(self, d: _Driver, time: float) -> float:
+        z, g = d.state, d.start.geometry
+        if (
+            d.target != d.lane
+            and time - d.change_start >= d.change_duration
+            and abs(z[1] - self.road.lane_centre(d.target)) < 0.3
+        ):
+            d.lane = d.target
+        lookahead = max(z[3] * LOOKAHEAD_TIME, MIN_LOOKAHEAD)
+        ahead = lookahead / max(float(z[3]), 1.0)
+        direction = self.road.direction(d.target)
+        target = np.array([z[0] + direction * lookahead, self._reference_y(d, time + ahead)])
+        delta = pure_pursuit(z, target, lookahead, g.wheelbase)
+        limit = self.scenario.limits.delta_max
+        return min(max(delta, -limit), limit)
+
+    def _record_contacts(self, time: float) -> None:
+        """Human-human contacts, each pair once per touch (the fleet's are the metrics')."""
+        ids = list(self.drivers)
+        for k, a in enumerate(ids):
+            za, ga = self.drivers[a].state, self.drivers[a].start.geometry
+            for b in ids[k + 1 :]:
+                zb, gb = self.drivers[b].state, self.drivers[b].start.geometry
+                reach = 0.5 * (math.hypot(ga.length, ga.width) + math.hypot(gb.length, gb.width))
+                pair = (a, b)
+                if math.hypot(za[0] - zb[0], za[1] - zb[1]) > reach:
+                    self._touching.discard(pair)
+                    continue
+                touch = polygon(*za[:3], ga.length, ga.width).intersects(
+                    polygon(*zb[:3], gb.length, gb.width)
+                )
+                if touch and pair not in self._touching:
+                    self.contacts.append((a, b, round(time, 9)))
+                    self._touching.add(pair)
+                elif not touch:
+                    self._touching.discard(pair)
+
+
+def _with(acc: MobilAccelerations, **changes: float) -> MobilAccelerations:
+    return replace(acc, **changes)
+
+
+# -- placement ----------------------------------------------------------------------
+
+
+def _fits(
+    road,
+    candidate: _Body,
+    lane: int,
+    placed: list[tuple[_Body, int]],
+    min_gap: float,
+    headway: float,
+) -> bool:
+    """A car at ``candidate`` keeps the start rules against every placed body."""
+    direction = road.direction(lane)
+    poly = None
+    for other, other_lane in placed:
+        dx = abs(candidate.state[0] - other.state[0])
+        dy = abs(candidate.state[1] - other.state[1])
+        if other_lane == lane:
+            s_c, s_o = direction * candidate.state[0], direction * other.state[0]
+            gap = abs(s_c - s_o) - 0.5 * (candidate.length + other.length)
+            behind_speed = other.state[3] if s_o < s_c else candidate.state[3]
+            if gap < min_gap + headway * behind_speed:
+                return False
+        if (
+            dx > 0.5 * (candidate.length + other.length) + 2.0
+            or dy > 0.5 * (candidate.width + other.width) + 2.0
+        ):
+            continue
+        poly = poly or polygon(*candidate.state[:3], candidate.length, candidate.width)
+        other_poly = polygon(*other.state[:3], other.length, other.width)
+        if poly.distance(other_poly) < START_CLEARANCE:
+            return False
+    return True
+
+
+def _fleet_lane(road, z: np.ndarray) -> int:
+    return road.lane_of(float(z[1]))
+
+
+def place_humans(
+    scenario: Scenario, fleet: Mapping[str, np.ndarray], rng: np.random.Generator
+) -> tuple[list[HumanStart], int]:
+    """The human-driven vehicles of a run: the scenario's HVs (with its start jitter) and
+    the ``traffic:`` block's cars, placed by the block's rules (:class:`TrafficSettings`);
+    returns them and how many traffic cars found no place.
+
+    :param fleet: the fleet's start states (after their jitter)
+    """
+    road, traffic, jitter = scenario.road, scenario.traffic, scenario.start_jitter
+    geometry = {v.id: v.geometry for v in scenario.vehicles}
+    placed: list[tuple[_Body, int]] = [
+        (
+            _Body(i, np.asarray(z, float), geometry[i].length, geometry[i].width),
+            _fleet_lane(road, z),
+        )
+        for i, z in fleet.items()
+    ]
+    out: list[HumanStart] = []
+    for spec in scenario.humans:
+        y = road.lane_centre(spec.lane) + road.direction(spec.lane) * spec.y_offset
+        base = np.array([spec.x, y, road.heading(spec.lane) + spec.heading, spec.v])
+        body = _Body(spec.id, base, spec.geometry.length, spec.geometry.width)
+        if jitter.active:
+            for _ in range(100):
+                z = base.copy()
+                z[0] += math.cos(z[2]) * rng.uniform(-jitter.x, jitter.x)
+                z[3] = max(z[3] + rng.uniform(-jitter.v, jitter.v), 0.0)
+                trial = _Body(spec.id, z, body.length, body.width)
+                if _fits(road, trial, -1, placed, 0.0, 0.0):
+                    body = trial
+                    break
+        driver = spec.driver or DriverSettings()
+        desired = spec.speed if spec.speed is not None else spec.v
+        out.append(
+            HumanStart(spec.id, body.state, spec.geometry, driver.params(desired), spec.lane)
+        )
+        placed.append((body, spec.lane))
+    if not traffic.active:
+        return out, 0
+    lanes = traffic.lanes if traffic.lanes is not None else tuple(range(road.lanes))
+    taken = {*geometry, *(h.id for h in out)}
+    counter = 0
+    per_lane = _lane_counts(scenario, fleet, lanes, rng)
+    unplaced = 0
+    for lane in per_lane:
+        direction = road.direction(lane)
+        s_fleet = [direction * z[0] for z in _same_direction(road, fleet, direction)]
+        lo, hi = min(s_fleet) - traffic.extent[0], max(s_fleet) + traffic.extent[1]
+        speeds = [z[3] for z in _same_direction(road, fleet, direction)]
+        if traffic.speed_offset is not None:
+            v = float(np.mean(speeds)) + rng.uniform(*traffic.speed_offset)
+        else:
+            v = float(rng.uniform(*traffic.speed))
+        v = max(v, 0.0)
+        truck = traffic.trucks > 0 and rng.random() < traffic.trucks
+        g = TRUCK if truck else VehicleGeometry()
+        params = traffic.driver.draw(v, rng)
+        counter += 1
+        while f"h{counter}" in taken:
+            counter += 1
+        vid = f"h{counter}"
+        for _ in range(PLACEMENT_TRIES):
+            s = rng.uniform(lo, hi)
+            z = np.array([direction * s, road.lane_centre(lane), road.heading(lane), v])
+            body = _Body(vid, z, g.length, g.width)
+            if _fits(road, body, lane, placed, traffic.min_start_gap, traffic.start_headway):
+                out.append(HumanStart(vid, z, g, params, lane))
+                placed.append((body, lane))
+                taken.add(vid)
+                break
+        else:
+            unplaced += 1
+    return out, unplaced
+
+
+def _same_direction(road, fleet: Mapping[str, np.ndarray], direction: int) -> list[np.ndarray]:
+    """The fleet's start states in lanes of ``direction`` (all of them when none is)."""
+    same = [z for z in fleet.values() if road.direction(road.lane_of(float(z[1]))) == direction]
+    return same or list(fleet.values())
+
+
+def _lane_counts(
+    scenario: Scenario,
+    fleet: Mapping[str, np.ndarray],
+    lanes: tuple[int, ...],
+    rng: np.random.Generator,
+) -> list[int]:
+    """The lane of each traffic car to place, in placement order: ``density`` per km of
+    every lane's stretch (rounded), or ``vehicles`` cars over uniformly drawn lanes."""
+    road, traffic = scenario.road, scenario.traffic
+    if traffic.vehicles > 0:
+        return [int(lanes[k]) for k in rng.integers(0, len(lanes), traffic.vehicles)]
+    out = []
+    for lane in lanes:
+        direction = road.direction(lane)
+        s_fleet = [direction * z[0] for z in _same_direction(road, fleet, direction)]
+        length = max(s_fleet) - min(s_fleet) + sum(traffic.extent)
+        out += [lane] * int(round(traffic.density * length / 1000.0))
+    return out

@@ -1,0 +1,130 @@
+"""Sensors that fail the way real ones do: misses, ghosts and wrong box sizes.
+
+:class:`FailingPerception` wraps any perception model (noisy boxes, lidar) and applies the
+scenario's :class:`muacp.uncertainty.settings.SensorFailures` to its detections, in this
+order, drawing from the perception stream after the model itself:
+
+* **misses** (``detection: range_occlusion``): each detection survives with probability
+  ``p_d = detect_max (1 - hidden) max(0, 1 - (r / range)^2)`` (:func:`detection_probability`),
+  ``hidden`` the occluded share of the target's angular extent seen from the observer's
+  centre (:func:`muacp.uncertainty.perception.hidden_fractions`, the coupled model's
+  occlusion) and ``r`` the centre distance: a car fully behind others, or beyond range, is
+  not reported at all (the idealised models report it, with a larger error);
+* **box sizes**: length and width each multiplied by ``1 + U[-e, e]``;
+* **false positives**: ``Poisson(lambda)`` ghost boxes per observer and step, uniformly
+  within range on the road, ids ``ghost<n>`` never reused within a run.
+
+The idealised models (:class:`muacp.uncertainty.perception.NoisePerception`,
+:class:`~muacp.uncertainty.perception.LidarPerception`) stay as they were; this wrapper is
+built only when the scenario asks for failures (:func:`muacp.simulation.setup.make_perception`),
+so a scenario without them draws exactly what it drew before.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import replace
+
+import numpy as np
+
+from muacp.models.footprint import corners_of
+from muacp.models.road import Road
+from muacp.models.vehicle import VehicleGeometry
+from muacp.sensing import Detection, Perception
+from muacp.uncertainty.perception import hidden_fractions
+from muacp.uncertainty.settings import SensorFailures
+
+GHOST = VehicleGeometry()
+"""The body of a false positive."""
+GHOST_CONFIDENCE = (0.1, 0.5)
+"""Range the confidence of a false positive is drawn from [-]."""
+GHOST_SPEED = 3.0
+"""Half range of a false positive's speed around the observer's [m/s]."""
+GHOST_MIN_RANGE = 5.0
+"""Nearest a false positive appears to its observer [m]."""
+
+
+def detection_probability(
+    distance: float | np.ndarray, hidden: float | np.ndarray, max_range: float, p_max: float
+) -> float | np.ndarray:
+    """``p_d = p_max (1 - hidden) max(0, 1 - (r / range)^2)`` [-]."""
+    reach = np.maximum(0.0, 1.0 - (np.asarray(distance, float) / max_range) ** 2)
+    return p_max * (1.0 - np.clip(hidden, 0.0, 1.0)) * reach
+
+
+class FailingPerception(Perception):
+    """A perception model whose detections fail per :class:`SensorFailures`."""
+
+    def __init__(
+        self, inner: Perception, failures: SensorFailures, max_range: float, road: Road
+    ) -> None:
+        self.inner = inner
+        self.failures = failures
+        self.range = max_range
+        self.road = road
+        self._ghosts = 0
+
+    def reset(self) -> None:
+        self.inner.reset()
+        self._ghosts = 0
+
+    def detect(
+        self,
+        ego: str,
+        truth: Mapping[str, np.ndarray],
+        geometry: Mapping[str, VehicleGeometry],
+        rng: np.random.Generator,
+    ) -> tuple[Detection, ...]:
+        out = list(self.inner.detect(ego, truth, geometry, rng))
+        f = self.failures
+        if f.detection == "range_occlusion" and out:
+            p = self._probabilities(ego, truth, geometry, [d.id for d in out])
+            keep = rng.random(len(out)) < p
+            out = [d for d, k in zip(out, keep, strict=True) if k]
+        if f.size_error > 0 and out:
+            scale = 1.0 + rng.uniform(-f.size_error, f.size_error, (len(out), 2))
+            out = [
+                replace(d, length=d.length * s[0], width=d.width * s[1])
+                for d, s in zip(out, scale, strict=True)
+            ]
+        if f.false_positives > 0:
+            out += self._ghost_boxes(ego, np.asarray(truth[ego], float), rng)
+        return tuple(out)
+
+    def _probabilities(self, ego, truth, geometry, ids: list[str]) -> np.ndarray:
+        """``p_d`` of each target in ``ids``, from its true position (every vehicle but the
+        observer occludes)."""
+        others = [vid for vid in truth if vid != ego]
+        origin = np.asarray(truth[ego][:2], dtype=float)
+        boxes = corners_of(
+            np.array([truth[v][:3] for v in others], dtype=float).reshape(-1, 3),
+            np.array([geometry[v].length for v in others], dtype=float),
+            np.array([geometry[v].width for v in others], dtype=float),
+        )
+        hidden = dict(zip(others, hidden_fractions(origin, boxes).tolist(), strict=True))
+        out = np.zeros(len(ids))
+        for k, vid in enumerate(ids):
+            if vid not in truth:  # a box of no real vehicle (a ghost of the model): kept
+                out[k] = 1.0
+                continue
+            r = float(np.hypot(*(np.asarray(truth[vid][:2], float) - origin)))
+            out[k] = detection_probability(r, hidden[vid], self.range, self.failures.detect_max)
+        return out
+
+    def _ghost_boxes(self, ego: str, z: np.ndarray, rng: np.random.Generator) -> list[Detection]:
+        n = int(rng.poisson(self.failures.false_positives))
+        out = []
+        for _ in range(n):
+            r = rng.uniform(GHOST_MIN_RANGE, self.range)
+            bearing = rng.uniform(-np.pi, np.pi)
+            x = z[0] + r * np.cos(bearing)
+            y = float(np.clip(z[1] + r * np.sin(bearing), 0.0, self.road.width))
+            lane = self.road.lane_of(y)
+            speed = max(float(z[3]) + rng.uniform(-GHOST_SPEED, GHOST_SPEED), 0.0)
+            rho = float(rng.uniform(*GHOST_CONFIDENCE))
+            self._ghosts += 1
+            state = np.array([x, y, self.road.heading(lane), speed])
+            out.append(
+                Detection(f"ghost{self._ghosts}", state, GHOST.length, GHOST.width, rho, ego)
+            )
+        return out
