@@ -14,7 +14,6 @@ from muacp.models.driver import (
     MobilAccelerations,
     Spread,
     idm,
-    idm_of,
     mobil_change,
     mobil_incentive,
     mobil_safe,
@@ -25,26 +24,30 @@ def test_idm_by_hand():
     # v = 20, v0 = 30, gap 30 m to a leader at 15 m/s, a = 1.5, b = 2, s0 = 2, T = 1.5:
     # free term 1 - (2/3)^4 = 0.802469; s* = 2 + 30 + 20 * 5 / (2 sqrt 3) = 60.867513;
     # (s*/s)^2 = 4.116505; a = 1.5 (0.802469 - 4.116505) = -4.971053
-    a = idm(20.0, 30.0, 30.0, 15.0, accel=1.5, decel=2.0, min_gap=2.0, time_gap=1.5)
+    p = DriverParams(desired_speed=30.0, accel=1.5, decel=2.0, min_gap=2.0, time_gap=1.5)
+    a = idm(20.0, 30.0, 15.0, p)
     assert a == pytest.approx(-4.971053, abs=1e-6)
 
 
 def test_idm_free_road_and_equilibrium():
-    assert idm(15.0, 30.0, None, 0.0, 1.0, 2.0, 2.0, 1.5) == pytest.approx(1.0 * (1 - 0.5**4))
-    assert idm(15.0, 30.0, math.inf, 0.0, 1.0, 2.0, 2.0, 1.5) == pytest.approx(0.9375)
+    p = DriverParams(desired_speed=30.0, accel=1.0, decel=2.0, min_gap=2.0, time_gap=1.5)
+    assert idm(15.0, None, 0.0, p) == pytest.approx(1.0 * (1 - 0.5**4))
+    assert idm(15.0, math.inf, 0.0, p) == pytest.approx(0.9375)
     # equal speeds at the gap s = s0 + vT (desired speed far away): a = a_max (1 - 0 - 1) ~ 0
-    a = idm(10.0, 1e6, 2.0 + 10.0 * 1.5, 10.0, 1.0, 2.0, 2.0, 1.5)
-    assert a == pytest.approx(0.0, abs=1e-9)
+    far = DriverParams(desired_speed=100.0, accel=1.0, decel=2.0, min_gap=2.0, time_gap=1.5)
+    assert idm(10.0, 2.0 + 10.0 * 1.5, 10.0, far) == pytest.approx(-1e-4, abs=1e-9)
     # faster than the leader: s* grows by v dv / (2 sqrt(ab)) = 10 * 5 / (2 sqrt 2)
-    a = idm(10.0, 1e6, 17.0, 5.0, 1.0, 2.0, 2.0, 1.5)
+    a = idm(10.0, 17.0, 5.0, far)
     s_star = 17.0 + 50.0 / (2 * math.sqrt(2.0))
-    assert a == pytest.approx(1.0 - (s_star / 17.0) ** 2, rel=1e-9)
+    assert a == pytest.approx(1.0 - 0.1**4 - (s_star / 17.0) ** 2, rel=1e-9)
 
 
-def test_idm_of_uses_the_drivers_parameters():
+def test_idm_uses_the_drivers_parameters():
     p = DriverSettings(style="aggressive").params(25.0)
-    expected = idm(20.0, 25.0, 20.0, 18.0, p.accel, p.decel, p.min_gap, p.time_gap, p.delta)
-    assert idm_of(p, 20.0, 20.0, 18.0) == pytest.approx(expected)
+    # aggressive: T 0.8, s0 1.5, a 2.5, b 3: s* = 1.5 + 16 + 20 * 2 / (2 sqrt 7.5) = 24.803
+    s_star = 1.5 + 16.0 + 40.0 / (2 * math.sqrt(7.5))
+    expected = 2.5 * (1 - 0.8**4 - (s_star / 20.0) ** 2)
+    assert idm(20.0, 20.0, 18.0, p) == pytest.approx(expected)
 
 
 def test_mobil_decisions_by_hand():

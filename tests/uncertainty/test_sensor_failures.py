@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from tests.helpers import make_scenario
 
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
@@ -15,7 +16,6 @@ from muacp.simulation.setup import make_perception
 from muacp.uncertainty.perception import LidarPerception, NoisePerception
 from muacp.uncertainty.sensor_failures import FailingPerception, detection_probability
 from muacp.uncertainty.settings import PerceptionSettings, SensorFailures
-from tests.helpers import make_scenario
 
 CAR = VehicleGeometry()
 TRUCK = VehicleGeometry(length=12.0, width=2.5, lf=3.5, lr=3.5)

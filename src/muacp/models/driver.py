@@ -232,50 +232,16 @@ class DriverSpread:
         return DriverParams(desired_speed=desired_speed, **values)
 
 
-def idm(
-    v: float | np.ndarray,
-    v_des: float | np.ndarray,
-    gap: float | np.ndarray | None,
-    v_lead: float | np.ndarray,
-    accel: float | np.ndarray,
-    decel: float | np.ndarray,
-    min_gap: float | np.ndarray,
-    time_gap: float | np.ndarray,
-    delta: float | np.ndarray = 4.0,
-) -> float | np.ndarray:
-    """The IDM's acceleration [m/s^2] (module docstring); ``gap`` the bumper gap [m] to the
-    vehicle ahead (None or ``inf``: a free road), floored at 0.1 m; the desired gap ``s*``
-    floored at 0.
-
-    :param v: speed [m/s]
-    :param v_des: desired speed ``v_0`` [m/s] (floored at 0.1)
-    :param v_lead: speed of the vehicle ahead [m/s]
-    """
-    free = 1.0 - (np.asarray(v, float) / np.maximum(v_des, 0.1)) ** delta
-    if gap is None:
-        return accel * free
-    s_star = min_gap + v * time_gap + v * (v - v_lead) / (2.0 * np.sqrt(accel * decel))
-    s_star = np.maximum(s_star, 0.0)
-    interaction = (s_star / np.maximum(gap, 0.1)) ** 2
-    out = accel * (free - np.where(np.isfinite(gap), interaction, 0.0))
-    return float(out) if np.ndim(out) == 0 else out
-
-
-def idm_of(params: DriverParams, v: float, gap: float | None, v_lead: float) -> float:
-    """:func:`idm` with one driver's parameters."""
-    return float(
-        idm(
-            v,
-            params.desired_speed,
-            gap,
-            v_lead,
-            params.accel,
-            params.decel,
-            params.min_gap,
-            params.time_gap,
-            params.delta,
-        )
-    )
+def idm(v: float, gap: float | None, v_lead: float, p: DriverParams) -> float:
+    """The IDM's acceleration [m/s^2] (module docstring) of a driver ``p`` at speed ``v``
+    [m/s]; ``gap`` the bumper gap [m] to the vehicle ahead (None or ``inf``: a free road),
+    floored at 0.1 m, ``v_lead`` that vehicle's speed [m/s]; the desired gap ``s*`` floored
+    at 0, the desired speed at 0.1 m/s."""
+    free = 1.0 - (v / max(p.desired_speed, 0.1)) ** p.delta
+    if gap is None or not math.isfinite(gap):
+        return p.accel * free
+    s_star = p.min_gap + v * p.time_gap + v * (v - v_lead) / (2.0 * math.sqrt(p.accel * p.decel))
+    return p.accel * (free - (max(s_star, 0.0) / max(gap, 0.1)) ** 2)
 
 
 @dataclass(frozen=True)

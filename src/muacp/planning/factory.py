@@ -85,6 +85,7 @@ def make_planners(scenario: Scenario, method: str = "muacp") -> dict[str, Planne
                 formation=scenario.formation,
                 tracking=scenario.tracking,
                 rain_ref=scenario.weather.rain_ref,
+                anonymous=scenario.perception.failures.anonymous,
             )
         )
         for vid, task in vehicle_tasks(scenario).items()

@@ -67,6 +67,7 @@ from muacp.planning.reference import (
 from muacp.planning.safety import BackupSettings, SafetyLayer
 from muacp.planning.setup import PlannerSetup, VehicleTask
 from muacp.planning.world import MessageScreen, PlanMemory
+from muacp.uncertainty.association import Associator
 from muacp.uncertainty.motion import MismatchEstimator
 
 if TYPE_CHECKING:  # filterpy is an extra: the tracker is imported where it is built
@@ -128,6 +129,7 @@ class RCMPCPlanner(Planner):
         self.estimator = MismatchEstimator(task.geometry, setup.dt, st.feedback_window)
         self.memory = PlanMemory(st.plan_memory)
         self.screen = MessageScreen(task.id, setup.limits, setup.dt)
+        self.associator = Associator(task.id, setup.dt) if setup.anonymous else None
         self.tracker: Tracker | None = None
         if setup.profile.tracking:  # filterpy is an extra: imported only when it is used
             from muacp.uncertainty.tracking import Tracker
@@ -148,6 +150,9 @@ class RCMPCPlanner(Planner):
         if not self.profile.cooperative:  # SEM has no V2V at all (SPEC 6): nor its formation
             inp = replace(inp, messages=())
         inp, rejected = self.screen.screen(inp)
+        if self.associator is not None:  # boxes without ids: own tracks, bound by V2V
+            dets, msgs = self.associator.step(inp.step, inp.ego, inp.detections, inp.messages)
+            inp = replace(inp, detections=dets, messages=msgs)
         z0 = to_local(np.asarray(inp.ego, dtype=float), task.direction)
         u_prev = np.asarray(inp.last_input, dtype=float)
         ratios = self.estimator.update(inp.ego, u_prev)

@@ -69,6 +69,8 @@ class PlannerSetup:
         (``cov``)
     :param rain_ref: the scenario's reference heavy rain ``weather.rain_ref`` [mm/h], where
         ``alpha_t = alpha`` unless ``planner.alpha_rain`` says otherwise
+    :param anonymous: the sensor reports no ids: the planner associates its boxes to its
+        own tracks (:mod:`muacp.uncertainty.association`)
     """
 
     task: VehicleTask
@@ -84,6 +86,7 @@ class PlannerSetup:
     formation: FormationSettings = FormationSettings()
     tracking: TrackingSettings = TrackingSettings()
     rain_ref: float = 50.0
+    anonymous: bool = False
 
     @property
     def alpha_rain(self) -> float:

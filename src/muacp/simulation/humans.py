@@ -43,7 +43,7 @@ from muacp.models.driver import (
     DriverParams,
     DriverSettings,
     MobilAccelerations,
-    idm_of,
+    idm,
     mobil_incentive,
     mobil_safe,
 )
@@ -233,8 +233,8 @@ class HumanTraffic:
     def _idm(p: DriverParams, me: _Body, lead: tuple[float, float] | None) -> float:
         v = float(me.state[3])
         if lead is None:
-            return idm_of(p, v, None, 0.0)
-        return idm_of(p, v, lead[0], lead[1])
+            return idm(v, None, 0.0, p)
+        return idm(v, lead[0], lead[1], p)
 
     def _yield(self, p: DriverParams, me: _Body, lane: int, bodies: list[_Body]) -> float:
         """The IDM acceleration towards the merging vehicles it yields to (``inf``: none)."""

@@ -12,7 +12,10 @@ order, drawing from the perception stream after the model itself:
   not reported at all (the idealised models report it, with a larger error);
 * **box sizes**: length and width each multiplied by ``1 + U[-e, e]``;
 * **false positives**: ``Poisson(lambda)`` ghost boxes per observer and step, uniformly
-  within range on the road, ids ``ghost<n>`` never reused within a run.
+  within range on the road, ids ``ghost<n>`` never reused within a run;
+* **no ids** (``anonymous``): the boxes, ghosts included, in a random order labelled
+  ``d0, d1, ...`` afresh every step (association is the planner's,
+  :mod:`muacp.uncertainty.association`).
 
 The idealised models (:class:`muacp.uncertainty.perception.NoisePerception`,
 :class:`~muacp.uncertainty.perception.LidarPerception`) stay as they were; this wrapper is
@@ -89,6 +92,9 @@ class FailingPerception(Perception):
             ]
         if f.false_positives > 0:
             out += self._ghost_boxes(ego, np.asarray(truth[ego], float), rng)
+        if f.anonymous and out:
+            order = rng.permutation(len(out))
+            out = [replace(out[int(j)], id=f"d{k}") for k, j in enumerate(order)]
         return tuple(out)
 
     def _probabilities(self, ego, truth, geometry, ids: list[str]) -> np.ndarray:

@@ -91,14 +91,20 @@ class SensorFailures:
         [0.1, 0.5]
     :param size_error: half range of the relative error of each box's length and width,
         uniform, in [0, 0.9] [-]
+    :param anonymous: boxes carry no ground-truth ids (labels ``d<k>`` in a random order
+        each step): each fleet vehicle associates them to its own tracks
+        (:mod:`muacp.uncertainty.association`); V2V messages keep their sender's real id
     """
 
     detection: str = "always"
     detect_max: float = 0.99
     false_positives: float = 0.0
     size_error: float = 0.0
+    anonymous: bool = False
 
     def __post_init__(self) -> None:
+        if not isinstance(self.anonymous, bool):
+            raise ValueError(f"anonymous: must be true or false, got {short_repr(self.anonymous)}")
         if self.detection not in DETECTION_MODELS:
             raise ValueError(
                 f"detection: must be one of {', '.join(DETECTION_MODELS)}, "
@@ -110,7 +116,12 @@ class SensorFailures:
 
     @property
     def active(self) -> bool:
-        return self.detection != "always" or self.false_positives > 0 or self.size_error > 0
+        return (
+            self.detection != "always"
+            or self.false_positives > 0
+            or self.size_error > 0
+            or self.anonymous
+        )
 
 
 @dataclass(frozen=True)
