@@ -83,6 +83,14 @@ _seed = _int_at_least(0)
 _positive_int = _int_at_least(1)
 
 
+def _names(text: str) -> tuple[str, ...]:
+    """An argparse type: comma-separated names (spaces around each dropped)."""
+    values = tuple(v.strip() for v in text.split(","))
+    if not all(values):
+        raise argparse.ArgumentTypeError(f"must be comma-separated names, got {text!r}")
+    return values
+
+
 def _ints_in(low: int, high: int):
     """An argparse type: comma-separated integers, each in ``[low, high]``."""
 
@@ -106,6 +114,9 @@ def build_parser() -> argparse.ArgumentParser:
     from muacp.experiments.experiment import MAX_RUNS
     from muacp.experiments.margins import RUNS as MARGIN_RUNS
     from muacp.experiments.margins import SIGMAS, TAUS
+    from muacp.experiments.mixed import RUNS as MIXED_RUNS
+    from muacp.experiments.mixed import SENSITIVITY_RUNS
+    from muacp.experiments.mixed import SETTINGS as MIXED_SETTINGS
     from muacp.planning.factory import METHODS
     from muacp.uncertainty.settings import MAX_TIME
 
@@ -197,13 +208,26 @@ def build_parser() -> argparse.ArgumentParser:
         "config",
         nargs="?",
         help="'table1' (the paper's Table I), 'margins' (the margin trade-off on the "
-        "interaction suite) or a sweep YAML file (optional with --resume)",
+        "interaction suite), 'mixed' (the margins among human drivers) or a sweep YAML file "
+        "(optional with --resume)",
     )
     exp.add_argument(
         "--runs",
         type=_int_in(1, MAX_RUNS),
         help="runs per method and platoon size (table1; default 20), per noise setting and "
-        f"arm (margins; default {MARGIN_RUNS})",
+        f"arm (margins; default {MARGIN_RUNS}), per headline setting and arm (mixed; default "
+        f"{MIXED_RUNS})",
+    )
+    exp.add_argument(
+        "--sensitivity-runs",
+        type=_int_in(0, MAX_RUNS),
+        help=f"mixed: runs per sensitivity setting and arm (default {SENSITIVITY_RUNS})",
+    )
+    exp.add_argument(
+        "--settings",
+        type=_names,
+        help="mixed: the settings to run, comma-separated (default all: "
+        f"{', '.join(MIXED_SETTINGS)})",
     )
     exp.add_argument("--seed", type=_seed, help="experiment seed (table1, margins; default 0)")
     exp.add_argument(
@@ -647,7 +671,7 @@ def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
 
     if args.config is None and args.resume is None:
         raise ScenarioError(
-            "config: give 'table1', 'margins' or a sweep YAML file, or --resume DIR"
+            "config: give 'table1', 'margins', 'mixed' or a sweep YAML file, or --resume DIR"
         )
     if args.resume is not None and args.out is not None and args.out != args.resume:
         raise ScenarioError("--out: not with --resume (the experiment stays in its folder)")
@@ -668,6 +692,26 @@ def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
         )
         if v is not None
     }
+    if args.config != "mixed":
+        for key, flag in (("sensitivity_runs", "--sensitivity-runs"), ("settings", "--settings")):
+            if getattr(args, key) is not None and args.config is not None:
+                raise ScenarioError(f"{flag}: only with mixed")
+    if args.config == "mixed" or (
+        args.config is None and (args.sensitivity_runs is not None or args.settings)
+    ):
+        if args.solver is not None:
+            raise ScenarioError("--solver: only with table1 (mixed runs the default solver)")
+        if args.sigma is not None or args.tau is not None:
+            raise ScenarioError("--sigma, --tau: only with margins (mixed sets its settings)")
+        given.update(
+            (k, v)
+            for k, v in (
+                ("sensitivity_runs", args.sensitivity_runs),
+                ("settings", None if args.settings is None else list(args.settings)),
+            )
+            if v is not None
+        )
+        return ({"kind": "mixed", **given} if args.config else given), None
     if args.config != "margins":
         for key, flag in (("sigma", "--sigma"), ("tau", "--tau")):
             if getattr(args, key) is not None:
@@ -713,6 +757,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     from muacp.experiments.jobs import Execution
     from muacp.experiments.journal import MANIFEST
     from muacp.experiments.margins import margins_plan
+    from muacp.experiments.mixed import mixed_plan
     from muacp.experiments.runner import ExperimentFailed, ExperimentInterrupted, run_plan
 
     given, config = _experiment_request(args)
@@ -726,6 +771,9 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
             if given.get("kind") == "margins":
                 fields = {k: v for k, v in given.items() if k != "kind"}
                 plan = margins_plan(**fields)
+            elif given.get("kind") == "mixed":
+                fields = {k: v for k, v in given.items() if k != "kind"}
+                plan = mixed_plan(**fields)
             elif config is None:
                 plan = table1_plan(
                     given.get("runs", 20),

@@ -291,10 +291,16 @@ def test_a_group_of_failed_episodes_summarizes_to_none():
 
 
 def test_every_grid_point_is_checked_against_the_simulator_before_anything_runs(tmp_path):
-    path = _sweep(tmp_path, "name: s\nscenarios: [highway_traffic_3]\nmethods: [muacp]\n")
-    with pytest.raises(ScenarioError, match=r"^highway_traffic_3: traffic\.vehicles: "):
-        sweep_from_file(path)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
+    (tmp_path / "mixed.yaml").write_text(
+        "name: mixed\nvehicles:\n"
+        "  - {id: lv, role: LV, lane: 0, x: 20.0, v: 15.0}\n"
+        "  - {id: fv, role: FV, lane: 1, x: 5.0, v: 15.0}\n"
+        "  - {id: h1, role: HV, lane: 2, x: 0.0, v: 15.0}\n"
+    )
+    text = "name: s\nscenarios: [mixed.yaml]\nmethods: [muacp]\nsim: sumo\n"
+    with pytest.raises(ScenarioError, match=r"mixed\.yaml: vehicles: human-driven vehicles"):
+        sweep_from_file(_sweep(tmp_path, text))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mixed.yaml", "s.yaml"]
 
 
 @pytest.mark.parametrize(

@@ -18,9 +18,12 @@ from muacp.models.footprint import polygon
 from muacp.models.road import Road
 from muacp.planning.interface import Planner, PlannerOutput
 from muacp.scenario import ScenarioError, scenario_from_dict, scenario_to_dict
-from muacp.simulation.humans import HumanTraffic, _Body, place_humans
+from muacp.simulation.humans import HumanTraffic, Scene, _Body, place_humans
 from muacp.simulation.plant import KinematicPlant
 from muacp.simulation.simulator import Simulator
+
+
+ROAD3 = Road(lanes=3, lane_width=3.7)
 
 
 class Cruise(Planner):
@@ -198,12 +201,12 @@ def test_politeness_governs_yielding_to_a_merging_car():
     # the rude one
     s_star = 32.0 + 20.0 * (20.0 - 20.0 * np.cos(0.05)) / (2 * np.sqrt(3.0))
     expected = -1.5 * (s_star / 35.5) ** 2
-    assert traffic._yield(polite, me, 0, [me, merging]) == pytest.approx(expected)
+    assert traffic._yield(polite, me, 0, Scene(ROAD3, [me, merging])) == pytest.approx(expected)
     near = _Body("m", np.array([25.0, 5.3, -0.05, 20.0]), 4.5, 1.8)  # -3.65: too costly
-    assert traffic._yield(polite, me, 0, [me, near]) == np.inf
-    assert traffic._yield(rude, me, 0, [me, merging]) == np.inf  # never yields
+    assert traffic._yield(polite, me, 0, Scene(ROAD3, [me, near])) == np.inf
+    assert traffic._yield(rude, me, 0, Scene(ROAD3, [me, merging])) == np.inf  # never yields
     away = _Body("m", np.array([40.0, 5.3, 0.05, 20.0]), 4.5, 1.8)  # moving away
-    assert traffic._yield(polite, me, 0, [me, away]) == np.inf
+    assert traffic._yield(polite, me, 0, Scene(ROAD3, [me, away])) == np.inf
 
 
 def test_humans_never_send_or_hear_v2v_and_are_perceived():

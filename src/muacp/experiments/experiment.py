@@ -320,6 +320,10 @@ def plan_from_definition(definition: dict[str, Any]) -> ExperimentPlan:
             from muacp.experiments.margins import margins_plan  # it imports this module
 
             return margins_plan(**fields)
+        if kind == "mixed":
+            from muacp.experiments.mixed import mixed_plan  # it imports this module
+
+            return mixed_plan(**fields)
         if kind == "sweep":
             grid = {k: tuple(v) for k, v in fields.pop("grid").items()}
             scenarios, methods = tuple(fields.pop("scenarios")), tuple(fields.pop("methods"))

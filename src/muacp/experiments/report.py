@@ -214,6 +214,18 @@ def _experiment_body(folder: Path) -> tuple[str, str]:
                 "<h2>Each arm against the reference arm, seed by seed</h2>",
                 html_table(_csv_rows(folder / "margins_paired.csv")),
             ]
+    elif (folder / "mixed.csv").is_file():
+        title = f"Mixed traffic {folder.name}"
+        parts += ["<h2>Mixed traffic: margins among human drivers</h2>"]
+        for figure in ("mixed.png", "mixed_collisions.png"):
+            if (folder / figure).is_file():
+                parts.append(embedded_image(folder / figure))
+        parts.append(html_table(_csv_rows(folder / "mixed.csv")))
+        if (folder / "mixed_paired.csv").is_file():
+            parts += [
+                "<h2>Each arm against the reference arm, seed by seed</h2>",
+                html_table(_csv_rows(folder / "mixed_paired.csv")),
+            ]
     else:
         title = f"Experiment {folder.name}"
         if (folder / "summary.csv").is_file():

@@ -26,6 +26,7 @@ from muacp.experiments.journal import MANIFEST, Journal, publish, read_manifest
 from muacp.experiments.run import check_simulator
 from muacp.experiments.tables import (
     TABLE1_COLUMNS,
+    human_markdown,
     margins_markdown,
     margins_paired,
     margins_paired_markdown,
@@ -35,7 +36,7 @@ from muacp.experiments.tables import (
 )
 from muacp.records import VERSIONS, json_text
 from muacp.scenario import ScenarioError, dump_scenario, load_scenario
-from muacp.visualization.plots import plot_margin_tradeoff
+from muacp.visualization.plots import plot_collision_split, plot_margin_tradeoff
 
 
 @dataclass(frozen=True)
@@ -242,6 +243,16 @@ def _write_outputs(plan: ExperimentPlan, rows: list[Row], summary: list[Row], fo
             write_csv(folder / "margins_paired.csv", paired)
             md += "\n" + margins_paired_markdown(paired)
         plot_margin_tradeoff(summary, folder / "margins.png")
+    elif plan.summary == "mixed":
+        write_csv(folder / "mixed.csv", summary)
+        md = margins_markdown(summary, plan.title, group="setting")
+        md += "\n" + human_markdown(summary)
+        paired = margins_paired(rows, group="setting")
+        if paired:
+            write_csv(folder / "mixed_paired.csv", paired)
+            md += "\n" + margins_paired_markdown(paired, key="setting")
+        plot_margin_tradeoff(summary, folder / "mixed.png", group="setting")
+        plot_collision_split(summary, folder / "mixed_collisions.png", group="setting")
     else:
         write_csv(folder / "summary.csv", summary)
         cols = list(summary[0].keys())

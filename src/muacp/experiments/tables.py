@@ -133,9 +133,41 @@ def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[
                 "solve_ms_median": _stat([r["solve_ms_median"] for r in group], np.median),
                 "solve_ms_p99": _stat([r.get("solve_ms_p99") for r in group], np.max),
                 "solve_ms_max": _stat([r.get("solve_ms_max") for r in group], np.max),
+                **_human_figures(group),
             }
         )
     return out
+
+
+HUMAN_KINDS = ("fleet_fleet", "fleet_into_human", "human_into_fleet", "human_human")
+"""The collision kinds of a run with human-driven vehicles
+(:func:`muacp.experiments.metrics.human_summary`)."""
+
+
+def _human_figures(group: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """With human-driven vehicles (rows with ``human_*`` columns): the runs with a collision
+    of each kind (``runs_<kind>``, with Wilson intervals), the median over the runs of each
+    run's smallest time to collision with a human and the smallest gap to one over them
+    all; nothing for rows without humans."""
+    if not any("human_vehicles" in r for r in group):
+        return {}
+    n = len(group)
+    out: dict[str, Any] = {}
+    for kind in HUMAN_KINDS:
+        hits = sum(int(_as_number(r.get(f"human_{kind}")) or 0) > 0 for r in group)
+        low, high = wilson_interval(hits, n) if n else (None, None)
+        out |= {f"runs_{kind}": hits, f"{kind}_ci_low": low, f"{kind}_ci_high": high}
+    out["min_ttc_human"] = _stat([_as_number(r.get("human_min_ttc")) for r in group], np.median)
+    out["min_gap_human"] = _stat([_as_number(r.get("human_min_gap")) for r in group], np.min)
+    out["human_vehicles"] = _stat([_as_number(r.get("human_vehicles")) for r in group])
+    return out
+
+
+def _as_number(value: Any) -> float | None:
+    """A cell as a number: None for empty or missing (``runs.csv`` text included)."""
+    if value is None or value == "":
+        return None
+    return float(value)
 
 
 def write_csv(
@@ -224,26 +256,52 @@ def _rate(row: dict[str, Any], prefix: str, digits: int) -> str:
     return f"{rate:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
 
 
-def margins_markdown(summary: Sequence[dict[str, Any]], title: str) -> str:
+def margins_markdown(summary: Sequence[dict[str, Any]], title: str, group: str = "noise") -> str:
     """One table per noise setting, one row per arm (:mod:`muacp.experiments.margins`):
     collision and success rates with their Wilson intervals, navigation time and averaged
     velocity (means over the runs where a tested vehicle reached its lane), backups, the
     smallest gap and final headway over the runs."""
     lines = [f"# {title}", ""]
-    for noise in dict.fromkeys(r["noise"] for r in summary):
+    for noise in dict.fromkeys(r[group] for r in summary):
         lines += [
             f"## {noise}",
             "",
             "| " + " | ".join(c[0] for c in MARGINS_COLUMNS) + " |",
             "|" + "---|" * len(MARGINS_COLUMNS),
         ]
-        for row in (r for r in summary if r["noise"] == noise):
+        for row in (r for r in summary if r[group] == noise):
             cells = [
                 _rate(row, key, digits)
                 if key in ("collision", "success")
                 else (str(row[key]) if digits is None else _fmt(row[key], digits))
                 for _, key, digits in MARGINS_COLUMNS
             ]
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def human_markdown(summary: Sequence[dict[str, Any]], key: str = "setting") -> str:
+    """Per setting with human-driven vehicles, per arm: the runs with a collision of each
+    kind (:data:`HUMAN_KINDS`) with Wilson intervals, the median smallest TTC to a human
+    and the smallest gap to one ("" when no row has humans)."""
+    rows = [r for r in summary if "runs_fleet_fleet" in r]
+    lines: list[str] = []
+    for setting in dict.fromkeys(r[key] for r in rows):
+        lines += [
+            f"## {setting}: collisions by kind (runs with one) and closest approach to humans",
+            "",
+            "| arm | runs | fleet-fleet | fleet into human | human into fleet | human-human "
+            "(not the fleet's) | median min TTC to a human [s] | min gap to a human [m] |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for r in (r for r in rows if r[key] == setting):
+            cells = [r["arm"], str(r["runs"])]
+            for kind in HUMAN_KINDS:
+                low, high = r[f"{kind}_ci_low"], r[f"{kind}_ci_high"]
+                ci = "" if low is None else f" [{low:.2f}, {high:.2f}]"
+                cells.append(f"{r[f'runs_{kind}']}{ci}")
+            cells += [_fmt(r["min_ttc_human"], 2), _fmt(r["min_gap_human"], 2)]
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)
@@ -305,7 +363,7 @@ _CELLS = ((True, True), (True, False), (False, True), (False, False))
 
 
 def margins_paired(
-    rows: Sequence[dict[str, Any]], reference: str = PAIRED_REFERENCE
+    rows: Sequence[dict[str, Any]], reference: str = PAIRED_REFERENCE, group: str = "noise"
 ) -> list[dict[str, Any]]:
     """Every arm of a margins experiment against ``reference`` on the same seeds, per noise
     setting (runs matched by ``run`` and ``seed``; episodes that raised are left out):
@@ -316,8 +374,8 @@ def margins_paired(
     runs where both have one, with its Student-t 95 % interval (None for fewer than two).
     Settings without the reference arm give no rows."""
     out = []
-    for noise in dict.fromkeys(r["noise"] for r in rows):
-        setting = [r for r in rows if r["noise"] == noise and not r.get("error")]
+    for noise in dict.fromkeys(r[group] for r in rows):
+        setting = [r for r in rows if r[group] == noise and not r.get("error")]
         base = {(r["run"], r["seed"]): r for r in setting if r["arm"] == reference}
         if not base:
             continue
@@ -327,19 +385,20 @@ def margins_paired(
                 for r in setting
                 if r["arm"] == arm and (r["run"], r["seed"]) in base
             ]
-            row: dict[str, Any] = {"noise": noise, "arm": arm, "reference": reference}
+            row: dict[str, Any] = {group: noise, "arm": arm, "reference": reference}
             row["pairs"] = len(pairs)
             for outcome in ("success", "collision"):
                 flags = [(_flag(x[outcome]), _flag(y[outcome])) for x, y in pairs]
                 table = [sum(f == cell for f in flags) for cell in _CELLS]
                 diff, low, high = paired_difference_interval(*table)
                 row |= {f"{outcome}_diff": diff, f"{outcome}_low": low, f"{outcome}_high": high}
+                discordant = table[1] + table[2]
+                p_value = float(binomtest(table[1], discordant).pvalue) if discordant else 1.0
                 if outcome == "success":
                     row |= {"arm_only": table[1], "reference_only": table[2]}
-                    discordant = table[1] + table[2]
-                    row["mcnemar_p"] = (
-                        float(binomtest(table[1], discordant).pvalue) if discordant else 1.0
-                    )
+                    row["mcnemar_p"] = p_value
+                else:
+                    row["collision_mcnemar_p"] = p_value
             times = [
                 (_number(x["navigation_time"]), _number(y["navigation_time"])) for x, y in pairs
             ]
@@ -359,18 +418,18 @@ def margins_paired(
     return out
 
 
-def margins_paired_markdown(paired: Sequence[dict[str, Any]]) -> str:
-    """The tables of :func:`margins_paired`, one per noise setting ("" for none)."""
+def margins_paired_markdown(paired: Sequence[dict[str, Any]], key: str = "noise") -> str:
+    """The tables of :func:`margins_paired`, one per setting of ``key`` ("" for none)."""
     lines: list[str] = []
-    for noise in dict.fromkeys(r["noise"] for r in paired):
-        group = [r for r in paired if r["noise"] == noise]
+    for noise in dict.fromkeys(r[key] for r in paired):
+        group = [r for r in paired if r[key] == noise]
         lines += [
             f"## {noise}: each arm against {group[0]['reference']} on the same seeds",
             "",
             "| arm | pairs | success difference [95% CI] | succeeded only here / only in the "
-            "reference | McNemar p | collision difference [95% CI] | navigation-time "
-            "difference [s] [95% CI] (pairs) |",
-            "|---|---|---|---|---|---|---|",
+            "reference | McNemar p | collision difference [95% CI] | collision McNemar p "
+            "| navigation-time difference [s] [95% CI] (pairs) |",
+            "|---|---|---|---|---|---|---|---|",
         ]
         for r in group:
             nav = "n/a"
@@ -386,6 +445,7 @@ def margins_paired_markdown(paired: Sequence[dict[str, Any]]) -> str:
                 f"{r['arm_only']} / {r['reference_only']}",
                 f"{r['mcnemar_p']:.3f}",
                 _signed(r, "collision"),
+                f"{r['collision_mcnemar_p']:.3f}",
                 nav,
             ]
             lines.append("| " + " | ".join(cells) + " |")

@@ -132,6 +132,48 @@ def lateral_extent(body: _Body, lane_heading: float) -> float:
     return 0.5 * (body.width * abs(math.cos(rel)) + body.length * abs(math.sin(rel)))
 
 
+class Scene:
+    """Every vehicle at the start of a step as the drivers see it, per lane: whether each
+    body occupies the lane (reaches :data:`LANE_INTRUSION` into it), its position and speed
+    along the lane's direction. Built once a step; every driver's searches read it."""
+
+    def __init__(self, road, bodies: list[_Body]) -> None:
+        self.road = road
+        self.bodies = bodies
+        self.index = {b.id: k for k, b in enumerate(bodies)}
+        z = np.array([b.state for b in bodies], dtype=float).reshape(len(bodies), 4)
+        self.length = np.array([b.length for b in bodies], dtype=float)
+        width = np.array([b.width for b in bodies], dtype=float)
+        lanes = range(road.lanes)
+        heading = np.array([road.heading(k) for k in lanes])
+        direction = np.array([road.direction(k) for k in lanes], dtype=float)
+        centre = np.array([road.lane_centre(k) for k in lanes])
+        rel = z[:, 2:3] - heading[None, :]  # (B, L)
+        extent = 0.5 * (
+            width[:, None] * np.abs(np.cos(rel)) + self.length[:, None] * np.abs(np.sin(rel))
+        )
+        reach = 0.5 * road.lane_width + extent - LANE_INTRUSION
+        self.occupied = np.abs(z[:, 1:2] - centre[None, :]) < reach  # (B, L)
+        self.along = direction[None, :] * z[:, 0:1]  # (B, L)
+        self.speed = z[:, 3:4] * np.cos(rel)  # (B, L)
+        self.y = z[:, 1]
+        self.lateral = z[:, 3:4] * np.sin(rel) * direction[None, :]  # (B, L) to its left
+
+    def neighbour(self, i: int, lane: int, ahead: bool) -> tuple[float, float, int] | None:
+        """Bumper gap [m], speed along the lane [m/s] and index of the nearest vehicle
+        ahead of (or behind) vehicle ``i`` among those occupying ``lane``; None: none."""
+        ds = self.along[:, lane] - self.along[i, lane]
+        if not ahead:
+            ds = -ds
+        mask = self.occupied[:, lane] & (ds > 0.0)
+        mask[i] = False
+        if not mask.any():
+            return None
+        gap = np.where(mask, ds - 0.5 * (self.length[i] + self.length), np.inf)
+        j = int(np.argmin(gap))
+        return float(gap[j]), float(self.speed[j, lane]), j
+
+
 class HumanTraffic:
     """The human-driven vehicles of one run, stepped by their drivers (module docstring)."""
 
@@ -163,7 +205,8 @@ class HumanTraffic:
             _Body(i, d.state, d.start.geometry.length, d.start.geometry.width)
             for i, d in self.drivers.items()
         ]
-        commands = {i: self._command(d, bodies, time) for i, d in self.drivers.items()}
+        scene = Scene(self.road, bodies)
+        commands = {i: self._command(d, scene, time) for i, d in self.drivers.items()}
         dt = self.scenario.dt
         for i, d in self.drivers.items():
             z = exact_step(d.state, commands[i], d.start.geometry, dt)
@@ -173,16 +216,16 @@ class HumanTraffic:
 
     # -- the driver ------------------------------------------------------------------
 
-    def _command(self, d: _Driver, bodies: list[_Body], time: float) -> np.ndarray:
+    def _command(self, d: _Driver, scene: Scene, time: float) -> np.ndarray:
         p, me = d.start.params, self._body(d)
         if d.target == d.lane and time >= d.next_decision:
             d.next_decision = time + DECISION_INTERVAL
-            self._decide(d, me, bodies, time)
+            self._decide(d, me, scene, time)
         elif d.target != d.lane:
-            self._maybe_abort(d, me, bodies, time)
+            self._maybe_abort(d, me, scene, time)
         lanes = {d.lane, d.target}
-        a = min(self._idm(p, me, self.leader(me, lane, bodies)) for lane in lanes)
-        a = min(a, self._yield(p, me, d.lane, bodies))
+        a = min(self._idm(p, me, self.leader(me, lane, scene)) for lane in lanes)
+        a = min(a, self._yield(p, me, d.lane, scene))
         a = min(max(a, -p.max_brake), p.accel)
         return np.array([a, self._steer(d, time)])
 
@@ -190,44 +233,21 @@ class HumanTraffic:
         g = d.start.geometry
         return _Body(d.start.id, d.state, g.length, g.width)
 
-    def _along(self, lane: int, body: _Body) -> tuple[float, float]:
-        """Position and speed of ``body`` along the direction of ``lane``."""
-        direction = self.road.direction(lane)
-        z = body.state
-        speed = z[3] * math.cos(z[2] - self.road.heading(lane))
-        return direction * z[0], speed
-
     def occupies(self, body: _Body, lane: int) -> bool:
         """``body`` reaches at least :data:`LANE_INTRUSION` into ``lane``."""
         half = 0.5 * self.road.lane_width + lateral_extent(body, self.road.heading(lane))
         return abs(body.state[1] - self.road.lane_centre(lane)) < half - LANE_INTRUSION
 
-    def leader(self, me: _Body, lane: int, bodies: list[_Body]) -> tuple[float, float] | None:
+    def leader(self, me: _Body, lane: int, scene: Scene) -> tuple[float, float] | None:
         """Bumper gap [m] and speed [m/s] of the nearest vehicle ahead of ``me`` in
         ``lane`` (None: a free road)."""
-        return self._neighbour(me, lane, bodies, ahead=True)
+        found = scene.neighbour(scene.index[me.id], lane, ahead=True)
+        return None if found is None else found[:2]
 
-    def follower(
-        self, me: _Body, lane: int, bodies: list[_Body]
-    ) -> tuple[float, float, _Body] | None:
+    def follower(self, me: _Body, lane: int, scene: Scene) -> tuple[float, float, _Body] | None:
         """Bumper gap, speed and body of the nearest vehicle behind ``me`` in ``lane``."""
-        found = self._neighbour(me, lane, bodies, ahead=False, with_body=True)
-        return found  # type: ignore[return-value]
-
-    def _neighbour(self, me, lane, bodies, ahead: bool, with_body: bool = False):
-        s_me, _ = self._along(lane, me)
-        best = None
-        for b in bodies:
-            if b.id == me.id or not self.occupies(b, lane):
-                continue
-            s, v = self._along(lane, b)
-            ds = s - s_me if ahead else s_me - s
-            if ds <= 0.0:
-                continue
-            gap = ds - 0.5 * (me.length + b.length)
-            if best is None or gap < best[0]:
-                best = (gap, v, b) if with_body else (gap, v)
-        return best
+        found = scene.neighbour(scene.index[me.id], lane, ahead=False)
+        return None if found is None else (found[0], found[1], scene.bodies[found[2]])
 
     @staticmethod
     def _idm(p: DriverParams, me: _Body, lead: tuple[float, float] | None) -> float:
@@ -236,26 +256,23 @@ class HumanTraffic:
             return idm(v, None, 0.0, p)
         return idm(v, lead[0], lead[1], p)
 
-    def _yield(self, p: DriverParams, me: _Body, lane: int, bodies: list[_Body]) -> float:
+    def _yield(self, p: DriverParams, me: _Body, lane: int, scene: Scene) -> float:
         """The IDM acceleration towards the merging vehicles it yields to (``inf``: none)."""
+        i = scene.index[me.id]
+        offset = scene.y - self.road.lane_centre(lane)
+        towards = -np.sign(offset) * scene.lateral[:, lane]  # lateral speed towards the lane
+        ds = scene.along[:, lane] - scene.along[i, lane]
+        merging = (
+            ~scene.occupied[:, lane]
+            & (np.abs(offset) <= 1.5 * self.road.lane_width)
+            & (towards > INTENT_SPEED)
+            & (ds > 0.0)
+        )
+        merging[i] = False
         out = math.inf
-        s_me, _ = self._along(lane, me)
-        centre, heading = self.road.lane_centre(lane), self.road.heading(lane)
-        for b in bodies:
-            if b.id == me.id or self.occupies(b, lane):
-                continue
-            offset = b.state[1] - centre
-            if abs(offset) > 1.5 * self.road.lane_width:
-                continue
-            lateral = b.state[3] * math.sin(b.state[2] - heading) * self.road.direction(lane)
-            towards = -math.copysign(1.0, offset) * self.road.direction(lane)
-            if lateral * towards <= INTENT_SPEED:
-                continue
-            s, v = self._along(lane, b)
-            gap = s - s_me - 0.5 * (me.length + b.length)
-            if s - s_me <= 0.0:
-                continue
-            a = self._idm(p, me, (gap, v))
+        for j in np.flatnonzero(merging):
+            gap = float(ds[j] - 0.5 * (me.length + scene.length[j]))
+            a = self._idm(p, me, (gap, float(scene.speed[j, lane])))
             if a >= -p.politeness * p.decel:
                 out = min(out, a)
         return out
@@ -268,18 +285,18 @@ class HumanTraffic:
             if 0 <= k < self.road.lanes and self.road.direction(k) == direction
         ]
 
-    def mobil(self, d: _Driver, me: _Body, lane: int, bodies: list[_Body]) -> float | None:
+    def mobil(self, d: _Driver, me: _Body, lane: int, scene: Scene) -> float | None:
         """MOBIL's incentive [m/s^2] of a change of ``d`` to ``lane``, None when it is not
         safe or a new neighbour already overlaps."""
         p = d.start.params
-        new_lead = self.leader(me, lane, bodies)
-        new_follow = self.follower(me, lane, bodies)
+        new_lead = self.leader(me, lane, scene)
+        new_follow = self.follower(me, lane, scene)
         if (new_lead is not None and new_lead[0] <= 0.0) or (
             new_follow is not None and new_follow[0] <= 0.0
         ):
             return None
-        old_lead = self.leader(me, d.lane, bodies)
-        old_follow = self.follower(me, d.lane, bodies)
+        old_lead = self.leader(me, d.lane, scene)
+        old_follow = self.follower(me, d.lane, scene)
         v_me = float(me.state[3])
         acc = MobilAccelerations(
             own=self._idm(p, me, old_lead),
@@ -299,10 +316,10 @@ class HumanTraffic:
             return None
         return mobil_incentive(acc, p.politeness)
 
-    def _decide(self, d: _Driver, me: _Body, bodies: list[_Body], time: float) -> None:
+    def _decide(self, d: _Driver, me: _Body, scene: Scene, time: float) -> None:
         best, choice = d.start.params.threshold, None
         for lane in self._lanes_beside(d.lane):
-            gain = self.mobil(d, me, lane, bodies)
+            gain = self.mobil(d, me, lane, scene)
             if gain is not None and gain > best:
                 best, choice = gain, lane
         if choice is not None:
@@ -314,11 +331,11 @@ class HumanTraffic:
         d.change_from_y = float(d.state[1])
         d.change_duration = d.start.params.lane_change_time
 
-    def _maybe_abort(self, d: _Driver, me: _Body, bodies: list[_Body], time: float) -> None:
+    def _maybe_abort(self, d: _Driver, me: _Body, scene: Scene, time: float) -> None:
         progress = (time - d.change_start) / d.change_duration
         if progress >= 0.5:
             return
-        follow = self.follower(me, d.target, bodies)
+        follow = self.follower(me, d.target, scene)
         if follow is None:
             return
         gap, _v, body = follow

@@ -45,6 +45,11 @@ GHOST_SPEED = 3.0
 """Half range of a false positive's speed around the observer's [m/s]."""
 GHOST_MIN_RANGE = 5.0
 """Nearest a false positive appears to its observer [m]."""
+BLOCKER_REACH = 35.0
+"""How far beyond the range a vehicle's centre may lie and still hide a target within it:
+a blocker must be nearer than the target's far side, so its centre lies within the range
+plus the half diagonals of both bodies (at most 15 m each, bodies being at most 30 m
+long), with room [m]."""
 
 
 def detection_probability(
@@ -99,22 +104,26 @@ class FailingPerception(Perception):
 
     def _probabilities(self, ego, truth, geometry, ids: list[str]) -> np.ndarray:
         """``p_d`` of each target in ``ids``, from its true position (every vehicle but the
-        observer occludes)."""
-        others = [vid for vid in truth if vid != ego]
+        observer occludes; only those within ``range`` plus :data:`BLOCKER_REACH` can hide
+        a target within range, and a target beyond range has ``p_d = 0`` anyway)."""
         origin = np.asarray(truth[ego][:2], dtype=float)
+        others = [vid for vid in truth if vid != ego]
+        centres = np.array([truth[v][:2] for v in others], dtype=float).reshape(-1, 2)
+        distance = dict(zip(others, np.hypot(*(centres - origin).T).tolist(), strict=True))
+        near = [v for v in others if distance[v] <= self.range + BLOCKER_REACH]
         boxes = corners_of(
-            np.array([truth[v][:3] for v in others], dtype=float).reshape(-1, 3),
-            np.array([geometry[v].length for v in others], dtype=float),
-            np.array([geometry[v].width for v in others], dtype=float),
+            np.array([truth[v][:3] for v in near], dtype=float).reshape(-1, 3),
+            np.array([geometry[v].length for v in near], dtype=float),
+            np.array([geometry[v].width for v in near], dtype=float),
         )
-        hidden = dict(zip(others, hidden_fractions(origin, boxes).tolist(), strict=True))
+        hidden = dict(zip(near, hidden_fractions(origin, boxes).tolist(), strict=True))
         out = np.zeros(len(ids))
         for k, vid in enumerate(ids):
             if vid not in truth:  # a box of no real vehicle (a ghost of the model): kept
                 out[k] = 1.0
-                continue
-            r = float(np.hypot(*(np.asarray(truth[vid][:2], float) - origin)))
-            out[k] = detection_probability(r, hidden[vid], self.range, self.failures.detect_max)
+            elif distance[vid] < self.range:
+                p_max = self.failures.detect_max
+                out[k] = detection_probability(distance[vid], hidden[vid], self.range, p_max)
         return out
 
     def _ghost_boxes(self, ego: str, z: np.ndarray, rng: np.random.Generator) -> list[Detection]:

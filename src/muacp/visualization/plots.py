@@ -320,14 +320,16 @@ def _interval(rows: list[dict[str, Any]], prefix: str) -> np.ndarray:
     return np.vstack([rate - low, high - rate])
 
 
-def plot_margin_tradeoff(summary: Sequence[dict[str, Any]], path: Path) -> None:
+def plot_margin_tradeoff(
+    summary: Sequence[dict[str, Any]], path: Path, group: str = "noise"
+) -> None:
     """The margin trade-off (:mod:`muacp.experiments.margins`): per noise setting (columns),
     collision rate (top) and success rate (bottom) against navigation time, with 95 %
     Wilson intervals; one curve per method through its arms in margin order, each point
     labelled with its margin parameter. Arms no run of which reached its lane are left
     out."""
     rows = [r for r in summary if r.get("navigation_time") is not None and r["runs"]]
-    settings = list(dict.fromkeys(r["noise"] for r in summary))
+    settings = list(dict.fromkeys(r[group] for r in summary))
     families = list(dict.fromkeys(r["family"] for r in summary))
     colours = dict(zip(families, _colours(len(families)), strict=True))
     fig, axes = plt.subplots(
@@ -335,7 +337,7 @@ def plot_margin_tradeoff(summary: Sequence[dict[str, Any]], path: Path) -> None:
     )
     for col, noise in enumerate(settings):
         for family in families:
-            arms = [r for r in rows if r["noise"] == noise and r["family"] == family]
+            arms = [r for r in rows if r[group] == noise and r["family"] == family]
             arms.sort(key=lambda r: -1.0 if r["margin"] in (None, "") else float(r["margin"]))
             if not arms:
                 continue
@@ -377,4 +379,65 @@ def plot_margin_tradeoff(summary: Sequence[dict[str, Any]], path: Path) -> None:
     )
     fig.tight_layout()
     fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+
+
+HUMAN_KIND_LABELS = {
+    "fleet_fleet": "fleet-fleet",
+    "fleet_into_human": "fleet into human",
+    "human_into_fleet": "human into fleet",
+}
+"""The collision kinds :func:`plot_collision_split` draws, as its legend names them."""
+
+
+def plot_collision_split(
+    summary: Sequence[dict[str, Any]], path: Path, group: str = "setting"
+) -> None:
+    """Runs with human-driven vehicles (:mod:`muacp.experiments.mixed`): per setting (rows
+    of panels), the share of runs of each arm with a collision of each kind (bars, with
+    95 % Wilson intervals; a run can have several kinds), and the median over the runs of
+    the smallest time to collision with a human (right panels). Settings without humans are
+    left out."""
+    rows = [r for r in summary if "runs_fleet_fleet" in r and r["runs"]]
+    settings = list(dict.fromkeys(r[group] for r in rows))
+    if not settings:
+        return
+    fig, axes = plt.subplots(
+        len(settings),
+        2,
+        figsize=(13, 2.8 * len(settings)),
+        squeeze=False,
+        gridspec_kw={"width_ratios": [3, 1]},
+    )
+    colours = dict(zip(HUMAN_KIND_LABELS, _colours(len(HUMAN_KIND_LABELS)), strict=True))
+    for k, setting in enumerate(settings):
+        arms = [r for r in rows if r[group] == setting]
+        x = np.arange(len(arms))
+        width = 0.8 / len(HUMAN_KIND_LABELS)
+        ax = axes[k, 0]
+        for j, (kind, label) in enumerate(HUMAN_KIND_LABELS.items()):
+            rate = np.array([r[f"runs_{kind}"] / r["runs"] for r in arms])
+            low = np.array([r[f"{kind}_ci_low"] for r in arms], dtype=float)
+            high = np.array([r[f"{kind}_ci_high"] for r in arms], dtype=float)
+            ax.bar(
+                x + (j - 1) * width,
+                rate,
+                width,
+                color=colours[kind],
+                label=label,
+                yerr=np.vstack([rate - low, high - rate]),
+                capsize=2,
+            )
+        ax.set_xticks(x, [r["arm"] for r in arms], rotation=30, ha="right", fontsize=8)
+        ax.set_ylabel("runs with a collision")
+        ax.set_title(setting, fontsize=10)
+        ax.grid(alpha=0.3, axis="y")
+        ttc = [np.nan if r["min_ttc_human"] is None else r["min_ttc_human"] for r in arms]
+        axes[k, 1].barh(x, ttc, color="0.5")
+        axes[k, 1].set_yticks(x, [r["arm"] for r in arms], fontsize=7)
+        axes[k, 1].set_xlabel("median smallest TTC to a human [s]")
+        axes[k, 1].grid(alpha=0.3, axis="x")
+    axes[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)
