@@ -44,3 +44,17 @@ def test_gymnasium_example_runs_as_written():
         "off_road",
     }
     names["env"].close()
+
+
+def test_human_driver_example_loads_as_written():
+    import yaml
+
+    from muacp.scenario import scenario_from_dict
+
+    text = README.read_text()
+    start = text.index("### Human drivers, sensors that fail")
+    block = re.search(r"```yaml\n(.*?)```", text[start:], re.S)
+    assert block is not None
+    sc = scenario_from_dict({"name": "readme", **yaml.safe_load(block.group(1))})
+    assert [h.id for h in sc.humans] == ["h1"] and sc.humans[0].driver.politeness == 0
+    assert sc.traffic.density == 20 and sc.perception.failures.anonymous

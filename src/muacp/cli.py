@@ -229,6 +229,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="mixed: the settings to run, comma-separated (default all: "
         f"{', '.join(MIXED_SETTINGS)})",
     )
+    exp.add_argument(
+        "--arms",
+        type=_names,
+        help="mixed: the arms to run by label, comma-separated, e.g. 'muacp d_max=2,sem' "
+        "(default all of the margins experiment's)",
+    )
     exp.add_argument("--seed", type=_seed, help="experiment seed (table1, margins; default 0)")
     exp.add_argument(
         "--solver",
@@ -693,11 +699,15 @@ def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
         if v is not None
     }
     if args.config != "mixed":
-        for key, flag in (("sensitivity_runs", "--sensitivity-runs"), ("settings", "--settings")):
+        for key, flag in (
+            ("sensitivity_runs", "--sensitivity-runs"),
+            ("settings", "--settings"),
+            ("arms", "--arms"),
+        ):
             if getattr(args, key) is not None and args.config is not None:
                 raise ScenarioError(f"{flag}: only with mixed")
     if args.config == "mixed" or (
-        args.config is None and (args.sensitivity_runs is not None or args.settings)
+        args.config is None and (args.sensitivity_runs is not None or args.settings or args.arms)
     ):
         if args.solver is not None:
             raise ScenarioError("--solver: only with table1 (mixed runs the default solver)")
@@ -708,6 +718,7 @@ def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
             for k, v in (
                 ("sensitivity_runs", args.sensitivity_runs),
                 ("settings", None if args.settings is None else list(args.settings)),
+                ("arms", None if args.arms is None else list(args.arms)),
             )
             if v is not None
         )
@@ -862,10 +873,16 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     def show(row: dict) -> None:
         if "scenario" in row:
             print(
-                f"episode {row['scenario']:<14} {row['vehicles']:>3} vehicles: "
-                f"{row['wall_s']:.2f} s wall for {row['sim_s']:.2f} s simulated "
+                f"episode {row['scenario']:<14} {row['vehicles']:>3} vehicles"
+                + (f" among {row['humans']} humans" if row.get("humans") else "")
+                + f": {row['wall_s']:.2f} s wall for {row['sim_s']:.2f} s simulated "
                 f"({row['real_time_factor']:.2f}x real time); CPU {row['cpu_s']:.2f} s "
-                f"({row['cpu_real_time_factor']:.2f}x)",
+                f"({row['cpu_real_time_factor']:.2f}x)"
+                + (
+                    f", {row['cpu_ratio_without_humans']:.2f}x the CPU without them"
+                    if "cpu_ratio_without_humans" in row
+                    else ""
+                ),
                 flush=True,
             )
         else:

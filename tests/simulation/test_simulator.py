@@ -121,7 +121,7 @@ def test_every_method_runs_on_every_bundled_scenario_briefly():
 
     for name in bundled_names():
         sc = load_scenario(name, {"steps": 2})
-        sim = "highway" if sc.traffic.vehicles else "2d"  # traffic lives in highway-env only
+        sim = "highway" if sc.traffic.vehicles and not sc.humans else "2d"  # a highway-env start
         for method in METHODS:
             _, m = run_episode(sc, method, plant=make_plant(sc, sim))
             assert m.steps == 2 and not m.collision and m.sim == sim

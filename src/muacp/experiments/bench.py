@@ -24,18 +24,21 @@ gap's speed, and the minimum margin slack ``min_t (gap_t - d_min)`` on the groun
 
 Episode part: wall time (and process CPU time) of whole episodes (``lane_change_6``,
 ``platoon_12``, ``platoon_20``, ``platoon_50``), building the solvers included, against
-simulated time.
+simulated time. A scenario with human-driven vehicles (``mixed_6``) also runs without them
+right after (same fleet, same seed), and its row gives the ratio of the two CPU times
+(``cpu_ratio_without_humans``: what the humans cost, their drivers and the fleet's larger
+neighbour sets together).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from muacp.config import PlannerSettings, Scenario, SolverSettings, VehicleSpec
+from muacp.config import PlannerSettings, Scenario, SolverSettings, TrafficSettings, VehicleSpec
 from muacp.experiments.metrics import footprint_polygons, pair_distances
 from muacp.models.prediction import constant_velocity
 from muacp.models.road import Road
@@ -239,28 +242,40 @@ def episode_bench(names=EPISODES, progress=None) -> list[dict[str, Any]]:
     rows = []
     for name in names:
         sc = load_scenario(name)
-        start, cpu_start = time.perf_counter(), time.process_time()
-        planners = make_planners(sc)
-        build = time.perf_counter() - start
-        ep = Simulator(sc).run(planners, "muacp")
-        wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
-        rows.append(
-            {
-                "config": "default",
-                "scenario": name,
-                "vehicles": len(sc.vehicles),
-                "steps": len(ep.records),
-                "build_s": build,
-                "wall_s": wall,
-                "sim_s": len(ep.records) * sc.dt,
-                "real_time_factor": wall / (len(ep.records) * sc.dt),
-                "cpu_s": cpu,
-                "cpu_real_time_factor": cpu / (len(ep.records) * sc.dt),
-            }
-        )
-        if progress:
-            progress(rows[-1])
+        twins = [(name, sc)]
+        if sc.humans or sc.traffic.active:
+            alone = replace(sc, humans=(), traffic=TrafficSettings())
+            twins.append((f"{name} without humans", alone))
+        timed = [_episode_row(label, scenario) for label, scenario in twins]
+        if len(timed) == 2:
+            timed[0]["cpu_ratio_without_humans"] = timed[0]["cpu_s"] / timed[1]["cpu_s"]
+        for row in timed:
+            rows.append(row)
+            if progress:
+                progress(row)
     return rows
+
+
+def _episode_row(name: str, sc: Scenario) -> dict[str, Any]:
+    """One timed episode of ``sc`` (its solvers' build included)."""
+    start, cpu_start = time.perf_counter(), time.process_time()
+    planners = make_planners(sc)
+    build = time.perf_counter() - start
+    ep = Simulator(sc).run(planners, "muacp")
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    return {
+        "config": "default",
+        "scenario": name,
+        "vehicles": len(sc.vehicles),
+        "humans": len(ep.traffic_ids),
+        "steps": len(ep.records),
+        "build_s": build,
+        "wall_s": wall,
+        "sim_s": len(ep.records) * sc.dt,
+        "real_time_factor": wall / (len(ep.records) * sc.dt),
+        "cpu_s": cpu,
+        "cpu_real_time_factor": cpu / (len(ep.records) * sc.dt),
+    }
 
 
 def plane_bench(

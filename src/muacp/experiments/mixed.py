@@ -147,6 +147,23 @@ def mixed_jobs(
     return jobs
 
 
+def pick_arms(labels: tuple[str, ...] | list[str] | None) -> tuple[Arm, ...]:
+    """The arms of :data:`ARMS` named by ``labels`` (e.g. ``tcm d_min=0.5``), in
+    :data:`ARMS` order; all of them for None.
+
+    :raises ScenarioError: an unknown label, or one listed twice
+    """
+    if labels is None:
+        return ARMS
+    known = {a.label: a for a in ARMS}
+    for label in labels:
+        if label not in known:
+            raise ScenarioError(f"--arms: unknown arm {label!r} (choose from {', '.join(known)})")
+    if len(set(labels)) != len(labels) or not labels:
+        raise ScenarioError("--arms: give each arm once, at least one")
+    return tuple(a for a in ARMS if a.label in labels)
+
+
 def mixed_plan(
     runs: int = RUNS,
     sensitivity_runs: int = SENSITIVITY_RUNS,
@@ -154,10 +171,13 @@ def mixed_plan(
     settings: tuple[str, ...] | list[str] = tuple(SETTINGS),
     steps: int | None = None,
     overrides: dict[str, Any] | None = None,
+    arms: tuple[str, ...] | list[str] | None = None,
 ) -> ExperimentPlan:
-    """The plan of the mixed-traffic experiment (arguments as :func:`mixed_jobs`)."""
+    """The plan of the mixed-traffic experiment (arguments as :func:`mixed_jobs`; ``arms``
+    by label, :func:`pick_arms`)."""
     settings = tuple(settings)
-    jobs = mixed_jobs(runs, sensitivity_runs, seed, settings, steps, overrides)
+    chosen = pick_arms(arms)
+    jobs = mixed_jobs(runs, sensitivity_runs, seed, settings, steps, overrides, chosen)
     title = (
         f"Mixed traffic: {runs} runs per headline setting and arm, {sensitivity_runs} per "
         f"sensitivity setting, seed {seed}"
@@ -174,6 +194,7 @@ def mixed_plan(
         "settings": list(settings),
         "steps": steps,
         "overrides": dict(overrides or {}),
+        "arms": None if arms is None else [a.label for a in chosen],
     }
     keys = ("setting", "family", "margin", "arm")
     return ExperimentPlan(definition, tuple(jobs), keys, "mixed", title)
