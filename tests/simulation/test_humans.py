@@ -22,7 +22,6 @@ from muacp.simulation.humans import HumanTraffic, Scene, _Body, place_humans
 from muacp.simulation.plant import KinematicPlant
 from muacp.simulation.simulator import Simulator
 
-
 ROAD3 = Road(lanes=3, lane_width=3.7)
 
 
@@ -298,3 +297,16 @@ def test_cli_runs_a_scenario_with_humans(tmp_path):
     assert result["humans"]["vehicles"] >= 1 and result["traffic_vehicles"] >= 1
     assert main(["run", str(path), "--sim", "sumo", "--out", str(tmp_path / "s"), "-q"]) == 2
     assert not (tmp_path / "s").exists()
+
+
+def test_human_human_contacts_are_reported_once_and_are_not_the_fleets():
+    humans = [
+        {"id": "h1", "role": "HV", "lane": 2, "x": 0.0, "v": 10.0},
+        {"id": "h2", "role": "HV", "lane": 2, "x": 3.0, "v": 10.0},  # bodies overlap 1.5 m
+    ]
+    sc = _scenario(humans, road=Road(lanes=3, lane_width=3.7))
+    ep, _traj = _run_humans(sc, 5)
+    contacts = ep.plant_events["human_collisions"]
+    assert [c[:2] for c in contacts] == [["h1", "h2"]] and contacts[0][2] == pytest.approx(0.05)
+    m = episode_metrics(ep)
+    assert m.humans["human_human"] == 1 and not m.collision

@@ -370,25 +370,27 @@ class HumanTraffic:
         return min(max(delta, -limit), limit)
 
     def _record_contacts(self, time: float) -> None:
-        """Human-human contacts, each pair once per touch (the fleet's are the metrics')."""
+        """Human-human contacts, each pair once per touch (the fleet's are the metrics'):
+        exact footprints for the pairs whose bounding circles meet."""
         ids = list(self.drivers)
-        for k, a in enumerate(ids):
-            za, ga = self.drivers[a].state, self.drivers[a].start.geometry
-            for b in ids[k + 1 :]:
-                zb, gb = self.drivers[b].state, self.drivers[b].start.geometry
-                reach = 0.5 * (math.hypot(ga.length, ga.width) + math.hypot(gb.length, gb.width))
-                pair = (a, b)
-                if math.hypot(za[0] - zb[0], za[1] - zb[1]) > reach:
-                    self._touching.discard(pair)
-                    continue
-                touch = polygon(*za[:3], ga.length, ga.width).intersects(
-                    polygon(*zb[:3], gb.length, gb.width)
-                )
-                if touch and pair not in self._touching:
-                    self.contacts.append((a, b, round(time, 9)))
-                    self._touching.add(pair)
-                elif not touch:
-                    self._touching.discard(pair)
+        if len(ids) < 2:
+            return
+        z = np.array([self.drivers[i].state for i in ids])
+        size = np.array(
+            [[g.length, g.width] for g in (self.drivers[i].start.geometry for i in ids)]
+        )
+        radius = 0.5 * np.hypot(size[:, 0], size[:, 1])
+        centre = np.hypot(z[:, None, 0] - z[None, :, 0], z[:, None, 1] - z[None, :, 1])
+        near = np.triu(centre <= radius[:, None] + radius[None, :], k=1)
+        touching: set[tuple[str, str]] = set()
+        for k, m in zip(*np.nonzero(near), strict=True):
+            first = polygon(*z[k, :3], size[k, 0], size[k, 1])
+            if first.intersects(polygon(*z[m, :3], size[m, 0], size[m, 1])):
+                pair = (ids[k], ids[m])
+                touching.add(pair)
+                if pair not in self._touching:
+                    self.contacts.append((ids[k], ids[m], round(time, 9)))
+        self._touching = touching
 
 
 def _with(acc: MobilAccelerations, **changes: float) -> MobilAccelerations:
