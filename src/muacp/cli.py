@@ -892,17 +892,12 @@ def _scenario_names(text: str) -> tuple[str, ...]:
 
 
 def _write_bench_json(path: Path | None, value: Any, what: str = "--json") -> None:
+    from muacp.experiments.outputs import write_output
     from muacp.records import json_text
 
     if path is None:
         return
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        staged = path.with_name(f".{path.name}.tmp")
-        staged.write_text(json_text(value))  # strict JSON: a NaN is written as null
-        staged.replace(path)
-    except OSError as exc:
-        raise ScenarioError(f"{what}: cannot write {path} ({exc.strerror})") from None
+    write_output(path, json_text(value), what)  # strict JSON: a NaN is written as null
     print(f"wrote {path}")
 
 

@@ -4,12 +4,20 @@ animate``) and the figures; :mod:`muacp.records` owns the names and formats.
 
 Everything is written into a temporary folder beside the destination and moved into place
 only when complete, so a failed run leaves nothing half-written.
+
+One rule for every path a user names for output (``--out``, ``--json``): a symbolic link is
+followed, and what it points to is written (the link itself is never replaced); an existing
+character device (``/dev/null``) is written into, never replaced; any other path that
+exists and is neither a regular file nor a folder (a FIFO, a socket, a block device) is
+refused. The folder a run is written to must have :data:`MIN_FREE_BYTES` free.
 """
 
 from __future__ import annotations
 
+import os
 import platform
 import shutil
+import stat
 import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -27,6 +35,8 @@ from muacp.visualization.plots import (
     plot_trajectories,
 )
 
+MIN_FREE_BYTES = 64 * 2**20
+"""Free space a run folder's file system must have before a run starts [bytes]."""
 VERSIONED = ("muacp", "casadi", "numpy", "scipy", "shapely", "matplotlib", "highway-env", "carla")
 
 
@@ -41,37 +51,111 @@ def versions() -> dict[str, str]:
     return out
 
 
-def check_writable(path: Path, what: str, folder: bool = False) -> None:
+def output_target(path: Path, what: str) -> Path:
+    """Where output named ``path`` lands: ``path`` with every symbolic link followed (see
+    the module docstring's rule), absolute.
+
+    :raises ValueError: a link that loops, naming ``what``
+    """
+    try:
+        return Path(os.path.realpath(path, strict=False))
+    except (OSError, RuntimeError) as exc:
+        raise ValueError(f"{what}: cannot follow {path} ({exc})") from None
+
+
+def _kind(path: Path) -> str:
+    """``missing``, ``file``, ``folder``, ``device`` (a character device) or ``other``."""
+    try:
+        mode = os.stat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return "missing"
+    if stat.S_ISREG(mode):
+        return "file"
+    if stat.S_ISDIR(mode):
+        return "folder"
+    return "device" if stat.S_ISCHR(mode) else "other"
+
+
+def check_writable(path: Path, what: str, folder: bool = False, free: int = 0) -> None:
     """Refuse, before any work, a file or folder ``path`` that could not be written: a
-    folder where a file is meant (or the reverse), a file that cannot be opened for
-    writing, a folder a file cannot be made in, or (for a path that does not exist yet) a
-    nearest existing ancestor that is not a writable folder.
+    folder where a file is meant (or the reverse), a FIFO, socket or block device, a file
+    that cannot be opened for writing, a folder a file cannot be made in, the current
+    folder or one above it as a folder to make, a file system with less than ``free``
+    bytes free, or (for a path that does not exist yet) a nearest existing ancestor that is
+    not a writable folder. Symbolic links are followed (module docstring).
 
     :param what: the option that named it, e.g. ``--json``
     :param folder: ``path`` is to be a folder
+    :param free: bytes the file system must have free
     :raises ValueError: naming ``what`` and the path
     """
     path = Path(path)
+    target = output_target(path, what)
+    kind = _kind(target)
     try:
-        if path.is_dir() and not folder:
+        if kind == "folder" and not folder:
             raise ValueError(f"{what}: {path} is a folder")
-        if path.exists() and folder and not path.is_dir():
+        if kind not in ("missing", "folder") and folder:
             raise ValueError(f"{what}: {path} is a file, not a folder")
-        if path.is_dir():
-            with tempfile.TemporaryFile(dir=path):
+        if kind == "other":
+            raise ValueError(f"{what}: {path} is not a regular file (a FIFO, socket or disk)")
+        if folder and Path.cwd().resolve().is_relative_to(target):
+            raise ValueError(f"{what}: {path} is the current folder or above it; name a new one")
+        if kind == "device":
+            with open(target, "a"):
                 return
-        if path.exists():
-            with open(path, "a"):
-                return
-        ancestor = path.parent
+        ancestor = target if kind == "folder" else target.parent
         while not ancestor.exists() and ancestor != ancestor.parent:
             ancestor = ancestor.parent
         if not ancestor.is_dir():
             raise ValueError(f"{what}: cannot write {path} ({ancestor} is not a folder)")
+        if kind == "file":
+            with open(target, "a"):
+                pass
         with tempfile.TemporaryFile(dir=ancestor):
-            return
+            pass
+        left = shutil.disk_usage(ancestor).free
+        if left < free:
+            raise ValueError(
+                f"{what}: {ancestor} has {left / 2**20:.0f} MiB free, "
+                f"a run needs at least {free / 2**20:.0f} MiB"
+            )
     except OSError as exc:
         raise ValueError(f"{what}: cannot write {path} ({exc.strerror or exc})") from None
+
+
+def write_output(path: Path, text: str, what: str) -> Path:
+    """Write ``text`` to the user's ``path`` by the module docstring's rule: a regular file
+    (or a new one) is replaced whole, atomically, through a staged file beside the file a
+    link points to; a character device is written into; anything else is refused. Return
+    the path written.
+
+    :raises ValueError: naming ``what`` and the path, e.g. a full disk or device
+    """
+    target = output_target(path, what)
+    kind = _kind(target)
+    try:
+        if kind == "folder":
+            raise ValueError(f"{what}: {path} is a folder")
+        if kind == "other":
+            raise ValueError(f"{what}: {path} is not a regular file (a FIFO, socket or disk)")
+        if kind == "device":
+            with open(target, "w") as fh:
+                fh.write(text)
+            return target
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, staged = tempfile.mkstemp(prefix=f".{target.name}-", dir=target.parent)
+        try:
+            with os.fdopen(fd, "w") as fh:
+                fh.write(text)
+            os.chmod(staged, target.stat().st_mode & 0o777 if kind == "file" else 0o644)
+            os.replace(staged, target)
+        except BaseException:
+            Path(staged).unlink(missing_ok=True)
+            raise
+    except OSError as exc:
+        raise ValueError(f"{what}: cannot write {path} ({exc.strerror or exc})") from None
+    return target
 
 
 @contextmanager

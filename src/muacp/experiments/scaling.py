@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from muacp.experiments.bench import solver_row
+from muacp.experiments.outputs import write_output
 from muacp.records import json_text
 from muacp.visualization.scaling import plot_scaling
 
@@ -161,7 +162,8 @@ def write_scaling(
     and ``{"points": rows, "fits": fits}`` as strict JSON at ``data``, each written whole or
     not at all.
 
-    :raises OSError: a file cannot be written
+    :raises OSError: the figure cannot be written
+    :raises ValueError: the data cannot be (:func:`muacp.experiments.outputs.write_output`)
     """
     n_sweep = [r["neighbours"] for r in rows if "N" in r["sweeps"]]
     m_sweep = [r["N"] for r in rows if "neighbours" in r["sweeps"]]
@@ -176,6 +178,4 @@ def write_scaling(
         at_n=m_sweep[0] if m_sweep else AT_N,
     )
     staged.replace(figure)
-    staged = data.with_name(f".{data.name}.tmp")
-    staged.write_text(json_text({"points": list(rows), "fits": list(fits)}))
-    staged.replace(data)
+    write_output(data, json_text({"points": list(rows), "fits": list(fits)}), "--json")

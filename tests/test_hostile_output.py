@@ -1,0 +1,67 @@
+"""Output paths a user names: a link is followed and kept, a device is written into, any
+other non-regular file is refused, and ``--out`` is checked before anything simulates."""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+from pathlib import Path
+
+import pytest
+
+from muacp.cli import main
+
+ROW = {"function": "planes", "pairs": 150, "calls": 1, "compiled": True, "vm_us": 2.0}
+ROW |= {"compiled_us": 1.0, "speedup": 2.0, "identical": True}
+
+
+@pytest.fixture
+def planes(monkeypatch):
+    """``muacp bench --planes`` without benchmarking."""
+    from muacp.experiments import bench
+
+    monkeypatch.setattr(bench, "plane_bench", lambda: [ROW])
+
+
+def _one_error(capsys) -> str:
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and err.startswith("muacp: error: "), err
+    return err.removeprefix("muacp: error: ")
+
+
+def test_bench_json_through_a_link_writes_the_target_and_keeps_the_link(tmp_path, planes):
+    real = tmp_path / "real.json"
+    real.write_text("old")
+    link = tmp_path / "link.json"
+    link.symlink_to(real)
+    assert main(["bench", "--planes", "--json", str(link)]) == 0
+    assert link.is_symlink() and os.readlink(link) == str(real)
+    assert json.loads(real.read_text()) == [ROW]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.json", "real.json"]
+
+
+def test_bench_json_on_a_dangling_link_creates_its_target(tmp_path, planes):
+    link = tmp_path / "link.json"
+    link.symlink_to(tmp_path / "new.json")
+    assert main(["bench", "--planes", "--json", str(link)]) == 0
+    assert link.is_symlink() and json.loads((tmp_path / "new.json").read_text()) == [ROW]
+
+
+def test_bench_json_refuses_a_fifo_and_leaves_it(tmp_path, planes, capsys):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    assert main(["bench", "--planes", "--json", str(fifo)]) == 2
+    assert "not a regular file" in _one_error(capsys)
+    assert stat.S_ISFIFO(fifo.lstat().st_mode)
+    assert [p.name for p in tmp_path.iterdir()] == ["pipe"]
+
+
+def test_bench_json_writes_into_a_device(planes, capsys):
+    assert main(["bench", "--planes", "--json", os.devnull]) == 0
+    assert stat.S_ISCHR(os.lstat(os.devnull).st_mode)
+    capsys.readouterr()
+    if Path("/dev/full").exists():  # a full device: one line, and still a device
+        assert main(["bench", "--planes", "--json", "/dev/full"]) == 2
+        assert "No space left on device" in _one_error(capsys)
+        assert stat.S_ISCHR(os.lstat("/dev/full").st_mode)
