@@ -473,3 +473,32 @@ def test_a_sweep_name_is_an_identifier_not_a_path(tmp_path, monkeypatch, capsys,
     assert main(["experiment", str(path), "--quiet"]) == 2
     assert capsys.readouterr().err.startswith("muacp: error: name: must be")
     assert not (tmp_path / "runs").exists() and not (tmp_path.parent / "escape").exists()
+
+
+# -- a grid's block and a dotted key inside it ----------------------------------------------
+def test_overrides_never_alias_the_callers_values():
+    block = {"v2v_burst": {"p_good_to_bad": 0.05, "p_bad_to_good": 0.2}}
+    overrides = {"faults": block, "faults.v2v_burst.p_bad_to_good": 0.5}
+    out = apply_overrides({"name": "x"}, overrides)
+    assert out["faults"]["v2v_burst"]["p_bad_to_good"] == 0.5
+    assert block == {"v2v_burst": {"p_good_to_bad": 0.05, "p_bad_to_good": 0.2}}
+
+
+def test_a_sweep_records_the_block_its_file_gives(tmp_path):
+    from muacp.experiments.experiment import sweep_from_file, sweep_plan
+
+    sweep = _write(
+        tmp_path,
+        "name: s\nscenarios: [lane_change_3]\nmethods: [muacp]\nruns: 1\ngrid:\n"
+        "  faults:\n    - {v2v_burst: {p_good_to_bad: 0.05, p_bad_to_good: 0.2}}\n"
+        "  faults.v2v_burst.p_bad_to_good: [0.5, 0.8]\n",
+        "sweep.yaml",
+    )
+    config = sweep_from_file(sweep)
+    plan = sweep_plan(config)
+    block = {"v2v_burst": {"p_good_to_bad": 0.05, "p_bad_to_good": 0.2}}
+    assert config.grid["faults"] == (block,)
+    assert plan.definition["grid"]["faults"] == [block]
+    points = [json.loads(dict(j.labels)["point"]) for j in plan.jobs]
+    assert [p["faults"] for p in points] == [block, block]
+    assert [p["faults.v2v_burst.p_bad_to_good"] for p in points] == [0.5, 0.8]

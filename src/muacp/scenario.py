@@ -338,7 +338,7 @@ def _clip(text: str, limit: int = 160) -> str:
 
 
 def apply_overrides(data: Any, overrides: dict[str, Any]) -> Any:
-    """A copy of a scenario document with dotted keys set, e.g.
+    """A copy of a scenario document with dotted keys set (the values copied too), e.g.
     ``{"communication.sigma": 0.5, "solver.name": "ipopt", "vehicles.1.x": 14.0}`` (a
     number indexes a list, ``vehicles.1`` being the second vehicle)."""
     if not isinstance(data, dict):
@@ -360,8 +360,8 @@ def apply_overrides(data: Any, overrides: dict[str, Any]) -> Any:
             elif not isinstance(node, dict):
                 where = _clip(".".join(parts[:depth]), 80)
                 raise ScenarioError(f"{_clip(key, 80)}: {where} is not a mapping")
-            if last:
-                node[part] = value
+            if last:  # a copy: a later key must not reach into the caller's value
+                node[part] = copy.deepcopy(value)
             else:
                 if isinstance(node, dict) and node.get(part) is None:
                     node[part] = {}
