@@ -65,3 +65,69 @@ def test_bench_json_writes_into_a_device(planes, capsys):
         assert main(["bench", "--planes", "--json", "/dev/full"]) == 2
         assert "No space left on device" in _one_error(capsys)
         assert stat.S_ISCHR(os.lstat("/dev/full").st_mode)
+
+
+def _no_simulation(monkeypatch):
+    from muacp.experiments import run
+
+    def refuse(*args, **kw):
+        raise AssertionError("simulated before checking --out")
+
+    monkeypatch.setattr(run, "run_episode", refuse)
+
+
+def _run(out: Path, *more: str) -> int:
+    args = ["run", "lane_change_3", "--steps", "2", "--quiet", "--no-figures"]
+    return main([*args, "--no-criticality", "--out", str(out), *more])
+
+
+def test_run_out_through_a_link_fills_the_folder_it_points_to(tmp_path, capsys):
+    real = tmp_path / "real"
+    real.mkdir()
+    link = tmp_path / "link"
+    link.symlink_to(real)
+    assert _run(link) == 0
+    assert link.is_symlink() and (real / "result.json").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link", "real"]
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("where", [".", "../empty"])
+def test_run_out_the_current_folder_is_refused_before_simulating(
+    tmp_path, monkeypatch, capsys, where
+):
+    _no_simulation(monkeypatch)
+    here = tmp_path / "empty"
+    here.mkdir()
+    monkeypatch.chdir(here)
+    assert _run(Path(where)) == 2
+    assert "current folder" in _one_error(capsys)
+
+
+def test_run_out_on_a_nearly_full_disk_is_refused_before_simulating(tmp_path, monkeypatch, capsys):
+    import shutil
+
+    from muacp.experiments import outputs
+
+    _no_simulation(monkeypatch)
+    usage = shutil.disk_usage(tmp_path)
+    monkeypatch.setattr(outputs.shutil, "disk_usage", lambda p: usage._replace(free=2**20))
+    assert _run(tmp_path / "out") == 2
+    assert "1 MiB free, a run needs at least 64 MiB" in _one_error(capsys)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_run_out_a_disk_filling_while_writing_is_one_line_and_leaves_nothing(
+    tmp_path, monkeypatch, capsys
+):
+    import errno
+
+    from muacp import records
+
+    def full(*args, **kw):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(records, "save_frames", full)
+    assert _run(tmp_path / "out") == 2
+    assert "No space left on device" in _one_error(capsys)
+    assert list(tmp_path.iterdir()) == []

@@ -525,14 +525,15 @@ def _print_run(
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from muacp.experiments.outputs import check_writable, write_run
+    from muacp.experiments.outputs import MIN_FREE_BYTES, check_writable, output_target, write_run
     from muacp.experiments.run import make_plant, run_episode
 
     scenario = _run_scenario(args)
     out = args.out if args.out is not None else _default_out(scenario.name)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+    real = output_target(out, "--out")  # a link is followed (experiments.outputs)
+    if real.exists() and (not real.is_dir() or any(real.iterdir())):
         raise ScenarioError(f"--out: {out} exists and is not an empty folder")
-    check_writable(out, "--out", folder=True)  # before the simulation, not after it
+    check_writable(out, "--out", folder=True, free=MIN_FREE_BYTES)  # before simulating
     options = _plant_options(args)
     log.info(
         "run %s: method %s, simulator %s, %d steps of %g s, %d vehicles",

@@ -161,25 +161,30 @@ def write_output(path: Path, text: str, what: str) -> Path:
 @contextmanager
 def staged_dir(out_dir: Path) -> Iterator[Path]:
     """A temporary folder beside ``out_dir`` that becomes ``out_dir`` when the block ends
-    without error, and is removed otherwise: outputs are never left half-written.
+    without error, and is removed otherwise: outputs are never left half-written. A link
+    ``out_dir`` is followed (the folder it points to is made; the link stays).
 
     :raises FileExistsError: ``out_dir`` exists and is not an empty folder
-    :raises ValueError: ``out_dir`` cannot be made
+    :raises ValueError: ``out_dir`` cannot be made or written (a full disk, say), naming it
     """
-    out_dir = Path(out_dir)
+    shown = Path(out_dir)
+    out_dir = output_target(shown, "--out")
     if out_dir.exists() and (not out_dir.is_dir() or any(out_dir.iterdir())):
-        raise FileExistsError(f"--out: {out_dir} exists and is not an empty folder")
+        raise FileExistsError(f"--out: {shown} exists and is not an empty folder")
     try:
         out_dir.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}-", dir=out_dir.parent))
     except OSError as exc:
-        raise ValueError(f"--out: cannot write to {out_dir} ({exc.strerror or exc})") from None
+        raise ValueError(f"--out: cannot write to {shown} ({exc.strerror or exc})") from None
     try:
         yield tmp
         if out_dir.exists():
             out_dir.rmdir()
         tmp.chmod(0o755)  # mkdtemp makes it private; a results folder is not
         tmp.rename(out_dir)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise ValueError(f"--out: cannot write {shown} ({exc.strerror or exc})") from None
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
