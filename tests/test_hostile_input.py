@@ -502,3 +502,34 @@ def test_a_sweep_records_the_block_its_file_gives(tmp_path):
     points = [json.loads(dict(j.labels)["point"]) for j in plan.jobs]
     assert [p["faults"] for p in points] == [block, block]
     assert [p["faults.v2v_burst.p_bad_to_good"] for p in points] == [0.5, 0.8]
+
+
+# -- YAML 1.2 core schema: no 1.1 readings ---------------------------------------------------
+@pytest.mark.parametrize(
+    ("line", "field"),
+    [
+        ("steps: 0x14", "steps"),  # hex: 20 in YAML 1.1
+        ("steps: 010", "steps"),  # octal: 8 in YAML 1.1
+        ("steps: 0o12", "steps"),
+        ("steps: 1_000", "steps"),
+        ("dt: 1:00", "dt"),  # sexagesimal: 60 in YAML 1.1
+        ("formation: {closing: off}", "formation.closing"),  # false in YAML 1.1
+        ("formation: {closing: yes}", "formation.closing"),
+    ],
+)
+def test_yaml_1_1_readings_are_refused_by_field(tmp_path, line, field):
+    message = _refused(_write(tmp_path, TWO + line + "\n"))
+    assert message.startswith(f"{field}: "), message
+    assert line.split(":", 1)[1].strip().strip("{}").split(":")[-1].strip() in message
+
+
+def test_a_key_on_is_the_string_on(tmp_path):
+    message = _refused(_write(tmp_path, TWO + "on: 1\n"))
+    assert message.startswith("on: unknown key"), message
+
+
+def test_core_schema_numbers_and_booleans_still_load(tmp_path):
+    sc = load_scenario(_write(tmp_path, TWO + "steps: 20\ndt: 5e-2\nformation: {closing: false}\n"))
+    assert (sc.steps, sc.dt, sc.formation.closing) == (20, 0.05, False)
+    assert parse_override("x=-0")[1] == 0 and parse_override("x=.5")[1] == 0.5
+    assert parse_override("x=on")[1] == "on" and parse_override("x=2001-12-14")[1] == "2001-12-14"

@@ -1,7 +1,11 @@
 """Scenarios as YAML files, loaded strictly into :class:`muacp.config.Scenario`.
 
-The file is read with PyYAML's safe loader, taught YAML 1.2's floats (``1e6`` and
-``1.0e-6`` are numbers, as in YAML 1.2 and JSON, not the strings YAML 1.1 makes them).
+The file is read with PyYAML's safe loader, taught YAML 1.2's core schema for plain
+scalars, as JSON reads them: ``true`` / ``false`` are the only booleans (``on``, ``off``,
+``yes``, ``no`` are strings, so a key ``on:`` is the key ``"on"``), integers are decimal
+without a leading zero (``0x14``, ``010``, ``0o10``, ``1_000`` and the sexagesimal ``1:00``
+are strings, refused where a number is meant), ``1e6`` and ``1.0e-6`` are floats, and a
+date is a string.
 Every mapping must only use the fields of the dataclass it becomes; unknown keys, wrong
 types and bad values raise :class:`ScenarioError`, a one-line message that names the
 offending field, e.g. ``vehicles[2].lane: must be a lane index in [0, 2], got 5``.
@@ -48,8 +52,8 @@ class ScenarioError(ValueError):
 
 
 class _Loader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that also reads ``1e6`` and ``1.0e6`` (no dot or no exponent
-    sign, which YAML 1.1 requires) as floats, refuses duplicate keys, and caps the
+    """``yaml.SafeLoader`` with YAML 1.2's core-schema booleans, integers and floats (see
+    the module docstring), that refuses duplicate keys, and caps the
     document's nesting and its size with every alias expanded (see the module docstring)."""
 
     def __init__(self, stream: str) -> None:
@@ -116,12 +120,24 @@ def _refuse_duplicate_keys(node: yaml.MappingNode) -> None:
         seen.add(key)
 
 
+_CORE_TAGS = {f"tag:yaml.org,2002:{t}" for t in ("bool", "int", "float", "timestamp")}
+_Loader.yaml_implicit_resolvers = {  # YAML 1.1's readings of these tags dropped ...
+    first: [(tag, rx) for tag, rx in resolvers if tag not in _CORE_TAGS]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_Loader.add_implicit_resolver(  # ... and YAML 1.2's (JSON's) taken instead
+    "tag:yaml.org,2002:bool",
+    re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+    list("tTfF"),
+)
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:int", re.compile(r"^[-+]?(?:0|[1-9][0-9]*)$"), list("-+0123456789")
+)
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(
-        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-        |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+        r"""^(?:[-+]?(?:[0-9]+\.[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?
+        |[-+]?[0-9]+[eE][-+]?[0-9]+
         |[-+]?\.(?:inf|Inf|INF)
         |\.(?:nan|NaN|NAN))$""",
         re.X,
