@@ -533,3 +533,17 @@ def test_core_schema_numbers_and_booleans_still_load(tmp_path):
     assert (sc.steps, sc.dt, sc.formation.closing) == (20, 0.05, False)
     assert parse_override("x=-0")[1] == 0 and parse_override("x=.5")[1] == 0.5
     assert parse_override("x=on")[1] == "on" and parse_override("x=2001-12-14")[1] == "2001-12-14"
+
+
+def test_a_sweeps_bundled_name_is_never_shadowed_by_a_file_beside_it(tmp_path):
+    from muacp.experiments.experiment import sweep_from_file
+
+    _write(tmp_path, TWO.replace("name: t", "name: lane_change_3"), "lane_change_3")
+    _write(tmp_path, TWO.replace("name: t", "name: mine"), "mine.yaml")
+    sweep = _write(
+        tmp_path,
+        "name: s\nscenarios: [lane_change_3, mine.yaml]\nmethods: [muacp]\nruns: 1\n",
+        "sweep.yaml",
+    )
+    config = sweep_from_file(sweep)
+    assert config.scenarios == ("lane_change_3", str((tmp_path / "mine.yaml").resolve()))

@@ -42,7 +42,7 @@ from muacp.experiments.journal import MANIFEST, read_manifest
 from muacp.experiments.runner import ExperimentPlan, plain, run_plan, scenario_digests
 from muacp.models.checks import identifier
 from muacp.planning.factory import METHODS
-from muacp.scenario import ScenarioError, load_scenario, read_yaml
+from muacp.scenario import ScenarioError, bundled_names, load_scenario, read_yaml
 
 TABLE1_SCENARIOS = ("table1_3", "table1_6")
 MAX_RUNS = 100_000
@@ -58,7 +58,8 @@ class SweepConfig:
     """A sweep: scenarios x methods x grid points x runs.
 
     :param name: name of the sweep
-    :param scenarios: bundled names or YAML paths
+    :param scenarios: bundled names or YAML paths (a bundled name always means the bundled
+        scenario; another name is a file beside the sweep file, if there is one)
     :param methods: planning methods
     :param runs: runs per scenario, method and grid point
     :param seed: experiment seed
@@ -133,8 +134,11 @@ def sweep_from_file(path: str | Path) -> SweepConfig:
     sim = data.get("sim", "2d")
     if sim not in ("2d", "highway", "sumo"):
         raise ScenarioError(f"sim: must be '2d', 'highway' or 'sumo', got {sim!r}")
-    base = Path(path).parent
-    resolved = tuple(str((base / s).resolve()) if (base / s).is_file() else s for s in scenarios)
+    base, bundled = Path(path).parent, set(bundled_names())
+    resolved = tuple(  # a bundled name is the bundled scenario, as in muacp run
+        s if s in bundled or not (base / s).is_file() else str((base / s).resolve())
+        for s in scenarios
+    )
     config = SweepConfig(
         data["name"],
         resolved,
