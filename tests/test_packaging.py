@@ -50,13 +50,24 @@ def test_verbose_logs_and_quiet_silences(tmp_path, capsys):
     assert main(["scenarios", "-vv"]) == 0  # every subcommand takes them
 
 
+def test_quiet_keeps_warnings(capsys):
+    """``-q``: warnings and errors only, as its help says (a compiler failure is a warning)."""
+    import logging
+
+    configure_logging(0, quiet=True)
+    logging.getLogger("muacp.planning.compiled").warning("no C compiler")
+    logging.getLogger("muacp.planning.compiled").info("compiled")
+    assert capsys.readouterr().err == "muacp: WARNING: no C compiler\n"
+    configure_logging()
+
+
 def test_logging_levels():
     import logging
 
     assert configure_logging() == logging.WARNING
     assert configure_logging(1) == logging.INFO
     assert configure_logging(5) == logging.DEBUG
-    assert configure_logging(2, quiet=True) == logging.ERROR
+    assert configure_logging(2, quiet=True) == logging.WARNING
     handlers = [h for h in logging.getLogger("muacp").handlers if getattr(h, "muacp_cli", 0)]
     assert len(handlers) == 1  # replaced, never stacked
     configure_logging()

@@ -376,9 +376,10 @@ def _add_logging_options(sub: Any) -> None:
 
 def configure_logging(verbose: int = 0, quiet: bool = False) -> int:
     """Send the ``muacp`` loggers to stderr at the level the options ask for: warnings by
-    default, info with ``-v``, debug with ``-vv``, errors only with ``--quiet``; return it.
+    default, info with ``-v``, debug with ``-vv``, warnings and errors only with ``--quiet``
+    (whatever ``-v`` says); return it.
     A handler of an earlier call is replaced (it may write to a stream gone since)."""
-    level = logging.ERROR if quiet else max(logging.DEBUG, logging.WARNING - 10 * verbose)
+    level = logging.WARNING if quiet else max(logging.DEBUG, logging.WARNING - 10 * verbose)
     logger = logging.getLogger("muacp")
     for handler in [h for h in logger.handlers if getattr(h, "muacp_cli", False)]:
         logger.removeHandler(handler)
