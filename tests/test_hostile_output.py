@@ -131,3 +131,17 @@ def test_run_out_a_disk_filling_while_writing_is_one_line_and_leaves_nothing(
     assert _run(tmp_path / "out") == 2
     assert "No space left on device" in _one_error(capsys)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
+def test_a_full_stdout_is_one_line_not_a_traceback():
+    import subprocess
+    import sys
+
+    code = "import sys; from muacp.cli import main; sys.exit(main(['scenarios']))"
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run(
+            [sys.executable, "-c", code], stdout=full, stderr=subprocess.PIPE, text=True
+        )
+    assert proc.returncode == 1, proc.stderr
+    assert proc.stderr == "muacp: error: cannot write the output (No space left on device)\n"

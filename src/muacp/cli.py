@@ -926,29 +926,67 @@ def _bench_scaling(args: argparse.Namespace, show: Any) -> int:
     return 0
 
 
+def _dispatch(args: argparse.Namespace) -> int:
+    """Run the subcommand ``args`` names."""
+    commands = {
+        "export": _cmd_export,
+        "import": _cmd_import,
+        "experiment": _cmd_experiment,
+        "bench": _cmd_bench,
+        "animate": _cmd_animate,
+        "report": _cmd_report,
+        "perception-stats": _cmd_perception_stats,
+    }
+    if args.command == "scenarios":
+        return _cmd_scenarios()
+    return commands.get(args.command, _cmd_run)(args)
+
+
+class _OutputFailed(Exception):
+    """Standard output could not be written (a full disk or device)."""
+
+
+class _Stdout:
+    """``sys.stdout`` whose write errors (other than a closed pipe) are
+    :class:`_OutputFailed`, told apart from every other ``OSError``."""
+
+    def __init__(self, stream: Any) -> None:
+        self._stream = stream
+
+    def _call(self, name: str, *args: Any) -> Any:
+        try:
+            return getattr(self._stream, name)(*args)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise _OutputFailed(exc.strerror or str(exc)) from None
+
+    def write(self, text: str) -> int:
+        return self._call("write", text)
+
+    def flush(self) -> None:
+        self._call("flush")
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
+def _silence_stdout() -> None:
+    """Point standard output at the null device: Python's flush at exit stays quiet."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``muacp`` console script."""
     args = build_parser().parse_args(argv)
     configure_logging(args.verbose, args.quiet)
     limit_blas_threads()
+    stdout, sys.stdout = sys.stdout, _Stdout(sys.stdout)
     try:
-        if args.command == "export":
-            return _cmd_export(args)
-        if args.command == "import":
-            return _cmd_import(args)
-        if args.command == "scenarios":
-            return _cmd_scenarios()
-        if args.command == "experiment":
-            return _cmd_experiment(args)
-        if args.command == "bench":
-            return _cmd_bench(args)
-        if args.command == "animate":
-            return _cmd_animate(args)
-        if args.command == "report":
-            return _cmd_report(args)
-        if args.command == "perception-stats":
-            return _cmd_perception_stats(args)
-        return _cmd_run(args)
+        code = _dispatch(args)
+        sys.stdout.flush()  # a write error of the output surfaces here, not at exit
+        return code
     except (ScenarioError, FileExistsError, ValueError) as exc:
         print(f"muacp: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -956,9 +994,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("muacp: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # `muacp run ... | head`: the reader left, nothing to report
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes stdout
+        _silence_stdout()
         return 141
+    except _OutputFailed as exc:
+        _silence_stdout()
+        print(f"muacp: error: cannot write the output ({exc})", file=sys.stderr)
+        return 1
+    finally:
+        sys.stdout = stdout
 
 
 if __name__ == "__main__":
