@@ -19,13 +19,19 @@ A folder written by ``muacp run`` holds
 
 Loading raises ``ValueError`` naming the file: a missing file, a truncated or corrupted one,
 or an ``episode.npz`` written before the margins and flags were recorded (refused: run the
-scenario again).
+scenario again). Nothing read is trusted: an ``episode.npz`` is checked array header by
+array header before any array is allocated (its arrays together at most
+:data:`MAX_EPISODE_BYTES`, each no larger than its archive member, numbers only, no
+pickled objects), its ground truth must be finite, and a JSON file may be at most
+:data:`MAX_JSON_BYTES` long and nested at most :data:`MAX_JSON_DEPTH` deep.
 """
 
 from __future__ import annotations
 
 import csv
 import json
+import math
+import re
 import zipfile
 import zlib
 from dataclasses import dataclass
@@ -52,6 +58,12 @@ DETECTION_COLUMNS = ("step", "observer", "x", "y", "phi", "v", "length", "width"
 MARGIN_COLUMNS = ("step", "observer", "margin")
 """Columns of ``margins`` (``margin`` in [m]); ``observer`` indexes ``ids``, the neighbour is
 ``margin_ids``."""
+MAX_EPISODE_BYTES = 4 * 2**30
+"""Most bytes the arrays of one ``episode.npz`` may hold together, read from their headers."""
+MAX_JSON_BYTES = 256 * 2**20
+"""Largest JSON file of a run or experiment folder [bytes]."""
+MAX_JSON_DEPTH = 64
+"""Deepest nesting of JSON arrays and objects read back [-]."""
 RECORDED_SINCE = ("margins", "margin_ids", "fallback", "soft")
 """Arrays that older episode files lack."""
 
@@ -237,13 +249,70 @@ _UNREADABLE = (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib
 """What reading a truncated or corrupted ``.npz`` can raise."""
 
 
+def _array_header(fh: Any) -> tuple[tuple[int, ...], np.dtype]:
+    """Shape and dtype from the header of a ``.npy`` stream (nothing else is read)."""
+    version = np.lib.format.read_magic(fh)
+    read = {
+        (1, 0): np.lib.format.read_array_header_1_0,
+        (2, 0): np.lib.format.read_array_header_2_0,
+    }.get(version)
+    if read is None:
+        raise ValueError(f"array format version {version} is not one numpy writes")
+    shape, _, dtype = read(fh)
+    return shape, dtype
+
+
+def check_npz(path: Path) -> None:
+    """Refuse an ``.npz`` that is not a zip archive of plain numeric arrays whose headers
+    are honest, before anything is allocated: a member that is not an ``.npy`` array, an
+    array of Python objects, one whose header claims more bytes than its member holds, or
+    arrays of more than :data:`MAX_EPISODE_BYTES` together.
+
+    :raises ValueError: naming the file and what is wrong with it
+    """
+    try:
+        if not zipfile.is_zipfile(path):
+            raise ValueError(f"{path}: not an episode file (not a zip archive of arrays)")
+        total = 0
+        with zipfile.ZipFile(path) as archive:
+            for info in archive.infolist():
+                name = info.filename
+                if not name.endswith(".npy"):
+                    raise ValueError(f"{path}: not an episode file ({name!r} is not an array)")
+                with archive.open(info) as fh:
+                    shape, dtype = _array_header(fh)
+                    header = fh.tell()
+                if dtype.hasobject:
+                    raise ValueError(
+                        f"{path}: {name[:-4]} holds Python objects, not numbers "
+                        "(not a muacp episode file)"
+                    )
+                size = math.prod(shape) * dtype.itemsize
+                if size > info.file_size - header:
+                    raise ValueError(
+                        f"{path}: {name[:-4]} claims {size} bytes in a member of "
+                        f"{info.file_size} (a corrupted episode file)"
+                    )
+                total += size
+                if total > MAX_EPISODE_BYTES:
+                    raise ValueError(
+                        f"{path}: its arrays hold more than {MAX_EPISODE_BYTES} bytes, the "
+                        "most muacp reads (a corrupted episode file?)"
+                    )
+    except ValueError:
+        raise
+    except _UNREADABLE as exc:
+        raise ValueError(f"{path}: not a readable episode file ({exc})") from None
+
+
 def load_frames(path: Path) -> EpisodeFrames:
     """Read ``episode.npz``.
 
-    :raises ValueError: unreadable (missing, truncated, corrupted), not a muacp episode
-        file, or one written before margins and status flags were recorded; the message
-        names the file
+    :raises ValueError: unreadable (missing, truncated, corrupted, see :func:`check_npz`),
+        not a muacp episode file, or one written before margins and status flags were
+        recorded; the message names the file
     """
+    check_npz(path)
     try:
         with np.load(path, allow_pickle=False) as data:
             fields = {k: data[k] for k in data.files}
@@ -288,6 +357,13 @@ def _check_shapes(frames: EpisodeFrames, path: Path) -> None:
             raise ValueError(
                 f"{path}: {name} has shape {getattr(frames, name).shape}, expected {shape} "
                 "(a corrupted episode file)"
+            )
+    for name in ("states", "sizes", "traffic_states", "traffic_sizes"):
+        values = getattr(frames, name)
+        if not np.issubdtype(values.dtype, np.number) or not np.isfinite(values).all():
+            raise ValueError(
+                f"{path}: {name} holds values that are not finite numbers (a corrupted "
+                "episode file)"
             )
     plans = frames.plans
     if plans.ndim != 4 or plans.shape[:2] != (steps, vehicles) or plans.shape[3] != 4:
@@ -391,15 +467,45 @@ def read_csv_rows(path: Path) -> list[dict[str, str]]:
     return rows
 
 
-def read_json(path: Path) -> Any:
-    """A JSON file of a run folder.
+class JSONRefused(ValueError):
+    """JSON refused before parsing: too long or nested too deep."""
 
-    :raises ValueError: missing or not valid JSON, naming the file
+
+_JSON_STRING = re.compile(rb'"(?:[^"\\]|\\.)*"')
+
+
+def parse_json(data: bytes | str, where: str) -> Any:
+    """JSON text, refused before parsing when longer than :data:`MAX_JSON_BYTES` or nested
+    deeper than :data:`MAX_JSON_DEPTH`.
+
+    :param where: the file (and line) the message names
+    :raises JSONRefused: too long or too deep
+    :raises ValueError: not valid JSON
+    """
+    raw = data.encode() if isinstance(data, str) else data
+    if len(raw) > MAX_JSON_BYTES:
+        raise JSONRefused(f"{where}: larger than {MAX_JSON_BYTES} bytes, the most muacp reads")
+    codes = np.frombuffer(_JSON_STRING.sub(b'""', raw), dtype=np.uint8)
+    depth = np.cumsum(np.isin(codes, (91, 123)).astype(np.int64) - np.isin(codes, (93, 125)))
+    if depth.size and depth.max() > MAX_JSON_DEPTH:
+        raise JSONRefused(f"{where}: JSON nested deeper than {MAX_JSON_DEPTH} levels")
+    try:
+        return json.loads(raw)
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        raise ValueError(f"{where}: not a readable JSON file ({exc})") from None
+
+
+def read_json(path: Path) -> Any:
+    """A JSON file of a run folder (:func:`parse_json`'s limits).
+
+    :raises ValueError: missing, too large, too deep or not valid JSON, naming the file
     """
     try:
-        return json.loads(Path(path).read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_JSON_BYTES + 1)
+    except OSError as exc:
         raise ValueError(f"{path}: not a readable JSON file ({exc})") from None
+    return parse_json(data, str(path))
 
 
 @dataclass(frozen=True)
@@ -463,6 +569,19 @@ class RunFolder:
     def frames(self) -> EpisodeFrames:
         """The frames (``episode.npz``)."""
         return load_frames(self.path / EPISODE)
+
+    def episode(self) -> tuple[Scenario, EpisodeFrames]:
+        """The scenario and the frames, checked to be of one run (the same vehicles).
+
+        :raises ValueError: either unreadable, or they name different vehicles
+        """
+        scenario, frames = self.scenario(), self.frames()
+        if sorted(str(i) for i in frames.ids) != sorted(v.id for v in scenario.vehicles):
+            raise ValueError(
+                f"RUN_DIR: {self.path / EPISODE} and {SCENARIO} name different vehicles "
+                "(not written by the same run)"
+            )
+        return scenario, frames
 
     def trajectory(self) -> list[dict[str, str]]:
         """``trajectory.csv`` as text rows.

@@ -394,7 +394,7 @@ def export_run(run_dir: Path | str, out_dir: Path | str | None = None) -> Export
     from commonroad.scenario.scenario import Location
 
     folder = RunFolder.open(run_dir)
-    sc, frames = folder.scenario(), folder.frames()
+    sc, frames = folder.episode()
     if not any(spec.role == "FV" for spec in sc.vehicles):
         raise ValueError(f"RUN_DIR: {folder.path}: no FV, so no planning problem to export")
     out = Path(out_dir) if out_dir is not None else folder.path / "commonroad"

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from muacp.experiments.jobs import Job, Row, signals_deferred
-from muacp.records import json_text, read_json
+from muacp.records import JSONRefused, json_text, parse_json, read_json
 
 try:
     import fcntl
@@ -127,8 +127,10 @@ class Journal:
             last = number == len(lines)
             if line.strip():
                 try:
-                    entry = json.loads(line)
-                except (json.JSONDecodeError, UnicodeDecodeError):
+                    entry = parse_json(line, f"{path}: line {number}")
+                except JSONRefused:
+                    raise
+                except ValueError:
                     if last:  # cut short while being written: that episode runs again
                         break
                     raise ValueError(

@@ -234,12 +234,7 @@ def animate_run(
 
     folder = RunFolder.open(run_dir, require=(SCENARIO, EPISODE))
     run_dir = folder.path
-    scenario, frames = folder.scenario(), folder.frames()
-    if sorted(str(i) for i in frames.ids) != sorted(v.id for v in scenario.vehicles):
-        raise ValueError(
-            f"RUN_DIR: {run_dir / EPISODE} and {SCENARIO} name different vehicles "
-            "(not written by the same run)"
-        )
+    scenario, frames = folder.episode()
     try:  # before drawing a frame
         staging = tempfile.TemporaryDirectory(prefix=".animate-", dir=run_dir)
     except OSError as exc:
