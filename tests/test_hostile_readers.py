@@ -118,3 +118,33 @@ def test_a_deep_experiment_manifest_is_refused_by_resume(tmp_path):
     (tmp_path / "experiment.json").write_text(DEEP)
     with pytest.raises(ValueError, match="nested deeper"):
         read_manifest(tmp_path)
+
+
+def _figure_cases(folder):
+    """A run folder with hostile figures; the names and what the page must say of each."""
+    (folder / "leak.png").symlink_to("/etc/hostname")  # not a figure muacp writes
+    (folder / "trajectories.png").unlink(missing_ok=True)
+    (folder / "trajectories.png").symlink_to("/etc/hostname")
+    with open(folder / "profiles.png", "wb") as fh:  # sparse: no disk used
+        fh.truncate(2**31)
+    (folder / "comparison.png").write_text("<script>alert(1)</script>")
+    return {
+        "trajectories.png": "trajectories.png not embedded: a symbolic link.",
+        "profiles.png": "profiles.png not embedded: larger than 64 MiB.",
+        "comparison.png": "comparison.png not embedded: not a PNG file.",
+    }
+
+
+def test_report_embeds_only_muacps_own_figures_and_never_a_link(tmp_path, source):
+    from muacp.experiments.report import build_report
+
+    folder = tmp_path / "run"
+    shutil.copytree(source, folder)
+    says = _figure_cases(folder)
+    png = b"\x89PNG\r\n\x1a\n" + bytes(20)
+    (folder / "detections.png").write_bytes(png)
+    page = build_report(folder)
+    assert "leak.png" not in page and "alert(1)" not in page
+    for line in says.values():
+        assert line in page
+    assert page.count("data:image/png;base64,") == 1  # detections.png only

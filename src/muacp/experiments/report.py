@@ -1,12 +1,17 @@
 """``muacp report DIR``: one self-contained HTML page for a run or an experiment folder.
 
-The page embeds every figure and animation of the folder as ``data:`` URIs and inlines its
-tables and text, so it opens from disk with no server and no other file: a run folder
-(``result.json``) gives its metrics, per-vehicle table and figures; an experiment folder
-(``runs.csv`` with ``table1.csv``, ``margins.csv`` or ``summary.csv``) gives Table I, the
-margin trade-off (figure and table) or the sweep summary, and the per-run table. Both
-end with the scenario(s) and the package versions used. A run folder is read through
+The page embeds the figures and animations muacp writes (:data:`FIGURES`, and the margin
+trade-off's ``margins.png``) as ``data:`` URIs and inlines its tables and text, so it opens
+from disk with no server and no other file: a run folder (``result.json``) gives its
+metrics, per-vehicle table and figures; an experiment folder (``runs.csv`` with
+``table1.csv``, ``margins.csv`` or ``summary.csv``) gives Table I, the margin trade-off
+(figure and table) or the sweep summary, and the per-run table. Both end with the
+scenario(s) and the package versions used. A run folder is read through
 :class:`muacp.records.RunFolder`.
+
+Nothing else of the folder is embedded: a figure is embedded only when it is a regular file
+of the folder (not a symbolic link), at most :data:`MAX_FIGURE_BYTES` long and starts as a
+PNG or GIF does; one that is not is named on the page as not embedded, and why.
 """
 
 from __future__ import annotations
@@ -14,6 +19,8 @@ from __future__ import annotations
 import base64
 import contextlib
 import html
+import os
+import stat
 import time
 from pathlib import Path
 from typing import Any
@@ -22,6 +29,20 @@ from muacp.experiments.journal import MANIFEST
 from muacp.records import COMPARE, RESULT, SCENARIO, VERSIONS, RunFolder, read_csv_rows
 
 IMAGE_TYPES = {".png": "image/png", ".gif": "image/gif"}
+MAGIC = {".png": (b"\x89PNG\r\n\x1a\n",), ".gif": (b"GIF87a", b"GIF89a")}
+"""How a PNG and a GIF file start."""
+FIGURES = (
+    "trajectories.png",
+    "profiles.png",
+    "detections.png",
+    "comparison.png",
+    "animation.gif",
+    "highway.gif",
+)
+"""The figures ``muacp run`` (with ``--animate``, ``--gif``) and ``muacp animate`` write
+into a run folder, in the page's order."""
+MAX_FIGURE_BYTES = 64 * 2**20
+"""Largest figure embedded [bytes]."""
 RUN_FIELDS = (
     "scenario",
     "method",
@@ -94,15 +115,39 @@ def _csv_rows(path: Path) -> list[dict[str, Any]]:
     return rows
 
 
+def _refusal(path: Path) -> str | None:
+    """Why the figure ``path`` is not embedded, or None (see the module docstring)."""
+    try:
+        info = os.lstat(path)
+        if stat.S_ISLNK(info.st_mode):
+            return "a symbolic link"
+        if not stat.S_ISREG(info.st_mode):
+            return "not a regular file"
+        if info.st_size > MAX_FIGURE_BYTES:
+            return f"larger than {MAX_FIGURE_BYTES // 2**20} MiB"
+        with open(path, "rb") as fh:
+            head = fh.read(8)
+    except OSError as exc:
+        return f"unreadable ({exc.strerror or exc})"
+    if not head.startswith(MAGIC[path.suffix.lower()]):
+        return f"not a {path.suffix[1:].upper()} file"
+    return None
+
+
 def embedded_image(path: Path) -> str:
-    """An ``<img>`` whose source is the file itself, base64-encoded."""
-    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    """An ``<img>`` whose source is the file itself, base64-encoded; a line saying why not
+    when it is refused (module docstring)."""
+    why = _refusal(path)
+    if why is not None:
+        return f"<p>{html.escape(path.name)} not embedded: {why}.</p>"
+    with open(path, "rb") as fh:
+        data = base64.b64encode(fh.read(MAX_FIGURE_BYTES + 1)).decode("ascii")
     mime = IMAGE_TYPES[path.suffix.lower()]
     return f'<img alt="{html.escape(path.name)}" src="data:{mime};base64,{data}">'
 
 
 def _figures(folder: Path) -> str:
-    paths = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_TYPES)
+    paths = [folder / name for name in FIGURES if os.path.lexists(folder / name)]
     if not paths:
         return ""
     parts = ["<h2>Figures</h2>"]
@@ -206,7 +251,7 @@ def _experiment_body(folder: Path) -> tuple[str, str]:
     elif (folder / "margins.csv").is_file():
         title = f"Margins {folder.name}"
         parts += ["<h2>Margin trade-off</h2>"]
-        if (folder / "margins.png").is_file():
+        if os.path.lexists(folder / "margins.png"):
             parts.append(embedded_image(folder / "margins.png"))
         parts.append(html_table(_csv_rows(folder / "margins.csv")))
         if (folder / "margins_paired.csv").is_file():
