@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import signal
 from dataclasses import replace
 
 import numpy as np
@@ -122,3 +124,41 @@ def test_nan_input_is_a_failed_status_not_an_exception():
     )
     sol = mpc.solve(problem, WarmStart(x0))
     assert not sol.success
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_during_ipopt_is_raised_after_the_solve_not_a_failed_status(monkeypatch, signum):
+    """CasADi ends the solve on Ctrl-C and reports ``User_Requested_Stop``: the signal must
+    still reach Python's handler (KeyboardInterrupt, exit 130), not count as a failure."""
+    from muacp.planning.mpc import WallClockStop
+
+    n = 10
+    mpc = OBCAMPC(make_mpc_spec(horizon=n, slots=1))
+    p = lane_change_problem(mpc.spec, [np.tile([30.0, 1.85, 0.0, 15.0], (n + 1, 1))], MARGIN)
+    calls = []
+    iterate = WallClockStop.eval_buffer
+
+    def interrupt_at_the_second_iteration(self, arg, res):
+        calls.append(1)
+        if len(calls) == 2:
+            os.kill(os.getpid(), signum)
+        return iterate(self, arg, res)
+
+    class Stopped(KeyboardInterrupt):
+        pass
+
+    def stop(sig, frame):
+        raise Stopped
+
+    monkeypatch.setattr(WallClockStop, "eval_buffer", interrupt_at_the_second_iteration)
+    previous = signal.signal(signum, stop)
+    try:
+        with pytest.raises(Stopped):
+            mpc.solve(p, ipopt_start(mpc, p))
+        assert len(calls) == 2  # the solve ended at once
+        assert signal.getsignal(signum) is stop  # the handler is back
+        calls.clear()
+        monkeypatch.setattr(WallClockStop, "eval_buffer", iterate)
+        assert mpc.solve(p, ipopt_start(mpc, p)).success  # and nothing is left noted
+    finally:
+        signal.signal(signum, previous)

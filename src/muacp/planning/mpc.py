@@ -36,6 +36,7 @@ import casadi as ca
 import numpy as np
 
 from muacp.models.vehicle import MODELS
+from muacp.planning.interrupts import interrupts_kept
 from muacp.planning.obca import obca_terms
 from muacp.planning.problem import (
     MPCProblem,
@@ -285,7 +286,8 @@ class OBCAMPC:
             args["lam_x0"], args["lam_g0"] = start.lam_x, start.lam_g
         self._stop.until = float("inf") if until is None else until
         try:
-            result = self._solver(**args)
+            with interrupts_kept():  # Ctrl-C is KeyboardInterrupt, not a failed solve
+                result = self._solver(**args)
         except RuntimeError as exc:  # a failed evaluation: a status, never an exception
             x = args["x0"]
             return self._solution(
