@@ -145,3 +145,27 @@ def test_a_full_stdout_is_one_line_not_a_traceback():
         )
     assert proc.returncode == 1, proc.stderr
     assert proc.stderr == "muacp: error: cannot write the output (No space left on device)\n"
+
+
+def test_sigterm_while_the_run_folder_is_written_leaves_nothing(tmp_path):
+    import subprocess
+    import sys
+
+    code = (
+        "import os, signal, sys\n"
+        "from muacp import records\n"
+        "from muacp.cli import main\n"
+        "save = records.save_frames\n"
+        "def killed(frames, path):\n"
+        "    save(frames, path)\n"
+        "    os.kill(os.getpid(), signal.SIGTERM)\n"
+        "records.save_frames = killed\n"
+        "sys.exit(main(['run', 'lane_change_3', '--steps', '2', '--quiet', '--no-figures',\n"
+        "                '--no-criticality', '--out', 'out']))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300
+    )
+    assert proc.returncode == 143, proc.stderr
+    assert proc.stderr.strip().endswith("muacp: interrupted")
+    assert list(tmp_path.iterdir()) == []  # no staging folder, no half-written run

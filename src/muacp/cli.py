@@ -990,9 +990,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ScenarioError, FileExistsError, ValueError) as exc:
         print(f"muacp: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM raised as Terminated
         print("muacp: interrupted", file=sys.stderr)
-        return 130
+        return 128 + int(getattr(exc, "signum", 2))
     except BrokenPipeError:  # `muacp run ... | head`: the reader left, nothing to report
         _silence_stdout()
         return 141

@@ -25,6 +25,7 @@ from importlib import metadata
 from pathlib import Path
 
 from muacp import records
+from muacp.experiments.jobs import signals_deferred, stop_on_sigterm
 from muacp.experiments.metrics import EpisodeMetrics
 from muacp.scenario import dump_scenario
 from muacp.simulation.simulator import Episode
@@ -161,7 +162,8 @@ def write_output(path: Path, text: str, what: str) -> Path:
 @contextmanager
 def staged_dir(out_dir: Path) -> Iterator[Path]:
     """A temporary folder beside ``out_dir`` that becomes ``out_dir`` when the block ends
-    without error, and is removed otherwise: outputs are never left half-written. A link
+    without error, and is removed otherwise (SIGTERM included, raised as
+    :class:`~muacp.experiments.jobs.Terminated`): outputs are never left half-written. A link
     ``out_dir`` is followed (the folder it points to is made; the link stays).
 
     :raises FileExistsError: ``out_dir`` exists and is not an empty folder
@@ -177,11 +179,13 @@ def staged_dir(out_dir: Path) -> Iterator[Path]:
     except OSError as exc:
         raise ValueError(f"--out: cannot write to {shown} ({exc.strerror or exc})") from None
     try:
-        yield tmp
-        if out_dir.exists():
-            out_dir.rmdir()
-        tmp.chmod(0o755)  # mkdtemp makes it private; a results folder is not
-        tmp.rename(out_dir)
+        with stop_on_sigterm():  # SIGTERM while writing: the staging folder is removed
+            yield tmp
+        with signals_deferred():  # and never cut while it is moved into place
+            if out_dir.exists():
+                out_dir.rmdir()
+            tmp.chmod(0o755)  # mkdtemp makes it private; a results folder is not
+            tmp.rename(out_dir)
     except OSError as exc:
         shutil.rmtree(tmp, ignore_errors=True)
         raise ValueError(f"--out: cannot write {shown} ({exc.strerror or exc})") from None
