@@ -401,3 +401,52 @@ def test_a_failing_measure_costs_only_its_values(monkeypatch, caplog):
     sc, frames = _two_car_episode(12.0, 10.0, 25.5, steps=5)
     assert criticality_of(sc, frames)["fv"] == {"ttc": None, "thw": None, "dce": None}
     assert "CommonRoad-CriMe failed" in caplog.text
+
+
+def _with_obstacle(path, lanelets, **state):
+    """A CommonRoad file of ``lanelets`` and one car (obstacle 7) at time step 0, its
+    initial state's values replaced by ``state`` in the XML text (as a hostile file)."""
+    from commonroad.common.file_writer import CommonRoadFileWriter, OverwriteExistingFile
+    from commonroad.geometry.shape import Rectangle
+    from commonroad.planning.planning_problem import PlanningProblemSet
+    from commonroad.scenario.lanelet import LaneletNetwork
+    from commonroad.scenario.obstacle import DynamicObstacle, ObstacleType
+    from commonroad.scenario.scenario import Location
+    from commonroad.scenario.scenario import Scenario as CRScenario
+    from commonroad.scenario.state import InitialState
+
+    cr = CRScenario(0.1)
+    cr.add_objects(LaneletNetwork.create_from_lanelet_list(lanelets))
+    start = InitialState(
+        position=np.array([10.0, 1.75]), orientation=0.0, velocity=12.5, time_step=0,
+        yaw_rate=0.0, slip_angle=0.0, acceleration=0.0,
+    )  # fmt: skip
+    cr.add_objects(DynamicObstacle(7, ObstacleType.CAR, Rectangle(4.5, 1.8), start))
+    writer = CommonRoadFileWriter(cr, PlanningProblemSet(), "t", "t", "t", set(), Location())
+    writer.write_to_file(str(path), OverwriteExistingFile.ALWAYS)
+    text = path.read_text()
+    for old, new in state.items():
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    path.write_text(text)
+
+
+@pytest.mark.parametrize(
+    ("lanes", "state", "says"),
+    [
+        ([(0.0, 0.0)], {}, "lanelet 1: 0 m wide, a lane is wider than 0.5 m"),
+        ([(0.0, 3.5)], {"<exact>12.5</exact>": "<exact>1e400</exact>"}, "obs7: velocity inf"),
+        ([(0.0, 3.5)], {"<exact>12.5</exact>": "<exact>nan</exact>"}, "obs7: velocity nan"),
+        ([(0.0, 3.5)], {"<x>10.0</x>": "<x>200000.0</x>"}, "obs7: x: "),
+    ],
+)
+def test_import_refuses_a_broken_file_naming_it_and_the_part(tmp_path, capsys, lanes, state, says):
+    pytest.importorskip("commonroad")
+    path = tmp_path / "broken.xml"
+    _with_obstacle(
+        path, [_lanelet(k + 1, y, w, [0, 100]) for k, (y, w) in enumerate(lanes)], **state
+    )
+    assert main(["import", "commonroad", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"muacp: error: {path}: ") and "\n" not in err, err
+    assert says in err, err

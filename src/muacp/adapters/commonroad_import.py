@@ -39,6 +39,8 @@ from muacp.models.vehicle import VehicleGeometry
 
 DEFAULT_STEPS = 100
 """Episode length when the file has neither goal times nor obstacle trajectories [steps]."""
+MIN_WIDTH = 0.5
+"""A lanelet narrower than this is refused [m] (a zero width is a broken file)."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +64,9 @@ class RoadFrame2D:
 
 def _direction(lanelet: Any) -> np.ndarray:
     c = np.asarray(lanelet.center_vertices, float)
+    for side in ("left_vertices", "right_vertices", "center_vertices"):
+        if not np.isfinite(np.asarray(getattr(lanelet, side), float)).all():
+            raise ValueError(f"lanelet {lanelet.lanelet_id}: {side} are not finite numbers")
     d = c[-1] - c[0]
     norm = float(np.hypot(*d))
     if norm < 1e-6:
@@ -93,6 +98,11 @@ def road_of(network: Any, tolerance: float = 0.2) -> tuple[Road, RoadFrame2D]:
         if abs(abs(float(d @ e)) - 1.0) > 1e-3:
             raise ValueError(f"lanelet {lanelet.lanelet_id}: not parallel to the road")
         width = float(np.median(np.hypot(*(lanelet.left_vertices - lanelet.right_vertices).T)))
+        if not width > MIN_WIDTH:
+            raise ValueError(
+                f"lanelet {lanelet.lanelet_id}: {width:g} m wide, a lane is wider than "
+                f"{MIN_WIDTH:g} m"
+            )
         rows.append((float(lateral.mean()), 1 if d @ e > 0 else -1, width))
     width = float(np.median([w for _, _, w in rows]))
     if any(abs(w - width) > tolerance for _, _, w in rows):
@@ -131,6 +141,17 @@ class _Vehicle:
     length: float
     width: float
     goal: tuple[float, float] | None  # goal centre in muacp's frame
+
+    def __post_init__(self) -> None:
+        names = {"x": "position", "y": "position", "phi": "orientation", "v": "velocity"}
+        for field in ("x", "y", "phi", "v", "length", "width"):
+            value = getattr(self, field)
+            if not math.isfinite(value):
+                raise ValueError(
+                    f"{self.key}: {names.get(field, field)} {value} is not a finite number"
+                )
+        if self.goal is not None and not all(math.isfinite(g) for g in self.goal):
+            raise ValueError(f"{self.key}: goal position is not finite")
 
 
 def _geometry(length: float, width: float) -> VehicleGeometry:
@@ -208,8 +229,11 @@ def scenario_from_commonroad(path: Path | str, tolerance: float = 0.2) -> Scenar
         cr, problems = CommonRoadFileReader(str(path)).open()
     except Exception as exc:  # the reader raises whatever its XML parser does
         raise ValueError(f"{path}: not a readable CommonRoad file ({exc})") from None
-    road, frame = road_of(cr.lanelet_network, tolerance)
-    found = _vehicles(cr, problems, frame)
+    try:
+        road, frame = road_of(cr.lanelet_network, tolerance)
+        found = _vehicles(cr, problems, frame)
+    except (ValueError, TypeError, AttributeError) as exc:  # naming the lanelet or vehicle
+        raise ValueError(f"{path}: {exc}") from None
     if not found:
         raise ValueError(f"{path}: no planning problem and no vehicle at time step 0")
     limits = Limits()
@@ -225,8 +249,8 @@ def scenario_from_commonroad(path: Path | str, tolerance: float = 0.2) -> Scenar
             lane = road.lane_of(v.y)
             target = None if v.goal is None else road.lane_of(v.goal[1])
             heading = math.remainder(v.phi - road.heading(lane), 2 * math.pi)
-            specs.append(
-                VehicleSpec(
+            try:
+                spec = VehicleSpec(
                     id=v.key,
                     role="LV" if v is lead else "FV",
                     lane=lane,
@@ -238,13 +262,18 @@ def scenario_from_commonroad(path: Path | str, tolerance: float = 0.2) -> Scenar
                     heading=round(heading, 9),
                     geometry=_geometry(v.length, v.width),
                 )
-            )
-    return Scenario(
-        name=scenario_name(str(cr.scenario_id)),
-        vehicles=tuple(specs),
-        road=road,
-        dt=float(cr.dt),
-        steps=_steps(cr, problems, float(cr.dt)),
-        limits=Limits(v_max=float(v_max)),
-        description=f"imported from CommonRoad {cr.scenario_id} ({Path(path).name})",
-    )
+            except ValueError as exc:
+                raise ValueError(f"{path}: {v.key}: {exc}") from None
+            specs.append(spec)
+    try:
+        return Scenario(
+            name=scenario_name(str(cr.scenario_id)),
+            vehicles=tuple(specs),
+            road=road,
+            dt=float(cr.dt),
+            steps=_steps(cr, problems, float(cr.dt)),
+            limits=Limits(v_max=float(v_max)),
+            description=f"imported from CommonRoad {cr.scenario_id} ({Path(path).name})",
+        )
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
