@@ -252,10 +252,42 @@ def _pool_results(
     pool.shutdown()
 
 
+HTTP2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes((0, 0, 0, 4, 0, 0, 0, 0, 0))
+"""An HTTP/2 client's first bytes: the connection preface and an empty SETTINGS frame."""
+
+
+def speaks_grpc(host: str, port: int, timeout: float) -> str | None:
+    """Whether ``host:port`` answers as a gRPC server does (a Ray GCS or Ray Client server
+    speaks gRPC): to an HTTP/2 preface it must reply with a SETTINGS frame within
+    ``timeout`` [s]. None if it does, else why not.
+
+    A port some other program listens on (a web server, ssh) answers otherwise or not at
+    all, where ``ray.init`` would retry for minutes without a word.
+    """
+    try:
+        with socket.create_connection((host, port), timeout=timeout) as conn:
+            conn.settimeout(timeout)
+            conn.sendall(HTTP2_PREFACE)
+            head = b""
+            while len(head) < 9:
+                chunk = conn.recv(9 - len(head))
+                if not chunk:
+                    return "it closed the connection, no gRPC reply"
+                head += chunk
+    except TimeoutError:
+        return f"no gRPC reply within {timeout:g} s"
+    except OSError as exc:
+        return exc.strerror or str(exc) or type(exc).__name__
+    if head[3] != 4:  # frame type 4: SETTINGS, a gRPC (HTTP/2) server's first frame
+        shown = head.decode("ascii", "replace").split("\r")[0][:40]
+        return f"it is not a Ray (gRPC) server: it answered {shown!r}"
+    return None
+
+
 def check_backend(backend: str, timeout: float = 3.0) -> None:
     """Refuse an unknown backend, and for ``ray`` a missing extra or a ``RAY_ADDRESS``
-    that is malformed or unreachable within ``timeout`` [s] (connecting to a bad address
-    would otherwise hang for minutes).
+    that is malformed, unreachable, or not a Ray (gRPC) server within ``timeout`` [s]
+    (:func:`speaks_grpc`; connecting to a bad address would otherwise hang for minutes).
 
     :raises ValueError: naming ``--backend`` or ``RAY_ADDRESS``
     """
@@ -276,12 +308,9 @@ def check_backend(backend: str, timeout: float = 3.0) -> None:
         raise ValueError(
             f"RAY_ADDRESS: expected HOST:PORT, ray://HOST:PORT, auto or local, got {address!r}"
         )
-    try:
-        with socket.create_connection((host, int(port)), timeout=timeout):
-            pass
-    except OSError as exc:
-        reason = exc.strerror or str(exc) or type(exc).__name__
-        raise ValueError(f"RAY_ADDRESS: cannot reach {address!r} ({reason})") from None
+    reason = speaks_grpc(host, int(port), timeout)
+    if reason is not None:
+        raise ValueError(f"RAY_ADDRESS: cannot reach {address!r} ({reason})")
 
 
 def _ray_results(jobs: Iterable[Job], runner: Callable[[Job], Row]) -> Iterator[tuple[Job, Row]]:
