@@ -613,12 +613,9 @@ def _cmd_import(args: argparse.Namespace) -> int:
     if args.out is None:
         sys.stdout.write(text)
         return 0
-    if args.out.exists() and args.out.is_dir():
-        raise ScenarioError(f"--out: {args.out} is a folder")
-    try:
-        args.out.write_text(text)
-    except OSError as exc:
-        raise ScenarioError(f"--out: cannot write {args.out} ({exc.strerror})") from None
+    from muacp.experiments.outputs import write_output
+
+    write_output(args.out, text, "--out")  # whole or not at all; a link followed
     print(f"wrote {args.out}")
     return 0
 

@@ -141,13 +141,13 @@ def write_output(path: Path, text: str, what: str) -> Path:
         if kind == "other":
             raise ValueError(f"{what}: {path} is not a regular file (a FIFO, socket or disk)")
         if kind == "device":
-            with open(target, "w") as fh:
+            with open(target, "w", encoding="utf-8") as fh:
                 fh.write(text)
             return target
         target.parent.mkdir(parents=True, exist_ok=True)
         fd, staged = tempfile.mkstemp(prefix=f".{target.name}-", dir=target.parent)
         try:
-            with os.fdopen(fd, "w") as fh:
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
                 fh.write(text)
             os.chmod(staged, target.stat().st_mode & 0o777 if kind == "file" else 0o644)
             os.replace(staged, target)
