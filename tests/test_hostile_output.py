@@ -169,3 +169,22 @@ def test_sigterm_while_the_run_folder_is_written_leaves_nothing(tmp_path):
     assert proc.returncode == 143, proc.stderr
     assert proc.stderr.strip().endswith("muacp: interrupted")
     assert list(tmp_path.iterdir()) == []  # no staging folder, no half-written run
+
+
+def test_experiment_out_on_a_nearly_full_disk_is_refused_before_any_episode(
+    tmp_path, monkeypatch, capsys
+):
+    import shutil
+
+    from muacp.experiments import jobs, outputs
+
+    def refuse(*args, **kw):
+        raise AssertionError("an episode ran before checking --out")
+
+    monkeypatch.setattr(jobs, "run_job", refuse)
+    usage = shutil.disk_usage(tmp_path)
+    monkeypatch.setattr(outputs.shutil, "disk_usage", lambda p: usage._replace(free=2**20))
+    args = ["experiment", "table1", "--runs", "1", "--steps", "2", "--quiet"]
+    assert main([*args, "--out", str(tmp_path / "exp")]) == 2
+    assert "1 MiB free, a run needs at least 64 MiB" in _one_error(capsys)
+    assert list(tmp_path.iterdir()) == []

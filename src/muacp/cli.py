@@ -534,7 +534,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     real = output_target(out, "--out")  # a link is followed (experiments.outputs)
     if real.exists() and (not real.is_dir() or any(real.iterdir())):
         raise ScenarioError(f"--out: {out} exists and is not an empty folder")
-    check_writable(out, "--out", folder=True, free=MIN_FREE_BYTES)  # before simulating
+    check_writable(out, "--out", folder=True, free=MIN_FREE_BYTES, moved=True)  # before running
     options = _plant_options(args)
     log.info(
         "run %s: method %s, simulator %s, %d steps of %g s, %d vehicles",
@@ -694,6 +694,17 @@ def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
     return definition, config
 
 
+def _check_experiment_out(out: Path) -> None:
+    """An experiment's ``--out``, before any episode: a new or empty folder (a link
+    followed), on a file system with room to start."""
+    from muacp.experiments.outputs import MIN_FREE_BYTES, check_writable, output_target
+
+    real = output_target(out, "--out")
+    if real.exists() and (not real.is_dir() or any(real.iterdir())):
+        raise ScenarioError(f"--out: {out} exists and is not an empty folder")
+    check_writable(out, "--out", folder=True, free=MIN_FREE_BYTES)
+
+
 def _resume_command(folder: Path, args: argparse.Namespace, workers: int) -> str:
     import shlex
 
@@ -737,6 +748,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
                 plan = sweep_plan(config)
             name = str(plan.definition.get("name", plan.summary))
             out = args.out if args.out is not None else _default_out(name)
+            _check_experiment_out(out)
             run_plan(plan, out, execution)
     except ExperimentInterrupted as stop:
         why = f"muacp: interrupted ({signal.Signals(stop.signum).name})"

@@ -9,7 +9,8 @@ One rule for every path a user names for output (``--out``, ``--json``): a symbo
 followed, and what it points to is written (the link itself is never replaced); an existing
 character device (``/dev/null``) is written into, never replaced; any other path that
 exists and is neither a regular file nor a folder (a FIFO, a socket, a block device) is
-refused. The folder a run is written to must have :data:`MIN_FREE_BYTES` free.
+refused. The file system of a run's or an experiment's folder must have
+:data:`MIN_FREE_BYTES` free when it starts.
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ from muacp.visualization.plots import (
 )
 
 MIN_FREE_BYTES = 64 * 2**20
-"""Free space a run folder's file system must have before a run starts [bytes]."""
+"""Free space a run's or experiment's folder must have before it starts [bytes]."""
 VERSIONED = ("muacp", "casadi", "numpy", "scipy", "shapely", "matplotlib", "highway-env", "carla")
 
 
@@ -77,17 +78,21 @@ def _kind(path: Path) -> str:
     return "device" if stat.S_ISCHR(mode) else "other"
 
 
-def check_writable(path: Path, what: str, folder: bool = False, free: int = 0) -> None:
+def check_writable(
+    path: Path, what: str, folder: bool = False, free: int = 0, moved: bool = False
+) -> None:
     """Refuse, before any work, a file or folder ``path`` that could not be written: a
     folder where a file is meant (or the reverse), a FIFO, socket or block device, a file
     that cannot be opened for writing, a folder a file cannot be made in, the current
-    folder or one above it as a folder to make, a file system with less than ``free``
+    folder or one above it as a folder to be moved into place (``moved``, as
+    :func:`staged_dir` does), a file system with less than ``free``
     bytes free, or (for a path that does not exist yet) a nearest existing ancestor that is
     not a writable folder. Symbolic links are followed (module docstring).
 
     :param what: the option that named it, e.g. ``--json``
     :param folder: ``path`` is to be a folder
     :param free: bytes the file system must have free
+    :param moved: the folder is made beside and moved into place (``muacp run``)
     :raises ValueError: naming ``what`` and the path
     """
     path = Path(path)
@@ -100,7 +105,7 @@ def check_writable(path: Path, what: str, folder: bool = False, free: int = 0) -
             raise ValueError(f"{what}: {path} is a file, not a folder")
         if kind == "other":
             raise ValueError(f"{what}: {path} is not a regular file (a FIFO, socket or disk)")
-        if folder and Path.cwd().resolve().is_relative_to(target):
+        if moved and Path.cwd().resolve().is_relative_to(target):
             raise ValueError(f"{what}: {path} is the current folder or above it; name a new one")
         if kind == "device":
             with open(target, "a"):
