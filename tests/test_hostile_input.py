@@ -473,3 +473,77 @@ def test_a_sweep_name_is_an_identifier_not_a_path(tmp_path, monkeypatch, capsys,
     assert main(["experiment", str(path), "--quiet"]) == 2
     assert capsys.readouterr().err.startswith("muacp: error: name: must be")
     assert not (tmp_path / "runs").exists() and not (tmp_path.parent / "escape").exists()
+
+
+# -- a grid's block and a dotted key inside it ----------------------------------------------
+def test_overrides_never_alias_the_callers_values():
+    block = {"v2v_burst": {"p_good_to_bad": 0.05, "p_bad_to_good": 0.2}}
+    overrides = {"faults": block, "faults.v2v_burst.p_bad_to_good": 0.5}
+    out = apply_overrides({"name": "x"}, overrides)
+    assert out["faults"]["v2v_burst"]["p_bad_to_good"] == 0.5
+    assert block == {"v2v_burst": {"p_good_to_bad": 0.05, "p_bad_to_good": 0.2}}
+
+
+def test_a_sweep_records_the_block_its_file_gives(tmp_path):
+    from muacp.experiments.experiment import sweep_from_file, sweep_plan
+
+    sweep = _write(
+        tmp_path,
+        "name: s\nscenarios: [lane_change_3]\nmethods: [muacp]\nruns: 1\ngrid:\n"
+        "  faults:\n    - {v2v_burst: {p_good_to_bad: 0.05, p_bad_to_good: 0.2}}\n"
+        "  faults.v2v_burst.p_bad_to_good: [0.5, 0.8]\n",
+        "sweep.yaml",
+    )
+    config = sweep_from_file(sweep)
+    plan = sweep_plan(config)
+    block = {"v2v_burst": {"p_good_to_bad": 0.05, "p_bad_to_good": 0.2}}
+    assert config.grid["faults"] == (block,)
+    assert plan.definition["grid"]["faults"] == [block]
+    points = [json.loads(dict(j.labels)["point"]) for j in plan.jobs]
+    assert [p["faults"] for p in points] == [block, block]
+    assert [p["faults.v2v_burst.p_bad_to_good"] for p in points] == [0.5, 0.8]
+
+
+# -- YAML 1.2 core schema: no 1.1 readings ---------------------------------------------------
+@pytest.mark.parametrize(
+    ("line", "field"),
+    [
+        ("steps: 0x14", "steps"),  # hex: 20 in YAML 1.1
+        ("steps: 010", "steps"),  # octal: 8 in YAML 1.1
+        ("steps: 0o12", "steps"),
+        ("steps: 1_000", "steps"),
+        ("dt: 1:00", "dt"),  # sexagesimal: 60 in YAML 1.1
+        ("formation: {closing: off}", "formation.closing"),  # false in YAML 1.1
+        ("formation: {closing: yes}", "formation.closing"),
+    ],
+)
+def test_yaml_1_1_readings_are_refused_by_field(tmp_path, line, field):
+    message = _refused(_write(tmp_path, TWO + line + "\n"))
+    assert message.startswith(f"{field}: "), message
+    assert line.split(":", 1)[1].strip().strip("{}").split(":")[-1].strip() in message
+
+
+def test_a_key_on_is_the_string_on(tmp_path):
+    message = _refused(_write(tmp_path, TWO + "on: 1\n"))
+    assert message.startswith("on: unknown key"), message
+
+
+def test_core_schema_numbers_and_booleans_still_load(tmp_path):
+    sc = load_scenario(_write(tmp_path, TWO + "steps: 20\ndt: 5e-2\nformation: {closing: false}\n"))
+    assert (sc.steps, sc.dt, sc.formation.closing) == (20, 0.05, False)
+    assert parse_override("x=-0")[1] == 0 and parse_override("x=.5")[1] == 0.5
+    assert parse_override("x=on")[1] == "on" and parse_override("x=2001-12-14")[1] == "2001-12-14"
+
+
+def test_a_sweeps_bundled_name_is_never_shadowed_by_a_file_beside_it(tmp_path):
+    from muacp.experiments.experiment import sweep_from_file
+
+    _write(tmp_path, TWO.replace("name: t", "name: lane_change_3"), "lane_change_3")
+    _write(tmp_path, TWO.replace("name: t", "name: mine"), "mine.yaml")
+    sweep = _write(
+        tmp_path,
+        "name: s\nscenarios: [lane_change_3, mine.yaml]\nmethods: [muacp]\nruns: 1\n",
+        "sweep.yaml",
+    )
+    config = sweep_from_file(sweep)
+    assert config.scenarios == ("lane_change_3", str((tmp_path / "mine.yaml").resolve()))

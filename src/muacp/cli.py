@@ -406,9 +406,10 @@ def _add_logging_options(sub: Any) -> None:
 
 def configure_logging(verbose: int = 0, quiet: bool = False) -> int:
     """Send the ``muacp`` loggers to stderr at the level the options ask for: warnings by
-    default, info with ``-v``, debug with ``-vv``, errors only with ``--quiet``; return it.
+    default, info with ``-v``, debug with ``-vv``, warnings and errors only with ``--quiet``
+    (whatever ``-v`` says); return it.
     A handler of an earlier call is replaced (it may write to a stream gone since)."""
-    level = logging.ERROR if quiet else max(logging.DEBUG, logging.WARNING - 10 * verbose)
+    level = logging.WARNING if quiet else max(logging.DEBUG, logging.WARNING - 10 * verbose)
     logger = logging.getLogger("muacp")
     for handler in [h for h in logger.handlers if getattr(h, "muacp_cli", False)]:
         logger.removeHandler(handler)
@@ -555,14 +556,15 @@ def _print_run(
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from muacp.experiments.outputs import check_writable, write_run
+    from muacp.experiments.outputs import MIN_FREE_BYTES, check_writable, output_target, write_run
     from muacp.experiments.run import make_plant, run_episode
 
     scenario = _run_scenario(args)
     out = args.out if args.out is not None else _default_out(scenario.name)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+    real = output_target(out, "--out")  # a link is followed (experiments.outputs)
+    if real.exists() and (not real.is_dir() or any(real.iterdir())):
         raise ScenarioError(f"--out: {out} exists and is not an empty folder")
-    check_writable(out, "--out", folder=True)  # before the simulation, not after it
+    check_writable(out, "--out", folder=True, free=MIN_FREE_BYTES, moved=True)  # before running
     options = _plant_options(args)
     log.info(
         "run %s: method %s, simulator %s, %d steps of %g s, %d vehicles",
@@ -641,12 +643,9 @@ def _cmd_import(args: argparse.Namespace) -> int:
     if args.out is None:
         sys.stdout.write(text)
         return 0
-    if args.out.exists() and args.out.is_dir():
-        raise ScenarioError(f"--out: {args.out} is a folder")
-    try:
-        args.out.write_text(text)
-    except OSError as exc:
-        raise ScenarioError(f"--out: cannot write {args.out} ({exc.strerror})") from None
+    from muacp.experiments.outputs import write_output
+
+    write_output(args.out, text, "--out")  # whole or not at all; a link followed
     print(f"wrote {args.out}")
     return 0
 
@@ -750,6 +749,17 @@ def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
     return definition, config
 
 
+def _check_experiment_out(out: Path) -> None:
+    """An experiment's ``--out``, before any episode: a new or empty folder (a link
+    followed), on a file system with room to start."""
+    from muacp.experiments.outputs import MIN_FREE_BYTES, check_writable, output_target
+
+    real = output_target(out, "--out")
+    if real.exists() and (not real.is_dir() or any(real.iterdir())):
+        raise ScenarioError(f"--out: {out} exists and is not an empty folder")
+    check_writable(out, "--out", folder=True, free=MIN_FREE_BYTES)
+
+
 def _resume_command(folder: Path, args: argparse.Namespace, workers: int) -> str:
     import shlex
 
@@ -797,6 +807,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
                 plan = sweep_plan(config)
             name = str(plan.definition.get("name", plan.summary))
             out = args.out if args.out is not None else _default_out(name)
+            _check_experiment_out(out)
             run_plan(plan, out, execution)
     except ExperimentInterrupted as stop:
         why = f"muacp: interrupted ({signal.Signals(stop.signum).name})"
@@ -957,17 +968,12 @@ def _scenario_names(text: str) -> tuple[str, ...]:
 
 
 def _write_bench_json(path: Path | None, value: Any, what: str = "--json") -> None:
+    from muacp.experiments.outputs import write_output
     from muacp.records import json_text
 
     if path is None:
         return
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        staged = path.with_name(f".{path.name}.tmp")
-        staged.write_text(json_text(value))  # strict JSON: a NaN is written as null
-        staged.replace(path)
-    except OSError as exc:
-        raise ScenarioError(f"{what}: cannot write {path} ({exc.strerror})") from None
+    write_output(path, json_text(value), what)  # strict JSON: a NaN is written as null
     print(f"wrote {path}")
 
 
@@ -994,39 +1000,82 @@ def _bench_scaling(args: argparse.Namespace, show: Any) -> int:
     return 0
 
 
+def _dispatch(args: argparse.Namespace) -> int:
+    """Run the subcommand ``args`` names."""
+    commands = {
+        "export": _cmd_export,
+        "import": _cmd_import,
+        "experiment": _cmd_experiment,
+        "bench": _cmd_bench,
+        "animate": _cmd_animate,
+        "report": _cmd_report,
+        "perception-stats": _cmd_perception_stats,
+    }
+    if args.command == "scenarios":
+        return _cmd_scenarios()
+    return commands.get(args.command, _cmd_run)(args)
+
+
+class _OutputFailed(Exception):
+    """Standard output could not be written (a full disk or device)."""
+
+
+class _Stdout:
+    """``sys.stdout`` whose write errors (other than a closed pipe) are
+    :class:`_OutputFailed`, told apart from every other ``OSError``."""
+
+    def __init__(self, stream: Any) -> None:
+        self._stream = stream
+
+    def _call(self, name: str, *args: Any) -> Any:
+        try:
+            return getattr(self._stream, name)(*args)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise _OutputFailed(exc.strerror or str(exc)) from None
+
+    def write(self, text: str) -> int:
+        return self._call("write", text)
+
+    def flush(self) -> None:
+        self._call("flush")
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
+def _silence_stdout() -> None:
+    """Point standard output at the null device: Python's flush at exit stays quiet."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``muacp`` console script."""
     args = build_parser().parse_args(argv)
     configure_logging(args.verbose, args.quiet)
     limit_blas_threads()
+    stdout, sys.stdout = sys.stdout, _Stdout(sys.stdout)
     try:
-        if args.command == "export":
-            return _cmd_export(args)
-        if args.command == "import":
-            return _cmd_import(args)
-        if args.command == "scenarios":
-            return _cmd_scenarios()
-        if args.command == "experiment":
-            return _cmd_experiment(args)
-        if args.command == "bench":
-            return _cmd_bench(args)
-        if args.command == "animate":
-            return _cmd_animate(args)
-        if args.command == "report":
-            return _cmd_report(args)
-        if args.command == "perception-stats":
-            return _cmd_perception_stats(args)
-        return _cmd_run(args)
+        code = _dispatch(args)
+        sys.stdout.flush()  # a write error of the output surfaces here, not at exit
+        return code
     except (ScenarioError, FileExistsError, ValueError) as exc:
         print(f"muacp: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM raised as Terminated
         print("muacp: interrupted", file=sys.stderr)
-        return 130
+        return 128 + int(getattr(exc, "signum", 2))
     except BrokenPipeError:  # `muacp run ... | head`: the reader left, nothing to report
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes stdout
+        _silence_stdout()
         return 141
+    except _OutputFailed as exc:
+        _silence_stdout()
+        print(f"muacp: error: cannot write the output ({exc})", file=sys.stderr)
+        return 1
+    finally:
+        sys.stdout = stdout
 
 
 if __name__ == "__main__":

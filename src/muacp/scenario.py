@@ -1,7 +1,11 @@
 """Scenarios as YAML files, loaded strictly into :class:`muacp.config.Scenario`.
 
-The file is read with PyYAML's safe loader, taught YAML 1.2's floats (``1e6`` and
-``1.0e-6`` are numbers, as in YAML 1.2 and JSON, not the strings YAML 1.1 makes them).
+The file is read with PyYAML's safe loader, taught YAML 1.2's core schema for plain
+scalars, as JSON reads them: ``true`` / ``false`` are the only booleans (``on``, ``off``,
+``yes``, ``no`` are strings, so a key ``on:`` is the key ``"on"``), integers are decimal
+without a leading zero (``0x14``, ``010``, ``0o10``, ``1_000`` and the sexagesimal ``1:00``
+are strings, refused where a number is meant), ``1e6`` and ``1.0e-6`` are floats, and a
+date is a string.
 Every mapping must only use the fields of the dataclass it becomes; unknown keys, wrong
 types and bad values raise :class:`ScenarioError`, a one-line message that names the
 offending field, e.g. ``vehicles[2].lane: must be a lane index in [0, 2], got 5``.
@@ -59,8 +63,8 @@ class ScenarioError(ValueError):
 
 
 class _Loader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that also reads ``1e6`` and ``1.0e6`` (no dot or no exponent
-    sign, which YAML 1.1 requires) as floats, refuses duplicate keys, and caps the
+    """``yaml.SafeLoader`` with YAML 1.2's core-schema booleans, integers and floats (see
+    the module docstring), that refuses duplicate keys, and caps the
     document's nesting and its size with every alias expanded (see the module docstring)."""
 
     def __init__(self, stream: str) -> None:
@@ -127,12 +131,24 @@ def _refuse_duplicate_keys(node: yaml.MappingNode) -> None:
         seen.add(key)
 
 
+_CORE_TAGS = {f"tag:yaml.org,2002:{t}" for t in ("bool", "int", "float", "timestamp")}
+_Loader.yaml_implicit_resolvers = {  # YAML 1.1's readings of these tags dropped ...
+    first: [(tag, rx) for tag, rx in resolvers if tag not in _CORE_TAGS]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_Loader.add_implicit_resolver(  # ... and YAML 1.2's (JSON's) taken instead
+    "tag:yaml.org,2002:bool",
+    re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+    list("tTfF"),
+)
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:int", re.compile(r"^[-+]?(?:0|[1-9][0-9]*)$"), list("-+0123456789")
+)
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(
-        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-        |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+        r"""^(?:[-+]?(?:[0-9]+\.[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?
+        |[-+]?[0-9]+[eE][-+]?[0-9]+
         |[-+]?\.(?:inf|Inf|INF)
         |\.(?:nan|NaN|NAN))$""",
         re.X,
@@ -384,7 +400,7 @@ def _clip(text: str, limit: int = 160) -> str:
 
 
 def apply_overrides(data: Any, overrides: dict[str, Any]) -> Any:
-    """A copy of a scenario document with dotted keys set, e.g.
+    """A copy of a scenario document with dotted keys set (the values copied too), e.g.
     ``{"communication.sigma": 0.5, "solver.name": "ipopt", "vehicles.1.x": 14.0}`` (a
     number indexes a list, ``vehicles.1`` being the second vehicle)."""
     if not isinstance(data, dict):
@@ -406,8 +422,8 @@ def apply_overrides(data: Any, overrides: dict[str, Any]) -> Any:
             elif not isinstance(node, dict):
                 where = _clip(".".join(parts[:depth]), 80)
                 raise ScenarioError(f"{_clip(key, 80)}: {where} is not a mapping")
-            if last:
-                node[part] = value
+            if last:  # a copy: a later key must not reach into the caller's value
+                node[part] = copy.deepcopy(value)
             else:
                 if isinstance(node, dict) and node.get(part) is None:
                     node[part] = {}
