@@ -1,7 +1,8 @@
 """``muacp report DIR``: one self-contained HTML page for a run or an experiment folder.
 
-The page embeds the figures and animations muacp writes (:data:`FIGURES`, and the margin
-trade-off's ``margins.png``) as ``data:`` URIs and inlines its tables and text, so it opens
+The page embeds the figures and animations muacp writes (:data:`FIGURES`, the margin
+trade-off's ``margins.png``, the mixed-traffic experiment's ``mixed.png`` and
+``mixed_collisions.png``) as ``data:`` URIs and inlines its tables and text, so it opens
 from disk with no server and no other file: a run folder (``result.json``) gives its
 metrics, per-vehicle table and figures; an experiment folder (``runs.csv`` with
 ``table1.csv``, ``margins.csv`` or ``summary.csv``) gives Table I, the margin trade-off
@@ -263,7 +264,7 @@ def _experiment_body(folder: Path) -> tuple[str, str]:
         title = f"Mixed traffic {folder.name}"
         parts += ["<h2>Mixed traffic: margins among human drivers</h2>"]
         for figure in ("mixed.png", "mixed_collisions.png"):
-            if (folder / figure).is_file():
+            if os.path.lexists(folder / figure):
                 parts.append(embedded_image(folder / figure))
         parts.append(html_table(_csv_rows(folder / "mixed.csv")))
         if (folder / "mixed_paired.csv").is_file():
