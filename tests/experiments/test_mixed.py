@@ -66,9 +66,9 @@ def test_a_tiny_run_writes_tables_and_figures(tmp_path):
     folder = tmp_path / "mixed"
     for name in ("runs.csv", "mixed.csv", "mixed.md", "mixed_paired.csv", "mixed_collisions.png"):
         assert (folder / name).is_file(), name
-    rows = list(csv.DictReader(open(folder / "runs.csv")))
+    rows = list(csv.DictReader((folder / "runs.csv").read_text().splitlines()))
     assert len(rows) == 2 and all(int(r["human_vehicles"]) > 0 for r in rows)
-    summary = list(csv.DictReader(open(folder / "mixed.csv")))
+    summary = list(csv.DictReader((folder / "mixed.csv").read_text().splitlines()))
     assert {r["arm"] for r in summary} == {"muacp d_max=2", "sem"}
     assert all("runs_human_into_fleet" in r for r in summary)
     text = (folder / "mixed.md").read_text()
