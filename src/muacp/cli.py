@@ -17,8 +17,8 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from muacp.errors import ScenarioError
 from muacp.planning.threads import limit_blas_threads
-from muacp.scenario import ScenarioError, bundled_names, load_scenario, parse_override
 
 if TYPE_CHECKING:
     from muacp.config import Scenario
@@ -109,15 +109,14 @@ def _ints_in(low: int, high: int):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    # Light modules only: --help and a scenario's one-line error answer at once.
     from muacp import __version__
-    from muacp.config import SOLVERS
-    from muacp.experiments.experiment import MAX_RUNS
-    from muacp.experiments.margins import RUNS as MARGIN_RUNS
-    from muacp.experiments.margins import SIGMAS, TAUS
-    from muacp.experiments.mixed import RUNS as MIXED_RUNS
-    from muacp.experiments.mixed import SENSITIVITY_RUNS
-    from muacp.experiments.mixed import SETTINGS as MIXED_SETTINGS
-    from muacp.planning.factory import METHODS
+    from muacp.choices import SOLVERS
+    from muacp.experiments.defaults import MARGIN_RUNS, MAX_RUNS, MIXED_RUNS, MIXED_SETTINGS
+    from muacp.experiments.defaults import MARGIN_SIGMAS as SIGMAS
+    from muacp.experiments.defaults import MARGIN_TAUS as TAUS
+    from muacp.experiments.defaults import MIXED_SENSITIVITY_RUNS as SENSITIVITY_RUNS
+    from muacp.planning.profiles import PROFILES as METHODS
     from muacp.uncertainty.settings import MAX_TIME
 
     parser = _Parser(prog="muacp", description="Multi-uncertainty aware cooperative planning.")
@@ -421,6 +420,8 @@ def configure_logging(verbose: int = 0, quiet: bool = False) -> int:
 
 
 def _cmd_scenarios() -> int:
+    from muacp.scenario import bundled_names, load_scenario
+
     for name in bundled_names():
         sc = load_scenario(name)
         fleets = len({v.fleet for v in sc.vehicles})
@@ -455,6 +456,8 @@ def _show_progress(args: argparse.Namespace) -> bool:
 def _run_scenario(args: argparse.Namespace) -> Scenario:
     """The scenario of ``muacp run``: loaded with its ``--set`` / ``--solver`` overrides and
     ``--steps``."""
+    from muacp.scenario import bundled_names, load_scenario, parse_override
+
     overrides = dict(parse_override(text) for text in args.set)
     if args.solver:
         overrides["solver.name"] = args.solver
@@ -555,10 +558,10 @@ def _print_run(
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    scenario = _run_scenario(args)  # a bad scenario's error before the heavy imports
     from muacp.experiments.outputs import check_writable, write_run
     from muacp.experiments.run import make_plant, run_episode
 
-    scenario = _run_scenario(args)
     out = args.out if args.out is not None else _default_out(scenario.name)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ScenarioError(f"--out: {out} exists and is not an empty folder")
@@ -666,6 +669,22 @@ def _workers(args: argparse.Namespace) -> int:
     return args.jobs
 
 
+def _unique_overrides(texts: list[str]) -> dict[str, Any]:
+    """The ``--set KEY=VALUE`` overrides by key.
+
+    :raises ScenarioError: a bad one, or a key given twice
+    """
+    from muacp.scenario import parse_override
+
+    overrides: dict[str, Any] = {}
+    for text in texts:
+        key, value = parse_override(text)
+        if key in overrides:
+            raise ScenarioError(f"--set {key}: given twice")
+        overrides[key] = value
+    return overrides
+
+
 def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
     """What ``muacp experiment`` asks for: the definition fields given on the command line
     (with ``--resume``, each must agree with the folder's) and the sweep, if a file names
@@ -681,12 +700,7 @@ def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
         )
     if args.resume is not None and args.out is not None and args.out != args.resume:
         raise ScenarioError("--out: not with --resume (the experiment stays in its folder)")
-    overrides: dict[str, Any] = {}
-    for text in args.set:
-        key, value = parse_override(text)
-        if key in overrides:
-            raise ScenarioError(f"--set {key}: given twice")
-        overrides[key] = value
+    overrides = _unique_overrides(args.set)
     given: dict[str, Any] = {
         k: v
         for k, v in (
@@ -824,6 +838,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
 
 def _cmd_perception_stats(args: argparse.Namespace) -> int:
     from muacp.experiments.perception_stats import perception_stats
+    from muacp.scenario import load_scenario, parse_override
 
     overrides = dict(parse_override(text) for text in args.set)
     scenario = load_scenario(args.scenario, overrides or None)

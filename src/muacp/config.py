@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from muacp.choices import SOLVERS
 from muacp.models.checks import (
     at_most,
     finite,
@@ -41,10 +42,6 @@ REGULARIZER_NORMS = ("unweighted", "q_weighted", "lateral")
 MARGIN_SOURCES = ("prediction", "confidence")
 """How an uncertainty-aware method's margin of eq. (21) is fed
 (:func:`muacp.planning.neighbours.margin_confidence`)."""
-SOLVERS = ("fast", "ipopt", "reference")
-"""MPC solvers: the sequential-QP fast path with warm-started IPOPT as its fallback
-(:mod:`muacp.planning.sqp`, the default), warm-started IPOPT alone, and plain IPOPT (the
-benchmark's reference configuration)."""
 
 MAX_VEHICLES = 200
 """Most vehicles of a scenario (and of its uncontrolled traffic) [-]."""

@@ -30,6 +30,7 @@ from typing import Any
 import yaml
 
 from muacp.config import MAX_VEHICLES, Scenario, TrafficSettings, VehicleSpec, formation_slots
+from muacp.errors import ScenarioError as ScenarioError  # re-exported
 from muacp.models.checks import short_repr
 from muacp.models.driver import Spread
 from muacp.uncertainty.faults import FaultSettings
@@ -52,10 +53,6 @@ _TRAFFIC_2D = (
     "start_headway",
 )
 """The ``traffic`` fields of the 2D simulator's human-driven cars."""
-
-
-class ScenarioError(ValueError):
-    """A scenario that cannot be loaded; the message names the bad field."""
 
 
 class _Loader(yaml.SafeLoader):

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from muacp.experiments.defaults import MAX_RUNS
 from muacp.experiments.jobs import Execution, Job, Row, run_seed
 from muacp.experiments.journal import MANIFEST, read_manifest
 from muacp.experiments.runner import ExperimentPlan, plain, run_plan, scenario_digests
@@ -45,8 +46,6 @@ from muacp.planning.factory import METHODS
 from muacp.scenario import ScenarioError, load_scenario, read_yaml
 
 TABLE1_SCENARIOS = ("table1_3", "table1_6")
-MAX_RUNS = 100_000
-"""Most runs per scenario, method and grid point."""
 MAX_POINTS = 10_000
 """Most points of a sweep's grid."""
 MAX_EPISODES = 1_000_000

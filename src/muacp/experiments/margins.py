@@ -30,6 +30,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from muacp.experiments.defaults import MARGIN_RUNS as RUNS
+from muacp.experiments.defaults import MARGIN_SIGMAS as SIGMAS
+from muacp.experiments.defaults import MARGIN_TAUS as TAUS
 from muacp.experiments.experiment import check_size
 from muacp.experiments.jobs import Job, run_seed
 from muacp.experiments.runner import ExperimentPlan
@@ -49,13 +52,6 @@ model here, as in ``sweeps/interaction_noise.yaml``)."""
 PERCEPTION = {"perception.model": "noise", "perception.confidence_model": "coupled"}
 """The perception of every episode: Table I's deviation ranges at ``rho = 0.7``, scaled
 with ``1 - rho``."""
-
-SIGMAS = (0.1, 0.3, 1.0)
-"""Default V2V connectivity probabilities ``sigma``."""
-TAUS = (0.0, 1.0)
-"""Default correlation times of the perception errors [s]."""
-RUNS = 102
-"""Default runs per noise setting and arm (17 per scenario)."""
 
 
 @dataclass(frozen=True)

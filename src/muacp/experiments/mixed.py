@@ -36,6 +36,13 @@ from __future__ import annotations
 
 from typing import Any
 
+from muacp.experiments.defaults import MIXED_HEADLINE as HEADLINE  # noqa: F401 - re-exported
+from muacp.experiments.defaults import MIXED_HEADLINE_SETTINGS as HEADLINE_SETTINGS
+from muacp.experiments.defaults import MIXED_HUMANS as HUMANS  # noqa: F401 - re-exported
+from muacp.experiments.defaults import MIXED_PERCEPTION as PERCEPTION  # noqa: F401 - re-exported
+from muacp.experiments.defaults import MIXED_RUNS as RUNS
+from muacp.experiments.defaults import MIXED_SENSITIVITY_RUNS as SENSITIVITY_RUNS
+from muacp.experiments.defaults import MIXED_SETTINGS as SETTINGS
 from muacp.experiments.experiment import check_size
 from muacp.experiments.jobs import Job, run_seed
 from muacp.experiments.margins import ARMS, MARGIN_SCENARIOS, Arm
@@ -45,56 +52,6 @@ from muacp.scenario import ScenarioError
 MIXED_SCENARIOS = (*MARGIN_SCENARIOS, "table1_3", "table1_6")
 """The starts: the interaction suite (its lidar start left out, as in the margins
 experiment) and Table I's three- and six-vehicle lane changes."""
-
-PERCEPTION: dict[str, Any] = {
-    "perception.model": "noise",
-    "perception.confidence_model": "coupled",
-    "perception.failures.detection": "range_occlusion",
-    "perception.failures.size_error": 0.1,
-    "perception.failures.anonymous": True,
-}
-"""The perception of every setting but ``lidar``: coupled noise with misses, size errors
-and no ids."""
-
-HUMANS: dict[str, Any] = {
-    "traffic.density": 20.0,
-    "traffic.speed_offset": [-3.0, 1.0],
-    "traffic.trucks": 0.1,
-}
-"""The human-driven cars: 20 per km and lane over the fleet's stretch, 100 m behind to
-150 m ahead, speeds from 3 m/s below to 1 m/s above the fleet's mean start speed, one in
-ten a truck; drivers drawn per car from :class:`muacp.models.driver.DriverSpread`."""
-
-HEADLINE: dict[str, Any] = {
-    **PERCEPTION,
-    **HUMANS,
-    "communication.sigma": 0.1,
-    "planner.plan_memory": 10,
-}
-"""The headline setting's fields."""
-
-SETTINGS: dict[str, dict[str, Any]] = {
-    "density=20 check=on": HEADLINE,
-    "density=20 check=off": {**HEADLINE, "planner.check_steps": 0},
-    "density=0": {**HEADLINE, "traffic.density": 0.0},
-    "density=10": {**HEADLINE, "traffic.density": 10.0},
-    "density=30": {**HEADLINE, "traffic.density": 30.0},
-    "lidar": {
-        **HEADLINE,
-        "perception.model": "lidar",
-        "perception.confidence_model": "constant",
-    },
-    "sigma=0.3": {**HEADLINE, "communication.sigma": 0.3},
-    "sigma=1": {**HEADLINE, "communication.sigma": 1.0},
-    "plan_memory=0": {**HEADLINE, "planner.plan_memory": 0},
-}
-"""Every setting by name: the headline pair first, then the sensitivity settings."""
-HEADLINE_SETTINGS = ("density=20 check=on", "density=20 check=off")
-"""The settings run with ``runs`` runs; the others with ``sensitivity_runs``."""
-RUNS = 100
-"""Default runs per headline setting and arm."""
-SENSITIVITY_RUNS = 30
-"""Default runs per sensitivity setting and arm."""
 
 
 def mixed_jobs(

@@ -7,10 +7,11 @@ simulator's ground truth.
 
 from __future__ import annotations
 
+import sys
+from functools import cache
 from types import SimpleNamespace
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 NP = SimpleNamespace(
@@ -22,18 +23,27 @@ NP = SimpleNamespace(
     matrix=lambda rows: np.array(rows, dtype=float),
 )
 
-CA = SimpleNamespace(
-    sin=ca.sin,
-    cos=ca.cos,
-    tan=ca.tan,
-    atan=ca.atan,
-    stack=lambda items: ca.vertcat(*items),
-    matrix=lambda rows: ca.vertcat(*[ca.horzcat(*r) for r in rows]),
-)
 
-_SYMBOLIC = (ca.SX, ca.MX, ca.DM)
+@cache
+def _casadi() -> tuple[SimpleNamespace, tuple[type, ...]]:
+    """The CasADi namespace and CasADi's symbolic types, made on first use (CasADi is
+    imported only where something symbolic is built: loading a scenario needs none)."""
+    import casadi as ca
+
+    namespace = SimpleNamespace(
+        sin=ca.sin,
+        cos=ca.cos,
+        tan=ca.tan,
+        atan=ca.atan,
+        stack=lambda items: ca.vertcat(*items),
+        matrix=lambda rows: ca.vertcat(*[ca.horzcat(*r) for r in rows]),
+    )
+    return namespace, (ca.SX, ca.MX, ca.DM)
 
 
 def ops(*args: Any) -> SimpleNamespace:
     """Return the CasADi namespace if any argument is symbolic, else the NumPy one."""
-    return CA if any(isinstance(a, _SYMBOLIC) for a in args) else NP
+    if "casadi" not in sys.modules:  # nothing can be symbolic before CasADi is imported
+        return NP
+    namespace, symbolic = _casadi()
+    return namespace if any(isinstance(a, symbolic) for a in args) else NP

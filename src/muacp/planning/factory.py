@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from muacp.config import Scenario, formation_slots
 from muacp.planning.interface import Planner
+from muacp.planning.profiles import PROFILES
 from muacp.planning.rcmpc import RCMPCPlanner
 from muacp.planning.setup import PlannerSetup, VehicleTask
-from muacp.planning.world import PROFILES
 
 METHODS = PROFILES
 """Planning methods by the name ``--method`` takes: ``muacp``, ``tcm``, ``sem`` (Table I)

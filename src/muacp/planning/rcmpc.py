@@ -24,7 +24,7 @@ Each step the vehicle runs the pipeline of Fig. 2, one part per job:
 4. the safety layer (:mod:`muacp.planning.safety`): the pre-collision check, and the backup
    plan when it predicts a collision or the solver failed.
 
-A method without V2V (SEM, :attr:`muacp.planning.world.MethodProfile.cooperative` false)
+A method without V2V (SEM, :attr:`muacp.planning.profiles.MethodProfile.cooperative` false)
 drops every message it is delivered before step 1, so no part of it hears one: not its
 world view, not its formation layer (the LV's slot order, the senders' states).
 

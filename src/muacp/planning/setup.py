@@ -15,7 +15,7 @@ from muacp.models.limits import Limits
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
 from muacp.planning.problem import MPCSpec, regularizer_weights
-from muacp.planning.world import PROFILES, MethodProfile
+from muacp.planning.profiles import PROFILES, MethodProfile
 from muacp.uncertainty.settings import TrackingSettings
 
 

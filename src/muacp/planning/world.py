@@ -22,13 +22,15 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from muacp.models.limits import Limits
 from muacp.planning.interface import PlannerInput
+from muacp.planning.profiles import PROFILES as PROFILES  # re-exported
+from muacp.planning.profiles import MethodProfile
 from muacp.sensing import Message
 from muacp.uncertainty.communication import FusedTrack, max_score_fusion
 
@@ -40,36 +42,6 @@ SPEED_TOLERANCE = 1.0
 """How far a reported speed may lie outside ``[0, v_max]`` and still be believed [m/s]."""
 JUMP_TOLERANCE = 1.0
 """Slack of the reach and speed-change bounds between two messages of one sender [m, m/s]."""
-
-
-@dataclass(frozen=True)
-class MethodProfile:
-    """Which uncertainty-aware parts a method uses.
-
-    :param name: the method's name
-    :param cooperative: uses V2V messages (neighbours' plans, the LV's plan)
-    :param fusion: max-score late fusion of received detections and self-reports
-    :param confidence_margin: margins ``d_min + (1 - rho) d_max``, else ``d_min``
-    :param motion_regularizer: the rain regularizer ``alpha_t ||z_hat - z||^2``
-    :param tracking: a Kalman filter per target between the world view and planning, and
-        the margin ``d_min + k sigma`` from its covariance (instead of eq. 21)
-    """
-
-    name: str
-    cooperative: bool
-    fusion: bool
-    confidence_margin: bool
-    motion_regularizer: bool
-    tracking: bool = False
-
-
-PROFILES = {
-    "muacp": MethodProfile("muacp", True, True, True, True),
-    "tcm": MethodProfile("tcm", True, False, False, False),
-    "sem": MethodProfile("sem", False, False, False, False),
-    "cov": MethodProfile("cov", True, True, False, True, tracking=True),
-}
-"""The methods ``--method`` takes."""
 
 
 def world_view(
