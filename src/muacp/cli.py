@@ -189,10 +189,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument(
-        "--no-criticality",
-        action="store_true",
-        help="skip the CommonRoad-CriMe criticality in result.json (computed when "
-        "muacp[commonroad] is installed)",
+        "--criticality",
+        action=argparse.BooleanOptionalAction,
+        default=False,
+        help="also compute the CommonRoad-CriMe criticality (TTC, THW, DCE) into result.json; "
+        "needs muacp[commonroad], costs several times the run (default: off)",
     )
     run.add_argument(
         "-q", "--quiet", action="store_true", help="no progress bar, warnings and errors only"
@@ -567,6 +568,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise ScenarioError(f"--out: {out} exists and is not an empty folder")
     check_writable(out, "--out", folder=True)  # before the simulation, not after it
     options = _plant_options(args)
+    from muacp.adapters.criticality import criticality_writer
+
+    extra = [criticality_writer(args.criticality)]  # refused now, not after the run
     log.info(
         "run %s: method %s, simulator %s, %d steps of %g s, %d vehicles",
         scenario.name,
@@ -586,18 +590,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     (episode, metrics), plant = simulate(args.method)
     compare = [simulate(m)[0] for m in args.compare]
-    extra = []
     if args.gif:
         from muacp.adapters.highway import write_gif
 
         frames = plant.frames
         extra.append(lambda folder: write_gif(frames, folder / "highway.gif", scenario.dt))
-    if not args.no_criticality:
-        from muacp.adapters.criticality import criticality_writer
-
-        writer = criticality_writer()  # None without muacp[commonroad]
-        if writer is not None:
-            extra.append(writer)
     write_run(episode, metrics, out, figures=not args.no_figures, compare=compare, extra=extra)
     if args.animate:
         from muacp.visualization.animation import animate_run
@@ -614,12 +611,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _print_criticality(out: Path) -> None:
-    """The criticality lines of the summary, when ``result.json`` has them (n/a: no such
-    encounter)."""
+    """The criticality lines of the summary (n/a: no such encounter), or that it was not
+    computed."""
     from muacp.records import RunFolder
 
-    values = RunFolder(out).result().get("criticality")
-    for vid, m in (values or {}).items():
+    result = RunFolder(out).result()
+    if not result.get("criticality_computed"):
+        print("  criticality not computed (--criticality: CommonRoad-CriMe TTC, THW, DCE)")
+    for vid, m in (result.get("criticality") or {}).items():
         print(
             f"  criticality {vid} (CommonRoad-CriMe, episode minimum): "
             f"TTC {_num(m.get('ttc'), ' s')}, THW {_num(m.get('thw'), ' s')}, "

@@ -4,7 +4,8 @@ The exported files are judged by CommonRoad's own tools: the drivability checker
 collision checker and road boundary, and the solution checker (feasibility of the KS
 trajectories, goals, collisions); the criticality measures by hand-computable episodes and
 an independent Shapely distance. Without the extra, the commands refuse with the install
-hint and ``result.json`` has no ``criticality``."""
+hint. The criticality is off by default (``result.json``'s ``criticality_computed`` says so)
+and ``--criticality`` without the extra is refused before the run."""
 
 from __future__ import annotations
 
@@ -30,9 +31,11 @@ HAS_COMMONROAD = available()
 
 @pytest.fixture(scope="module")
 def lane_change_run(tmp_path_factory):
-    """``muacp run lane_change_3`` (the paper's 3-vehicle lane change, 100 steps)."""
+    """``muacp run lane_change_3`` (the paper's 3-vehicle lane change, 100 steps), with the
+    criticality when the extra is installed."""
     out = tmp_path_factory.mktemp("cr") / "run"
-    assert main(["run", "lane_change_3", "--quiet", "--no-figures", "--out", str(out)]) == 0
+    args = ["run", "lane_change_3", "--quiet", "--no-figures", "--out", str(out)]
+    assert main(args + ["--criticality"] * HAS_COMMONROAD) == 0
     return out
 
 
@@ -58,7 +61,7 @@ def test_without_the_extra_the_commands_refuse_and_result_has_no_criticality(
     lane_change_run, tmp_path, capsys
 ):
     result = RunFolder(lane_change_run).result()
-    assert ("criticality" in result) == HAS_COMMONROAD
+    assert ("criticality" in result) == HAS_COMMONROAD == result["criticality_computed"]
     if HAS_COMMONROAD:
         pytest.skip("muacp[commonroad] is installed")
     capsys.readouterr()
@@ -351,12 +354,39 @@ def test_result_json_criticality_agrees_with_shapely(lane_change_run):
     assert main(["report", str(lane_change_run)]) == 0  # the report still reads the result
 
 
-@pytest.mark.skipif(not HAS_COMMONROAD, reason="needs muacp[commonroad]")
-def test_no_criticality_flag_leaves_it_out(tmp_path):
-    out = tmp_path / "run"
+def test_criticality_without_the_extra_is_refused_before_the_run(tmp_path, capsys, monkeypatch):
+    import muacp.adapters.criticality as criticality
+    import muacp.experiments.run as run
+
+    def never(*_, **__):
+        raise AssertionError("simulated although --criticality cannot be computed")
+
+    monkeypatch.setattr(criticality, "available", lambda: False)
+    monkeypatch.setattr(run, "run_episode", never)
+    out = tmp_path / "asked"
+    assert main(["run", "lane_change_3", "--criticality", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--criticality: needs commonroad-crime" in err and "muacp[commonroad]" in err
+    assert err.count("\n") == 1 and not out.exists()
+
+
+def test_criticality_is_off_unless_asked(tmp_path, capsys, monkeypatch):
+    """Off by default, installed or not (CriMe is never imported), and ``--no-criticality``
+    is the default spelt out; ``result.json`` and the summary say it was not computed."""
+    import muacp.adapters.criticality as criticality
+
+    def refuse(*_):
+        raise AssertionError("criticality computed without --criticality")
+
+    monkeypatch.setattr(criticality, "criticality_of", refuse)
     args = ["run", "lane_change_3", "--steps", "4", "--quiet", "--no-figures"]
-    assert main([*args, "--no-criticality", "--out", str(out)]) == 0
-    assert "criticality" not in RunFolder(out).result()
+    for k, flags in enumerate(([], ["--no-criticality"])):
+        out = tmp_path / f"run{k}"
+        capsys.readouterr()
+        assert main([*args, *flags, "--out", str(out)]) == 0
+        result = RunFolder(out).result()
+        assert "criticality" not in result and result["criticality_computed"] is False
+        assert "criticality not computed (--criticality" in capsys.readouterr().out
 
 
 @pytest.mark.slow

@@ -17,9 +17,11 @@ the episode is kept:
   first step is the episode's minimum, except that CriMe 0.4.5's loop stops one step
   before the last: it counts the ego's predicted states from step 0, not from 1).
 
-``result.json`` gets them as ``criticality`` ``{vehicle: {ttc, thw, dce}}`` (``inf`` written
-as null: no such encounter) only when commonroad-crime is installed; otherwise the key is
-absent (:func:`criticality_writer` returns None). Should CriMe raise for a vehicle (it is
+They cost several times the run itself (they grow with steps x tested vehicles x other
+vehicles), so ``muacp run`` computes them only when asked (``--criticality``, which needs
+commonroad-crime). ``result.json`` then gets them as ``criticality`` ``{vehicle: {ttc, thw,
+dce}}`` (``inf`` written as null: no such encounter); ``criticality_computed`` says whether
+they were computed (:func:`criticality_writer`). Should CriMe raise for a vehicle (it is
 third-party code on an optional path), that vehicle's measures are null and a warning is
 logged: the run keeps its outputs.
 """
@@ -129,18 +131,34 @@ def run_criticality(run_dir: Path | str) -> dict[str, dict[str, Any]]:
     return criticality_of(folder.scenario(), folder.frames())
 
 
-def add_criticality(run_dir: Path | str) -> dict[str, dict[str, Any]]:
-    """Compute :func:`run_criticality` and write it into the folder's ``result.json`` as
-    ``criticality``; return it."""
-    values = run_criticality(run_dir)
+def _update_result(run_dir: Path | str, fields: dict[str, Any]) -> None:
+    """Add ``fields`` to the folder's ``result.json``."""
     path = Path(run_dir) / RESULT
     result = json.loads(path.read_text())
-    result["criticality"] = values
+    result.update(fields)
     path.write_text(json_text(result))
+
+
+def add_criticality(run_dir: Path | str) -> dict[str, dict[str, Any]]:
+    """Compute :func:`run_criticality` and write it into the folder's ``result.json`` as
+    ``criticality`` (and ``criticality_computed`` true); return it."""
+    values = run_criticality(run_dir)
+    _update_result(run_dir, {"criticality": values, "criticality_computed": True})
     return values
 
 
-def criticality_writer() -> Callable[[Path], object] | None:
-    """A writer for :func:`muacp.experiments.outputs.write_run`'s ``extra`` that adds the
-    criticality to ``result.json``, or None when commonroad-crime is not installed."""
-    return add_criticality if available() else None
+def criticality_writer(compute: bool) -> Callable[[Path], object]:
+    """A writer for :func:`muacp.experiments.outputs.write_run`'s ``extra``: with
+    ``compute``, :func:`add_criticality`; without, ``criticality_computed`` false in
+    ``result.json`` (and no ``criticality``).
+
+    :raises ValueError: ``compute`` without commonroad-crime (said before the run, not after)
+    """
+    if compute and not available():
+        raise ValueError(
+            "--criticality: needs commonroad-crime; install it with: "
+            "pip install 'muacp[commonroad]'"
+        )
+    if compute:
+        return add_criticality
+    return lambda run_dir: _update_result(run_dir, {"criticality_computed": False})
