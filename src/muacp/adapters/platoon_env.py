@@ -25,9 +25,10 @@ measure the mismatch itself. Rain has no model in highway-env; the scenario's gr
 (:func:`muacp.uncertainty.motion.actuate`) degrades the commands before they are sent.
 Speeds are kept ``>= 0`` as in muacp's plant (highway-env lets cars reverse).
 
-Registered with gymnasium as ``muacp-platoon-v0`` (:data:`ENV_ID`) when this module is
-imported: ``gym.make("muacp-platoon-v0", config={"scenario": "lane_change_3"})``, or
-``gym.make("muacp.adapters.platoon_env:muacp-platoon-v0", ...)`` to import it on the way.
+Registered with gymnasium as ``muacp-platoon-v0`` (:data:`ENV_ID`) by ``import muacp``
+(:mod:`muacp.adapters.gym_registration`, which imports neither gymnasium nor this module):
+``gym.make("muacp-platoon-v0", config={"scenario": "lane_change_3"})``, or
+``gym.make("muacp:muacp-platoon-v0", ...)`` to import muacp on the way.
 Its action is highway-env's: one normalized ``[acceleration, steering]`` per fleet vehicle
 (:meth:`MuacpHighwayEnv.muacp_action` makes it from muacp commands ``[a, delta]``); its
 observation highway-env's ``MultiAgentObservation`` of ``Kinematics`` unless the config says
@@ -64,6 +65,8 @@ from highway_env.road.road import RoadNetwork  # noqa: E402
 from highway_env.vehicle.behavior import IDMVehicle  # noqa: E402
 from highway_env.vehicle.kinematics import Vehicle  # noqa: E402
 
+from muacp.adapters.gym_registration import ENV_ID as ENV_ID  # noqa: E402 - re-exported
+from muacp.adapters.gym_registration import register  # noqa: E402
 from muacp.adapters.traffic import traffic_starts  # noqa: E402
 from muacp.config import Scenario  # noqa: E402
 from muacp.models.road import Road  # noqa: E402
@@ -71,8 +74,6 @@ from muacp.models.vehicle import VehicleGeometry, slip_angle  # noqa: E402
 from muacp.scenario import load_scenario  # noqa: E402
 from muacp.simulation.simulator import start_states  # noqa: E402
 
-ENV_ID = "muacp-platoon-v0"
-"""The gymnasium id of :class:`MuacpHighwayEnv`."""
 REWARD_WEIGHTS = {"progress": 0.5, "lane": 0.5, "collision": -5.0, "off_road": -5.0}
 """Default weights of the reward terms (module docstring)."""
 IN_LANE = (0.5, 0.05)
@@ -314,9 +315,9 @@ class MuacpHighwayEnv(AbstractEnv):
 
 
 def register_env() -> None:
-    """Register :class:`MuacpHighwayEnv` with gymnasium as :data:`ENV_ID` (once)."""
-    if ENV_ID not in gym.registry:
-        gym.register(id=ENV_ID, entry_point="muacp.adapters.platoon_env:MuacpHighwayEnv")
+    """Register :class:`MuacpHighwayEnv` with gymnasium as :data:`ENV_ID` (once; ``import
+    muacp`` has done it already, :mod:`muacp.adapters.gym_registration`)."""
+    register(gym)
 
 
 register_env()
