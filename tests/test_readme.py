@@ -1,4 +1,5 @@
-"""The README's code runs as written: the Python API example and the gymnasium example."""
+"""The README's code runs as written: the Python API example and the gymnasium and PettingZoo
+examples."""
 
 from __future__ import annotations
 
@@ -43,6 +44,16 @@ def test_gymnasium_example_runs_as_written():
         "collision",
         "off_road",
     }
+    names["env"].close()
+
+
+def test_pettingzoo_example_runs_as_written():
+    pytest.importorskip("highway_env")
+    pytest.importorskip("pettingzoo")
+    names: dict = {}
+    exec(compile(_python_block("**As a PettingZoo environment.**"), "README.md", "exec"), names)
+    assert set(names["rewards"]) == {"lv", "fv1", "fv2"} == set(names["observations"])
+    assert not any(names["terminations"].values())
     names["env"].close()
 
 

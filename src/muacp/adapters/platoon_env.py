@@ -287,21 +287,25 @@ class MuacpHighwayEnv(AbstractEnv):
         heading = abs(math.remainder(float(vehicle.heading) - road.heading(lane), 2 * math.pi))
         return lateral <= IN_LANE[0] and heading <= IN_LANE[1]
 
+    def vehicle_rewards(self) -> dict[str, dict[str, float]]:
+        """The reward terms of this step for each fleet vehicle by id, each in [0, 1]
+        (module docstring)."""
+        sc = self.scenario
+        out = {}
+        for s, v in zip(sc.vehicles, self.controlled_vehicles, strict=True):
+            along = v.speed * math.cos(v.heading - sc.road.heading(s.lane))
+            out[s.id] = {
+                "progress": min(max(along, 0.0), sc.limits.v_max) / sc.limits.v_max,
+                "lane": float(self._in_target_lane(s, v)),
+                "collision": float(v.crashed),
+                "off_road": float(not v.on_road),
+            }
+        return out
+
     def _rewards(self, action: Any) -> dict[str, float]:
         """The reward terms of this step, each a fleet mean in [0, 1] (module docstring)."""
-        sc = self.scenario
-        pairs = list(zip(sc.vehicles, self.controlled_vehicles, strict=True))
-        progress = [
-            min(max(v.speed * math.cos(v.heading - sc.road.heading(s.lane)), 0.0), sc.limits.v_max)
-            / sc.limits.v_max
-            for s, v in pairs
-        ]
-        return {
-            "progress": float(np.mean(progress)),
-            "lane": float(np.mean([self._in_target_lane(s, v) for s, v in pairs])),
-            "collision": float(np.mean([v.crashed for _, v in pairs])),
-            "off_road": float(np.mean([not v.on_road for _, v in pairs])),
-        }
+        terms = list(self.vehicle_rewards().values())
+        return {k: float(np.mean([t[k] for t in terms])) for k in REWARD_WEIGHTS}
 
     def _reward(self, action: Any) -> float:
         weights = self.config["reward_weights"]
