@@ -17,8 +17,8 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from muacp.errors import ScenarioError
 from muacp.planning.threads import limit_blas_threads
-from muacp.scenario import ScenarioError, bundled_names, load_scenario, parse_override
 
 if TYPE_CHECKING:
     from muacp.config import Scenario
@@ -109,15 +109,14 @@ def _ints_in(low: int, high: int):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    # Light modules only: --help and a scenario's one-line error answer at once.
     from muacp import __version__
-    from muacp.config import SOLVERS
-    from muacp.experiments.experiment import MAX_RUNS
-    from muacp.experiments.margins import RUNS as MARGIN_RUNS
-    from muacp.experiments.margins import SIGMAS, TAUS
-    from muacp.experiments.mixed import RUNS as MIXED_RUNS
-    from muacp.experiments.mixed import SENSITIVITY_RUNS
-    from muacp.experiments.mixed import SETTINGS as MIXED_SETTINGS
-    from muacp.planning.factory import METHODS
+    from muacp.choices import SOLVERS
+    from muacp.experiments.defaults import MARGIN_RUNS, MAX_RUNS, MIXED_RUNS, MIXED_SETTINGS
+    from muacp.experiments.defaults import MARGIN_SIGMAS as SIGMAS
+    from muacp.experiments.defaults import MARGIN_TAUS as TAUS
+    from muacp.experiments.defaults import MIXED_SENSITIVITY_RUNS as SENSITIVITY_RUNS
+    from muacp.planning.profiles import PROFILES as METHODS
     from muacp.uncertainty.settings import MAX_TIME
 
     parser = _Parser(prog="muacp", description="Multi-uncertainty aware cooperative planning.")
@@ -190,10 +189,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument(
-        "--no-criticality",
-        action="store_true",
-        help="skip the CommonRoad-CriMe criticality in result.json (computed when "
-        "muacp[commonroad] is installed)",
+        "--criticality",
+        action=argparse.BooleanOptionalAction,
+        default=False,
+        help="also compute the CommonRoad-CriMe criticality (TTC, THW, DCE) into result.json; "
+        "needs muacp[commonroad], costs several times the run (default: off)",
     )
     run.add_argument(
         "-q", "--quiet", action="store_true", help="no progress bar, warnings and errors only"
@@ -422,6 +422,8 @@ def configure_logging(verbose: int = 0, quiet: bool = False) -> int:
 
 
 def _cmd_scenarios() -> int:
+    from muacp.scenario import bundled_names, load_scenario
+
     for name in bundled_names():
         sc = load_scenario(name)
         fleets = len({v.fleet for v in sc.vehicles})
@@ -456,6 +458,8 @@ def _show_progress(args: argparse.Namespace) -> bool:
 def _run_scenario(args: argparse.Namespace) -> Scenario:
     """The scenario of ``muacp run``: loaded with its ``--set`` / ``--solver`` overrides and
     ``--steps``."""
+    from muacp.scenario import bundled_names, load_scenario, parse_override
+
     overrides = dict(parse_override(text) for text in args.set)
     if args.solver:
         overrides["solver.name"] = args.solver
@@ -556,16 +560,19 @@ def _print_run(
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    scenario = _run_scenario(args)  # a bad scenario's error before the heavy imports
     from muacp.experiments.outputs import MIN_FREE_BYTES, check_writable, output_target, write_run
     from muacp.experiments.run import make_plant, run_episode
 
-    scenario = _run_scenario(args)
     out = args.out if args.out is not None else _default_out(scenario.name)
     real = output_target(out, "--out")  # a link is followed (experiments.outputs)
     if real.exists() and (not real.is_dir() or any(real.iterdir())):
         raise ScenarioError(f"--out: {out} exists and is not an empty folder")
     check_writable(out, "--out", folder=True, free=MIN_FREE_BYTES, moved=True)  # before running
     options = _plant_options(args)
+    from muacp.adapters.criticality import criticality_writer
+
+    extra = [criticality_writer(args.criticality)]  # refused now, not after the run
     log.info(
         "run %s: method %s, simulator %s, %d steps of %g s, %d vehicles",
         scenario.name,
@@ -585,18 +592,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     (episode, metrics), plant = simulate(args.method)
     compare = [simulate(m)[0] for m in args.compare]
-    extra = []
     if args.gif:
         from muacp.adapters.highway import write_gif
 
         frames = plant.frames
         extra.append(lambda folder: write_gif(frames, folder / "highway.gif", scenario.dt))
-    if not args.no_criticality:
-        from muacp.adapters.criticality import criticality_writer
-
-        writer = criticality_writer()  # None without muacp[commonroad]
-        if writer is not None:
-            extra.append(writer)
     write_run(episode, metrics, out, figures=not args.no_figures, compare=compare, extra=extra)
     if args.animate:
         from muacp.visualization.animation import animate_run
@@ -613,12 +613,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _print_criticality(out: Path) -> None:
-    """The criticality lines of the summary, when ``result.json`` has them (n/a: no such
-    encounter)."""
+    """The criticality lines of the summary (n/a: no such encounter), or that it was not
+    computed."""
     from muacp.records import RunFolder
 
-    values = RunFolder(out).result().get("criticality")
-    for vid, m in (values or {}).items():
+    result = RunFolder(out).result()
+    if not result.get("criticality_computed"):
+        print("  criticality not computed (--criticality: CommonRoad-CriMe TTC, THW, DCE)")
+    for vid, m in (result.get("criticality") or {}).items():
         print(
             f"  criticality {vid} (CommonRoad-CriMe, episode minimum): "
             f"TTC {_num(m.get('ttc'), ' s')}, THW {_num(m.get('thw'), ' s')}, "
@@ -665,6 +667,22 @@ def _workers(args: argparse.Namespace) -> int:
     return args.jobs
 
 
+def _unique_overrides(texts: list[str]) -> dict[str, Any]:
+    """The ``--set KEY=VALUE`` overrides by key.
+
+    :raises ScenarioError: a bad one, or a key given twice
+    """
+    from muacp.scenario import parse_override
+
+    overrides: dict[str, Any] = {}
+    for text in texts:
+        key, value = parse_override(text)
+        if key in overrides:
+            raise ScenarioError(f"--set {key}: given twice")
+        overrides[key] = value
+    return overrides
+
+
 def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
     """What ``muacp experiment`` asks for: the definition fields given on the command line
     (with ``--resume``, each must agree with the folder's) and the sweep, if a file names
@@ -680,12 +698,7 @@ def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
         )
     if args.resume is not None and args.out is not None and args.out != args.resume:
         raise ScenarioError("--out: not with --resume (the experiment stays in its folder)")
-    overrides: dict[str, Any] = {}
-    for text in args.set:
-        key, value = parse_override(text)
-        if key in overrides:
-            raise ScenarioError(f"--set {key}: given twice")
-        overrides[key] = value
+    overrides = _unique_overrides(args.set)
     given: dict[str, Any] = {
         k: v
         for k, v in (
@@ -835,6 +848,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
 
 def _cmd_perception_stats(args: argparse.Namespace) -> int:
     from muacp.experiments.perception_stats import perception_stats
+    from muacp.scenario import load_scenario, parse_override
 
     overrides = dict(parse_override(text) for text in args.set)
     scenario = load_scenario(args.scenario, overrides or None)
