@@ -241,19 +241,26 @@ class SolverSettings:
     :param sqp_tolerance: largest hard-constraint violation of an accepted fast plan; a
         margin intrusion beyond it marks the plan soft [m, rad, m/s]
     :param sqp_step_tol: the SQP stops when no input moves more than this [m/s^2 or rad]
-    :param deadline: wall time a planning call may take: an IPOPT fallback stops once the
-        call has run ``deadline`` less 5 ms (kept for the safety check), and no IPOPT solve
-        runs longer than ``deadline`` (its ``max_wall_time``); the safety net behind
-        ``max_iter`` on a loaded machine (it makes a run depend on the machine's speed, so
-        it sits above what ``max_iter`` iterations take); past it the solve counts as failed
-        and the backup plan is taken, ``backup:deadline`` [s]; None: no deadline (the
-        benchmark's plain-IPOPT reference)
+    :param deadline: wall time a planning call may take: the whole call's optimizer, fast
+        path and IPOPT fallback alike, stops once the call has run ``deadline`` less 5 ms
+        (kept for the safety check): the SQP between its QPs and each QP by DAQP's time
+        limit, IPOPT by its iteration hook, and no IPOPT solve runs longer than
+        ``deadline`` (its ``max_wall_time``); the safety net behind ``max_iter`` and
+        ``sqp_iterations`` on a loaded machine (it makes a run depend on the machine's
+        speed, so it sits above what those iterations take); a fast solve stopped there
+        keeps its last accepted plan when that plan meets every hard constraint, otherwise
+        the solve counts as failed, no fallback runs, and the backup plan is taken,
+        ``backup:deadline`` [s]; None: no deadline (the benchmark's plain-IPOPT reference)
     :param qp_warm_start: start each QP of a fast solve after the first from the last QP's
         multipliers, matched row by row (:mod:`muacp.planning.sqp`): far fewer DAQP
         iterations where many rows bind (soft margins), the same QP optima within DAQP's
         tolerances (plans can differ at the SQP's step tolerance where the penalized
         objective is flat); off by default: with it on, the suites keep their successes
         but the fast path falls back to IPOPT more often (README, "Session 12")
+    :param qp_iterations: DAQP's active-set iteration limit per QP of a fast solve (a QP
+        that reaches it is a failed QP: the trust region shrinks); the QPs of one solve are
+        at most ``sqp_iterations``, and each also stops at the call's deadline (DAQP's own
+        time limit) [-]
     """
 
     name: str = "fast"
@@ -266,6 +273,7 @@ class SolverSettings:
     sqp_step_tol: float = 1.0e-4
     deadline: float | None = 0.05
     qp_warm_start: bool = False
+    qp_iterations: int = 2000
 
     def __post_init__(self) -> None:
         if self.name not in SOLVERS:
@@ -274,6 +282,7 @@ class SolverSettings:
         _integer("max_iter", self.max_iter, 1)
         _integer("sqp_iterations", self.sqp_iterations, 1)
         _integer("fallback_hold", self.fallback_hold, 0)
+        _integer("qp_iterations", self.qp_iterations, 1)
         for name in ("tol", "sqp_trust", "sqp_tolerance", "sqp_step_tol"):
             positive(name, getattr(self, name))
         if not isinstance(self.qp_warm_start, bool):
@@ -284,6 +293,7 @@ class SolverSettings:
         for name, high in (
             ("max_iter", 10_000),  # IPOPT takes an int32; past this a solve never ends
             ("sqp_iterations", 1000),
+            ("qp_iterations", 1_000_000),
             ("fallback_hold", MAX_STEPS),
             ("tol", 1.0),
             ("sqp_trust", 100.0),

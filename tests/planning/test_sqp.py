@@ -234,11 +234,11 @@ def test_warm_started_qps_give_the_cold_plan(start, monkeypatch):
     starts = []
     inner = sqp.solve_dense
 
-    def spy(h, g, a, bounds, box, dual_start=None):
+    def spy(h, g, a, bounds, box, dual_start=None, limits=None):
         starts.append(dual_start)
         if dual_start is not None:
             assert dual_start.shape == (h.shape[0] + a.shape[0],)
-        return inner(h, g, a, bounds, box, dual_start)
+        return inner(h, g, a, bounds, box, dual_start, limits)
 
     monkeypatch.setattr(sqp, "solve_dense", spy)
     cold = FastMPC(spec, SolverSettings(qp_warm_start=False)).solve(p, np.zeros((15, 2)))

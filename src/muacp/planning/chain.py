@@ -13,9 +13,12 @@ Every step the MPC problem of eq. (16) (:class:`muacp.planning.problem.MPCProble
   start from is solved cold (plain IPOPT: warm-start options without multipliers made IPOPT
   fail).
 
-A fallback stops at the planning call's deadline (``solver.deadline`` after the call began,
-less a reserve for the safety check), however long the fast path before it took: a missed
-deadline is a failed solve, and the safety layer takes the backup (``backup:deadline``).
+The whole chain stops at the planning call's deadline (``solver.deadline`` after the call
+began, less a reserve for the safety check): the fast path between its QPs and inside each
+(DAQP's time limit), and a fallback however long the fast path before it took; a fast
+solve stopped there gets no fallback. A missed deadline is a failed solve, and the safety
+layer takes the backup (``backup:deadline``). Time is read on the chain's ``clock``
+(``time.perf_counter`` unless one is injected).
 
 Solvers are built once per MPC spec and shared by every vehicle with an equal spec.
 """
@@ -23,6 +26,7 @@ Solvers are built once per MPC spec and shared by every vehicle with an equal sp
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -32,7 +36,10 @@ from muacp.models.vehicle import exact_step
 from muacp.planning.mpc import OBCAMPC, WarmStart
 from muacp.planning.obca import dual_guess
 from muacp.planning.problem import MPCProblem, MPCSolution, MPCSpec
-from muacp.planning.sqp import FastMPC
+from muacp.planning.sqp import DEADLINE, FastMPC
+
+MISSED = MPCSolution(np.zeros((0, 4)), np.zeros((0, 2)), False, DEADLINE, 0, np.nan)
+"""The solution of a call whose deadline passed before a solver could start."""
 
 
 @dataclass(frozen=True)
@@ -52,32 +59,56 @@ class ChainResult:
 
 
 class SolverChain:
-    """The fast path, the IPOPT fallback and its hold, and the warm starts between steps."""
+    """The fast path, the IPOPT fallback and its hold, and the warm starts between steps.
 
-    def __init__(self, spec: MPCSpec, settings: SolverSettings) -> None:
+    :param clock: the clock deadlines are read on [s]; IPOPT's own ``max_wall_time`` and
+        DAQP's time limit run on the real clock whatever is injected
+    """
+
+    def __init__(
+        self,
+        spec: MPCSpec,
+        settings: SolverSettings,
+        clock: Callable[[], float] = time.perf_counter,
+    ) -> None:
         self.spec = spec
         self.settings = settings
         self.mpc = OBCAMPC(spec)
         self.fast = FastMPC(spec, settings) if settings.name == "fast" else None
         self.cold = OBCAMPC(replace(spec, solver="reference")) if self.fast else None
+        self.clock = clock
         self._ego_half = np.array([spec.geometry.length / 2, spec.geometry.width / 2])
         self._hold = 0  # steps left on IPOPT after the fast path failed
         self._last: MPCSolution | None = None  # IPOPT's last solution, for the warm start
         self._last_inputs: np.ndarray | None = None
 
+    @property
+    def clock(self) -> Callable[[], float]:
+        """The clock deadlines are read on, shared with every solver of the chain."""
+        return self._clock
+
+    @clock.setter
+    def clock(self, clock: Callable[[], float]) -> None:
+        self._clock = clock
+        for solver in filter(None, (self.fast, self.mpc, self.cold)):
+            solver.clock = clock
+
     def solve(
         self, problem: MPCProblem, changed: tuple[bool, ...], until: float | None = None
     ) -> ChainResult:
-        """Solve ``problem``; ``changed`` flags the slots whose neighbour is new; IPOPT stops
-        at the ``time.perf_counter()`` instant ``until`` (the planning call's deadline)."""
+        """Solve ``problem``; ``changed`` flags the slots whose neighbour is new; every solver
+        stops at the :attr:`clock` instant ``until`` (the planning call's deadline; the
+        timed-out solution of a solver, or :data:`MISSED`, when it has passed)."""
         start = time.perf_counter()
         sol, solver, fallback = None, self.settings.name, False
         if self.fast is not None and self._hold == 0:
-            fast = self.fast.solve(problem, self._input_guess(problem.u_prev))
-            if fast.success:
+            fast = self.fast.solve(problem, self._input_guess(problem.u_prev), until)
+            if fast.success or fast.timed_out:  # past the deadline: no fallback
                 sol = fast
             else:  # stay with IPOPT a while: alternating solvers made plans flip
                 self._hold = self.settings.fallback_hold
+        if sol is None and until is not None and self.clock() >= until:
+            sol = MISSED
         if sol is None:
             warm = self._initial_guess(problem, changed)
             cold = self.cold is not None and warm.lam_x is None

@@ -76,12 +76,14 @@ class WallClockStop(ca.Callback):
     (``User_Requested_Stop``, a missed deadline) once ``until``, a ``time.perf_counter()``
     instant, has passed, so that a fallback solve ends within the planning call's deadline
     whatever the steps before it took (``max_wall_time`` counts from the solve's own start).
-    Shared with its solver; set ``until`` before each solve."""
+    Shared with its solver; set ``until`` (and the ``clock`` it is read on) before each
+    solve."""
 
     def __init__(self, sizes: dict[str, int]) -> None:
         ca.Callback.__init__(self)
         self.sizes = sizes
         self.until = float("inf")
+        self.clock = time.perf_counter
         self.construct("wall_clock_stop", {})
 
     def get_n_in(self) -> int:
@@ -105,7 +107,7 @@ class WallClockStop(ca.Callback):
 
     def eval_buffer(self, arg, res) -> int:
         """Writes 1 (stop) past ``until``, else 0; reads none of its inputs."""
-        memoryview(res[0]).cast("d")[0] = 1.0 if time.perf_counter() > self.until else 0.0
+        memoryview(res[0]).cast("d")[0] = 1.0 if self.clock() > self.until else 0.0
         return 0
 
 
@@ -193,10 +195,14 @@ def build_solver(spec: MPCSpec) -> tuple[ca.Function, WallClockStop]:
 
 
 class OBCAMPC:
-    """A vehicle's MPC: built once (shared per spec), solved each step with warm start."""
+    """A vehicle's MPC: built once (shared per spec), solved each step with warm start.
+
+    :attr:`clock` is what the ``until`` of :meth:`solve` is read on (``time.perf_counter``
+    unless the solver chain injects another)."""
 
     def __init__(self, spec: MPCSpec) -> None:
         self.spec = spec
+        self.clock = time.perf_counter
         self._solver, self._stop = build_solver(spec)
         self._lbx, self._ubx = self._variable_bounds()
         self._lbg, self._ubg = self._constraint_bounds()
@@ -260,7 +266,7 @@ class OBCAMPC:
         self, problem: MPCProblem, start: WarmStart, until: float | None = None
     ) -> MPCSolution:
         """Solve once from ``start`` (clipped into the bounds), stopping at the
-        ``time.perf_counter()`` instant ``until`` (a missed deadline, None: no such stop); a
+        :attr:`clock` instant ``until`` (a missed deadline, None: no such stop); a
         failed evaluation is a status in the solution, never an exception."""
         p = problem
         lbx, ubx, lbg, ubg = self.bounds(p)
@@ -284,6 +290,7 @@ class OBCAMPC:
         if start.lam_x is not None and start.lam_g is not None:
             args["lam_x0"], args["lam_g0"] = start.lam_x, start.lam_g
         self._stop.until = float("inf") if until is None else until
+        self._stop.clock = self.clock
         try:
             result = self._solver(**args)
         except RuntimeError as exc:  # a failed evaluation: a status, never an exception

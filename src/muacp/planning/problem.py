@@ -139,9 +139,11 @@ TIMEOUT_STATUSES = (
     "Maximum_WallTime_Exceeded",
     "Maximum_CpuTime_Exceeded",
     "User_Requested_Stop",
+    "deadline",
 )
-"""IPOPT's statuses for a solve stopped by its iteration or time limit (the last: by the
-planning call's deadline, :class:`muacp.planning.mpc.WallClockStop`)."""
+"""Statuses of a solve stopped by its iteration or time limit: IPOPT's (``User_Requested_Stop``:
+by the planning call's deadline, :class:`muacp.planning.mpc.WallClockStop`) and the fast
+path's stop at that deadline (:data:`muacp.planning.sqp.DEADLINE`)."""
 
 
 @dataclass(frozen=True)
@@ -177,8 +179,9 @@ class MPCSolution:
 
     @property
     def timed_out(self) -> bool:
-        """IPOPT stopped at its deadline: its iteration cap (``solver.max_iter``) or its wall
-        time (``solver.deadline``)."""
+        """The solve stopped at a limit without a plan: IPOPT at its iteration cap
+        (``solver.max_iter``) or its wall time, either solver at the planning call's
+        deadline (``solver.deadline``)."""
         return self.status in TIMEOUT_STATUSES
 
 

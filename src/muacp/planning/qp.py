@@ -18,6 +18,8 @@ import numpy as np
 
 OPTIMAL = (1, 2)
 """DAQP's exit flags of a solved QP (2: optimal with soft constraints, which are not used)."""
+TIME_LIMIT = -7
+"""DAQP's exit flag of a QP stopped by its time limit."""
 
 
 class Buffered:
@@ -54,6 +56,7 @@ def solve_dense(
     bounds: tuple[np.ndarray, np.ndarray],
     box: tuple[np.ndarray, np.ndarray],
     dual_start: np.ndarray | None = None,
+    limits: tuple[int, float] | None = None,
 ) -> tuple[np.ndarray, bool, np.ndarray]:
     """``min 1/2 x'Hx + g'x`` s.t. ``lo <= A x <= hi`` (``bounds``) and ``lbx <= x <= ubx``
     (``box``), by DAQP; ``H`` symmetric positive definite ``(n, n)``, ``A`` ``(m, n)``,
@@ -65,12 +68,19 @@ def solve_dense(
         active set they mark (a start it cannot use is retried cold); the answer is the
         QP's optimum either way, within DAQP's tolerances (where the objective is nearly
         flat, two answers can differ more than round-off at the same objective)
+    :param limits: DAQP's own limits, ``(iter_limit, time_limit)``: active-set iterations
+        and wall time [s] (0: none); a QP that reaches either is not solved (a start from
+        ``dual_start`` stopped by the time limit is not retried: the time is spent); None:
+        DAQP's defaults
     """
     (lo, hi), (lbx, ubx) = bounds, box
     upper, lower = np.concatenate([ubx, hi]), np.concatenate([lbx, lo])
+    opts = {}
+    if limits is not None:
+        opts = {"iter_limit": int(limits[0]), "time_limit": float(limits[1])}
     if dual_start is not None:
-        x, _fval, flag, info = daqp.solve(h, g, a, upper, lower, dual_start=dual_start)
-        if flag in OPTIMAL:
-            return x, True, info["lam"]
-    x, _fval, flag, info = daqp.solve(h, g, a, upper, lower)
+        x, _fval, flag, info = daqp.solve(h, g, a, upper, lower, dual_start=dual_start, **opts)
+        if flag in OPTIMAL or flag == TIME_LIMIT:
+            return x, flag in OPTIMAL, info["lam"]
+    x, _fval, flag, info = daqp.solve(h, g, a, upper, lower, **opts)
     return x, flag in OPTIMAL, info["lam"]

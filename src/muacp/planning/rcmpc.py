@@ -22,7 +22,13 @@ Each step the vehicle runs the pipeline of Fig. 2, one part per job:
    (:mod:`muacp.planning.chain`: fast path, IPOPT fallback and hold, warm starts), an
    IPOPT fallback stopped at the call's deadline;
 4. the safety layer (:mod:`muacp.planning.safety`): the pre-collision check, and the backup
-   plan when it predicts a collision or the solver failed.
+   plan when it predicts a collision or the solver failed; when the ego's body already
+   overlaps a neighbour's (a start that is a collision), no solver runs and the backup is
+   taken (``backup:collision``, detail ``overlap``).
+
+The whole call, the optimizer's part included, ends within ``solver.deadline``
+(:mod:`muacp.planning.chain`): time is read on the solver chain's clock from the call's
+start, so the pipeline before the solve spends the optimizer's budget.
 
 A method without V2V (SEM, :attr:`muacp.planning.world.MethodProfile.cooperative` false)
 drops every message it is delivered before step 1, so no part of it hears one: not its
@@ -33,7 +39,6 @@ It never raises for a well-formed input: failures are statuses in the output.
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
@@ -64,7 +69,7 @@ from muacp.planning.reference import (
     nearer_slot,
     reference,
 )
-from muacp.planning.safety import BackupSettings, SafetyLayer
+from muacp.planning.safety import OVERLAP, BackupSettings, SafetyLayer
 from muacp.planning.setup import PlannerSetup, VehicleTask
 from muacp.planning.world import MessageScreen, PlanMemory
 from muacp.uncertainty.association import Associator
@@ -83,6 +88,8 @@ DEADLINE_RESERVE = 0.005
 """What of the planning call's deadline is kept for the safety check after the solve [s]."""
 _FAILED = MPCSolution(np.zeros((0, 4)), np.zeros((0, 2)), False, "fault:planner", 0, np.nan)
 """The solution of an optimizer forced to fail (:meth:`RCMPCPlanner.plan_failed`)."""
+_OVERLAPPING = MPCSolution(np.zeros((0, 4)), np.zeros((0, 2)), False, OVERLAP, 0, np.nan)
+"""The solution of a call whose ego body overlaps a neighbour's: no solver ran."""
 
 
 def at_rest(u_prev: np.ndarray, z0: np.ndarray) -> np.ndarray:
@@ -145,7 +152,7 @@ class RCMPCPlanner(Planner):
         return self._step(inp, solve=False)
 
     def _step(self, inp: PlannerInput, solve: bool) -> PlannerOutput:
-        started = time.perf_counter()
+        started = self.chain.clock()
         task, st = self.task, self.settings
         if not self.profile.cooperative:  # SEM has no V2V at all (SPEC 6): nor its formation
             inp = replace(inp, messages=())
@@ -181,7 +188,9 @@ class RCMPCPlanner(Planner):
             v_cap=None if v_cap is None else v_cap + CAP_TOLERANCE,
             regularizer=(alpha, float(ratios[0]), float(ratios[1])),
         )
-        if solve:
+        if solve and self.safety.overlaps(z0, nbrs):
+            result = ChainResult(_OVERLAPPING, "", False, 0.0)
+        elif solve:
             result = self.chain.solve(problem, slots.changed, self._until(started))
         else:
             result = ChainResult(_FAILED, "", False, 0.0)
@@ -208,8 +217,8 @@ class RCMPCPlanner(Planner):
         )
 
     def _until(self, started: float) -> float | None:
-        """The instant IPOPT must stop at: the deadline after the call ``started``, less what
-        the safety check after the solve needs."""
+        """The instant (on the chain's clock) every solver must stop at: the deadline after
+        the call ``started``, less what the safety check after the solve needs."""
         deadline = self.setup.solver.deadline
         return None if deadline is None else started + max(deadline - DEADLINE_RESERVE, 0.0)
 

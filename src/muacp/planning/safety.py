@@ -7,8 +7,11 @@ or ran past its deadline, or when the plan leaves the vehicle's lane corridor (t
 the corridor could not both be kept: the vehicle brakes in its lane rather than leaving it),
 or when the check predicts a collision and the backup plan intrudes less into the inflated
 neighbours than the plan does (a noisy box that jumped inside the margin cannot be escaped by
-braking either), the vehicle takes the backup plan: brake and car-follow in its current
-lane, i.e.
+braking either), the vehicle takes the backup plan. A vehicle whose body already overlaps a
+neighbour's (:meth:`SafetyLayer.overlaps`: a start that is a collision, a pile-up) takes it
+before any solver runs, with status :data:`OVERLAP`: no plan can keep a margin there, and
+the optimizer's separating planes are degenerate (its QPs grow slack rows and take far
+longer). The backup plan brakes and car-follows in the current lane, i.e.
 
 * lateral: steer back to the centre of the lane it is in, ``phi_des = -k_y (y - y_lane) / v``
   and ``delta = L k_phi (phi_des - phi) / v``;
@@ -46,6 +49,9 @@ K_Y = 0.8
 """Lateral gain of the backup's lane keeping [1/s]."""
 K_PHI = 2.0
 """Heading gain of the backup's lane keeping [1/s]."""
+OVERLAP = "overlap"
+"""Status of a planning call whose ego body overlaps a neighbour's now: no solver ran, the
+backup is taken (``backup:collision``)."""
 
 
 def footprints(states: np.ndarray, length: float, width: float) -> np.ndarray:
@@ -196,6 +202,8 @@ class SafetyLayer:
         when the solver failed or ran past its deadline, when the plan leaves the lane
         ``corridor`` (bounds on the centre at heading 0, as the MPC's road rows), or when it
         intrudes into a margin and the backup intrudes less; the solver's plan otherwise."""
+        if solution.status == OVERLAP:  # no solver ran: the bodies overlap already
+            return (Outcome.BACKUP_COLLISION, *self.backup_for(z0, u_prev, nbrs))
         if not solution.success:
             failed = Outcome.BACKUP_DEADLINE if solution.timed_out else Outcome.BACKUP_SOLVER
             return (failed, *self.backup_for(z0, u_prev, nbrs))
@@ -209,6 +217,23 @@ class SafetyLayer:
                 return Outcome.BACKUP_COLLISION, b_states, b_inputs
             return Outcome.MARGIN, states, inputs  # the backup would be no safer
         return Outcome.OK, states, inputs
+
+    def overlaps(self, z0: np.ndarray, nbrs: Neighbours) -> bool:
+        """Whether the ego's body at ``z0`` (driving frame) overlaps or touches a
+        neighbour's body now (row 0 of its prediction, its detected size): exact (Shapely)
+        for the pairs whose circumscribed circles meet."""
+        if len(nbrs.detections) == 0:
+            return False
+        geo = self.backup.geometry
+        now = np.asarray(nbrs.predictions, float)[:, 0, :3]
+        sizes = np.asarray(nbrs.sizes, float)
+        radii = 0.5 * (np.hypot(geo.length, geo.width) + np.hypot(sizes[:, 0], sizes[:, 1]))
+        close = np.hypot(*(now[:, :2] - np.asarray(z0, float)[:2]).T) <= radii
+        if not close.any():
+            return False
+        ego = footprints(np.asarray(z0, float)[None, :3], geo.length, geo.width)[0]
+        others = shapely.polygons(corners_of(now[close], sizes[close, 0], sizes[close, 1]))
+        return bool(shapely.intersects(ego, others).any())
 
     def corridor_excess(self, states: np.ndarray, corridor: tuple[float, float]) -> float:
         """How far [m] a plan reaches beyond the corridor over its whole horizon (a plan

@@ -41,6 +41,7 @@ inputs and a slack per relaxed pair) is solved by DAQP through its own interface
 from __future__ import annotations
 
 import functools
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -73,6 +74,9 @@ EDGE_TOLERANCE = 0.05
 pre-collision check's tolerance)."""
 ROW_SLACK = 0.1
 """Rows whose bound is this much beyond what the QP's box can reach are still kept [-]."""
+DEADLINE = "deadline"
+"""Status of a fast solve stopped at the planning call's deadline before it had a plan that
+meets every hard constraint (a timed-out solve, :attr:`MPCSolution.timed_out`)."""
 
 
 class Fixed(NamedTuple):
@@ -187,11 +191,21 @@ def build_fast(spec: MPCSpec) -> QPFunctions:
 
 
 class FastMPC:
-    """The SQP fast path for one MPC spec."""
+    """The SQP fast path for one MPC spec.
 
-    def __init__(self, spec: MPCSpec, settings: SolverSettings | None = None) -> None:
+    :param clock: the clock the deadline of :meth:`solve` is read on [s] (injectable so a
+        missed deadline can be tested without timing anything)
+    """
+
+    def __init__(
+        self,
+        spec: MPCSpec,
+        settings: SolverSettings | None = None,
+        clock: Callable[[], float] = time.perf_counter,
+    ) -> None:
         self.spec = spec
         self.settings = settings or SolverSettings()
+        self.clock = clock
         self.fn = build_fast(spec)
         self._sens = Buffered(self.fn.sensitivity)
         self._planes_fn = {True: Buffered(self.fn.planes), False: Buffered(self.fn.axes)}
@@ -389,7 +403,12 @@ class FastMPC:
         return np.concatenate([*lo, -self._rate]), np.concatenate([*hi, self._rate])
 
     def _solve_qp(
-        self, lin: Linearization, lbx, ubx, start: QPRecord | None = None
+        self,
+        lin: Linearization,
+        lbx,
+        ubx,
+        start: QPRecord | None = None,
+        seconds: float = 0.0,
     ) -> tuple[np.ndarray, bool, QPRecord]:
         """The QP step in the inputs: ``min 1/2 x'Hx + g'x + 1/2 sum w (e + e^2)`` (eq. 16
         and its penalties, halved as the Gauss-Newton ``H, g`` are) subject to
@@ -397,8 +416,10 @@ class FastMPC:
         that the iterate violates are relaxed by their slack ``e >= 0``. Rows that cannot
         bind inside the box (``|a|_1 max|x|`` from the bound) are left out. With ``start``
         (the last QP's record) DAQP starts from its multipliers, row by row; the record of
-        this QP is returned with the step."""
+        this QP is returned with the step. DAQP stops at ``solver.qp_iterations`` and, when
+        ``seconds > 0``, after that much wall time (a failed QP either way)."""
         nu = lbx.size
+        limits = (self.settings.qp_iterations, seconds)
         a, lba, uba = lin.jac, lin.lo - lin.rows, lin.hi - lin.rows
         reach = np.abs(a) @ np.maximum(np.abs(lbx), np.abs(ubx))
         keep = (lba > -reach - ROW_SLACK) | (uba < reach + ROW_SLACK)
@@ -417,6 +438,7 @@ class FastMPC:
                 (lo_k, hi_k),
                 (lbx, ubx),
                 _dual_start(start, nu, none, keys),
+                limits,
             )
             return x, ok, QPRecord(keys, none, lam)
         mark = np.zeros(lin.weight.size, bool)
@@ -446,16 +468,24 @@ class FastMPC:
                 np.concatenate([ubx, np.full(used.size, np.inf)]),
             ),
             _dual_start(start, nu, slack_keys, keys),
+            limits,
         )
         return x[:nu], ok, QPRecord(keys, slack_keys, lam)
 
     # -- the solve ---------------------------------------------------------------------------
-    def solve(self, problem: MPCProblem, u_guess: np.ndarray) -> MPCSolution:
-        """Solve from the input guess ``u_guess`` ``(N, 2)`` (clipped into eq. 8's range).
+    def solve(
+        self, problem: MPCProblem, u_guess: np.ndarray, until: float | None = None
+    ) -> MPCSolution:
+        """Solve from the input guess ``u_guess`` ``(N, 2)`` (clipped into eq. 8's range),
+        stopping at the instant ``until`` of :attr:`clock` (the planning call's deadline;
+        None: no such stop).
 
         With the motion regularizer (``problem.regularizer = (alpha_t, g_a, g_delta)``, the
         weight and the estimated response ratios), ``z_hat`` is the rollout of the inputs
-        scaled by the ratios; the solution has no IPOPT warm-start data."""
+        scaled by the ratios; the solution has no IPOPT warm-start data. Stopped at the
+        deadline, the solve keeps its last accepted iterate when that was linearized at the
+        exact planes and meets every hard constraint (as an iteration-capped solve does),
+        else it fails with status :data:`DEADLINE`."""
         st, n = self.settings, self.spec.horizon
         z0 = np.asarray(problem.z0, float)
         fixed = Fixed(
@@ -479,9 +509,13 @@ class FastMPC:
             planes = self._planes(states, problem.nb_poses, problem.nb_half, margins, exact)
             return self._linearize(inputs, (states, sens), fixed, planes, motion)
 
-        u, lin, status, it = self._iterate(u, at)
+        u, lin, status, it = self._iterate(u, at, until)
+        if lin is None:  # the deadline passed before any plan was accepted
+            return MPCSolution(np.zeros((0, 4)), np.zeros((0, 2)), False, DEADLINE, it, np.nan)
         ok = lin.hard_viol <= st.sqp_tolerance and status != "qp_failed"
-        if ok and status != "converged":
+        if status == DEADLINE:  # an accepted plan: kept if it meets every hard constraint
+            status = "feasible:deadline" if ok else DEADLINE
+        if ok and status not in ("converged", "feasible:deadline"):
             status = "feasible"
         if ok and lin.intrusion > st.sqp_tolerance:
             status += ":soft"  # margins relaxed: the pre-collision check has the last word
@@ -489,21 +523,31 @@ class FastMPC:
         return MPCSolution(plan, u.reshape(n, 2), bool(ok), status, it, lin.cost)
 
     def _iterate(
-        self, u: np.ndarray, at: Callable[..., Linearization]
-    ) -> tuple[np.ndarray, Linearization, str, int]:
+        self, u: np.ndarray, at: Callable[..., Linearization], until: float | None = None
+    ) -> tuple[np.ndarray, Linearization | None, str, int]:
         """The trust-region SQP from inputs ``u``, ``at(u, exact)`` linearizing: the last
         accepted inputs, their linearization at the exact planes, a status, the
-        iterations."""
+        iterations. Past the :attr:`clock` instant ``until`` no QP starts (each QP gets
+        DAQP's time limit of what is left), status :data:`DEADLINE`; the linearization is
+        then None unless an iterate had been accepted (linearized at the exact planes)."""
         st = self.settings
+        if until is not None and self.clock() >= until:
+            return u, None, DEADLINE, 0
         # the first linearization uses the separating axes; every later iterate, and the
         # plan returned, the exact planes
         lin = at(u, exact=False)
         exact, record = False, None
         trust, status, it = st.sqp_trust, "max_iterations", 0
         for it in range(1, st.sqp_iterations + 1):  # noqa: B007 - the count is reported
+            seconds = 0.0  # DAQP: no time limit
+            if until is not None:
+                seconds = until - self.clock()
+                if seconds <= 0.0:
+                    status = DEADLINE
+                    break
             lbx = np.maximum(self._lbu - u, -trust)
             ubx = np.minimum(self._ubu - u, trust)
-            step, ok, last = self._solve_qp(lin, lbx, ubx, record)
+            step, ok, last = self._solve_qp(lin, lbx, ubx, record, seconds)
             if ok and st.qp_warm_start:
                 record = last
             if not ok:
@@ -526,5 +570,7 @@ class FastMPC:
                     status = "no_progress"
                     break
         if not exact:  # never return a plan checked against the conservative planes only
+            if status == DEADLINE:
+                return u, None, status, it
             lin = at(u)
         return u, lin, status, it
