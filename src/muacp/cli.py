@@ -882,7 +882,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
                     f", {row['cpu_ratio_without_humans']:.2f}x the CPU without them"
                     if "cpu_ratio_without_humans" in row
                     else ""
-                ),
+                )
+                + f"; planning call p99 {row['call_p99_ms']:.1f} ms, largest "
+                f"{row['call_max_ms']:.1f} ms; backups {row['backups']} "
+                f"({row['deadline_backups']} backup:deadline)",
                 flush=True,
             )
         else:

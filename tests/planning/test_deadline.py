@@ -45,13 +45,30 @@ class Ticking:
         return self.now
 
 
-def _counting_qps(fast: FastMPC, monkeypatch) -> list[int]:
+class Manual:
+    """A clock that reads what it was last set to [s]."""
+
+    def __init__(self, now: float = 0.0) -> None:
+        self.now = now
+
+    def __call__(self) -> float:
+        return self.now
+
+    def set(self, now: float) -> None:
+        self.now = now
+
+
+def _counting_qps(fast: FastMPC, monkeypatch, after=None) -> list[int]:
+    """Counts the QPs of ``fast``; ``after()`` runs after each."""
     calls: list[int] = []
     solve_qp = fast._solve_qp
 
     def counted(*args, **kwargs):
         calls.append(1)
-        return solve_qp(*args, **kwargs)
+        result = solve_qp(*args, **kwargs)
+        if after is not None:
+            after()
+        return result
 
     monkeypatch.setattr(fast, "_solve_qp", counted)
     return calls
@@ -74,18 +91,68 @@ def test_fast_path_past_its_deadline_starts_no_qp_and_times_out(monkeypatch):
     assert free.success and free.iterations >= 1
 
 
+def _after_qps(clock: Manual, qps: int, now: float = 5.0):
+    """Sets ``clock`` to ``now`` once ``qps`` QPs have been solved."""
+    done = []
+
+    def tick() -> None:
+        done.append(1)
+        if len(done) >= qps:
+            clock.set(now)
+
+    return tick
+
+
 def test_fast_path_keeps_its_accepted_plan_at_the_deadline(monkeypatch):
-    """Stopped after one accepted step, the solve returns that iterate (checked at the exact
-    planes): a plan that meets every hard constraint, flagged ``feasible:deadline``."""
+    """Stopped in its second QP, the solve returns the iterate the first QP's step gave
+    (checked at the exact planes): a plan that meets every hard constraint, flagged
+    ``feasible:deadline``; the second QP's step is not evaluated."""
     spec = make_mpc_spec(horizon=20, slots=2)
-    fast = FastMPC(spec, clock=ScriptedClock(0.0, 0.0, 5.0))  # one QP, then past `until`
-    calls = _counting_qps(fast, monkeypatch)
+    clock = Manual()
+    fast = FastMPC(spec, clock=clock)
+    calls = _counting_qps(fast, monkeypatch, after=_after_qps(clock, 2))
     problem = lane_change_problem(spec, [], 0.8)
     sol = fast.solve(problem, np.zeros((20, 2)), until=1.0)
-    assert len(calls) == 1
+    assert len(calls) == 2 and sol.iterations == 2
     assert sol.success and sol.status == "feasible:deadline" and not sol.timed_out
     assert_feasible(sol, problem, spec)
-    assert np.abs(sol.inputs).max() > 0.0  # the step was taken: not the zero guess
+    assert np.abs(sol.inputs).max() > 0.0  # the first step was taken: not the zero guess
+    # stopped in its first QP, no step was ever accepted: a timed-out solve
+    clock = Manual()
+    first = FastMPC(spec, clock=clock)
+    _counting_qps(first, monkeypatch, after=_after_qps(clock, 1))
+    stopped = first.solve(problem, np.zeros((20, 2)), until=1.0)
+    assert not stopped.success and stopped.status == DEADLINE and stopped.timed_out
+    # the same solve with time to spare runs to its own end
+    free = FastMPC(spec).solve(problem, np.zeros((20, 2)), until=None)
+    assert free.success and free.iterations > 2 and "deadline" not in free.status
+
+
+def test_a_timed_out_plan_that_breaks_a_hard_constraint_is_not_kept(monkeypatch):
+    """The accepted iterate at the deadline is checked at its true rollout like any plan:
+    here the first QP's step is accepted (as above) and its rollout made to break a hard row by
+    0.3 m (a linearization error the QP could not see), so the solve fails with status
+    ``deadline``, a timed-out solve (the backup, no fallback); the same iterate within
+    ``solver.sqp_tolerance`` is kept."""
+    spec = make_mpc_spec(horizon=20, slots=2)
+    problem = lane_change_problem(spec, [], 0.8)
+    for excess, kept in ((0.3, False), (0.0, True)):
+        clock = Manual()
+        fast = FastMPC(spec, clock=clock)
+        _counting_qps(fast, monkeypatch, after=_after_qps(clock, 2))
+        iterate, seen = fast._iterate, []
+
+        def breaking(*args, _iterate=iterate, _excess=excess, _seen=seen, **kwargs):
+            u, lin, status, it = _iterate(*args, **kwargs)
+            _seen.append((lin, status))
+            return u, lin._replace(hard_viol=lin.hard_viol + _excess), status, it
+
+        monkeypatch.setattr(fast, "_iterate", breaking)
+        sol = fast.solve(problem, np.zeros((20, 2)), until=1.0)
+        ((lin, status),) = seen
+        assert status == DEADLINE and lin.hard_viol <= fast.settings.sqp_tolerance
+        assert sol.success is kept and sol.timed_out is not kept
+        assert sol.status == ("feasible:deadline" if kept else DEADLINE)
 
 
 def _planner_input(scenario, ego: str) -> PlannerInput:

@@ -28,6 +28,9 @@ simulated time. A scenario with human-driven vehicles (``mixed_6``) also runs wi
 right after (same fleet, same seed), and its row gives the ratio of the two CPU times
 (``cpu_ratio_without_humans``: what the humans cost, their drivers and the fleet's larger
 neighbour sets together).
+Each row also gives, over every fleet vehicle's planning calls, the p99 and the largest call
+(wall time of the whole call, against ``solver.deadline``) and the backups taken (all, and
+``backup:deadline``).
 """
 
 from __future__ import annotations
@@ -43,7 +46,7 @@ from muacp.experiments.metrics import footprint_polygons, pair_distances
 from muacp.models.prediction import constant_velocity
 from muacp.models.road import Road
 from muacp.planning.factory import make_planners
-from muacp.planning.interface import Planner, PlannerInput, PlannerOutput
+from muacp.planning.interface import Outcome, Planner, PlannerInput, PlannerOutput
 from muacp.scenario import load_scenario
 from muacp.simulation.simulator import Episode, Simulator
 
@@ -238,7 +241,8 @@ def solver_bench(
 
 def episode_bench(names=EPISODES, progress=None) -> list[dict[str, Any]]:
     """Wall and process CPU time of whole episodes of bundled scenarios (the solvers' build
-    included) against simulated time."""
+    included) against simulated time; the planning calls' p99 and largest wall time and the
+    backups taken."""
     rows = []
     for name in names:
         sc = load_scenario(name)
@@ -263,6 +267,8 @@ def _episode_row(name: str, sc: Scenario) -> dict[str, Any]:
     build = time.perf_counter() - start
     ep = Simulator(sc).run(planners, "muacp")
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    calls = [v.output for r in ep.records for v in r.vehicles]
+    call_ms = np.array([o.compute_time_s * 1e3 for o in calls])
     return {
         "config": "default",
         "scenario": name,
@@ -275,6 +281,11 @@ def _episode_row(name: str, sc: Scenario) -> dict[str, Any]:
         "real_time_factor": wall / (len(ep.records) * sc.dt),
         "cpu_s": cpu,
         "cpu_real_time_factor": cpu / (len(ep.records) * sc.dt),
+        "call_p99_ms": float(np.percentile(call_ms, 99)),
+        "call_max_ms": float(call_ms.max()),
+        "deadline_ms": None if sc.solver.deadline is None else sc.solver.deadline * 1e3,
+        "backups": int(sum(o.backup for o in calls)),
+        "deadline_backups": int(sum(o.status.outcome is Outcome.BACKUP_DEADLINE for o in calls)),
     }
 
 

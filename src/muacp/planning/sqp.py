@@ -74,6 +74,9 @@ EDGE_TOLERANCE = 0.05
 pre-collision check's tolerance)."""
 ROW_SLACK = 0.1
 """Rows whose bound is this much beyond what the QP's box can reach are still kept [-]."""
+LEAST_QP_TIME = 1.0e-6
+"""The time limit DAQP gets once the deadline has passed while the QP's rows were built: it
+stops at its first look at its clock [s]."""
 DEADLINE = "deadline"
 """Status of a fast solve stopped at the planning call's deadline before it had a plan that
 meets every hard constraint (a timed-out solve, :attr:`MPCSolution.timed_out`)."""
@@ -408,7 +411,7 @@ class FastMPC:
         lbx,
         ubx,
         start: QPRecord | None = None,
-        seconds: float = 0.0,
+        until: float | None = None,
     ) -> tuple[np.ndarray, bool, QPRecord]:
         """The QP step in the inputs: ``min 1/2 x'Hx + g'x + 1/2 sum w (e + e^2)`` (eq. 16
         and its penalties, halved as the Gauss-Newton ``H, g`` are) subject to
@@ -416,10 +419,9 @@ class FastMPC:
         that the iterate violates are relaxed by their slack ``e >= 0``. Rows that cannot
         bind inside the box (``|a|_1 max|x|`` from the bound) are left out. With ``start``
         (the last QP's record) DAQP starts from its multipliers, row by row; the record of
-        this QP is returned with the step. DAQP stops at ``solver.qp_iterations`` and, when
-        ``seconds > 0``, after that much wall time (a failed QP either way)."""
+        this QP is returned with the step. DAQP stops at ``solver.qp_iterations`` and at
+        the :attr:`clock` instant ``until`` (:meth:`_qp_limits`; a failed QP either way)."""
         nu = lbx.size
-        limits = (self.settings.qp_iterations, seconds)
         a, lba, uba = lin.jac, lin.lo - lin.rows, lin.hi - lin.rows
         reach = np.abs(a) @ np.maximum(np.abs(lbx), np.abs(ubx))
         keep = (lba > -reach - ROW_SLACK) | (uba < reach + ROW_SLACK)
@@ -438,7 +440,7 @@ class FastMPC:
                 (lo_k, hi_k),
                 (lbx, ubx),
                 _dual_start(start, nu, none, keys),
-                limits,
+                self._qp_limits(until),
             )
             return x, ok, QPRecord(keys, none, lam)
         mark = np.zeros(lin.weight.size, bool)
@@ -468,9 +470,17 @@ class FastMPC:
                 np.concatenate([ubx, np.full(used.size, np.inf)]),
             ),
             _dual_start(start, nu, slack_keys, keys),
-            limits,
+            self._qp_limits(until),
         )
         return x[:nu], ok, QPRecord(keys, slack_keys, lam)
+
+    def _qp_limits(self, until: float | None) -> tuple[int, float]:
+        """DAQP's limits of a QP that starts now (its rows built): ``solver.qp_iterations``
+        and the wall time left to ``until`` (at least :data:`LEAST_QP_TIME`: DAQP reads 0 as
+        no limit; None: no time limit) [-, s]."""
+        if until is None:
+            return self.settings.qp_iterations, 0.0
+        return self.settings.qp_iterations, max(until - self.clock(), LEAST_QP_TIME)
 
     # -- the solve ---------------------------------------------------------------------------
     def solve(
@@ -527,9 +537,10 @@ class FastMPC:
     ) -> tuple[np.ndarray, Linearization | None, str, int]:
         """The trust-region SQP from inputs ``u``, ``at(u, exact)`` linearizing: the last
         accepted inputs, their linearization at the exact planes, a status, the
-        iterations. Past the :attr:`clock` instant ``until`` no QP starts (each QP gets
-        DAQP's time limit of what is left), status :data:`DEADLINE`; the linearization is
-        then None unless an iterate had been accepted (linearized at the exact planes)."""
+        iterations (the QPs solved). Past the :attr:`clock` instant ``until`` no QP starts
+        and the step of a QP that ended past it is not evaluated (each QP gets DAQP's time
+        limit of what is left), status :data:`DEADLINE`; the linearization is then None
+        unless an iterate had been accepted (linearized at the exact planes)."""
         st = self.settings
         if until is not None and self.clock() >= until:
             return u, None, DEADLINE, 0
@@ -539,15 +550,15 @@ class FastMPC:
         exact, record = False, None
         trust, status, it = st.sqp_trust, "max_iterations", 0
         for it in range(1, st.sqp_iterations + 1):  # noqa: B007 - the count is reported
-            seconds = 0.0  # DAQP: no time limit
-            if until is not None:
-                seconds = until - self.clock()
-                if seconds <= 0.0:
-                    status = DEADLINE
-                    break
+            if until is not None and self.clock() >= until:
+                status, it = DEADLINE, it - 1  # the QPs solved
+                break
             lbx = np.maximum(self._lbu - u, -trust)
             ubx = np.minimum(self._ubu - u, trust)
-            step, ok, last = self._solve_qp(lin, lbx, ubx, record, seconds)
+            step, ok, last = self._solve_qp(lin, lbx, ubx, record, until)
+            if until is not None and self.clock() >= until:  # its step is not evaluated
+                status = DEADLINE
+                break
             if ok and st.qp_warm_start:
                 record = last
             if not ok:
