@@ -104,6 +104,7 @@ def _run_cli(*args, cwd):
         (["run", "lane_change_3", "--set", "planner.horizn=30"], "planner.horizn: unknown key"),
         (["run", "lane_change_3", "--set", "planner.horizon=0"], "planner.horizon: must be"),
         (["run", "lane_change_3", "--set", "planner.horizon=[1"], "--set planner.horizon: value"),
+        (["run", "lane_change_3", "--set", "planner.formation_gap=8"], "planner.formation_gap:"),
     ],
 )
 def test_bad_input_is_one_line_exit_2(tmp_path, args, needle):

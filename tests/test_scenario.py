@@ -186,9 +186,56 @@ def test_a_formation_gap_that_cannot_hold_the_fleet_is_refused():
     """Two 12 m trucks need 12 m + the 2 m standstill gap between their centres."""
     with pytest.raises(ScenarioError, match=r"planner\.formation_gap: 10\.0 m .*needs >= 14 m"):
         load_scenario("interaction_trucks", {"planner.formation_gap": 10.0})
-    ok = load_scenario("interaction_trucks", {"planner.formation_gap": 14.0})
-    assert ok.planner.formation_gap == 14.0
     assert load_scenario("interaction_trucks").planner.formation_gap is None  # time-gap slots
+
+
+def _fleet(gap: float, speed: float, length: float = 4.5, form: dict | None = None):
+    """An LV at ``speed`` and two FVs of ``length``, slots ``gap`` apart."""
+    from muacp.scenario import scenario_from_dict
+
+    truck = {"length": length, "width": 2.5, "lf": 2.5, "lr": 3.5} if length > 5 else None
+    fvs = [
+        {"id": f"fv{k}", "role": "FV", "lane": k, "x": 20.0 - 25.0 * k, "v": speed} for k in (1, 2)
+    ]
+    if truck:
+        for fv in fvs:
+            fv["geometry"] = truck
+    lv = {"id": "lv", "role": "LV", "lane": 0, "x": 30.0, "v": speed}
+    data = {"name": "gap", "planner": {"formation_gap": gap}, "vehicles": [lv, *fvs]}
+    if form:
+        data["formation"] = form
+    return scenario_from_dict(data)
+
+
+@pytest.mark.parametrize(
+    ("length", "speed", "gap", "need"),
+    [
+        # 4.5 m cars: 4.5 + d_min 0.5 + s_0 2 + T_a 0.4 * v
+        (4.5, 20.0, 8.0, 15.0),  # a 3.5 m bumper gap, 0.17 s
+        (4.5, 25.0, 12.0, 17.0),  # 7.5 m, 0.3 s
+        (4.5, 15.0, 12.0, 13.0),
+        # two 12 m trucks at 15 m/s: 12 + 0.5 + 2 + 6 (14 m held them with s_0 between)
+        (12.0, 15.0, 14.0, 20.5),
+    ],
+)
+def test_a_formation_gap_below_the_gap_acceptance_is_refused(length, speed, gap, need):
+    """A fixed gap whose bumper gap at the fleet's speed is below what the merge accepts
+    (``d_min + s_0 + T_a v``) would leave every FV waiting for good: refused, naming the
+    field and the least gap; the least gap itself loads."""
+    with pytest.raises(ScenarioError, match=rf"planner\.formation_gap: {gap} m .*gap acceptance"):
+        _fleet(gap, speed, length)
+    with pytest.raises(ScenarioError, match=rf"needs >= {need:g} m"):
+        _fleet(need - 0.01, speed, length)
+    assert _fleet(need, speed, length).planner.formation_gap == need
+
+
+def test_a_formation_gap_below_the_least_final_headway_is_refused():
+    """With ``min_headway`` 1 s at 15 m/s a success needs 15 m bumper to bumper (above the
+    gap acceptance's 0.5 + 2 + 0.4 * 15 = 8.5 m): 4.5 + 15 = 19.5 m between centres."""
+    form = {"min_headway": 1.0, "time_gap": 1.0}
+    with pytest.raises(ScenarioError, match=r"below min_headway \* v = 15 m .*needs >= 19\.5 m"):
+        _fleet(19.0, 15.0, form=form)
+    assert _fleet(19.5, 15.0, form=form).planner.formation_gap == 19.5
 
 
 def test_slots_that_could_never_make_a_formation_are_refused():

@@ -667,23 +667,44 @@ class Scenario:
                 listed.add(name)
 
     def _check_formation_gap(self) -> None:
-        """A fixed formation gap must hold the two longest vehicles of every fleet (the
-        slots are assigned from the states, so any two may end up neighbours) with the
-        standstill gap between them."""
+        """A fixed formation gap must leave, between the two longest vehicles of every
+        fleet (the slots are assigned from the states, so any two may end up neighbours),
+        a bumper gap that the standstill gap, the merge's gap acceptance and the least
+        final headway all allow at the fleet's speed (its LV's ``speed``, else its start
+        speed): ``max(s_0, d_min + s_0 + T_a v, h_min v)``; a smaller one deadlocks (no FV
+        can ever merge into its slot) or can never count as a formation."""
         gap = self.planner.formation_gap
         if gap is None:
             return
+        form = self.formation
         for fleet in sorted({v.fleet for v in self.vehicles}):
             lengths = sorted(v.geometry.length for v in self.vehicles if v.fleet == fleet)
             if len(lengths) < 2:
                 continue
-            need = 0.5 * (lengths[-1] + lengths[-2]) + self.formation.standstill_gap
+            bodies = 0.5 * (lengths[-1] + lengths[-2])
+            need = bodies + form.standstill_gap
             if gap < need:
                 raise ValueError(
                     f"planner.formation_gap: {gap} m cannot hold fleet {fleet!r} (needs >= "
                     f"{need:g} m: vehicles of {lengths[-1]:g} m and {lengths[-2]:g} m with "
-                    f"formation.standstill_gap {self.formation.standstill_gap:g} m between)"
+                    f"formation.standstill_gap {form.standstill_gap:g} m between)"
                 )
+            lv = next(v for v in self.vehicles if v.fleet == fleet and v.role == "LV")
+            speed = lv.v if lv.speed is None else lv.speed
+            bumper = gap - bodies
+            for rule, need_bumper in (
+                (
+                    "the gap acceptance d_min + standstill_gap + accept_time * v",
+                    self.planner.d_min + form.standstill_gap + form.accept_time * speed,
+                ),
+                ("min_headway * v", form.min_headway * speed),
+            ):
+                if bumper < need_bumper - 1e-9:
+                    raise ValueError(
+                        f"planner.formation_gap: {gap} m leaves fleet {fleet!r} a {bumper:g} "
+                        f"m bumper gap at {speed:g} m/s, below {rule} = {need_bumper:g} m "
+                        f"(needs >= {bodies + need_bumper:g} m; null: time-gap slots)"
+                    )
 
     def vehicle(self, vehicle_id: str) -> VehicleSpec:
         """The spec of ``vehicle_id`` (a fleet vehicle or a human-driven one)."""
