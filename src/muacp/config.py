@@ -119,7 +119,9 @@ class PlannerSettings:
     :param model: dynamics inside the MPC: ``exact`` (eq. 2) or ``small_angle`` (eq. 11)
     :param d_min: minimum safe distance between footprints, eq. (13)-(14) [m]
     :param formation_gap: a fixed centre-to-centre gap between formation slots (the paper's
-        reading) [m]; None (the default) spaces slots by the ``formation`` block's time gap
+        reading) [m]; None (the default) spaces slots by the ``formation`` block's time gap;
+        a gap that the standstill gap, the merge's gap acceptance or ``min_headway`` at the
+        fleet's speed cannot allow is refused by the scenario
     :param max_neighbours: OBCA neighbour slots of each vehicle's MPC, fixed at build [-]
     :param neighbour_range: vehicles farther than this get no slot [m]
     :param check_steps: plan steps checked by the pre-collision check; 0 turns the check off

@@ -79,3 +79,28 @@ def test_plane_bench_times_both_and_checks_they_agree():
     for r in rows:
         assert r["pairs"] == 10 and r["vm_us"] > 0 and r["compiled_us"] > 0
         assert r["identical"] and r["compiled"] == (compiler() is not None)
+
+
+def test_episode_rows_report_the_largest_planning_call_and_the_backups(monkeypatch):
+    """The episode part's calls are every vehicle's: its largest is the largest
+    ``compute_time_s`` of the episode's records, its backups theirs."""
+    from muacp.experiments import bench
+    from muacp.scenario import load_scenario
+
+    seen = []
+    run = bench.Simulator.run
+
+    def kept(self, *args, **kwargs):
+        seen.append(run(self, *args, **kwargs))
+        return seen[-1]
+
+    monkeypatch.setattr(bench, "load_scenario", lambda name: load_scenario(name, {"steps": 5}))
+    monkeypatch.setattr(bench.Simulator, "run", kept)
+    (row,) = bench.episode_bench(("lane_change_3",))
+    outs = [v.output for r in seen[0].records for v in r.vehicles]
+    assert len(outs) == 15 and row["deadline_ms"] == 50.0
+    assert row["call_max_ms"] == max(o.compute_time_s for o in outs) * 1e3
+    assert 0.0 < row["call_p99_ms"] <= row["call_max_ms"]
+    assert (
+        row["backups"] == sum(o.backup for o in outs) and row["deadline_backups"] <= row["backups"]
+    )
