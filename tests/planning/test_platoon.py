@@ -254,32 +254,43 @@ def test_a_missed_deadline_is_a_backup():
     sc = replace(sc, solver=replace(sc.solver, name="ipopt", deadline=1e-6))
     out = make_planners(sc)["fv"].plan(_input(sc, "fv"))
     assert out.status.outcome is Outcome.BACKUP_DEADLINE and out.backup
-    assert out.status.detail == "User_Requested_Stop"  # stopped by the call's deadline
+    assert out.status.detail == "deadline"  # past the call's deadline: IPOPT never started
     assert out.status.solver_failed and np.isfinite(out.trajectory).all()
 
 
 def test_the_deadline_counts_from_the_start_of_the_planning_call(monkeypatch):
-    """A fast path that fails after using up the call's 40 ms: the IPOPT fallback gets no
-    time of its own (its ``max_wall_time`` alone would allow 40 ms more) and stops at its
-    first iteration, and the vehicle takes the backup."""
-    import time
-
+    """A fast path that fails after using up the call's 40 ms (on the chain's clock, set
+    forward by the stand-in solve): no IPOPT fallback starts (its ``max_wall_time`` alone
+    would allow 40 ms more), and the vehicle takes the backup."""
     from muacp.planning.sqp import FastMPC
 
     sc = _two(4.5)
     sc = replace(sc, solver=replace(sc.solver, deadline=0.04))
     planner = make_planners(sc)["fv"]
+    now = [0.0]
+    planner.chain.clock = lambda: now[0]
     real = FastMPC.solve
 
-    def slow_failure(self, problem, guess):
-        time.sleep(0.045)
+    def slow_failure(self, problem, guess, until=None):
+        now[0] += 0.045
         return replace(real(self, problem, guess), success=False, status="slow")
 
     monkeypatch.setattr(FastMPC, "solve", slow_failure)
     out = planner.plan(_input(sc, "fv"))
-    assert out.status.fallback and out.status.detail == "User_Requested_Stop"
-    assert out.iterations <= 1
+    assert not out.status.fallback and out.status.detail == "deadline"
     assert out.status.outcome is Outcome.BACKUP_DEADLINE and out.backup
+    # a stand-in solve of 5 ms leaves the fallback 30 ms: IPOPT starts (its status is its
+    # own, whatever its real-time max_wall_time made of it)
+    now[0] = 0.0
+
+    def quick_failure(self, problem, guess, until=None):
+        now[0] += 0.005
+        return replace(real(self, problem, guess), success=False, status="slow")
+
+    monkeypatch.setattr(FastMPC, "solve", quick_failure)
+    out = planner.plan(_input(sc, "fv"))
+    assert out.status.fallback and out.status.solver in ("ipopt", "reference")
+    assert out.status.detail not in ("deadline", "slow")
 
 
 def test_sem_hears_no_v2v_not_even_its_leaders_slot_order():
