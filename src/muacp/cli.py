@@ -863,6 +863,25 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _episode_line(row: dict) -> str:
+    """The line ``muacp bench`` prints for an episode row."""
+    return (
+        f"episode {row['scenario']:<14} {row['vehicles']:>3} vehicles"
+        + (f" among {row['humans']} humans" if row.get("humans") else "")
+        + f": {row['wall_s']:.2f} s wall for {row['sim_s']:.2f} s simulated "
+        f"({row['real_time_factor']:.2f}x real time); CPU {row['cpu_s']:.2f} s "
+        f"({row['cpu_real_time_factor']:.2f}x)"
+        + (
+            f", {row['cpu_ratio_without_humans']:.2f}x the CPU without them"
+            if "cpu_ratio_without_humans" in row
+            else ""
+        )
+        + f"; planning call p99 {row['call_p99_ms']:.1f} ms, largest "
+        f"{row['call_max_ms']:.1f} ms; backups {row['backups']} "
+        f"({row['deadline_backups']} backup:deadline)"
+    )
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from muacp.experiments.bench import episode_bench, ratios, solver_bench
     from muacp.experiments.outputs import check_writable
@@ -872,22 +891,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     def show(row: dict) -> None:
         if "scenario" in row:
-            print(
-                f"episode {row['scenario']:<14} {row['vehicles']:>3} vehicles"
-                + (f" among {row['humans']} humans" if row.get("humans") else "")
-                + f": {row['wall_s']:.2f} s wall for {row['sim_s']:.2f} s simulated "
-                f"({row['real_time_factor']:.2f}x real time); CPU {row['cpu_s']:.2f} s "
-                f"({row['cpu_real_time_factor']:.2f}x)"
-                + (
-                    f", {row['cpu_ratio_without_humans']:.2f}x the CPU without them"
-                    if "cpu_ratio_without_humans" in row
-                    else ""
-                )
-                + f"; planning call p99 {row['call_p99_ms']:.1f} ms, largest "
-                f"{row['call_max_ms']:.1f} ms; backups {row['backups']} "
-                f"({row['deadline_backups']} backup:deadline)",
-                flush=True,
-            )
+            print(_episode_line(row), flush=True)
         else:
             print(
                 f"{row['config']:<9} N={row['N']:<3} M={row['neighbours']:<3} "

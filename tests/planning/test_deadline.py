@@ -242,8 +242,9 @@ def _counting_solves(planners, monkeypatch) -> list[str]:
 
 
 def test_overlaps_is_exact_at_the_touching_distance():
-    """Two 4.5 m x 1.8 m bodies side by side in x touch at a centre distance of 4.5 m (and,
-    turned by 90 degrees, at (4.5 + 1.8) / 2 = 3.15 m)."""
+    """Two 4.5 m x 1.8 m bodies one behind the other touch at a centre distance of 4.5 m
+    (and, the other turned by 90 degrees, at (4.5 + 1.8) / 2 = 3.15 m); only a body ahead or
+    level counts."""
     sc = make_scenario()
     safety = make_planners(sc)["fv"].safety
     z0 = np.array([0.0, 0.0, 0.0, 10.0])
@@ -253,25 +254,31 @@ def test_overlaps_is_exact_at_the_touching_distance():
         det = Detection("n", np.array([x, 0.0, phi, 10.0]), 4.5, 1.8, 1.0, "fv")
         return Neighbours((det,), pred, np.zeros((1, 30)), None)
 
-    assert safety.overlaps(z0, nbrs(4.49)) and safety.overlaps(z0, nbrs(-4.49))
-    assert not safety.overlaps(z0, nbrs(4.51)) and not safety.overlaps(z0, nbrs(-4.51))
+    assert safety.overlaps(z0, nbrs(4.49)) and not safety.overlaps(z0, nbrs(4.51))
     assert safety.overlaps(z0, nbrs(3.14, np.pi / 2))
     assert not safety.overlaps(z0, nbrs(3.16, np.pi / 2))
+    assert safety.overlaps(z0, nbrs(0.0))  # level with the ego
+    assert not safety.overlaps(z0, nbrs(-4.49))  # from behind: braking would not end it
     assert not safety.overlaps(z0, Neighbours((), np.zeros((0, 31, 4)), np.zeros((0, 30)), None))
 
 
 def test_an_overlapping_start_takes_the_backup_before_any_solver(monkeypatch):
-    """Bodies 3 m apart in a lane overlap: every planner takes the backup at once (no
-    solve), ``backup:collision`` with detail ``overlap``; 12 m apart, every one solves."""
+    """Bodies 3 m apart in a lane overlap: every planner with a body overlapping ahead takes
+    the backup at once (no solve), ``backup:collision`` with detail ``overlap``; each lane's
+    first vehicle, overlapped only from behind, solves; 12 m apart, every one solves."""
     sc = _pile_up(12, spacing=1.0, steps=1)  # 3 m apart in each lane
     planners = make_planners(sc)
     calls = _counting_solves(planners, monkeypatch)
+    firsts = {"v0", "v1", "v2"}  # the first of lanes 0, 1 and 2
     for vid in planners:
         out = planners[vid].plan(_planner_input(sc, vid))
+        if vid in firsts:
+            assert out.status.detail != OVERLAP
+            continue
         assert out.status.outcome is Outcome.BACKUP_COLLISION and out.backup
         assert out.status.detail == OVERLAP and out.status.solver == ""
         assert out.control[0] <= 0.0  # the backup brakes
-    assert calls == []
+    assert sorted(calls) == sorted(firsts)
     spread = _pile_up(6, spacing=4.0, steps=1)  # 12 m apart in each lane
     planners = make_planners(spread)
     calls = _counting_solves(planners, monkeypatch)
@@ -283,16 +290,20 @@ def test_an_overlapping_start_takes_the_backup_before_any_solver(monkeypatch):
 @pytest.mark.slow
 def test_a_piled_up_start_of_200_vehicles_ends_with_backups_recorded(monkeypatch):
     """200 bodies 1 m apart in three lanes (each overlapping its lane's next): the 2-step
-    episode ends with every call the backup, recorded as ``backup:collision`` with detail
-    ``overlap``, and no solver ran (a solve there took six QPs of about 120 ms each)."""
+    episode ends with every call but those of the lanes' first vehicles the backup,
+    recorded as ``backup:collision`` with detail ``overlap``, and no solver ran for them (a
+    solve there took six QPs of about 120 ms each)."""
     from muacp.simulation.simulator import Simulator
 
     sc = _pile_up(200)
     planners = make_planners(sc)
     calls = _counting_solves(planners, monkeypatch)
     ep = Simulator(sc).run(planners, "muacp")
-    outs = [v.output for r in ep.records for v in r.vehicles]
-    assert len(ep.records) == 2 and len(outs) == 400
-    assert calls == []
-    assert all(o.backup and o.status.outcome is Outcome.BACKUP_COLLISION for o in outs)
-    assert {o.status.detail for o in outs} == {OVERLAP}
+    assert len(ep.records) == 2
+    firsts = {"v0", "v1", "v2"}
+    assert sorted(calls) == sorted([*firsts, *firsts])  # one solve a step each
+    for record in ep.records:
+        for vid, v in zip(ep.ids, record.vehicles, strict=True):
+            if vid not in firsts:
+                assert v.output.backup and v.output.status.outcome is Outcome.BACKUP_COLLISION
+                assert v.output.status.detail == OVERLAP

@@ -8,10 +8,11 @@ the corridor could not both be kept: the vehicle brakes in its lane rather than 
 or when the check predicts a collision and the backup plan intrudes less into the inflated
 neighbours than the plan does (a noisy box that jumped inside the margin cannot be escaped by
 braking either), the vehicle takes the backup plan. A vehicle whose body already overlaps a
-neighbour's (:meth:`SafetyLayer.overlaps`: a start that is a collision, a pile-up) takes it
-before any solver runs, with status :data:`OVERLAP`: no plan can keep a margin there, and
-the optimizer's separating planes are degenerate (its QPs grow slack rows and take far
-longer). The backup plan brakes and car-follows in the current lane, i.e.
+neighbour's level with it or ahead (:meth:`SafetyLayer.overlaps`: a start that is a
+collision, a pile-up) takes it before any solver runs, with status :data:`OVERLAP`: no plan
+can keep a margin there, and the optimizer's separating planes are degenerate (its QPs grow
+slack rows and take far longer). The backup plan brakes and car-follows in the current
+lane, i.e.
 
 * lateral: steer back to the centre of the lane it is in, ``phi_des = -k_y (y - y_lane) / v``
   and ``delta = L k_phi (phi_des - phi) / v``;
@@ -219,19 +220,22 @@ class SafetyLayer:
         return Outcome.OK, states, inputs
 
     def overlaps(self, z0: np.ndarray, nbrs: Neighbours) -> bool:
-        """Whether the ego's body at ``z0`` (driving frame) overlaps or touches a
-        neighbour's body now (row 0 of its prediction, its detected size): exact (Shapely)
-        for the pairs whose circumscribed circles meet."""
+        """Whether the ego's body at ``z0`` (driving frame) overlaps or touches the body of
+        a neighbour level with it or ahead (centre not behind the ego's), now: row 0 of its
+        prediction, its detected size; exact (Shapely) for the pairs whose circumscribed
+        circles meet. A body overlapping from behind does not count: braking, the backup,
+        would not end that overlap, the optimizer may."""
         if len(nbrs.detections) == 0:
             return False
         geo = self.backup.geometry
+        z0 = np.asarray(z0, float)
         now = np.asarray(nbrs.predictions, float)[:, 0, :3]
         sizes = np.asarray(nbrs.sizes, float)
         radii = 0.5 * (np.hypot(geo.length, geo.width) + np.hypot(sizes[:, 0], sizes[:, 1]))
-        close = np.hypot(*(now[:, :2] - np.asarray(z0, float)[:2]).T) <= radii
+        close = (np.hypot(*(now[:, :2] - z0[:2]).T) <= radii) & (now[:, 0] >= z0[0])
         if not close.any():
             return False
-        ego = footprints(np.asarray(z0, float)[None, :3], geo.length, geo.width)[0]
+        ego = footprints(z0[None, :3], geo.length, geo.width)[0]
         others = shapely.polygons(corners_of(now[close], sizes[close, 0], sizes[close, 1]))
         return bool(shapely.intersects(ego, others).any())
 
