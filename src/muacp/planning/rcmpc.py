@@ -23,8 +23,9 @@ Each step the vehicle runs the pipeline of Fig. 2, one part per job:
    IPOPT fallback stopped at the call's deadline;
 4. the safety layer (:mod:`muacp.planning.safety`): the pre-collision check, and the backup
    plan when it predicts a collision or the solver failed; when the ego's body already
-   overlaps a neighbour's (a start that is a collision), no solver runs and the backup is
-   taken (``backup:collision``, detail ``overlap``).
+   overlaps a neighbour's ahead or level with it (a start that is a collision), the call
+   goes from its neighbour set straight to the backup (``backup:collision``, detail
+   ``overlap``): no formation step, reference or solve, and the slot order kept.
 
 The whole call, the optimizer's part included, ends within ``solver.deadline``
 (:mod:`muacp.planning.chain`): time is read on the solver chain's clock from the call's
@@ -165,6 +166,48 @@ class RCMPCPlanner(Planner):
         ratios = self.estimator.update(inp.ego, u_prev)
         u_prev = at_rest(u_prev, z0)
         nbrs = observe(inp, task, self.profile, st, self._reach, self.dt, self.memory, self.tracker)
+        if solve and self.safety.overlaps(z0, nbrs):  # a collision already: the backup at once
+            order, bounds = self.platoon.order, None
+            result = ChainResult(_OVERLAPPING, "", False, 0.0)
+        else:
+            order, bounds, nbrs, result = self._solve(
+                inp, (z0, u_prev, ratios), nbrs, solve, started
+            )
+        sol = result.solution
+        outcome, states, inputs = self.safety.check(sol, z0, u_prev, nbrs, bounds)
+        status = PlanStatus(
+            outcome=outcome,
+            solver=result.solver,
+            fallback=result.fallback,
+            soft=sol.soft,
+            detail=sol.status,
+        )
+        self.chain.remember(sol, status.backup)
+        return PlannerOutput(
+            control=inputs[0].copy(),
+            trajectory=to_global(states, task.direction),
+            inputs=inputs,
+            status=status,
+            iterations=sol.iterations,
+            margins={d.id: float(nbrs.margins[i, 0]) for i, d in enumerate(nbrs.detections)},
+            formation=order,
+            solve_time_s=result.solve_time_s,
+            rejected=rejected,
+        )
+
+    def _solve(
+        self,
+        inp: PlannerInput,
+        ego_state: tuple[np.ndarray, np.ndarray, np.ndarray],
+        nbrs: Neighbours,
+        solve: bool,
+        started: float,
+    ) -> tuple[tuple[str, ...], tuple[float, float], Neighbours, ChainResult]:
+        """Steps 1-3 after the neighbour set: the slot order, the lane corridor's bounds,
+        the neighbours with their headway margins and the solver chain's result (``solve``
+        false: an optimizer forced to fail); ``ego_state`` is ``(z0, u_prev, ratios)``."""
+        task, st = self.task, self.settings
+        z0, u_prev, ratios = ego_state
         order = self.platoon.update_order(inp, nbrs)
         goal = self.platoon.lateral_goal(z0, nbrs, st.horizon, self.dt)
         corridor = self.platoon.corridor(z0, goal)
@@ -188,33 +231,11 @@ class RCMPCPlanner(Planner):
             v_cap=None if v_cap is None else v_cap + CAP_TOLERANCE,
             regularizer=(alpha, float(ratios[0]), float(ratios[1])),
         )
-        if solve and self.safety.overlaps(z0, nbrs):
-            result = ChainResult(_OVERLAPPING, "", False, 0.0)
-        elif solve:
+        if solve:
             result = self.chain.solve(problem, slots.changed, self._until(started))
         else:
             result = ChainResult(_FAILED, "", False, 0.0)
-        sol = result.solution
-        outcome, states, inputs = self.safety.check(sol, z0, u_prev, nbrs, corridor.bounds)
-        status = PlanStatus(
-            outcome=outcome,
-            solver=result.solver,
-            fallback=result.fallback,
-            soft=sol.soft,
-            detail=sol.status,
-        )
-        self.chain.remember(sol, status.backup)
-        return PlannerOutput(
-            control=inputs[0].copy(),
-            trajectory=to_global(states, task.direction),
-            inputs=inputs,
-            status=status,
-            iterations=sol.iterations,
-            margins={d.id: float(nbrs.margins[i, 0]) for i, d in enumerate(nbrs.detections)},
-            formation=order,
-            solve_time_s=result.solve_time_s,
-            rejected=rejected,
-        )
+        return order, corridor.bounds, nbrs, result
 
     def _until(self, started: float) -> float | None:
         """The instant (on the chain's clock) every solver must stop at: the deadline after
