@@ -116,7 +116,9 @@ class PlannerSettings:
     :param model: dynamics inside the MPC: ``exact`` (eq. 2) or ``small_angle`` (eq. 11)
     :param d_min: minimum safe distance between footprints, eq. (13)-(14) [m]
     :param formation_gap: a fixed centre-to-centre gap between formation slots (the paper's
-        reading) [m]; None (the default) spaces slots by the ``formation`` block's time gap
+        reading) [m]; None (the default) spaces slots by the ``formation`` block's time gap;
+        a gap that the standstill gap, the merge's gap acceptance or ``min_headway`` at the
+        fleet's speed cannot allow is refused by the scenario
     :param max_neighbours: OBCA neighbour slots of each vehicle's MPC, fixed at build [-]
     :param neighbour_range: vehicles farther than this get no slot [m]
     :param check_steps: plan steps checked by the pre-collision check; 0 turns the check off
@@ -238,19 +240,26 @@ class SolverSettings:
     :param sqp_tolerance: largest hard-constraint violation of an accepted fast plan; a
         margin intrusion beyond it marks the plan soft [m, rad, m/s]
     :param sqp_step_tol: the SQP stops when no input moves more than this [m/s^2 or rad]
-    :param deadline: wall time a planning call may take: an IPOPT fallback stops once the
-        call has run ``deadline`` less 5 ms (kept for the safety check), and no IPOPT solve
-        runs longer than ``deadline`` (its ``max_wall_time``); the safety net behind
-        ``max_iter`` on a loaded machine (it makes a run depend on the machine's speed, so
-        it sits above what ``max_iter`` iterations take); past it the solve counts as failed
-        and the backup plan is taken, ``backup:deadline`` [s]; None: no deadline (the
-        benchmark's plain-IPOPT reference)
+    :param deadline: wall time a planning call may take: the whole call's optimizer, fast
+        path and IPOPT fallback alike, stops once the call has run ``deadline`` less 5 ms
+        (kept for the safety check): the SQP between its QPs and each QP by DAQP's time
+        limit, IPOPT by its iteration hook, and no IPOPT solve runs longer than
+        ``deadline`` (its ``max_wall_time``); the safety net behind ``max_iter`` and
+        ``sqp_iterations`` on a loaded machine (it makes a run depend on the machine's
+        speed, so it sits above what those iterations take); a fast solve stopped there
+        keeps its last accepted plan when that plan meets every hard constraint, otherwise
+        the solve counts as failed, no fallback runs, and the backup plan is taken,
+        ``backup:deadline`` [s]; None: no deadline (the benchmark's plain-IPOPT reference)
     :param qp_warm_start: start each QP of a fast solve after the first from the last QP's
         multipliers, matched row by row (:mod:`muacp.planning.sqp`): far fewer DAQP
         iterations where many rows bind (soft margins), the same QP optima within DAQP's
         tolerances (plans can differ at the SQP's step tolerance where the penalized
         objective is flat); off by default: with it on, the suites keep their successes
         but the fast path falls back to IPOPT more often (README, "Session 12")
+    :param qp_iterations: DAQP's active-set iteration limit per QP of a fast solve (a QP
+        that reaches it is a failed QP: the trust region shrinks); the QPs of one solve are
+        at most ``sqp_iterations``, and each also stops at the call's deadline (DAQP's own
+        time limit) [-]
     """
 
     name: str = "fast"
@@ -263,6 +272,7 @@ class SolverSettings:
     sqp_step_tol: float = 1.0e-4
     deadline: float | None = 0.05
     qp_warm_start: bool = False
+    qp_iterations: int = 2000
 
     def __post_init__(self) -> None:
         if self.name not in SOLVERS:
@@ -271,6 +281,7 @@ class SolverSettings:
         _integer("max_iter", self.max_iter, 1)
         _integer("sqp_iterations", self.sqp_iterations, 1)
         _integer("fallback_hold", self.fallback_hold, 0)
+        _integer("qp_iterations", self.qp_iterations, 1)
         for name in ("tol", "sqp_trust", "sqp_tolerance", "sqp_step_tol"):
             positive(name, getattr(self, name))
         if not isinstance(self.qp_warm_start, bool):
@@ -281,6 +292,7 @@ class SolverSettings:
         for name, high in (
             ("max_iter", 10_000),  # IPOPT takes an int32; past this a solve never ends
             ("sqp_iterations", 1000),
+            ("qp_iterations", 1_000_000),
             ("fallback_hold", MAX_STEPS),
             ("tol", 1.0),
             ("sqp_trust", 100.0),
@@ -654,23 +666,44 @@ class Scenario:
                 listed.add(name)
 
     def _check_formation_gap(self) -> None:
-        """A fixed formation gap must hold the two longest vehicles of every fleet (the
-        slots are assigned from the states, so any two may end up neighbours) with the
-        standstill gap between them."""
+        """A fixed formation gap must leave, between the two longest vehicles of every
+        fleet (the slots are assigned from the states, so any two may end up neighbours),
+        a bumper gap that the standstill gap, the merge's gap acceptance and the least
+        final headway all allow at the fleet's speed (its LV's ``speed``, else its start
+        speed): ``max(s_0, d_min + s_0 + T_a v, h_min v)``; a smaller one deadlocks (no FV
+        can ever merge into its slot) or can never count as a formation."""
         gap = self.planner.formation_gap
         if gap is None:
             return
+        form = self.formation
         for fleet in sorted({v.fleet for v in self.vehicles}):
             lengths = sorted(v.geometry.length for v in self.vehicles if v.fleet == fleet)
             if len(lengths) < 2:
                 continue
-            need = 0.5 * (lengths[-1] + lengths[-2]) + self.formation.standstill_gap
+            bodies = 0.5 * (lengths[-1] + lengths[-2])
+            need = bodies + form.standstill_gap
             if gap < need:
                 raise ValueError(
                     f"planner.formation_gap: {gap} m cannot hold fleet {fleet!r} (needs >= "
                     f"{need:g} m: vehicles of {lengths[-1]:g} m and {lengths[-2]:g} m with "
-                    f"formation.standstill_gap {self.formation.standstill_gap:g} m between)"
+                    f"formation.standstill_gap {form.standstill_gap:g} m between)"
                 )
+            lv = next(v for v in self.vehicles if v.fleet == fleet and v.role == "LV")
+            speed = lv.v if lv.speed is None else lv.speed
+            bumper = gap - bodies
+            for rule, need_bumper in (
+                (
+                    "the gap acceptance d_min + standstill_gap + accept_time * v",
+                    self.planner.d_min + form.standstill_gap + form.accept_time * speed,
+                ),
+                ("min_headway * v", form.min_headway * speed),
+            ):
+                if bumper < need_bumper - 1e-9:
+                    raise ValueError(
+                        f"planner.formation_gap: {gap} m leaves fleet {fleet!r} a {bumper:g} "
+                        f"m bumper gap at {speed:g} m/s, below {rule} = {need_bumper:g} m "
+                        f"(needs >= {bodies + need_bumper:g} m; null: time-gap slots)"
+                    )
 
     def vehicle(self, vehicle_id: str) -> VehicleSpec:
         """The spec of ``vehicle_id`` (a fleet vehicle or a human-driven one)."""

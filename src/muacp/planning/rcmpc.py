@@ -22,7 +22,14 @@ Each step the vehicle runs the pipeline of Fig. 2, one part per job:
    (:mod:`muacp.planning.chain`: fast path, IPOPT fallback and hold, warm starts), an
    IPOPT fallback stopped at the call's deadline;
 4. the safety layer (:mod:`muacp.planning.safety`): the pre-collision check, and the backup
-   plan when it predicts a collision or the solver failed.
+   plan when it predicts a collision or the solver failed; when the ego's body already
+   overlaps a neighbour's ahead or level with it (a start that is a collision), the call
+   goes from its neighbour set straight to the backup (``backup:collision``, detail
+   ``overlap``): no formation step, reference or solve, and the slot order kept.
+
+The whole call, the optimizer's part included, ends within ``solver.deadline``
+(:mod:`muacp.planning.chain`): time is read on the solver chain's clock from the call's
+start, so the pipeline before the solve spends the optimizer's budget.
 
 A method without V2V (SEM, :attr:`muacp.planning.profiles.MethodProfile.cooperative` false)
 drops every message it is delivered before step 1, so no part of it hears one: not its
@@ -33,7 +40,6 @@ It never raises for a well-formed input: failures are statuses in the output.
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
@@ -64,7 +70,7 @@ from muacp.planning.reference import (
     nearer_slot,
     reference,
 )
-from muacp.planning.safety import BackupSettings, SafetyLayer
+from muacp.planning.safety import OVERLAP, BackupSettings, SafetyLayer
 from muacp.planning.setup import PlannerSetup, VehicleTask
 from muacp.planning.world import MessageScreen, PlanMemory
 from muacp.uncertainty.association import Associator
@@ -83,6 +89,8 @@ DEADLINE_RESERVE = 0.005
 """What of the planning call's deadline is kept for the safety check after the solve [s]."""
 _FAILED = MPCSolution(np.zeros((0, 4)), np.zeros((0, 2)), False, "fault:planner", 0, np.nan)
 """The solution of an optimizer forced to fail (:meth:`RCMPCPlanner.plan_failed`)."""
+_OVERLAPPING = MPCSolution(np.zeros((0, 4)), np.zeros((0, 2)), False, OVERLAP, 0, np.nan)
+"""The solution of a call whose ego body overlaps a neighbour's: no solver ran."""
 
 
 def at_rest(u_prev: np.ndarray, z0: np.ndarray) -> np.ndarray:
@@ -145,7 +153,7 @@ class RCMPCPlanner(Planner):
         return self._step(inp, solve=False)
 
     def _step(self, inp: PlannerInput, solve: bool) -> PlannerOutput:
-        started = time.perf_counter()
+        started = self.chain.clock()
         task, st = self.task, self.settings
         if not self.profile.cooperative:  # SEM has no V2V at all (SPEC 6): nor its formation
             inp = replace(inp, messages=())
@@ -158,6 +166,48 @@ class RCMPCPlanner(Planner):
         ratios = self.estimator.update(inp.ego, u_prev)
         u_prev = at_rest(u_prev, z0)
         nbrs = observe(inp, task, self.profile, st, self._reach, self.dt, self.memory, self.tracker)
+        if solve and self.safety.overlaps(z0, nbrs):  # a collision already: the backup at once
+            order, bounds = self.platoon.order, None
+            result = ChainResult(_OVERLAPPING, "", False, 0.0)
+        else:
+            order, bounds, nbrs, result = self._solve(
+                inp, (z0, u_prev, ratios), nbrs, solve, started
+            )
+        sol = result.solution
+        outcome, states, inputs = self.safety.check(sol, z0, u_prev, nbrs, bounds)
+        status = PlanStatus(
+            outcome=outcome,
+            solver=result.solver,
+            fallback=result.fallback,
+            soft=sol.soft,
+            detail=sol.status,
+        )
+        self.chain.remember(sol, status.backup)
+        return PlannerOutput(
+            control=inputs[0].copy(),
+            trajectory=to_global(states, task.direction),
+            inputs=inputs,
+            status=status,
+            iterations=sol.iterations,
+            margins={d.id: float(nbrs.margins[i, 0]) for i, d in enumerate(nbrs.detections)},
+            formation=order,
+            solve_time_s=result.solve_time_s,
+            rejected=rejected,
+        )
+
+    def _solve(
+        self,
+        inp: PlannerInput,
+        ego_state: tuple[np.ndarray, np.ndarray, np.ndarray],
+        nbrs: Neighbours,
+        solve: bool,
+        started: float,
+    ) -> tuple[tuple[str, ...], tuple[float, float], Neighbours, ChainResult]:
+        """Steps 1-3 after the neighbour set: the slot order, the lane corridor's bounds,
+        the neighbours with their headway margins and the solver chain's result (``solve``
+        false: an optimizer forced to fail); ``ego_state`` is ``(z0, u_prev, ratios)``."""
+        task, st = self.task, self.settings
+        z0, u_prev, ratios = ego_state
         order = self.platoon.update_order(inp, nbrs)
         goal = self.platoon.lateral_goal(z0, nbrs, st.horizon, self.dt)
         corridor = self.platoon.corridor(z0, goal)
@@ -185,31 +235,11 @@ class RCMPCPlanner(Planner):
             result = self.chain.solve(problem, slots.changed, self._until(started))
         else:
             result = ChainResult(_FAILED, "", False, 0.0)
-        sol = result.solution
-        outcome, states, inputs = self.safety.check(sol, z0, u_prev, nbrs, corridor.bounds)
-        status = PlanStatus(
-            outcome=outcome,
-            solver=result.solver,
-            fallback=result.fallback,
-            soft=sol.soft,
-            detail=sol.status,
-        )
-        self.chain.remember(sol, status.backup)
-        return PlannerOutput(
-            control=inputs[0].copy(),
-            trajectory=to_global(states, task.direction),
-            inputs=inputs,
-            status=status,
-            iterations=sol.iterations,
-            margins={d.id: float(nbrs.margins[i, 0]) for i, d in enumerate(nbrs.detections)},
-            formation=order,
-            solve_time_s=result.solve_time_s,
-            rejected=rejected,
-        )
+        return order, corridor.bounds, nbrs, result
 
     def _until(self, started: float) -> float | None:
-        """The instant IPOPT must stop at: the deadline after the call ``started``, less what
-        the safety check after the solve needs."""
+        """The instant (on the chain's clock) every solver must stop at: the deadline after
+        the call ``started``, less what the safety check after the solve needs."""
         deadline = self.setup.solver.deadline
         return None if deadline is None else started + max(deadline - DEADLINE_RESERVE, 0.0)
 
