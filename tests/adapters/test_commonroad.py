@@ -476,6 +476,7 @@ def test_import_refuses_a_broken_file_naming_it_and_the_part(tmp_path, capsys, l
     _with_obstacle(
         path, [_lanelet(k + 1, y, w, [0, 100]) for k, (y, w) in enumerate(lanes)], **state
     )
+    capsys.readouterr()  # the writer's own warnings about the broken file it was told to write
     assert main(["import", "commonroad", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"muacp: error: {path}: ") and "\n" not in err, err
