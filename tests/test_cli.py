@@ -266,7 +266,7 @@ def _exit_code(args):
         (["table1", "--runs", "100001"], "argument --runs: must be at most 100000"),
         (["table1", "--set", "solver.max_iter=5", "--set", "solver.max_iter=9"], "given twice"),
         (["table1", "--resume", "elsewhere"], "--out: not with --resume"),
-        ([], "config: give 'table1', 'margins' or a sweep YAML file, or --resume DIR"),
+        ([], "config: give 'table1', 'margins', 'mixed' or a sweep YAML file, or --resume DIR"),
         (["sweep.yaml", "--runs", "3"], "--runs: only with table1 or margins"),
         (["sweep.yaml", "--seed", "3"], "--seed: only with table1 or margins"),
         (["table1", "--sigma", "0.3"], "--sigma: only with margins"),

@@ -6,6 +6,11 @@ import csv
 from pathlib import Path
 from typing import Any
 
+NO_DEADLINE = {"solver.deadline": None}
+"""Overrides for runs compared row by row: a planning call cut short by the wall-clock
+deadline on a loaded machine takes the backup, so with a deadline the rows depend on the
+load."""
+
 
 def timing(column: str) -> bool:
     """A wall-time column (``solve_ms_*``, ``optimizer_ms_*``): it differs run to run."""

@@ -9,7 +9,7 @@ import subprocess
 import sys
 
 import pytest
-from tests.experiments.rows import untimed
+from tests.experiments.rows import NO_DEADLINE, untimed
 
 from muacp.experiments.experiment import run_table1, sweep_from_file, table1_jobs
 from muacp.experiments.formation_check import FAILURE_REASONS
@@ -58,8 +58,22 @@ def _read(path):
 
 
 def test_tiny_table1_is_laid_out_and_reproducible(tmp_path):
-    a = run_table1(tmp_path / "a", runs=1, seed=3, steps=6, execution=Execution(workers=1))
-    b = run_table1(tmp_path / "b", runs=1, seed=3, steps=6, execution=Execution(workers=2))
+    a = run_table1(
+        tmp_path / "a",
+        runs=1,
+        seed=3,
+        steps=6,
+        execution=Execution(workers=1),
+        overrides=NO_DEADLINE,
+    )
+    b = run_table1(
+        tmp_path / "b",
+        runs=1,
+        seed=3,
+        steps=6,
+        execution=Execution(workers=2),
+        overrides=NO_DEADLINE,
+    )
     table = _read(tmp_path / "a" / "table1.csv")
     assert list(table[0]) == list(TABLE1_COLUMNS)
     assert [(r["platoon_size"], r["method"]) for r in table] == [
@@ -222,7 +236,7 @@ def test_sweep_in_highway_env(tmp_path):
 @pytest.mark.slow
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="needs muacp[ray]")
 def test_ray_backend_gives_the_same_rows():
-    jobs = table1_jobs(runs=1, seed=1, steps=4)[:3]
+    jobs = table1_jobs(runs=1, seed=1, steps=4, overrides=NO_DEADLINE)[:3]
     local = run_jobs(jobs, workers=1)
     remote = run_jobs(jobs, backend="ray")
     assert untimed(local) == untimed(remote)

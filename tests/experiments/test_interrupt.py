@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
-from tests.experiments.rows import read_csv, untimed
+from tests.experiments.rows import NO_DEADLINE, read_csv, untimed
 
 from muacp.cli import main
 from muacp.experiments import jobs
@@ -138,7 +138,7 @@ def test_resume_runs_only_the_missing_episodes_and_gives_the_same_tables(tmp_pat
     ran = _stop_at(monkeypatch, index=2)
     out = tmp_path / "stopped"
     with pytest.raises(ExperimentInterrupted) as stop:
-        run_table1(out, runs=1, seed=4, steps=5)
+        run_table1(out, runs=1, seed=4, steps=5, overrides=NO_DEADLINE)
     assert (stop.value.kept, stop.value.total, stop.value.signum) == (2, 6, signal.SIGINT)
     assert ran == [0, 1]
     assert sorted(p.name for p in out.iterdir()) == [MANIFEST, JOURNAL]
@@ -152,7 +152,7 @@ def test_resume_runs_only_the_missing_episodes_and_gives_the_same_tables(tmp_pat
     plan, summary = resume_experiment(out)
     assert ran == [2, 3, 4, 5] and plan.summary == "table1"
     assert len((out / JOURNAL).read_text().splitlines()) == 6
-    whole = run_table1(tmp_path / "whole", runs=1, seed=4, steps=5)
+    whole = run_table1(tmp_path / "whole", runs=1, seed=4, steps=5, overrides=NO_DEADLINE)
     assert untimed(summary) == untimed(whole)
     for name in ("table1.csv", "runs.csv"):
         assert untimed(read_csv(out / name)) == untimed(read_csv(tmp_path / "whole" / name))
@@ -197,6 +197,7 @@ def test_sigint_to_a_table1_run_keeps_its_episodes_and_resume_finishes_it(tmp_pa
     out = tmp_path / "t1"
     command = [sys.executable, "-m", "muacp.cli", "experiment", "table1", "--runs", "2"]
     command += ["--steps", "10", "--jobs", "2", "--quiet", "--out", str(out)]
+    command += ["--set", "solver.deadline=null"]  # rows that do not depend on the load
     proc = subprocess.Popen(
         command,
         stderr=subprocess.PIPE,
@@ -226,6 +227,6 @@ def test_sigint_to_a_table1_run_keeps_its_episodes_and_resume_finishes_it(tmp_pa
     assert _gone(workers, within=5.0)
     assert sorted(p.name for p in out.iterdir()) == [MANIFEST, JOURNAL]
     assert main(["experiment", "--resume", str(out), "--jobs", "2", "--quiet"]) == 0
-    run_table1(tmp_path / "whole", runs=2, seed=0, steps=10)
+    run_table1(tmp_path / "whole", runs=2, seed=0, steps=10, overrides=NO_DEADLINE)
     for name in ("table1.csv", "runs.csv"):
         assert untimed(read_csv(out / name)) == untimed(read_csv(tmp_path / "whole" / name))

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from tests.experiments.rows import read_csv, untimed
+from tests.experiments.rows import NO_DEADLINE, read_csv, untimed
 
 from muacp.experiments.experiment import plan_from_definition
 from muacp.experiments.margins import ARMS, MARGIN_SCENARIOS, margins_jobs, margins_plan
@@ -99,7 +99,7 @@ def test_the_table_gives_both_rates_with_their_wilson_intervals(tmp_path):
 
 
 def test_the_same_seed_gives_the_same_tables_and_the_plan_rebuilds(tmp_path):
-    plan = margins_plan(runs=1, seed=5, sigmas=(0.3,), taus=(1.0,), steps=2)
+    plan = margins_plan(runs=1, seed=5, sigmas=(0.3,), taus=(1.0,), steps=2, overrides=NO_DEADLINE)
     assert plan_from_definition(json.loads(json.dumps(plan.definition))) == plan
     tables = []
     for name in ("a", "b"):
