@@ -307,3 +307,50 @@ def test_a_piled_up_start_of_200_vehicles_ends_with_backups_recorded(monkeypatch
             if vid not in firsts:
                 assert v.output.backup and v.output.status.outcome is Outcome.BACKUP_COLLISION
                 assert v.output.status.detail == OVERLAP
+
+
+def test_an_ipopt_iterate_cut_at_the_deadline_is_where_the_next_call_starts():
+    """After a backup, the chain keeps an IPOPT iterate stopped at a limit (its shifted
+    decision vector warm-starts the next fallback, its inputs the next fast solve), and
+    forgets a solve that failed for any other reason, or a fast-path plan."""
+    from muacp.planning.chain import SolverChain
+    from muacp.planning.problem import MPCSolution
+
+    chain = SolverChain(make_mpc_spec(), SolverSettings())
+    n = chain.spec.horizon
+    states, inputs = np.zeros((n + 1, 4)), np.full((n, 2), 0.3)
+    x = np.ones(7)
+
+    def sol(status, x=x):
+        return MPCSolution(states, inputs, False, status, 5, 1.0, x, x, x)
+
+    chain.remember(sol("User_Requested_Stop"), backup=True)  # cut at the deadline
+    assert chain._last is not None and chain._last_inputs is inputs
+    chain.remember(sol("Infeasible_Problem_Detected"), backup=True)
+    assert chain._last is None and chain._last_inputs is None
+    chain.remember(sol("User_Requested_Stop", x=np.full(7, np.nan)), backup=True)
+    assert chain._last is None and chain._last_inputs is None  # nothing to start from
+    chain.remember(sol("deadline", x=None), backup=True)  # the fast path's own cut
+    assert chain._last is None and chain._last_inputs is None
+    ok = MPCSolution(states, inputs, True, "converged", 3, 1.0)
+    chain.remember(ok, backup=False)  # a fast plan: its inputs, no IPOPT vector
+    assert chain._last is None and chain._last_inputs is inputs
+
+
+def test_a_cold_fallback_cut_at_the_deadline_does_not_leave_the_vehicle_braking():
+    """``mixed_6`` (seed 0): four vehicles' fast paths fail at the start among the humans,
+    and IPOPT, cold, needs more than one call's 45 ms. Continuing from the cut iterate, the
+    fast path takes over again after one backup each; started cold every call, the backup
+    went on for up to 63 steps (fv5). Timing-free: the deadline is replaced by a budget of
+    IPOPT iterations the cold solve cannot finish in one call."""
+    from muacp.experiments.run import run_episode
+    from muacp.scenario import load_scenario
+
+    sc = load_scenario("mixed_6", {"steps": 40, "solver.deadline": None, "solver.max_iter": 15})
+    episode, metrics = run_episode(sc, "muacp", seed=0)
+    backups = {}
+    for record in episode.records:
+        for v in record.vehicles:
+            backups[v.id] = backups.get(v.id, 0) + v.output.backup
+    assert not metrics.collision
+    assert max(backups.values()) <= 3, backups

@@ -119,9 +119,16 @@ class SolverChain:
         return ChainResult(sol, solver, fallback, time.perf_counter() - start)
 
     def remember(self, solution: MPCSolution, backup: bool) -> None:
-        """Keep what the next step starts from: nothing after a backup was taken."""
-        self._last = solution if solution.x is not None and not backup else None
-        self._last_inputs = None if backup else solution.inputs
+        """Keep what the next step starts from: nothing after a backup was taken, except an
+        IPOPT iterate stopped at a limit (the call's deadline), which the next fallback
+        continues from (shifted) rather than starting cold again: a cold solve that needs
+        a little more than one call's time finishes over two calls instead of being cut
+        at every call while the backup plan brakes."""
+        keep = solution.x is not None and (
+            not backup or (solution.timed_out and bool(np.all(np.isfinite(solution.x))))
+        )
+        self._last = solution if keep else None
+        self._last_inputs = solution.inputs if keep or not backup else None
 
     def _initial_guess(self, problem: MPCProblem, changed: tuple[bool, ...]) -> WarmStart:
         """Shifted last solution, or a rollout with closed-form duals when there is none."""
