@@ -2,16 +2,18 @@
 
 * constant velocity, constant heading: ``x_s = x + v cos(phi) s dt``, ``y_s = y + v sin(phi) s dt``
   (a neighbour with no broadcast plan, SPEC section 3);
-* the Intelligent Driver Model (Treiber et al. 2000):
+* the Intelligent Driver Model (Treiber et al. 2000, :func:`muacp.models.driver.idm`):
   ``a = a_max (1 - (v / v_des)^4 - (s* / s)^2)`` with
   ``s* = s_0 + v T + v (v - v_lead) / (2 sqrt(a_max b))``, the car following of the backup plan
-  (SPEC section 5) and of the speed cap behind uncooperative traffic.
+  (SPEC section 5) and of the speed cap behind uncooperative traffic, with the fleet's own
+  limits as ``a_max`` and ``b`` (:func:`idm_acceleration`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from muacp.models.driver import DriverParams, idm
 from muacp.models.limits import Limits
 
 IDM_TIME_GAP = 1.0
@@ -34,10 +36,15 @@ def constant_velocity(state: np.ndarray, steps: int, dt: float) -> np.ndarray:
 def idm_acceleration(
     v: float, v_des: float, gap: float | None, v_lead: float, limits: Limits
 ) -> float:
-    """Intelligent Driver Model acceleration [m/s^2]; ``gap`` is the bumper gap [m]."""
-    a, b = limits.a_max, -limits.a_min
-    free = 1.0 - (v / max(v_des, 0.1)) ** 4
-    if gap is None:
-        return a * free
-    s_star = IDM_MIN_GAP + v * IDM_TIME_GAP + v * (v - v_lead) / (2.0 * np.sqrt(a * b))
-    return a * (free - (max(s_star, 0.0) / max(gap, 0.1)) ** 2)
+    """Intelligent Driver Model acceleration [m/s^2] of a fleet vehicle: ``gap`` the bumper
+    gap [m], :data:`IDM_TIME_GAP` and :data:`IDM_MIN_GAP`, the limits' ``a_max`` and
+    ``-a_min`` as acceleration and comfortable deceleration."""
+    driver = DriverParams(
+        desired_speed=v_des,
+        time_gap=IDM_TIME_GAP,
+        min_gap=IDM_MIN_GAP,
+        accel=limits.a_max,
+        decel=-limits.a_min,
+        delta=4.0,
+    )
+    return idm(v, gap, v_lead, driver)
