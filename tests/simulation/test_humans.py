@@ -191,7 +191,7 @@ def test_politeness_governs_yielding_to_a_merging_car():
     me = _Body("h", np.array([0.0, 1.85, 0.0, 20.0]), 4.5, 1.8)
     # a car ahead in lane 1, moving down into lane 0 at 1 m/s lateral speed
     merging = _Body("m", np.array([40.0, 5.3, -0.05, 20.0]), 4.5, 1.8)
-    assert not traffic.occupies(merging, 0)
+    assert not Scene(ROAD3, [me, merging]).occupied[1, 0]  # not yet in the ego's lane
     polite = DriverSettings(politeness=1.0).params(20.0)
     rude = DriverSettings(politeness=0.0).params(20.0)
     # IDM towards it: gap 35.5 m, at v0 = 20 behind a car doing 20 cos(0.05) along the

@@ -89,6 +89,29 @@ ARMS = (
 ``k = 2``."""
 
 
+def fixed_fields(
+    overrides: dict[str, Any] | None,
+    varied: set[str],
+    arms: tuple[Arm, ...],
+    steps: int | None,
+    experiment: str,
+) -> dict[str, Any]:
+    """The fields set in every episode of an experiment over ``arms``: the ``--set``
+    overrides and ``steps``.
+
+    :param varied: the fields the experiment sets itself (the arms' keys are added)
+    :raises ScenarioError: an override of one of them
+    """
+    extra = dict(overrides or {})
+    varied = varied | {a.key for a in arms if a.key is not None}
+    for key in extra:
+        if key in varied:
+            raise ScenarioError(f"--set {key}: the {experiment} experiment sets it")
+    if steps is not None:
+        extra["steps"] = steps
+    return extra
+
+
 def noise_label(sigma: float, tau: float) -> str:
     """The summary's name of a noise setting, e.g. ``sigma=0.3 tau=1``."""
     return f"sigma={sigma:g} tau={tau:g}"
@@ -114,14 +137,8 @@ def margins_jobs(
             raise ScenarioError(f"{key}: give at least one value")
         if len(set(values)) != len(values):
             raise ScenarioError(f"{key}: a value is listed twice")
-    extra = dict(overrides or {})
     varied = {*PERCEPTION, "communication.sigma", "perception.correlation_time"}
-    varied |= {a.key for a in arms if a.key is not None}
-    for key in extra:
-        if key in varied:
-            raise ScenarioError(f"--set {key}: the margins experiment sets it")
-    if steps is not None:
-        extra["steps"] = steps
+    extra = fixed_fields(overrides, varied, arms, steps, "margins")
     points = [(s, t) for t in taus for s in sigmas]
     check_size(runs, len(points), runs * len(points) * len(arms))
     jobs: list[Job] = []

@@ -45,7 +45,7 @@ from muacp.experiments.defaults import MIXED_SENSITIVITY_RUNS as SENSITIVITY_RUN
 from muacp.experiments.defaults import MIXED_SETTINGS as SETTINGS
 from muacp.experiments.experiment import check_size
 from muacp.experiments.jobs import Job, run_seed
-from muacp.experiments.margins import ARMS, MARGIN_SCENARIOS, Arm
+from muacp.experiments.margins import ARMS, MARGIN_SCENARIOS, Arm, fixed_fields
 from muacp.experiments.runner import ExperimentPlan
 from muacp.scenario import ScenarioError
 
@@ -75,14 +75,8 @@ def mixed_jobs(
             )
     if not settings or len(set(settings)) != len(settings):
         raise ScenarioError("--settings: give each setting once, at least one")
-    extra = dict(overrides or {})
     varied = {k for fields in SETTINGS.values() for k in fields}
-    varied |= {a.key for a in arms if a.key is not None}
-    for key in extra:
-        if key in varied:
-            raise ScenarioError(f"--set {key}: the mixed experiment sets it")
-    if steps is not None:
-        extra["steps"] = steps
+    extra = fixed_fields(overrides, varied, arms, steps, "mixed")
     counts = [runs if name in HEADLINE_SETTINGS else sensitivity_runs for name in settings]
     check_size(max(counts), len(settings), sum(counts) * len(arms))
     jobs: list[Job] = []

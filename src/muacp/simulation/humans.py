@@ -126,12 +126,6 @@ def pure_pursuit(
     return math.atan(2.0 * wheelbase * math.sin(alpha) / lookahead)
 
 
-def lateral_extent(body: _Body, lane_heading: float) -> float:
-    """Half the lateral extent of a body across a lane of heading ``lane_heading`` [m]."""
-    rel = body.state[2] - lane_heading
-    return 0.5 * (body.width * abs(math.cos(rel)) + body.length * abs(math.sin(rel)))
-
-
 class Scene:
     """Every vehicle at the start of a step as the drivers see it, per lane: whether each
     body occupies the lane (reaches :data:`LANE_INTRUSION` into it), its position and speed
@@ -233,11 +227,6 @@ class HumanTraffic:
         g = d.start.geometry
         return _Body(d.start.id, d.state, g.length, g.width)
 
-    def occupies(self, body: _Body, lane: int) -> bool:
-        """``body`` reaches at least :data:`LANE_INTRUSION` into ``lane``."""
-        half = 0.5 * self.road.lane_width + lateral_extent(body, self.road.heading(lane))
-        return abs(body.state[1] - self.road.lane_centre(lane)) < half - LANE_INTRUSION
-
     def leader(self, me: _Body, lane: int, scene: Scene) -> tuple[float, float] | None:
         """Bumper gap [m] and speed [m/s] of the nearest vehicle ahead of ``me`` in
         ``lane`` (None: a free road)."""
@@ -305,13 +294,13 @@ class HumanTraffic:
         if new_follow is not None:
             gap_n, _v_n, body_n = new_follow
             to_lead = None if new_lead is None else (gap_n + me.length + new_lead[0], new_lead[1])
-            acc = _with(acc, new_follower=self._idm(p, body_n, to_lead))
-            acc = _with(acc, new_follower_after=self._idm(p, body_n, (gap_n, v_me)))
+            acc = replace(acc, new_follower=self._idm(p, body_n, to_lead))
+            acc = replace(acc, new_follower_after=self._idm(p, body_n, (gap_n, v_me)))
         if old_follow is not None:
             gap_o, _v_o, body_o = old_follow
             to_lead = None if old_lead is None else (gap_o + me.length + old_lead[0], old_lead[1])
-            acc = _with(acc, old_follower=self._idm(p, body_o, (gap_o, v_me)))
-            acc = _with(acc, old_follower_after=self._idm(p, body_o, to_lead))
+            acc = replace(acc, old_follower=self._idm(p, body_o, (gap_o, v_me)))
+            acc = replace(acc, old_follower_after=self._idm(p, body_o, to_lead))
         if not mobil_safe(acc, p.safe_decel):
             return None
         return mobil_incentive(acc, p.politeness)
@@ -393,10 +382,6 @@ class HumanTraffic:
         self._touching = touching
 
 
-def _with(acc: MobilAccelerations, **changes: float) -> MobilAccelerations:
-    return replace(acc, **changes)
-
-
 # -- placement ----------------------------------------------------------------------
 
 
@@ -432,10 +417,6 @@ def _fits(
     return True
 
 
-def _fleet_lane(road, z: np.ndarray) -> int:
-    return road.lane_of(float(z[1]))
-
-
 def place_humans(
     scenario: Scenario, fleet: Mapping[str, np.ndarray], rng: np.random.Generator
 ) -> tuple[list[HumanStart], int]:
@@ -450,7 +431,7 @@ def place_humans(
     placed: list[tuple[_Body, int]] = [
         (
             _Body(i, np.asarray(z, float), geometry[i].length, geometry[i].width),
-            _fleet_lane(road, z),
+            road.lane_of(float(z[1])),
         )
         for i, z in fleet.items()
     ]
