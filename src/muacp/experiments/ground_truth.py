@@ -1,5 +1,6 @@
 """Ground-truth checks of an episode (SPEC section 7): exact footprints and their
-distances (Shapely), solid-line crossings, road departures and the in-target-lane test;
+distances (Shapely, in the world frame also on a curved road), solid-line crossings, road
+departures and the in-target-lane test (in the road's frame, lanes being straight there);
 :mod:`muacp.experiments.metrics` defines what each one means for a run.
 """
 
@@ -12,6 +13,7 @@ import shapely
 
 from muacp.models.footprint import corners, corners_of
 from muacp.models.frames import wrap_angle
+from muacp.models.road import Road
 from muacp.simulation.simulator import Episode
 
 LANE_TOLERANCE = 0.5
@@ -22,8 +24,14 @@ ROAD_TOLERANCE = 0.05
 """How far a corner may lie beyond a road edge before it counts as a departure [m]."""
 
 
-def footprint_polygons(states: np.ndarray, lengths: np.ndarray, widths: np.ndarray) -> np.ndarray:
-    """Polygons ``(T, V)`` of all vehicles at all steps from states ``(T, V, 4)``."""
+def footprint_polygons(
+    states: np.ndarray, lengths: np.ndarray, widths: np.ndarray, road: Road | None = None
+) -> np.ndarray:
+    """Polygons ``(T, V)`` of all vehicles at all steps from road-frame states ``(T, V, 4)``,
+    in the world: on a curved ``road`` the states are mapped there first
+    (:meth:`~muacp.models.road.Road.to_world`), so distances are exact world distances."""
+    if road is not None and road.curved:
+        states = road.to_world(states)
     t, v = states.shape[:2]
     pts = np.stack([corners_of(states[:, k], lengths[k], widths[k]) for k in range(v)], axis=1)
     return shapely.polygons(pts.reshape(t, v, 4, 2))
@@ -47,6 +55,7 @@ def traffic_distances(episode: Episode, fleet: np.ndarray) -> np.ndarray:
         episode.traffic_states(),
         np.array([episode.traffic_geometry[i].length for i in ids]),
         np.array([episode.traffic_geometry[i].width for i in ids]),
+        episode.scenario.road,
     )
     return np.stack(
         [

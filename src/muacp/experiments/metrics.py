@@ -438,7 +438,7 @@ def episode_metrics(episode: Episode) -> EpisodeMetrics:
     states = episode.states()
     lengths = np.array([v.geometry.length for v in sc.vehicles])
     widths = np.array([v.geometry.width for v in sc.vehicles])
-    polys = footprint_polygons(states, lengths, widths)
+    polys = footprint_polygons(states, lengths, widths, sc.road)
     dists = pair_distances(polys)
     to_traffic = traffic_distances(episode, polys)
     footprint_collision = bool(
@@ -511,7 +511,7 @@ def human_summary(
     traffic_sizes = np.array(
         [[episode.traffic_geometry[i].length, episode.traffic_geometry[i].width] for i in ids]
     ).reshape(len(ids), 2)
-    polys = footprint_polygons(states, sizes[:, 0], sizes[:, 1])
+    polys = footprint_polygons(states, sizes[:, 0], sizes[:, 1], sc.road)
     to_traffic = traffic_distances(episode, polys)
     into_human = into_fleet = 0
     for pair, step in first_contacts(to_traffic):

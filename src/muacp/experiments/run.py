@@ -17,8 +17,9 @@ SIMULATORS = ("2d", "highway", "carla", "sumo")
 def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
     """What :func:`make_plant` would refuse, checked without building the plant (an
     experiment checks every grid point before it runs one): an unknown simulator,
-    human-driven vehicles or a traffic density outside the 2D simulator, highway-env or SUMO
-    missing or a step highway-env cannot take (``1/dt`` must be an integer number of Hz).
+    human-driven vehicles, a traffic density or a curved road outside the 2D simulator,
+    highway-env or SUMO missing or a step highway-env cannot take (``1/dt`` must be an
+    integer number of Hz).
 
     :raises ValueError: naming the field or option
     """
@@ -28,6 +29,10 @@ def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
         raise ValueError(
             f"vehicles: human-driven vehicles (role HV, e.g. {scenario.humans[0].id!r}) run only "
             "in the 2D simulator (--sim 2d)"
+        )
+    if sim != "2d" and scenario.road.curved:
+        raise ValueError(
+            f"road.path: a curved road runs only in the 2D simulator (--sim 2d), not in {sim}"
         )
     if sim != "2d" and scenario.traffic.density > 0:
         raise ValueError(

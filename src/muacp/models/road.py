@@ -1,4 +1,4 @@
-"""Straight multi-lane roads, one-way or two-way (SPEC section 1).
+"""Multi-lane roads, one-way or two-way, straight or along a curved reference line (SPEC 1, 8).
 
 Lanes are numbered ``0 .. lanes-1`` from the bottom (``y = 0``) up; lane ``i`` has its
 centre at ``y = (i + 1/2) w`` for lane width ``w``. The top ``oncoming_lanes`` lanes carry
@@ -6,6 +6,12 @@ traffic in ``-x`` (heading ``pi``); the others carry traffic in ``+x``. Between 
 directions lies a solid centre line that no vehicle may cross. The part of the road a
 vehicle may use is the carriageway of its direction; the MPC receives it as bounds on the
 lateral position of the vehicle's centre (eq. 7), shrunk by half the vehicle's width.
+
+A road with a ``path`` (:class:`~muacp.models.curvilinear.RoadPath`) is the same road in the
+curvilinear frame of that line: ``x`` is the arc length ``s`` along it and ``y`` the offset
+``d`` to its left, so every rule above holds along ``s``. Vehicles' states are kept in that
+frame; :meth:`Road.to_world` and :meth:`Road.to_frenet` map poses to the world and back
+(exact up to the spline). Without a path the frame is the world (the straight road).
 """
 
 from __future__ import annotations
@@ -16,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from muacp.models.checks import in_range, short_repr
+from muacp.models.curvilinear import ReferencePath, RoadPath
 
 MAX_LANES = 16
 """Most lanes of a road (both directions) [-]."""
@@ -28,11 +35,14 @@ class Road:
     :param lanes: total number of lanes (both directions), 1 to 16 [-]
     :param lane_width: width of every lane, in [1, 10] [m]
     :param oncoming_lanes: lanes at the top that carry traffic in ``-x`` [-]
+    :param path: the reference line (the right edge of lane 0) of a curved road; None: the
+        straight road along ``x``
     """
 
     lanes: int = 3
     lane_width: float = 3.7
     oncoming_lanes: int = 0
+    path: RoadPath | None = None
 
     def __post_init__(self) -> None:
         if (
@@ -53,6 +63,36 @@ class Road:
                 f"oncoming_lanes: must be an integer in [0, lanes-1], got "
                 f"{short_repr(self.oncoming_lanes)}"
             )
+        if self.path is not None:
+            self.path.line.check_offset(self.width)
+
+    @property
+    def curved(self) -> bool:
+        """True when the road follows a reference line (states are curvilinear)."""
+        return self.path is not None
+
+    @property
+    def line(self) -> ReferencePath | None:
+        """The spline of the reference line, or None on the straight road."""
+        return None if self.path is None else self.path.line
+
+    def curvature(self, s: np.ndarray | float) -> np.ndarray:
+        """Curvature ``kappa(s)`` of the reference line [1/m] (zeros on the straight road)."""
+        if self.path is None:
+            return np.zeros(np.shape(s))
+        return self.path.line.curvature(s)
+
+    def to_world(self, states: np.ndarray) -> np.ndarray:
+        """World poses ``[X, Y, psi, ...]`` of road-frame states ``(..., >=3)`` (a copy)."""
+        if self.path is None:
+            return np.array(states, dtype=float, copy=True)
+        return self.path.line.to_world(states)
+
+    def to_frenet(self, states: np.ndarray) -> np.ndarray:
+        """Road-frame states of world poses ``(..., >=3)`` (a copy)."""
+        if self.path is None:
+            return np.array(states, dtype=float, copy=True)
+        return self.path.line.to_frenet(states)
 
     @property
     def width(self) -> float:

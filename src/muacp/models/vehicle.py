@@ -92,5 +92,50 @@ def small_angle_step(z: Any, u: Any, geometry: VehicleGeometry, dt: float) -> An
     )
 
 
+def frenet_step(z: Any, u: Any, geometry: VehicleGeometry, dt: float, kappa: Any) -> Any:
+    """One Euler step of the exact bicycle, eq. (2), in a road's curvilinear frame
+    (:mod:`muacp.models.curvilinear`): ``z = [s, d, phi, v]`` with ``phi`` relative to the
+    reference line, whose curvature at ``s`` is ``kappa`` [1/m]:
+    ``s+ = s + v cos(phi + beta) / (1 - kappa d) dt``, ``d+ = d + v sin(phi + beta) dt``,
+    ``phi+ = phi + (v cos(beta) tan(delta) / L - kappa (s+ - s) / dt) dt``. With ``kappa = 0``
+    it is :func:`exact_step`."""
+    m = ops(z, u, kappa)
+    s, d, phi, v = z[0], z[1], z[2], z[3]
+    a, delta = u[0], u[1]
+    beta = slip_angle(delta, geometry)
+    s_dot = v * m.cos(phi + beta) / (1 - kappa * d)
+    return m.stack(
+        [
+            s + s_dot * dt,
+            d + v * m.sin(phi + beta) * dt,
+            phi + (v * m.cos(beta) * m.tan(delta) / geometry.wheelbase - kappa * s_dot) * dt,
+            v + a * dt,
+        ]
+    )
+
+
+def frenet_small_angle_step(
+    z: Any, u: Any, geometry: VehicleGeometry, dt: float, kappa: Any
+) -> Any:
+    """The small-angle model, eq. (11), in the curvilinear frame: ``s+ = s + v / (1 - kappa
+    d) dt``, ``d+ = d + v (phi + beta) dt``, ``phi+ = phi + (v delta / L - kappa v / (1 -
+    kappa d)) dt``; with ``kappa = 0`` it is :func:`small_angle_step`."""
+    m = ops(z, u, kappa)
+    s, d, phi, v = z[0], z[1], z[2], z[3]
+    a, delta = u[0], u[1]
+    beta = delta * geometry.lr / geometry.wheelbase
+    s_dot = v / (1 - kappa * d)
+    return m.stack(
+        [
+            s + s_dot * dt,
+            d + v * (phi + beta) * dt,
+            phi + (v * delta / geometry.wheelbase - kappa * s_dot) * dt,
+            v + a * dt,
+        ]
+    )
+
+
 MODELS = {"exact": exact_step, "small_angle": small_angle_step}
 """Dynamics by name, as chosen by the planner's ``model`` setting."""
+CURVED_MODELS = {"exact": frenet_step, "small_angle": frenet_small_angle_step}
+"""The same in a road's curvilinear frame, with the curvature as a fifth argument."""

@@ -45,6 +45,7 @@ from muacp.planning.problem import (
     corner_row,
     input_bounds,
     input_cost,
+    model_step,
     motion_cost,
     rate_bounds,
     soft_penalty,
@@ -117,7 +118,8 @@ def build_solver(spec: MPCSpec) -> tuple[ca.Function, WallClockStop]:
     """The IPOPT solver of ``spec`` and its deadline hook, built once per distinct spec and
     process."""
     n, m = spec.horizon, spec.slots
-    step = MODELS[spec.model]
+    step = model_step(spec)
+    kappa = ca.SX.sym("kappa", n)  # a parameter of a curved spec only
     qz, qu, qdu = (ca.DM(spec.weights.q_z), ca.DM(spec.weights.q_u), ca.DM(spec.weights.q_du))
     half = (spec.geometry.length / 2, spec.geometry.width / 2)
 
@@ -138,7 +140,7 @@ def build_solver(spec: MPCSpec) -> tuple[ca.Function, WallClockStop]:
         block = w[o : o + spec.block_x]
         u, zs, slack = block[0:2], block[2:6], block[6]
         sigma, gam, mu = block[spec.sigma_slice], block[spec.gamma_slice], block[spec.mu_slice]
-        g.append(zs - step(z[-1], u, spec.geometry, spec.dt))
+        g.append(zs - step(z[-1], u, s - 1, kappa))
         g.append(u - u_last)
         g.append(
             ca.vertcat(  # road edges: y -+ (L/2) phi above the lower one, below the upper
@@ -162,12 +164,12 @@ def build_solver(spec: MPCSpec) -> tuple[ca.Function, WallClockStop]:
         cost += soft_penalty(spec.weights.road_slack, slack)
         cost += soft_penalty(spec.weights.margin_slack, sigma, ca.sum1)
         if spec.regularizer:  # eq. (17): the motion the road will really give
-            z_hat = step(z_hat, ca.vertcat(reg[1] * u[0], reg[2] * u[1]), spec.geometry, spec.dt)
+            z_hat = step(z_hat, ca.vertcat(reg[1] * u[0], reg[2] * u[1]), s - 1, kappa)
             cost += reg[0] * motion_cost(z_hat, zs, ca.DM(spec.regularizer_weights))
         z.append(zs)
         u_last = u
 
-    params = ca.vertcat(u_prev, ca.vec(zref), nb, nb_half, reg)
+    params = ca.vertcat(u_prev, ca.vec(zref), nb, nb_half, reg, *([kappa] if spec.curved else []))
     nlp = {"x": w, "p": params, "f": cost, "g": ca.vertcat(*g)}
     rows = nlp["g"].numel()
     stop = WallClockStop(
@@ -278,6 +280,7 @@ class OBCAMPC:
                 p.nb_poses.reshape(-1),
                 p.nb_half.reshape(-1),
                 p.regularizer,
+                *([p.curvatures(self.spec.horizon)] if self.spec.curved else []),
             ]
         )
         args = {

@@ -58,6 +58,9 @@ class MPCSpec:
     :param regularizer: include the motion regularizer ``alpha ||z_hat - z||^2_W`` (eq. 17)
     :param regularizer_weights: the diagonal ``W`` of its norm
         (:func:`regularizer_weights`) [-]
+    :param curved: the road is curved: the dynamics are the curvilinear bicycle
+        (:data:`muacp.models.vehicle.CURVED_MODELS`) with a curvature per step
+        (:attr:`MPCProblem.curvature`)
     :param solver: ``fast`` or ``ipopt`` (IPOPT warm-started in primal and dual variables; for
         ``fast`` the fallback of :mod:`muacp.planning.sqp`) or
         ``reference`` (plain IPOPT, primal warm start only), the benchmark's baseline
@@ -76,6 +79,7 @@ class MPCSpec:
     regularizer: bool = False
     solver: str = "fast"
     regularizer_weights: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    curved: bool = False
 
     @property
     def block_x(self) -> int:
@@ -120,6 +124,8 @@ class MPCProblem:
         unused), tighter than ``v_max`` behind uncooperative traffic; None for none
     :param regularizer: ``(alpha_t, g_a, g_delta)``: the motion regularizer's weight and the
         estimated response ratios of acceleration and steering (eq. 17) [-]
+    :param curvature: ``(N,)`` curvature of the road's reference line under step ``s``'s
+        start, in the driving frame [1/m]; read only by a ``curved`` spec (None: zeros)
     """
 
     z0: np.ndarray
@@ -132,6 +138,25 @@ class MPCProblem:
     y_bounds: tuple[float, float]
     v_cap: np.ndarray | None = None
     regularizer: tuple[float, float, float] = NO_REGULARIZER
+    curvature: np.ndarray | None = None
+
+    def curvatures(self, horizon: int) -> np.ndarray:
+        """:attr:`curvature` as ``(N,)`` floats (zeros when None)."""
+        if self.curvature is None:
+            return np.zeros(horizon)
+        return np.asarray(self.curvature, dtype=float).reshape(horizon)
+
+
+def model_step(spec: MPCSpec) -> Callable[..., Any]:
+    """The dynamics of ``spec`` as ``step(z, u, k, kappa)``: the model of eq. (2)/(11), or on
+    a curved road its curvilinear form with the curvature ``kappa[k]`` of step ``k``."""
+    from muacp.models.vehicle import CURVED_MODELS, MODELS
+
+    if spec.curved:
+        curved = CURVED_MODELS[spec.model]
+        return lambda z, u, k, kappa: curved(z, u, spec.geometry, spec.dt, kappa[k])
+    plain = MODELS[spec.model]
+    return lambda z, u, k, kappa: plain(z, u, spec.geometry, spec.dt)
 
 
 TIMEOUT_STATUSES = (

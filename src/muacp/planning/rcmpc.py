@@ -47,6 +47,7 @@ import numpy as np
 
 from muacp.models.frames import to_global, to_local
 from muacp.planning.chain import ChainResult, SolverChain
+from muacp.planning.curved import anchors, horizon_curvature, stage_poses
 from muacp.planning.interface import Planner, PlannerInput, PlannerOutput, PlanStatus
 from muacp.planning.neighbours import (
     Neighbours,
@@ -134,6 +135,7 @@ class RCMPCPlanner(Planner):
         self.platoon = PlatoonRole(task, setup.road, setup.formation, st.formation_gap)
         self.y_target = to_local(np.array([0.0, task.target_y, 0.0, 0.0]), task.direction)[1]
         self._lateral: tuple[float, float, float] | None = None
+        self._last_plan: np.ndarray | None = None  # driving frame, anchors a curved road's stages
         self.estimator = MismatchEstimator(task.geometry, setup.dt, st.feedback_window)
         self.memory = PlanMemory(st.plan_memory)
         self.screen = MessageScreen(task.id, setup.limits, setup.dt)
@@ -183,6 +185,7 @@ class RCMPCPlanner(Planner):
             detail=sol.status,
         )
         self.chain.remember(sol, status.backup)
+        self._last_plan = states
         return PlannerOutput(
             control=inputs[0].copy(),
             trajectory=to_global(states, task.direction),
@@ -217,19 +220,25 @@ class RCMPCPlanner(Planner):
         ego = (task.geometry.width, float(z0[3]))
         nbrs = with_headway(nbrs, zref, ego, form.headway, brake)
         slots = self.slots.fill(inp.ego, z0, nbrs, st.horizon)
+        poses, curvature = slots.poses, None
+        if self.road.curved:  # curvature under the horizon, neighbours in stage frames
+            arcs = anchors(z0, self._last_plan, st.horizon, self.dt)
+            poses = stage_poses(self.road, task.direction, slots.poses, arcs, slots.active)
+            curvature = horizon_curvature(self.road, task.direction, arcs)
         rain = inp.rain_rate / self.setup.alpha_rain
         alpha = st.alpha * rain if self.spec.regularizer else 0.0
         problem = MPCProblem(
             z0=z0,
             u_prev=u_prev,
             zref=zref,
-            nb_poses=slots.poses,
+            nb_poses=poses,
             nb_half=slots.half,
             margins=slots.margins,
             active=slots.active,
             y_bounds=corridor.bounds,
             v_cap=None if v_cap is None else v_cap + CAP_TOLERANCE,
             regularizer=(alpha, float(ratios[0]), float(ratios[1])),
+            curvature=curvature,
         )
         if solve:
             result = self.chain.solve(problem, slots.changed, self._until(started))

@@ -113,4 +113,5 @@ class PlannerSetup:
             regularizer_weights=regularizer_weights(
                 self.planner.regularizer_norm, self.weights.q_z
             ),
+            curved=self.road.curved,
         )

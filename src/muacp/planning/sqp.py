@@ -50,7 +50,6 @@ import casadi as ca
 import numpy as np
 
 from muacp.config import SolverSettings
-from muacp.models.vehicle import MODELS
 from muacp.planning.planes import plane_function
 from muacp.planning.problem import (
     MPCProblem,
@@ -59,6 +58,7 @@ from muacp.planning.problem import (
     corner_row,
     horizon_cost,
     input_bounds,
+    model_step,
     rate_bounds,
     soft_penalty,
     soft_penalty_qp,
@@ -179,15 +179,17 @@ def _dual_start(
 def build_fast(spec: MPCSpec) -> QPFunctions:
     """The functions and the DAQP solver of ``spec``, built once per spec and process."""
     n, _m = spec.horizon, spec.slots
-    step = MODELS[spec.model]
+    step = model_step(spec)
     u = ca.SX.sym("U", 2 * n)
     z0 = ca.SX.sym("z0", 4)
+    kappa = ca.SX.sym("kappa", n)  # read by a curved spec only
     zs, z = [], z0
     for k in range(n):
-        z = step(z, u[2 * k : 2 * k + 2], spec.geometry, spec.dt)
+        z = step(z, u[2 * k : 2 * k + 2], k, kappa)
         zs.append(z)
     states = ca.vertcat(*zs)  # 4N, step-major
-    sensitivity = ca.Function("fast_rollout", [u, z0], [states, ca.densify(ca.jacobian(states, u))])
+    inputs = [u, z0, kappa] if spec.curved else [u, z0]
+    sensitivity = ca.Function("fast_rollout", inputs, [states, ca.densify(ca.jacobian(states, u))])
     half = np.array([spec.geometry.length / 2, spec.geometry.width / 2])
     corners = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]]) * half
     return QPFunctions(sensitivity, plane_function(spec), plane_function(spec, False), corners)
@@ -232,9 +234,12 @@ class FastMPC:
         self._hard_keys = -1 - np.arange(6 * n)  # plane rows' keys are >= 0
 
     # -- pieces ----------------------------------------------------------------------------
-    def _rollout(self, u: np.ndarray, z0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """States ``(N, 4)`` and sensitivity ``(4N, 2N)``."""
-        z, jac = self._sens(u, z0)
+    def _rollout(
+        self, u: np.ndarray, z0: np.ndarray, kappa: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """States ``(N, 4)`` and sensitivity ``(4N, 2N)`` (``kappa``: the curvatures of a
+        curved spec)."""
+        z, jac = self._sens(u, z0) if kappa is None else self._sens(u, z0, kappa)
         n = self.spec.horizon
         return z.reshape(n, 4).copy(), jac.reshape(2 * n, 4 * n).T.copy()
 
@@ -508,12 +513,13 @@ class FastMPC:
         u = np.clip(np.asarray(u_guess, float).reshape(-1), self._lbu, self._ubu)
         alpha = float(problem.regularizer[0]) if self.spec.regularizer else 0.0
         ratios = np.tile(np.asarray(problem.regularizer[1:], float), n)
+        kappa = problem.curvatures(n) if self.spec.curved else None
 
         def at(inputs: np.ndarray, exact: bool = True) -> Linearization:
-            states, sens = self._rollout(inputs, z0)
+            states, sens = self._rollout(inputs, z0, kappa)
             motion = None
             if alpha > 0.0:
-                z_hat, s_hat = self._rollout(inputs * ratios, z0)
+                z_hat, s_hat = self._rollout(inputs * ratios, z0, kappa)
                 motion = (alpha, (z_hat - states).reshape(-1), s_hat * ratios - sens)
             # the separating axes are cheaper and never less conservative
             planes = self._planes(states, problem.nb_poses, problem.nb_half, margins, exact)

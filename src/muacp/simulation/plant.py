@@ -21,7 +21,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from muacp.config import Scenario
-from muacp.models.vehicle import VehicleGeometry, exact_step
+from muacp.models.vehicle import VehicleGeometry, exact_step, frenet_step
 from muacp.simulation.humans import HumanTraffic, place_humans
 from muacp.uncertainty.motion import actuate
 
@@ -49,13 +49,20 @@ def kinematic_step(
     """One ``dt`` of the paper's vehicle model for every vehicle of ``states``: the commands
     through the grip (:func:`muacp.uncertainty.motion.actuate`, clipped to eq. 8), the exact
     bicycle of eq. (2), speed kept ``>= 0``. Plants that move the fleet by muacp's own model
-    (the 2D simulator, SUMO) share it."""
+    (the 2D simulator, SUMO) share it. On a curved road the states are curvilinear and the
+    bicycle is stepped in that frame (:func:`muacp.models.vehicle.frenet_step`, the
+    curvature taken at the vehicle's arc length)."""
     new = {}
+    road = scenario.road
     for vid, z in states.items():
         applied = actuate(
             np.asarray(commands[vid], float), time, scenario.weather, scenario.limits, rng
         )
-        z_next = exact_step(z, applied, geometry[vid], scenario.dt)
+        if road.curved:
+            kappa = float(road.curvature(float(z[0])))
+            z_next = frenet_step(z, applied, geometry[vid], scenario.dt, kappa)
+        else:
+            z_next = exact_step(z, applied, geometry[vid], scenario.dt)
         z_next[3] = max(z_next[3], 0.0)
         new[vid] = z_next
     return new

@@ -1,7 +1,8 @@
 """Episode figures with matplotlib (Agg backend, files only).
 
 * :func:`plot_trajectories`: the road with its lanes and solid centre line, every vehicle's
-  path and its rectangle at regular intervals, fading in with time (paper Fig. 3 / 5a);
+  path and its rectangle at regular intervals, fading in with time (paper Fig. 3 / 5a); a
+  curved road is drawn in the world frame;
 * :func:`plot_profiles`: acceleration, steering, speed and heading over time per vehicle
   (paper Fig. 4 / 5b-c);
 * :func:`plot_detections`: what one vehicle perceives, with the margins its planner used
@@ -50,12 +51,89 @@ def draw_road(ax: plt.Axes, road: Road, x_min: float, x_max: float) -> None:
         ax.plot([x_min, x_max], [y, y], color="0.3", lw=1.5, zorder=1)
 
 
+def draw_curved_road(ax: plt.Axes, road: Road, s_min: float, s_max: float) -> None:
+    """A curved road in the world: its surface, dashed lane lines, solid edges and centre
+    line, each an offset of the reference line sampled every metre."""
+    s = np.linspace(s_min, s_max, max(2, int(s_max - s_min) + 1))
+
+    def edge(d: float) -> np.ndarray:
+        return road.to_world(np.column_stack([s, np.full_like(s, d), np.zeros_like(s)]))[:, :2]
+
+    outline = np.vstack([edge(0.0), edge(road.width)[::-1]])
+    ax.add_patch(PolygonPatch(outline, closed=True, color="0.88", zorder=0))
+    for i in range(1, road.lanes):
+        y = i * road.lane_width
+        line = edge(y)
+        if road.centre_line is not None and np.isclose(y, road.centre_line):
+            ax.plot(*line.T, color="goldenrod", lw=2.0, zorder=1)
+        else:
+            ax.plot(*line.T, color="white", lw=1.2, ls=(0, (6, 6)), zorder=1)
+    for y in (0.0, road.width):
+        ax.plot(*edge(y).T, color="0.3", lw=1.5, zorder=1)
+
+
+def plot_world_trajectories(episode: Episode, path: Path, every: int = 10) -> None:
+    """The trajectories figure of a curved road, drawn in the world frame (the footprints
+    are the ones the ground-truth checks measure)."""
+    sc = episode.scenario
+    road = sc.road
+    states = episode.states()
+    s_min, s_max = states[..., 0].min() - 5.0, states[..., 0].max() + 5.0
+    world = road.to_world(states)
+    traffic = episode.traffic_states()
+    traffic_world = road.to_world(traffic) if traffic.size else traffic
+    span = np.ptp(world[..., :2].reshape(-1, 2), axis=0) + 2 * road.width
+    aspect = float(np.clip(span[1] / max(span[0], 1e-6), 0.25, 2.0))
+    fig, ax = plt.subplots(figsize=(11.0, 2.0 + 9.0 * aspect))
+    draw_curved_road(ax, road, s_min, s_max)
+    colours = _colours(len(sc.vehicles))
+    steps = np.arange(0, len(states), every)
+    if steps[-1] != len(states) - 1:
+        steps = np.append(steps, len(states) - 1)
+    for k, spec in enumerate(sc.vehicles):
+        c = colours[k]
+        ax.plot(*world[:, k, :2].T, color=c, lw=1.2, zorder=2, label=f"{spec.id} ({spec.role})")
+        for n, t in enumerate(steps):
+            alpha = 0.2 + 0.7 * n / max(len(steps) - 1, 1)
+            pts = corners(*world[t, k, :3], spec.geometry.length, spec.geometry.width)
+            ax.add_patch(
+                PolygonPatch(pts, closed=True, fc=c, ec="k", lw=0.4, alpha=alpha, zorder=3)
+            )
+    for m, tid in enumerate(episode.traffic_ids):  # the plant's traffic, in grey
+        g = episode.traffic_geometry[tid]
+        inside = (traffic[:, m, 0] >= s_min) & (traffic[:, m, 0] <= s_max)
+        xy = np.where(inside[:, None], traffic_world[:, m, :2], np.nan)
+        ax.plot(*xy.T, color="0.45", lw=0.8, ls=":", zorder=2, label="traffic" if m == 0 else None)
+        for n, t in enumerate(steps):
+            if inside[t]:
+                alpha = 0.15 + 0.5 * n / max(len(steps) - 1, 1)
+                pts = corners(*traffic_world[t, m, :3], g.length, g.width)
+                ax.add_patch(
+                    PolygonPatch(pts, closed=True, fc="0.5", ec="k", lw=0.3, alpha=alpha, zorder=3)
+                )
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_xlabel("X [m]")
+    ax.set_ylabel("Y [m]")
+    ax.set_title(
+        f"{sc.name} [{episode.method}, {episode.plant}]: rectangles every {every * sc.dt:.2f} s"
+    )
+    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+
+
 def plot_trajectories(episode: Episode, path: Path, every: int = 10) -> None:
-    """Write the trajectories figure to ``path``.
+    """Write the trajectories figure to ``path`` (a curved road's in the world frame,
+    :func:`plot_world_trajectories`).
 
     :param every: steps between drawn rectangles
     """
     sc = episode.scenario
+    if sc.road.curved:
+        plot_world_trajectories(episode, path, every)
+        return
     states = episode.states()
     x_min, x_max = states[..., 0].min() - 5.0, states[..., 0].max() + 5.0
     width = float(np.clip((x_max - x_min) / 8.0, 8.0, 18.0))
