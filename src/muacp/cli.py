@@ -136,6 +136,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--steps", type=_positive_int, help="episode length in steps (default: the scenario's)"
     )
     run.add_argument(
+        "--fleet",
+        type=_positive_int,
+        help="a CommonRoad file: plan its ego and the N-1 recorded vehicles nearest to it, "
+        "replay the others (default: 1; every vehicle of a file muacp exported)",
+    )
+    run.add_argument(
         "--out", type=Path, help="output folder (default: runs/<scenario>-<timestamp>/)"
     )
     run.add_argument(
@@ -386,6 +392,12 @@ def _add_commonroad_commands(sub: Any) -> None:
     imp.add_argument("format", choices=["commonroad"], help="the format")
     imp.add_argument("file", type=Path, help="a CommonRoad scenario XML file")
     imp.add_argument("-o", "--out", type=Path, help="scenario YAML to write (default: stdout)")
+    imp.add_argument(
+        "--fleet",
+        type=_positive_int,
+        help="plan the ego and the N-1 recorded vehicles nearest to it, replay the others "
+        "(default: 1; every vehicle of a file muacp exported)",
+    )
 
 
 def _add_logging_options(sub: Any) -> None:
@@ -464,20 +476,26 @@ def _run_scenario(args: argparse.Namespace) -> Scenario:
     if args.solver:
         overrides["solver.name"] = args.solver
     if str(args.scenario).lower().endswith(".xml") and args.scenario not in bundled_names():
-        scenario = _commonroad_scenario(Path(args.scenario), overrides)
+        scenario = _commonroad_scenario(
+            Path(args.scenario), overrides, getattr(args, "fleet", None)
+        )
     else:
+        if getattr(args, "fleet", None) is not None:
+            raise ValueError("--fleet: applies to a CommonRoad file (.xml) only")
         scenario = load_scenario(args.scenario, overrides or None)
     if args.steps is not None:
         scenario = replace(scenario, steps=args.steps)
     return scenario
 
 
-def _commonroad_scenario(path: Path, overrides: dict[str, Any]) -> Scenario:
+def _commonroad_scenario(
+    path: Path, overrides: dict[str, Any], fleet: int | None = None
+) -> Scenario:
     """The start configuration of a CommonRoad file, with ``--set`` overrides."""
     from muacp.adapters.commonroad_import import scenario_from_commonroad
     from muacp.scenario import apply_overrides, scenario_from_dict, scenario_to_dict
 
-    scenario = scenario_from_commonroad(path)
+    scenario = scenario_from_commonroad(path, fleet=fleet)
     if overrides:
         scenario = scenario_from_dict(apply_overrides(scenario_to_dict(scenario), overrides))
     return scenario
@@ -641,7 +659,7 @@ def _cmd_import(args: argparse.Namespace) -> int:
     from muacp.adapters.commonroad_import import scenario_from_commonroad
     from muacp.scenario import dump_scenario
 
-    text = dump_scenario(scenario_from_commonroad(args.file))
+    text = dump_scenario(scenario_from_commonroad(args.file, fleet=args.fleet))
     if args.out is None:
         sys.stdout.write(text)
         return 0

@@ -358,6 +358,53 @@ class FormationSettings:
             )
 
 
+MAX_RECORDED_STATES = 100000
+"""Most states of one recorded trajectory [-]."""
+
+
+@dataclass(frozen=True)
+class RecordedVehicle:
+    """A recorded vehicle (e.g. of a CommonRoad benchmark) replayed along its trajectory: it
+    is in no fleet, never sends or hears V2V, and does not react to anyone; fleet vehicles
+    know it only through perception (:mod:`muacp.simulation.replay`).
+
+    :param id: its id, an identifier unique in the scenario
+    :param states: ``(x, y, phi, v)`` in the road's frame at ``start``, ``start + step``, ...
+        [m, m, rad, m/s]
+    :param start: time of the first state [s]
+    :param step: time between two states, in [0.001, 10] [s]
+    :param length: body length [m]
+    :param width: body width [m]
+    """
+
+    id: str
+    states: tuple[tuple[float, float, float, float], ...]
+    start: float = 0.0
+    step: float = 0.1
+    length: float = 4.5
+    width: float = 1.8
+
+    def __post_init__(self) -> None:
+        identifier("id", self.id)
+        if not 1 <= len(self.states) <= MAX_RECORDED_STATES:
+            raise ValueError(
+                f"states: needs 1 to {MAX_RECORDED_STATES} states, got {len(self.states)}"
+            )
+        for k, state in enumerate(self.states):
+            for j, value in enumerate(state):
+                finite(f"states[{k}][{j}]", value)
+        in_range("start", self.start, 0.0, 1.0e6, "[s]")
+        in_range("step", self.step, 1.0e-3, 10.0, "[s]")
+        VehicleGeometry(length=self.length, width=self.width)  # checks both
+
+    @property
+    def geometry(self) -> VehicleGeometry:
+        """Its body, with axles scaled from muacp's default car by its length."""
+        base = VehicleGeometry()
+        k = self.length / base.length
+        return VehicleGeometry(self.length, self.width, base.lf * k, base.lr * k)
+
+
 @dataclass(frozen=True)
 class VehicleSpec:
     """One vehicle of the scenario and its task.
@@ -548,6 +595,7 @@ class Scenario:
     :param humans: the human-driven vehicles (``role: HV``); a vehicle of ``vehicles`` with
         that role is moved here when the scenario is made, so ``vehicles`` holds the fleets
         alone (in YAML both are listed under ``vehicles``)
+    :param recorded: recorded vehicles replayed along their trajectories (2D simulator)
     """
 
     name: str
@@ -571,6 +619,7 @@ class Scenario:
     faults: FaultSettings = field(default_factory=FaultSettings)
     description: str = ""
     humans: tuple[VehicleSpec, ...] = ()
+    recorded: tuple[RecordedVehicle, ...] = ()
 
     def __post_init__(self) -> None:
         identifier("name", self.name)
@@ -617,6 +666,10 @@ class Scenario:
             self.road.check_lane(spec.lane, f"humans[{k}].lane")
             if abs(spec.heading) > self.limits.phi_max:
                 raise ValueError(f"humans[{k}].heading: above limits.phi_max")
+        for k, rec in enumerate(self.recorded):
+            if rec.id in humans or rec.id in fleet_ids:
+                raise ValueError(f"recorded[{k}].id: duplicate id {rec.id!r}")
+            humans.add(rec.id)
         ids: set[str] = set()
         for i, spec in enumerate(self.vehicles):
             if spec.id in ids:

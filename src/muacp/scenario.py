@@ -306,10 +306,11 @@ def scenario_from_dict(data: Any) -> Scenario:
     except ValueError as exc:
         message = _yaml_indices(str(exc), vehicles)
         raise ScenarioError(_clip(message, 300)) from None
-    if len(vehicles) < 2:  # the library runs one, but a lone vehicle has no gap to measure
+    others = [v for v in vehicles if v.role == "HV"] + list(data.get("recorded") or [])
+    if len(vehicles) < 2 and not others:  # a lone vehicle has no gap to measure
         raise ScenarioError(
-            "vehicles: a scenario needs at least two vehicles (an LV and a vehicle it leads "
-            "or meets), got 1"
+            "vehicles: a scenario needs at least two vehicles (an LV and a vehicle it leads, "
+            "meets or drives among), got 1"
         )
     return scenario
 
@@ -496,6 +497,15 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         del out["perception"]["failures"]
     if out["planner"]["margin_source"] == "prediction":  # the default, written only when not
         del out["planner"]["margin_source"]
+    if out["road"]["path"] is None:  # the straight road: as before
+        del out["road"]["path"]
+    else:
+        path = out["road"]["path"]
+        for key in ("segments", "points"):
+            if not path[key]:
+                del path[key]
+    if not out["recorded"]:
+        del out["recorded"]
     return out
 
 

@@ -238,14 +238,14 @@ def _lanelet(lid, y_right, width, xs, bend=0.0):
     return Lanelet(left, 0.5 * (left + right), right, lid)
 
 
-def test_import_refuses_what_is_not_a_straight_right_hand_road(tmp_path):
+def test_import_refuses_an_empty_road_and_left_hand_traffic(tmp_path):
     pytest.importorskip("commonroad")
     from muacp.adapters.commonroad_import import scenario_from_commonroad
 
     curved = tmp_path / "curved.xml"
     _write_commonroad(curved, [_lanelet(1, 0.0, 3.5, np.linspace(0, 100, 11), bend=4.0)])
-    with pytest.raises(ValueError, match="curved roads are not supported"):
-        scenario_from_commonroad(curved)
+    with pytest.raises(ValueError, match="no planning problem and no vehicle"):
+        scenario_from_commonroad(curved)  # a curved road is read now; it has no vehicle
     left_hand = tmp_path / "left_hand.xml"  # the oncoming lane on the right of +x traffic
     _write_commonroad(
         left_hand,

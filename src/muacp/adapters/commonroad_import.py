@@ -17,9 +17,22 @@ goal shape's centre), an LV without a goal keeps its lane, FVs without one follo
 ``dt`` is the scenario's, ``steps`` the latest goal time step (else the last obstacle
 step), ``limits.v_max`` raised to the fastest start when above muacp's default.
 
-Curved roads are refused: they need muacp's road model to follow a reference line (the
-road frame of :mod:`muacp.models.road` is a straight ``x``), the MPC's corridor and
-references in a curvilinear (Frenet) frame, and footprints transformed by the curvature.
+A network that is not straight is read as a curved road (:func:`curved_road_of`): the
+same-direction lanes beside the lanelet under the first ego's start, followed along their
+successors and predecessors (at a split the straightest branch; lanes that begin beside them,
+on-ramps, are not taken; the road ends where a lane ends or two merge). Its reference line
+is the right edge of the rightmost lane, through points :data:`PATH_STEP` apart; its lane
+width the mean of the lanes' widths, which must lie within ``3 * tolerance`` of each other
+(``description`` says what was read). States are curvilinear there
+(:mod:`muacp.models.curvilinear`). Oncoming lanes of a curved network are left out.
+
+Benchmarks (a file with a planning problem that muacp did not export): muacp plans the ego,
+or with ``fleet = N`` the ego and the ``N - 1`` vehicles nearest to it at time step 0 (the
+ego leads, the others form up behind it as FVs, its goal lane is the target); every other
+recorded vehicle is replayed along its recorded trajectory
+(:class:`~muacp.config.RecordedVehicle`, :mod:`muacp.simulation.replay`). Uncertain recorded
+values (a position region, an orientation interval) are read at their middle. A file muacp
+exported plans every vehicle, as before.
 """
 
 from __future__ import annotations
@@ -32,7 +45,8 @@ from typing import Any
 
 import numpy as np
 
-from muacp.config import Scenario, VehicleSpec
+from muacp.config import RecordedVehicle, Scenario, VehicleSpec
+from muacp.models.curvilinear import RoadPath
 from muacp.models.limits import Limits
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
@@ -41,6 +55,9 @@ DEFAULT_STEPS = 100
 """Episode length when the file has neither goal times nor obstacle trajectories [steps]."""
 MIN_WIDTH = 0.5
 """A lanelet narrower than this is refused [m] (a zero width is a broken file)."""
+PATH_STEP = 5.0
+"""Spacing of the points a curved road's reference line is drawn through [m] (the lanelets'
+own vertices, a metre or less apart, carry survey noise a spline would turn into curvature)."""
 
 
 @dataclass(frozen=True)
@@ -132,6 +149,120 @@ def road_of(network: Any, tolerance: float = 0.2) -> tuple[Road, RoadFrame2D]:
 
 
 @dataclass(frozen=True)
+class CurvedFrame:
+    """muacp's curvilinear road frame in CommonRoad's: ``s`` along the reference line (the
+    right edge of the rightmost lane), ``d`` to its left."""
+
+    road: Road
+
+    def to_muacp(self, position: Any, orientation: float) -> tuple[float, float, float]:
+        """muacp ``s, d, phi`` of a CommonRoad position and orientation."""
+        p = np.asarray(position, float)
+        z = self.road.to_frenet(np.array([p[0], p[1], float(orientation)]))
+        return float(z[0]), float(z[1]), float(z[2])
+
+
+def _section(network: Any, lanelet: Any) -> list[Any]:
+    """The same-direction lanelets beside ``lanelet``, right to left."""
+    while lanelet.adj_right is not None and lanelet.adj_right_same_direction:
+        lanelet = network.find_lanelet_by_id(lanelet.adj_right)
+    lanes = [lanelet]
+    while lanelet.adj_left is not None and lanelet.adj_left_same_direction:
+        lanelet = network.find_lanelet_by_id(lanelet.adj_left)
+        lanes.append(lanelet)
+        if len(lanes) > 64:
+            raise ValueError(f"lanelet {lanelet.lanelet_id}: its neighbours form a loop")
+    return lanes
+
+
+def _heading_change(lanelet: Any, before: Any) -> float:
+    """How much ``lanelet`` turns away from the end of ``before`` [rad]."""
+    a = np.asarray(before.center_vertices, float)
+    b = np.asarray(lanelet.center_vertices, float)
+    ta, tb = a[-1] - a[-2], b[-1] - b[0]
+    return abs(math.remainder(math.atan2(tb[1], tb[0]) - math.atan2(ta[1], ta[0]), 2 * math.pi))
+
+
+def _follow(network: Any, lanes: list[Any], forward: bool) -> list[list[Any]]:
+    """The sections after (``forward``) or before ``lanes`` as long as every lane goes on:
+    at a split the straightest branch; lanes that begin beside them (ramps) are not
+    taken."""
+    out: list[list[Any]] = []
+    current = lanes
+    while len(out) < 10000:
+        nxt = []
+        for lane in current:
+            ids = lane.successor if forward else lane.predecessor
+            if not ids:
+                return out
+            options = [network.find_lanelet_by_id(i) for i in ids]
+            if forward:
+                nxt.append(min(options, key=lambda o, b=lane: _heading_change(o, b)))
+            else:
+                nxt.append(min(options, key=lambda o, b=lane: _heading_change(b, o)))
+        if len({id(n) for n in nxt}) != len(nxt):
+            return out  # two lanes merge into one: the carriageway ends here
+        out.append(nxt)
+        current = nxt
+    raise ValueError("lanelets: the successors form a loop")
+
+
+def _decimate(points: np.ndarray, step: float) -> np.ndarray:
+    """A polyline resampled (linearly) at most ``step`` apart, its ends kept."""
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+    keep = arc > np.concatenate([[-1.0], arc[:-1]]) + 1e-6  # drop repeated vertices
+    points, arc = points[keep], arc[keep]
+    k = max(1, math.ceil(arc[-1] / step))
+    s = np.linspace(0.0, arc[-1], k + 1)
+    return np.column_stack([np.interp(s, arc, points[:, 0]), np.interp(s, arc, points[:, 1])])
+
+
+def curved_road_of(
+    network: Any, start: Any, tolerance: float = 0.6
+) -> tuple[Road, CurvedFrame, dict[str, Any]]:
+    """muacp's curved road of the carriageway through the CommonRoad position ``start``
+    (module docstring): the same-direction lanes beside the lanelet there, followed along
+    their successors and predecessors while every lane goes on; its reference line the
+    right edge of the rightmost lane (resampled every :data:`PATH_STEP` m), its lane width
+    the mean of the lanes' widths. Returns the road, its frame and what was read (the
+    lanelet ids per lane, the widths' range, the road's length).
+
+    :raises ValueError: no lanelet at ``start``, lanes whose widths spread more than
+        ``tolerance`` [m], or a frame the bends fold
+    """
+    found = network.find_lanelet_by_position([np.asarray(start, float)])[0]
+    if not found:
+        raise ValueError(f"lanelets: no lanelet under the ego's start {tuple(start)}")
+    first = network.find_lanelet_by_id(found[0])
+    section = _section(network, first)
+    sections = [*_follow(network, section, False)[::-1], section, *_follow(network, section, True)]
+    widths = []
+    for lanes in sections:
+        for lane in lanes:
+            w = np.hypot(*(np.asarray(lane.left_vertices) - np.asarray(lane.right_vertices)).T)
+            if not np.all(np.isfinite(w)) or w.min() <= MIN_WIDTH:
+                raise ValueError(f"lanelet {lane.lanelet_id}: a lane is wider than {MIN_WIDTH} m")
+            widths.append(w)
+    every = np.concatenate(widths)
+    if np.ptp(every) > 2 * tolerance:
+        raise ValueError(
+            f"lanelets: lane widths from {every.min():.2f} to {every.max():.2f} m; muacp's road "
+            f"has one lane width (within +-{tolerance} m)"
+        )
+    edge = np.vstack([np.asarray(lanes[0].right_vertices, float) for lanes in sections])
+    width = float(np.mean(every))
+    points = np.round(_decimate(edge, PATH_STEP), 6)
+    path = RoadPath(points=tuple((float(x), float(y)) for x, y in points))
+    road = Road(lanes=len(section), lane_width=round(width, 4), path=path)
+    read = {
+        "lanelets": [[lane.lanelet_id for lane in lanes] for lanes in sections],
+        "widths": (float(every.min()), float(every.max())),
+        "length": float(path.line.length),
+    }
+    return road, CurvedFrame(road), read
+
+
+@dataclass(frozen=True)
 class _Vehicle:
     key: str
     x: float
@@ -160,11 +291,49 @@ def _geometry(length: float, width: float) -> VehicleGeometry:
     return VehicleGeometry(length=length, width=width, lf=base.lf * k, lr=base.lr * k)
 
 
-def _vehicles(cr: Any, problems: Any, frame: RoadFrame2D) -> list[_Vehicle]:
+def _exact(value: Any) -> Any:
+    """A state's value, or the middle of an uncertain one (a shape's centre, an interval's
+    midpoint), as recorded datasets give for some vehicles."""
+    if hasattr(value, "center"):
+        return np.asarray(value.center, float)
+    if hasattr(value, "start") and hasattr(value, "end"):
+        return 0.5 * (float(value.start) + float(value.end))
+    return value
+
+
+def _pose(state: Any, frame: Any) -> tuple[float, float, float, float]:
+    """muacp ``x, y, phi, v`` of a CommonRoad state."""
+    x, y, phi = frame.to_muacp(_exact(state.position), float(_exact(state.orientation)))
+    return x, y, phi, float(_exact(getattr(state, "velocity", 0.0)))
+
+
+def _record(obstacle: Any, frame: Any, dt: float) -> RecordedVehicle:
+    """The recorded trajectory of a dynamic obstacle in muacp's road frame."""
+    states = [obstacle.initial_state]
+    prediction = getattr(obstacle, "prediction", None)
+    trajectory = getattr(prediction, "trajectory", None)
+    if trajectory is not None:
+        states += [s for s in trajectory.state_list if s.time_step > states[0].time_step]
+    rows = []
+    for s in states:
+        x, y, phi, v = _pose(s, frame)
+        rows.append((round(x, 6), round(y, 6), round(phi, 9), round(v, 6)))
+    shape = obstacle.obstacle_shape
+    return RecordedVehicle(
+        id=f"obs{obstacle.obstacle_id}",
+        states=tuple(rows),
+        start=round(states[0].time_step * dt, 9),
+        step=dt,
+        length=float(shape.length),
+        width=float(shape.width),
+    )
+
+
+def _vehicles(cr: Any, problems: Any, frame: Any) -> list[_Vehicle]:
     out = []
     for pid, problem in sorted(problems.planning_problem_dict.items()):
         s = problem.initial_state
-        x, y, phi = frame.to_muacp(s.position, s.orientation)
+        x, y, phi, v = _pose(s, frame)
         goal = None
         for state in problem.goal.state_list:
             shape = getattr(state, "position", None)
@@ -173,12 +342,12 @@ def _vehicles(cr: Any, problems: Any, frame: RoadFrame2D) -> list[_Vehicle]:
                 goal = (gx, gy)
                 break
         length, width = 4.508, 1.61  # CommonRoad's default ego, the BMW 320i
-        out.append(_Vehicle(f"ego{pid}", x, y, phi, float(s.velocity), length, width, goal))
+        out.append(_Vehicle(f"ego{pid}", x, y, phi, v, length, width, goal))
     for obstacle in sorted(cr.dynamic_obstacles, key=lambda o: o.obstacle_id):
         s = obstacle.initial_state
         if s.time_step != 0 or not hasattr(obstacle.obstacle_shape, "length"):
             continue
-        x, y, phi = frame.to_muacp(s.position, s.orientation)
+        x, y, phi, v = _pose(s, frame)
         shape = obstacle.obstacle_shape
         out.append(
             _Vehicle(
@@ -186,7 +355,7 @@ def _vehicles(cr: Any, problems: Any, frame: RoadFrame2D) -> list[_Vehicle]:
                 x,
                 y,
                 phi,
-                float(getattr(s, "velocity", 0.0)),
+                v,
                 float(shape.length),
                 float(shape.width),
                 None,
@@ -213,11 +382,32 @@ def scenario_name(benchmark_id: str) -> str:
     return name if name[:1].isalpha() else f"cr_{name}"
 
 
-def scenario_from_commonroad(path: Path | str, tolerance: float = 0.2) -> Scenario:
+def _is_muacp_export(cr: Any) -> bool:
+    """The file was written by ``muacp export commonroad``."""
+    return str(getattr(cr, "source", "") or "").startswith("muacp run of")
+
+
+def _start_position(cr: Any, problems: Any) -> Any:
+    """Where the carriageway of a curved road is looked for: the first ego's start, else the
+    first vehicle's."""
+    for _, problem in sorted(problems.planning_problem_dict.items()):
+        return problem.initial_state.position
+    for obstacle in sorted(cr.dynamic_obstacles, key=lambda o: o.obstacle_id):
+        return obstacle.initial_state.position
+    raise ValueError("no planning problem and no vehicle at time step 0")
+
+
+def scenario_from_commonroad(
+    path: Path | str, tolerance: float = 0.2, fleet: int | None = None
+) -> Scenario:
     """The muacp scenario of the CommonRoad file ``path`` (module docstring).
 
-    :raises ValueError: commonroad-io missing, an unreadable file, a road that is not
-        straight, no vehicle, or a vehicle muacp cannot start (naming it)
+    :param fleet: how many vehicles muacp plans: the planning problems' egos and the recorded
+        vehicles nearest the first ego; every other recorded vehicle is replayed. None: 1 for
+        a benchmark with a planning problem, every vehicle for a file muacp exported (or one
+        without a planning problem)
+    :raises ValueError: commonroad-io missing, an unreadable file, a road muacp cannot
+        model, no vehicle, or a vehicle muacp cannot start (naming it)
     """
     try:
         from commonroad.common.file_reader import CommonRoadFileReader
@@ -229,13 +419,48 @@ def scenario_from_commonroad(path: Path | str, tolerance: float = 0.2) -> Scenar
         cr, problems = CommonRoadFileReader(str(path)).open()
     except Exception as exc:  # the reader raises whatever its XML parser does
         raise ValueError(f"{path}: not a readable CommonRoad file ({exc})") from None
+    note = ""
     try:
-        road, frame = road_of(cr.lanelet_network, tolerance)
+        try:
+            road, frame = road_of(cr.lanelet_network, tolerance)
+        except ValueError as straight:
+            if "not straight" not in str(straight) and "not parallel" not in str(straight):
+                raise
+            road, frame, read = curved_road_of(
+                cr.lanelet_network, _start_position(cr, problems), 3 * tolerance
+            )
+            low, high = read["widths"]
+            note = (
+                f"; curved road of lanelets {read['lanelets'][0]}..., {read['length']:.0f} m, "
+                f"lane widths {low:.2f}-{high:.2f} m read as {road.lane_width:.2f} m"
+            )
         found = _vehicles(cr, problems, frame)
     except (ValueError, TypeError, AttributeError) as exc:  # naming the lanelet or vehicle
         raise ValueError(f"{path}: {exc}") from None
     if not found:
         raise ValueError(f"{path}: no planning problem and no vehicle at time step 0")
+    egos = [v for v in found if v.key.startswith("ego")]
+    if fleet is None:
+        fleet = 1 if egos and not _is_muacp_export(cr) else len(found)
+    if not 1 <= fleet <= len(found):
+        raise ValueError(f"--fleet: must be in [1, {len(found)}] for {path}, got {fleet}")
+    recorded: list[RecordedVehicle] = []
+    if fleet < len(found):
+        first = egos[0] if egos else found[0]
+        others = sorted(
+            (v for v in found if v not in egos),
+            key=lambda v: math.hypot(v.x - first.x, v.y - first.y),
+        )
+        planned = {v.key for v in [*egos, *others][: max(fleet, len(egos))]}
+        by_key = {f"obs{o.obstacle_id}": o for o in cr.dynamic_obstacles}
+        try:
+            recorded = [
+                _record(by_key[v.key], frame, float(cr.dt)) for v in found if v.key not in planned
+            ]
+        except (ValueError, TypeError, AttributeError) as exc:
+            raise ValueError(f"{path}: {exc}") from None
+        found = [v for v in found if v.key in planned]
+        note += f"; {len(recorded)} recorded vehicles replayed"
     limits = Limits()
     v_max = max([limits.v_max] + [math.ceil(v.v) for v in found])
     specs = []
@@ -245,6 +470,8 @@ def scenario_from_commonroad(path: Path | str, tolerance: float = 0.2) -> Scenar
             continue
         fleet = "A" if direction > 0 else "B"
         lead = max(group, key=lambda v: direction * v.x)
+        if recorded and egos and egos[0] in group:  # a benchmark: its ego leads, the
+            lead = egos[0]  # vehicles taken over form up behind it in its goal lane
         for v in sorted(group, key=lambda v: -direction * v.x):
             lane = road.lane_of(v.y)
             target = None if v.goal is None else road.lane_of(v.goal[1])
@@ -273,7 +500,8 @@ def scenario_from_commonroad(path: Path | str, tolerance: float = 0.2) -> Scenar
             dt=float(cr.dt),
             steps=_steps(cr, problems, float(cr.dt)),
             limits=Limits(v_max=float(v_max)),
-            description=f"imported from CommonRoad {cr.scenario_id} ({Path(path).name})",
+            description=f"imported from CommonRoad {cr.scenario_id} ({Path(path).name}){note}",
+            recorded=tuple(recorded),
         )
     except ValueError as exc:
         raise ValueError(f"{path}: {exc}") from None

@@ -30,6 +30,11 @@ def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
             f"vehicles: human-driven vehicles (role HV, e.g. {scenario.humans[0].id!r}) run only "
             "in the 2D simulator (--sim 2d)"
         )
+    if sim != "2d" and scenario.recorded:
+        raise ValueError(
+            f"recorded: replayed recorded vehicles run only in the 2D simulator (--sim 2d), "
+            f"not in {sim}"
+        )
     if sim != "2d" and scenario.road.curved:
         raise ValueError(
             f"road.path: a curved road runs only in the 2D simulator (--sim 2d), not in {sim}"

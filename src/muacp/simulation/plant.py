@@ -6,7 +6,8 @@ inputs pass through the road's grip (rain, :func:`muacp.uncertainty.motion.actua
 clipped to the actuator ranges of eq. (8), and move the exact kinematic bicycle, eq. (2),
 by ``dt``; speed is kept ``>= 0`` (a braking car stops, it does not reverse). Its traffic
 are the scenario's human-driven vehicles (:mod:`muacp.simulation.humans`: IDM and MOBIL
-drivers, placed at reset from the run's start stream). Outside
+drivers, placed at reset from the run's start stream) and its recorded vehicles, replayed
+(:mod:`muacp.simulation.replay`). Outside
 simulators (:mod:`muacp.adapters`) implement the same interface and may add uncontrolled
 traffic, which the fleet perceives like any other vehicle but never hears over V2V.
 """
@@ -23,6 +24,7 @@ import numpy as np
 from muacp.config import Scenario
 from muacp.models.vehicle import VehicleGeometry, exact_step, frenet_step
 from muacp.simulation.humans import HumanTraffic, place_humans
+from muacp.simulation.replay import Replay
 from muacp.uncertainty.motion import actuate
 
 
@@ -113,6 +115,8 @@ class KinematicPlant(Plant):
         self._truth: dict[str, np.ndarray] = {}
         self.humans: HumanTraffic | None = None
         self._unplaced = 0
+        self.replay = Replay(scenario.recorded) if scenario.recorded else None
+        self._time = 0.0
 
     @property
     def has_humans(self) -> bool:
@@ -124,6 +128,7 @@ class KinematicPlant(Plant):
     ) -> dict[str, np.ndarray]:
         self._truth = {i: np.array(z, dtype=float) for i, z in states.items()}
         self.humans = None
+        self._time = 0.0
         if self.has_humans:  # only then is the start stream drawn from here
             starts, self._unplaced = place_humans(self.scenario, self._truth, rng)
             self.humans = HumanTraffic(self.scenario, starts)
@@ -136,19 +141,25 @@ class KinematicPlant(Plant):
         self._truth = kinematic_step(self.scenario, self.geometry, self._truth, commands, time, rng)
         if self.humans is not None:  # they decide on the states at the start of the step
             self.humans.step(before, self.geometry, time)
+        self._time = time + self.scenario.dt
         return {i: z.copy() for i, z in self._truth.items()}
 
     def traffic(self) -> dict[str, TrafficVehicle]:
-        if self.humans is None:
-            return {}
-        geometry = self.humans.geometry
-        return {i: TrafficVehicle(z, geometry[i]) for i, z in self.humans.states().items()}
+        out = {}
+        if self.humans is not None:
+            geometry = self.humans.geometry
+            out = {i: TrafficVehicle(z, geometry[i]) for i, z in self.humans.states().items()}
+        if self.replay is not None:
+            geometry = self.replay.geometry
+            for i, z in self.replay.states(self._time).items():
+                out[i] = TrafficVehicle(z, geometry[i])
+        return out
 
     def events(self) -> dict[str, Any]:
         """With humans: their contacts among themselves (``human_collisions``, ``[a, b, t]``)
         and the traffic cars that found no start place (``traffic_unplaced``)."""
         if self.humans is None:
-            return {}
+            return {"human_collisions": []} if self.replay is not None else {}
         return {
             "human_collisions": [list(c) for c in self.humans.contacts],
             "traffic_unplaced": self._unplaced,

@@ -1,0 +1,111 @@
+"""Real CommonRoad benchmarks (commonroad-io's own test set, tests/data/commonroad/): curved
+highways import, their recorded vehicles are replayed where the file puts them, and the
+planning problem's ego drives among them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from muacp.config import RecordedVehicle
+from muacp.simulation.replay import Replay, recorded_state
+
+pytest.importorskip("commonroad")
+
+DATA = Path(__file__).parent.parent / "data" / "commonroad"
+A9 = DATA / "DEU_A9-3_1_T-1.xml"
+US101 = DATA / "USA_US101-4_1_T-1.xml"
+
+
+def _read(path):
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    return CommonRoadFileReader(str(path)).open()
+
+
+@pytest.mark.parametrize(("path", "lanes"), [(A9, 4), (US101, 5)])
+def test_a_curved_highway_imports_with_its_ego_leading_and_traffic_replayed(path, lanes):
+    from muacp.adapters.commonroad_import import scenario_from_commonroad
+
+    cr, problems = _read(path)
+    sc = scenario_from_commonroad(path)
+    assert sc.road.curved and sc.road.lanes == lanes
+    assert [v.id for v in sc.vehicles] == [f"ego{p}" for p in problems.planning_problem_dict]
+    assert sc.vehicles[0].role == "LV"
+    assert len(sc.recorded) == len(cr.dynamic_obstacles)
+    assert "recorded vehicles replayed" in sc.description
+    four = scenario_from_commonroad(path, fleet=4)
+    assert len(four.vehicles) == 4 and len(four.recorded) == len(cr.dynamic_obstacles) - 3
+    roles = {v.id: v.role for v in four.vehicles}
+    assert [roles[f"ego{p}"] for p in problems.planning_problem_dict] == ["LV"]
+    assert sorted(roles.values()) == ["FV", "FV", "FV", "LV"]
+
+
+def test_replayed_positions_equal_the_xml_at_the_recorded_times():
+    from muacp.adapters.commonroad_import import scenario_from_commonroad
+
+    cr, _ = _read(US101)
+    sc = scenario_from_commonroad(US101)
+    replay = Replay(sc.recorded)
+    obstacles = {f"obs{o.obstacle_id}": o for o in cr.dynamic_obstacles}
+    checked = 0
+    for rec in sc.recorded:
+        obstacle = obstacles[rec.id]
+        for state in obstacle.prediction.trajectory.state_list[::3]:
+            t = state.time_step * cr.dt
+            world = sc.road.to_world(replay.states(t)[rec.id])
+            assert world[:2] == pytest.approx(np.asarray(state.position), abs=1e-3)
+            assert world[3] == pytest.approx(state.velocity, abs=1e-6)
+            checked += 1
+    assert checked > 20
+
+
+def test_a_replay_interpolates_between_records_and_drives_on_past_them():
+    rec = RecordedVehicle("r", ((0.0, 1.0, 0.0, 10.0), (1.0, 1.2, 0.0, 12.0)), start=0.5, step=0.1)
+    assert recorded_state(rec, 0.55) == pytest.approx([0.5, 1.1, 0.0, 11.0])
+    assert recorded_state(rec, 0.6) == pytest.approx([1.0, 1.2, 0.0, 12.0])
+    assert recorded_state(rec, 0.7) == pytest.approx([2.2, 1.2, 0.0, 12.0])  # on at 12 m/s
+    assert recorded_state(rec, 0.3) == pytest.approx([-2.0, 1.0, 0.0, 10.0])  # back at 10 m/s
+
+
+@pytest.mark.parametrize("path", [A9, US101])
+def test_the_ego_drives_the_real_road_among_replayed_traffic(path):
+    from muacp.adapters.commonroad_import import scenario_from_commonroad
+    from muacp.experiments.run import run_episode
+
+    sc = scenario_from_commonroad(path)
+    episode, metrics = run_episode(sc, "muacp")
+    assert not metrics.collision and metrics.road_departures == 0
+    assert set(episode.traffic_ids) == {r.id for r in sc.recorded}
+    assert metrics.humans is not None and metrics.humans["vehicles"] == len(sc.recorded)
+
+
+def test_a_bad_fleet_size_is_one_line(capsys):
+    from muacp.cli import main
+
+    assert main(["run", str(A9), "--fleet", "99", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--fleet: must be in [1, 10]" in err[0]
+    assert main(["run", "lane_change_3", "--fleet", "2", "--quiet"]) == 2
+    assert "--fleet: applies to a CommonRoad file" in capsys.readouterr().err
+
+
+def test_a_bent_lanelet_becomes_a_curved_road_through_its_right_edge():
+    from commonroad.scenario.lanelet import Lanelet, LaneletNetwork
+
+    from muacp.adapters.commonroad_import import curved_road_of
+
+    xs = np.linspace(0.0, 100.0, 21)
+    lift = 4.0 * (xs / 100.0) ** 2
+    right = np.column_stack([xs, lift])
+    left = np.column_stack([xs, lift + 3.5])
+    network = LaneletNetwork.create_from_lanelet_list([Lanelet(left, (left + right) / 2, right, 1)])
+    road, frame, read = curved_road_of(network, np.array([50.0, 2.75]))
+    assert road.curved and road.lanes == 1 and road.lane_width == pytest.approx(3.5, abs=0.05)
+    assert read["lanelets"] == [[1]]
+    s, d, _ = frame.to_muacp(np.array([50.0, 1.0 + 1.75]), 0.0)
+    assert s == pytest.approx(50.0, abs=0.5) and d == pytest.approx(1.75, abs=0.05)
+    with pytest.raises(ValueError, match="no lanelet under"):
+        curved_road_of(network, np.array([50.0, 40.0]))
