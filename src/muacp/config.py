@@ -405,6 +405,34 @@ class RecordedVehicle:
         return VehicleGeometry(self.length, self.width, base.lf * k, base.lr * k)
 
 
+REPLAY_MODES = ("replay", "reactive")
+"""How recorded vehicles move: along their records, or along their recorded paths at IDM
+speeds (:mod:`muacp.simulation.replay`)."""
+
+
+@dataclass(frozen=True)
+class ReplaySettings:
+    """How the recorded vehicles of ``recorded`` move.
+
+    :param mode: ``replay`` (their recorded trajectories, reacting to no one) or
+        ``reactive`` (their recorded paths, at the speed of an IDM driver whose desired
+        speed is the recorded one, behind whatever is ahead on the path)
+    :param driver: that IDM driver (default: the ``normal`` style; ``desired_speed`` is
+        the record's and cannot be set)
+    """
+
+    mode: str = "replay"
+    driver: DriverSettings = field(default_factory=DriverSettings)
+
+    def __post_init__(self) -> None:
+        if self.mode not in REPLAY_MODES:
+            raise ValueError(
+                f"mode: must be one of {', '.join(REPLAY_MODES)}, got {short_repr(self.mode)}"
+            )
+        if self.driver.desired_speed is not None:
+            raise ValueError("driver.desired_speed: a recorded vehicle's is its record's")
+
+
 @dataclass(frozen=True)
 class VehicleSpec:
     """One vehicle of the scenario and its task.
@@ -596,6 +624,7 @@ class Scenario:
         that role is moved here when the scenario is made, so ``vehicles`` holds the fleets
         alone (in YAML both are listed under ``vehicles``)
     :param recorded: recorded vehicles replayed along their trajectories (2D simulator)
+    :param replay: how they move (replayed, or reactive along their recorded paths)
     """
 
     name: str
@@ -620,6 +649,7 @@ class Scenario:
     description: str = ""
     humans: tuple[VehicleSpec, ...] = ()
     recorded: tuple[RecordedVehicle, ...] = ()
+    replay: ReplaySettings = field(default_factory=ReplaySettings)
 
     def __post_init__(self) -> None:
         identifier("name", self.name)

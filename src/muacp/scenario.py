@@ -33,7 +33,14 @@ from typing import Any
 
 import yaml
 
-from muacp.config import MAX_VEHICLES, Scenario, TrafficSettings, VehicleSpec, formation_slots
+from muacp.config import (
+    MAX_VEHICLES,
+    ReplaySettings,
+    Scenario,
+    TrafficSettings,
+    VehicleSpec,
+    formation_slots,
+)
 from muacp.errors import ScenarioError as ScenarioError  # re-exported
 from muacp.models.checks import short_repr
 from muacp.models.driver import Spread
@@ -506,6 +513,8 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
                 del path[key]
     if not out["recorded"]:
         del out["recorded"]
+    if scenario.replay == ReplaySettings():
+        del out["replay"]
     return out
 
 

@@ -115,7 +115,7 @@ class KinematicPlant(Plant):
         self._truth: dict[str, np.ndarray] = {}
         self.humans: HumanTraffic | None = None
         self._unplaced = 0
-        self.replay = Replay(scenario.recorded) if scenario.recorded else None
+        self.replay = Replay(scenario.recorded, scenario.replay) if scenario.recorded else None
         self._time = 0.0
 
     @property
@@ -129,6 +129,8 @@ class KinematicPlant(Plant):
         self._truth = {i: np.array(z, dtype=float) for i, z in states.items()}
         self.humans = None
         self._time = 0.0
+        if self.replay is not None:
+            self.replay = Replay(self.scenario.recorded, self.scenario.replay)
         if self.has_humans:  # only then is the start stream drawn from here
             starts, self._unplaced = place_humans(self.scenario, self._truth, rng)
             self.humans = HumanTraffic(self.scenario, starts)
@@ -138,6 +140,15 @@ class KinematicPlant(Plant):
         self, commands: Mapping[str, np.ndarray], time: float, rng: np.random.Generator
     ) -> dict[str, np.ndarray]:
         before = self._truth
+        if self.replay is not None and self.replay.reactive:  # what is ahead of them now
+            seen = {
+                i: (z, self.geometry[i].length, self.geometry[i].width) for i, z in before.items()
+            }
+            if self.humans is not None:
+                hg = self.humans.geometry
+                for i, z in self.humans.states().items():
+                    seen[i] = (z, hg[i].length, hg[i].width)
+            self.replay.step(time, self.scenario.dt, seen)
         self._truth = kinematic_step(self.scenario, self.geometry, self._truth, commands, time, rng)
         if self.humans is not None:  # they decide on the states at the start of the step
             self.humans.step(before, self.geometry, time)

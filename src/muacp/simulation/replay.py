@@ -8,6 +8,14 @@ Outside its record a vehicle is extrapolated along the lane at its first (before
 (after) speed, heading and offset, so the set of vehicles never changes during an episode.
 A replayed vehicle does not react to anyone: when it runs into a fleet vehicle from behind,
 that is the record's doing (:mod:`muacp.experiments.metrics` names the striker).
+
+With ``replay.mode: reactive`` a recorded vehicle keeps to its recorded *path* but not to its
+recorded *timing*: its arc length ``s`` advances at its own speed ``v``, its offset and
+heading are the record's at that ``s`` (``d_rec(s)``, ``phi_rec(s)``, the record's arc lengths
+made non-decreasing), and ``v`` follows the IDM (:func:`muacp.models.driver.idm`) with the
+recorded speed at the current time as its desired speed, behind the nearest vehicle ahead
+whose body overlaps its own laterally (fleet, human or recorded, on the states at the
+start of the step). Before its record starts it is replayed.
 """
 
 from __future__ import annotations
@@ -16,7 +24,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from muacp.config import RecordedVehicle
+from muacp.config import RecordedVehicle, ReplaySettings
+from muacp.models.driver import idm
 from muacp.models.vehicle import VehicleGeometry
 
 
@@ -39,13 +48,87 @@ def recorded_state(record: RecordedVehicle, time: float) -> np.ndarray:
     return (1.0 - w) * states[k] + w * states[min(k + 1, last)]
 
 
-class Replay:
-    """The recorded vehicles of a scenario, at any time."""
+def leader_gap(
+    z: np.ndarray, size: tuple[float, float], others: Sequence[tuple[np.ndarray, float, float]]
+) -> tuple[float | None, float]:
+    """The bumper gap [m] to the nearest vehicle ahead of ``z`` (larger ``x``) that overlaps it
+    laterally, and that vehicle's speed [m/s]; ``(None, 0)`` when none. ``others`` holds
+    ``(state, length, width)``; ``size`` is ``(length, width)`` of ``z``'s body."""
+    best, v_lead = None, 0.0
+    for other, length, width in others:
+        ahead = float(other[0] - z[0])
+        if ahead <= 0.0 or abs(float(other[1] - z[1])) >= 0.5 * (size[1] + width):
+            continue
+        gap = ahead - 0.5 * (size[0] + length)
+        if best is None or gap < best:
+            best, v_lead = gap, float(other[3])
+    return best, v_lead
 
-    def __init__(self, records: Sequence[RecordedVehicle]) -> None:
+
+class _Path:
+    """A record's path: offset and heading as functions of its arc length."""
+
+    def __init__(self, record: RecordedVehicle) -> None:
+        states = np.asarray(record.states, dtype=float).reshape(-1, 4)
+        self.s = np.maximum.accumulate(states[:, 0])
+        self.d = states[:, 1]
+        self.phi = np.unwrap(states[:, 2])
+
+    def pose(self, s: float) -> tuple[float, float]:
+        if len(self.s) == 1:
+            return float(self.d[0]), float(self.phi[0])
+        return float(np.interp(s, self.s, self.d)), float(np.interp(s, self.s, self.phi))
+
+
+class Replay:
+    """The recorded vehicles of a scenario, at any time (replayed) or step by step
+    (reactive)."""
+
+    def __init__(
+        self, records: Sequence[RecordedVehicle], settings: ReplaySettings | None = None
+    ) -> None:
         self.records = tuple(records)
+        self.settings = settings or ReplaySettings()
+        self.reactive = self.settings.mode == "reactive"
         self.geometry: dict[str, VehicleGeometry] = {r.id: r.geometry for r in self.records}
+        self._paths = {r.id: _Path(r) for r in self.records} if self.reactive else {}
+        self._now = {r.id: recorded_state(r, 0.0) for r in self.records}
 
     def states(self, time: float) -> dict[str, np.ndarray]:
-        """Every recorded vehicle's state at ``time`` [s]."""
-        return {r.id: recorded_state(r, time) for r in self.records}
+        """Every recorded vehicle's state at ``time`` [s] (reactive: the state it has reached
+        by its last :meth:`step`)."""
+        if not self.reactive:
+            return {r.id: recorded_state(r, time) for r in self.records}
+        return {i: z.copy() for i, z in self._now.items()}
+
+    def step(
+        self,
+        time: float,
+        dt: float,
+        others: dict[str, tuple[np.ndarray, float, float]],
+    ) -> None:
+        """Reactive mode: move every recorded vehicle from ``time`` by ``dt`` [s] behind what is
+        ahead of it at ``time`` (``others``: fleet and human ``(state, length, width)``); a
+        replay has nothing to do."""
+        if not self.reactive:
+            return
+        everyone = [
+            *others.values(),
+            *((z, self.geometry[i].length, self.geometry[i].width) for i, z in self._now.items()),
+        ]
+        new = {}
+        for rec in self.records:
+            if time + dt <= rec.start:  # not started: replayed
+                new[rec.id] = recorded_state(rec, time + dt)
+                continue
+            z = self._now[rec.id]
+            g = self.geometry[rec.id]
+            params = self.settings.driver.params(float(recorded_state(rec, time)[3]))
+            mine = [o for o in everyone if o[0] is not z]
+            gap, v_lead = leader_gap(z, (g.length, g.width), mine)
+            a = max(idm(float(z[3]), gap, v_lead, params), -params.max_brake)
+            v = max(float(z[3]) + a * dt, 0.0)
+            s = float(z[0]) + 0.5 * (float(z[3]) + v) * dt
+            d, phi = self._paths[rec.id].pose(s)
+            new[rec.id] = np.array([s, d, phi, v])
+        self._now = new
