@@ -470,12 +470,12 @@ def _show_progress(args: argparse.Namespace) -> bool:
 def _run_scenario(args: argparse.Namespace) -> Scenario:
     """The scenario of ``muacp run``: loaded with its ``--set`` / ``--solver`` overrides and
     ``--steps``."""
-    from muacp.scenario import bundled_names, load_scenario, parse_override
+    from muacp.scenario import load_scenario, parse_override
 
     overrides = dict(parse_override(text) for text in args.set)
     if args.solver:
         overrides["solver.name"] = args.solver
-    if str(args.scenario).lower().endswith(".xml") and args.scenario not in bundled_names():
+    if _is_commonroad(args.scenario):
         scenario = _commonroad_scenario(
             Path(args.scenario), overrides, getattr(args, "fleet", None)
         )
@@ -486,6 +486,13 @@ def _run_scenario(args: argparse.Namespace) -> Scenario:
     if args.steps is not None:
         scenario = replace(scenario, steps=args.steps)
     return scenario
+
+
+def _is_commonroad(name: str) -> bool:
+    """``muacp run``'s scenario argument names a CommonRoad file."""
+    from muacp.scenario import bundled_names
+
+    return str(name).lower().endswith(".xml") and name not in bundled_names()
 
 
 def _commonroad_scenario(
@@ -591,6 +598,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from muacp.adapters.criticality import criticality_writer
 
     extra = [criticality_writer(args.criticality)]  # refused now, not after the run
+    if _is_commonroad(args.scenario) and any(v.id.startswith("ego") for v in scenario.vehicles):
+        from muacp.adapters.commonroad_solution import solution_writer
+
+        extra.append(solution_writer(Path(args.scenario)))  # checked by CommonRoad's tools
     log.info(
         "run %s: method %s, simulator %s, %d steps of %g s, %d vehicles",
         scenario.name,

@@ -109,3 +109,30 @@ def test_a_bent_lanelet_becomes_a_curved_road_through_its_right_edge():
     assert s == pytest.approx(50.0, abs=0.5) and d == pytest.approx(1.75, abs=0.05)
     with pytest.raises(ValueError, match="no lanelet under"):
         curved_road_of(network, np.array([50.0, 40.0]))
+
+
+def test_a_benchmark_run_writes_a_solution_commonroads_checkers_accept(tmp_path):
+    pytest.importorskip("commonroad_dc")
+    import json
+
+    from muacp.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", str(US101), "--out", str(out), "--quiet", "--no-figures"]) == 0
+    block = json.loads((out / "result.json").read_text())["commonroad"]
+    assert block["benchmark"] == "USA_US101-4_1_T-1" and block["problems"] == [458]
+    assert block["feasible"] and block["collision_free"] and block["goal_reached"]
+    assert block["cost"]["458"] > 0.0
+    assert (out / "commonroad" / "solution_USA_US101-4_1_T-1.xml").is_file()
+
+
+def test_the_reference_line_of_a_real_map_is_smooth_and_near_its_edge():
+    from muacp.adapters.commonroad_import import scenario_from_commonroad
+
+    sc = scenario_from_commonroad(A9)
+    line = sc.road.line
+    assert np.max(np.abs(line.curvature(np.arange(0.0, line.length, 0.5)))) < 1e-3
+    pts = np.asarray(sc.road.path.points)
+    offsets = line.to_frenet(np.column_stack([pts, np.zeros(len(pts))]))[:, 1]
+    assert np.sqrt(np.mean(offsets**2)) < 0.06 and np.max(np.abs(offsets)) < 0.25
+    assert sc.dt == 0.05 and sc.steps == 4 * 30  # the records' 0.2 s, planned at 0.05 s

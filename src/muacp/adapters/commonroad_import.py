@@ -55,6 +55,11 @@ DEFAULT_STEPS = 100
 """Episode length when the file has neither goal times nor obstacle trajectories [steps]."""
 MIN_WIDTH = 0.5
 """A lanelet narrower than this is refused [m] (a zero width is a broken file)."""
+PATH_SMOOTHING = 0.05
+"""How far (RMS) a curved road's reference line may pass from the lanelets' edge [m]: irons
+out the kinks where lanelets meet."""
+PLANNER_DT = 0.05
+"""The step a benchmark is planned and simulated with, when its recorded step allows [s]."""
 PATH_STEP = 5.0
 """Spacing of the points a curved road's reference line is drawn through [m] (the lanelets'
 own vertices, a metre or less apart, carry survey noise a spline would turn into curvature)."""
@@ -252,7 +257,8 @@ def curved_road_of(
     edge = np.vstack([np.asarray(lanes[0].right_vertices, float) for lanes in sections])
     width = float(np.mean(every))
     points = np.round(_decimate(edge, PATH_STEP), 6)
-    path = RoadPath(points=tuple((float(x), float(y)) for x, y in points))
+    pairs = tuple((float(x), float(y)) for x, y in points)
+    path = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
     road = Road(lanes=len(section), lane_width=round(width, 4), path=path)
     read = {
         "lanelets": [[lane.lanelet_id for lane in lanes] for lanes in sections],
@@ -382,6 +388,16 @@ def scenario_name(benchmark_id: str) -> str:
     return name if name[:1].isalpha() else f"cr_{name}"
 
 
+def planner_step(recorded_dt: float, steps: int) -> tuple[float, int]:
+    """The step [s] and episode length [steps] muacp plans a benchmark recorded at
+    ``recorded_dt`` for ``steps`` steps with: :data:`PLANNER_DT` when the recorded step is a
+    whole multiple of it (the recorded times are then planner steps), else the recorded step."""
+    ratio = recorded_dt / PLANNER_DT
+    if ratio >= 1.0 and abs(ratio - round(ratio)) < 1e-9:
+        return PLANNER_DT, steps * round(ratio)
+    return recorded_dt, steps
+
+
 def _is_muacp_export(cr: Any) -> bool:
     """The file was written by ``muacp export commonroad``."""
     return str(getattr(cr, "source", "") or "").startswith("muacp run of")
@@ -463,6 +479,9 @@ def scenario_from_commonroad(
         note += f"; {len(recorded)} recorded vehicles replayed"
     limits = Limits()
     v_max = max([limits.v_max] + [math.ceil(v.v) for v in found])
+    dt, steps = float(cr.dt), _steps(cr, problems, float(cr.dt))
+    if recorded:  # a benchmark: the planner's own step, the records interpolated to it
+        dt, steps = planner_step(dt, steps)
     specs = []
     for direction in (1, -1):
         group = [v for v in found if road.direction(road.lane_of(v.y)) == direction]
@@ -497,8 +516,8 @@ def scenario_from_commonroad(
             name=scenario_name(str(cr.scenario_id)),
             vehicles=tuple(specs),
             road=road,
-            dt=float(cr.dt),
-            steps=_steps(cr, problems, float(cr.dt)),
+            dt=dt,
+            steps=steps,
             limits=Limits(v_max=float(v_max)),
             description=f"imported from CommonRoad {cr.scenario_id} ({Path(path).name}){note}",
             recorded=tuple(recorded),

@@ -32,7 +32,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline, CubicSpline
+from scipy.interpolate import CubicHermiteSpline, CubicSpline, UnivariateSpline
 
 from muacp.models.checks import finite, in_range
 
@@ -75,17 +75,22 @@ class RoadPath:
     :param heading: its direction there [rad]
     :param segments: constant-curvature pieces, in order
     :param points: ``(x, y)`` vertices of a polyline [m]
+    :param smoothing: how far (RMS) the line may pass from the ``points``, in [0, 1] [m]: 0
+        draws it through them, more irons out survey noise and kinks where pieces of a map
+        meet
     """
 
     start: tuple[float, float] = (0.0, 0.0)
     heading: float = 0.0
     segments: tuple[Segment, ...] = ()
     points: tuple[tuple[float, float], ...] = ()
+    smoothing: float = 0.0
 
     def __post_init__(self) -> None:
         for k, value in enumerate(self.start):
             finite(f"start[{k}]", value)
         in_range("heading", self.heading, -4 * math.pi, 4 * math.pi, "[rad]")
+        in_range("smoothing", self.smoothing, 0.0, 1.0, "[m]")
         if bool(self.segments) == bool(self.points):
             raise ValueError("path: give either segments or points (exactly one of them)")
         if self.points:
@@ -103,7 +108,7 @@ class RoadPath:
     def line(self) -> ReferencePath:
         """The spline of this line (built once)."""
         if self.points:
-            return ReferencePath.from_points(np.asarray(self.points, dtype=float))
+            return ReferencePath.from_points(np.asarray(self.points, dtype=float), self.smoothing)
         return ReferencePath.from_segments(self.start, self.heading, self.segments)
 
 
@@ -132,10 +137,25 @@ def sample_segments(
     return np.concatenate(s_all), np.vstack(p_all), np.concatenate(h_all)
 
 
-def resample_polyline(points: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+class _SmoothLine:
+    """Cubic smoothing splines of ``x`` and ``y`` over chord length, passing within
+    ``smoothing`` (RMS) of the points (:class:`scipy.interpolate.UnivariateSpline`)."""
+
+    def __init__(self, chord: np.ndarray, points: np.ndarray, smoothing: float) -> None:
+        budget = len(points) * smoothing**2
+        self.parts = [UnivariateSpline(chord, points[:, j], k=3, s=budget) for j in range(2)]
+
+    def __call__(self, u: np.ndarray, nu: int = 0) -> np.ndarray:
+        return np.column_stack([p(u, nu) for p in self.parts])
+
+
+def resample_polyline(
+    points: np.ndarray, step: float, smoothing: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Samples ``s (K,)``, points ``(K, 2)`` and headings ``(K,)`` of the natural cubic spline
-    through ``points``, at most ``step`` apart in its own arc length (chord length first, then
-    arc length by the trapezoid rule on a fine grid)."""
+    through ``points`` (or, with ``smoothing`` [m], of the smoothing spline near them), at most
+    ``step`` apart in its own arc length (chord length first, then arc length by the trapezoid
+    rule on a fine grid)."""
     chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
     if len(points) == 2:
         k = max(1, math.ceil(chord[-1] / step))
@@ -143,7 +163,10 @@ def resample_polyline(points: np.ndarray, step: float) -> tuple[np.ndarray, np.n
         e = points[1] - points[0]
         heading = np.full(len(s), math.atan2(e[1], e[0]))
         return s, points[0] + (s / chord[-1])[:, None] * e, heading
-    spline = CubicSpline(chord, points, bc_type="natural")
+    if smoothing > 0.0 and len(points) > 3:
+        spline: CubicSpline | _SmoothLine = _SmoothLine(chord, points, smoothing)
+    else:
+        spline = CubicSpline(chord, points, bc_type="natural")
     fine = np.linspace(0.0, chord[-1], 8 * max(len(points), math.ceil(chord[-1] / step)) + 1)
     speed = np.hypot(*spline(fine, 1).T)
     arc = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(fine))])
@@ -206,9 +229,11 @@ class ReferencePath:
         return cls.from_samples(*sample_segments(start, heading, segments, SAMPLE_STEP))
 
     @classmethod
-    def from_points(cls, points: np.ndarray) -> ReferencePath:
-        """The line through a polyline's vertices, resampled by arc length."""
-        return cls.from_samples(*resample_polyline(np.asarray(points, dtype=float), SAMPLE_STEP))
+    def from_points(cls, points: np.ndarray, smoothing: float = 0.0) -> ReferencePath:
+        """The line through (``smoothing`` [m]: near) a polyline's vertices, resampled by arc
+        length."""
+        pts = np.asarray(points, dtype=float)
+        return cls.from_samples(*resample_polyline(pts, SAMPLE_STEP, smoothing))
 
     # -- geometry --------------------------------------------------------------------------
     def point(self, s: np.ndarray | float) -> np.ndarray:
