@@ -705,6 +705,11 @@ class Scenario:
             if spec.id in ids:
                 raise ValueError(f"vehicles[{i}].id: duplicate id {spec.id!r}")
             ids.add(spec.id)
+            end = self.road.end_of(spec.lane)
+            if end is not None and spec.x >= end:
+                raise ValueError(
+                    f"vehicles[{i}].x: {spec.x:g} m is past the end of lane {spec.lane} ({end:g} m)"
+                )
             self.road.check_lane(spec.lane, f"vehicles[{i}].lane")
             if spec.target_lane is not None:
                 self.road.check_lane(spec.target_lane, f"vehicles[{i}].target_lane")
@@ -731,6 +736,14 @@ class Scenario:
             if self.road.direction(spec.lane) != self.road.direction(leaders[spec.fleet][0].lane):
                 raise ValueError(
                     f"vehicles[{i}].lane: fleet {spec.fleet!r} must drive in one direction"
+                )
+        for i, spec in enumerate(self.vehicles):
+            goal = self.target_lane(spec)
+            if self.road.end_of(goal) is not None:
+                field_name = "target_lane" if spec.target_lane is not None else "lane"
+                raise ValueError(
+                    f"vehicles[{i}].{field_name}: the vehicle's target lane {goal} ends "
+                    f"(road.lane_ends); a formation forms in a lane that goes on"
                 )
         for name, vid in self.faults.vehicle_ids():
             if vid not in ids:

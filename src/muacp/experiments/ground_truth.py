@@ -84,13 +84,24 @@ def line_crossings(episode: Episode) -> int:
 
 
 def road_departures(episode: Episode) -> int:
-    """Vehicle-steps with a corner more than ``ROAD_TOLERANCE`` beyond the outer edges."""
-    low, high = -ROAD_TOLERANCE, episode.scenario.road.width + ROAD_TOLERANCE
+    """Vehicle-steps with a corner more than ``ROAD_TOLERANCE`` beyond the outer edges, or
+    inside a lane past its end (``road.lane_ends``) by more than that."""
+    road = episode.scenario.road
+    low, high = -ROAD_TOLERANCE, road.width + ROAD_TOLERANCE
     states = episode.states()
     count = 0
     for k, spec in enumerate(episode.scenario.vehicles):
-        ys = corners_of(states[:, k], spec.geometry.length, spec.geometry.width)[..., 1]
-        count += int(np.sum(np.any((ys < low) | (ys > high), axis=1)))
+        pts = corners_of(states[:, k], spec.geometry.length, spec.geometry.width)
+        ys = pts[..., 1]
+        off = np.any((ys < low) | (ys > high), axis=1)
+        for end in road.lane_ends:
+            direction = road.direction(end.lane)
+            beyond = direction * (pts[..., 0] - end.at) > ROAD_TOLERANCE
+            inside = (ys > end.lane * road.lane_width + ROAD_TOLERANCE) & (
+                ys < (end.lane + 1) * road.lane_width - ROAD_TOLERANCE
+            )
+            off |= np.any(beyond & inside, axis=1)
+        count += int(np.sum(off))
     return count
 
 

@@ -29,6 +29,21 @@ MAX_LANES = 16
 
 
 @dataclass(frozen=True)
+class LaneEnd:
+    """A lane that ends: an acceleration lane of an on-ramp, a lane drop.
+
+    :param lane: the lane [-]
+    :param at: where it ends, along the road (``x``, the arc length on a curved road) [m]
+    """
+
+    lane: int
+    at: float
+
+    def __post_init__(self) -> None:
+        in_range("at", self.at, -1.0e6, 1.0e6, "[m]")
+
+
+@dataclass(frozen=True)
 class Road:
     """A straight road along ``x``.
 
@@ -37,12 +52,16 @@ class Road:
     :param oncoming_lanes: lanes at the top that carry traffic in ``-x`` [-]
     :param path: the reference line (the right edge of lane 0) of a curved road; None: the
         straight road along ``x``
+    :param lane_ends: lanes that end (at most one end per lane); past its end a lane is no
+        road: a vehicle there departs from the road, and planners keep out of it as out of a
+        static obstacle (:mod:`muacp.planning.lane_ends`)
     """
 
     lanes: int = 3
     lane_width: float = 3.7
     oncoming_lanes: int = 0
     path: RoadPath | None = None
+    lane_ends: tuple[LaneEnd, ...] = ()
 
     def __post_init__(self) -> None:
         if (
@@ -65,6 +84,21 @@ class Road:
             )
         if self.path is not None:
             self.path.line.check_offset(self.width)
+        seen: set[int] = set()
+        for k, end in enumerate(self.lane_ends):
+            self.check_lane(end.lane, f"lane_ends[{k}].lane")
+            if end.lane in seen:
+                raise ValueError(f"lane_ends[{k}].lane: lane {end.lane} already ends")
+            seen.add(end.lane)
+        if len(seen) == self.lanes:
+            raise ValueError("lane_ends: every lane of the road ends; one must go on")
+
+    def end_of(self, lane: int) -> float | None:
+        """Where ``lane`` ends [m], or None when it goes on."""
+        for end in self.lane_ends:
+            if end.lane == lane:
+                return end.at
+        return None
 
     @property
     def curved(self) -> bool:

@@ -49,6 +49,7 @@ from muacp.models.frames import to_global, to_local
 from muacp.planning.chain import ChainResult, SolverChain
 from muacp.planning.curved import anchors, horizon_curvature, stage_poses
 from muacp.planning.interface import Planner, PlannerInput, PlannerOutput, PlanStatus
+from muacp.planning.lane_ends import closure_neighbours, end_speed_cap
 from muacp.planning.neighbours import (
     Neighbours,
     SlotAssigner,
@@ -219,6 +220,24 @@ class RCMPCPlanner(Planner):
         brake = -self.limits.a_min if form.closing else None
         ego = (task.geometry.width, float(z0[3]))
         nbrs = with_headway(nbrs, zref, ego, form.headway, brake)
+        if self.road.lane_ends:  # the map: past a lane's end, a static box; stop before it
+            nbrs = closure_neighbours(
+                self.road, task.direction, np.asarray(inp.ego, float), nbrs, self._reach, st.d_min
+            )
+            brake = -self.limits.a_min
+            cap = end_speed_cap(
+                self.road,
+                task.direction,
+                z0,
+                st.horizon,
+                self.dt,
+                task.geometry,
+                st.d_min,
+                brake / 2,
+                brake,
+            )
+            if cap is not None:
+                v_cap = cap if v_cap is None else np.minimum(v_cap, cap)
         slots = self.slots.fill(inp.ego, z0, nbrs, st.horizon)
         poses, curvature = slots.poses, None
         if self.road.curved:  # curvature under the horizon, neighbours in stage frames

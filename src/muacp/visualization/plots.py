@@ -49,6 +49,13 @@ def draw_road(ax: plt.Axes, road: Road, x_min: float, x_max: float) -> None:
             ax.plot([x_min, x_max], [y, y], color="white", lw=1.2, ls=(0, (6, 6)), zorder=1)
     for y in (0.0, road.width):
         ax.plot([x_min, x_max], [y, y], color="0.3", lw=1.5, zorder=1)
+    for end in road.lane_ends:  # no road past a lane's end
+        lo, hi = (end.at, x_max) if road.direction(end.lane) > 0 else (x_min, end.at)
+        if hi > lo:
+            y0 = end.lane * road.lane_width
+            ax.add_patch(
+                plt.Rectangle((lo, y0), hi - lo, road.lane_width, fc="0.35", hatch="//", zorder=1)
+            )
 
 
 def draw_curved_road(ax: plt.Axes, road: Road, s_min: float, s_max: float) -> None:
@@ -70,6 +77,14 @@ def draw_curved_road(ax: plt.Axes, road: Road, s_min: float, s_max: float) -> No
             ax.plot(*line.T, color="white", lw=1.2, ls=(0, (6, 6)), zorder=1)
     for y in (0.0, road.width):
         ax.plot(*edge(y).T, color="0.3", lw=1.5, zorder=1)
+    for end in road.lane_ends:  # no road past a lane's end
+        part = s[s >= end.at] if road.direction(end.lane) > 0 else s[s <= end.at]
+        if len(part) > 1:
+            lo, hi = end.lane * road.lane_width, (end.lane + 1) * road.lane_width
+            inner = np.column_stack([part, np.full_like(part, lo), np.zeros_like(part)])
+            outer = np.column_stack([part[::-1], np.full_like(part, hi), np.zeros_like(part)])
+            box = road.to_world(np.vstack([inner, outer]))[:, :2]
+            ax.add_patch(PolygonPatch(box, closed=True, fc="0.35", hatch="//", zorder=1))
 
 
 def plot_world_trajectories(episode: Episode, path: Path, every: int = 10) -> None:
