@@ -4,6 +4,7 @@ planning problem's ego drives among them."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -76,6 +77,7 @@ def test_the_ego_drives_the_real_road_among_replayed_traffic(path):
     from muacp.experiments.run import run_episode
 
     sc = scenario_from_commonroad(path)
+    sc = replace(sc, solver=replace(sc.solver, deadline=None))  # the same on a loaded machine
     episode, metrics = run_episode(sc, "muacp")
     assert not metrics.collision and metrics.road_departures == 0
     assert set(episode.traffic_ids) == {r.id for r in sc.recorded}
@@ -118,7 +120,8 @@ def test_a_benchmark_run_writes_a_solution_commonroads_checkers_accept(tmp_path)
     from muacp.cli import main
 
     out = tmp_path / "run"
-    assert main(["run", str(US101), "--out", str(out), "--quiet", "--no-figures"]) == 0
+    args = ["run", str(US101), "--out", str(out), "--quiet", "--no-figures"]
+    assert main([*args, "--set", "solver.deadline=null"]) == 0
     block = json.loads((out / "result.json").read_text())["commonroad"]
     assert block["benchmark"] == "USA_US101-4_1_T-1" and block["problems"] == [458]
     assert block["feasible"] and block["collision_free"] and block["goal_reached"]

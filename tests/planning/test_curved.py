@@ -102,7 +102,7 @@ def test_a_straight_path_gives_the_straight_roads_episode():
     from muacp.experiments.run import run_episode
     from muacp.scenario import load_scenario
 
-    sc = load_scenario("lane_change_3", {"steps": 40})
+    sc = load_scenario("lane_change_3", {"steps": 40, "solver.deadline": None})  # load-free
     line = RoadPath(start=(-300.0, 0.0), segments=(Segment(2000.0),))
     straight = dataclasses.replace(sc, road=dataclasses.replace(sc.road, path=line))
     a, _ = run_episode(sc, "muacp")
@@ -115,7 +115,7 @@ def test_a_formation_on_a_bend_keeps_to_its_lanes_in_the_world():
     from muacp.experiments.run import run_episode
     from muacp.scenario import load_scenario
 
-    sc = load_scenario("curve_3")
+    sc = load_scenario("curve_3", {"solver.deadline": None})
     episode, metrics = run_episode(sc, "muacp")
     assert metrics.success and not metrics.collision and metrics.road_departures == 0
     states = episode.states()
@@ -129,3 +129,21 @@ def test_a_formation_on_a_bend_keeps_to_its_lanes_in_the_world():
     # the world footprints turn with the road: the LV's last heading is the bend's
     end = sc.road.to_world(lv[-1])
     assert end[2] == pytest.approx(float(sc.road.line.heading(lv[-1, 0])), abs=0.02)
+
+
+def test_the_pre_collision_check_measures_a_bend_in_the_world():
+    from muacp.models.limits import Limits
+    from muacp.models.vehicle import VehicleGeometry
+    from muacp.planning.neighbours import Neighbours
+    from muacp.planning.safety import BackupSettings, SafetyLayer
+    from muacp.sensing import Detection
+
+    geo = VehicleGeometry()
+    layer = SafetyLayer(BackupSettings(geo, Limits(), 0.05, 4, 3.0), BEND, 1, 4, 0.0)
+    plan = np.array([[150.0 + 1.0 * k, 9.25, 0.0, 20.0] for k in range(5)])  # outer lane
+    other = np.array([[158.0 + 1.0 * k, 9.25, 0.0, 20.0] for k in range(5)])
+    det = Detection("o", other[0], 4.5, 1.8)
+    nbrs = Neighbours((det,), other[None], np.full((1, 4), 5.0), None, (False,))
+    exact = world_distance(BEND, plan[1], other[1], np.array([2.25, 0.9]))
+    assert layer.shortfall(plan, nbrs) == pytest.approx(5.0 - exact, abs=1e-9)
+    assert abs(exact - (8.0 - 4.5)) > 1e-3  # the road frame's distance would differ

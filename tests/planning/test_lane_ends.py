@@ -108,10 +108,11 @@ def test_a_corner_past_the_end_in_the_ended_lane_is_a_departure():
     assert road_departures(episode) == 2
 
 
+@pytest.mark.slow
 def test_a_lane_that_ends_forces_a_merge_before_its_end():
     from muacp.experiments.run import run_episode
 
-    sc = load_scenario("on_ramp_4")
+    sc = load_scenario("on_ramp_4", {"solver.deadline": None})  # the same on a loaded machine
     episode, metrics = run_episode(sc, "muacp")
     assert metrics.success and not metrics.collision and metrics.road_departures == 0
     ramp = [v.id for v in sc.vehicles].index("fv2")

@@ -27,6 +27,10 @@ vehicle ahead in the ego's lane and the distance to brake from the ego's speed d
 vehicle's, ``max(v^2 - v_ahead^2, 0) / (2 b)`` (:func:`muacp.planning.formation.headway_margins`),
 so a plan that closes to a 0.06 s headway at 21 m/s, or closes fast on a braking car, is
 unsafe even where the footprints keep 0.5 m.
+
+On a curved road (:mod:`muacp.models.curvilinear`) the check and the overlap test map the
+plan and the predictions to the world frame first, so their footprints and distances stay
+exact; the backup's roll-out ignores the curvature (its lane keeping holds it in its lane).
 """
 
 from __future__ import annotations
@@ -179,12 +183,23 @@ class SafetyLayer:
     check_steps: int
     tolerance: float
 
+    def _world(self, states: np.ndarray) -> np.ndarray:
+        """Driving-frame states ``(..., >=3)`` in the world frame on a curved road (where
+        footprints and distances are exact), unchanged on the straight one."""
+        if not self.road.curved:
+            return states
+        return self.road.to_world(to_global(np.asarray(states, float), self.direction))
+
     def shortfall(self, states: np.ndarray, nbrs: Neighbours) -> float:
-        """:func:`margin_shortfall` of a plan against the neighbours [m]."""
+        """:func:`margin_shortfall` of a plan against the neighbours [m] (in the world frame
+        on a curved road)."""
+        predictions = nbrs.predictions
+        if self.road.curved and len(nbrs.detections):
+            states, predictions = self._world(states), self._world(predictions)
         return margin_shortfall(
             states,
             self.backup.geometry,
-            nbrs.predictions,
+            predictions,
             nbrs.sizes,
             nbrs.margins,
             self.check_steps,
@@ -235,8 +250,9 @@ class SafetyLayer:
         close = (np.hypot(*(now[:, :2] - z0[:2]).T) <= radii) & (now[:, 0] >= z0[0])
         if not close.any():
             return False
-        ego = footprints(z0[None, :3], geo.length, geo.width)[0]
-        others = shapely.polygons(corners_of(now[close], sizes[close, 0], sizes[close, 1]))
+        ego = footprints(self._world(z0[None, :3]), geo.length, geo.width)[0]
+        near = self._world(now[close])
+        others = shapely.polygons(corners_of(near, sizes[close, 0], sizes[close, 1]))
         return bool(shapely.intersects(ego, others).any())
 
     def corridor_excess(self, states: np.ndarray, corridor: tuple[float, float]) -> float:
