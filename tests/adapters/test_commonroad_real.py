@@ -89,7 +89,7 @@ def test_a_bad_fleet_size_is_one_line(capsys):
 
     assert main(["run", str(A9), "--fleet", "99", "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--fleet: must be in [1, 10]" in err[0]
+    assert len(err) == 1 and "--fleet: must be in [1, 10], got 99" in err[0]
     assert main(["run", "lane_change_3", "--fleet", "2", "--quiet"]) == 2
     assert "--fleet: applies to a CommonRoad file" in capsys.readouterr().err
 

@@ -79,7 +79,7 @@ def test_the_planner_sees_the_end_as_a_static_box_within_reach():
 def test_the_stopping_cap_stops_before_the_end_and_never_asks_the_impossible():
     geo, dt, brake = VehicleGeometry(), 0.05, 6.0
     z0 = np.array([100.0, 1.85, 0.0, 20.0])
-    cap = end_speed_cap(RAMP, 1, z0, 30, dt, geo, 0.5, 3.0, brake)
+    cap = end_speed_cap(RAMP, 1, z0, 30, dt, geo, 0.5, brake)
     k = np.arange(31)
     assert np.all(cap >= z0[3] - brake * k * dt - 1e-12)  # full braking can meet it
     x = z0[0] + np.concatenate([[0.0], np.cumsum(cap[:-1] * dt)])
@@ -87,11 +87,10 @@ def test_the_stopping_cap_stops_before_the_end_and_never_asks_the_impossible():
     assert np.all(
         cap <= np.maximum(np.sqrt(2 * 3.0 * np.maximum(gap, 0.0)), z0[3] - brake * k * dt) + 1e-9
     )
-    far = end_speed_cap(RAMP, 1, np.array([0.0, 1.85, 0.0, 20.0]), 30, dt, geo, 0.5, 3.0, brake)
+    far = end_speed_cap(RAMP, 1, np.array([0.0, 1.85, 0.0, 20.0]), 30, dt, geo, 0.5, brake)
     assert np.all(far >= 20.0)  # 160 m away it does not bind at 20 m/s
     assert (
-        end_speed_cap(RAMP, 1, np.array([100.0, 5.55, 0.0, 20.0]), 30, dt, geo, 0.5, 3.0, brake)
-        is None
+        end_speed_cap(RAMP, 1, np.array([100.0, 5.55, 0.0, 20.0]), 30, dt, geo, 0.5, brake) is None
     )
 
 

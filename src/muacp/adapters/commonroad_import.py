@@ -115,7 +115,7 @@ def road_of(network: Any, tolerance: float = 0.2) -> tuple[Road, RoadFrame2D]:
         if np.ptp(lateral) > tolerance:
             raise ValueError(
                 f"lanelet {lanelet.lanelet_id}: not straight along the road (lateral spread "
-                f"{np.ptp(lateral):.2f} m); curved roads are not supported (README)"
+                f"{np.ptp(lateral):.2f} m)"
             )
         if abs(abs(float(d @ e)) - 1.0) > 1e-3:
             raise ValueError(f"lanelet {lanelet.lanelet_id}: not parallel to the road")
@@ -413,6 +413,82 @@ def _start_position(cr: Any, problems: Any) -> Any:
     raise ValueError("no planning problem and no vehicle at time step 0")
 
 
+def _read_road(cr: Any, problems: Any, tolerance: float) -> tuple[Road, Any, str]:
+    """The road, its frame and a note for ``description``: straight when the network is,
+    else curved (:func:`curved_road_of`)."""
+    try:
+        road, frame = road_of(cr.lanelet_network, tolerance)
+        return road, frame, ""
+    except ValueError as straight:
+        if "not straight" not in str(straight) and "not parallel" not in str(straight):
+            raise
+    road, curved, read = curved_road_of(
+        cr.lanelet_network, _start_position(cr, problems), 3 * tolerance
+    )
+    low, high = read["widths"]
+    note = (
+        f"; curved road of lanelets {read['lanelets'][0]}..., {read['length']:.0f} m, "
+        f"lane widths {low:.2f}-{high:.2f} m read as {road.lane_width:.2f} m"
+    )
+    return road, curved, note
+
+
+def _split_fleet(
+    cr: Any, found: list[_Vehicle], fleet: int | None, frame: Any
+) -> tuple[list[_Vehicle], list[RecordedVehicle]]:
+    """The vehicles muacp plans and the recorded ones it replays (``fleet``: see
+    :func:`scenario_from_commonroad`)."""
+    egos = [v for v in found if v.key.startswith("ego")]
+    if fleet is None:
+        fleet = 1 if egos and not _is_muacp_export(cr) else len(found)
+    if not 1 <= fleet <= len(found):
+        raise ValueError(f"--fleet: must be in [1, {len(found)}], got {fleet}")
+    if fleet == len(found):
+        return found, []
+    first = egos[0] if egos else found[0]
+    others = sorted(
+        (v for v in found if v not in egos),
+        key=lambda v: math.hypot(v.x - first.x, v.y - first.y),
+    )
+    planned = {v.key for v in [*egos, *others][: max(fleet, len(egos))]}
+    by_key = {f"obs{o.obstacle_id}": o for o in cr.dynamic_obstacles}
+    recorded = [_record(by_key[v.key], frame, float(cr.dt)) for v in found if v.key not in planned]
+    return [v for v in found if v.key in planned], recorded
+
+
+def _fleet_specs(road: Road, found: list[_Vehicle], benchmark: bool) -> list[VehicleSpec]:
+    """One fleet per driving direction; its front-most vehicle leads, in a benchmark its ego
+    (the vehicles taken over form up behind it in its goal lane)."""
+    specs = []
+    for direction in (1, -1):
+        group = [v for v in found if road.direction(road.lane_of(v.y)) == direction]
+        if not group:
+            continue
+        lead = max(group, key=lambda v: direction * v.x)
+        egos = [v for v in group if v.key.startswith("ego")]
+        if benchmark and egos:
+            lead = egos[0]
+        for v in sorted(group, key=lambda v: -direction * v.x):
+            lane = road.lane_of(v.y)
+            try:
+                spec = VehicleSpec(
+                    id=v.key,
+                    role="LV" if v is lead else "FV",
+                    lane=lane,
+                    x=round(v.x, 6),
+                    v=round(v.v, 6),
+                    fleet="A" if direction > 0 else "B",
+                    target_lane=None if v.goal is None else road.lane_of(v.goal[1]),
+                    y_offset=round(v.y - road.lane_centre(lane), 6),
+                    heading=round(math.remainder(v.phi - road.heading(lane), 2 * math.pi), 9),
+                    geometry=_geometry(v.length, v.width),
+                )
+            except ValueError as exc:
+                raise ValueError(f"{v.key}: {exc}") from None
+            specs.append(spec)
+    return specs
+
+
 def scenario_from_commonroad(
     path: Path | str, tolerance: float = 0.2, fleet: int | None = None
 ) -> Scenario:
@@ -435,82 +511,21 @@ def scenario_from_commonroad(
         cr, problems = CommonRoadFileReader(str(path)).open()
     except Exception as exc:  # the reader raises whatever its XML parser does
         raise ValueError(f"{path}: not a readable CommonRoad file ({exc})") from None
-    note = ""
     try:
-        try:
-            road, frame = road_of(cr.lanelet_network, tolerance)
-        except ValueError as straight:
-            if "not straight" not in str(straight) and "not parallel" not in str(straight):
-                raise
-            road, frame, read = curved_road_of(
-                cr.lanelet_network, _start_position(cr, problems), 3 * tolerance
-            )
-            low, high = read["widths"]
-            note = (
-                f"; curved road of lanelets {read['lanelets'][0]}..., {read['length']:.0f} m, "
-                f"lane widths {low:.2f}-{high:.2f} m read as {road.lane_width:.2f} m"
-            )
+        road, frame, note = _read_road(cr, problems, tolerance)
         found = _vehicles(cr, problems, frame)
+        if not found:
+            raise ValueError("no planning problem and no vehicle at time step 0")
+        found, recorded = _split_fleet(cr, found, fleet, frame)
+        specs = _fleet_specs(road, found, bool(recorded))
     except (ValueError, TypeError, AttributeError) as exc:  # naming the lanelet or vehicle
         raise ValueError(f"{path}: {exc}") from None
-    if not found:
-        raise ValueError(f"{path}: no planning problem and no vehicle at time step 0")
-    egos = [v for v in found if v.key.startswith("ego")]
-    if fleet is None:
-        fleet = 1 if egos and not _is_muacp_export(cr) else len(found)
-    if not 1 <= fleet <= len(found):
-        raise ValueError(f"--fleet: must be in [1, {len(found)}] for {path}, got {fleet}")
-    recorded: list[RecordedVehicle] = []
-    if fleet < len(found):
-        first = egos[0] if egos else found[0]
-        others = sorted(
-            (v for v in found if v not in egos),
-            key=lambda v: math.hypot(v.x - first.x, v.y - first.y),
-        )
-        planned = {v.key for v in [*egos, *others][: max(fleet, len(egos))]}
-        by_key = {f"obs{o.obstacle_id}": o for o in cr.dynamic_obstacles}
-        try:
-            recorded = [
-                _record(by_key[v.key], frame, float(cr.dt)) for v in found if v.key not in planned
-            ]
-        except (ValueError, TypeError, AttributeError) as exc:
-            raise ValueError(f"{path}: {exc}") from None
-        found = [v for v in found if v.key in planned]
+    if recorded:
         note += f"; {len(recorded)} recorded vehicles replayed"
-    limits = Limits()
-    v_max = max([limits.v_max] + [math.ceil(v.v) for v in found])
+    v_max = max([Limits().v_max] + [math.ceil(v.v) for v in found])
     dt, steps = float(cr.dt), _steps(cr, problems, float(cr.dt))
     if recorded:  # a benchmark: the planner's own step, the records interpolated to it
         dt, steps = planner_step(dt, steps)
-    specs = []
-    for direction in (1, -1):
-        group = [v for v in found if road.direction(road.lane_of(v.y)) == direction]
-        if not group:
-            continue
-        fleet = "A" if direction > 0 else "B"
-        lead = max(group, key=lambda v: direction * v.x)
-        if recorded and egos and egos[0] in group:  # a benchmark: its ego leads, the
-            lead = egos[0]  # vehicles taken over form up behind it in its goal lane
-        for v in sorted(group, key=lambda v: -direction * v.x):
-            lane = road.lane_of(v.y)
-            target = None if v.goal is None else road.lane_of(v.goal[1])
-            heading = math.remainder(v.phi - road.heading(lane), 2 * math.pi)
-            try:
-                spec = VehicleSpec(
-                    id=v.key,
-                    role="LV" if v is lead else "FV",
-                    lane=lane,
-                    x=round(v.x, 6),
-                    v=round(v.v, 6),
-                    fleet=fleet,
-                    target_lane=target,
-                    y_offset=round(v.y - road.lane_centre(lane), 6),
-                    heading=round(heading, 9),
-                    geometry=_geometry(v.length, v.width),
-                )
-            except ValueError as exc:
-                raise ValueError(f"{path}: {v.key}: {exc}") from None
-            specs.append(spec)
     try:
         return Scenario(
             name=scenario_name(str(cr.scenario_id)),

@@ -30,9 +30,9 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline, CubicSpline, UnivariateSpline
 
 from muacp.models.checks import finite, in_range
 
@@ -142,6 +142,8 @@ class _SmoothLine:
     ``smoothing`` (RMS) of the points (:class:`scipy.interpolate.UnivariateSpline`)."""
 
     def __init__(self, chord: np.ndarray, points: np.ndarray, smoothing: float) -> None:
+        from scipy.interpolate import UnivariateSpline
+
         budget = len(points) * smoothing**2
         self.parts = [UnivariateSpline(chord, points[:, j], k=3, s=budget) for j in range(2)]
 
@@ -156,6 +158,8 @@ def resample_polyline(
     through ``points`` (or, with ``smoothing`` [m], of the smoothing spline near them), at most
     ``step`` apart in its own arc length (chord length first, then arc length by the trapezoid
     rule on a fine grid)."""
+    from scipy.interpolate import CubicSpline
+
     chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
     if len(points) == 2:
         k = max(1, math.ceil(chord[-1] / step))
@@ -164,7 +168,7 @@ def resample_polyline(
         heading = np.full(len(s), math.atan2(e[1], e[0]))
         return s, points[0] + (s / chord[-1])[:, None] * e, heading
     if smoothing > 0.0 and len(points) > 3:
-        spline: CubicSpline | _SmoothLine = _SmoothLine(chord, points, smoothing)
+        spline: Any = _SmoothLine(chord, points, smoothing)
     else:
         spline = CubicSpline(chord, points, bc_type="natural")
     fine = np.linspace(0.0, chord[-1], 8 * max(len(points), math.ceil(chord[-1] / step)) + 1)
@@ -194,6 +198,8 @@ class ReferencePath:
     length: float
 
     def __post_init__(self) -> None:
+        from scipy.interpolate import CubicHermiteSpline  # SciPy only where a road bends
+
         tangents = np.column_stack([np.cos(self.headings), np.sin(self.headings)])
         spline = CubicHermiteSpline(self.s, self.points, tangents)
         object.__setattr__(self, "_c", spline)

@@ -35,6 +35,8 @@ from muacp.sensing import Detection
 
 CLOSURE_LENGTH = 20.0
 """Length of the box over an ended lane [m]."""
+END_BRAKING = 0.5
+"""Share of the braking limit the stopping cap before a lane's end plans with [-]."""
 CLOSURE_INSET = 0.15
 """How much narrower than its lane the box is, each side [m]."""
 
@@ -100,15 +102,15 @@ def end_speed_cap(
     dt: float,
     geometry: VehicleGeometry,
     d_min: float,
-    decel: float,
     brake: float,
 ) -> np.ndarray | None:
     """Upper bounds ``(steps+1,)`` on the speed [m/s] of a vehicle whose centre is in a lane
     that ends ahead (driving-frame ``z0``; module docstring): it stops ``d_min`` before the
-    end at ``decel`` [m/s^2], never asked to brake harder than ``brake`` [m/s^2]; None when
-    its lane goes on."""
+    end at :data:`END_BRAKING` times ``brake`` [m/s^2], never asked to brake harder than
+    ``brake``; None when its lane goes on."""
     lane = road.lane_of(float(to_global(z0, direction)[1]))
     end = road.end_of(lane)
+    decel = END_BRAKING * brake
     if end is None or decel <= 0.0:
         return None
     front = float(to_local(np.array([end, 0.0, 0.0, 0.0]), direction)[0])

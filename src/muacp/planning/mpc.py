@@ -175,6 +175,12 @@ def build_solver(spec: MPCSpec) -> tuple[ca.Function, WallClockStop]:
     stop = WallClockStop(
         {"x": w.numel(), "lam_x": w.numel(), "g": rows, "lam_g": rows, "lam_p": params.numel()}
     )
+    return ca.nlpsol("obca_mpc", "ipopt", nlp, ipopt_options(spec, stop)), stop
+
+
+def ipopt_options(spec: MPCSpec, stop: WallClockStop) -> dict:
+    """IPOPT's options for ``spec``: quiet, its iteration and time limits, the deadline hook,
+    and (but for the ``reference`` baseline) the primal-dual warm start."""
     opts = {
         "iteration_callback": stop,
         "print_time": False,
@@ -194,7 +200,7 @@ def build_solver(spec: MPCSpec) -> tuple[ca.Function, WallClockStop]:
                 "ipopt.mu_init": 1e-2,
             }
         )
-    return ca.nlpsol("obca_mpc", "ipopt", nlp, opts), stop
+    return opts
 
 
 class OBCAMPC:

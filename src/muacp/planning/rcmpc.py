@@ -221,23 +221,7 @@ class RCMPCPlanner(Planner):
         ego = (task.geometry.width, float(z0[3]))
         nbrs = with_headway(nbrs, zref, ego, form.headway, brake)
         if self.road.lane_ends:  # the map: past a lane's end, a static box; stop before it
-            nbrs = closure_neighbours(
-                self.road, task.direction, np.asarray(inp.ego, float), nbrs, self._reach, st.d_min
-            )
-            brake = -self.limits.a_min
-            cap = end_speed_cap(
-                self.road,
-                task.direction,
-                z0,
-                st.horizon,
-                self.dt,
-                task.geometry,
-                st.d_min,
-                brake / 2,
-                brake,
-            )
-            if cap is not None:
-                v_cap = cap if v_cap is None else np.minimum(v_cap, cap)
+            nbrs, v_cap = self._lane_ends(inp, z0, nbrs, v_cap)
         slots = self.slots.fill(inp.ego, z0, nbrs, st.horizon)
         poses, curvature = slots.poses, None
         if self.road.curved:  # curvature under the horizon, neighbours in stage frames
@@ -264,6 +248,22 @@ class RCMPCPlanner(Planner):
         else:
             result = ChainResult(_FAILED, "", False, 0.0)
         return order, corridor.bounds, nbrs, result
+
+    def _lane_ends(
+        self, inp: PlannerInput, z0: np.ndarray, nbrs: Neighbours, v_cap: np.ndarray | None
+    ) -> tuple[Neighbours, np.ndarray | None]:
+        """The neighbours with the boxes of the lane ends in reach, and the speed cap with the
+        stopping cap before the end of the ego's lane (:mod:`muacp.planning.lane_ends`)."""
+        task, st = self.task, self.settings
+        ego = np.asarray(inp.ego, float)
+        nbrs = closure_neighbours(self.road, task.direction, ego, nbrs, self._reach, st.d_min)
+        cap = end_speed_cap(
+            self.road, task.direction, z0, st.horizon, self.dt, task.geometry, st.d_min,
+            -self.limits.a_min,
+        )  # fmt: skip
+        if cap is None:
+            return nbrs, v_cap
+        return nbrs, cap if v_cap is None else np.minimum(v_cap, cap)
 
     def _until(self, started: float) -> float | None:
         """The instant (on the chain's clock) every solver must stop at: the deadline after
