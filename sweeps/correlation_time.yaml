@@ -1,5 +1,5 @@
 # Table I protocol (6 AVs) with perception errors that persist: 0 s (a fresh draw every
-# step, the default), 0.5 s, 2 s, and 1000 s (one error per run). README, "Measured results".
+# step, the default), 0.5 s, 2 s, and 1000 s (one error per run). docs/results/.
 name: correlation_sweep
 scenarios: [table1_6]
 methods: [muacp, tcm, sem]

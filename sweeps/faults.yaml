@@ -1,4 +1,4 @@
-# Fault injection (issue 14): one level of each fault kind, every vehicle exposed, the
+# Fault injection: one level of each fault kind, every vehicle exposed, the
 # faults drawn per step from the run's fault stream (the same for both methods):
 #   v2v_burst        Gilbert-Elliott, p_gb 0.05, p_bg 0.2, loss 1: 20 % of messages lost in
 #                    bursts of 5 steps (0.25 s) on average, per link, on top of sigma = 1
@@ -7,7 +7,7 @@
 #   detector_drop    a detector blind to every target for 20 steps (1 s), 1 % per step
 #   planner_failure  the optimizer forced to fail for 10 steps (0.5 s), 1 % per step
 #   actuator         the actuator stuck at its command for 20 steps (1 s), 0.5 % per step
-# `muacp experiment sweeps/faults.yaml --jobs 2`; README, "Measured results", "Faults".
+# `muacp experiment sweeps/faults.yaml --jobs 2`; docs/results/.
 name: faults
 scenarios: [lane_change_6, interaction_slow_lv]
 methods: [muacp, tcm]

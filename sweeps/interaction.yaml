@@ -1,7 +1,7 @@
 # The interaction suite with perfect perception and V2V: crowded starts that must negotiate
 # (interleaving merges, target lane in the middle of four, trucks, a slow LV, a standstill
 # start, a lidar cluster, a tight two-way road), each with start jitter.
-# `muacp experiment sweeps/interaction.yaml --jobs 2`; README, "Interaction suite".
+# `muacp experiment sweeps/interaction.yaml --jobs 2`; docs/results/.
 name: interaction
 scenarios:
   - interaction_interleave

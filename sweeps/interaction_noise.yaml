@@ -2,7 +2,7 @@
 # dphi ~ U[-0.5, 0.5] rad, dv ~ U[-1, 1] m/s, rho = 0.7: the noise model's defaults) with
 # V2V up 30 % of the time, the errors drawn afresh every step (correlation_time 0, the
 # paper's literal reading) or persisting about 1 s; 10 runs per noise setting (20 per scenario).
-# `muacp experiment sweeps/interaction_noise.yaml --jobs 2`; README, "Interaction suite".
+# `muacp experiment sweeps/interaction_noise.yaml --jobs 2`; docs/results/.
 name: interaction_noise
 scenarios:
   - interaction_interleave

@@ -3,7 +3,7 @@
 # V2V up 30 % of the time, the errors drawn afresh every step (correlation_time 0, the
 # paper's literal reading) or persisting about 1 s; 10 runs per noise setting (20 per scenario).
 # With the MPC horizon at 30 steps (1.5 s): `muacp experiment
-# sweeps/interaction_noise_horizon30.yaml --jobs 2`; README, "Session 9: horizon 30".
+# sweeps/interaction_noise_horizon30.yaml --jobs 2`; docs/results/.
 name: interaction_noise_horizon30
 scenarios:
   - interaction_interleave

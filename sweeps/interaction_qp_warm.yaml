@@ -1,6 +1,6 @@
 # The interaction suite at N = 30 (the seeds of sweeps/interaction_horizon30.yaml) with
 # warm-started QPs (solver.qp_warm_start): is the fast path with them as safe as without?
-# (issue 16; README, "Session 12"). `muacp experiment sweeps/interaction_qp_warm.yaml --jobs 2`.
+# (docs/results/). `muacp experiment sweeps/interaction_qp_warm.yaml --jobs 2`.
 name: interaction_qp_warm
 scenarios:
   - interaction_interleave

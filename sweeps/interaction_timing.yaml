@@ -1,7 +1,7 @@
 # Planning times of the interaction suite on a quiet machine: MUACP, perfect information,
 # 5 seeded runs per scenario (the first 5 seeds of sweeps/interaction.yaml), one worker so
 # that no episode competes with another: `muacp experiment sweeps/interaction_timing.yaml
-# --jobs 1` (issue 16: the suite's p99 with fallbacks included; README, "Session 9").
+# --jobs 1` (the suite's p99 with fallbacks included; docs/results/).
 name: interaction_timing
 scenarios:
   - interaction_interleave

@@ -5,7 +5,7 @@
 # hidden fraction, errors scaled by 1 - rho, persisting about 1 s, or drawn afresh every
 # step: correlation_time 0, the paper's literal reading); `cov` is the Kalman tracker with
 # its covariance margin.
-# `muacp experiment sweeps/occlusion_contrast.yaml --jobs 2`; README, "occlusion_3".
+# `muacp experiment sweeps/occlusion_contrast.yaml --jobs 2`; docs/results/.
 name: occlusion_contrast
 scenarios: [occlusion_3]
 methods: [muacp, tcm, sem, cov]

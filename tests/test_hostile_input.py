@@ -1,4 +1,4 @@
-"""Hostile input (issue 14, part A): every bad scenario, file or ``--set`` ends in one line
+"""Hostile input: every bad scenario, file or ``--set`` ends in one line
 naming the field (exit code 2 from the CLI), never a traceback, a hang or a half-written
 folder; accepted values are finite and plausible."""
 
@@ -462,7 +462,7 @@ def test_sweep_files_share_the_limits(tmp_path):
 @pytest.mark.parametrize("name", ["../escape", "a/b", "/abs", ".hidden", ""])
 def test_a_sweep_name_is_an_identifier_not_a_path(tmp_path, monkeypatch, capsys, name):
     """The sweep's name names its default output folder runs/<name>-<timestamp>/: a path
-    in it would write outside runs/ (issue 14, item 1, for sweeps)."""
+    in it would write outside runs/ (as for scenario names)."""
     from muacp.experiments.experiment import sweep_from_file
 
     path = tmp_path / "s.yaml"

@@ -111,8 +111,8 @@ _PLANNER_CAPS = (
 class PlannerSettings:
     """Settings of the RC-MPC planner shared by every vehicle of a scenario.
 
-    :param horizon: MPC horizon ``N`` [steps]; 30 (1.5 s) by default since session 11 (20
-        before; README, "Session 11")
+    :param horizon: MPC horizon ``N`` [steps]; 30 (1.5 s) by default: on the
+        interaction suite and Table I no worse than 20 anywhere (docs/results/)
     :param model: dynamics inside the MPC: ``exact`` (eq. 2) or ``small_angle`` (eq. 11)
     :param d_min: minimum safe distance between footprints, eq. (13)-(14) [m]
     :param formation_gap: a fixed centre-to-centre gap between formation slots (the paper's
@@ -255,7 +255,7 @@ class SolverSettings:
         iterations where many rows bind (soft margins), the same QP optima within DAQP's
         tolerances (plans can differ at the SQP's step tolerance where the penalized
         objective is flat); off by default: with it on, the suites keep their successes
-        but the fast path falls back to IPOPT more often (README, "Session 12")
+        but the fast path falls back to IPOPT more often (docs/results/benchmark.md)
     :param qp_iterations: DAQP's active-set iteration limit per QP of a fast solve (a QP
         that reaches it is a failed QP: the trust region shrinks); the QPs of one solve are
         at most ``sqp_iterations``, and each also stops at the call's deadline (DAQP's own

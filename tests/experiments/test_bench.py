@@ -60,7 +60,7 @@ def test_bench_scenario_with_fewer_than_two_neighbours_keeps_the_ego_lv():
 
 def test_bench_ego_really_changes_lanes():
     # the gap must pass the gap acceptance, or the benchmark times an ego cruising in its
-    # lane with zero inputs (trivial QPs): it did until session 8 (8.5 m gap)
+    # lane with zero inputs (trivial QPs), as an 8.5 m gap would
     sc = bench_scenario(20, 5, 60, "fast")
     ep, clock = bench_episode(sc)
     k = ep.ids.index("ego")

@@ -54,7 +54,7 @@ RESULT_ORDER = [
     "vehicles",
 ]
 """The keys of ``result.json`` in the order the dict that ``EpisodeMetrics`` replaced had,
-with the platoon success fields of issue 12 (``failure_reasons``, ``navigation_covered``,
+with the platoon success fields (``failure_reasons``, ``navigation_covered``,
 ``formation_time``, ``final_min_headway``) in their places."""
 
 
@@ -174,7 +174,7 @@ def test_row_is_the_dict_it_replaced(metrics):
     assert list(metrics.row()) == [k for k in old if k != "run"]
 
 
-# Success as a platoon means it (issue 12), on scripted episodes (tests/experiments/scripted.py).
+# Success as a platoon means it, on scripted episodes (tests/experiments/scripted.py).
 
 
 def test_a_clean_formation_succeeds():
@@ -187,7 +187,7 @@ def test_a_clean_formation_succeeds():
 
 
 def test_a_006_s_headway_at_the_end_fails_on_headway():
-    """The four-lane 'success' of issue 12: every car in its lane, 1.26 m bumper gaps at
+    """A four-lane 'success' as once judged: every car in its lane, 1.26 m bumper gaps at
     21 m/s (0.06 s) at the end."""
     xs = (100.0, 94.24, 88.48)
     m = episode_metrics(scripted(platoon(xs), straight(xs, 21.0), ("f1", "f2")))

@@ -239,8 +239,8 @@ def test_closing_on_a_predecessor_keeps_the_braking_rows_and_the_lane(monkeypatc
     vehicle ends in its lane, and the constant is what this episode turns on (closed at the
     free 1 s it runs differently). When the test was written, the free 1 s made fv5's soft
     solutions slide it 0.6 m sideways and end out of its lane (``timeout``); with the
-    dependency versions of session 15 that run succeeds too (on the session-14 code as
-    well), so only the difference is asserted."""
+    dependency versions installed since, that run succeeds too, so only the difference is
+    asserted."""
     sc = load_scenario("table1_6", {"planner.horizon": 30, "solver.deadline": None})
     closed, metrics = run_episode(sc, "tcm", seed=2995780640)
     assert metrics.success
@@ -295,7 +295,7 @@ def test_the_deadline_counts_from_the_start_of_the_planning_call(monkeypatch):
 
 def test_sem_hears_no_v2v_not_even_its_leaders_slot_order():
     """SEM has no V2V at all (SPEC 6), in its formation layer too: under noisy perception an
-    SEM episode is the same whether every link is up or none is (until session 15 its FVs
+    SEM episode is the same whether every link is up or none is (its FVs once
     took the LV's broadcast slot order and the senders' exact states, and this episode
     parted at step 2); a cooperative method's episode is not (the check can fail)."""
     noisy = {

@@ -1,4 +1,4 @@
-"""The receiver's plausibility check on V2V messages (issue 14): NaN and physically
+"""The receiver's plausibility check on V2V messages: NaN and physically
 impossible messages are rejected and counted, consistent ones accepted."""
 
 from __future__ import annotations

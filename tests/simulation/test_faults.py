@@ -1,4 +1,4 @@
-"""Injected faults (issue 14), each against what it must do, counted by hand: burst
+"""Injected faults, each against what it must do, counted by hand: burst
 statistics against the Gilbert-Elliott closed form, exact latency, detector drops, forced
 planner failures, stuck and limited actuators; and MUACP without a collision under each."""
 

@@ -1,4 +1,4 @@
-"""The scenario's ``faults:`` block (issue 14): off by default, loaded from YAML and
+"""The scenario's ``faults:`` block: off by default, loaded from YAML and
 ``--set``, refused in one line naming the field."""
 
 from __future__ import annotations

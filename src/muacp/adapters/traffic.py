@@ -4,7 +4,7 @@ highway-env's ``create_random`` places each new car ahead of every vehicle so fa
 random lane; on its own that put ``highway_traffic_3``'s first car 13.6 m ahead of the LV at
 2.8 m/s less, and three cars in one lane 16 m apart, so the traffic braked to half its
 speed in its first two seconds and the LV's speed cap behind it demanded full braking from
-the first step (the fast path's fallbacks, README "highway-env"). :func:`traffic_starts`
+the first step (the fast path's fallbacks, docs/results/simulators.md). :func:`traffic_starts`
 keeps that rule and adds one: no vehicle starts inside the IDM desired gap of the vehicle
 behind it in its lane, using highway-env's IDM constants (the larger gap of highway-env's
 and muacp's IDM at every speed).

@@ -51,8 +51,8 @@ from muacp.scenario import load_scenario
 from muacp.simulation.simulator import Episode, Simulator
 
 GAP = 25.0
-"""Bumper-to-bumper gap the ego merges into [m] (until session 8 it was 8.5 m, which the gap
-acceptance of the interaction work refuses: the ego then cruised in its lane with zero
+"""Bumper-to-bumper gap the ego merges into [m] (an 8.5 m gap would be refused by the gap
+acceptance: the ego then cruised in its lane with zero
 inputs and the benchmark timed trivial QPs)."""
 EPISODES = ("lane_change_6", "platoon_12", "platoon_20", "platoon_50")
 

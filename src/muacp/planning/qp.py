@@ -5,7 +5,7 @@ solved by DAQP (Arnström, Bemporad, Axehill, "A dual active-set solver for embe
 programming using recursive LDL' updates", IEEE TAC 2022) through its own Python interface
 (:func:`solve_dense`): the rows of each QP as they are, no solver to build per size. Through
 CasADi's ``conic`` interface the same QPs cost about four times as long a call (CasADi's
-argument handling around the same solver; session 12, ``docs/bench/session12/qp_call.py``).
+argument handling around the same solver; docs/results/benchmark.md).
 The rollout and the plane functions are CasADi functions, called through its buffer
 interface (:class:`Buffered`), so nothing on the step path converts matrices.
 """

@@ -287,7 +287,7 @@ def following_time_constant(tau: float, speed: float, brake: float, horizon: flo
     ``tau >= v / b + T`` satisfies (``1 - T / tau >= v / (b tau)``). With ``tau`` = 1 s,
     as the free slot error uses, a follower closing on its predecessor at 17 m/s asked
     for more than the rows allow: its soft solutions slid it sideways and it ended out of
-    its lane (README, "Session 11")."""
+    its lane (docs/results/table1.md)."""
     return max(tau, speed / brake + horizon)
 
 

@@ -7,15 +7,15 @@ more than it saves on matrices this size, and oversubscribes the cores when seve
 episodes run side by side (``muacp experiment --jobs``): on a 2-core machine with an
 experiment beside it, the bench's median solve at ``N = 40`` took 3.5-3.9 ms of CPU with
 one BLAS thread and 28-30 ms with two (``muacp bench --scaling --quick``, with and without
-``OPENBLAS_NUM_THREADS=2``; README, "Session 9: one BLAS thread"). Parallelism in this project is
+``OPENBLAS_NUM_THREADS=2``; docs/results/benchmark.md). Parallelism in this project is
 one process per episode (the process pool, Ray), never threads inside a solve.
 
 :func:`limit_blas_threads` caps BLAS at one thread through ``threadpoolctl`` (it works after
 NumPy is loaded, unlike ``OPENBLAS_NUM_THREADS``), unless the user has chosen a thread count
 in the environment (``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``):
 that choice is left alone. The command line calls it at start and every experiment job
-calls it in its worker; a program that drives the planner itself calls it once (README,
-"Python API").
+calls it in its worker; a program that drives the planner itself calls it once
+(docs/guide/python-api.md).
 """
 
 from __future__ import annotations

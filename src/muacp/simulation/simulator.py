@@ -342,7 +342,7 @@ def garbage_between_steps() -> Iterator[Callable[[], None]]:
 
     Left automatic, a full collection can start inside any planning call and stop it for
     tens of milliseconds (the interaction suite on the quiet machine: 10 of 35 episodes had a
-    solve above 50 ms with no fallback, none with the collector off; README "Session 9").
+    solve above 50 ms with no fallback, none with the collector off).
     Inside the block automatic collection is off; the callable it yields collects the
     youngest generation (what the last step left) and is called between steps, after the
     planning calls; cycles that outlive it wait for the full collection that runs on leaving,

@@ -1,4 +1,4 @@
-"""Injected faults (issue 14): the scenario's ``faults:`` block and the Gilbert-Elliott link.
+"""Injected faults: the scenario's ``faults:`` block and the Gilbert-Elliott link.
 
 Every kind is off by default, and a scenario without faults runs exactly as before (no
 fault draws, no wrappers). The kinds:
