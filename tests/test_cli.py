@@ -66,8 +66,10 @@ def test_run_writes_all_outputs(tmp_path, capsys):
     with open(out / "trajectory.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == [
+        "step",
         "t",
         "id",
+        "kind",
         "x",
         "y",
         "phi",
@@ -80,7 +82,9 @@ def test_run_writes_all_outputs(tmp_path, capsys):
         "solve_ms",
         "status",
     ]
-    assert len(rows) == 3 * 12 + 3
+    assert len(rows) == 3 * 13  # steps 0 .. 12, the last one the final states
+    assert [r["step"] for r in rows[:4]] == ["0", "0", "0", "1"]
+    assert rows[-1]["step"] == "12" and rows[-1]["t"] == "0.6" and rows[-1]["status"] == "final"
     for png in ("trajectories.png", "profiles.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "wrote" in capsys.readouterr().out

@@ -25,6 +25,7 @@ from muacp.records import (
     load_frames,
     read_csv_rows,
     save_frames,
+    trajectory_rows,
 )
 from muacp.scenario import load_scenario
 
@@ -169,3 +170,28 @@ def test_episode_file_whose_arrays_do_not_fit_is_refused(tmp_path, run):
     save_frames(replace(frames, plans=frames.plans[:-1]), tmp_path / "plans.npz")
     with pytest.raises(ValueError, match=r"plans\.npz: plans has shape"):
         load_frames(tmp_path / "plans.npz")
+
+
+def test_trajectory_rows_have_step_time_units_and_traffic():
+    """trajectory.csv: a row per vehicle and step 0 .. T with ``t = step dt``, the fleet's
+    inputs and status, the traffic's states (``kind`` traffic, no input), the final states
+    at step T; every state equals the episode's own ground truth."""
+    sc = load_scenario("lane_change_3", {"steps": 3, "traffic.vehicles": 2})
+    episode, _ = run_episode(sc, seed=1)
+    rows = trajectory_rows(episode)
+    fleet, traffic = episode.ids, episode.traffic_ids
+    assert len(traffic) == 2
+    assert len(rows) == 4 * (len(fleet) + len(traffic))
+    assert [r["step"] for r in rows] == [k for k in range(4) for _ in fleet + traffic]
+    assert all(r["t"] == pytest.approx(r["step"] * sc.dt) for r in rows)
+    truth = {"fleet": episode.states(), "traffic": episode.traffic_states()}
+    order = {"fleet": fleet, "traffic": traffic}
+    for r in rows:
+        z = truth[r["kind"]][r["step"], order[r["kind"]].index(r["id"])]
+        assert [r["x"], r["y"], r["phi"], r["v"]] == pytest.approx(list(z))
+        last = r["step"] == 3
+        if r["kind"] == "fleet" and not last:
+            assert r["status"] != "" and isinstance(r["a"], float) and r["solve_ms"] >= 0
+        else:
+            assert r["a"] == r["delta"] == r["solve_ms"] == ""
+            assert r["status"] == ("final" if r["kind"] == "fleet" else "")

@@ -5,10 +5,10 @@ A folder written by ``muacp run`` holds
 * ``result.json``: the episode's metrics (written from
   :class:`muacp.experiments.metrics.EpisodeMetrics`);
 * ``scenario.yaml``: the complete scenario that ran;
-* ``trajectory.csv``: one row per vehicle and step (:data:`TRAJECTORY_COLUMNS`), the
-  planner's outcome as text (``ok``, ``ok:margin``, ``backup:collision``,
-  ``backup:solver``, ``backup:corridor``, ``backup:deadline``) and a last ``final`` row per
-  vehicle;
+* ``trajectory.csv``: one row per vehicle (fleet and traffic) and step, with the step,
+  the time and units as :data:`TRAJECTORY_COLUMNS` says, the planner's outcome as text
+  (``ok``, ``ok:margin``, ``backup:collision``, ``backup:solver``, ``backup:corridor``,
+  ``backup:deadline``) and, at the last step, the final states (status ``final``);
 * ``episode.npz``: the frames, as plain arrays (no pickles): ground truth of the fleet and of
   the plant's traffic, applied inputs, every planned horizon, every detection with its
   confidence, which V2V broadcasts arrived, the safety margin ``d_kj,t`` each planner used
@@ -68,8 +68,10 @@ RECORDED_SINCE = ("margins", "margin_ids", "fallback", "soft")
 """Arrays that older episode files lack."""
 
 TRAJECTORY_COLUMNS = (
+    "step",
     "t",
     "id",
+    "kind",
     "x",
     "y",
     "phi",
@@ -82,8 +84,20 @@ TRAJECTORY_COLUMNS = (
     "solve_ms",
     "status",
 )
-"""Columns of ``trajectory.csv``: time [s], state [m, m, rad, m/s], input [m/s^2, rad], the
-normalized actuator command, the planning call's time [ms] and its status."""
+"""Columns of ``trajectory.csv``, one row per vehicle and step ``k = 0 .. T``:
+
+* ``step`` ``k``, ``t = k dt`` [s];
+* ``id``, ``kind``: ``fleet`` (a planned vehicle) or ``traffic`` (the plant's own cars,
+  human drivers included);
+* the ground-truth state at ``t``: ``x``, ``y`` [m] (``y = 0`` at the road's bottom edge),
+  ``phi`` [rad] (from ``+x``, counter-clockwise), ``v`` [m/s];
+* for a fleet vehicle at ``k < T``, the input it applied from ``t`` to ``t + dt``: ``a``
+  [m/s^2], ``delta`` [rad], the normalized actuator command ``steer`` in [-1, 1] and
+  ``throttle``, ``brake`` in [0, 1], the planning call's time ``solve_ms`` [ms] and its
+  ``status`` (:class:`muacp.planning.interface.PlanStatus` as text);
+* empty input cells where there is none: traffic rows (status empty) and the last step
+  ``k = T`` (the final state, status ``final``).
+"""
 
 
 @dataclass(frozen=True)
@@ -377,23 +391,25 @@ def _check_shapes(frames: EpisodeFrames, path: Path) -> None:
 
 
 def trajectory_rows(episode: Episode) -> list[dict[str, Any]]:
-    """The rows of ``trajectory.csv``: one per vehicle per step, and a last one per vehicle
-    with the final state."""
+    """The rows of ``trajectory.csv`` (:data:`TRAJECTORY_COLUMNS`), step by step: the fleet
+    in scenario order, then the traffic; the last step ``T`` holds the final states."""
     lim = episode.scenario.limits
     dt = episode.scenario.dt
+    no_input = dict.fromkeys(TRAJECTORY_COLUMNS[8:], "")
+
+    def state_row(step: int, vid: str, kind: str, z: np.ndarray) -> dict[str, Any]:
+        x, y, phi, v = (float(c) for c in z)
+        head = {"step": step, "t": round(step * dt, 6), "id": vid, "kind": kind}
+        return {**head, "x": x, "y": y, "phi": phi, "v": v, **no_input}
+
     rows = []
     for record in episode.records:
         for v in record.vehicles:
             a, delta = (float(c) for c in v.output.control)
             steer, throttle, brake = actuator_command(a, delta, lim.a_min, lim.a_max, lim.delta_max)
             rows.append(
-                {
-                    "t": round(record.step * dt, 6),
-                    "id": v.id,
-                    "x": v.state[0],
-                    "y": v.state[1],
-                    "phi": v.state[2],
-                    "v": v.state[3],
+                state_row(record.step, v.id, "fleet", v.state)
+                | {
                     "a": a,
                     "delta": delta,
                     "steer": steer,
@@ -403,12 +419,15 @@ def trajectory_rows(episode: Episode) -> list[dict[str, Any]]:
                     "status": str(v.output.status),
                 }
             )
-    t_end = round(len(episode.records) * dt, 6)
-    for vid in episode.ids:
-        z = episode.final[vid]
-        empty = dict.fromkeys(TRAJECTORY_COLUMNS[6:-1], "")
-        rows.append({"t": t_end, "id": vid, "x": z[0], "y": z[1], "phi": z[2], "v": z[3], **empty})
-        rows[-1]["status"] = "final"
+        rows += [state_row(record.step, vid, "traffic", z) for vid, z in record.traffic]
+    end = len(episode.records)
+    rows += [
+        state_row(end, vid, "fleet", episode.final[vid]) | {"status": "final"}
+        for vid in episode.ids
+    ]
+    rows += [
+        state_row(end, vid, "traffic", episode.final_traffic[vid]) for vid in episode.traffic_ids
+    ]
     return rows
 
 
