@@ -605,7 +605,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.report:
         from muacp.experiments.report import write_report
 
-        write_report(out)
+        write_report(out, writer="muacp run --report")
     _print_run(args, metrics, [m for _, m in compare])
     _print_criticality(out)
     print(f"  wrote {out}/")
@@ -841,7 +841,9 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 1
-    print((out / f"{plan.summary}.md").read_text())
+    from muacp.experiments.terminal import compact_summary
+
+    print(compact_summary(out / f"{plan.summary}.csv"))
     print(f"wrote {out}/")
     return 0
 

@@ -7,8 +7,9 @@ from disk with no server and no other file: a run folder (``result.json``) gives
 metrics, per-vehicle table and figures; an experiment folder (``runs.csv`` with
 ``table1.csv``, ``margins.csv`` or ``summary.csv``) gives Table I, the margin trade-off
 (figure and table) or the sweep summary, and the per-run table. Both end with the
-scenario(s) and the package versions used. A run folder is read through
-:class:`muacp.records.RunFolder`.
+scenario(s) and the package versions used, and a footer naming the command that wrote it.
+A run folder is read through :class:`muacp.records.RunFolder`. The page never scrolls
+sideways: a table wider than it scrolls inside its own box, long words wrap.
 
 Nothing else of the folder is embedded: a figure is embedded only when it is a regular file
 of the folder (not a symbolic link), at most :data:`MAX_FIGURE_BYTES` long and starts as a
@@ -74,7 +75,10 @@ body { font-family: sans-serif; margin: 2em auto; max-width: 1100px; color: #222
 table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.85em; }
 th, td { border: 1px solid #bbb; padding: 0.25em 0.6em; text-align: right; }
 th { background: #eee; } td:first-child, th:first-child { text-align: left; }
+.wide { max-width: 100%; overflow-x: auto; }
+h1, h2, h3, p, code { overflow-wrap: anywhere; }
 .scroll { max-height: 28em; overflow: auto; }
+footer { margin-top: 3em; color: #666; font-size: 0.85em; }
 img { max-width: 100%; border: 1px solid #ddd; margin: 0.3em 0; }
 pre { background: #f6f6f6; padding: 0.8em; overflow: auto; font-size: 0.8em; }
 """
@@ -93,7 +97,8 @@ def _fmt(value: Any) -> str:
 
 
 def html_table(rows: list[dict[str, Any]], columns: list[str] | None = None) -> str:
-    """An HTML table of ``rows`` (every value escaped)."""
+    """An HTML table of ``rows`` (every value escaped), in a box that scrolls sideways when
+    the table is wider than the page (the page itself never does)."""
     if not rows:
         return "<p>(no rows)</p>"
     cols = columns or list(rows[0])
@@ -102,7 +107,8 @@ def html_table(rows: list[dict[str, Any]], columns: list[str] | None = None) -> 
         "<tr>" + "".join(f"<td>{html.escape(_fmt(r.get(c)))}</td>" for c in cols) + "</tr>"
         for r in rows
     )
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+    table = f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+    return f'<div class="wide">{table}</div>'
 
 
 def _csv_rows(path: Path) -> list[dict[str, Any]]:
@@ -164,8 +170,9 @@ def _provenance(folder: Path) -> str:
     if (folder / "scenarios").is_dir():
         scenarios += sorted((folder / "scenarios").glob("*.yaml"))
     for path in scenarios:
+        label = "the scenario that ran" if path.name == SCENARIO else path.stem
         parts += [
-            f"<h2>Scenario {html.escape(path.stem)}</h2>",
+            f"<h2>Scenario: {html.escape(label)}</h2>",
             f"<pre>{html.escape(_text(path))}</pre>",
         ]
     found, label = run.versions(), "Versions used"
@@ -281,8 +288,10 @@ def _experiment_body(folder: Path) -> tuple[str, str]:
     return title, "\n".join(parts)
 
 
-def build_report(folder: Path) -> str:
+def build_report(folder: Path, writer: str = "muacp report") -> str:
     """The HTML page of a run or experiment folder.
+
+    :param writer: the command that writes it, named in the page's footer
 
     :raises ValueError: the folder is neither
     """
@@ -307,19 +316,22 @@ def build_report(folder: Path) -> str:
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
         f"<title>{html.escape(title)}</title><style>{STYLE}</style></head><body>\n"
         f"<h1>{html.escape(title)}</h1>\n"
-        f"<p>Folder <code>{html.escape(str(folder))}</code>, report written {stamp} by "
-        "muacp report.</p>\n"
-        f"{body}\n{_figures(folder)}\n{_provenance(folder)}\n</body></html>\n"
+        f"<p>Folder <code>{html.escape(str(folder))}</code></p>\n"
+        f"{body}\n{_figures(folder)}\n{_provenance(folder)}\n"
+        f"<footer>Written {stamp} by <code>{html.escape(writer)}</code>.</footer>\n"
+        "</body></html>\n"
     )
 
 
-def write_report(folder: Path) -> Path:
+def write_report(folder: Path, writer: str = "muacp report") -> Path:
     """Write ``report.html`` into ``folder`` (atomically) and return its path.
+
+    :param writer: the command that writes it (``muacp run --report`` names itself)
 
     :raises ValueError: not a run or experiment folder, a corrupted file in it (named), or
         a folder that cannot be written
     """
-    page = build_report(folder)
+    page = build_report(folder, writer)
     target = Path(folder) / "report.html"
     tmp = target.with_name(".report.html.tmp")
     try:
