@@ -1,7 +1,8 @@
 """Episode figures with matplotlib (Agg backend, files only).
 
 * :func:`plot_trajectories`: the road with its lanes and solid centre line, every vehicle's
-  path and its rectangle at regular intervals, fading in with time (paper Fig. 3 / 5a);
+  path and its rectangle at regular intervals, fading in with time (paper Fig. 3 / 5a), a
+  long run in panels one under the other;
 * :func:`plot_profiles`: acceleration, steering, speed and heading over time per vehicle
   (paper Fig. 4 / 5b-c);
 * :func:`plot_detections`: what one vehicle perceives, with the margins its planner used
@@ -50,21 +51,62 @@ def draw_road(ax: plt.Axes, road: Road, x_min: float, x_max: float) -> None:
         ax.plot([x_min, x_max], [y, y], color="0.3", lw=1.5, zorder=1)
 
 
+PANEL_LENGTH = 150.0
+"""Longest stretch of road one panel of the trajectories figure shows [m]: a longer run is
+drawn in panels one under the other, so that its lanes stay readable at an equal aspect."""
+MAX_PANELS = 6
+"""Most panels of the trajectories figure (longer panels beyond that)."""
+
+
+def road_panels(
+    x_min: float, x_max: float, length: float = PANEL_LENGTH, most: int = MAX_PANELS
+) -> list[tuple[float, float]]:
+    """The stretches ``[lo, hi]`` [m] the trajectories figure draws, one per panel: the
+    fewest of equal length at most ``length`` (at most ``most`` of them) covering
+    ``[x_min, x_max]``."""
+    n = min(most, max(1, int(np.ceil((x_max - x_min) / length - 1e-9))))
+    edges = np.linspace(x_min, x_max, n + 1)
+    return [(float(lo), float(hi)) for lo, hi in zip(edges[:-1], edges[1:], strict=True)]
+
+
 def plot_trajectories(episode: Episode, path: Path, every: int = 10) -> None:
-    """Write the trajectories figure to ``path``.
+    """Write the trajectories figure to ``path``: the whole run, in panels of at most
+    :data:`PANEL_LENGTH` of road one under the other (:func:`road_panels`).
 
     :param every: steps between drawn rectangles
     """
     sc = episode.scenario
     states = episode.states()
     x_min, x_max = states[..., 0].min() - 5.0, states[..., 0].max() + 5.0
-    width = float(np.clip((x_max - x_min) / 8.0, 8.0, 18.0))
-    fig, ax = plt.subplots(figsize=(width, 2.0 + 0.45 * sc.road.lanes))
-    draw_road(ax, sc.road, x_min, x_max)
-    colours = _colours(len(sc.vehicles))
+    panels = road_panels(x_min, x_max)
+    width = float(np.clip((panels[0][1] - panels[0][0]) / 8.0, 8.0, 18.0))
+    span = panels[0][1] - panels[0][0]  # each panel's road at its equal aspect, + labels
+    height = len(panels) * (0.85 * width * (sc.road.width + 1.0) / span + 0.8) + 0.4
+    fig, axes = plt.subplots(len(panels), 1, figsize=(width, height), squeeze=False)
     steps = np.arange(0, len(states), every)
     if steps[-1] != len(states) - 1:
         steps = np.append(steps, len(states) - 1)
+    for ax, (lo, hi) in zip(axes[:, 0], panels, strict=True):
+        _draw_trajectories(ax, episode, steps, lo, hi)
+    axes[-1, 0].set_xlabel("x [m]")
+    axes[0, 0].set_title(
+        f"{sc.name} [{episode.method}, {episode.plant}]: rectangles every {every * sc.dt:.2f} s"
+    )
+    axes[0, 0].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+
+
+def _draw_trajectories(
+    ax: plt.Axes, episode: Episode, steps: np.ndarray, x_min: float, x_max: float
+) -> None:
+    """One panel of :func:`plot_trajectories`: the road from ``x_min`` to ``x_max`` [m]
+    with every path and the rectangles at ``steps``."""
+    sc = episode.scenario
+    states = episode.states()
+    draw_road(ax, sc.road, x_min, x_max)
+    colours = _colours(len(sc.vehicles))
     for k, spec in enumerate(sc.vehicles):
         c = colours[k]
         ax.plot(
@@ -106,15 +148,7 @@ def plot_trajectories(episode: Episode, path: Path, every: int = 10) -> None:
     ax.set_xlim(x_min, x_max)
     ax.set_ylim(-0.5, sc.road.width + 0.5)
     ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(
-        f"{sc.name} [{episode.method}, {episode.plant}]: rectangles every {every * sc.dt:.2f} s"
-    )
-    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130, bbox_inches="tight")
-    plt.close(fig)
 
 
 def plot_profiles(episode: Episode, path: Path) -> None:
