@@ -98,3 +98,36 @@ def test_csv_text_cells_count_as_their_values_and_settings_without_reference_giv
     assert margins_paired(text) == margins_paired(rows)
     assert margins_paired(text)[0]["arm_only"] == 1
     assert margins_paired(_rows("sem", [True], [7.0])) == []
+
+
+def _journal_rows(path):
+    """The episode rows of a margins experiment's journal (the last entry per index)."""
+    import gzip
+    import json
+
+    by_index = {}
+    with gzip.open(path, "rt") as fh:
+        for line in fh:
+            entry = json.loads(line)
+            by_index[entry["index"]] = entry["row"]
+    return [by_index[k] for k in sorted(by_index)]
+
+
+@pytest.mark.parametrize("setting", ["sigma1_tau0", "sigma1_tau1"])
+def test_the_navigation_interval_is_the_one_the_measured_tables_hold(setting):
+    """SciPy's ``ttest_rel(...).confidence_interval()`` gives, on a measured experiment's
+    journal, the navigation-time intervals its ``margins_paired.csv`` holds, written by the
+    hand-written Student-t interval it replaced (mean +- t_0.975 s / sqrt(n))."""
+    import csv
+    from pathlib import Path
+
+    data = Path(__file__).resolve().parents[2] / "docs" / "data" / "margins" / setting
+    paired = {r["arm"]: r for r in margins_paired(_journal_rows(data / "runs.jsonl.gz"))}
+    with open(data / "margins_paired.csv") as fh:
+        stored = list(csv.DictReader(fh))
+    assert {r["arm"] for r in stored} == set(paired) and len(stored) == 8
+    for old in stored:
+        new = paired[old["arm"]]
+        assert new["navigation_pairs"] == int(old["navigation_pairs"])
+        for key in ("navigation_diff", "navigation_low", "navigation_high"):
+            assert new[key] == pytest.approx(float(old[key]), rel=1e-12, abs=1e-12), key

@@ -118,3 +118,22 @@ def test_bench_option_errors_are_one_line(tmp_path, monkeypatch, capsys, args, n
     assert main(["bench", *args]) == 2
     err = capsys.readouterr().err.strip()
     assert needle in err and "\n" not in err and not list(tmp_path.iterdir())
+
+
+def test_the_fits_are_the_ones_the_measured_scaling_holds():
+    """SciPy's ``linregress`` gives, on a measured ``scaling.json``'s points, the exponents,
+    coefficients, r² and straight lines its ``fits`` hold, written by the NumPy least
+    squares (``polyfit``) it replaced."""
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "docs" / "data" / "bench" / "scaling"
+    measured = json.loads((path / "scaling.json").read_text())
+    fits = scaling_fits(measured["points"])
+    assert len(fits) == len(measured["fits"]) == 8
+    for new, old in zip(fits, measured["fits"], strict=True):
+        assert new.keys() == old.keys()
+        for key, value in old.items():
+            assert new[key] == (
+                pytest.approx(value, rel=1e-9) if isinstance(value, float) else value
+            )

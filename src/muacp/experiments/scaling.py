@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.stats import linregress
 
 from muacp.experiments.bench import solver_row
 from muacp.experiments.outputs import write_output
@@ -38,7 +39,8 @@ AT_N = 30
 
 
 def power_fit(x: Sequence[float], t: Sequence[float]) -> dict[str, float]:
-    """Least-squares fit of ``t = c x^p`` in log-log space.
+    """Least-squares fit of ``t = c x^p`` in log-log space (SciPy's ``linregress`` of
+    ``log t`` on ``log x``).
 
     :param x: positive abscissae (at least two distinct)
     :param t: positive values, one per ``x``
@@ -51,12 +53,9 @@ def power_fit(x: Sequence[float], t: Sequence[float]) -> dict[str, float]:
     both = np.concatenate([xs, ts])
     if not (np.all(np.isfinite(both)) and np.all(both > 0)):
         raise ValueError("power_fit: x and t must be positive and finite")
-    lx, lt = np.log(xs), np.log(ts)
-    p, logc = np.polyfit(lx, lt, 1)
-    resid = lt - (p * lx + logc)
-    spread = float(np.sum((lt - lt.mean()) ** 2))
-    r2 = 1.0 - float(np.sum(resid**2)) / spread if spread > 0 else 1.0
-    return {"exponent": float(p), "coefficient": float(np.exp(logc)), "r2": r2}
+    fit = linregress(np.log(xs), np.log(ts))
+    r2 = float(fit.rvalue) ** 2 if np.ptp(ts) > 0 else 1.0  # equal times: a perfect fit
+    return {"exponent": float(fit.slope), "coefficient": float(np.exp(fit.intercept)), "r2": r2}
 
 
 def points(
@@ -119,9 +118,9 @@ def scaling_fits(
                 fit = {"config": config, "sweep": sweep, "of": key}
                 fit.update(power_fit(*zip(*logged, strict=True)), points=len(logged))
                 if sweep == "neighbours":
-                    slope, intercept = np.polyfit(*np.array(pts, dtype=float).T, 1)
-                    fit["linear_ms_per_neighbour"] = float(slope)
-                    fit["linear_ms_at_0"] = float(intercept)
+                    line = linregress(*np.array(pts, dtype=float).T)
+                    fit["linear_ms_per_neighbour"] = float(line.slope)
+                    fit["linear_ms_at_0"] = float(line.intercept)
                 fits.append(fit)
     return fits
 

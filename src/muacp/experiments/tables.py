@@ -11,8 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.stats import binomtest, norm
-from scipy.stats import t as t_dist
+from scipy.stats import binomtest, norm, ttest_rel
 
 from muacp.experiments.formation_check import FAILURE_REASONS
 
@@ -362,6 +361,20 @@ _CELLS = ((True, True), (True, False), (False, True), (False, False))
 """The 2x2 table's cells in :func:`paired_difference_interval`'s order: (arm, reference)."""
 
 
+def paired_mean_interval(arm: np.ndarray, reference: np.ndarray) -> dict[str, Any]:
+    """The mean of ``arm - reference`` over paired runs and its Student-t 95 % interval,
+    SciPy's ``ttest_rel(arm, reference).confidence_interval()`` (None for fewer than two
+    pairs; the mean itself at both ends when every difference is the same), keyed as
+    :func:`margins_paired` writes them."""
+    n = int(arm.size)
+    row: dict[str, Any] = {"navigation_pairs": n}
+    row["navigation_diff"] = float(np.mean(arm - reference)) if n else None
+    if n < 2:
+        return row | {"navigation_low": None, "navigation_high": None}
+    ci = ttest_rel(arm, reference).confidence_interval(confidence_level=0.95)
+    return row | {"navigation_low": float(ci.low), "navigation_high": float(ci.high)}
+
+
 def margins_paired(
     rows: Sequence[dict[str, Any]], reference: str = PAIRED_REFERENCE, group: str = "noise"
 ) -> list[dict[str, Any]]:
@@ -402,18 +415,9 @@ def margins_paired(
             times = [
                 (_number(x["navigation_time"]), _number(y["navigation_time"])) for x, y in pairs
             ]
-            delta = np.array([t - u for t, u in times if t is not None and u is not None])
-            row["navigation_pairs"] = int(delta.size)
-            row["navigation_diff"] = float(delta.mean()) if delta.size else None
-            if delta.size >= 2:
-                half = float(t_dist.ppf(0.975, delta.size - 1) * delta.std(ddof=1))
-                half /= math.sqrt(delta.size)
-                row |= {
-                    "navigation_low": row["navigation_diff"] - half,
-                    "navigation_high": row["navigation_diff"] + half,
-                }
-            else:
-                row |= {"navigation_low": None, "navigation_high": None}
+            both = [(t, u) for t, u in times if t is not None and u is not None]
+            pairs_t = np.array(both, dtype=float).reshape(-1, 2)
+            row |= paired_mean_interval(pairs_t[:, 0], pairs_t[:, 1])
             out.append(row)
     return out
 
