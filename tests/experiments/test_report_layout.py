@@ -168,3 +168,42 @@ def test_only_the_grid_keys_that_vary_are_shown_per_row():
         "correlation_time=0",
         "correlation_time=1",
     ]
+
+
+def _scroll_width(page, tmp_path) -> tuple[int, int]:
+    """``document.documentElement.scrollWidth`` and the window's inner width of ``page`` in
+    headless Chromium at 1400 px (a probe script added to a copy of the page)."""
+    import re
+    import shutil
+    import subprocess
+
+    probe = (
+        "<script>document.title = 'W ' + document.documentElement.scrollWidth + ' ' + "
+        "window.innerWidth;</script>"
+    )
+    copy = tmp_path / "probe.html"
+    copy.write_text(page.replace("</body>", probe + "</body>"))
+    command = [shutil.which("chromium") or shutil.which("chromium-browser"), "--headless"]
+    command += ["--no-sandbox", "--disable-gpu", "--window-size=1400,900", "--dump-dom"]
+    dom = subprocess.run(
+        [*command, copy.as_uri()], capture_output=True, text=True, timeout=300
+    ).stdout
+    found = re.search(r"<title>W (\d+) (\d+)</title>", dom)
+    assert found, dom[-2000:]
+    return int(found.group(1)), int(found.group(2))
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    not any(__import__("shutil").which(b) for b in ("chromium", "chromium-browser")),
+    reason="needs a headless Chromium",
+)
+def test_reports_never_scroll_sideways_in_a_browser_at_1400_px(run_folder, sweep_folder, tmp_path):
+    """Before the tables had their own boxes, a run report was 2675 px wide at 1400 px and a
+    sweep report 4384 px."""
+    sweep, out = sweep_folder
+    if not (out / "summary.csv").is_file():
+        assert main(["experiment", str(sweep), "--quiet", "--out", str(out)]) == 0
+    for page in ((run_folder / "report.html").read_text(), build_report(out)):
+        scroll, window = _scroll_width(page, tmp_path)
+        assert window == 1400 and scroll <= window

@@ -75,6 +75,7 @@ body { font-family: sans-serif; margin: 2em auto; max-width: 1100px; color: #222
 table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.85em; }
 th, td { border: 1px solid #bbb; padding: 0.25em 0.6em; text-align: right; }
 th { background: #eee; } td:first-child, th:first-child { text-align: left; }
+th, td { white-space: nowrap; }
 .wide { max-width: 100%; overflow-x: auto; }
 h1, h2, h3, p, code { overflow-wrap: anywhere; }
 .scroll { max-height: 28em; overflow: auto; }
