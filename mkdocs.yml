@@ -22,6 +22,7 @@ nav:
       - Commands: guide/commands.md
       - Experiments: guide/experiments.md
       - Simulators: guide/simulators.md
+      - Curved roads and CommonRoad benchmarks: guide/real-roads.md
       - Ray cluster: guide/cluster.md
       - Python API: guide/python-api.md
       - Outputs: guide/outputs.md

@@ -1,4 +1,4 @@
-"""The shortest lane change the limits allow (README: the paper's 1.25 s navigation time)."""
+"""The shortest lane change the limits allow (docs/results/table1.md: the paper's 1.25 s)."""
 
 from __future__ import annotations
 

@@ -6,7 +6,8 @@ inputs pass through the road's grip (rain, :func:`muacp.uncertainty.motion.actua
 clipped to the actuator ranges of eq. (8), and move the exact kinematic bicycle, eq. (2),
 by ``dt``; speed is kept ``>= 0`` (a braking car stops, it does not reverse). Its traffic
 are the scenario's human-driven vehicles (:mod:`muacp.simulation.humans`: IDM and MOBIL
-drivers, placed at reset from the run's start stream). Outside
+drivers, placed at reset from the run's start stream) and its recorded vehicles, replayed
+(:mod:`muacp.simulation.replay`). Outside
 simulators (:mod:`muacp.adapters`) implement the same interface and may add uncontrolled
 traffic, which the fleet perceives like any other vehicle but never hears over V2V.
 """
@@ -21,8 +22,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from muacp.config import Scenario
-from muacp.models.vehicle import VehicleGeometry, exact_step
+from muacp.models.vehicle import VehicleGeometry, exact_step, frenet_step
 from muacp.simulation.humans import HumanTraffic, place_humans
+from muacp.simulation.replay import Replay
 from muacp.uncertainty.motion import actuate
 
 
@@ -49,13 +51,20 @@ def kinematic_step(
     """One ``dt`` of the paper's vehicle model for every vehicle of ``states``: the commands
     through the grip (:func:`muacp.uncertainty.motion.actuate`, clipped to eq. 8), the exact
     bicycle of eq. (2), speed kept ``>= 0``. Plants that move the fleet by muacp's own model
-    (the 2D simulator, SUMO) share it."""
+    (the 2D simulator, SUMO) share it. On a curved road the states are curvilinear and the
+    bicycle is stepped in that frame (:func:`muacp.models.vehicle.frenet_step`, the
+    curvature taken at the vehicle's arc length)."""
     new = {}
+    road = scenario.road
     for vid, z in states.items():
         applied = actuate(
             np.asarray(commands[vid], float), time, scenario.weather, scenario.limits, rng
         )
-        z_next = exact_step(z, applied, geometry[vid], scenario.dt)
+        if road.curved:
+            kappa = float(road.curvature(float(z[0])))
+            z_next = frenet_step(z, applied, geometry[vid], scenario.dt, kappa)
+        else:
+            z_next = exact_step(z, applied, geometry[vid], scenario.dt)
         z_next[3] = max(z_next[3], 0.0)
         new[vid] = z_next
     return new
@@ -106,6 +115,8 @@ class KinematicPlant(Plant):
         self._truth: dict[str, np.ndarray] = {}
         self.humans: HumanTraffic | None = None
         self._unplaced = 0
+        self.replay = Replay(scenario.recorded, scenario.replay) if scenario.recorded else None
+        self._time = 0.0
 
     @property
     def has_humans(self) -> bool:
@@ -117,6 +128,9 @@ class KinematicPlant(Plant):
     ) -> dict[str, np.ndarray]:
         self._truth = {i: np.array(z, dtype=float) for i, z in states.items()}
         self.humans = None
+        self._time = 0.0
+        if self.replay is not None:
+            self.replay = Replay(self.scenario.recorded, self.scenario.replay)
         if self.has_humans:  # only then is the start stream drawn from here
             starts, self._unplaced = place_humans(self.scenario, self._truth, rng)
             self.humans = HumanTraffic(self.scenario, starts)
@@ -126,22 +140,37 @@ class KinematicPlant(Plant):
         self, commands: Mapping[str, np.ndarray], time: float, rng: np.random.Generator
     ) -> dict[str, np.ndarray]:
         before = self._truth
+        if self.replay is not None and self.replay.reactive:  # what is ahead of them now
+            seen = {
+                i: (z, self.geometry[i].length, self.geometry[i].width) for i, z in before.items()
+            }
+            if self.humans is not None:
+                hg = self.humans.geometry
+                for i, z in self.humans.states().items():
+                    seen[i] = (z, hg[i].length, hg[i].width)
+            self.replay.step(time, self.scenario.dt, seen)
         self._truth = kinematic_step(self.scenario, self.geometry, self._truth, commands, time, rng)
         if self.humans is not None:  # they decide on the states at the start of the step
             self.humans.step(before, self.geometry, time)
+        self._time = time + self.scenario.dt
         return {i: z.copy() for i, z in self._truth.items()}
 
     def traffic(self) -> dict[str, TrafficVehicle]:
-        if self.humans is None:
-            return {}
-        geometry = self.humans.geometry
-        return {i: TrafficVehicle(z, geometry[i]) for i, z in self.humans.states().items()}
+        out = {}
+        if self.humans is not None:
+            geometry = self.humans.geometry
+            out = {i: TrafficVehicle(z, geometry[i]) for i, z in self.humans.states().items()}
+        if self.replay is not None:
+            geometry = self.replay.geometry
+            for i, z in self.replay.states(self._time).items():
+                out[i] = TrafficVehicle(z, geometry[i])
+        return out
 
     def events(self) -> dict[str, Any]:
         """With humans: their contacts among themselves (``human_collisions``, ``[a, b, t]``)
         and the traffic cars that found no start place (``traffic_unplaced``)."""
         if self.humans is None:
-            return {}
+            return {"human_collisions": []} if self.replay is not None else {}
         return {
             "human_collisions": [list(c) for c in self.humans.contacts],
             "traffic_unplaced": self._unplaced,
