@@ -16,7 +16,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
@@ -76,9 +75,9 @@ def _run_bash(code: str) -> subprocess.CompletedProcess:
 
 
 def _load_yaml(code: str):
-    from muacp.scenario import scenario_from_dict
+    from muacp.scenario import parse_yaml, scenario_from_dict
 
-    data = yaml.safe_load(code)
+    data = parse_yaml(code)  # as muacp reads a scenario file (YAML 1.2 numbers)
     return scenario_from_dict({"name": "docs", **data})
 
 
