@@ -243,7 +243,7 @@ def test_ray_backend_gives_the_same_rows():
 
 
 def test_the_shipped_sweep_files_are_valid():
-    """The sweeps the README quotes load and expand to their grid points."""
+    """The sweeps the results pages quote load and expand to their grid points."""
     from pathlib import Path
 
     files = sorted((Path(__file__).parents[2] / "sweeps").glob("*.yaml"))
