@@ -2,7 +2,8 @@
 # with `muacp import commonroad FILE --fleet N` (N = 1: the ego alone; N = 4: the ego and
 # the three recorded vehicles nearest to it). The other recorded vehicles are reactive
 # (their recorded paths at IDM speeds). 20 runs each, with start jitter and the Table I
-# perception noise (errors persisting about 1 s).
+# perception noise (errors persisting about 1 s). Without the wall-clock deadline, so the
+# rows do not depend on the machine's load (a call past the deadline takes the backup).
 # `muacp experiment sweeps/commonroad_real.yaml --jobs 2`; docs/real-roads.md.
 name: commonroad_real
 scenarios:
@@ -19,3 +20,4 @@ grid:
   start_jitter.v: [0.5]
   perception.model: [noise]
   perception.correlation_time: [1.0]
+  solver.deadline: [null]
