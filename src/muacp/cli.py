@@ -376,6 +376,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="override one scenario field by its dotted key, e.g. perception.range=40",
     )
     _add_commonroad_commands(sub)
+    _add_peer_command(sub)
     _add_logging_options(sub)
     return parser
 
@@ -398,6 +399,32 @@ def _add_commonroad_commands(sub: Any) -> None:
         help="plan the ego and the N-1 recorded vehicles nearest to it, replay the others "
         "(default: 1; every vehicle of a file muacp exported)",
     )
+
+
+def _add_peer_command(sub: Any) -> None:
+    """``muacp peer FILE.xml ...``: muacp and CommonRoad's reactive planner side by side."""
+    peer = sub.add_parser(
+        "peer",
+        help="muacp (a fleet of 1) and CommonRoad's reactive planner on the same benchmarks "
+        "(needs muacp[peer])",
+    )
+    peer.add_argument("files", nargs="+", type=Path, help="CommonRoad benchmark XML files")
+    peer.add_argument("--out", type=Path, help="keep both planners' runs and solutions here")
+    peer.add_argument("--json", type=Path, help="also write the table's rows as JSON")
+
+
+def _cmd_peer(args: argparse.Namespace) -> int:
+    from muacp.experiments.outputs import check_writable
+    from muacp.experiments.peer import compare, rows_json, table
+
+    if args.json is not None:
+        check_writable(args.json, "--json")  # before minutes of planning
+    if args.out is not None:
+        check_writable(args.out, "--out", folder=True)
+    rows = compare(list(args.files), args.out)
+    print(table(rows))
+    _write_bench_json(args.json, rows_json(rows))
+    return 0
 
 
 def _add_logging_options(sub: Any) -> None:
@@ -1060,6 +1087,7 @@ def _dispatch(args: argparse.Namespace) -> int:
         "animate": _cmd_animate,
         "report": _cmd_report,
         "perception-stats": _cmd_perception_stats,
+        "peer": _cmd_peer,
     }
     if args.command == "scenarios":
         return _cmd_scenarios()
