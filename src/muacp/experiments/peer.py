@@ -24,9 +24,12 @@ import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from muacp.adapters.reactive_peer import PeerSettings
 
 MUACP, PEER = "muacp", "reactive planner"
 """The two planners' names in the table."""
@@ -124,19 +127,23 @@ def run_muacp(xml: Path, folder: Path) -> PeerRow:
     return _row(xml, MUACP, scenario.dt, cpu, setup, failures, checks)
 
 
-def run_reactive(xml: Path, folder: Path) -> PeerRow:
+def run_reactive(xml: Path, folder: Path, settings: PeerSettings | None = None) -> PeerRow:
     """The reactive planner on benchmark ``xml``, its solution written into ``folder``."""
-    from muacp.adapters.reactive_peer import run_peer
+    from muacp.adapters.reactive_peer import PeerSettings, run_peer
 
-    run = run_peer(xml, folder)
+    run = run_peer(xml, folder, settings or PeerSettings())
     cpu = [t for p in run.problems for t in p.plan_cpu_s]
     failures = sum(p.failures for p in run.problems)
     return _row(xml, PEER, run.dt, cpu, run.setup_cpu_s, failures, run.checks)
 
 
-def compare(files: list[Path], out: Path | None = None) -> list[PeerRow]:
+def compare(
+    files: list[Path], out: Path | None = None, settings: PeerSettings | None = None
+) -> list[PeerRow]:
     """Both planners on every file (module docstring); their runs go under ``out`` (one
     folder per file: ``muacp/``, ``reactive/``), else into a temporary folder, removed.
+
+    :param settings: how the reactive planner runs (default: :class:`PeerSettings`'s)
 
     :raises ValueError: the reactive planner missing, or a file muacp cannot import
     """
@@ -149,7 +156,7 @@ def compare(files: list[Path], out: Path | None = None) -> list[PeerRow]:
         for xml in files:
             folder = root / Path(xml).stem
             rows.append(run_muacp(Path(xml), folder / "muacp"))
-            rows.append(run_reactive(Path(xml), folder / "reactive"))
+            rows.append(run_reactive(Path(xml), folder / "reactive", settings))
         return rows
 
 
