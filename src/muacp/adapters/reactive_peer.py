@@ -205,7 +205,7 @@ def drive(
         planner.record_state_and_input(state)
         planner.reset(
             initial_state_cart=state,
-            initial_state_curv=None,
+            initial_state_curv=(plan[1][k], plan[2][k]),  # as the package's own loop does
             collision_checker=planner.collision_checker,
             coordinate_system=planner.coordinate_system,
         )
