@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from muacp.adapters.reactive_peer import PeerSettings, extend_path, require_peer
+from muacp.adapters.reactive_peer import PeerSettings, closed_loop, extend_path, require_peer
 from muacp.experiments.peer import MUACP, PEER, PeerRow, table
 
 DATA = Path(__file__).parent.parent / "data" / "commonroad"
@@ -49,6 +49,70 @@ def test_a_missing_reactive_planner_is_one_line_exit_2(monkeypatch, capsys):
     assert main(["peer", str(US101), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "pip install 'muacp[peer]'" in err[0]
+
+
+class _State:
+    def __init__(self, step: int, velocity: float = 10.0) -> None:
+        self.time_step, self.velocity = step, velocity
+
+
+class _Plans:
+    """A reactive planner's closed-loop surface, scripted: ``script[i]`` is what the i-th
+    ``plan()`` does (``"plan"``: a 4-state plan from the current step, ``None``: no
+    trajectory, an exception: raised)."""
+
+    def __init__(self, script: list) -> None:
+        self.script, self.calls, self.x_0 = list(script), 0, _State(0)
+        self.record_state_list: list[_State] = []
+        self.resets: list[tuple] = []
+        self.collision_checker = self.coordinate_system = object()
+
+    def record_state_and_input(self, state: _State) -> None:
+        self.record_state_list.append(state)
+
+    def set_desired_velocity(self, current_speed: float) -> None:
+        assert current_speed == self.x_0.velocity
+
+    def plan(self):
+        what = self.script[self.calls]
+        self.calls += 1
+        if isinstance(what, Exception):
+            raise what
+        if what is None:
+            return None
+        t0 = self.x_0.time_step
+        states = [_State(t0 + i) for i in range(4)]
+        return _Traj(states), [(t0 + i, 0, 0) for i in range(4)], [0] * 4
+
+    def reset(self, initial_state_cart, initial_state_curv, collision_checker, coordinate_system):
+        assert collision_checker is self.collision_checker
+        self.x_0 = initial_state_cart
+        self.resets.append(initial_state_curv)
+
+
+class _Traj:
+    def __init__(self, states: list) -> None:
+        self.state_list = states
+
+
+def test_the_loop_replans_every_step_and_drives_on_along_its_last_plan_when_one_fails():
+    ticks = iter(range(100))
+    planner = _Plans(["plan", None, RuntimeError("off the frame"), "plan", "plan"])
+    times, failures, error = closed_loop(planner, 5, clock=lambda: float(next(ticks)))
+    assert [s.time_step for s in planner.record_state_list] == [0, 1, 2, 3, 4, 5]
+    assert [curv[0][0] for curv in planner.resets] == [1, 2, 3, 4, 5]  # the plan's own s
+    assert failures == 2 and error == "RuntimeError: off the frame"
+    assert times == [1.0] * 5  # one tick of the injected clock per cycle
+
+
+def test_the_loop_stops_where_its_last_plan_ends_or_with_none_at_all():
+    planner = _Plans(["plan", None, None, None, None])
+    times, failures, _ = closed_loop(planner, 10, clock=lambda: 0.0)
+    assert [s.time_step for s in planner.record_state_list] == [0, 1, 2, 3]
+    assert failures == 3 and len(times) == 4  # the cycle that found the plan exhausted counts
+    planner = _Plans([None])
+    times, failures, _ = closed_loop(planner, 10, clock=lambda: 0.0)
+    assert [s.time_step for s in planner.record_state_list] == [0] and failures == 1
 
 
 def _row(planner: str, **kw) -> PeerRow:

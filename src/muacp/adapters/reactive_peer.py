@@ -156,6 +156,44 @@ def _config(cr: Any, problem: Any, problems: Any, settings: PeerSettings) -> Any
     return config
 
 
+def closed_loop(
+    planner: Any, steps: int, clock: Callable[[], float] = time.process_time
+) -> tuple[list[float], int, str | None]:
+    """Drive ``planner`` (a set-up ``ReactivePlanner``) ``steps`` steps, replanning every step
+    (module docstring); its ``record_state_list`` holds the drive.
+
+    :return: each cycle's time on ``clock`` [s], the failed cycles, the first exception a
+        cycle raised
+    """
+    planner.record_state_and_input(planner.x_0)
+    times: list[float] = []
+    failures, error, plan, k = 0, None, None, 0
+    for _ in range(steps):
+        start = clock()
+        planner.set_desired_velocity(current_speed=planner.x_0.velocity)
+        try:
+            found = planner.plan()
+        except Exception as exc:  # the planner raises bare Exceptions (e.g. off its frame)
+            found, error = None, error or f"{type(exc).__name__}: {exc}"[:300]
+        if found:
+            plan, k = found, 1
+        else:
+            failures, k = failures + 1, k + 1
+        if plan is None or k >= len(plan[0].state_list):
+            times.append(clock() - start)
+            break
+        state = plan[0].state_list[k]
+        planner.record_state_and_input(state)
+        planner.reset(
+            initial_state_cart=state,
+            initial_state_curv=(plan[1][k], plan[2][k]),  # as the package's own loop does
+            collision_checker=planner.collision_checker,
+            coordinate_system=planner.coordinate_system,
+        )
+        times.append(clock() - start)
+    return times, failures, error
+
+
 def drive(
     cr: Any,
     problem: Any,
@@ -184,32 +222,7 @@ def drive(
 
     first = int(problem.initial_state.time_step)
     last = max(int(s.time_step.end) for s in problem.goal.state_list)
-    planner.record_state_and_input(planner.x_0)
-    times: list[float] = []
-    failures, error, plan, k = 0, None, None, 0
-    for _ in range(first, last):
-        start = clock()
-        planner.set_desired_velocity(current_speed=planner.x_0.velocity)
-        try:
-            found = planner.plan()
-        except Exception as exc:  # the planner raises bare Exceptions (e.g. off its frame)
-            found, error = None, error or f"{type(exc).__name__}: {exc}"[:300]
-        if found:
-            plan, k = found, 1
-        else:
-            failures, k = failures + 1, k + 1
-        if plan is None or k >= len(plan[0].state_list):
-            times.append(clock() - start)
-            break
-        state = plan[0].state_list[k]
-        planner.record_state_and_input(state)
-        planner.reset(
-            initial_state_cart=state,
-            initial_state_curv=(plan[1][k], plan[2][k]),  # as the package's own loop does
-            collision_checker=planner.collision_checker,
-            coordinate_system=planner.coordinate_system,
-        )
-        times.append(clock() - start)
+    times, failures, error = closed_loop(planner, last - first, clock)
     rear = config.vehicle.wb_rear_axle
     centre = [
         ReactivePlannerState.shift_state_to_center(s, rear) for s in planner.record_state_list
