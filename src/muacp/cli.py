@@ -421,6 +421,8 @@ def _cmd_peer(args: argparse.Namespace) -> int:
         check_writable(args.json, "--json")  # before minutes of planning
     if args.out is not None:
         check_writable(args.out, "--out", folder=True)
+        if args.out.is_dir() and any(args.out.iterdir()):
+            raise ScenarioError(f"--out: {args.out} exists and is not an empty folder")
     rows = compare(list(args.files), args.out)
     print(table(rows))
     _write_bench_json(args.json, rows_json(rows))

@@ -184,3 +184,11 @@ def test_the_table_has_both_planners_checked_by_commonroad(us101_peer):
         assert r["collision_free"] is not None and r["goal_reached"] is not None
         assert r["cost"] > 0.0 and r["plan_ms_median"] > 0.0 and r["calls"] > 0
     assert (us101_peer / "runs" / US101.stem / "muacp" / "result.json").is_file()
+
+
+def test_a_full_out_folder_is_refused_before_any_run(tmp_path, capsys):
+    from muacp.cli import main
+
+    (tmp_path / "old.txt").write_text("x")
+    assert main(["peer", str(US101), "--out", str(tmp_path), "--quiet"]) == 2
+    assert "--out:" in capsys.readouterr().err and not (tmp_path / US101.stem).exists()
