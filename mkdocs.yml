@@ -39,6 +39,8 @@ nav:
       - Rain regularizer: results/regularizer.md
       - Benchmark: results/benchmark.md
       - Other simulators: results/simulators.md
+      - Real roads (CommonRoad): results/real-roads.md
+      - Beside CommonRoad's reactive planner: results/real-roads-peer.md
   - Reference:
       - API: reference/api.md
       - Scenario blocks: reference/config.md

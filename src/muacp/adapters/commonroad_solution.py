@@ -56,6 +56,35 @@ def check_solution(xml: Path, run_dir: Path) -> dict[str, Any]:
     """Write the run's solution of benchmark ``xml`` into ``run_dir/commonroad/`` and check it
     (module docstring)."""
     from commonroad.common.file_reader import CommonRoadFileReader
+
+    from muacp.adapters.commonroad import ks_track
+
+    cr, problems = CommonRoadFileReader(str(xml)).open()
+    tracks = ego_tracks(run_dir, float(cr.dt))
+    known = problems.planning_problem_dict
+    rows = {
+        pid: (
+            int(known[pid].initial_state.time_step),
+            ks_track(track, float(cr.dt), float(known[pid].initial_state.orientation)),
+        )
+        for pid, track in sorted(tracks.items())
+        if pid in known
+    }
+    if not rows:
+        return {
+            "benchmark": str(cr.scenario_id),
+            "problems": sorted(tracks),
+            "error": "no ego of the file was planned",
+        }
+    return check_ks_tracks(cr, problems, rows, run_dir / "commonroad")
+
+
+def check_ks_tracks(
+    cr: Any, problems: Any, tracks: dict[int, tuple[int, np.ndarray]], folder: Path
+) -> dict[str, Any]:
+    """Write KS rows ``tracks`` (planning problem id: first time step, rows) as a KS / BMW 320i
+    / SM1 solution into ``folder`` and check it (module docstring); :func:`check_solution`
+    for muacp's runs, :mod:`muacp.adapters.reactive_peer` for the peer's."""
     from commonroad.common.solution import (
         CommonRoadSolutionWriter,
         CostFunction,
@@ -66,33 +95,21 @@ def check_solution(xml: Path, run_dir: Path) -> dict[str, Any]:
     )
     from commonroad_dc.feasibility import solution_checker as check
 
-    from muacp.adapters.commonroad import _trajectory, ks_track
+    from muacp.adapters.commonroad import _trajectory
 
-    cr, problems = CommonRoadFileReader(str(xml)).open()
-    tracks = ego_tracks(run_dir, float(cr.dt))
-    known = problems.planning_problem_dict
-    pps = []
-    for pid, track in sorted(tracks.items()):
-        if pid not in known:
-            continue
-        heading = float(known[pid].initial_state.orientation)
-        first = int(known[pid].initial_state.time_step)
-        pps.append(
-            PlanningProblemSolution(
-                planning_problem_id=pid,
-                vehicle_model=VehicleModel.KS,
-                vehicle_type=VehicleType.BMW_320i,
-                cost_function=CostFunction.SM1,
-                trajectory=_trajectory(ks_track(track, float(cr.dt), heading), first),
-            )
+    pps = [
+        PlanningProblemSolution(
+            planning_problem_id=pid,
+            vehicle_model=VehicleModel.KS,
+            vehicle_type=VehicleType.BMW_320i,
+            cost_function=CostFunction.SM1,
+            trajectory=_trajectory(rows, first),
         )
+        for pid, (first, rows) in sorted(tracks.items())
+    ]
     out: dict[str, Any] = {"benchmark": str(cr.scenario_id), "problems": sorted(tracks)}
-    if not pps:
-        out["error"] = "no ego of the file was planned"
-        return out
     solution = Solution(cr.scenario_id, pps)
-    folder = run_dir / "commonroad"
-    folder.mkdir(exist_ok=True)
+    folder.mkdir(parents=True, exist_ok=True)
     CommonRoadSolutionWriter(solution).write_to_file(
         str(folder), f"solution_{cr.scenario_id}.xml", overwrite=True
     )

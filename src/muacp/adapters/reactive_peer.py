@@ -242,58 +242,6 @@ def drive(
     return done, setup
 
 
-def check_tracks(
-    cr: Any, problems: Any, tracks: dict[int, tuple[int, np.ndarray]], folder: Path
-) -> dict[str, Any]:
-    """Write KS rows ``tracks`` (planning problem id: first time step, rows) as a KS / BMW 320i
-    / SM1 solution into ``folder`` and check it, keyed as
-    :func:`~muacp.adapters.commonroad_solution.check_solution` keys its result."""
-    from commonroad.common.solution import (
-        CommonRoadSolutionWriter,
-        CostFunction,
-        PlanningProblemSolution,
-        Solution,
-        VehicleModel,
-        VehicleType,
-    )
-    from commonroad_dc.feasibility import solution_checker as check
-
-    from muacp.adapters.commonroad import _trajectory
-    from muacp.adapters.commonroad_solution import _costs
-
-    pps = [
-        PlanningProblemSolution(
-            planning_problem_id=pid,
-            vehicle_model=VehicleModel.KS,
-            vehicle_type=VehicleType.BMW_320i,
-            cost_function=CostFunction.SM1,
-            trajectory=_trajectory(rows, first),
-        )
-        for pid, (first, rows) in sorted(tracks.items())
-    ]
-    out: dict[str, Any] = {"benchmark": str(cr.scenario_id), "problems": sorted(tracks)}
-    solution = Solution(cr.scenario_id, pps)
-    folder.mkdir(parents=True, exist_ok=True)
-    CommonRoadSolutionWriter(solution).write_to_file(
-        str(folder), f"solution_{cr.scenario_id}.xml", overwrite=True
-    )
-    checks: dict[str, Callable[[], Any]] = {
-        "feasible": lambda: all(
-            r[0] for r in check.solution_feasible(solution, cr.dt, problems).values()
-        ),
-        "collision_free": lambda: not check.obstacle_collision(cr, problems, solution),
-        "goal_reached": lambda: bool(check.goal_reached(cr, problems, solution)),
-        "cost": lambda: _costs(cr, problems, solution),
-    }
-    for name, run in checks.items():
-        try:
-            out[name] = run()
-        except Exception as exc:  # the checkers raise their own exceptions for failures
-            out[name] = None
-            out.setdefault("error", {})[name] = f"{type(exc).__name__}: {exc}"[:300]
-    return out
-
-
 def run_peer(
     xml: Path,
     out_dir: Path | None = None,
@@ -309,6 +257,8 @@ def run_peer(
     require_peer()
     from commonroad.common.file_reader import CommonRoadFileReader
 
+    from muacp.adapters.commonroad_solution import check_ks_tracks
+
     try:
         cr, problems = CommonRoadFileReader(str(xml)).open()
     except (OSError, ValueError) as exc:
@@ -320,8 +270,8 @@ def run_peer(
         setup += cost
     tracks = {d.problem_id: (d.first, d.track) for d in drives}
     if out_dir is not None:
-        checks = check_tracks(cr, problems, tracks, Path(out_dir))
+        checks = check_ks_tracks(cr, problems, tracks, Path(out_dir))
     else:
         with tempfile.TemporaryDirectory(prefix="muacp-peer-") as tmp:
-            checks = check_tracks(cr, problems, tracks, Path(tmp))
+            checks = check_ks_tracks(cr, problems, tracks, Path(tmp))
     return PeerRun(str(cr.scenario_id), float(cr.dt), tuple(drives), setup, checks)
