@@ -87,6 +87,24 @@ def draw_curved_road(ax: plt.Axes, road: Road, s_min: float, s_max: float) -> No
             ax.add_patch(PolygonPatch(box, closed=True, fc="0.35", hatch="//", zorder=1))
 
 
+def draw_traffic(
+    ax: plt.Axes, episode: Episode, poses: np.ndarray, inside: np.ndarray, steps: np.ndarray
+) -> None:
+    """The plant's traffic in grey: dotted paths of ``poses`` ``(T+1, M, >=3)`` (drawing
+    frame) where ``inside`` ``(T+1, M)``, and rectangles at ``steps`` fading in with time."""
+    for m, tid in enumerate(episode.traffic_ids):
+        g = episode.traffic_geometry[tid]
+        xy = np.where(inside[:, m, None], poses[:, m, :2], np.nan)
+        ax.plot(*xy.T, color="0.45", lw=0.8, ls=":", zorder=2, label="traffic" if m == 0 else None)
+        for n, t in enumerate(steps):
+            if inside[t, m]:
+                alpha = 0.15 + 0.5 * n / max(len(steps) - 1, 1)
+                pts = corners(*poses[t, m, :3], g.length, g.width)
+                ax.add_patch(
+                    PolygonPatch(pts, closed=True, fc="0.5", ec="k", lw=0.3, alpha=alpha, zorder=3)
+                )
+
+
 def plot_world_trajectories(episode: Episode, path: Path, every: int = 10) -> None:
     """The trajectories figure of a curved road, drawn in the world frame (the footprints
     are the ones the ground-truth checks measure)."""
@@ -114,18 +132,9 @@ def plot_world_trajectories(episode: Episode, path: Path, every: int = 10) -> No
             ax.add_patch(
                 PolygonPatch(pts, closed=True, fc=c, ec="k", lw=0.4, alpha=alpha, zorder=3)
             )
-    for m, tid in enumerate(episode.traffic_ids):  # the plant's traffic, in grey
-        g = episode.traffic_geometry[tid]
-        inside = (traffic[:, m, 0] >= s_min) & (traffic[:, m, 0] <= s_max)
-        xy = np.where(inside[:, None], traffic_world[:, m, :2], np.nan)
-        ax.plot(*xy.T, color="0.45", lw=0.8, ls=":", zorder=2, label="traffic" if m == 0 else None)
-        for n, t in enumerate(steps):
-            if inside[t]:
-                alpha = 0.15 + 0.5 * n / max(len(steps) - 1, 1)
-                pts = corners(*traffic_world[t, m, :3], g.length, g.width)
-                ax.add_patch(
-                    PolygonPatch(pts, closed=True, fc="0.5", ec="k", lw=0.3, alpha=alpha, zorder=3)
-                )
+    if traffic.size:
+        inside = (traffic[..., 0] >= s_min) & (traffic[..., 0] <= s_max)
+        draw_traffic(ax, episode, traffic_world, inside, steps)
     ax.set_aspect("equal")
     ax.autoscale_view()
     ax.set_xlabel("X [m]")
@@ -218,25 +227,9 @@ def _draw_trajectories(
                 )
             )
     traffic = episode.traffic_states()
-    for m, tid in enumerate(episode.traffic_ids):  # the plant's traffic, in grey
-        g = episode.traffic_geometry[tid]
-        inside = (traffic[:, m, 0] >= x_min) & (traffic[:, m, 0] <= x_max)
-        ax.plot(
-            np.where(inside, traffic[:, m, 0], np.nan),
-            traffic[:, m, 1],
-            color="0.45",
-            lw=0.8,
-            ls=":",
-            zorder=2,
-            label="traffic" if m == 0 else None,
-        )
-        for n, t in enumerate(steps):
-            if inside[t]:
-                alpha = 0.15 + 0.5 * n / max(len(steps) - 1, 1)
-                pts = corners(*traffic[t, m, :3], g.length, g.width)
-                ax.add_patch(
-                    PolygonPatch(pts, closed=True, fc="0.5", ec="k", lw=0.3, alpha=alpha, zorder=3)
-                )
+    if traffic.size:
+        inside = (traffic[..., 0] >= x_min) & (traffic[..., 0] <= x_max)
+        draw_traffic(ax, episode, traffic, inside, steps)
     ax.set_xlim(x_min, x_max)
     ax.set_ylim(-0.5, sc.road.width + 0.5)
     ax.set_aspect("equal")
