@@ -11,8 +11,32 @@ from __future__ import annotations
 
 from typing import Any
 
+from muacp.errors import ScenarioError
+
 MAX_RUNS = 100_000
 """Most runs per scenario, method and grid point."""
+MAX_POINTS = 10_000
+"""Most points of a sweep's grid."""
+MAX_EPISODES = 1_000_000
+"""Most episodes of one experiment."""
+
+
+def check_size(runs: int, points: int, episodes: int) -> None:
+    """Refuse an experiment too large to mean anything but a typo (every kind of experiment
+    checks its size here).
+
+    :raises ScenarioError: more than :data:`MAX_RUNS` runs, :data:`MAX_POINTS` grid points
+        or :data:`MAX_EPISODES` episodes
+    """
+    if runs > MAX_RUNS:
+        raise ScenarioError(f"runs: at most {MAX_RUNS} per scenario, method and point, got {runs}")
+    if points > MAX_POINTS:
+        raise ScenarioError(f"grid: at most {MAX_POINTS} points, got {points}")
+    if episodes > MAX_EPISODES:
+        raise ScenarioError(
+            f"runs: the experiment would run {episodes} episodes, at most {MAX_EPISODES}"
+        )
+
 
 # The margin trade-off (:mod:`muacp.experiments.margins`)
 

@@ -37,7 +37,10 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from muacp.experiments.defaults import MAX_RUNS
+from muacp.experiments.defaults import MAX_EPISODES as MAX_EPISODES  # re-exported
+from muacp.experiments.defaults import MAX_POINTS as MAX_POINTS
+from muacp.experiments.defaults import MAX_RUNS as MAX_RUNS
+from muacp.experiments.defaults import check_size
 from muacp.experiments.jobs import Execution, Job, Row, run_seed
 from muacp.experiments.journal import MANIFEST, read_manifest
 from muacp.experiments.runner import ExperimentPlan, plain, run_plan, scenario_digests
@@ -46,10 +49,6 @@ from muacp.planning.factory import METHODS
 from muacp.scenario import ScenarioError, bundled_names, load_scenario, read_yaml
 
 TABLE1_SCENARIOS = ("table1_3", "table1_6")
-MAX_POINTS = 10_000
-"""Most points of a sweep's grid."""
-MAX_EPISODES = 1_000_000
-"""Most episodes of one experiment."""
 
 
 @dataclass(frozen=True)
@@ -166,22 +165,6 @@ def _twice(values: Iterable[Any]) -> Any | None:
             return value
         seen.add(text)
     return None
-
-
-def check_size(runs: int, points: int, episodes: int) -> None:
-    """Refuse an experiment too large to mean anything but a typo.
-
-    :raises ScenarioError: more than :data:`MAX_RUNS` runs, :data:`MAX_POINTS` grid points
-        or :data:`MAX_EPISODES` episodes
-    """
-    if runs > MAX_RUNS:
-        raise ScenarioError(f"runs: at most {MAX_RUNS} per scenario, method and point, got {runs}")
-    if points > MAX_POINTS:
-        raise ScenarioError(f"grid: at most {MAX_POINTS} points, got {points}")
-    if episodes > MAX_EPISODES:
-        raise ScenarioError(
-            f"runs: the experiment would run {episodes} episodes, at most {MAX_EPISODES}"
-        )
 
 
 def check_sweep(config: SweepConfig) -> None:

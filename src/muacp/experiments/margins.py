@@ -33,7 +33,7 @@ from typing import Any
 from muacp.experiments.defaults import MARGIN_RUNS as RUNS
 from muacp.experiments.defaults import MARGIN_SIGMAS as SIGMAS
 from muacp.experiments.defaults import MARGIN_TAUS as TAUS
-from muacp.experiments.experiment import check_size
+from muacp.experiments.defaults import check_size
 from muacp.experiments.jobs import Job, run_seed
 from muacp.experiments.runner import ExperimentPlan
 from muacp.scenario import ScenarioError

@@ -43,7 +43,7 @@ from muacp.experiments.defaults import MIXED_PERCEPTION as PERCEPTION  # noqa: F
 from muacp.experiments.defaults import MIXED_RUNS as RUNS
 from muacp.experiments.defaults import MIXED_SENSITIVITY_RUNS as SENSITIVITY_RUNS
 from muacp.experiments.defaults import MIXED_SETTINGS as SETTINGS
-from muacp.experiments.experiment import check_size
+from muacp.experiments.defaults import check_size
 from muacp.experiments.jobs import Job, run_seed
 from muacp.experiments.margins import ARMS, MARGIN_SCENARIOS, Arm, fixed_fields
 from muacp.experiments.runner import ExperimentPlan
