@@ -139,3 +139,26 @@ def test_the_reference_line_of_a_real_map_is_smooth_and_near_its_edge():
     offsets = line.to_frenet(np.column_stack([pts, np.zeros(len(pts))]))[:, 1]
     assert np.sqrt(np.mean(offsets**2)) < 0.06 and np.max(np.abs(offsets)) < 0.25
     assert sc.dt == 0.05 and sc.steps == 4 * 30  # the records' 0.2 s, planned at 0.05 s
+
+
+def test_a_junction_is_refused_with_one_line():
+    from commonroad.scenario.lanelet import Lanelet, LaneletNetwork
+
+    from muacp.adapters.commonroad_import import curved_road_of
+
+    def lanelet(lid, start, end, width=3.5):
+        start, end = np.asarray(start, float), np.asarray(end, float)
+        e = (end - start) / np.linalg.norm(end - start)
+        n = np.array([-e[1], e[0]])
+        u = np.linspace(0.0, 1.0, 11)[:, None]
+        right = start + u * (end - start)
+        return Lanelet(right + width * n, right + 0.5 * width * n, right, lid)
+
+    road = lanelet(1, (0.0, 0.0), (200.0, 0.0))
+    crossing = lanelet(2, (100.0, -30.0), (100.0, 30.0))
+    network = LaneletNetwork.create_from_lanelet_list([road, crossing])
+    with pytest.raises(ValueError, match=r"^lanelet 2: crosses the road \(a junction"):
+        curved_road_of(network, np.array([50.0, 1.75]))
+    ramp = lanelet(3, (60.0, -20.0), (120.0, -3.6))  # joins from the right, outside the road
+    ok, _, _ = curved_road_of(LaneletNetwork.create_from_lanelet_list([road, ramp]), [50.0, 1.75])
+    assert ok.lanes == 1

@@ -58,6 +58,10 @@ MIN_WIDTH = 0.5
 PATH_SMOOTHING = 0.05
 """How far (RMS) a curved road's reference line may pass from the lanelets' edge [m]: irons
 out the kinks where lanelets meet."""
+CROSSING_ANGLE = 0.5
+"""A lanelet inside the road at more than this to it crosses it [rad]."""
+CROSSING_STEP = 0.5
+"""Spacing at which a lanelet's centre line is looked at for crossing the road [m]."""
 PLANNER_DT = 0.05
 """The step a benchmark is planned and simulated with, when its recorded step allows [s]."""
 PATH_STEP = 5.0
@@ -260,12 +264,43 @@ def curved_road_of(
     pairs = tuple((float(x), float(y)) for x, y in points)
     path = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
     road = Road(lanes=len(section), lane_width=round(width, 4), path=path)
+    taken = {lane.lanelet_id for lanes in sections for lane in lanes}
+    _refuse_crossings(network, road, taken)
     read = {
         "lanelets": [[lane.lanelet_id for lane in lanes] for lanes in sections],
         "widths": (float(every.min()), float(every.max())),
         "length": float(path.line.length),
     }
     return road, CurvedFrame(road), read
+
+
+def _refuse_crossings(network: Any, road: Road, taken: set[int]) -> None:
+    """Refuse a network with a lanelet that crosses the road: a lanelet not on the road whose
+    centre line runs inside it (``0 < d < width``, within its length) at more than
+    :data:`CROSSING_ANGLE` to it, a junction or an intersection. Ramps that join or leave
+    beside the road are not inside it.
+
+    :raises ValueError: naming the lanelet
+    """
+    line = road.line
+    for lanelet in network.lanelets:
+        if lanelet.lanelet_id in taken:
+            continue
+        c = np.asarray(lanelet.center_vertices, float)
+        if len(c) < 2 or not np.all(np.isfinite(c)):
+            continue
+        c = _decimate(c, CROSSING_STEP)  # a lane is crossed between two far vertices too
+        d = np.diff(c, axis=0)
+        pose = np.column_stack([c[:-1], np.arctan2(d[:, 1], d[:, 0])])
+        z = line.to_frenet(pose)
+        inside = (z[:, 1] > 0.0) & (z[:, 1] < road.width) & (z[:, 0] > 0.0)
+        inside &= z[:, 0] < line.length
+        angle = np.abs(np.remainder(z[:, 2] + np.pi / 2, np.pi) - np.pi / 2)  # either way
+        if np.any(inside & (angle > CROSSING_ANGLE)):
+            raise ValueError(
+                f"lanelet {lanelet.lanelet_id}: crosses the road (a junction or an "
+                "intersection); muacp drives highway-like roads only"
+            )
 
 
 @dataclass(frozen=True)
