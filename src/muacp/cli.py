@@ -510,10 +510,15 @@ def _when(time_s: float | None) -> str:
 
 
 def _verdict(metrics: EpisodeMetrics) -> str:
-    """``SUCCESS``, or ``FAILURE (reason, ...)``."""
+    """``SUCCESS``, or ``FAILURE (reason, ...)``, a deadlock with who waits for whom
+    (``deadlock fv5<fv4,fv6``)."""
     if metrics.success:
         return "SUCCESS"
-    return f"FAILURE ({', '.join(metrics.failure_reasons)})"
+    reasons = [
+        f"deadlock {metrics.deadlock.text()}" if r == "deadlock" and metrics.deadlock else r
+        for r in metrics.failure_reasons
+    ]
+    return f"FAILURE ({', '.join(reasons)})"
 
 
 def _print_run(

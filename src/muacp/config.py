@@ -331,6 +331,11 @@ class FormationSettings:
         of the vehicle ahead, ``max(v^2 - v_ahead^2, 0) / (2 b)`` with ``b = -a_min``
         (the RSS rule with both braking alike), so that a follower closing fast on a
         braking vehicle brakes early; false keeps the pure time headway
+    :param deadlock_time: a formation that makes no progress for this long (no FV gains a
+        lane towards its target lane and no waiting FV's gap opens by more than
+        ``deadlock_gap``) while an FV still waits is a deadlock
+        (:func:`muacp.experiments.formation_check.find_deadlock`) [s]
+    :param deadlock_gap: how far a waiting FV's gap must open to count as progress [m]
     """
 
     standstill_gap: float = 2.0
@@ -339,9 +344,15 @@ class FormationSettings:
     headway: float = 0.3
     min_headway: float = 0.5
     closing: bool = True
+    deadlock_time: float = 5.0
+    deadlock_gap: float = 1.0
 
     def __post_init__(self) -> None:
         positive("standstill_gap", self.standstill_gap)
+        positive("deadlock_time", self.deadlock_time)
+        at_most("deadlock_time", self.deadlock_time, 1.0e4, "[s]")
+        positive("deadlock_gap", self.deadlock_gap)
+        at_most("deadlock_gap", self.deadlock_gap, 1.0e3, "[m]")
         finite("standstill_gap", self.standstill_gap)
         at_most("standstill_gap", self.standstill_gap, 100.0, "[m]")
         for name in ("time_gap", "accept_time", "headway", "min_headway"):

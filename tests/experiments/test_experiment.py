@@ -151,6 +151,7 @@ def test_summary_counts_failure_reasons_and_what_the_averages_cover():
         "line": 0,
         "not_merged": 1,
         "timeout": 1,
+        "deadlock": 0,
         "order": 1,
         "headway": 1,
     }

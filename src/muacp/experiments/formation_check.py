@@ -6,6 +6,17 @@ standstill gap ``s_0`` and each follower's time headway ``gap / v`` at least ``h
 (default 0.5 s). A run that is not a success records why, one or more of
 :data:`FAILURE_REASONS`.
 
+A formation is in **deadlock** when it makes no progress for ``formation.deadlock_time``
+``T_d`` while an FV still waits outside its target lane. Progress (:func:`find_deadlock`):
+over the window, an FV gains a lane towards its target lane, or a waiting FV's
+*shortfall* falls by more than ``formation.deadlock_gap`` ``X``. An FV's shortfall
+(:func:`merge_shortfalls`) is how far the vehicles in the next lane towards its target
+lane (bodies overlapping that lane) are from leaving it the gap that the merge's
+acceptance rule needs (:class:`muacp.planning.formation.Acceptance`, with the margin
+``d_min``) on the side its slot says (earlier slots ahead; a vehicle of no slot on the side
+it is on), summed over them: 0 when its way is open. The vehicles with a positive part are
+whom it waits for.
+
 The paper's metrics are per *tested* vehicle (the middle-lane FVs): navigation time is the
 first time it is in its target lane; averaged velocity and heading are taken over its
 navigation window ``[0, t_nav]`` (the paper's figures are consistent with that, not with
@@ -20,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from muacp.config import Scenario, formation_slots
+from muacp.planning.formation import Acceptance
 
 FAILURE_REASONS = (
     "collision",
@@ -27,14 +39,16 @@ FAILURE_REASONS = (
     "line",
     "not_merged",
     "timeout",
+    "deadlock",
     "order",
     "headway",
 )
 """Why a run failed: two footprints intersected; a corner left the road; a corner crossed
 the solid centre line; a vehicle never reached its target lane; every vehicle reached its
-target lane at some step but they were not all in it at the end; the FVs ended out of slot
-order (or ahead of their LV); a final bumper gap below ``s_0`` or a time headway below
-``h_min``."""
+target lane at some step but they were not all in it at the end; the formation had made no
+progress for ``formation.deadlock_time`` when the episode ended (:func:`find_deadlock`,
+listed with ``not_merged`` or ``timeout``); the FVs ended out of slot order (or ahead of
+their LV); a final bumper gap below ``s_0`` or a time headway below ``h_min``."""
 
 
 @dataclass(frozen=True)
@@ -190,3 +204,152 @@ def navigation_averages(
     return NavigationAverages(
         float(np.mean(times)), float(np.mean(vel)), float(np.mean(head)), len(times)
     )
+
+
+@dataclass(frozen=True)
+class Wait:
+    """An FV that waits outside its target lane.
+
+    :param vehicle: the FV
+    :param blockers: the vehicles of the next lane that do not leave it its gap (empty: its
+        way is open by the acceptance rule, and it waits all the same)
+    :param shortfall: how far they are from leaving it, summed [m]
+    """
+
+    vehicle: str
+    blockers: tuple[str, ...]
+    shortfall: float
+
+
+@dataclass(frozen=True)
+class Deadlock:
+    """A formation that made no progress (:func:`find_deadlock`) until the episode ended.
+
+    :param since: start of the stretch without progress [s]
+    :param waits: the FVs still waiting at the end, and whom they wait for
+    """
+
+    since: float
+    waits: tuple[Wait, ...]
+
+    def text(self) -> str:
+        """Who waits for whom, e.g. ``fv5<fv4,fv6;fv7<fv6`` (``-``: nobody in its way)."""
+        return ";".join(f"{w.vehicle}<{','.join(w.blockers) or '-'}" for w in self.waits)
+
+
+def merge_shortfalls(
+    states: np.ndarray,
+    sizes: np.ndarray,
+    waiters: Sequence[tuple[int, int, int]],
+    ranks: Mapping[int, int],
+    road: tuple[float, int],
+    rule: tuple[Acceptance, float],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per waiting FV and step: lanes still to cross, shortfall [m] and who blocks it.
+
+    :param states: ground truth ``(T+1, V, 4)``
+    :param sizes: ``(V, 2)`` lengths and widths [m]
+    :param waiters: ``(vehicle index, target lane, direction)`` of each FV
+    :param ranks: slot of every vehicle of the waiters' fleet by index (0 its LV)
+    :param road: ``(lane width [m], lanes)``
+    :param rule: the acceptance rule and the margin ``d_min`` [m]
+    :returns: ``lanes (T+1, W)`` (int), ``shortfall (T+1, W)`` [m] and ``blocked
+        (T+1, W, V)`` (bool), for the waiters in order
+    """
+    acceptance, margin = rule
+    lane_width, lane_count = road
+    steps, count = states.shape[:2]
+    lanes = np.zeros((steps, len(waiters)), dtype=int)
+    shortfall = np.zeros((steps, len(waiters)))
+    blocked = np.zeros((steps, len(waiters), count), dtype=bool)
+    for w, (i, target, direction) in enumerate(waiters):
+        x, y, v = states[:, i, 0] * direction, states[:, i, 1], states[:, i, 3]
+        lane = np.clip(np.floor(y / lane_width), 0, lane_count - 1).astype(int)
+        lanes[:, w] = np.abs(target - lane)
+        lo = (lane + np.sign(target - lane)) * lane_width
+        for j in range(count):
+            if j == i:
+                continue
+            xj, yj, vj = states[:, j, 0] * direction, states[:, j, 1], states[:, j, 3]
+            half = 0.5 * sizes[j, 1]
+            inside = (yj + half > lo) & (yj - half < lo + lane_width)
+            # of the fleet: on the side its slot says; else on the side it is on
+            ahead = np.full(steps, ranks[j] < ranks[i]) if j in ranks else xj >= x
+            sep = np.where(ahead, xj - x, x - xj) - 0.5 * (sizes[i, 0] + sizes[j, 0])
+            need = acceptance.need(np.where(ahead, v, vj), np.where(ahead, vj, v), margin)
+            short = need - sep
+            hit = inside & (short > 0.0) & (lanes[:, w] > 0)
+            blocked[:, w, j] = hit
+            shortfall[:, w] += np.where(hit, short, 0.0)
+    return lanes, shortfall, blocked
+
+
+def find_deadlock(
+    lanes: np.ndarray, shortfall: np.ndarray, window: int, opened: float
+) -> int | None:
+    """The first step of the stretch without progress that ends the episode, None when the
+    last ``window`` steps made progress or no FV waits at the end.
+
+    No progress from step ``s`` to the end: no FV has fewer lanes to cross at the end than
+    at ``s``, and no FV waiting at the end has a shortfall more than ``opened`` [m] below
+    its shortfall at ``s``.
+
+    :param lanes: ``(T+1, W)`` lanes each FV still has to cross
+    :param shortfall: ``(T+1, W)`` its shortfall [m] (:func:`merge_shortfalls`)
+    :param window: ``T_d`` [steps]
+    :param opened: ``X`` [m]
+    """
+    end = len(lanes) - 1
+    waiting = lanes[end] > 0
+    if end < window or not waiting.any():
+        return None
+
+    def stalled(s: int) -> bool:
+        no_lane = bool(np.all(lanes[end] >= lanes[s]))
+        no_gap = bool(np.all(~waiting | (shortfall[end] > shortfall[s] - opened)))
+        return no_lane and no_gap
+
+    if not stalled(end - window):
+        return None
+    since = end - window
+    while since > 0 and stalled(since - 1):
+        since -= 1
+    return since
+
+
+def deadlock_of(
+    scenario: Scenario, states: np.ndarray, broadcast: Mapping[str, Sequence[str]]
+) -> Deadlock | None:
+    """The formation's deadlock at the end of the episode (module docstring), None when
+    there is none.
+
+    :param states: ground truth ``(T+1, V, 4)``
+    :param broadcast: the FV ids in slot order each LV last followed, by LV id
+    """
+    sc, form = scenario, scenario.formation
+    ids = [v.id for v in sc.vehicles]
+    sizes = np.array([[v.geometry.length, v.geometry.width] for v in sc.vehicles])
+    rule = (Acceptance(form.standstill_gap, form.accept_time), sc.planner.d_min)
+    window = int(round(form.deadlock_time / sc.dt))
+    waits: list[Wait] = []
+    lane_rows, short_rows, fvs = [], [], []
+    for end in fleet_ends(sc, broadcast):
+        ranks = {k: r for r, k in enumerate(end.order)}
+        waiters = [(k, sc.target_lane(sc.vehicles[k]), end.direction) for k in end.order[1:]]
+        lanes, shortfall, blocked = merge_shortfalls(
+            states, sizes, waiters, ranks, (sc.road.lane_width, sc.road.lanes), rule
+        )
+        lane_rows.append(lanes)
+        short_rows.append(shortfall)
+        fvs += [(k, blocked[-1, w]) for w, (k, _, _) in enumerate(waiters)]
+    if not fvs:
+        return None
+    lanes, shortfall = np.concatenate(lane_rows, axis=1), np.concatenate(short_rows, axis=1)
+    since = find_deadlock(lanes, shortfall, window, form.deadlock_gap)
+    if since is None:
+        return None
+    for w, (k, hits) in enumerate(fvs):
+        if lanes[-1, w] > 0:
+            blockers = tuple(ids[j] for j in np.flatnonzero(hits))
+            waits.append(Wait(ids[k], blockers, float(shortfall[-1, w])))
+    return Deadlock(since * sc.dt, tuple(waits))

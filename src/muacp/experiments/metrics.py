@@ -25,6 +25,11 @@
   ``formation_slots`` order when that does not list exactly the fleet's FVs), each moving
   follower's bumper gap to the vehicle before it over its speed; ``final_min_headway`` is
   the smallest [s] (None: no moving follower);
+* deadlock: the formation made no progress in its last ``formation.deadlock_time`` while
+  an FV waited outside its target lane (a failure reason, with ``not_merged`` or
+  ``timeout``): since when, and who waits for whom
+  (:func:`~muacp.experiments.formation_check.deadlock_of`); in a row, ``fv5<fv4,fv6``
+  per waiting FV, ``;``-separated;
 * success: no failure reason, i.e. no collision, no road departure, no line crossing, every
   vehicle in its target lane at the last step, and every fleet a formation at the last step
   (FVs behind their LV in slot order, bumper gaps >= ``formation.standstill_gap``, time
@@ -66,7 +71,9 @@ import numpy as np
 
 from muacp.experiments.formation_check import (
     FAILURE_REASONS,
+    Deadlock,
     NavigationAverages,
+    deadlock_of,
     final_min_headway,
     fleet_ends,
     formation_faults,
@@ -178,6 +185,7 @@ ROW_FIELDS = (
     "seed",
     "success",
     "failure_reasons",
+    "deadlock",
     "collision",
     "line_crossings",
     "road_departures",
@@ -193,7 +201,7 @@ ROW_FIELDS = (
     "rms_steer_rate",
 )
 """Fields copied into a row, before the solve times (``failure_reasons`` joined by ``+``,
-empty on success)."""
+empty on success; ``deadlock`` as :meth:`Deadlock.text`, empty without one)."""
 ROW_COUNTS = ("solver_fallbacks", "solver_failures", "backup_activations", "steps")
 """Fields copied into a row after the solve times."""
 
@@ -209,6 +217,8 @@ class EpisodeMetrics:
     :param success: no failure reason
     :param failure_reasons: why the run failed, in the order of ``FAILURE_REASONS`` (empty
         on success)
+    :param deadlock: the formation's deadlock at the end, who waits for whom
+        (:func:`~muacp.experiments.formation_check.deadlock_of`; None: none)
     :param collision: footprints intersect, or the plant reported a crash
     :param line_crossings: vehicle-steps across the solid centre line
     :param road_departures: vehicle-steps off the road
@@ -254,6 +264,7 @@ class EpisodeMetrics:
     seed: int
     success: bool
     failure_reasons: tuple[str, ...]
+    deadlock: Deadlock | None
     collision: bool
     line_crossings: int
     road_departures: int
@@ -310,6 +321,7 @@ class EpisodeMetrics:
             **head,
             **{k: getattr(self, k) for k in ROW_FIELDS},
             "failure_reasons": "+".join(self.failure_reasons),
+            "deadlock": "" if self.deadlock is None else self.deadlock.text(),
             "solve_ms_median": self.solve_time_ms.median,
             "solve_ms_p95": self.solve_time_ms.p95,
             "solve_ms_p99": self.solve_time_ms.p99,
@@ -380,13 +392,15 @@ def vehicle_metrics(
 class FormationEnd:
     """The fleets at the last step (:func:`formation_end`).
 
-    :param faults: lane and formation faults (``not_merged`` / ``timeout``, ``order``,
-        ``headway``), in the order of ``FAILURE_REASONS``
+    :param faults: lane and formation faults (``not_merged`` / ``timeout``, ``deadlock``,
+        ``order``, ``headway``), in the order of ``FAILURE_REASONS``
     :param min_headway: smallest follower time headway [s] (None: no moving follower)
+    :param deadlock: the formation's deadlock at the end (None: none)
     """
 
     faults: tuple[str, ...]
     min_headway: float | None
+    deadlock: Deadlock | None = None
 
 
 def last_formations(episode: Episode) -> dict[str, tuple[str, ...]]:
@@ -404,14 +418,19 @@ def formation_end(episode: Episode, in_lane: np.ndarray, lengths: np.ndarray) ->
     """
     sc = episode.scenario
     final = episode.states()[-1]
-    fleets = fleet_ends(sc, last_formations(episode))
+    broadcast = last_formations(episode)
+    fleets = fleet_ends(sc, broadcast)
     form = sc.formation
     found = lane_faults(in_lane) + formation_faults(
         final, lengths, fleets, form.standstill_gap, form.min_headway
     )
+    deadlock = deadlock_of(sc, episode.states(), broadcast)
+    if deadlock is not None:
+        found += ("deadlock",)
     return FormationEnd(
         tuple(r for r in FAILURE_REASONS if r in found),
         final_min_headway(final, lengths, fleets),
+        deadlock,
     )
 
 
@@ -464,6 +483,7 @@ def episode_metrics(episode: Episode) -> EpisodeMetrics:
         seed=episode.seed,
         success=not reasons,
         failure_reasons=reasons,
+        deadlock=end.deadlock,
         collision=collision,
         line_crossings=int(crossings),
         road_departures=departures,

@@ -158,6 +158,51 @@ class LaneOccupant:
     margin: float
 
 
+def acceptance_gap(
+    v_behind: np.ndarray | float,
+    v_front: np.ndarray | float,
+    margin: np.ndarray | float,
+    standstill_gap: float,
+    accept_time: float,
+    brake: float | None = None,
+) -> np.ndarray:
+    """The bumper gap [m] a merge needs between a vehicle behind at ``v_behind`` and one in
+    front at ``v_front`` [m/s] (an RSS-style longitudinal rule with both braking alike):
+    ``margin + s_0 + T_a v_b + max(v_b^2 - v_f^2, 0) / (2 b)``: the margin, the standstill
+    gap, the response time ``T_a`` at the rear vehicle's speed, and, when the rear one is
+    faster, the distance it needs to brake down to the front one's speed at ``b``
+    [m/s^2] (None leaves that term out)."""
+    v_b = np.maximum(np.asarray(v_behind, dtype=float), 0.0)
+    need = np.asarray(margin, dtype=float) + standstill_gap + accept_time * v_b
+    if brake is not None:
+        v_f = np.maximum(np.asarray(v_front, dtype=float), 0.0)
+        need = need + np.maximum(v_b**2 - v_f**2, 0.0) / (2.0 * brake)
+    return need
+
+
+@dataclass(frozen=True)
+class Acceptance:
+    """The gap acceptance rule of :func:`acceptance_gap`, as the planner and the metrics
+    both apply it.
+
+    :param standstill_gap: ``s_0`` [m]
+    :param accept_time: response time ``T_a`` [s]
+    :param brake: braking deceleration ``b`` of the closing term [m/s^2] (None: no term)
+    """
+
+    standstill_gap: float
+    accept_time: float
+    brake: float | None = None
+
+    def need(
+        self, v_behind: np.ndarray | float, v_front: np.ndarray | float, margin=0.0
+    ) -> np.ndarray:
+        """:func:`acceptance_gap` under this rule [m]."""
+        return acceptance_gap(
+            v_behind, v_front, margin, self.standstill_gap, self.accept_time, self.brake
+        )
+
+
 def gap_is_open(
     ego_x: np.ndarray,
     ego_speed: np.ndarray,
