@@ -336,6 +336,10 @@ class FormationSettings:
         ``deadlock_gap``) while an FV still waits is a deadlock
         (:func:`muacp.experiments.formation_check.find_deadlock`) [s]
     :param deadlock_gap: how far a waiting FV's gap must open to count as progress [m]
+    :param stretch: FVs ahead of their slots fall back on one schedule, each in proportion
+        to its slot error, so every gap of the formation opens at once
+        (:func:`muacp.planning.formation.stretch_schedule`); false: each closes its own
+        error at the largest speed offset
     """
 
     standstill_gap: float = 2.0
@@ -346,6 +350,7 @@ class FormationSettings:
     closing: bool = True
     deadlock_time: float = 5.0
     deadlock_gap: float = 1.0
+    stretch: bool = True
 
     def __post_init__(self) -> None:
         positive("standstill_gap", self.standstill_gap)
@@ -360,8 +365,9 @@ class FormationSettings:
             if getattr(self, name) < 0:
                 raise ValueError(f"{name}: must be >= 0 [s], got {getattr(self, name)!r}")
             at_most(name, getattr(self, name), 10.0, "[s]")
-        if not isinstance(self.closing, bool):
-            raise ValueError(f"closing: must be true or false, got {self.closing!r}")
+        for name in ("closing", "stretch"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name}: must be true or false, got {getattr(self, name)!r}")
         if self.time_gap < self.min_headway:
             raise ValueError(
                 f"time_gap: {self.time_gap} s is below min_headway ({self.min_headway} s): "

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from muacp.planning.formation import (
+    Acceptance,
     LaneOccupant,
     Member,
     Neighbour,
@@ -95,7 +96,7 @@ def test_a_merge_waits_for_a_closed_gap_and_goes_when_it_opens() -> None:
     for k in range(200):
         t = k * 0.05
         ahead = LaneOccupant(_cruise(6.0 + 25.0 * t, 25.0), 4.5, 0.5)
-        if gap_is_open(ego[:, 0] + 20.0 * t, ego[:, 3], 4.5, [ahead], 2.0, 0.3):
+        if gap_is_open(ego[:, 0] + 20.0 * t, ego[:, 3], 4.5, [ahead], Acceptance(2.0, 0.3)):
             opened = t
             break
     assert opened is not None
@@ -108,17 +109,17 @@ def test_the_gap_must_stay_open_over_the_horizon() -> None:
     """Open now, but the car behind in the target lane closes in at 10 m/s faster."""
     ego = _cruise(0.0, 20.0)
     behind_now_far = LaneOccupant(_cruise(-17.0, 30.0), 4.5, 0.5)  # 12.5 m now, 11.5 needed
-    assert not gap_is_open(ego[:, 0], ego[:, 3], 4.5, [behind_now_far], 2.0, 0.3)
-    assert gap_is_open(ego[:1, 0], ego[:1, 3], 4.5, [behind_now_far], 2.0, 0.3)
+    assert not gap_is_open(ego[:, 0], ego[:, 3], 4.5, [behind_now_far], Acceptance(2.0, 0.3))
+    assert gap_is_open(ego[:1, 0], ego[:1, 3], 4.5, [behind_now_far], Acceptance(2.0, 0.3))
 
 
 def test_a_larger_margin_makes_the_acceptance_stricter() -> None:
     """With the link down, the fused detection's lower confidence means a larger margin."""
     ego = _cruise(0.0, 20.0)
     ahead = [LaneOccupant(_cruise(13.5, 20.0), 4.5, 0.5)]  # 9 m bumper gap, need 8.5 m
-    assert gap_is_open(ego[:, 0], ego[:, 3], 4.5, ahead, 2.0, 0.3)
+    assert gap_is_open(ego[:, 0], ego[:, 3], 4.5, ahead, Acceptance(2.0, 0.3))
     unsure = [LaneOccupant(_cruise(13.5, 20.0), 4.5, 1.1)]  # need 9.1 m
-    assert not gap_is_open(ego[:, 0], ego[:, 3], 4.5, unsure, 2.0, 0.3)
+    assert not gap_is_open(ego[:, 0], ego[:, 3], 4.5, unsure, Acceptance(2.0, 0.3))
 
 
 def _at(x0: float, y: float, v: float, steps: int = 21) -> np.ndarray:
@@ -135,9 +136,9 @@ def test_a_merge_goes_only_into_the_gap_its_slot_says() -> None:
     band = (0.0, 3.7)
     good = [Neighbour(_at(20.0, 1.85, 20.0), 4.5, 1.8, 0.5, 1),
             Neighbour(_at(-20.0, 1.85, 20.0), 4.5, 1.8, 0.5, 3)]  # fmt: skip
-    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, good, (2.0, 0.3))
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, good, Acceptance(2.0, 0.3))
     swapped = [Neighbour(_at(-20.0, 1.85, 20.0), 4.5, 1.8, 0.5, 1)]
-    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, swapped, (2.0, 0.3))
+    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, swapped, Acceptance(2.0, 0.3))
 
 
 def test_later_slots_yield_to_earlier_ones() -> None:
@@ -149,10 +150,10 @@ def test_later_slots_yield_to_earlier_ones() -> None:
     band = (3.7, 7.4)
     earlier = [Neighbour(entering, 4.5, 1.8, 0.5, 1)]
     later = [Neighbour(entering, 4.5, 1.8, 0.5, 3)]
-    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, earlier, (2.0, 0.3))
-    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, later, (2.0, 0.3))
+    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, earlier, Acceptance(2.0, 0.3))
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, later, Acceptance(2.0, 0.3))
     traffic = [Neighbour(entering, 4.5, 1.8, 0.5, None)]  # not of the fleet: always counts
-    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, traffic, (2.0, 0.3))
+    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, traffic, Acceptance(2.0, 0.3))
 
 
 def test_an_earlier_slot_without_a_plan_counts_on_its_way_to_the_target_lane() -> None:
@@ -164,17 +165,17 @@ def test_an_earlier_slot_without_a_plan_counts_on_its_way_to_the_target_lane() -
     along_lane = _at(1.0, 1.85, 20.0)
     band = (3.7, 7.4)
     silent = [Neighbour(along_lane, 4.5, 1.8, 0.5, 1)]
-    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, silent, (2.0, 0.3))
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, silent, Acceptance(2.0, 0.3))
     bound = [Neighbour(along_lane, 4.5, 1.8, 0.5, 1, (1.85, 5.55))]
-    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, bound, (2.0, 0.3))
+    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, bound, Acceptance(2.0, 0.3))
     later = [Neighbour(along_lane, 4.5, 1.8, 0.5, 3, (1.85, 5.55))]
-    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, later, (2.0, 0.3))
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, later, Acceptance(2.0, 0.3))
     # its body (half width 0.9 m) stops 0.05 m short of the band: not in the way
     short = [Neighbour(along_lane, 4.5, 1.8, 0.5, 1, (1.85, 3.7 - 0.95))]
-    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, short, (2.0, 0.3))
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, short, Acceptance(2.0, 0.3))
     # far enough ahead, the gap is open again: the ego merges behind it
     ahead = [Neighbour(_at(15.0, 1.85, 20.0), 4.5, 1.8, 0.5, 1, (1.85, 5.55))]
-    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, ahead, (2.0, 0.3))
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, ahead, Acceptance(2.0, 0.3))
 
 
 def test_merge_goal_stops_before_the_first_closed_lane() -> None:

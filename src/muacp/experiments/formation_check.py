@@ -329,7 +329,9 @@ def deadlock_of(
     sc, form = scenario, scenario.formation
     ids = [v.id for v in sc.vehicles]
     sizes = np.array([[v.geometry.length, v.geometry.width] for v in sc.vehicles])
-    rule = (Acceptance(form.standstill_gap, form.accept_time), sc.planner.d_min)
+    brake = -sc.limits.a_min if form.closing else None
+    acceptance = Acceptance(form.standstill_gap, form.accept_time, brake, form.headway)
+    rule = (acceptance, sc.planner.d_min)
     window = int(round(form.deadlock_time / sc.dt))
     waits: list[Wait] = []
     lane_rows, short_rows, fvs = [], [], []

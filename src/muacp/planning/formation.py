@@ -17,11 +17,17 @@ frame (:mod:`muacp.models.frames`), run by each fleet's LV and broadcast over V2
   cannot pass each other: their slots are then reordered to match their order in that lane.
 * **Gap acceptance** (the merge order): a vehicle moves across only when, over the
   predicted horizon, every vehicle in the lanes it crosses or enters keeps a bumper gap of
-  at least ``margin + s_0 + T_a v`` to it, ``T_a`` the acceptance time gap; predictions are
+  at least ``margin + s_0 + max(T_a v_b + (v_b^2 - v_f^2) / (2 b), h v_b)`` to it (an
+  RSS-style rule, :func:`acceptance_gap`: ``T_a`` the response time, ``b`` the braking of
+  both, ``v_b`` and ``v_f`` the speeds of the one behind and the one in front, ``h`` the
+  MPC's headway, the least it asks); predictions are
   the neighbours' broadcast plans, or with the link down its own fused detections at
   constant velocity, inflated by their (confidence-driven) margins, so with every link lost
   the FVs still merge, more conservatively, never blindly. Vehicles already in the target
   lane open the gaps by tracking their slots, which are spaced for the merging ones.
+* **Parallel gap creation** (:func:`stretch_schedule`): FVs packed ahead of their slots
+  fall back on one schedule, each in proportion to how far it is from its place in the
+  merge configuration, so every gap the merges need opens at once.
 """
 
 from __future__ import annotations
@@ -132,6 +138,62 @@ def assign_slots(
     return tuple(sorted(slot_of, key=slot_of.__getitem__))
 
 
+@dataclass(frozen=True)
+class Stretch:
+    """A schedule that opens every gap the merges need at once (:func:`stretch_schedule`).
+
+    :param errors: per FV ahead of its slot, ``(e_k, m_k)``: its slot error and its error
+        to the merge configuration (both ``slot - x`` [m], ``e_k < 0``)
+    :param duration: ``T*``, when every FV is at its place in the merge configuration [s]
+    :param tau: the reference's time constant ``tau`` [s]
+    """
+
+    errors: dict[str, tuple[float, float]]
+    duration: float
+    tau: float
+
+    def shift(self, vid: str) -> float:
+        """How far the slot of ``vid`` moves towards the LV this step [m]: to where the
+        reference's slot error is ``min(m_k, 0) tau / T*``, which asks for the relative
+        speed ``min(m_k, 0) / T*``; 0 for an FV not ahead of its slot."""
+        if vid not in self.errors:
+            return 0.0
+        slot, merge = self.errors[vid]
+        return slot - min(merge, 0.0) * self.tau / self.duration
+
+
+def stretch_schedule(
+    errors: dict[str, tuple[float, float]], most: float, tau: float
+) -> Stretch | None:
+    """Parallel gap creation: the FVs ahead of their slots make room for the merges on one
+    schedule, not each at the largest speed offset.
+
+    The reference closes a slot error ``e`` as ``v_slot + clip(e / tau, -v_m, v_m)``
+    (:func:`muacp.planning.reference.reference`): where the FVs start packed ahead of their
+    slots, every error saturates at ``-v_m`` and the whole pack falls back as one block; the
+    gaps between its members, which the merges need, open only as the front ones reach
+    their slots, one after the other. On the schedule, each FV ``k`` ahead of its slot
+    (``e_k < 0``) falls back at ``min(m_k, 0) / T*`` towards its place in the *merge
+    configuration* (the slots at the tightest spacing that is a success, where the gap
+    acceptance already holds; ``m_k`` its error to that place), with ``T* = max_j |m_j| /
+    v_m`` (at least ``tau``): the one farthest from its place at ``v_m``, the others in
+    proportion, so every gap opens at once, by what it lacks, and every FV reaches its
+    place at ``T*``; then the reference closes the rest to the slots. None when no FV is
+    ahead of its place in the merge configuration by more than ``v_m tau``.
+
+    :param errors: per FV, ``(e_k, m_k)`` [m] (driving frame)
+    :param most: ``v_m``, the largest speed offset [m/s]
+    :param tau: the reference's time constant [s]
+    """
+    ahead = {vid: e for vid, e in errors.items() if e[0] < 0.0}
+    if not ahead:
+        return None
+    duration = -min(min(m for _, m in ahead.values()), 0.0) / most
+    if duration <= tau:
+        return None
+    return Stretch(ahead, duration, tau)
+
+
 def _keep_lane_order(members: Sequence[Member], slot_of: dict[str, int]) -> dict[str, int]:
     """Reassign the slots held by the vehicles of each lane in their order along the lane
     (front vehicle, front slot): vehicles in one lane cannot pass each other."""
@@ -162,45 +224,46 @@ def acceptance_gap(
     v_behind: np.ndarray | float,
     v_front: np.ndarray | float,
     margin: np.ndarray | float,
-    standstill_gap: float,
-    accept_time: float,
-    brake: float | None = None,
+    rule: Acceptance,
 ) -> np.ndarray:
     """The bumper gap [m] a merge needs between a vehicle behind at ``v_behind`` and one in
-    front at ``v_front`` [m/s] (an RSS-style longitudinal rule with both braking alike):
-    ``margin + s_0 + T_a v_b + max(v_b^2 - v_f^2, 0) / (2 b)``: the margin, the standstill
-    gap, the response time ``T_a`` at the rear vehicle's speed, and, when the rear one is
-    faster, the distance it needs to brake down to the front one's speed at ``b``
-    [m/s^2] (None leaves that term out)."""
+    front at ``v_front`` [m/s], an RSS-style longitudinal rule with both braking alike at
+    ``b``: ``margin + s_0 + max(T_a v_b + (v_b^2 - v_f^2) / (2 b), h v_b)``: the margin,
+    the standstill gap, the response time ``T_a`` at the rear vehicle's speed and the
+    difference of the two braking distances (more room when the rear one is faster, less
+    when the gap is opening), never below the time headway ``h v_b`` that the MPC's
+    headway rows keep once the two share a lane. Without ``b`` the rule is the fixed time
+    gap ``margin + s_0 + T_a v_b``."""
     v_b = np.maximum(np.asarray(v_behind, dtype=float), 0.0)
-    need = np.asarray(margin, dtype=float) + standstill_gap + accept_time * v_b
-    if brake is not None:
+    need = rule.accept_time * v_b
+    if rule.brake is not None:
         v_f = np.maximum(np.asarray(v_front, dtype=float), 0.0)
-        need = need + np.maximum(v_b**2 - v_f**2, 0.0) / (2.0 * brake)
-    return need
+        need = np.maximum(need + (v_b**2 - v_f**2) / (2.0 * rule.brake), rule.headway * v_b)
+    return np.asarray(margin, dtype=float) + rule.standstill_gap + need
 
 
 @dataclass(frozen=True)
 class Acceptance:
-    """The gap acceptance rule of :func:`acceptance_gap`, as the planner and the metrics
-    both apply it.
+    """The merge's gap acceptance rule (:func:`acceptance_gap`), as the planner and the
+    metrics both apply it.
 
     :param standstill_gap: ``s_0`` [m]
     :param accept_time: response time ``T_a`` [s]
-    :param brake: braking deceleration ``b`` of the closing term [m/s^2] (None: no term)
+    :param brake: braking deceleration ``b`` of both vehicles [m/s^2] (None: the fixed time
+        gap)
+    :param headway: the MPC's time headway ``h``, the least the rule asks [s]
     """
 
     standstill_gap: float
     accept_time: float
     brake: float | None = None
+    headway: float = 0.0
 
     def need(
         self, v_behind: np.ndarray | float, v_front: np.ndarray | float, margin=0.0
     ) -> np.ndarray:
         """:func:`acceptance_gap` under this rule [m]."""
-        return acceptance_gap(
-            v_behind, v_front, margin, self.standstill_gap, self.accept_time, self.brake
-        )
+        return acceptance_gap(v_behind, v_front, margin, self)
 
 
 def gap_is_open(
@@ -208,27 +271,25 @@ def gap_is_open(
     ego_speed: np.ndarray,
     ego_length: float,
     occupants: Sequence[LaneOccupant],
-    standstill_gap: float,
-    accept_time: float,
+    rule: Acceptance,
 ) -> bool:
     """Gap acceptance: every occupant keeps a bumper gap of at least
-    ``margin + s_0 + T_a v`` to the ego at every predicted step, ``v`` the speed of
-    whichever of the two is behind.
+    :func:`acceptance_gap` to the ego at every predicted step, behind or in front of it.
 
     :param ego_x: the ego's predicted positions ``(K,)`` [m]
     :param ego_speed: its predicted speeds ``(K,)`` [m/s]
     :param ego_length: its length [m]
     :param occupants: the vehicles in the lanes it would cross or enter
-    :param standstill_gap: ``s_0`` [m]
-    :param accept_time: ``T_a`` [s]
+    :param rule: the acceptance rule
     """
     for occ in occupants:
         k = min(len(ego_x), len(occ.states))
         dx = occ.states[:k, 0] - ego_x[:k]
         bumper = np.abs(dx) - 0.5 * (ego_length + occ.length)
-        behind_speed = np.where(dx >= 0.0, ego_speed[:k], occ.states[:k, 3])
-        need = occ.margin + standstill_gap + accept_time * np.maximum(behind_speed, 0.0)
-        if np.any(bumper < need):
+        front = dx >= 0.0
+        behind_speed = np.where(front, ego_speed[:k], occ.states[:k, 3])
+        front_speed = np.where(front, occ.states[:k, 3], ego_speed[:k])
+        if np.any(bumper < rule.need(behind_speed, front_speed, occ.margin)):
             return False
     return True
 
@@ -267,7 +328,7 @@ def merge_is_open(
     ego: tuple[float, int],
     band: tuple[float, float],
     neighbours: Sequence[Neighbour],
-    gaps: tuple[float, float],
+    rule: Acceptance,
 ) -> bool:
     """May the ego move into the lateral ``band`` now (the lanes it crosses or enters)?
 
@@ -286,7 +347,7 @@ def merge_is_open(
     :param ego: ``(length [m], rank)`` of the ego
     :param band: ``(lo, hi)`` lateral band [m]
     :param neighbours: every neighbour
-    :param gaps: ``(standstill gap s_0 [m], acceptance time gap T_a [s])``
+    :param rule: the gap acceptance rule
     """
     length, rank = ego
     occupants = []
@@ -301,7 +362,7 @@ def merge_is_open(
         if now and nb.rank is not None and (nb.states[0, 0] > ego_x[0]) != (nb.rank < rank):
             return False
         occupants.append(LaneOccupant(nb.states, nb.length, nb.margin))
-    return gap_is_open(ego_x, ego_speed, length, occupants, *gaps)
+    return gap_is_open(ego_x, ego_speed, length, occupants, rule)
 
 
 def _spans(span: tuple[float, float], width: float, band: tuple[float, float]) -> bool:

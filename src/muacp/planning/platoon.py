@@ -33,7 +33,7 @@ All states in the driving frame (:mod:`muacp.models.frames`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -42,15 +42,19 @@ from muacp.models.frames import local_bounds, to_global, to_local
 from muacp.models.prediction import constant_velocity
 from muacp.models.road import Road
 from muacp.planning.formation import (
+    Acceptance,
     Member,
     Neighbour,
+    Stretch,
     assign_slots,
     merge_goal,
     merge_is_open,
     slot_offsets,
+    stretch_schedule,
 )
 from muacp.planning.interface import PlannerInput
 from muacp.planning.neighbours import Neighbours
+from muacp.planning.reference import MIN_SPEED_OFFSET
 from muacp.planning.setup import VehicleTask
 
 EDGE_BUFFER = 0.1
@@ -58,6 +62,11 @@ EDGE_BUFFER = 0.1
 the corner rows are linearized, and a neighbour's margin may press the ego to the
 corridor's edge."""
 LANE_KEEP = 0.3
+MERGE = "merge"
+"""The merge configuration's spacing (:meth:`PlatoonRole._fixed_offset`): the slots at the
+time gap halfway between ``min_headway`` and ``time_gap``, a formation that is a success
+(above ``min_headway``) and that the merges' gap acceptance fits in
+(``accept_time <= min_headway``)."""
 """Lateral offset beyond a lane line at which a body counts as in the next lane [m]."""
 
 
@@ -78,9 +87,20 @@ class PlatoonRole:
     steering for."""
 
     def __init__(
-        self, task: VehicleTask, road: Road, settings: FormationSettings, fixed_gap: float | None
+        self,
+        task: VehicleTask,
+        road: Road,
+        settings: FormationSettings,
+        fixed_gap: float | None,
+        catch_up: tuple[float, float] = (1.0, 0.4),
+        brake: float | None = None,
     ) -> None:
         self.task = task
+        self.acceptance = Acceptance(
+            settings.standstill_gap, settings.accept_time, brake, settings.headway
+        )
+        self.catch_up = catch_up  # the reference's tau [s] and slot_catch_up [-]
+        self.stretch: Stretch | None = None
         self.road = road
         self.settings = settings
         self.fixed_gap = fixed_gap
@@ -95,6 +115,31 @@ class PlatoonRole:
 
     # -- 1. order --------------------------------------------------------------------------
     def update_order(self, inp: PlannerInput, nbrs: Neighbours) -> tuple[str, ...]:
+        """The slot order this step (FV ids, front first), and the stretch schedule of the
+        slots (:func:`stretch_schedule`) from the members' positions."""
+        order = self._order(inp, nbrs)
+        self.stretch = None
+        if (
+            self.settings.stretch
+            and self.task.role == "FV"
+            and nbrs.leader is not None
+            and self.fixed_gap is None
+        ):
+            lead = nbrs.leader[0]
+            members = {m.id: m.x for m in self._members(inp, nbrs)}
+            v = np.array([max(float(lead[3]), 0.0)])
+            errors = {}
+            for k, vid in enumerate(self.order, start=1):
+                if vid in members:
+                    slot = float(lead[0] - self._fixed_offset(v, k)[0]) - members[vid]
+                    merge = float(lead[0] - self._fixed_offset(v, k, MERGE)[0]) - members[vid]
+                    errors[vid] = (slot, merge)
+            tau, fraction = self.catch_up
+            most = max(MIN_SPEED_OFFSET, fraction * float(v[0]))
+            self.stretch = stretch_schedule(errors, most, tau)
+        return order
+
+    def _order(self, inp: PlannerInput, nbrs: Neighbours) -> tuple[str, ...]:
         """The slot order this step (FV ids, front first)."""
         for det in nbrs.detections:
             self.lengths[det.id] = det.length
@@ -159,15 +204,27 @@ class PlatoonRole:
 
     def slot_offset(self, speed: np.ndarray, rank: int | None = None) -> np.ndarray:
         """Distance from the LV's centre back to the ego's slot (or to slot ``rank``) at LV
-        speeds ``speed`` [m]."""
+        speeds ``speed`` [m], moved along the stretch schedule when there is one
+        (:func:`stretch_schedule`)."""
         k = (self.rank(self.task.id) or 0) if rank is None else rank
+        offset = self._fixed_offset(speed, k)
+        if self.stretch is not None and 0 < k <= len(self.order):
+            offset = offset + self.stretch.shift(self.order[k - 1])
+        return offset
+
+    def _fixed_offset(self, speed: np.ndarray, k: int, spacing: str = "slot") -> np.ndarray:
+        """The offset of slot ``k`` itself (no schedule) [m]; ``spacing`` :data:`MERGE`:
+        of the merge configuration."""
         if self.fixed_gap is not None:
             return np.full_like(speed, k * self.fixed_gap, dtype=float)
         up_to_ego = [self.lengths.get(v, self.task.geometry.length) for v in self.order[:k]]
         lead = self.lengths.get(self.task.leader, self.task.geometry.length)
         s0 = self.settings.standstill_gap
         at_rest = slot_offsets(up_to_ego, lead, 0.0, s0, 0.0)[-1] if k else 0.0
-        return at_rest + k * self.settings.time_gap * np.maximum(speed, 0.0)
+        gap = self.settings.time_gap
+        if spacing == MERGE:
+            gap = 0.5 * (self.settings.min_headway + gap)
+        return at_rest + k * gap * np.maximum(speed, 0.0)
 
     def predecessor(self, nbrs: Neighbours) -> tuple[int, np.ndarray, float] | None:
         """``(rank, predicted states, width [m])`` of the fleet member in view with the
@@ -198,7 +255,9 @@ class PlatoonRole:
         ego = constant_velocity(z0, horizon, dt)
         others = self._neighbours(nbrs, dt)
         under_way = self.goal is not None and self.goal != current and self._toward(current)
-        accept = self.settings.accept_time * (0.5 if under_way else 1.0)
+        rule = self.acceptance
+        if under_way:  # half the times: hysteresis
+            rule = replace(rule, accept_time=0.5 * rule.accept_time, headway=0.5 * rule.headway)
 
         def is_open(lane: int) -> bool:
             band = local_bounds(self._lane_band(lane), self.task.direction)
@@ -208,7 +267,7 @@ class PlatoonRole:
                 (self.task.geometry.length, self.rank(self.task.id) or 0),
                 band,
                 others,
-                (self.settings.standstill_gap, accept),
+                rule,
             )
 
         goal = merge_goal(current, target, is_open)

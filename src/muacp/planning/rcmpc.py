@@ -131,7 +131,14 @@ class RCMPCPlanner(Planner):
         )
         self.reference = ReferenceSettings.of(st, task.geometry, setup.limits, setup.dt)
         self._reach = reach(st, setup.limits.v_max, setup.dt)
-        self.platoon = PlatoonRole(task, setup.road, setup.formation, st.formation_gap)
+        self.platoon = PlatoonRole(
+            task,
+            setup.road,
+            setup.formation,
+            st.formation_gap,
+            (st.gap_time_constant, st.slot_catch_up),
+            -setup.limits.a_min if setup.formation.closing else None,
+        )
         self.y_target = to_local(np.array([0.0, task.target_y, 0.0, 0.0]), task.direction)[1]
         self._lateral: tuple[float, float, float] | None = None
         self.estimator = MismatchEstimator(task.geometry, setup.dt, st.feedback_window)

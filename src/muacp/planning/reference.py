@@ -14,9 +14,11 @@ cannot drive the MPC into the road edge:
   lateral velocity, ``phi_ref = atan(vy_ref / v_ref)``;
 * longitudinal: the slot error ``e`` is closed with time constant ``tau``,
   ``v_ref = v_slot + clip(e / tau) exp(-t / tau)``, ``x_ref`` the integral of ``v_ref``;
-  behind a vehicle ahead in the lane, with ``tau`` at least ``v / b + T``
-  (:func:`following_time_constant`), so that the closing speed it asks for stays within
-  the braking-distance rows of the headway (:func:`muacp.planning.formation.headway_margins`).
+  behind a vehicle ahead in the lane and short of its slot (``e > 0``), with ``tau`` at
+  least ``v / b + T`` (:func:`following_time_constant`), so that the closing speed it asks
+  for stays within the braking-distance rows of the headway
+  (:func:`muacp.planning.formation.headway_margins`); past its slot it falls back with the
+  plain ``tau`` (opening the gap asks for no closing speed).
 
 All functions work in the driving frame (see :mod:`muacp.models.frames`).
 """
@@ -208,17 +210,21 @@ def reference(
     :param slot_v: the slot's speed over the horizon ``(N+1,)`` [m/s]
     :param settings: step, geometry, limits and the lane-change settings
     :param v_cap: a speed cap over the horizon ``(N+1,)`` (see :func:`following_speed`)
-    :param time_constant: the slot error's time constant ``tau`` [s] (default the
-        settings'; :func:`following_time_constant` behind a vehicle in the lane)
+    :param time_constant: the slot error's time constant ``tau`` [s] while the ego is
+        behind its slot (default the settings'; :func:`following_time_constant` behind a
+        vehicle in the lane); a slot behind the ego is always approached with the
+        settings' ``tau``: falling back asks for no closing speed
     """
     dt, limits = settings.dt, settings.limits
-    gap_time_constant = settings.gap_time_constant if time_constant is None else time_constant
     n1 = len(slot_x)
     times = np.arange(n1) * dt
     y0, vy0, ay0 = start
     duration = lane_change_duration(start, y_target, z0[3], settings)
     y_ref, vy_ref, ay_ref = quintic(y0, vy0, ay0, y_target, duration, times)
     error = float(slot_x[0] - z0[0])
+    gap_time_constant = settings.gap_time_constant
+    if time_constant is not None and error > 0.0:  # closing in: within the headway rows
+        gap_time_constant = time_constant
     most = max(MIN_SPEED_OFFSET, settings.slot_catch_up * float(slot_v[0]))
     offset = np.clip(error / gap_time_constant, -most, most)
     v_ref = np.clip(slot_v + offset * np.exp(-times / gap_time_constant), 0.0, limits.v_max)
