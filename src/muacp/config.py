@@ -338,7 +338,7 @@ class FormationSettings:
     :param deadlock_gap: how far a waiting FV's gap must open to count as progress [m]
     :param stretch: FVs ahead of their slots fall back on one schedule, each in proportion
         to its slot error, so every gap of the formation opens at once
-        (:func:`muacp.planning.formation.stretch_schedule`); false: each closes its own
+        (:func:`muacp.planning.stretch.stretch_schedule`); false: each closes its own
         error at the largest speed offset
     """
 

@@ -14,6 +14,8 @@
 * in target lane: centre within 0.5 m of the target lane centre and heading within 0.05 rad
   of the lane direction; formation time: the first time all vehicles are in their target
   lanes [s]; per vehicle, ``reached_time``: its first time in its target lane [s];
+  formation bound: a lower bound on the formation time from the start states and the
+  limits (:mod:`~muacp.experiments.formation_bound`) [s];
 * navigation time, averaged velocity / heading (the paper's, SPEC 7): over the *tested*
   vehicles (``Scenario.tested_ids``, by default the FVs) that reach their target lanes, the
   mean of each one's first time in its lane, and the means of its speed and of its heading
@@ -69,6 +71,7 @@ from typing import Any
 
 import numpy as np
 
+from muacp.experiments.formation_bound import formation_bound
 from muacp.experiments.formation_check import (
     FAILURE_REASONS,
     Deadlock,
@@ -192,6 +195,7 @@ ROW_FIELDS = (
     "navigation_time",
     "navigation_covered",
     "formation_time",
+    "formation_bound",
     "avg_velocity",
     "avg_heading",
     "min_gap",
@@ -227,6 +231,9 @@ class EpisodeMetrics:
     :param navigation_covered: tested vehicles the navigation figures cover
     :param formation_time: first time all vehicles are in their target lanes [s] (None:
         never)
+    :param formation_bound: a lower bound on the formation time from the start states and
+        the limits (:func:`~muacp.experiments.formation_bound.formation_bound`) [s] (None:
+        every vehicle starts in its target lane)
     :param avg_velocity: mean speed of the tested vehicles over their navigation windows
         [m/s] (None: none got there)
     :param avg_heading: mean heading of the tested vehicles relative to their lanes over
@@ -271,6 +278,7 @@ class EpisodeMetrics:
     navigation_time: float | None
     navigation_covered: int
     formation_time: float | None
+    formation_bound: float | None
     avg_velocity: float | None
     avg_heading: float | None
     rms_heading_rate: float
@@ -490,6 +498,7 @@ def episode_metrics(episode: Episode) -> EpisodeMetrics:
         navigation_time=nav.navigation_time,
         navigation_covered=nav.covered,
         formation_time=None if formation_step is None else formation_step * dt,
+        formation_bound=formation_bound(sc, states[0], last_formations(episode)),
         avg_velocity=nav.avg_velocity,
         avg_heading=nav.avg_heading,
         **asdict(smoothness(episode, tested)),

@@ -25,9 +25,9 @@ frame (:mod:`muacp.models.frames`), run by each fleet's LV and broadcast over V2
   constant velocity, inflated by their (confidence-driven) margins, so with every link lost
   the FVs still merge, more conservatively, never blindly. Vehicles already in the target
   lane open the gaps by tracking their slots, which are spaced for the merging ones.
-* **Parallel gap creation** (:func:`stretch_schedule`): FVs packed ahead of their slots
-  fall back on one schedule, each in proportion to how far it is from its place in the
-  merge configuration, so every gap the merges need opens at once.
+* **Parallel gap creation** (:func:`muacp.planning.stretch.stretch_schedule`): FVs packed
+  ahead of their slots fall back on one schedule, each in proportion to how far it is from
+  its place in the merge configuration, so every gap the merges need opens at once.
 """
 
 from __future__ import annotations
@@ -136,62 +136,6 @@ def assign_slots(
             best = held
     slot_of = {**_keep_lane_order(members, best), **{vid: k for k, vid in unseen.items()}}
     return tuple(sorted(slot_of, key=slot_of.__getitem__))
-
-
-@dataclass(frozen=True)
-class Stretch:
-    """A schedule that opens every gap the merges need at once (:func:`stretch_schedule`).
-
-    :param errors: per FV ahead of its slot, ``(e_k, m_k)``: its slot error and its error
-        to the merge configuration (both ``slot - x`` [m], ``e_k < 0``)
-    :param duration: ``T*``, when every FV is at its place in the merge configuration [s]
-    :param tau: the reference's time constant ``tau`` [s]
-    """
-
-    errors: dict[str, tuple[float, float]]
-    duration: float
-    tau: float
-
-    def shift(self, vid: str) -> float:
-        """How far the slot of ``vid`` moves towards the LV this step [m]: to where the
-        reference's slot error is ``min(m_k, 0) tau / T*``, which asks for the relative
-        speed ``min(m_k, 0) / T*``; 0 for an FV not ahead of its slot."""
-        if vid not in self.errors:
-            return 0.0
-        slot, merge = self.errors[vid]
-        return slot - min(merge, 0.0) * self.tau / self.duration
-
-
-def stretch_schedule(
-    errors: dict[str, tuple[float, float]], most: float, tau: float
-) -> Stretch | None:
-    """Parallel gap creation: the FVs ahead of their slots make room for the merges on one
-    schedule, not each at the largest speed offset.
-
-    The reference closes a slot error ``e`` as ``v_slot + clip(e / tau, -v_m, v_m)``
-    (:func:`muacp.planning.reference.reference`): where the FVs start packed ahead of their
-    slots, every error saturates at ``-v_m`` and the whole pack falls back as one block; the
-    gaps between its members, which the merges need, open only as the front ones reach
-    their slots, one after the other. On the schedule, each FV ``k`` ahead of its slot
-    (``e_k < 0``) falls back at ``min(m_k, 0) / T*`` towards its place in the *merge
-    configuration* (the slots at the tightest spacing that is a success, where the gap
-    acceptance already holds; ``m_k`` its error to that place), with ``T* = max_j |m_j| /
-    v_m`` (at least ``tau``): the one farthest from its place at ``v_m``, the others in
-    proportion, so every gap opens at once, by what it lacks, and every FV reaches its
-    place at ``T*``; then the reference closes the rest to the slots. None when no FV is
-    ahead of its place in the merge configuration by more than ``v_m tau``.
-
-    :param errors: per FV, ``(e_k, m_k)`` [m] (driving frame)
-    :param most: ``v_m``, the largest speed offset [m/s]
-    :param tau: the reference's time constant [s]
-    """
-    ahead = {vid: e for vid, e in errors.items() if e[0] < 0.0}
-    if not ahead:
-        return None
-    duration = -min(min(m for _, m in ahead.values()), 0.0) / most
-    if duration <= tau:
-        return None
-    return Stretch(ahead, duration, tau)
 
 
 def _keep_lane_order(members: Sequence[Member], slot_of: dict[str, int]) -> dict[str, int]:

@@ -45,17 +45,16 @@ from muacp.planning.formation import (
     Acceptance,
     Member,
     Neighbour,
-    Stretch,
     assign_slots,
     merge_goal,
     merge_is_open,
     slot_offsets,
-    stretch_schedule,
 )
 from muacp.planning.interface import PlannerInput
 from muacp.planning.neighbours import Neighbours
 from muacp.planning.reference import MIN_SPEED_OFFSET
 from muacp.planning.setup import VehicleTask
+from muacp.planning.stretch import Stretch, stretch_schedule
 
 EDGE_BUFFER = 0.1
 """How far inside the road's outer edges and the solid centre line the corridor ends [m]:
@@ -116,7 +115,7 @@ class PlatoonRole:
     # -- 1. order --------------------------------------------------------------------------
     def update_order(self, inp: PlannerInput, nbrs: Neighbours) -> tuple[str, ...]:
         """The slot order this step (FV ids, front first), and the stretch schedule of the
-        slots (:func:`stretch_schedule`) from the members' positions."""
+        slots (:func:`muacp.planning.stretch.stretch_schedule`) from the members' positions."""
         order = self._order(inp, nbrs)
         self.stretch = None
         if (
@@ -205,7 +204,7 @@ class PlatoonRole:
     def slot_offset(self, speed: np.ndarray, rank: int | None = None) -> np.ndarray:
         """Distance from the LV's centre back to the ego's slot (or to slot ``rank``) at LV
         speeds ``speed`` [m], moved along the stretch schedule when there is one
-        (:func:`stretch_schedule`)."""
+        (:func:`muacp.planning.stretch.stretch_schedule`)."""
         k = (self.rank(self.task.id) or 0) if rank is None else rank
         offset = self._fixed_offset(speed, k)
         if self.stretch is not None and 0 < k <= len(self.order):

@@ -1,0 +1,131 @@
+"""A lower bound on the formation time, from the start states and the limits alone.
+
+Each vehicle that starts outside its target lane must (a) have room in that lane before it
+moves across, since the merge's gap acceptance (:func:`muacp.planning.formation.acceptance_gap`)
+holds it until then, and (b) change lanes. Its bound is the sum of the shortest times of
+the two at the limits of eq. (8)-(9); the formation's bound is the largest over its
+vehicles:
+
+* **lane change** (:func:`lane_change_time`): rest to rest laterally over the distance from
+  its start to within the in-lane tolerance (0.5 m) of the target lane's centre, as a
+  triple integrator under the lateral jerk ``v^2 ddelta_max / (lf + lr)``, acceleration
+  ``v^2 delta_max / (lf + lr)`` and speed ``v sin(phi_max)`` the steering and heading
+  limits allow at ``v``, the larger of its start speed and its LV's cruise speed (the
+  small-angle bicycle; at 15 m/s and 3.7 m it is 1.89 s, the exact model's minimum
+  :func:`muacp.experiments.lane_change_bound.min_lane_change_time` 1.90 s);
+* **room** (:func:`opening_time`): the FV in slot ``k`` (the LV's last broadcast order)
+  needs, behind its LV's centre, the bodies of the ``k`` vehicles up to it and, between
+  each two, the least the acceptance rule ever asks (``d_min + s_0 + h v``, ``h`` the
+  headway, ``v`` the LV's cruise speed); the distance it lacks at the start is closed
+  relative to the LV (which keeps its speed) from relative rest to relative rest, under
+  the braking ``-a_min`` and the jerk ``da_max / dt``.
+
+Each part is a shortest time under the limits, and the acceptance rule lets no vehicle
+start across before it has the room, so no planner that keeps the limits and the rule
+forms faster; the bound ignores that the vehicles share the road (each has the road to
+itself), so it is optimistic where they queue for the same gaps.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from muacp.config import Scenario, formation_slots
+from muacp.experiments.ground_truth import LANE_TOLERANCE
+from muacp.models.limits import Limits
+from muacp.models.vehicle import VehicleGeometry
+
+
+def rest_to_rest_time(distance: float, jerk: float, accel: float, speed: float = math.inf) -> float:
+    """Shortest time [s] to move ``distance`` [m] from rest to rest with
+    ``|jerk| <= jerk`` [m/s^3], ``|a| <= accel`` [m/s^2] and ``|v| <= speed`` [m/s] (the
+    time-optimal S-curve of a triple integrator).
+
+    With peak speed ``v_p``, each half (speeding up, slowing down) lasts
+    ``t(v_p) = 2 sqrt(v_p / J)`` while ``v_p <= A^2 / J`` (the acceleration never reaches
+    ``A``), else ``A / J + v_p / A``, and covers ``v_p t(v_p) / 2`` (symmetry); the peak
+    solves ``v_p t(v_p) = d`` unless ``speed`` caps it first, when the rest is cruised."""
+    if distance <= 0.0:
+        return 0.0
+
+    def half(v: float) -> float:
+        return 2.0 * math.sqrt(v / jerk) if v <= accel**2 / jerk else accel / jerk + v / accel
+
+    if speed * half(speed) <= distance:  # the speed limit is reached: cruise the rest
+        return 2.0 * half(speed) + (distance - speed * half(speed)) / speed
+    knee = accel**2 / jerk  # the peak speed at which the acceleration just reaches A
+    if knee * half(knee) >= distance:  # jerk alone: d = v_p 2 sqrt(v_p / J)
+        peak = (distance**2 * jerk / 4.0) ** (1.0 / 3.0)
+    else:  # v_p^2 / A + v_p A / J = d
+        b = accel / jerk
+        peak = 0.5 * accel * (-b + math.sqrt(b * b + 4.0 * distance / accel))
+    return 2.0 * half(peak)
+
+
+def lane_change_time(
+    lateral: float, speed: float, geometry: VehicleGeometry, limits: Limits
+) -> float:
+    """Shortest lane change [s] over ``lateral`` [m] at ``speed`` [m/s] (module docstring):
+    infinite at rest."""
+    if lateral <= 0.0:
+        return 0.0
+    if speed <= 0.0:
+        return math.inf
+    scale = speed**2 / geometry.wheelbase
+    return rest_to_rest_time(
+        lateral,
+        scale * limits.ddelta_max,
+        scale * limits.delta_max,
+        speed * math.sin(limits.phi_max),
+    )
+
+
+def opening_time(lacking: float, limits: Limits, dt: float, speed: float) -> float:
+    """Shortest time [s] to fall back ``lacking`` [m] relative to an LV at ``speed``
+    [m/s], from relative rest to relative rest, braking at most ``-a_min`` with jerk at
+    most ``da_max / dt``."""
+    return rest_to_rest_time(lacking, limits.da_max / dt, -limits.a_min, max(speed, 1e-9))
+
+
+def formation_bound(
+    scenario: Scenario, start: np.ndarray, broadcast: dict[str, Sequence[str]] | None = None
+) -> float | None:
+    """The lower bound [s] on the formation time (module docstring) from the start states
+    ``start (V, 4)``; None when every vehicle starts in its target lane.
+
+    :param broadcast: the FV ids in slot order each LV last followed, by LV id (default or
+        when it does not list exactly its fleet's FVs: the nominal slots)
+    """
+    sc = scenario
+    index = {v.id: k for k, v in enumerate(sc.vehicles)}
+    slots = formation_slots(sc)
+    form, limits = sc.formation, sc.limits
+    bounds = []
+    for leader in (v for v in sc.vehicles if v.role == "LV"):
+        fvs = [v.id for v in sc.vehicles if v.role == "FV" and v.fleet == leader.fleet]
+        order = list((broadcast or {}).get(leader.id, ()))
+        if sorted(order) != sorted(fvs):
+            order = sorted(fvs, key=lambda i: slots[i])
+        cruise = leader.speed if leader.speed is not None else leader.v
+        direction = sc.road.direction(leader.lane)
+        lv = start[index[leader.id]]
+        needed = 0.0
+        front = leader.geometry.length
+        for vid in [leader.id, *order]:
+            spec = sc.vehicles[index[vid]]
+            z = start[index[vid]]
+            if vid != leader.id:
+                needed += 0.5 * (front + spec.geometry.length)
+                needed += sc.planner.d_min + form.standstill_gap + form.headway * cruise
+                front = spec.geometry.length
+            lateral = abs(sc.road.lane_centre(sc.target_lane(spec)) - z[1]) - LANE_TOLERANCE
+            if lateral <= 0.0:
+                continue
+            lacking = needed - (lv[0] - z[0]) * direction
+            room = opening_time(lacking, limits, sc.dt, cruise) if vid != leader.id else 0.0
+            speed = max(float(z[3]), cruise)
+            bounds.append(room + lane_change_time(lateral, speed, spec.geometry, limits))
+    return max(bounds) if bounds else None

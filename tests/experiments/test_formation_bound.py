@@ -1,0 +1,132 @@
+"""The lower bound on the formation time: shortest motions at the limits, checked against
+closed forms, the exact model's minimum-time lane change (IPOPT) and hand sums."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from tests.experiments.scripted import scripted, straight
+from tests.helpers import make_scenario
+
+from muacp.experiments.formation_bound import (
+    formation_bound,
+    lane_change_time,
+    opening_time,
+    rest_to_rest_time,
+)
+from muacp.experiments.lane_change_bound import min_lane_change_time
+from muacp.experiments.metrics import episode_metrics
+from muacp.models.limits import Limits
+from muacp.models.vehicle import VehicleGeometry
+
+
+def _profile_distance(distance: float, jerk: float, accel: float, speed: float) -> float:
+    """Distance covered in the bound's time by the bang-bang jerk profile (jerk ``+J``
+    up to the peak acceleration, held, ``-J`` down to the peak speed, cruise, mirrored),
+    its peak speed found by bisection and its acceleration integrated step by step: an
+    independent check that the time suffices and that the limits hold."""
+    total = rest_to_rest_time(distance, jerk, accel, speed)
+    lo, hi = 0.0, min(speed, 1e4)
+    for _ in range(200):  # the peak speed whose speed-up and slow-down cover <= distance
+        mid = 0.5 * (lo + hi)
+        ramp = min(accel / jerk, math.sqrt(mid / jerk))
+        half = 2 * ramp + mid / (jerk * ramp) - ramp
+        lo, hi = (mid, hi) if mid * half <= distance else (lo, mid)
+    peak = lo
+    ramp = min(accel / jerk, math.sqrt(peak / jerk))
+    hold = peak / (jerk * ramp) - ramp
+    up = [(ramp, jerk), (hold, 0.0), (ramp, -jerk)]
+    cruise = total - 2 * (2 * ramp + hold)
+    phases = [*up, (cruise, 0.0), *[(d, -j) for d, j in up]]
+    x = v = a = 0.0
+    dt = total / 100_000
+    for duration, j in phases:
+        for _ in range(int(round(duration / dt))):
+            a += j * dt
+            assert abs(a) <= accel * 1.001
+            v += a * dt
+            assert v <= speed * 1.001
+            x += v * dt
+    return x
+
+
+def test_rest_to_rest_under_jerk_alone_is_the_closed_form():
+    """Bang-bang jerk in four equal quarters: ``d = J T^3 / 32``."""
+    assert rest_to_rest_time(3.2, 17.45, 100.0) == pytest.approx((32 * 3.2 / 17.45) ** (1 / 3))
+
+
+def test_rest_to_rest_with_the_acceleration_and_speed_limits():
+    # acceleration-limited, by hand: v_p^2 / A + v_p A / J = d
+    b = 4.0 / 6.0
+    peak = 2.0 * (-b + math.sqrt(b * b + 100.0))
+    assert rest_to_rest_time(100.0, 6.0, 4.0) == pytest.approx(2 * (b + peak / 4.0))
+    # speed-limited: the two halves to 5 m/s (1.917 s each, 9.58 m) and the rest cruised
+    half = b + 5.0 / 4.0
+    assert rest_to_rest_time(100.0, 6.0, 4.0, 5.0) == pytest.approx(
+        2 * half + (100.0 - 5.0 * half) / 5.0
+    )
+    assert rest_to_rest_time(0.0, 6.0, 4.0) == 0.0 and rest_to_rest_time(-1.0, 6.0, 4.0) == 0.0
+
+
+@pytest.mark.parametrize(
+    ("distance", "speed"), [(3.2, math.inf), (10.0, math.inf), (100.0, math.inf), (100.0, 5.0)]
+)
+def test_the_bound_time_suffices(distance, speed):
+    """Integrating the time-optimal profile over the bound's time covers the distance."""
+    assert _profile_distance(distance, 6.0, 4.0, speed) == pytest.approx(distance, rel=2e-3)
+
+
+@pytest.mark.parametrize("speed", [8.0, 15.0, 25.0])
+def test_the_lane_change_bound_is_the_exact_models_minimum(speed):
+    """The small-angle bound against minimum-time optimal control of the exact bicycle
+    (IPOPT): below it, within 1 %."""
+    bound = lane_change_time(3.7, speed, VehicleGeometry(), Limits())
+    exact = min_lane_change_time(speed, 3.7)
+    assert bound <= exact + 1e-6 and bound == pytest.approx(exact, rel=0.01)
+
+
+def test_no_lane_change_at_rest():
+    assert lane_change_time(3.7, 0.0, VehicleGeometry(), Limits()) == math.inf
+    assert lane_change_time(0.0, 0.0, VehicleGeometry(), Limits()) == 0.0
+
+
+def _scenario(fv_x: float):
+    return make_scenario(
+        vehicles=[
+            {"id": "lv", "role": "LV", "lane": 1, "x": 100.0, "v": 20.0},
+            {"id": "f1", "role": "FV", "lane": 0, "x": fv_x, "v": 20.0},
+        ]
+    )
+
+
+def test_an_fv_with_room_needs_only_its_lane_change():
+    """f1 30 m behind the LV: the room it needs is 4.5 + 0.5 + 2 + 0.3 * 20 = 13 m."""
+    sc = _scenario(70.0)
+    start = straight((100.0, 70.0), 20.0, steps=0)[0]
+    start[1, 1] = 1.85
+    lateral = 3.7 - 0.5
+    expected = lane_change_time(lateral, 20.0, VehicleGeometry(), Limits())
+    assert formation_bound(sc, start) == pytest.approx(expected)
+
+
+def test_an_fv_level_with_its_lv_first_falls_back():
+    sc = _scenario(100.0)
+    start = straight((100.0, 100.0), 20.0, steps=0)[0]
+    start[1, 1] = 1.85
+    room = opening_time(13.0, Limits(), 0.05, 20.0)
+    lc = lane_change_time(3.2, 20.0, VehicleGeometry(), Limits())
+    assert room == pytest.approx(rest_to_rest_time(13.0, 6.0, 4.0, 20.0))
+    assert formation_bound(sc, start) == pytest.approx(room + lc)
+
+
+def test_everyone_in_lane_has_no_bound_and_the_row_carries_it():
+    sc = _scenario(70.0)
+    states = straight((100.0, 70.0), 20.0, steps=4)
+    m = episode_metrics(scripted(sc, states, ("f1",)))
+    assert m.formation_bound is None and m.row()["formation_bound"] is None
+    states[:, 1, 1] = 1.85
+    m = episode_metrics(scripted(sc, states, ("f1",)))
+    assert m.formation_bound == pytest.approx(formation_bound(sc, states[0]))
+    assert np.isfinite(m.row()["formation_bound"])
