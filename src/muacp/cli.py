@@ -348,6 +348,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="only these bundled scenarios' episodes, comma-separated (no solver part), "
         "e.g. platoon_20,platoon_50",
     )
+    bench.add_argument(
+        "--stages",
+        action="store_true",
+        help="only the planning call's stages (world view, formation, gap checks, reference, "
+        "problem, solve, safety): CPU time per call at 6, 12 and 20 vehicles "
+        "(--steps steps each, default 100), as a Markdown table",
+    )
     exp.add_argument(
         "--progress",
         action="store_true",
@@ -941,6 +948,17 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         return _bench_scaling(args, show)
     if args.reference or args.out is not None:
         raise ScenarioError(f"{'--reference' if args.reference else '--out'}: only with --scaling")
+    if args.stages:
+        from muacp.experiments.stages import stage_bench, stage_table
+
+        for flag, given in (("--quick", args.quick), ("--planes", args.planes)):
+            if given:
+                raise ScenarioError(f"{flag}: not with --stages")
+        names = _scenario_names(args.episodes) if args.episodes else None
+        rows = stage_bench(args.steps or 100, *((names,) if names else ()))
+        print(stage_table(rows), end="")
+        _write_bench_json(args.json, rows)
+        return 0
     if args.planes:
         from muacp.experiments.bench import plane_bench
 
