@@ -61,12 +61,12 @@ EDGE_BUFFER = 0.1
 the corner rows are linearized, and a neighbour's margin may press the ego to the
 corridor's edge."""
 LANE_KEEP = 0.3
-MERGE = "merge"
-"""The merge configuration's spacing (:meth:`PlatoonRole._fixed_offset`): the slots at the
-time gap halfway between ``min_headway`` and ``time_gap``, a formation that is a success
-(above ``min_headway``) and that the merges' gap acceptance fits in
-(``accept_time <= min_headway``)."""
 """Lateral offset beyond a lane line at which a body counts as in the next lane [m]."""
+MERGE_TIME_GAP = 0.5
+"""Where the merge configuration's time gap lies between ``min_headway`` and ``time_gap``
+(:meth:`PlatoonRole._stretch`): halfway, a formation that is a success (above
+``min_headway``) and that the merges' gap acceptance fits in (``accept_time <=
+min_headway``) [-]."""
 
 
 @dataclass(frozen=True)
@@ -123,20 +123,31 @@ class PlatoonRole:
             and self.task.role == "FV"
             and nbrs.leader is not None
             and self.fixed_gap is None
+            and self.order
         ):
-            lead = nbrs.leader[0]
-            members = {m.id: m.x for m in self._members(inp, nbrs)}
-            v = np.array([max(float(lead[3]), 0.0)])
-            errors = {}
-            for k, vid in enumerate(self.order, start=1):
-                if vid in members:
-                    slot = float(lead[0] - self._fixed_offset(v, k)[0]) - members[vid]
-                    merge = float(lead[0] - self._fixed_offset(v, k, MERGE)[0]) - members[vid]
-                    errors[vid] = (slot, merge)
-            tau, fraction = self.catch_up
-            most = max(MIN_SPEED_OFFSET, fraction * float(v[0]))
-            self.stretch = stretch_schedule(errors, most, tau)
+            self.stretch = self._stretch(inp, nbrs)
         return order
+
+    def _stretch(self, inp: PlannerInput, nbrs: Neighbours) -> Stretch | None:
+        """The stretch schedule from the members this vehicle knows and its LV's state."""
+        lead = nbrs.leader[0]
+        members = {m.id: m.x for m in self._members(inp, nbrs)}
+        v = max(float(lead[3]), 0.0)
+        lengths = [self.lengths.get(vid, self.task.geometry.length) for vid in self.order]
+        leader = self.lengths.get(self.task.leader, self.task.geometry.length)
+        s0, form = self.settings.standstill_gap, self.settings
+        at_rest = slot_offsets(lengths, leader, 0.0, s0, 0.0)
+        ranks = np.arange(1, len(self.order) + 1)
+        slot = float(lead[0]) - at_rest - ranks * form.time_gap * v
+        merge_gap = form.min_headway + MERGE_TIME_GAP * (form.time_gap - form.min_headway)
+        merge = float(lead[0]) - at_rest - ranks * merge_gap * v
+        errors = {
+            vid: (float(slot[k]) - members[vid], float(merge[k]) - members[vid])
+            for k, vid in enumerate(self.order)
+            if vid in members
+        }
+        tau, fraction = self.catch_up
+        return stretch_schedule(errors, max(MIN_SPEED_OFFSET, fraction * v), tau)
 
     def _order(self, inp: PlannerInput, nbrs: Neighbours) -> tuple[str, ...]:
         """The slot order this step (FV ids, front first)."""
@@ -211,19 +222,15 @@ class PlatoonRole:
             offset = offset + self.stretch.shift(self.order[k - 1])
         return offset
 
-    def _fixed_offset(self, speed: np.ndarray, k: int, spacing: str = "slot") -> np.ndarray:
-        """The offset of slot ``k`` itself (no schedule) [m]; ``spacing`` :data:`MERGE`:
-        of the merge configuration."""
+    def _fixed_offset(self, speed: np.ndarray, k: int) -> np.ndarray:
+        """The offset of slot ``k`` itself (no schedule) [m]."""
         if self.fixed_gap is not None:
             return np.full_like(speed, k * self.fixed_gap, dtype=float)
         up_to_ego = [self.lengths.get(v, self.task.geometry.length) for v in self.order[:k]]
         lead = self.lengths.get(self.task.leader, self.task.geometry.length)
         s0 = self.settings.standstill_gap
         at_rest = slot_offsets(up_to_ego, lead, 0.0, s0, 0.0)[-1] if k else 0.0
-        gap = self.settings.time_gap
-        if spacing == MERGE:
-            gap = 0.5 * (self.settings.min_headway + gap)
-        return at_rest + k * gap * np.maximum(speed, 0.0)
+        return at_rest + k * self.settings.time_gap * np.maximum(speed, 0.0)
 
     def predecessor(self, nbrs: Neighbours) -> tuple[int, np.ndarray, float] | None:
         """``(rank, predicted states, width [m])`` of the fleet member in view with the
