@@ -131,7 +131,7 @@ class PlatoonRole:
     def _stretch(self, inp: PlannerInput, nbrs: Neighbours) -> Stretch | None:
         """The stretch schedule from the members this vehicle knows and its LV's state."""
         lead = nbrs.leader[0]
-        members = {m.id: m.x for m in self._members(inp, nbrs)}
+        members = self._positions(inp, nbrs)
         v = max(float(lead[3]), 0.0)
         lengths = [self.lengths.get(vid, self.task.geometry.length) for vid in self.order]
         leader = self.lengths.get(self.task.leader, self.task.geometry.length)
@@ -200,6 +200,28 @@ class PlatoonRole:
             Member(vid, float(z[0]), float(z[3]), length, self._lane(z))
             for vid, (z, length) in known.items()
         ]
+
+    def _positions(self, inp: PlannerInput, nbrs: Neighbours) -> dict[str, float]:
+        """The driving-frame positions [m] of the fleet's FVs this vehicle knows now, from
+        the sources of :meth:`_members` in its order (one frame change for all)."""
+        fleet = set(self.task.fleet)
+        known: dict[str, float] = {}
+        if self.task.id in fleet:
+            known[self.task.id] = float(self._ego_local(inp)[0])
+        for det, pred in zip(nbrs.detections, nbrs.predictions, strict=True):
+            if det.id in fleet:
+                known.setdefault(det.id, float(pred[0, 0]))
+        raw: dict[str, tuple[float, ...]] = {}
+        for msg in inp.messages:
+            if msg.sender in fleet and msg.step == inp.step - 1 and msg.sender not in known:
+                raw.setdefault(msg.sender, tuple(msg.state))
+        for det in inp.detections:
+            if det.id in fleet and det.id not in known:
+                raw.setdefault(det.id, tuple(det.state))
+        if raw:
+            xs = to_local(np.array(list(raw.values()), dtype=float), self.task.direction)[:, 0]
+            known.update(zip(raw, (float(x) for x in xs), strict=True))
+        return known
 
     def _lane(self, z_local: np.ndarray) -> int:
         """The lane whose centre is nearest a driving-frame state."""
