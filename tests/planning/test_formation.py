@@ -19,6 +19,7 @@ from muacp.planning.formation import (
     merge_is_open,
     slot_offsets,
     slot_spacing,
+    yield_slots,
 )
 
 SPACING = (20.0, 2.0, 0.6)  # speed [m/s], standstill gap [m], time gap [s]
@@ -223,3 +224,22 @@ def test_headway_margins_add_the_distance_to_brake_down_to_a_slower_vehicle() ->
     # the ego's speed now, not the reference's, sets the term: at 12 m/s it vanishes
     level = headway_margins(ref, 1.8, np.stack([slow]), np.full(1, 1.8), 0.3, 4.0, 12.0)
     assert np.allclose(level, 0.3 * 20.0)
+
+
+def test_an_fv_that_waited_behind_a_later_slot_takes_that_slot():
+    """f1 (slot 1) waits in lane 0 for 3 s, 2 m behind f2 (slot 2), which is in the target
+    lane 1: f1 takes slot 2; one that has not waited that long, or that is ahead of f2,
+    or whose follower is not in the target lane, keeps its slot."""
+    f1 = Member("f1", 48.0, 20.0, 4.5, 0)
+    f2 = Member("f2", 50.0, 20.0, 4.5, 1)
+    f3 = Member("f3", 20.0, 20.0, 4.5, 1)
+    order = ("f1", "f2", "f3")
+    assert yield_slots(order, [f1, f2, f3], 1, {"f1": 3.0}, 2.5) == ("f2", "f1", "f3")
+    assert yield_slots(order, [f1, f2, f3], 1, {"f1": 2.0}, 2.5) == order
+    ahead = Member("f1", 52.0, 20.0, 4.5, 0)
+    assert yield_slots(order, [ahead, f2, f3], 1, {"f1": 3.0}, 2.5) == order
+    outside = Member("f2", 50.0, 20.0, 4.5, 2)
+    assert yield_slots(order, [f1, outside, f3], 1, {"f1": 3.0}, 2.5) == order
+    # it goes on down the order while the next one is in the lane ahead of it
+    f3_ahead = Member("f3", 49.0, 20.0, 4.5, 1)
+    assert yield_slots(order, [f1, f2, f3_ahead], 1, {"f1": 3.0}, 2.5) == ("f2", "f3", "f1")

@@ -15,6 +15,8 @@ frame (:mod:`muacp.models.frames`), run by each fleet's LV and broadcast over V2
   out of order would be (hysteresis, so the order does not flicker); a vehicle outside the
   target lane level with one inside it takes the slot behind it. Vehicles that share a lane
   cannot pass each other: their slots are then reordered to match their order in that lane.
+  An FV that has waited outside the target lane while the FV of the next slot is in that
+  lane ahead of it takes the later slot (:func:`yield_slots`) rather than wait forever.
 * **Gap acceptance** (the merge order): a vehicle moves across only when, over the
   predicted horizon, every vehicle in the lanes it crosses or enters keeps a bumper gap of
   at least ``margin + s_0 + max(T_a v_b + (v_b^2 - v_f^2) / (2 b), h v_b)`` to it (an
@@ -136,6 +138,33 @@ def assign_slots(
             best = held
     slot_of = {**_keep_lane_order(members, best), **{vid: k for k, vid in unseen.items()}}
     return tuple(sorted(slot_of, key=slot_of.__getitem__))
+
+
+def yield_slots(
+    order: Sequence[str],
+    members: Sequence[Member],
+    target_lane: int,
+    waited: dict[str, float],
+    patience: float,
+) -> tuple[str, ...]:
+    """Slot reassignment that breaks a wait: an FV outside the target lane that has waited
+    ``patience`` [s] (``waited``: how long each FV has gone without gaining a lane) while
+    the FV of the next slot is in the target lane ahead of it takes that later slot (the
+    two swap, and it may go on down the order): merging in front of it would mean passing
+    it first, and the assignment's hysteresis can hold such an order.
+
+    :param order: the FV ids in slot order
+    :param members: the FVs seen this step
+    """
+    at = {m.id: m for m in members}
+    out = list(order)
+    for k in range(len(out) - 1):
+        a, b = at.get(out[k]), at.get(out[k + 1])
+        if a is None or b is None or waited.get(a.id, 0.0) < patience:
+            continue
+        if a.lane != target_lane and b.lane == target_lane and b.x > a.x:
+            out[k], out[k + 1] = out[k + 1], out[k]
+    return tuple(out)
 
 
 def _keep_lane_order(members: Sequence[Member], slot_of: dict[str, int]) -> dict[str, int]:

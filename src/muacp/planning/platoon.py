@@ -5,7 +5,12 @@ Each step, before the MPC (paper Fig. 2, the high-level planner; SPEC section 3)
 1. **order** (:meth:`PlatoonRole.update_order`): a fleet's LV assigns the slots from the
    states it knows (:func:`muacp.planning.formation.assign_slots`) and broadcasts the order;
    an FV follows the last order its LV's broadcast carried, and, having never heard one
-   (no V2V at all, as SEM), assigns the slots itself from its own view;
+   (no V2V at all, as SEM), assigns the slots itself from its own view; an FV that has
+   gone half of ``formation.deadlock_time`` without gaining a lane behind the FV of the
+   next slot, already in the target lane, takes that slot
+   (:func:`muacp.planning.formation.yield_slots`); an FV also computes the stretch
+   schedule (:func:`muacp.planning.stretch.stretch_schedule`) that moves the slots of
+   the FVs packed ahead of theirs so that every gap the merges need opens at once;
 2. **slot** (:meth:`PlatoonRole.slot_offset`): the slot's position over the horizon,
    ``x_LV,s - o_k(v_LV,s)`` with the offset ``o_k`` of :func:`slot_offsets` at the LV's
    predicted speed (time-gap spacing), or ``k * formation_gap`` when the scenario fixes it;
@@ -49,6 +54,7 @@ from muacp.planning.formation import (
     merge_goal,
     merge_is_open,
     slot_offsets,
+    yield_slots,
 )
 from muacp.planning.interface import PlannerInput
 from muacp.planning.neighbours import Neighbours
@@ -100,6 +106,8 @@ class PlatoonRole:
         )
         self.catch_up = catch_up  # the reference's tau [s] and slot_catch_up [-]
         self.stretch: Stretch | None = None
+        self.dt: float | None = None  # the step, known from the first merge decision
+        self._lanes: dict[str, tuple[int, int]] = {}  # FV -> (fewest lanes to go, since)
         self.road = road
         self.settings = settings
         self.fixed_gap = fixed_gap
@@ -162,16 +170,34 @@ class PlatoonRole:
         if nbrs.leader is None and self.task.role == "FV":
             return self.order  # the leader is unknown this step: keep the order
         lead = self._ego_local(inp) if self.task.role == "LV" else nbrs.leader[0]
+        members = self._members(inp, nbrs)
         seen = assign_slots(
             float(lead[0]),
             self.lengths.get(self.task.leader, self.task.geometry.length),
-            self._members(inp, nbrs),
+            members,
             self.target_lane,
             (float(lead[3]), self.settings.standstill_gap, self.settings.time_gap),
             self.order,
         )
+        if self.dt is not None:  # an FV that cannot merge before its slot takes a later one
+            waited = self._waited(inp.step, members)
+            seen = yield_slots(
+                seen, members, self.target_lane, waited, 0.5 * self.settings.deadlock_time
+            )
         self.order = seen
         return self.order
+
+    def _waited(self, step: int, members: list[Member]) -> dict[str, float]:
+        """How long [s] each FV outside the target lane has gone without gaining a lane."""
+        out = {}
+        for m in members:
+            lane, since = self._lanes.get(m.id, (None, step))
+            gap = abs(m.lane - self.target_lane)
+            if lane is None or gap < lane or gap == 0:
+                lane, since = gap, step
+            self._lanes[m.id] = (min(lane, gap), since)
+            out[m.id] = (step - since) * self.dt
+        return out
 
     def _ego_local(self, inp: PlannerInput) -> np.ndarray:
         return to_local(np.asarray(inp.ego, dtype=float), self.task.direction)
@@ -275,6 +301,7 @@ class PlatoonRole:
         A move under way is checked again with half the acceptance time gap (hysteresis, so
         noisy boxes do not make it flicker), and kept whatever the gap once the ego's body
         is across the lane line."""
+        self.dt = dt
         current = self._lane(z0)
         target = self.target_lane
         if current == target:
