@@ -130,3 +130,23 @@ def test_everyone_in_lane_has_no_bound_and_the_row_carries_it():
     m = episode_metrics(scripted(sc, states, ("f1",)))
     assert m.formation_bound == pytest.approx(formation_bound(sc, states[0]))
     assert np.isfinite(m.row()["formation_bound"])
+
+
+def test_a_summary_gives_the_median_formation_time_over_the_bound():
+    from muacp.experiments.tables import summarize
+
+    base = {"scenario": "s", "success": True, "collision": False, "navigation_time": None}
+    base.update(avg_velocity=None, avg_heading=None, backup_activations=0, solve_ms_median=1.0)
+    rows = [
+        {**base, "formation_time": 12.0, "formation_bound": 8.0},
+        {**base, "formation_time": 9.0, "formation_bound": 6.0},
+        {**base, "formation_time": 10.0, "formation_bound": 4.0},
+        {**base, "formation_time": None, "formation_bound": 5.0},  # never formed
+        {**base, "formation_time": 3.0, "formation_bound": None},  # started formed
+    ]
+    (row,) = summarize(rows, ("scenario",))
+    assert row["formation_over_bound"] == pytest.approx(1.5)  # of 1.5, 1.5, 2.5
+    (old,) = summarize(
+        [{k: v for k, v in r.items() if k != "formation_bound"} for r in rows], ("scenario",)
+    )
+    assert old["formation_over_bound"] is None

@@ -61,6 +61,17 @@ def _stat(values: list[Any], fn=np.mean) -> float | None:
     return float(fn(vals)) if vals else None
 
 
+def _over_bound(group: Sequence[dict[str, Any]]) -> list[float]:
+    """Each run's formation time over its lower bound (``formation_bound``), where it has
+    both."""
+    out = []
+    for r in group:
+        t, b = r.get("formation_time"), r.get("formation_bound")
+        if t not in (None, "") and b not in (None, "") and float(b) > 0 and t == t:
+            out.append(float(t) / float(b))
+    return out
+
+
 def failure_reasons(row: dict[str, Any]) -> tuple[str, ...]:
     """The failure reasons of a row: ``runs.csv`` joins them by ``+`` (empty: none); rows
     written before the column existed have none."""
@@ -82,7 +93,9 @@ def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[
     Navigation time, averaged velocity and heading (each run's over its tested vehicles'
     navigation windows) are averaged over the runs where some tested vehicle reached its
     lane (``navigation_runs``), the formation time over the runs where every vehicle did
-    (``formation_runs``); ``failed_<reason>`` counts the runs failing for each reason;
+    (``formation_runs``), and ``formation_over_bound`` is the median over the runs of the
+    formation time over its lower bound (``formation_bound``, rows that have one);
+    ``failed_<reason>`` counts the runs failing for each reason;
     ``final_min_headway`` is the smallest over the runs; the smoothness figures (RMS heading
     rate, commanded jerk and steering rate of the tested vehicles,
     :func:`muacp.experiments.metrics.smoothness`) and the solve time are medians over the
@@ -118,6 +131,7 @@ def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[
                 "navigation_runs": _covered(nav),
                 "formation_time": _stat(formed),
                 "formation_runs": _covered(formed),
+                "formation_over_bound": _stat(_over_bound(group), np.median),
                 "collisions": crashes,
                 "collision_rate": crashes / n if n else None,
                 "collision_ci_low": crash_low,
