@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from muacp.planning.formation import (
+    Acceptance,
     LaneOccupant,
     Member,
     Neighbour,
@@ -18,6 +19,7 @@ from muacp.planning.formation import (
     merge_is_open,
     slot_offsets,
     slot_spacing,
+    yield_slots,
 )
 
 SPACING = (20.0, 2.0, 0.6)  # speed [m/s], standstill gap [m], time gap [s]
@@ -95,7 +97,7 @@ def test_a_merge_waits_for_a_closed_gap_and_goes_when_it_opens() -> None:
     for k in range(200):
         t = k * 0.05
         ahead = LaneOccupant(_cruise(6.0 + 25.0 * t, 25.0), 4.5, 0.5)
-        if gap_is_open(ego[:, 0] + 20.0 * t, ego[:, 3], 4.5, [ahead], 2.0, 0.3):
+        if gap_is_open(ego[:, 0] + 20.0 * t, ego[:, 3], 4.5, [ahead], Acceptance(2.0, 0.3)):
             opened = t
             break
     assert opened is not None
@@ -108,17 +110,17 @@ def test_the_gap_must_stay_open_over_the_horizon() -> None:
     """Open now, but the car behind in the target lane closes in at 10 m/s faster."""
     ego = _cruise(0.0, 20.0)
     behind_now_far = LaneOccupant(_cruise(-17.0, 30.0), 4.5, 0.5)  # 12.5 m now, 11.5 needed
-    assert not gap_is_open(ego[:, 0], ego[:, 3], 4.5, [behind_now_far], 2.0, 0.3)
-    assert gap_is_open(ego[:1, 0], ego[:1, 3], 4.5, [behind_now_far], 2.0, 0.3)
+    assert not gap_is_open(ego[:, 0], ego[:, 3], 4.5, [behind_now_far], Acceptance(2.0, 0.3))
+    assert gap_is_open(ego[:1, 0], ego[:1, 3], 4.5, [behind_now_far], Acceptance(2.0, 0.3))
 
 
 def test_a_larger_margin_makes_the_acceptance_stricter() -> None:
     """With the link down, the fused detection's lower confidence means a larger margin."""
     ego = _cruise(0.0, 20.0)
     ahead = [LaneOccupant(_cruise(13.5, 20.0), 4.5, 0.5)]  # 9 m bumper gap, need 8.5 m
-    assert gap_is_open(ego[:, 0], ego[:, 3], 4.5, ahead, 2.0, 0.3)
+    assert gap_is_open(ego[:, 0], ego[:, 3], 4.5, ahead, Acceptance(2.0, 0.3))
     unsure = [LaneOccupant(_cruise(13.5, 20.0), 4.5, 1.1)]  # need 9.1 m
-    assert not gap_is_open(ego[:, 0], ego[:, 3], 4.5, unsure, 2.0, 0.3)
+    assert not gap_is_open(ego[:, 0], ego[:, 3], 4.5, unsure, Acceptance(2.0, 0.3))
 
 
 def _at(x0: float, y: float, v: float, steps: int = 21) -> np.ndarray:
@@ -135,9 +137,9 @@ def test_a_merge_goes_only_into_the_gap_its_slot_says() -> None:
     band = (0.0, 3.7)
     good = [Neighbour(_at(20.0, 1.85, 20.0), 4.5, 1.8, 0.5, 1),
             Neighbour(_at(-20.0, 1.85, 20.0), 4.5, 1.8, 0.5, 3)]  # fmt: skip
-    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, good, (2.0, 0.3))
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, good, Acceptance(2.0, 0.3))
     swapped = [Neighbour(_at(-20.0, 1.85, 20.0), 4.5, 1.8, 0.5, 1)]
-    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, swapped, (2.0, 0.3))
+    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, swapped, Acceptance(2.0, 0.3))
 
 
 def test_later_slots_yield_to_earlier_ones() -> None:
@@ -149,10 +151,10 @@ def test_later_slots_yield_to_earlier_ones() -> None:
     band = (3.7, 7.4)
     earlier = [Neighbour(entering, 4.5, 1.8, 0.5, 1)]
     later = [Neighbour(entering, 4.5, 1.8, 0.5, 3)]
-    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, earlier, (2.0, 0.3))
-    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, later, (2.0, 0.3))
+    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, earlier, Acceptance(2.0, 0.3))
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, later, Acceptance(2.0, 0.3))
     traffic = [Neighbour(entering, 4.5, 1.8, 0.5, None)]  # not of the fleet: always counts
-    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, traffic, (2.0, 0.3))
+    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, traffic, Acceptance(2.0, 0.3))
 
 
 def test_an_earlier_slot_without_a_plan_counts_on_its_way_to_the_target_lane() -> None:
@@ -164,17 +166,17 @@ def test_an_earlier_slot_without_a_plan_counts_on_its_way_to_the_target_lane() -
     along_lane = _at(1.0, 1.85, 20.0)
     band = (3.7, 7.4)
     silent = [Neighbour(along_lane, 4.5, 1.8, 0.5, 1)]
-    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, silent, (2.0, 0.3))
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, silent, Acceptance(2.0, 0.3))
     bound = [Neighbour(along_lane, 4.5, 1.8, 0.5, 1, (1.85, 5.55))]
-    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, bound, (2.0, 0.3))
+    assert not merge_is_open(ego_x, ego_v, (4.5, 2), band, bound, Acceptance(2.0, 0.3))
     later = [Neighbour(along_lane, 4.5, 1.8, 0.5, 3, (1.85, 5.55))]
-    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, later, (2.0, 0.3))
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, later, Acceptance(2.0, 0.3))
     # its body (half width 0.9 m) stops 0.05 m short of the band: not in the way
     short = [Neighbour(along_lane, 4.5, 1.8, 0.5, 1, (1.85, 3.7 - 0.95))]
-    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, short, (2.0, 0.3))
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, short, Acceptance(2.0, 0.3))
     # far enough ahead, the gap is open again: the ego merges behind it
     ahead = [Neighbour(_at(15.0, 1.85, 20.0), 4.5, 1.8, 0.5, 1, (1.85, 5.55))]
-    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, ahead, (2.0, 0.3))
+    assert merge_is_open(ego_x, ego_v, (4.5, 2), band, ahead, Acceptance(2.0, 0.3))
 
 
 def test_merge_goal_stops_before_the_first_closed_lane() -> None:
@@ -222,3 +224,22 @@ def test_headway_margins_add_the_distance_to_brake_down_to_a_slower_vehicle() ->
     # the ego's speed now, not the reference's, sets the term: at 12 m/s it vanishes
     level = headway_margins(ref, 1.8, np.stack([slow]), np.full(1, 1.8), 0.3, 4.0, 12.0)
     assert np.allclose(level, 0.3 * 20.0)
+
+
+def test_an_fv_that_waited_behind_a_later_slot_takes_that_slot():
+    """f1 (slot 1) waits in lane 0 for 3 s, 2 m behind f2 (slot 2), which is in the target
+    lane 1: f1 takes slot 2; one that has not waited that long, or that is ahead of f2,
+    or whose follower is not in the target lane, keeps its slot."""
+    f1 = Member("f1", 48.0, 20.0, 4.5, 0)
+    f2 = Member("f2", 50.0, 20.0, 4.5, 1)
+    f3 = Member("f3", 20.0, 20.0, 4.5, 1)
+    order = ("f1", "f2", "f3")
+    assert yield_slots(order, [f1, f2, f3], 1, {"f1": 3.0}, 2.5) == ("f2", "f1", "f3")
+    assert yield_slots(order, [f1, f2, f3], 1, {"f1": 2.0}, 2.5) == order
+    ahead = Member("f1", 52.0, 20.0, 4.5, 0)
+    assert yield_slots(order, [ahead, f2, f3], 1, {"f1": 3.0}, 2.5) == order
+    outside = Member("f2", 50.0, 20.0, 4.5, 2)
+    assert yield_slots(order, [f1, outside, f3], 1, {"f1": 3.0}, 2.5) == order
+    # it goes on down the order while the next one is in the lane ahead of it
+    f3_ahead = Member("f3", 49.0, 20.0, 4.5, 1)
+    assert yield_slots(order, [f1, f2, f3_ahead], 1, {"f1": 3.0}, 2.5) == ("f2", "f3", "f1")

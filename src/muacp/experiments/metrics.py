@@ -14,6 +14,8 @@
 * in target lane: centre within 0.5 m of the target lane centre and heading within 0.05 rad
   of the lane direction; formation time: the first time all vehicles are in their target
   lanes [s]; per vehicle, ``reached_time``: its first time in its target lane [s];
+  formation bound: a lower bound on the formation time from the start states and the
+  limits (:mod:`~muacp.experiments.formation_bound`) [s];
 * navigation time, averaged velocity / heading (the paper's, SPEC 7): over the *tested*
   vehicles (``Scenario.tested_ids``, by default the FVs) that reach their target lanes, the
   mean of each one's first time in its lane, and the means of its speed and of its heading
@@ -25,6 +27,11 @@
   ``formation_slots`` order when that does not list exactly the fleet's FVs), each moving
   follower's bumper gap to the vehicle before it over its speed; ``final_min_headway`` is
   the smallest [s] (None: no moving follower);
+* deadlock: the formation made no progress in its last ``formation.deadlock_time`` while
+  an FV waited outside its target lane (a failure reason, with ``not_merged`` or
+  ``timeout``): since when, and who waits for whom
+  (:func:`~muacp.experiments.formation_check.deadlock_of`); in a row, ``fv5<fv4,fv6``
+  per waiting FV, ``;``-separated;
 * success: no failure reason, i.e. no collision, no road departure, no line crossing, every
   vehicle in its target lane at the last step, and every fleet a formation at the last step
   (FVs behind their LV in slot order, bumper gaps >= ``formation.standstill_gap``, time
@@ -64,9 +71,12 @@ from typing import Any
 
 import numpy as np
 
+from muacp.experiments.formation_bound import formation_bound
 from muacp.experiments.formation_check import (
     FAILURE_REASONS,
+    Deadlock,
     NavigationAverages,
+    deadlock_of,
     final_min_headway,
     fleet_ends,
     formation_faults,
@@ -178,12 +188,14 @@ ROW_FIELDS = (
     "seed",
     "success",
     "failure_reasons",
+    "deadlock",
     "collision",
     "line_crossings",
     "road_departures",
     "navigation_time",
     "navigation_covered",
     "formation_time",
+    "formation_bound",
     "avg_velocity",
     "avg_heading",
     "min_gap",
@@ -193,7 +205,7 @@ ROW_FIELDS = (
     "rms_steer_rate",
 )
 """Fields copied into a row, before the solve times (``failure_reasons`` joined by ``+``,
-empty on success)."""
+empty on success; ``deadlock`` as :meth:`Deadlock.text`, empty without one)."""
 ROW_COUNTS = ("solver_fallbacks", "solver_failures", "backup_activations", "steps")
 """Fields copied into a row after the solve times."""
 
@@ -209,6 +221,8 @@ class EpisodeMetrics:
     :param success: no failure reason
     :param failure_reasons: why the run failed, in the order of ``FAILURE_REASONS`` (empty
         on success)
+    :param deadlock: the formation's deadlock at the end, who waits for whom
+        (:func:`~muacp.experiments.formation_check.deadlock_of`; None: none)
     :param collision: footprints intersect, or the plant reported a crash
     :param line_crossings: vehicle-steps across the solid centre line
     :param road_departures: vehicle-steps off the road
@@ -217,6 +231,9 @@ class EpisodeMetrics:
     :param navigation_covered: tested vehicles the navigation figures cover
     :param formation_time: first time all vehicles are in their target lanes [s] (None:
         never)
+    :param formation_bound: a lower bound on the formation time from the start states and
+        the limits (:func:`~muacp.experiments.formation_bound.formation_bound`) [s] (None:
+        every vehicle starts in its target lane)
     :param avg_velocity: mean speed of the tested vehicles over their navigation windows
         [m/s] (None: none got there)
     :param avg_heading: mean heading of the tested vehicles relative to their lanes over
@@ -254,12 +271,14 @@ class EpisodeMetrics:
     seed: int
     success: bool
     failure_reasons: tuple[str, ...]
+    deadlock: Deadlock | None
     collision: bool
     line_crossings: int
     road_departures: int
     navigation_time: float | None
     navigation_covered: int
     formation_time: float | None
+    formation_bound: float | None
     avg_velocity: float | None
     avg_heading: float | None
     rms_heading_rate: float
@@ -310,6 +329,7 @@ class EpisodeMetrics:
             **head,
             **{k: getattr(self, k) for k in ROW_FIELDS},
             "failure_reasons": "+".join(self.failure_reasons),
+            "deadlock": "" if self.deadlock is None else self.deadlock.text(),
             "solve_ms_median": self.solve_time_ms.median,
             "solve_ms_p95": self.solve_time_ms.p95,
             "solve_ms_p99": self.solve_time_ms.p99,
@@ -380,13 +400,15 @@ def vehicle_metrics(
 class FormationEnd:
     """The fleets at the last step (:func:`formation_end`).
 
-    :param faults: lane and formation faults (``not_merged`` / ``timeout``, ``order``,
-        ``headway``), in the order of ``FAILURE_REASONS``
+    :param faults: lane and formation faults (``not_merged`` / ``timeout``, ``deadlock``,
+        ``order``, ``headway``), in the order of ``FAILURE_REASONS``
     :param min_headway: smallest follower time headway [s] (None: no moving follower)
+    :param deadlock: the formation's deadlock at the end (None: none)
     """
 
     faults: tuple[str, ...]
     min_headway: float | None
+    deadlock: Deadlock | None = None
 
 
 def last_formations(episode: Episode) -> dict[str, tuple[str, ...]]:
@@ -404,14 +426,19 @@ def formation_end(episode: Episode, in_lane: np.ndarray, lengths: np.ndarray) ->
     """
     sc = episode.scenario
     final = episode.states()[-1]
-    fleets = fleet_ends(sc, last_formations(episode))
+    broadcast = last_formations(episode)
+    fleets = fleet_ends(sc, broadcast)
     form = sc.formation
     found = lane_faults(in_lane) + formation_faults(
         final, lengths, fleets, form.standstill_gap, form.min_headway
     )
+    deadlock = deadlock_of(sc, episode.states(), broadcast)
+    if deadlock is not None:
+        found += ("deadlock",)
     return FormationEnd(
         tuple(r for r in FAILURE_REASONS if r in found),
         final_min_headway(final, lengths, fleets),
+        deadlock,
     )
 
 
@@ -464,12 +491,14 @@ def episode_metrics(episode: Episode) -> EpisodeMetrics:
         seed=episode.seed,
         success=not reasons,
         failure_reasons=reasons,
+        deadlock=end.deadlock,
         collision=collision,
         line_crossings=int(crossings),
         road_departures=departures,
         navigation_time=nav.navigation_time,
         navigation_covered=nav.covered,
         formation_time=None if formation_step is None else formation_step * dt,
+        formation_bound=formation_bound(sc, states[0], last_formations(episode)),
         avg_velocity=nav.avg_velocity,
         avg_heading=nav.avg_heading,
         **asdict(smoothness(episode, tested)),

@@ -15,13 +15,21 @@ frame (:mod:`muacp.models.frames`), run by each fleet's LV and broadcast over V2
   out of order would be (hysteresis, so the order does not flicker); a vehicle outside the
   target lane level with one inside it takes the slot behind it. Vehicles that share a lane
   cannot pass each other: their slots are then reordered to match their order in that lane.
+  An FV that has waited outside the target lane while the FV of the next slot is in that
+  lane ahead of it takes the later slot (:func:`yield_slots`) rather than wait forever.
 * **Gap acceptance** (the merge order): a vehicle moves across only when, over the
   predicted horizon, every vehicle in the lanes it crosses or enters keeps a bumper gap of
-  at least ``margin + s_0 + T_a v`` to it, ``T_a`` the acceptance time gap; predictions are
+  at least ``margin + s_0 + max(T_a v_b + (v_b^2 - v_f^2) / (2 b), h v_b)`` to it (an
+  RSS-style rule, :func:`acceptance_gap`: ``T_a`` the response time, ``b`` the braking of
+  both, ``v_b`` and ``v_f`` the speeds of the one behind and the one in front, ``h`` the
+  MPC's headway, the least it asks); predictions are
   the neighbours' broadcast plans, or with the link down its own fused detections at
   constant velocity, inflated by their (confidence-driven) margins, so with every link lost
   the FVs still merge, more conservatively, never blindly. Vehicles already in the target
   lane open the gaps by tracking their slots, which are spaced for the merging ones.
+* **Parallel gap creation** (:func:`muacp.planning.stretch.stretch_schedule`): FVs packed
+  ahead of their slots fall back on one schedule, each in proportion to how far it is from
+  its place in the merge configuration, so every gap the merges need opens at once.
 """
 
 from __future__ import annotations
@@ -132,6 +140,33 @@ def assign_slots(
     return tuple(sorted(slot_of, key=slot_of.__getitem__))
 
 
+def yield_slots(
+    order: Sequence[str],
+    members: Sequence[Member],
+    target_lane: int,
+    waited: dict[str, float],
+    patience: float,
+) -> tuple[str, ...]:
+    """Slot reassignment that breaks a wait: an FV outside the target lane that has waited
+    ``patience`` [s] (``waited``: how long each FV has gone without gaining a lane) while
+    the FV of the next slot is in the target lane ahead of it takes that later slot (the
+    two swap, and it may go on down the order): merging in front of it would mean passing
+    it first, and the assignment's hysteresis can hold such an order.
+
+    :param order: the FV ids in slot order
+    :param members: the FVs seen this step
+    """
+    at = {m.id: m for m in members}
+    out = list(order)
+    for k in range(len(out) - 1):
+        a, b = at.get(out[k]), at.get(out[k + 1])
+        if a is None or b is None or waited.get(a.id, 0.0) < patience:
+            continue
+        if a.lane != target_lane and b.lane == target_lane and b.x > a.x:
+            out[k], out[k + 1] = out[k + 1], out[k]
+    return tuple(out)
+
+
 def _keep_lane_order(members: Sequence[Member], slot_of: dict[str, int]) -> dict[str, int]:
     """Reassign the slots held by the vehicles of each lane in their order along the lane
     (front vehicle, front slot): vehicles in one lane cannot pass each other."""
@@ -158,32 +193,76 @@ class LaneOccupant:
     margin: float
 
 
+def acceptance_gap(
+    v_behind: np.ndarray | float,
+    v_front: np.ndarray | float,
+    margin: np.ndarray | float,
+    rule: Acceptance,
+) -> np.ndarray:
+    """The bumper gap [m] a merge needs between a vehicle behind at ``v_behind`` and one in
+    front at ``v_front`` [m/s], an RSS-style longitudinal rule with both braking alike at
+    ``b``: ``margin + s_0 + max(T_a v_b + (v_b^2 - v_f^2) / (2 b), h v_b)``: the margin,
+    the standstill gap, the response time ``T_a`` at the rear vehicle's speed and the
+    difference of the two braking distances (more room when the rear one is faster, less
+    when the gap is opening), never below the time headway ``h v_b`` that the MPC's
+    headway rows keep once the two share a lane. Without ``b`` the rule is the fixed time
+    gap ``margin + s_0 + T_a v_b``."""
+    v_b = np.maximum(np.asarray(v_behind, dtype=float), 0.0)
+    need = rule.accept_time * v_b
+    if rule.brake is not None:
+        v_f = np.maximum(np.asarray(v_front, dtype=float), 0.0)
+        need = np.maximum(need + (v_b**2 - v_f**2) / (2.0 * rule.brake), rule.headway * v_b)
+    return np.asarray(margin, dtype=float) + rule.standstill_gap + need
+
+
+@dataclass(frozen=True)
+class Acceptance:
+    """The merge's gap acceptance rule (:func:`acceptance_gap`), as the planner and the
+    metrics both apply it.
+
+    :param standstill_gap: ``s_0`` [m]
+    :param accept_time: response time ``T_a`` [s]
+    :param brake: braking deceleration ``b`` of both vehicles [m/s^2] (None: the fixed time
+        gap)
+    :param headway: the MPC's time headway ``h``, the least the rule asks [s]
+    """
+
+    standstill_gap: float
+    accept_time: float
+    brake: float | None = None
+    headway: float = 0.0
+
+    def need(
+        self, v_behind: np.ndarray | float, v_front: np.ndarray | float, margin=0.0
+    ) -> np.ndarray:
+        """:func:`acceptance_gap` under this rule [m]."""
+        return acceptance_gap(v_behind, v_front, margin, self)
+
+
 def gap_is_open(
     ego_x: np.ndarray,
     ego_speed: np.ndarray,
     ego_length: float,
     occupants: Sequence[LaneOccupant],
-    standstill_gap: float,
-    accept_time: float,
+    rule: Acceptance,
 ) -> bool:
     """Gap acceptance: every occupant keeps a bumper gap of at least
-    ``margin + s_0 + T_a v`` to the ego at every predicted step, ``v`` the speed of
-    whichever of the two is behind.
+    :func:`acceptance_gap` to the ego at every predicted step, behind or in front of it.
 
     :param ego_x: the ego's predicted positions ``(K,)`` [m]
     :param ego_speed: its predicted speeds ``(K,)`` [m/s]
     :param ego_length: its length [m]
     :param occupants: the vehicles in the lanes it would cross or enter
-    :param standstill_gap: ``s_0`` [m]
-    :param accept_time: ``T_a`` [s]
+    :param rule: the acceptance rule
     """
     for occ in occupants:
         k = min(len(ego_x), len(occ.states))
         dx = occ.states[:k, 0] - ego_x[:k]
         bumper = np.abs(dx) - 0.5 * (ego_length + occ.length)
-        behind_speed = np.where(dx >= 0.0, ego_speed[:k], occ.states[:k, 3])
-        need = occ.margin + standstill_gap + accept_time * np.maximum(behind_speed, 0.0)
-        if np.any(bumper < need):
+        front = dx >= 0.0
+        behind_speed = np.where(front, ego_speed[:k], occ.states[:k, 3])
+        front_speed = np.where(front, occ.states[:k, 3], ego_speed[:k])
+        if np.any(bumper < rule.need(behind_speed, front_speed, occ.margin)):
             return False
     return True
 
@@ -222,7 +301,7 @@ def merge_is_open(
     ego: tuple[float, int],
     band: tuple[float, float],
     neighbours: Sequence[Neighbour],
-    gaps: tuple[float, float],
+    rule: Acceptance,
 ) -> bool:
     """May the ego move into the lateral ``band`` now (the lanes it crosses or enters)?
 
@@ -241,7 +320,7 @@ def merge_is_open(
     :param ego: ``(length [m], rank)`` of the ego
     :param band: ``(lo, hi)`` lateral band [m]
     :param neighbours: every neighbour
-    :param gaps: ``(standstill gap s_0 [m], acceptance time gap T_a [s])``
+    :param rule: the gap acceptance rule
     """
     length, rank = ego
     occupants = []
@@ -256,7 +335,7 @@ def merge_is_open(
         if now and nb.rank is not None and (nb.states[0, 0] > ego_x[0]) != (nb.rank < rank):
             return False
         occupants.append(LaneOccupant(nb.states, nb.length, nb.margin))
-    return gap_is_open(ego_x, ego_speed, length, occupants, *gaps)
+    return gap_is_open(ego_x, ego_speed, length, occupants, rule)
 
 
 def _spans(span: tuple[float, float], width: float, band: tuple[float, float]) -> bool:

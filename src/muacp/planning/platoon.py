@@ -5,7 +5,12 @@ Each step, before the MPC (paper Fig. 2, the high-level planner; SPEC section 3)
 1. **order** (:meth:`PlatoonRole.update_order`): a fleet's LV assigns the slots from the
    states it knows (:func:`muacp.planning.formation.assign_slots`) and broadcasts the order;
    an FV follows the last order its LV's broadcast carried, and, having never heard one
-   (no V2V at all, as SEM), assigns the slots itself from its own view;
+   (no V2V at all, as SEM), assigns the slots itself from its own view; an FV that has
+   gone half of ``formation.deadlock_time`` without gaining a lane behind the FV of the
+   next slot, already in the target lane, takes that slot
+   (:func:`muacp.planning.formation.yield_slots`); an FV also computes the stretch
+   schedule (:func:`muacp.planning.stretch.stretch_schedule`) that moves the slots of
+   the FVs packed ahead of theirs so that every gap the merges need opens at once;
 2. **slot** (:meth:`PlatoonRole.slot_offset`): the slot's position over the horizon,
    ``x_LV,s - o_k(v_LV,s)`` with the offset ``o_k`` of :func:`slot_offsets` at the LV's
    predicted speed (time-gap spacing), or ``k * formation_gap`` when the scenario fixes it;
@@ -33,7 +38,7 @@ All states in the driving frame (:mod:`muacp.models.frames`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -42,16 +47,20 @@ from muacp.models.frames import local_bounds, to_global, to_local
 from muacp.models.prediction import constant_velocity
 from muacp.models.road import Road
 from muacp.planning.formation import (
+    Acceptance,
     Member,
     Neighbour,
     assign_slots,
     merge_goal,
     merge_is_open,
     slot_offsets,
+    yield_slots,
 )
 from muacp.planning.interface import PlannerInput
 from muacp.planning.neighbours import Neighbours
+from muacp.planning.reference import MIN_SPEED_OFFSET
 from muacp.planning.setup import VehicleTask
+from muacp.planning.stretch import Stretch, stretch_schedule
 
 EDGE_BUFFER = 0.1
 """How far inside the road's outer edges and the solid centre line the corridor ends [m]:
@@ -59,6 +68,11 @@ the corner rows are linearized, and a neighbour's margin may press the ego to th
 corridor's edge."""
 LANE_KEEP = 0.3
 """Lateral offset beyond a lane line at which a body counts as in the next lane [m]."""
+MERGE_TIME_GAP = 0.5
+"""Where the merge configuration's time gap lies between ``min_headway`` and ``time_gap``
+(:meth:`PlatoonRole._stretch`): halfway, a formation that is a success (above
+``min_headway``) and that the merges' gap acceptance fits in (``accept_time <=
+min_headway``) [-]."""
 
 
 @dataclass(frozen=True)
@@ -78,9 +92,22 @@ class PlatoonRole:
     steering for."""
 
     def __init__(
-        self, task: VehicleTask, road: Road, settings: FormationSettings, fixed_gap: float | None
+        self,
+        task: VehicleTask,
+        road: Road,
+        settings: FormationSettings,
+        fixed_gap: float | None,
+        catch_up: tuple[float, float] = (1.0, 0.4),
+        brake: float | None = None,
     ) -> None:
         self.task = task
+        self.acceptance = Acceptance(
+            settings.standstill_gap, settings.accept_time, brake, settings.headway
+        )
+        self.catch_up = catch_up  # the reference's tau [s] and slot_catch_up [-]
+        self.stretch: Stretch | None = None
+        self.dt: float | None = None  # the step, known from the first merge decision
+        self._lanes: dict[str, tuple[int, int]] = {}  # FV -> (fewest lanes to go, since)
         self.road = road
         self.settings = settings
         self.fixed_gap = fixed_gap
@@ -95,6 +122,42 @@ class PlatoonRole:
 
     # -- 1. order --------------------------------------------------------------------------
     def update_order(self, inp: PlannerInput, nbrs: Neighbours) -> tuple[str, ...]:
+        """The slot order this step (FV ids, front first), and the stretch schedule of the
+        slots (:func:`muacp.planning.stretch.stretch_schedule`) from the members' positions."""
+        order = self._order(inp, nbrs)
+        self.stretch = None
+        if (
+            self.settings.stretch
+            and self.task.role == "FV"
+            and nbrs.leader is not None
+            and self.fixed_gap is None
+            and self.order
+        ):
+            self.stretch = self._stretch(inp, nbrs)
+        return order
+
+    def _stretch(self, inp: PlannerInput, nbrs: Neighbours) -> Stretch | None:
+        """The stretch schedule from the members this vehicle knows and its LV's state."""
+        lead = nbrs.leader[0]
+        members = self._positions(inp, nbrs)
+        v = max(float(lead[3]), 0.0)
+        lengths = [self.lengths.get(vid, self.task.geometry.length) for vid in self.order]
+        leader = self.lengths.get(self.task.leader, self.task.geometry.length)
+        s0, form = self.settings.standstill_gap, self.settings
+        at_rest = slot_offsets(lengths, leader, 0.0, s0, 0.0)
+        ranks = np.arange(1, len(self.order) + 1)
+        slot = float(lead[0]) - at_rest - ranks * form.time_gap * v
+        merge_gap = form.min_headway + MERGE_TIME_GAP * (form.time_gap - form.min_headway)
+        merge = float(lead[0]) - at_rest - ranks * merge_gap * v
+        errors = {
+            vid: (float(slot[k]) - members[vid], float(merge[k]) - members[vid])
+            for k, vid in enumerate(self.order)
+            if vid in members
+        }
+        tau, fraction = self.catch_up
+        return stretch_schedule(errors, max(MIN_SPEED_OFFSET, fraction * v), tau)
+
+    def _order(self, inp: PlannerInput, nbrs: Neighbours) -> tuple[str, ...]:
         """The slot order this step (FV ids, front first)."""
         for det in nbrs.detections:
             self.lengths[det.id] = det.length
@@ -107,16 +170,34 @@ class PlatoonRole:
         if nbrs.leader is None and self.task.role == "FV":
             return self.order  # the leader is unknown this step: keep the order
         lead = self._ego_local(inp) if self.task.role == "LV" else nbrs.leader[0]
+        members = self._members(inp, nbrs)
         seen = assign_slots(
             float(lead[0]),
             self.lengths.get(self.task.leader, self.task.geometry.length),
-            self._members(inp, nbrs),
+            members,
             self.target_lane,
             (float(lead[3]), self.settings.standstill_gap, self.settings.time_gap),
             self.order,
         )
+        if self.dt is not None:  # an FV that cannot merge before its slot takes a later one
+            waited = self._waited(inp.step, members)
+            seen = yield_slots(
+                seen, members, self.target_lane, waited, 0.5 * self.settings.deadlock_time
+            )
         self.order = seen
         return self.order
+
+    def _waited(self, step: int, members: list[Member]) -> dict[str, float]:
+        """How long [s] each FV outside the target lane has gone without gaining a lane."""
+        out = {}
+        for m in members:
+            lane, since = self._lanes.get(m.id, (None, step))
+            gap = abs(m.lane - self.target_lane)
+            if lane is None or gap < lane or gap == 0:
+                lane, since = gap, step
+            self._lanes[m.id] = (min(lane, gap), since)
+            out[m.id] = (step - since) * self.dt
+        return out
 
     def _ego_local(self, inp: PlannerInput) -> np.ndarray:
         return to_local(np.asarray(inp.ego, dtype=float), self.task.direction)
@@ -146,6 +227,28 @@ class PlatoonRole:
             for vid, (z, length) in known.items()
         ]
 
+    def _positions(self, inp: PlannerInput, nbrs: Neighbours) -> dict[str, float]:
+        """The driving-frame positions [m] of the fleet's FVs this vehicle knows now, from
+        the sources of :meth:`_members` in its order (one frame change for all)."""
+        fleet = set(self.task.fleet)
+        known: dict[str, float] = {}
+        if self.task.id in fleet:
+            known[self.task.id] = float(self._ego_local(inp)[0])
+        for det, pred in zip(nbrs.detections, nbrs.predictions, strict=True):
+            if det.id in fleet:
+                known.setdefault(det.id, float(pred[0, 0]))
+        raw: dict[str, tuple[float, ...]] = {}
+        for msg in inp.messages:
+            if msg.sender in fleet and msg.step == inp.step - 1 and msg.sender not in known:
+                raw.setdefault(msg.sender, tuple(msg.state))
+        for det in inp.detections:
+            if det.id in fleet and det.id not in known:
+                raw.setdefault(det.id, tuple(det.state))
+        if raw:
+            xs = to_local(np.array(list(raw.values()), dtype=float), self.task.direction)[:, 0]
+            known.update(zip(raw, (float(x) for x in xs), strict=True))
+        return known
+
     def _lane(self, z_local: np.ndarray) -> int:
         """The lane whose centre is nearest a driving-frame state."""
         return self.road.lane_of(float(to_global(z_local, self.task.direction)[1]))
@@ -159,8 +262,16 @@ class PlatoonRole:
 
     def slot_offset(self, speed: np.ndarray, rank: int | None = None) -> np.ndarray:
         """Distance from the LV's centre back to the ego's slot (or to slot ``rank``) at LV
-        speeds ``speed`` [m]."""
+        speeds ``speed`` [m], moved along the stretch schedule when there is one
+        (:func:`muacp.planning.stretch.stretch_schedule`)."""
         k = (self.rank(self.task.id) or 0) if rank is None else rank
+        offset = self._fixed_offset(speed, k)
+        if self.stretch is not None and 0 < k <= len(self.order):
+            offset = offset + self.stretch.shift(self.order[k - 1])
+        return offset
+
+    def _fixed_offset(self, speed: np.ndarray, k: int) -> np.ndarray:
+        """The offset of slot ``k`` itself (no schedule) [m]."""
         if self.fixed_gap is not None:
             return np.full_like(speed, k * self.fixed_gap, dtype=float)
         up_to_ego = [self.lengths.get(v, self.task.geometry.length) for v in self.order[:k]]
@@ -190,6 +301,7 @@ class PlatoonRole:
         A move under way is checked again with half the acceptance time gap (hysteresis, so
         noisy boxes do not make it flicker), and kept whatever the gap once the ego's body
         is across the lane line."""
+        self.dt = dt
         current = self._lane(z0)
         target = self.target_lane
         if current == target:
@@ -198,7 +310,9 @@ class PlatoonRole:
         ego = constant_velocity(z0, horizon, dt)
         others = self._neighbours(nbrs, dt)
         under_way = self.goal is not None and self.goal != current and self._toward(current)
-        accept = self.settings.accept_time * (0.5 if under_way else 1.0)
+        rule = self.acceptance
+        if under_way:  # half the times: hysteresis
+            rule = replace(rule, accept_time=0.5 * rule.accept_time, headway=0.5 * rule.headway)
 
         def is_open(lane: int) -> bool:
             band = local_bounds(self._lane_band(lane), self.task.direction)
@@ -208,7 +322,7 @@ class PlatoonRole:
                 (self.task.geometry.length, self.rank(self.task.id) or 0),
                 band,
                 others,
-                (self.settings.standstill_gap, accept),
+                rule,
             )
 
         goal = merge_goal(current, target, is_open)
