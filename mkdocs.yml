@@ -38,6 +38,7 @@ nav:
       - Confidence against box error: results/perception-stats.md
       - Rain regularizer: results/regularizer.md
       - Benchmark: results/benchmark.md
+      - Where a planning call spends its time: results/performance-stages.md
       - Other simulators: results/simulators.md
       - Real roads (CommonRoad): results/real-roads.md
       - Beside CommonRoad's reactive planner: results/real-roads-peer.md
