@@ -337,14 +337,18 @@ def test_an_ipopt_iterate_cut_at_the_deadline_is_where_the_next_call_starts():
     assert chain._last is None and chain._last_inputs is inputs
 
 
-def test_a_cold_fallback_cut_at_the_deadline_does_not_leave_the_vehicle_braking():
-    """``mixed_6`` (seed 0): four vehicles' fast paths fail at the start among the humans,
-    and IPOPT, cold, needs more than one call's 45 ms. Continuing from the cut iterate, the
-    fast path takes over again after one backup each; started cold every call, the backup
-    went on for up to 63 steps (fv5). Timing-free: the deadline is replaced by a budget of
-    IPOPT iterations the cold solve cannot finish in one call."""
+def test_a_cold_fallback_cut_at_the_deadline_does_not_leave_the_vehicle_braking(monkeypatch):
+    """``mixed_6`` (seed 0) with the fast path's first guess the held input (no capped
+    guess): four vehicles' fast paths fail at the start among the humans, and IPOPT, cold,
+    needs more than one call's 45 ms. Continuing from the cut iterate, the fast path takes
+    over again after one backup each; started cold every call, the backup went on for up
+    to 63 steps (fv5). Timing-free: the deadline is replaced by a budget of IPOPT
+    iterations the cold solve cannot finish in one call."""
     from muacp.experiments.run import run_episode
+    from muacp.planning import chain
     from muacp.scenario import load_scenario
+
+    monkeypatch.setattr(chain, "capped_guess", lambda held, *_args: held)
 
     sc = load_scenario("mixed_6", {"steps": 40, "solver.deadline": None, "solver.max_iter": 15})
     episode, metrics = run_episode(sc, "muacp", seed=0)
@@ -353,4 +357,4 @@ def test_a_cold_fallback_cut_at_the_deadline_does_not_leave_the_vehicle_braking(
         for v in record.vehicles:
             backups[v.id] = backups.get(v.id, 0) + v.output.backup
     assert not metrics.collision
-    assert max(backups.values()) <= 3, backups
+    assert 0 < max(backups.values()) <= 3, backups

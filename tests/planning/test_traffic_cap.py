@@ -61,3 +61,61 @@ def test_planner_slows_behind_traffic_not_behind_its_fleet():
     fresh = make_planners(replace(sc, traffic=TrafficSettings()))["lv"]
     coop = fresh.plan(_input("lv", ego, {"fv": ahead}))  # same box, but a fleet member
     assert coop.trajectory[-1, 3] > cap[-1] + 0.5
+
+
+def _cold_problem_behind(gap: float, lead_v: float):
+    """The ego alone in its lane at 15 m/s, ``gap`` [m] behind a car at ``lead_v``: the
+    first problem of a vehicle (no last plan), with the planner's speed cap."""
+    from tests.helpers import lane_change_problem, make_mpc_spec
+
+    from muacp.planning.rcmpc import CAP_TOLERANCE
+
+    spec = make_mpc_spec(horizon=30)
+    n = spec.horizon
+    base = lane_change_problem(spec, [], 0.5)
+    z0 = np.array([0.0, 1.85, 0.0, 15.0])
+    zref = base.zref.copy()
+    zref[:, 1], zref[:, 2] = 1.85, 0.0
+    cap = following_speed(15.0, 0.0, 15.0, gap, lead_v, n + 1, spec.dt, spec.limits)
+    problem = replace(base, z0=z0, zref=zref, y_bounds=(0.9, 2.8), v_cap=cap + CAP_TOLERANCE)
+    return spec, problem, cap
+
+
+def test_capped_guess_meets_the_cap_within_the_input_limits():
+    from muacp.planning.chain import capped_guess
+    from muacp.planning.problem import speed_caps
+
+    spec, problem, cap = _cold_problem_behind(8.0, 9.0)
+    n, lim, dt = spec.horizon, spec.limits, spec.dt
+    held = np.repeat(problem.u_prev[None], n, axis=0)
+    caps = speed_caps(lim, problem.v_cap, n)
+    guess = capped_guess(held, problem.v_cap, spec, problem.u_prev)
+    v = 15.0 + dt * np.cumsum(guess[:, 0])
+    assert np.all(v <= caps + 1e-9)  # the held input (a = 0) breaks it by up to 4 m/s
+    assert (15.0 - caps).max() > 1.0
+    a = np.concatenate([[0.0], guess[:, 0]])
+    assert np.all(np.abs(np.diff(a)) <= lim.da_max + 1e-12)  # eq. (9)
+    assert np.all((guess[:, 0] >= lim.a_min) & (guess[:, 0] <= lim.a_max))  # eq. (8)
+    assert np.array_equal(guess[:, 1], held[:, 1])  # steering untouched
+    # the IDM cap's own accelerations (rate limited from u_prev) meet it as well: the guess
+    # never brakes harder than the cap itself does
+    assert np.all(guess[:, 0] >= np.diff(cap) / dt - 1e-9)
+    free = capped_guess(held, np.full(n + 1, 30.0), spec, problem.u_prev)
+    assert np.array_equal(free, held)  # a loose cap leaves the held input
+
+
+def test_a_first_solve_behind_a_slower_car_is_the_fast_paths():
+    """Without a last plan the fast path started from the held input, which breaks the
+    speed cap behind a slower car on nearly every step by more than one QP's trust region
+    can repair: every QP failed (``max_iterations``) and IPOPT, cold, answered, often past
+    the deadline (``mixed_6``'s first step). From the capped guess it plans."""
+    from muacp.config import SolverSettings
+    from muacp.planning.chain import SolverChain
+
+    spec, problem, cap = _cold_problem_behind(8.0, 9.0)
+    chain = SolverChain(spec, SolverSettings(deadline=None))
+    result = chain.solve(problem, (False,) * spec.slots)
+    assert result.solver == "fast" and not result.fallback
+    sol = result.solution
+    assert sol.success and sol.iterations <= 4
+    assert np.all(sol.states[1:, 3] <= cap[1:] + 0.05 + 1e-6)

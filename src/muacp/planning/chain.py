@@ -35,7 +35,13 @@ from muacp.config import SolverSettings
 from muacp.models.vehicle import exact_step
 from muacp.planning.mpc import OBCAMPC, WarmStart
 from muacp.planning.obca import dual_guess
-from muacp.planning.problem import MPCProblem, MPCSolution, MPCSpec
+from muacp.planning.problem import (
+    MPCProblem,
+    MPCSolution,
+    MPCSpec,
+    input_bounds,
+    rate_bounds,
+)
 from muacp.planning.sqp import DEADLINE, FastMPC
 
 MISSED = MPCSolution(np.zeros((0, 4)), np.zeros((0, 2)), False, DEADLINE, 0, np.nan)
@@ -102,7 +108,7 @@ class SolverChain:
         start = time.perf_counter()
         sol, solver, fallback = None, self.settings.name, False
         if self.fast is not None and self._hold == 0:
-            fast = self.fast.solve(problem, self._input_guess(problem.u_prev), until)
+            fast = self.fast.solve(problem, self._input_guess(problem), until)
             if fast.success or fast.timed_out:  # past the deadline: no fallback
                 sol = fast
             else:  # stay with IPOPT a while: alternating solvers made plans flip
@@ -145,7 +151,7 @@ class SolverChain:
                 gam[:, new], mu[:, new] = g_new[:, new], m_new[:, new]
                 x0 = self.mpc.with_duals(x0, gam, mu)
             return WarmStart(x0, lam_x, lam_g)
-        inputs = self._input_guess(p.u_prev)
+        inputs = self._input_guess(p)
         states = [p.z0]
         for s in range(n):
             states.append(exact_step(states[-1], inputs[s], self.spec.geometry, self.spec.dt))
@@ -154,9 +160,43 @@ class SolverChain:
         gam[:, ~p.active], mu[:, ~p.active] = 0.0, 0.0
         return WarmStart(self.mpc.pack(states, inputs, gam, mu))
 
-    def _input_guess(self, u_prev: np.ndarray) -> np.ndarray:
-        """``(N, 2)``: the last plan's inputs shifted one step, else ``u_prev`` held."""
+    def _input_guess(self, problem: MPCProblem) -> np.ndarray:
+        """``(N, 2)``: the last plan's inputs shifted one step, else ``u_prev`` held, its
+        acceleration lowered where the speed cap behind traffic needs it
+        (:func:`capped_guess`)."""
         n = self.spec.horizon
         if self._last_inputs is not None and len(self._last_inputs) == n:
             return np.vstack([self._last_inputs[1:], self._last_inputs[-1:]])
-        return np.repeat(np.asarray(u_prev, float)[None], n, axis=0)
+        held = np.repeat(np.asarray(problem.u_prev, float)[None], n, axis=0)
+        if problem.v_cap is None:
+            return held
+        return capped_guess(held, problem.v_cap, self.spec, problem.u_prev)
+
+
+def capped_guess(
+    held: np.ndarray, v_cap: np.ndarray, spec: MPCSpec, u_prev: np.ndarray
+) -> np.ndarray:
+    """The held inputs ``(N, 2)`` with each acceleration lowered to the speed cap's own,
+    ``(v_cap[k+1] - v_cap[k]) / dt`` (``v_cap`` ``(N+1,)``, from the ego's speed plus a
+    constant tolerance), then kept within the ranges and rates of eq. (8)-(9) from
+    ``u_prev``'s acceleration: the speeds rolled out (``v_{k+1} = v_k + a_k dt``) stay
+    below the cap.
+
+    Without a last plan the fast path starts from ``u_prev`` held. Behind a slower car (a
+    human, known only by perception) the speed cap then binds on nearly every step, and
+    the first QP cannot meet it inside its trust region (a step in ``a`` of at most
+    ``solver.sqp_trust``): every QP fails, the trust region only shrinks, and the solve
+    ends at ``max_iterations`` (the IPOPT fallback, often past the deadline). The cap is an
+    IDM rollout from ``u_prev`` within eq. (8)-(9)
+    (:func:`muacp.planning.reference.following_speed`), so the lower of the two
+    acceleration sequences is within them as well and the clipping changes nothing."""
+    (a_lo, _), (a_hi, _) = input_bounds(spec.limits)
+    rate = float(rate_bounds(spec.limits, spec.dt)[0])
+    cap_accel = np.diff(np.asarray(v_cap, float)) / spec.dt
+    out = np.array(held, float)
+    last = float(u_prev[0])
+    for k in range(len(out)):
+        a = min(float(out[k, 0]), float(cap_accel[k]))
+        a = min(max(a, last - rate, a_lo), last + rate, a_hi)
+        out[k, 0] = last = a
+    return out
