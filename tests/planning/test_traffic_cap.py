@@ -119,3 +119,40 @@ def test_a_first_solve_behind_a_slower_car_is_the_fast_paths():
     sol = result.solution
     assert sol.success and sol.iterations <= 4
     assert np.all(sol.states[1:, 3] <= cap[1:] + 0.05 + 1e-6)
+
+
+def _following_speed_by_clip_command(v0, a0, v_des, gap, lead_v, n1, dt, limits):
+    """The cap's rollout with the limits of eq. (8)-(9) applied by ``clip_command`` (the
+    reference the scalar loop of ``following_speed`` must match bit for bit)."""
+    from muacp.models.limits import clip_command
+
+    v = np.empty(n1)
+    v[0] = v0
+    a = a0
+    for k in range(1, n1):
+        wanted = idm_acceleration(v[k - 1], v_des, gap, lead_v, limits)
+        a = float(clip_command(np.array([wanted, 0.0]), limits, np.array([a, 0.0]), dt)[0])
+        v[k] = max(v[k - 1] + a * dt, 0.0)
+        gap += (lead_v - 0.5 * (v[k] + v[k - 1])) * dt
+    return v
+
+
+def test_following_speed_is_clip_commands_rollout_bit_for_bit():
+    rng = np.random.default_rng(7)
+    for _ in range(2000):
+        lim = Limits(
+            a_min=-rng.uniform(2.0, 9.0),
+            a_max=rng.uniform(1.0, 4.0),
+            da_max=rng.uniform(0.05, 1.0),
+        )
+        args = (
+            rng.uniform(0.0, 30.0),  # v0
+            rng.uniform(lim.a_min - 1.0, lim.a_max + 1.0),  # a0, outside the range too
+            rng.uniform(0.0, 35.0),  # v_des
+            rng.choice([rng.uniform(-2.0, 80.0), np.inf]),  # gap
+            rng.uniform(0.0, 30.0),  # lead_v
+            int(rng.integers(2, 40)),
+            float(rng.choice([0.05, 0.1])),
+            lim,
+        )
+        assert np.array_equal(following_speed(*args), _following_speed_by_clip_command(*args))

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from muacp.config import PlannerSettings
-from muacp.models.limits import Limits, clip_command
+from muacp.models.limits import Limits
 from muacp.models.prediction import idm_acceleration
 from muacp.models.vehicle import VehicleGeometry
 
@@ -252,7 +252,9 @@ def following_speed(
     a = a0
     for k in range(1, n1):
         wanted = idm_acceleration(v[k - 1], v_des, gap, lead_v, limits)
-        a = float(clip_command(np.array([wanted, 0.0]), limits, np.array([a, 0.0]), dt)[0])
+        # clip_command's acceleration, in scalars: the rate around a, then the range
+        a = min(max(wanted, a - limits.da_max), a + limits.da_max)
+        a = float(min(max(a, limits.a_min), limits.a_max))
         v[k] = max(v[k - 1] + a * dt, 0.0)
         gap += (lead_v - 0.5 * (v[k] + v[k - 1])) * dt
     return v

@@ -129,7 +129,9 @@ def pure_pursuit(
 class Scene:
     """Every vehicle at the start of a step as the drivers see it, per lane: whether each
     body occupies the lane (reaches :data:`LANE_INTRUSION` into it), its position and speed
-    along the lane's direction. Built once a step; every driver's searches read it."""
+    along the lane's direction. Built once a step, with every body's nearest neighbour
+    ahead and behind in every lane and the vehicles merging towards each lane in front of
+    it (one array operation over all pairs); every driver's searches read it."""
 
     def __init__(self, road, bodies: list[_Body]) -> None:
         self.road = road
@@ -152,20 +154,54 @@ class Scene:
         self.speed = z[:, 3:4] * np.cos(rel)  # (B, L)
         self.y = z[:, 1]
         self.lateral = z[:, 3:4] * np.sin(rel) * direction[None, :]  # (B, L) to its left
+        # every pair at once: ds[l, i, j] = along[j, l] - along[i, l]
+        along = self.along.T
+        self.ds = along[:, None, :] - along[:, :, None]  # (L, B, B)
+        other = ~np.eye(len(bodies), dtype=bool)
+        bumper = 0.5 * (self.length[:, None] + self.length[None, :])  # (B, B)
+        occupying = self.occupied.T[:, None, :]  # (L, 1, B): body j in lane l
+        self._nearest = {
+            ahead: self._nearest_of(occupying & (ds > 0.0) & other, ds - bumper)
+            for ahead, ds in ((True, self.ds), (False, -self.ds))
+        }
+        # bodies beside a lane (not in it, within 1.5 lane widths) moving towards it
+        offset = self.y[:, None] - centre[None, :]  # (B, L)
+        towards = -np.sign(offset) * self.lateral  # lateral speed towards the lane
+        beside = (
+            ~self.occupied & (np.abs(offset) <= 1.5 * road.lane_width) & (towards > INTENT_SPEED)
+        )
+        self.merging = beside.T[:, None, :] & (self.ds > 0.0) & other  # (L, B, B)
+        self._any_merging = self.merging.any(axis=2).tolist()  # (L, B)
+
+    def _nearest_of(self, mask: np.ndarray, gaps: np.ndarray) -> list[list]:
+        """Per lane and body, ``(gap, speed, index)`` of the nearest body among ``mask``
+        ``(L, B, B)`` by bumper gap ``gaps`` (the first of equal ones), None: none."""
+        gap = np.where(mask, gaps, np.inf)
+        j = np.argmin(gap, axis=2)  # (L, B)
+        found = mask.any(axis=2).tolist()
+        best = np.take_along_axis(gap, j[..., None], axis=2)[..., 0].tolist()
+        speed = np.take_along_axis(self.speed.T, j, axis=1).tolist()  # speed[j, l]
+        j = j.tolist()
+        return [
+            [
+                (best[lane][i], speed[lane][i], j[lane][i]) if found[lane][i] else None
+                for i in range(len(self.bodies))
+            ]
+            for lane in range(len(j))
+        ]
 
     def neighbour(self, i: int, lane: int, ahead: bool) -> tuple[float, float, int] | None:
         """Bumper gap [m], speed along the lane [m/s] and index of the nearest vehicle
         ahead of (or behind) vehicle ``i`` among those occupying ``lane``; None: none."""
-        ds = self.along[:, lane] - self.along[i, lane]
-        if not ahead:
-            ds = -ds
-        mask = self.occupied[:, lane] & (ds > 0.0)
-        mask[i] = False
-        if not mask.any():
-            return None
-        gap = np.where(mask, ds - 0.5 * (self.length[i] + self.length), np.inf)
-        j = int(np.argmin(gap))
-        return float(gap[j]), float(self.speed[j, lane]), j
+        return self._nearest[ahead][lane][i]
+
+    def merging_ahead(self, i: int, lane: int) -> np.ndarray:
+        """Indices of the vehicles ahead of vehicle ``i`` (along ``lane``) that are beside
+        ``lane``, within 1.5 lane widths of its centre, and move towards it faster than
+        :data:`INTENT_SPEED`."""
+        if not self._any_merging[lane][i]:
+            return np.zeros(0, int)
+        return np.flatnonzero(self.merging[lane, i])
 
 
 class HumanTraffic:
@@ -177,6 +213,12 @@ class HumanTraffic:
         self.drivers = {s.id: _Driver(s, np.array(s.state, float), s.lane, s.lane) for s in starts}
         self.contacts: list[tuple[str, str, float]] = []
         self._touching: set[tuple[str, str]] = set()
+        lanes = range(self.road.lanes)
+        self._centre = [self.road.lane_centre(k) for k in lanes]
+        self._direction = [self.road.direction(k) for k in lanes]
+        self._size = np.array(
+            [[d.start.geometry.length, d.start.geometry.width] for d in self.drivers.values()]
+        ).reshape(len(self.drivers), 2)
 
     @property
     def geometry(self) -> dict[str, VehicleGeometry]:
@@ -248,19 +290,9 @@ class HumanTraffic:
     def _yield(self, p: DriverParams, me: _Body, lane: int, scene: Scene) -> float:
         """The IDM acceleration towards the merging vehicles it yields to (``inf``: none)."""
         i = scene.index[me.id]
-        offset = scene.y - self.road.lane_centre(lane)
-        towards = -np.sign(offset) * scene.lateral[:, lane]  # lateral speed towards the lane
-        ds = scene.along[:, lane] - scene.along[i, lane]
-        merging = (
-            ~scene.occupied[:, lane]
-            & (np.abs(offset) <= 1.5 * self.road.lane_width)
-            & (towards > INTENT_SPEED)
-            & (ds > 0.0)
-        )
-        merging[i] = False
         out = math.inf
-        for j in np.flatnonzero(merging):
-            gap = float(ds[j] - 0.5 * (me.length + scene.length[j]))
+        for j in scene.merging_ahead(i, lane):
+            gap = float(scene.ds[lane, i, j] - 0.5 * (me.length + scene.length[j]))
             a = self._idm(p, me, (gap, float(scene.speed[j, lane])))
             if a >= -p.politeness * p.decel:
                 out = min(out, a)
@@ -336,50 +368,76 @@ class HumanTraffic:
             d.change_duration = max(progress, 0.2) * d.start.params.lane_change_time
 
     def _reference_y(self, d: _Driver, time: float) -> float:
-        end = self.road.lane_centre(d.target)
+        end = self._centre[d.target]
         if d.target == d.lane:
             return end
         s = (time - d.change_start) / d.change_duration
         return d.change_from_y + (end - d.change_from_y) * quintic(s)
 
     def _steer(self, d: _Driver, time: float) -> float:
-        z, g = d.state, d.start.geometry
+        x, y, phi, v = d.state.tolist()
         if (
             d.target != d.lane
             and time - d.change_start >= d.change_duration
-            and abs(z[1] - self.road.lane_centre(d.target)) < 0.3
+            and abs(y - self._centre[d.target]) < 0.3
         ):
             d.lane = d.target
-        lookahead = max(z[3] * LOOKAHEAD_TIME, MIN_LOOKAHEAD)
-        ahead = lookahead / max(float(z[3]), 1.0)
-        direction = self.road.direction(d.target)
-        target = np.array([z[0] + direction * lookahead, self._reference_y(d, time + ahead)])
-        delta = pure_pursuit(z, target, lookahead, g.wheelbase)
+        lookahead = max(v * LOOKAHEAD_TIME, MIN_LOOKAHEAD)
+        ahead = lookahead / max(v, 1.0)
+        target = (x + self._direction[d.target] * lookahead, self._reference_y(d, time + ahead))
+        delta = pure_pursuit((x, y, phi), target, lookahead, d.start.geometry.wheelbase)
         limit = self.scenario.limits.delta_max
         return min(max(delta, -limit), limit)
 
     def _record_contacts(self, time: float) -> None:
         """Human-human contacts, each pair once per touch (the fleet's are the metrics'):
-        exact footprints for the pairs whose bounding circles meet."""
+        exact footprints for the pairs whose bounding circles meet and that no axis of
+        either box separates by more than :data:`SEPARATION_TOLERANCE`."""
         ids = list(self.drivers)
         if len(ids) < 2:
             return
         z = np.array([self.drivers[i].state for i in ids])
-        size = np.array(
-            [[g.length, g.width] for g in (self.drivers[i].start.geometry for i in ids)]
-        )
+        size = self._size
         radius = 0.5 * np.hypot(size[:, 0], size[:, 1])
         centre = np.hypot(z[:, None, 0] - z[None, :, 0], z[:, None, 1] - z[None, :, 1])
         near = np.triu(centre <= radius[:, None] + radius[None, :], k=1)
+        first, second = np.nonzero(near)
+        keep = ~separated(z[first], size[first], z[second], size[second])
         touching: set[tuple[str, str]] = set()
-        for k, m in zip(*np.nonzero(near), strict=True):
-            first = polygon(*z[k, :3], size[k, 0], size[k, 1])
-            if first.intersects(polygon(*z[m, :3], size[m, 0], size[m, 1])):
+        for k, m in zip(first[keep], second[keep], strict=True):
+            poly = polygon(*z[k, :3], size[k, 0], size[k, 1])
+            if poly.intersects(polygon(*z[m, :3], size[m, 0], size[m, 1])):
                 pair = (ids[k], ids[m])
                 touching.add(pair)
                 if pair not in self._touching:
                     self.contacts.append((ids[k], ids[m], round(time, 9)))
         self._touching = touching
+
+
+SEPARATION_TOLERANCE = 1.0e-6
+"""Least gap along a box's axis [m] that :func:`separated` takes as proof of no contact (far
+above the rounding of the projections)."""
+
+
+def separated(z1: np.ndarray, size1: np.ndarray, z2: np.ndarray, size2: np.ndarray) -> np.ndarray:
+    """Per pair ``(K,)``: whether an axis of one of the two boxes (states ``(K, >=3)``,
+    ``[length, width]`` ``(K, 2)``) separates them by more than
+    :data:`SEPARATION_TOLERANCE` (the separating axis theorem; False proves nothing)."""
+    axes = []
+    for phi in (z1[:, 2], z2[:, 2]):
+        c, s = np.cos(phi), np.sin(phi)
+        axes += [np.stack([c, s], -1), np.stack([-s, c], -1)]
+    d = z2[:, :2] - z1[:, :2]
+    out = np.zeros(len(d), bool)
+    for axis in axes:
+        reach = np.zeros(len(d))
+        for z, size in ((z1, size1), (z2, size2)):
+            c, s = np.cos(z[:, 2]), np.sin(z[:, 2])
+            along = np.abs(c * axis[:, 0] + s * axis[:, 1])
+            across = np.abs(-s * axis[:, 0] + c * axis[:, 1])
+            reach += 0.5 * (size[:, 0] * along + size[:, 1] * across)
+        out |= np.abs(np.sum(d * axis, axis=1)) - reach > SEPARATION_TOLERANCE
+    return out
 
 
 # -- placement ----------------------------------------------------------------------
