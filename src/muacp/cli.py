@@ -897,7 +897,7 @@ def _episode_line(row: dict) -> str:
         f"({row['real_time_factor']:.2f}x real time); CPU {row['cpu_s']:.2f} s "
         f"({row['cpu_real_time_factor']:.2f}x)"
         + (
-            f", {row['cpu_ratio_without_humans']:.2f}x the CPU without them"
+            f", {row['cpu_ratio_without_humans']:.2f}x the CPU without them (solvers' build apart)"
             if "cpu_ratio_without_humans" in row
             else ""
         )

@@ -104,3 +104,36 @@ def test_episode_rows_report_the_largest_planning_call_and_the_backups(monkeypat
     assert (
         row["backups"] == sum(o.backup for o in outs) and row["deadline_backups"] <= row["backups"]
     )
+
+
+def test_the_humans_cpu_ratio_leaves_the_solvers_build_out(monkeypatch):
+    """The run without humans comes second and finds the solvers built: the ratio is the
+    two runs' CPU times without the build (injected process clock: building costs 4 s the
+    first time, 0 after; a run 3 s with the humans, 2 s without)."""
+    from muacp.experiments import bench
+    from muacp.scenario import load_scenario
+
+    now = [0.0]
+    built = []
+
+    def planners(sc):
+        now[0] += 0.0 if built else 4.0
+        built.append(sc)
+        return {}
+
+    def run(self, planners, label):
+        now[0] += 3.0 if self.scenario.traffic.active else 2.0
+        return seen.pop(0)
+
+    seen = []
+    sc = load_scenario("mixed_6", {"steps": 1})
+    for twin in (sc, bench.replace(sc, humans=(), traffic=bench.TrafficSettings())):
+        seen.append(bench.Simulator(twin).run(bench.make_planners(twin), "muacp"))
+    monkeypatch.setattr(bench, "load_scenario", lambda name: sc)
+    monkeypatch.setattr(bench, "make_planners", planners)
+    monkeypatch.setattr(bench.Simulator, "run", run)
+    monkeypatch.setattr(bench.time, "process_time", lambda: now[0])
+    first, second = bench.episode_bench(("mixed_6",))
+    assert (first["build_cpu_s"], first["run_cpu_s"], first["cpu_s"]) == (4.0, 3.0, 7.0)
+    assert (second["build_cpu_s"], second["run_cpu_s"], second["cpu_s"]) == (0.0, 2.0, 2.0)
+    assert first["cpu_ratio_without_humans"] == 1.5  # not 7 / 2

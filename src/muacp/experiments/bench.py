@@ -25,9 +25,11 @@ gap's speed, and the minimum margin slack ``min_t (gap_t - d_min)`` on the groun
 Episode part: wall time (and process CPU time) of whole episodes (``lane_change_6``,
 ``platoon_12``, ``platoon_20``, ``platoon_50``), building the solvers included, against
 simulated time. A scenario with human-driven vehicles (``mixed_6``) also runs without them
-right after (same fleet, same seed), and its row gives the ratio of the two CPU times
-(``cpu_ratio_without_humans``: what the humans cost, their drivers and the fleet's larger
-neighbour sets together).
+right after (same fleet, same seed), and its row gives the ratio of the two runs' CPU times,
+the solvers' build apart (``cpu_ratio_without_humans``: what the humans cost, their drivers
+and the fleet's larger neighbour sets together). The build is left out because solvers are
+built once per spec and process: the second run of a pair finds them built (``build_cpu_s``
+near 0), so a ratio of the whole CPU times charged the build to the humans alone.
 Each row also gives, over every fleet vehicle's planning calls, the p99 and the largest call
 (wall time of the whole call, against ``solver.deadline``) and the backups taken (all, and
 ``backup:deadline``).
@@ -251,8 +253,8 @@ def episode_bench(names=EPISODES, progress=None) -> list[dict[str, Any]]:
             alone = replace(sc, humans=(), traffic=TrafficSettings())
             twins.append((f"{name} without humans", alone))
         timed = [_episode_row(label, scenario) for label, scenario in twins]
-        if len(timed) == 2:
-            timed[0]["cpu_ratio_without_humans"] = timed[0]["cpu_s"] / timed[1]["cpu_s"]
+        if len(timed) == 2:  # the runs alone: the second finds the solvers built
+            timed[0]["cpu_ratio_without_humans"] = timed[0]["run_cpu_s"] / timed[1]["run_cpu_s"]
         for row in timed:
             rows.append(row)
             if progress:
@@ -264,7 +266,7 @@ def _episode_row(name: str, sc: Scenario) -> dict[str, Any]:
     """One timed episode of ``sc`` (its solvers' build included)."""
     start, cpu_start = time.perf_counter(), time.process_time()
     planners = make_planners(sc)
-    build = time.perf_counter() - start
+    build, build_cpu = time.perf_counter() - start, time.process_time() - cpu_start
     ep = Simulator(sc).run(planners, "muacp")
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     calls = [v.output for r in ep.records for v in r.vehicles]
@@ -280,6 +282,8 @@ def _episode_row(name: str, sc: Scenario) -> dict[str, Any]:
         "sim_s": len(ep.records) * sc.dt,
         "real_time_factor": wall / (len(ep.records) * sc.dt),
         "cpu_s": cpu,
+        "build_cpu_s": build_cpu,
+        "run_cpu_s": cpu - build_cpu,
         "cpu_real_time_factor": cpu / (len(ep.records) * sc.dt),
         "call_p99_ms": float(np.percentile(call_ms, 99)),
         "call_max_ms": float(call_ms.max()),
