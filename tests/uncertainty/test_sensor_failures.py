@@ -105,3 +105,81 @@ def test_bad_failure_fields_are_named():
         SensorFailures(detection="sometimes")
     with pytest.raises(ValueError, match="false_positives"):
         SensorFailures(false_positives=-1.0)
+
+
+def _crowd(rng: np.random.Generator, n: int) -> tuple[dict, dict]:
+    """``n`` vehicles over 300 m of a three-lane road, some overlapping, a few trucks and
+    one 30 m x 30 m body (the largest allowed), the observer ``v0`` among them."""
+    truth, geometry = {}, {}
+    for k in range(n):
+        truth[f"v{k}"] = np.array(
+            [rng.uniform(-150.0, 150.0), rng.uniform(0.0, 11.1), rng.normal(0.0, 0.2), 15.0]
+        )
+        geometry[f"v{k}"] = TRUCK if rng.random() < 0.15 else CAR
+    geometry[f"v{n - 1}"] = VehicleGeometry(length=30.0, width=30.0, lf=10.0, lr=10.0)
+    return truth, geometry
+
+
+def test_hidden_in_range_is_the_all_pairs_occlusion_of_every_target_in_range():
+    """Leaving out the vehicles too far to hide a target in range changes no number of a
+    target in range, bit for bit (and the others' coupled confidence is 0 anyway)."""
+    from muacp.models.footprint import corners_of
+    from muacp.uncertainty.perception import hidden_fractions, hidden_in_range
+
+    rng = np.random.default_rng(4)
+    checked = hidden = 0
+    for _ in range(30):
+        truth, geometry = _crowd(rng, int(rng.integers(3, 60)))
+        others = [v for v in truth if v != "v0"]
+        boxes = corners_of(
+            np.array([truth[v][:3] for v in others]),
+            np.array([geometry[v].length for v in others]),
+            np.array([geometry[v].width for v in others]),
+        )
+        full = dict(zip(others, hidden_fractions(truth["v0"][:2], boxes).tolist(), strict=True))
+        fast = hidden_in_range("v0", truth, geometry, 60.0)
+        assert fast.keys() == full.keys()
+        for v in others:
+            if np.hypot(*(truth[v][:2] - truth["v0"][:2])) < 60.0:
+                assert fast[v] == full[v]
+                checked += 1
+                hidden += full[v] > 0
+            else:
+                assert fast[v] == 0.0 or np.hypot(*(truth[v][:2] - truth["v0"][:2])) < 61.0
+    assert checked > 150 and hidden > 25
+
+
+def test_failing_coupled_perception_computes_the_occlusion_once_with_the_same_boxes(monkeypatch):
+    """Around the coupled model the wrapper hands it the occlusion it needs itself: the same
+    detections as the model and the wrapper each computing it, one computation a call."""
+    from muacp.uncertainty import perception, sensor_failures
+
+    settings = PerceptionSettings(model="noise", confidence_model="coupled", correlation_time=1.0)
+    failures = SensorFailures(detection="range_occlusion", size_error=0.1, anonymous=True)
+    rng = np.random.default_rng(8)
+    scenes = [_crowd(rng, 40) for _ in range(10)]
+
+    def run():
+        sensor = FailingPerception(NoisePerception(settings), failures, settings.range, ROAD)
+        draws = np.random.default_rng(3)
+        return [sensor.detect("v0", t, g, draws) for t, g in scenes for _ in range(2)]
+
+    calls = []
+    counted = perception.hidden_in_range
+
+    def counting(*args):
+        calls.append(args[0])
+        return counted(*args)
+
+    monkeypatch.setattr(perception, "hidden_in_range", counting)
+    monkeypatch.setattr(sensor_failures, "hidden_in_range", counting)
+    shared = run()
+    assert len(calls) == 20  # once a call
+    monkeypatch.setattr(sensor_failures, "NoisePerception", type("Other", (), {}))
+    separate = run()  # the model computes its own, the wrapper its own
+    assert len(calls) == 60
+    for a, b in zip(shared, separate, strict=True):
+        assert [(d.id, d.length, d.width, d.confidence) for d in a] == [
+            (d.id, d.length, d.width, d.confidence) for d in b
+        ]
+        assert all(np.array_equal(d.state, e.state) for d, e in zip(a, b, strict=True))

@@ -97,7 +97,7 @@ class NoisePerception(Perception):
         rng: np.random.Generator,
     ) -> tuple[Detection, ...]:
         if self.settings.confidence_model == "coupled":
-            return self._detect_coupled(ego, truth, geometry, rng)
+            return self.detect_coupled(ego, truth, geometry, rng)
         out = []
         for vid, z in truth.items():
             if vid == ego:
@@ -111,25 +111,25 @@ class NoisePerception(Perception):
             )
         return tuple(out)
 
-    def _detect_coupled(
+    def detect_coupled(
         self,
         ego: str,
         truth: Mapping[str, np.ndarray],
         geometry: Mapping[str, VehicleGeometry],
         rng: np.random.Generator,
+        hidden: Mapping[str, float] | None = None,
     ) -> tuple[Detection, ...]:
         """Detections whose confidence comes from range and occlusion, and whose deviation
-        scales with ``(1 - rho) / (1 - confidence)``."""
+        scales with ``(1 - rho) / (1 - confidence)``; ``hidden``: each other vehicle's
+        :func:`hidden_in_range` when the caller has it already (a sensor-failure wrapper
+        that needs it too), else computed here."""
         others = [vid for vid in truth if vid != ego]
         origin = np.asarray(truth[ego][:2], dtype=float)
-        boxes = corners_of(
-            np.array([truth[v][:3] for v in others], dtype=float).reshape(-1, 3),
-            np.array([geometry[v].length for v in others], dtype=float),
-            np.array([geometry[v].width for v in others], dtype=float),
-        )
-        hidden = hidden_fractions(origin, boxes)
+        if hidden is None:
+            hidden = hidden_in_range(ego, truth, geometry, self.settings.range)
         out = []
-        for vid, h in zip(others, hidden.tolist(), strict=True):
+        for vid in others:
+            h = hidden[vid]
             z = truth[vid]
             rho = coupled_confidence(
                 float(np.hypot(*(np.asarray(z[:2], float) - origin))), h, self.settings.range
@@ -191,6 +191,48 @@ def hidden_fraction(origin: np.ndarray, target: np.ndarray, blockers: list[np.nd
         [np.asarray(target, float)[None], np.asarray(blockers, float).reshape(-1, 4, 2)]
     )
     return float(hidden_fractions(origin, boxes)[0])
+
+
+OCCLUSION_ROOM = 1.0
+"""Room [m] of :func:`hidden_in_range`: targets this far beyond the range are still computed
+exactly, and blockers that far beyond what can reach them still enter."""
+
+
+def hidden_in_range(
+    ego: str,
+    truth: Mapping[str, np.ndarray],
+    geometry: Mapping[str, VehicleGeometry],
+    max_range: float,
+) -> dict[str, float]:
+    """:func:`hidden_fractions` of every vehicle but ``ego`` seen from ``ego``'s centre, for
+    those within ``max_range`` (plus :data:`OCCLUSION_ROOM`); 0 for the others, whose
+    coupled confidence and detection probability are 0 whatever they hide.
+
+    Only vehicles that can hide a target in range enter: a blocker must be nearer than the
+    target's far corner, so its centre lies within ``max_range`` plus the half diagonals of
+    both bodies. A vehicle beyond that is never in front of such a target, nor touches it,
+    so leaving it out changes no number of theirs (each target's hidden bearings are the
+    union over the blockers in front of it, in the same order), and the all-pairs
+    computation costs the square of the vehicles near the observer instead of all."""
+    others = [vid for vid in truth if vid != ego]
+    out = dict.fromkeys(others, 0.0)
+    if len(others) < 2:
+        return out
+    origin = np.asarray(truth[ego][:2], dtype=float)
+    states = np.array([truth[v][:3] for v in others], dtype=float).reshape(-1, 3)
+    length = np.array([geometry[v].length for v in others], dtype=float)
+    width = np.array([geometry[v].width for v in others], dtype=float)
+    distance = np.hypot(states[:, 0] - origin[0], states[:, 1] - origin[1])
+    targets = distance < max_range + OCCLUSION_ROOM
+    if not targets.any():
+        return out
+    reach = max_range + OCCLUSION_ROOM + float(np.hypot(length, width).max()) + OCCLUSION_ROOM
+    near = np.flatnonzero(distance <= reach)
+    hidden = hidden_fractions(origin, corners_of(states[near], length[near], width[near]))
+    for k, h in zip(near.tolist(), hidden.tolist(), strict=True):
+        if targets[k]:
+            out[others[k]] = h
+    return out
 
 
 def hidden_fractions(origin: np.ndarray, boxes: np.ndarray) -> np.ndarray:

@@ -7,8 +7,9 @@ order, drawing from the perception stream after the model itself:
 * **misses** (``detection: range_occlusion``): each detection survives with probability
   ``p_d = detect_max (1 - hidden) max(0, 1 - (r / range)^2)`` (:func:`detection_probability`),
   ``hidden`` the occluded share of the target's angular extent seen from the observer's
-  centre (:func:`muacp.uncertainty.perception.hidden_fractions`, the coupled model's
-  occlusion) and ``r`` the centre distance: a car fully behind others, or beyond range, is
+  centre (:func:`muacp.uncertainty.perception.hidden_in_range`, the coupled model's
+  occlusion, computed once for both when the wrapped model is the coupled one) and ``r``
+  the centre distance: a car fully behind others, or beyond range, is
   not reported at all (the idealised models report it, with a larger error);
 * **box sizes**: length and width each multiplied by ``1 + U[-e, e]``;
 * **false positives**: ``Poisson(lambda)`` ghost boxes per observer and step, uniformly
@@ -30,11 +31,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from muacp.models.footprint import corners_of
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
 from muacp.sensing import Detection, Perception
-from muacp.uncertainty.perception import hidden_fractions
+from muacp.uncertainty.perception import NoisePerception, hidden_in_range
 from muacp.uncertainty.settings import SensorFailures
 
 GHOST = VehicleGeometry()
@@ -45,11 +45,6 @@ GHOST_SPEED = 3.0
 """Half range of a false positive's speed around the observer's [m/s]."""
 GHOST_MIN_RANGE = 5.0
 """Nearest a false positive appears to its observer [m]."""
-BLOCKER_REACH = 35.0
-"""How far beyond the range a vehicle's centre may lie and still hide a target within it:
-a blocker must be nearer than the target's far side, so its centre lies within the range
-plus the half diagonals of both bodies (at most 15 m each, bodies being at most 30 m
-long), with room [m]."""
 
 
 def detection_probability(
@@ -83,10 +78,21 @@ class FailingPerception(Perception):
         geometry: Mapping[str, VehicleGeometry],
         rng: np.random.Generator,
     ) -> tuple[Detection, ...]:
-        out = list(self.inner.detect(ego, truth, geometry, rng))
         f = self.failures
-        if f.detection == "range_occlusion" and out:
-            p = self._probabilities(ego, truth, geometry, [d.id for d in out])
+        misses = f.detection == "range_occlusion"
+        hidden = hidden_in_range(ego, truth, geometry, self.range) if misses else None
+        inner = self.inner
+        if (
+            hidden is not None
+            and isinstance(inner, NoisePerception)
+            and inner.settings.confidence_model == "coupled"
+            and inner.settings.range == self.range
+        ):  # the coupled model's own occlusion, computed once for both
+            out = list(inner.detect_coupled(ego, truth, geometry, rng, hidden))
+        else:
+            out = list(inner.detect(ego, truth, geometry, rng))
+        if misses and out:
+            p = self._probabilities(ego, truth, hidden, [d.id for d in out])
             keep = rng.random(len(out)) < p
             out = [d for d, k in zip(out, keep, strict=True) if k]
         if f.size_error > 0 and out:
@@ -102,21 +108,16 @@ class FailingPerception(Perception):
             out = [replace(out[int(j)], id=f"d{k}") for k, j in enumerate(order)]
         return tuple(out)
 
-    def _probabilities(self, ego, truth, geometry, ids: list[str]) -> np.ndarray:
-        """``p_d`` of each target in ``ids``, from its true position (every vehicle but the
-        observer occludes; only those within ``range`` plus :data:`BLOCKER_REACH` can hide
-        a target within range, and a target beyond range has ``p_d = 0`` anyway)."""
+    def _probabilities(
+        self, ego: str, truth: Mapping[str, np.ndarray], hidden: Mapping[str, float], ids
+    ) -> np.ndarray:
+        """``p_d`` of each target in ``ids``, from its true position and its hidden share
+        (``hidden``: :func:`muacp.uncertainty.perception.hidden_in_range`, every vehicle but
+        the observer occluding; a target beyond range has ``p_d = 0`` anyway)."""
         origin = np.asarray(truth[ego][:2], dtype=float)
         others = [vid for vid in truth if vid != ego]
         centres = np.array([truth[v][:2] for v in others], dtype=float).reshape(-1, 2)
         distance = dict(zip(others, np.hypot(*(centres - origin).T).tolist(), strict=True))
-        near = [v for v in others if distance[v] <= self.range + BLOCKER_REACH]
-        boxes = corners_of(
-            np.array([truth[v][:3] for v in near], dtype=float).reshape(-1, 3),
-            np.array([geometry[v].length for v in near], dtype=float),
-            np.array([geometry[v].width for v in near], dtype=float),
-        )
-        hidden = dict(zip(near, hidden_fractions(origin, boxes).tolist(), strict=True))
         out = np.zeros(len(ids))
         for k, vid in enumerate(ids):
             if vid not in truth:  # a box of no real vehicle (a ghost of the model): kept
