@@ -89,19 +89,21 @@ def test_capped_guess_meets_the_cap_within_the_input_limits():
     n, lim, dt = spec.horizon, spec.limits, spec.dt
     held = np.repeat(problem.u_prev[None], n, axis=0)
     caps = speed_caps(lim, problem.v_cap, n)
-    guess = capped_guess(held, problem.v_cap, spec, problem.u_prev)
+    assert (15.0 - caps).max() > 1.0  # the held input (a = 0) breaks the cap by 4 m/s
+    guess = capped_guess(held, problem, spec)
     v = 15.0 + dt * np.cumsum(guess[:, 0])
-    assert np.all(v <= caps + 1e-9)  # the held input (a = 0) breaks it by up to 4 m/s
-    assert (15.0 - caps).max() > 1.0
+    assert np.all(v <= caps + 1e-9)
     a = np.concatenate([[0.0], guess[:, 0]])
     assert np.all(np.abs(np.diff(a)) <= lim.da_max + 1e-12)  # eq. (9)
     assert np.all((guess[:, 0] >= lim.a_min) & (guess[:, 0] <= lim.a_max))  # eq. (8)
     assert np.array_equal(guess[:, 1], held[:, 1])  # steering untouched
-    # the IDM cap's own accelerations (rate limited from u_prev) meet it as well: the guess
-    # never brakes harder than the cap itself does
+    # never brakes harder than the IDM cap itself (its accelerations meet it already)
     assert np.all(guess[:, 0] >= np.diff(cap) / dt - 1e-9)
-    free = capped_guess(held, np.full(n + 1, 30.0), spec, problem.u_prev)
-    assert np.array_equal(free, held)  # a loose cap leaves the held input
+    # a guess that keeps under the cap is the guess itself
+    slow = np.column_stack([np.full(n, -4.0), np.full(n, 0.01)])
+    assert capped_guess(slow, problem, spec) is slow
+    free = replace(problem, v_cap=np.full(n + 1, 30.0))
+    assert capped_guess(held, free, spec) is held
 
 
 def test_a_first_solve_behind_a_slower_car_is_the_fast_paths():
@@ -119,6 +121,26 @@ def test_a_first_solve_behind_a_slower_car_is_the_fast_paths():
     sol = result.solution
     assert sol.success and sol.iterations <= 4
     assert np.all(sol.states[1:, 3] <= cap[1:] + 0.05 + 1e-6)
+
+
+def test_a_car_ahead_that_appears_does_not_fail_the_fast_path():
+    """The last plan, made before the car ahead was known (a track confirmed this step),
+    cruises at 15 m/s: shifted, it breaks the new speed cap as the held input does
+    (``mixed_6`` with anonymous boxes: five vehicles' fast paths failed at step 1)."""
+    from muacp.config import SolverSettings
+    from muacp.planning.chain import SolverChain
+    from muacp.planning.problem import MPCSolution
+
+    spec, problem, cap = _cold_problem_behind(8.0, 9.0)
+    n = spec.horizon
+    chain = SolverChain(spec, SolverSettings(deadline=None))
+    cruise = np.zeros((n + 1, 4))
+    cruise[:, 3] = 15.0
+    chain.remember(MPCSolution(cruise, np.zeros((n, 2)), True, "converged", 2, 1.0), False)
+    result = chain.solve(problem, (True,) + (False,) * (spec.slots - 1))
+    assert result.solver == "fast" and not result.fallback
+    assert result.solution.success
+    assert np.all(result.solution.states[1:, 3] <= cap[1:] + 0.05 + 1e-6)
 
 
 def _following_speed_by_clip_command(v0, a0, v_des, gap, lead_v, n1, dt, limits):

@@ -41,6 +41,7 @@ from muacp.planning.problem import (
     MPCSpec,
     input_bounds,
     rate_bounds,
+    speed_caps,
 )
 from muacp.planning.sqp import DEADLINE, FastMPC
 
@@ -161,40 +162,44 @@ class SolverChain:
         return WarmStart(self.mpc.pack(states, inputs, gam, mu))
 
     def _input_guess(self, problem: MPCProblem) -> np.ndarray:
-        """``(N, 2)``: the last plan's inputs shifted one step, else ``u_prev`` held, its
-        acceleration lowered where the speed cap behind traffic needs it
+        """``(N, 2)``: the last plan's inputs shifted one step, else ``u_prev`` held; when
+        that breaks the speed cap behind traffic, its accelerations lowered to the cap's
         (:func:`capped_guess`)."""
         n = self.spec.horizon
         if self._last_inputs is not None and len(self._last_inputs) == n:
-            return np.vstack([self._last_inputs[1:], self._last_inputs[-1:]])
-        held = np.repeat(np.asarray(problem.u_prev, float)[None], n, axis=0)
+            guess = np.vstack([self._last_inputs[1:], self._last_inputs[-1:]])
+        else:
+            guess = np.repeat(np.asarray(problem.u_prev, float)[None], n, axis=0)
         if problem.v_cap is None:
-            return held
-        return capped_guess(held, problem.v_cap, self.spec, problem.u_prev)
+            return guess
+        return capped_guess(guess, problem, self.spec)
 
 
-def capped_guess(
-    held: np.ndarray, v_cap: np.ndarray, spec: MPCSpec, u_prev: np.ndarray
-) -> np.ndarray:
-    """The held inputs ``(N, 2)`` with each acceleration lowered to the speed cap's own,
-    ``(v_cap[k+1] - v_cap[k]) / dt`` (``v_cap`` ``(N+1,)``, from the ego's speed plus a
-    constant tolerance), then kept within the ranges and rates of eq. (8)-(9) from
-    ``u_prev``'s acceleration: the speeds rolled out (``v_{k+1} = v_k + a_k dt``) stay
-    below the cap.
+def capped_guess(guess: np.ndarray, problem: MPCProblem, spec: MPCSpec) -> np.ndarray:
+    """The input guess ``(N, 2)`` itself when its speeds (``v_{k+1} = v_k + a_k dt`` from
+    the ego's) keep under the problem's speed cap, else with each acceleration lowered to
+    the cap's own, ``(v_cap[k+1] - v_cap[k]) / dt``, and kept within the ranges and rates
+    of eq. (8)-(9) from ``u_prev``'s acceleration.
 
-    Without a last plan the fast path starts from ``u_prev`` held. Behind a slower car (a
-    human, known only by perception) the speed cap then binds on nearly every step, and
-    the first QP cannot meet it inside its trust region (a step in ``a`` of at most
-    ``solver.sqp_trust``): every QP fails, the trust region only shrinks, and the solve
-    ends at ``max_iterations`` (the IPOPT fallback, often past the deadline). The cap is an
-    IDM rollout from ``u_prev`` within eq. (8)-(9)
+    A guess that breaks the cap (a plan made before the car ahead was known: the first
+    plan, or the last plan when a new track ahead appears) breaks it on nearly every step,
+    by more than the first QP can repair inside its trust region (a step in ``a`` of at
+    most ``solver.sqp_trust``): every QP fails, the trust region only shrinks, and the
+    solve ends at ``max_iterations`` (the IPOPT fallback, often past the deadline). The cap
+    is an IDM rollout from ``u_prev`` within eq. (8)-(9)
     (:func:`muacp.planning.reference.following_speed`), so the lower of the two
-    acceleration sequences is within them as well and the clipping changes nothing."""
+    acceleration sequences meets the cap, and the clipping changes nothing when the guess
+    is within eq. (8)-(9) itself."""
+    dt = spec.dt
+    v_cap = np.asarray(problem.v_cap, float)
+    speeds = float(problem.z0[3]) + dt * np.cumsum(guess[:, 0])
+    if np.all(speeds <= speed_caps(spec.limits, v_cap, len(guess))):
+        return guess
     (a_lo, _), (a_hi, _) = input_bounds(spec.limits)
-    rate = float(rate_bounds(spec.limits, spec.dt)[0])
-    cap_accel = np.diff(np.asarray(v_cap, float)) / spec.dt
-    out = np.array(held, float)
-    last = float(u_prev[0])
+    rate = float(rate_bounds(spec.limits, dt)[0])
+    cap_accel = np.diff(v_cap) / dt
+    out = np.array(guess, float)
+    last = float(problem.u_prev[0])
     for k in range(len(out)):
         a = min(float(out[k, 0]), float(cap_accel[k]))
         a = min(max(a, last - rate, a_lo), last + rate, a_hi)
