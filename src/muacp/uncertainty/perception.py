@@ -83,6 +83,21 @@ class NoisePerception(Perception):
         self._latent[(ego, target)] = fresh
         return self.half_range * erf(fresh / np.sqrt(2.0))
 
+    def deviations(self, ego: str, targets: list[str], rng: np.random.Generator) -> np.ndarray:
+        """This step's ``c_kj`` ``(n, 4)`` of ``ego`` observing each of ``targets``: the
+        draws of :meth:`deviation` target by target, made at once (the same numbers)."""
+        n = len(targets)
+        if self.persistence == 0.0:
+            return rng.uniform(-self.half_range, self.half_range, (n, 4))
+        fresh = rng.standard_normal((n, 4))
+        a = self.persistence
+        for k, target in enumerate(targets):
+            latent = self._latent.get((ego, target))
+            if latent is not None:
+                fresh[k] = a * latent + np.sqrt(1.0 - a * a) * fresh[k]
+            self._latent[(ego, target)] = fresh[k].copy()
+        return self.half_range * erf(fresh / np.sqrt(2.0))
+
     def confidence(self, rng: np.random.Generator) -> float:
         s = self.settings
         if s.confidence_high is None:
@@ -127,15 +142,16 @@ class NoisePerception(Perception):
         origin = np.asarray(truth[ego][:2], dtype=float)
         if hidden is None:
             hidden = hidden_in_range(ego, truth, geometry, self.settings.range)
+        deviation = self.deviations(ego, others, rng)
         out = []
-        for vid in others:
+        for vid, c in zip(others, deviation, strict=True):
             h = hidden[vid]
             z = truth[vid]
             rho = coupled_confidence(
                 float(np.hypot(*(np.asarray(z[:2], float) - origin))), h, self.settings.range
             )
             scale = (1.0 - rho) / (1.0 - self.settings.confidence)
-            state = np.asarray(z, dtype=float) + scale * self.deviation(ego, vid, rng)
+            state = np.asarray(z, dtype=float) + scale * c
             state[3] = max(state[3], 0.0)
             out.append(Detection(vid, state, geometry[vid].length, geometry[vid].width, rho, ego))
         return tuple(out)
