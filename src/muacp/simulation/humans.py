@@ -33,7 +33,7 @@ the fleet's start jitter, and only when there are humans.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -116,9 +116,10 @@ def quintic(s: float) -> float:
 
 
 def pure_pursuit(
-    state: np.ndarray, target: np.ndarray, lookahead: float, wheelbase: float
+    state: Sequence[float], target: Sequence[float], lookahead: float, wheelbase: float
 ) -> float:
-    """Steering angle [rad] that puts the bicycle's arc through ``target`` ``(x, y)``:
+    """Steering angle [rad] that puts the bicycle's arc at ``state`` ``(x, y, phi, ...)``
+    through ``target`` ``(x, y)``:
     ``atan(2 L sin(alpha) / l_d)``, ``alpha`` the bearing of the target from the heading."""
     dx, dy = target[0] - state[0], target[1] - state[1]
     alpha = math.atan2(dy, dx) - state[2]
