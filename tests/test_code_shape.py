@@ -12,7 +12,7 @@ from pathlib import Path
 SRC = Path(__file__).resolve().parents[1] / "src" / "muacp"
 MAX_LINES = 80
 MAX_PARAMS = 8
-EXEMPT = {("cli.py", "build_parser")}
+EXEMPT = {("cli/parser.py", "build_parser")}
 
 
 def _functions():

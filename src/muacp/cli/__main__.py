@@ -1,0 +1,7 @@
+"""``python -m muacp.cli``."""
+
+import sys
+
+from muacp.cli import main
+
+sys.exit(main())
