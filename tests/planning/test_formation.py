@@ -243,3 +243,21 @@ def test_an_fv_that_waited_behind_a_later_slot_takes_that_slot():
     # it goes on down the order while the next one is in the lane ahead of it
     f3_ahead = Member("f3", 49.0, 20.0, 4.5, 1)
     assert yield_slots(order, [f1, f2, f3_ahead], 1, {"f1": 3.0}, 2.5) == ("f2", "f3", "f1")
+
+
+def test_the_braking_term_applies_to_traffic_not_to_the_fleet() -> None:
+    """A car closing from behind at 16 m/s on an ego at 12 m/s, 14 m back: the fixed
+    0.4 s time gap leaves room (2 + 0.4 * 16 = 8.4 m), the braking-distance term does not
+    ((16^2 - 12^2) / (2 * 4) = 14 m more). A fleet member keeps its own headway and follows
+    its plan: only the time gap applies to it."""
+    from muacp.planning.formation import Acceptance, LaneOccupant
+
+    steps = np.arange(5) * 0.05
+    ego = np.column_stack([12.0 * steps, np.zeros(5), np.zeros(5), np.full(5, 12.0)])
+    car = np.column_stack([-14.0 + 16.0 * steps, np.zeros(5), np.zeros(5), np.full(5, 16.0)])
+    rss = Acceptance(2.0, 0.4, brake=4.0, headway=0.3)
+    traffic = LaneOccupant(car, 4.5, 0.0)
+    member = LaneOccupant(car, 4.5, 0.0, cooperative=True)
+    assert not gap_is_open(ego[:, 0], ego[:, 3], 4.5, [traffic], rss)
+    assert gap_is_open(ego[:, 0], ego[:, 3], 4.5, [member], rss)
+    assert gap_is_open(ego[:, 0], ego[:, 3], 4.5, [traffic], Acceptance(2.0, 0.4))

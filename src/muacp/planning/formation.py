@@ -35,7 +35,7 @@ frame (:mod:`muacp.models.frames`), run by each fleet's LV and broadcast over V2
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -186,11 +186,15 @@ class LaneOccupant:
     :param states: predicted states ``(K, 4)`` on the ego's steps ``0..K-1``
     :param length: body length [m]
     :param margin: safety margin the ego keeps to it [m] (eq. 21)
+    :param cooperative: a member of the ego's fleet: it broadcasts its plan and keeps its
+        own headway rows, so the rule's braking-distance term (for vehicles that do not
+        coordinate) does not apply to it (:func:`gap_is_open`)
     """
 
     states: np.ndarray
     length: float
     margin: float
+    cooperative: bool = False
 
 
 def acceptance_gap(
@@ -247,7 +251,10 @@ def gap_is_open(
     rule: Acceptance,
 ) -> bool:
     """Gap acceptance: every occupant keeps a bumper gap of at least
-    :func:`acceptance_gap` to the ego at every predicted step, behind or in front of it.
+    :func:`acceptance_gap` to the ego at every predicted step, behind or in front of it; for
+    a fleet member (``cooperative``) without the braking-distance term, the fixed time gap:
+    it follows a broadcast plan and keeps its own headway, while the term covers vehicles
+    that do not coordinate (human drivers, recorded and outside traffic).
 
     :param ego_x: the ego's predicted positions ``(K,)`` [m]
     :param ego_speed: its predicted speeds ``(K,)`` [m/s]
@@ -255,14 +262,16 @@ def gap_is_open(
     :param occupants: the vehicles in the lanes it would cross or enter
     :param rule: the acceptance rule
     """
+    plain = replace(rule, brake=None)
     for occ in occupants:
+        need = plain.need if occ.cooperative else rule.need
         k = min(len(ego_x), len(occ.states))
         dx = occ.states[:k, 0] - ego_x[:k]
         bumper = np.abs(dx) - 0.5 * (ego_length + occ.length)
         front = dx >= 0.0
         behind_speed = np.where(front, ego_speed[:k], occ.states[:k, 3])
         front_speed = np.where(front, occ.states[:k, 3], ego_speed[:k])
-        if np.any(bumper < rule.need(behind_speed, front_speed, occ.margin)):
+        if np.any(bumper < need(behind_speed, front_speed, occ.margin)):
             return False
     return True
 
@@ -334,7 +343,7 @@ def merge_is_open(
             continue
         if now and nb.rank is not None and (nb.states[0, 0] > ego_x[0]) != (nb.rank < rank):
             return False
-        occupants.append(LaneOccupant(nb.states, nb.length, nb.margin))
+        occupants.append(LaneOccupant(nb.states, nb.length, nb.margin, nb.rank is not None))
     return gap_is_open(ego_x, ego_speed, length, occupants, rule)
 
 
