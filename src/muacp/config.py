@@ -711,6 +711,11 @@ class Scenario:
                 raise ValueError(f"humans[{k}].id: duplicate id {spec.id!r}")
             humans.add(spec.id)
             self.road.check_lane(spec.lane, f"humans[{k}].lane")
+            end = self.road.end_of(spec.lane)
+            if end is not None and self.road.direction(spec.lane) * (spec.x - end) >= 0:
+                raise ValueError(
+                    f"humans[{k}].x: {spec.x:g} m is past the end of lane {spec.lane} ({end:g} m)"
+                )
             if abs(spec.heading) > self.limits.phi_max:
                 raise ValueError(f"humans[{k}].heading: above limits.phi_max")
         for k, rec in enumerate(self.recorded):
@@ -723,7 +728,7 @@ class Scenario:
                 raise ValueError(f"vehicles[{i}].id: duplicate id {spec.id!r}")
             ids.add(spec.id)
             end = self.road.end_of(spec.lane)
-            if end is not None and spec.x >= end:
+            if end is not None and self.road.direction(spec.lane) * (spec.x - end) >= 0:
                 raise ValueError(
                     f"vehicles[{i}].x: {spec.x:g} m is past the end of lane {spec.lane} ({end:g} m)"
                 )

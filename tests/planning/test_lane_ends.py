@@ -120,3 +120,31 @@ def test_a_lane_that_ends_forces_a_merge_before_its_end():
     assert in_ramp[0] and not in_ramp[-1]
     front = path[in_ramp, 0] + sc.vehicles[ramp].geometry.length / 2
     assert front.max() < 160.0
+
+
+@pytest.mark.slow
+def test_human_drivers_leave_a_lane_before_it_ends_and_never_start_past_it():
+    from muacp.experiments.run import run_episode
+
+    sc = scenario_from_dict(
+        {
+            "name": "ramp_humans",
+            "steps": 200,
+            "road": {"lanes": 3, "lane_ends": [{"lane": 0, "at": 160.0}]},
+            "solver": {"deadline": None},
+            "traffic": {"density": 15.0, "extent": [60.0, 150.0]},
+            "vehicles": [
+                {"id": "lv", "role": "LV", "lane": 1, "x": 40, "v": 20},
+                {"id": "fv1", "role": "FV", "lane": 2, "x": 20, "v": 20},
+                {"id": "h1", "role": "HV", "lane": 0, "x": 60, "v": 18},
+                {"id": "h2", "role": "HV", "lane": 0, "x": 20, "v": 20},
+            ],
+        }
+    )
+    episode, metrics = run_episode(sc, "muacp")
+    assert not metrics.collision and metrics.humans["human_human"] == 0
+    traffic = episode.traffic_states()
+    in_ended = traffic[..., 1] < sc.road.lane_width  # centre in lane 0
+    fronts = traffic[..., 0] + 2.25
+    assert not np.any(in_ended & (fronts > 160.0))
+    assert in_ended[0].sum() >= 2 and in_ended[-1].sum() < in_ended[0].sum()  # some left it

@@ -49,6 +49,7 @@ from muacp.models.driver import (
 )
 from muacp.models.footprint import polygon
 from muacp.models.vehicle import VehicleGeometry, exact_step
+from muacp.planning.lane_ends import CLOSURE_INSET, CLOSURE_LENGTH, closure_states
 
 LANE_INTRUSION = 0.3
 """How far a body must reach into a lane to occupy it (be a leader or follower there) [m]."""
@@ -242,6 +243,9 @@ class HumanTraffic:
             _Body(i, d.state, d.start.geometry.length, d.start.geometry.width)
             for i, d in self.drivers.items()
         ]
+        for lane, state in closure_states(self.road):  # a lane's end: a car that never moves
+            width = self.road.lane_width - 2 * CLOSURE_INSET
+            bodies.append(_Body(f"lane_end:{lane}", state, CLOSURE_LENGTH, width))
         scene = Scene(self.road, bodies)
         commands = {i: self._command(d, scene, time) for i, d in self.drivers.items()}
         dt = self.scenario.dt
@@ -341,6 +345,9 @@ class HumanTraffic:
     def _decide(self, d: _Driver, me: _Body, scene: Scene, time: float) -> None:
         best, choice = d.start.params.threshold, None
         for lane in self._lanes_beside(d.lane):
+            end = self.road.end_of(lane)
+            if end is not None and self.road.direction(lane) * (end - me.state[0]) <= 0.0:
+                continue  # that lane has ended here: no road to change to
             gain = self.mobil(d, me, lane, scene)
             if gain is not None and gain > best:
                 best, choice = gain, lane
@@ -452,8 +459,15 @@ def _fits(
     min_gap: float,
     headway: float,
 ) -> bool:
-    """A car at ``candidate`` keeps the start rules against every placed body."""
+    """A car at ``candidate`` keeps the start rules against every placed body, and starts
+    before the end of its lane (if it ends) by ``min_gap`` at least."""
     direction = road.direction(lane)
+    end = road.end_of(lane)
+    if (
+        end is not None
+        and direction * (end - candidate.state[0]) < 0.5 * candidate.length + min_gap
+    ):
+        return False
     poly = None
     for other, other_lane in placed:
         dx = abs(candidate.state[0] - other.state[0])
