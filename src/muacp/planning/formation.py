@@ -251,9 +251,10 @@ def gap_is_open(
     rule: Acceptance,
 ) -> bool:
     """Gap acceptance: every occupant keeps a bumper gap of at least
-    :func:`acceptance_gap` to the ego at every predicted step, behind or in front of it; for
-    a fleet member (``cooperative``) without the braking-distance term, the fixed time gap:
-    it follows a broadcast plan and keeps its own headway, while the term covers vehicles
+    :func:`acceptance_gap` to the ego at every predicted step, behind or in front of it. For
+    a fleet member (``cooperative``) the braking-distance term only ever lowers what is
+    asked (a gap that opens), never raises it above the fixed time gap: the member follows a
+    broadcast plan and keeps its own headway, while the term's extra room covers vehicles
     that do not coordinate (human drivers, recorded and outside traffic).
 
     :param ego_x: the ego's predicted positions ``(K,)`` [m]
@@ -263,8 +264,14 @@ def gap_is_open(
     :param rule: the acceptance rule
     """
     plain = replace(rule, brake=None)
+
+    def relaxed(v_behind: np.ndarray, v_front: np.ndarray, margin: float) -> np.ndarray:
+        return np.minimum(
+            rule.need(v_behind, v_front, margin), plain.need(v_behind, v_front, margin)
+        )
+
     for occ in occupants:
-        need = plain.need if occ.cooperative else rule.need
+        need = relaxed if occ.cooperative else rule.need
         k = min(len(ego_x), len(occ.states))
         dx = occ.states[:k, 0] - ego_x[:k]
         bumper = np.abs(dx) - 0.5 * (ego_length + occ.length)
