@@ -143,9 +143,21 @@ def _costs(cr: Any, problems: Any, solution: Any) -> dict[str, float]:
     return out
 
 
+def checker_available() -> bool:
+    """commonroad-drivability-checker, which checks a solution, is installed."""
+    import importlib.util
+
+    return importlib.util.find_spec("commonroad_dc") is not None
+
+
 def solution_writer(xml: Path) -> Callable[[Path], object]:
     """A writer for :func:`muacp.experiments.outputs.write_run`'s ``extra``: the checked
-    solution of benchmark ``xml`` into the run folder and ``result.json`` (``commonroad``)."""
+    solution of benchmark ``xml`` into the run folder and ``result.json`` (``commonroad``);
+    without the checker, ``commonroad`` says so and nothing is checked."""
+    if not checker_available():
+        log.warning("no CommonRoad solution check: commonroad-drivability-checker is missing")
+        note = {"error": "commonroad-drivability-checker is not installed: no solution check"}
+        return lambda run_dir: _update_result(Path(run_dir), {"commonroad": note})
 
     def write(run_dir: Path) -> dict[str, Any]:
         values = check_solution(Path(xml), Path(run_dir))
