@@ -162,3 +162,15 @@ def test_a_junction_is_refused_with_one_line():
     ramp = lanelet(3, (60.0, -20.0), (120.0, -3.6))  # joins from the right, outside the road
     ok, _, _ = curved_road_of(LaneletNetwork.create_from_lanelet_list([road, ramp]), [50.0, 1.75])
     assert ok.lanes == 1
+
+
+def test_without_the_checker_the_result_says_the_solution_was_not_checked(tmp_path, monkeypatch):
+    import json
+
+    from muacp.adapters import commonroad_solution
+
+    monkeypatch.setattr(commonroad_solution, "checker_available", lambda: False)
+    (tmp_path / "result.json").write_text(json.dumps({"success": True}))
+    commonroad_solution.solution_writer(US101)(tmp_path)
+    block = json.loads((tmp_path / "result.json").read_text())["commonroad"]
+    assert "not installed" in block["error"] and "feasible" not in block
