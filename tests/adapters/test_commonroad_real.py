@@ -174,3 +174,14 @@ def test_without_the_checker_the_result_says_the_solution_was_not_checked(tmp_pa
     commonroad_solution.solution_writer(US101)(tmp_path)
     block = json.loads((tmp_path / "result.json").read_text())["commonroad"]
     assert "not installed" in block["error"] and "feasible" not in block
+
+
+def test_import_writes_a_scenario_with_its_fleet_and_recorded_traffic(tmp_path):
+    from muacp.cli import main
+    from muacp.scenario import load_scenario
+
+    out = tmp_path / "a9.yaml"
+    assert main(["import", "commonroad", str(A9), "--fleet", "2", "-o", str(out), "-q"]) == 0
+    sc = load_scenario(out)
+    assert len(sc.vehicles) == 2 and len(sc.recorded) == 8 and sc.road.curved
+    assert sc.road.path.smoothing == pytest.approx(0.05)
