@@ -98,7 +98,7 @@ def test_bad_segments_are_refused():
 
 def test_a_road_wider_than_its_tightest_bend_is_refused():
     tight = RoadPath(segments=(Segment(50.0), Segment(30.0, 1.0 / 12.0)))
-    with pytest.raises(ValueError, match="^road.path: .*folds the frame"):
+    with pytest.raises(ValueError, match="^path: .*folds the frame"):
         Road(lanes=4, lane_width=3.5, path=tight)
     assert Road(lanes=2, lane_width=3.5, path=tight).curved
 
@@ -134,3 +134,33 @@ def test_reference_path_samples_start_at_the_extension():
     assert line.s[0] < 0.0 < line.length < line.s[-1]
     assert line.point(0.0) == pytest.approx([5.0, -2.0])
     assert line.heading(5.0) == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize(
+    ("block", "field"),
+    [
+        ({"road": {"path": {}}}, r"^road\.path\.segments: give either"),
+        ({"road": {"path": {"points": [[0, 0]]}}}, r"^road\.path\.points: needs 2"),
+        (
+            {"road": {"path": {"segments": [{"length": 50}, {"length": 30, "curvature": 0.09}]}}},
+            r"^road\.path: the road reaches 11\.1 m",
+        ),
+        ({"road": {"lane_ends": [{"lane": 9, "at": 5}]}}, r"^road\.lane_ends\[0\]\.lane: "),
+        ({"recorded": [{"id": "r", "states": []}]}, r"^recorded\[0\]\.states: needs 1"),
+        ({"replay": {"mode": "fast"}}, r"^replay\.mode: must be one of replay, reactive"),
+    ],
+)
+def test_a_bad_road_or_record_is_one_line_naming_its_field(block, field):
+    from muacp.scenario import ScenarioError, scenario_from_dict
+
+    data = {
+        "name": "bad",
+        "vehicles": [
+            {"id": "lv", "role": "LV", "lane": 0, "x": 20, "v": 15},
+            {"id": "fv", "role": "FV", "lane": 1, "x": 5, "v": 15},
+        ],
+        **block,
+    }
+    with pytest.raises(ScenarioError, match=field) as caught:
+        scenario_from_dict(data)
+    assert "\n" not in str(caught.value)

@@ -92,17 +92,15 @@ class RoadPath:
         in_range("heading", self.heading, -4 * math.pi, 4 * math.pi, "[rad]")
         in_range("smoothing", self.smoothing, 0.0, 1.0, "[m]")
         if bool(self.segments) == bool(self.points):
-            raise ValueError("path: give either segments or points (exactly one of them)")
+            raise ValueError("segments: give either segments or points (exactly one of them)")
         if self.points:
             if not 2 <= len(self.points) <= MAX_POINTS:
-                raise ValueError(
-                    f"path.points: needs 2 to {MAX_POINTS} points, got {len(self.points)}"
-                )
+                raise ValueError(f"points: needs 2 to {MAX_POINTS} points, got {len(self.points)}")
             pts = np.asarray(self.points, dtype=float)
             if not np.all(np.isfinite(pts)):
-                raise ValueError("path.points: every coordinate must be a finite number")
+                raise ValueError("points: every coordinate must be a finite number")
             if np.any(np.hypot(*np.diff(pts, axis=0).T) < 1e-6):
-                raise ValueError("path.points: two consecutive points coincide")
+                raise ValueError("points: two consecutive points coincide")
 
     @functools.cached_property
     def line(self) -> ReferencePath:
@@ -273,7 +271,7 @@ class ReferencePath:
         k = self.max_curvature()
         if k * d_max >= 0.9:
             raise ValueError(
-                f"road.path: the road reaches {d_max:.1f} m from its reference line, but a "
+                f"path: the road reaches {d_max:.1f} m from its reference line, but a "
                 f"bend of radius {1 / k:.1f} m folds the frame there (needs a radius > "
                 f"{d_max / 0.9:.1f} m)"
             )
