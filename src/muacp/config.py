@@ -24,7 +24,7 @@ from muacp.models.checks import (
 from muacp.models.driver import DriverSettings, DriverSpread
 from muacp.models.limits import Limits
 from muacp.models.road import Road
-from muacp.models.vehicle import VehicleGeometry
+from muacp.models.vehicle import VehicleGeometry, scaled_geometry
 from muacp.uncertainty.faults import FaultSettings
 from muacp.uncertainty.settings import (
     CommunicationSettings,
@@ -417,9 +417,7 @@ class RecordedVehicle:
     @property
     def geometry(self) -> VehicleGeometry:
         """Its body, with axles scaled from muacp's default car by its length."""
-        base = VehicleGeometry()
-        k = self.length / base.length
-        return VehicleGeometry(self.length, self.width, base.lf * k, base.lr * k)
+        return scaled_geometry(self.length, self.width)
 
 
 REPLAY_MODES = ("replay", "reactive")

@@ -49,7 +49,7 @@ from muacp.config import RecordedVehicle, Scenario, VehicleSpec
 from muacp.models.curvilinear import RoadPath
 from muacp.models.limits import Limits
 from muacp.models.road import Road
-from muacp.models.vehicle import VehicleGeometry
+from muacp.models.vehicle import scaled_geometry
 
 DEFAULT_STEPS = 100
 """Episode length when the file has neither goal times nor obstacle trajectories [steps]."""
@@ -326,12 +326,6 @@ class _Vehicle:
             raise ValueError(f"{self.key}: goal position is not finite")
 
 
-def _geometry(length: float, width: float) -> VehicleGeometry:
-    base = VehicleGeometry()
-    k = length / base.length
-    return VehicleGeometry(length=length, width=width, lf=base.lf * k, lr=base.lr * k)
-
-
 def _exact(value: Any) -> Any:
     """A state's value, or the middle of an uncertain one (a shape's centre, an interval's
     midpoint), as recorded datasets give for some vehicles."""
@@ -516,7 +510,7 @@ def _fleet_specs(road: Road, found: list[_Vehicle], benchmark: bool) -> list[Veh
                     target_lane=None if v.goal is None else road.lane_of(v.goal[1]),
                     y_offset=round(v.y - road.lane_centre(lane), 6),
                     heading=round(math.remainder(v.phi - road.heading(lane), 2 * math.pi), 9),
-                    geometry=_geometry(v.length, v.width),
+                    geometry=scaled_geometry(v.length, v.width),
                 )
             except ValueError as exc:
                 raise ValueError(f"{v.key}: {exc}") from None

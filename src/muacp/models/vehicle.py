@@ -48,6 +48,14 @@ class VehicleGeometry:
         return self.lf + self.lr
 
 
+def scaled_geometry(length: float, width: float) -> VehicleGeometry:
+    """A body of ``length`` and ``width`` [m] with the default car's axles scaled by its
+    length (for vehicles whose axles are not known: recorded and imported ones)."""
+    base = VehicleGeometry()
+    k = length / base.length
+    return VehicleGeometry(length=length, width=width, lf=base.lf * k, lr=base.lr * k)
+
+
 def slip_angle(delta: Any, geometry: VehicleGeometry) -> Any:
     """Side-slip angle ``beta`` [rad] of eq. (1) for steering angle ``delta`` [rad]."""
     m = ops(delta)

@@ -29,10 +29,20 @@ from muacp.models.driver import idm
 from muacp.models.vehicle import VehicleGeometry
 
 
-def recorded_state(record: RecordedVehicle, time: float) -> np.ndarray:
-    """The state ``[x, y, phi, v]`` of ``record`` at ``time`` [s] (module docstring)."""
+def record_array(record: RecordedVehicle) -> np.ndarray:
+    """``record``'s states as a ``(K, 4)`` array, headings unwrapped."""
     states = np.asarray(record.states, dtype=float).reshape(-1, 4)
     states[:, 2] = np.unwrap(states[:, 2])
+    return states
+
+
+def recorded_state(
+    record: RecordedVehicle, time: float, states: np.ndarray | None = None
+) -> np.ndarray:
+    """The state ``[x, y, phi, v]`` of ``record`` at ``time`` [s] (module docstring);
+    ``states``: its :func:`record_array`, when already made."""
+    if states is None:
+        states = record_array(record)
     u = (float(time) - record.start) / record.step
     last = len(states) - 1
     if u <= 0.0 or last == 0:
@@ -66,13 +76,13 @@ def leader_gap(
 
 
 class _Path:
-    """A record's path: offset and heading as functions of its arc length."""
+    """A record's path (its :func:`record_array`): offset and heading as functions of its
+    arc length."""
 
-    def __init__(self, record: RecordedVehicle) -> None:
-        states = np.asarray(record.states, dtype=float).reshape(-1, 4)
+    def __init__(self, states: np.ndarray) -> None:
         self.s = np.maximum.accumulate(states[:, 0])
         self.d = states[:, 1]
-        self.phi = np.unwrap(states[:, 2])
+        self.phi = states[:, 2]  # unwrapped by record_array
 
     def pose(self, s: float) -> tuple[float, float]:
         if len(self.s) == 1:
@@ -91,14 +101,20 @@ class Replay:
         self.settings = settings or ReplaySettings()
         self.reactive = self.settings.mode == "reactive"
         self.geometry: dict[str, VehicleGeometry] = {r.id: r.geometry for r in self.records}
-        self._paths = {r.id: _Path(r) for r in self.records} if self.reactive else {}
-        self._now = {r.id: recorded_state(r, 0.0) for r in self.records}
+        self._arrays = {r.id: record_array(r) for r in self.records}  # made once
+        self._paths = (
+            {r.id: _Path(self._arrays[r.id]) for r in self.records} if self.reactive else {}
+        )
+        self._now = {r.id: self._at(r, 0.0) for r in self.records}
+
+    def _at(self, record: RecordedVehicle, time: float) -> np.ndarray:
+        return recorded_state(record, time, self._arrays[record.id])
 
     def states(self, time: float) -> dict[str, np.ndarray]:
         """Every recorded vehicle's state at ``time`` [s] (reactive: the state it has reached
         by its last :meth:`step`)."""
         if not self.reactive:
-            return {r.id: recorded_state(r, time) for r in self.records}
+            return {r.id: self._at(r, time) for r in self.records}
         return {i: z.copy() for i, z in self._now.items()}
 
     def step(
@@ -119,11 +135,11 @@ class Replay:
         new = {}
         for rec in self.records:
             if time + dt <= rec.start:  # not started: replayed
-                new[rec.id] = recorded_state(rec, time + dt)
+                new[rec.id] = self._at(rec, time + dt)
                 continue
             z = self._now[rec.id]
             g = self.geometry[rec.id]
-            params = self.settings.driver.params(float(recorded_state(rec, time)[3]))
+            params = self.settings.driver.params(float(self._at(rec, time)[3]))
             mine = [o for o in everyone if o[0] is not z]
             gap, v_lead = leader_gap(z, (g.length, g.width), mine)
             a = max(idm(float(z[3]), gap, v_lead, params), -params.max_brake)
