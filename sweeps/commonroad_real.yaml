@@ -1,4 +1,5 @@
-# Real CommonRoad benchmarks (commonroad-io's test files, tests/data/commonroad/) imported
+# Real CommonRoad benchmarks (commonroad-io's test files and the reactive planner's on-ramp
+# example, tests/data/commonroad/) imported
 # with `muacp import commonroad FILE --fleet N` (N = 1: the ego alone; N = 4: the ego and
 # the three recorded vehicles nearest to it). The other recorded vehicles are reactive
 # (their recorded paths at IDM speeds). 20 runs each, with start jitter and the Table I
@@ -11,6 +12,8 @@ scenarios:
   - commonroad/us101_fleet4.yaml
   - commonroad/a9_fleet1.yaml
   - commonroad/a9_fleet4.yaml
+  - commonroad/ramp_fleet1.yaml
+  - commonroad/ramp_fleet4.yaml
 methods: [muacp]
 runs: 20
 seed: 0

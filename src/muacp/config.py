@@ -701,6 +701,17 @@ class Scenario:
         self._check_vehicles()
         self._check_formation_gap()
 
+    def _check_open(self, lane: int, x: float, field_name: str) -> None:
+        """Refuse a start outside the road: past the end or before the start of its lane."""
+        end = self.road.end_of(lane)
+        if end is not None and self.road.direction(lane) * (x - end) >= 0:
+            raise ValueError(f"{field_name}: {x:g} m is past the end of lane {lane} ({end:g} m)")
+        start = self.road.start_of(lane)
+        if start is not None and self.road.direction(lane) * (x - start) < 0:
+            raise ValueError(
+                f"{field_name}: {x:g} m is before the start of lane {lane} ({start:g} m)"
+            )
+
     def _check_vehicles(self) -> None:
         fleet_ids = {v.id for v in self.vehicles}
         humans: set[str] = set()
@@ -709,11 +720,7 @@ class Scenario:
                 raise ValueError(f"humans[{k}].id: duplicate id {spec.id!r}")
             humans.add(spec.id)
             self.road.check_lane(spec.lane, f"humans[{k}].lane")
-            end = self.road.end_of(spec.lane)
-            if end is not None and self.road.direction(spec.lane) * (spec.x - end) >= 0:
-                raise ValueError(
-                    f"humans[{k}].x: {spec.x:g} m is past the end of lane {spec.lane} ({end:g} m)"
-                )
+            self._check_open(spec.lane, spec.x, f"humans[{k}].x")
             if abs(spec.heading) > self.limits.phi_max:
                 raise ValueError(f"humans[{k}].heading: above limits.phi_max")
         for k, rec in enumerate(self.recorded):
@@ -725,12 +732,8 @@ class Scenario:
             if spec.id in ids:
                 raise ValueError(f"vehicles[{i}].id: duplicate id {spec.id!r}")
             ids.add(spec.id)
-            end = self.road.end_of(spec.lane)
-            if end is not None and self.road.direction(spec.lane) * (spec.x - end) >= 0:
-                raise ValueError(
-                    f"vehicles[{i}].x: {spec.x:g} m is past the end of lane {spec.lane} ({end:g} m)"
-                )
             self.road.check_lane(spec.lane, f"vehicles[{i}].lane")
+            self._check_open(spec.lane, spec.x, f"vehicles[{i}].x")
             if spec.target_lane is not None:
                 self.road.check_lane(spec.target_lane, f"vehicles[{i}].target_lane")
                 if self.road.direction(spec.target_lane) != self.road.direction(spec.lane):
@@ -764,6 +767,14 @@ class Scenario:
                 raise ValueError(
                     f"vehicles[{i}].{field_name}: the vehicle's target lane {goal} ends "
                     f"(road.lane_ends); a formation forms in a lane that goes on"
+                )
+            start = self.road.start_of(goal)
+            if start is not None and self.road.direction(goal) * (spec.x - start) < 0:
+                field_name = "target_lane" if spec.target_lane is not None else "lane"
+                raise ValueError(
+                    f"vehicles[{i}].{field_name}: the vehicle's target lane {goal} begins at "
+                    f"{start:g} m, ahead of it (road.lane_starts); a formation forms in a lane "
+                    "that is there"
                 )
         for name, vid in self.faults.vehicle_ids():
             if vid not in ids:

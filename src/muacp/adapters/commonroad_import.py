@@ -19,8 +19,9 @@ step), ``limits.v_max`` raised to the fastest start when above muacp's default.
 
 A network that is not straight is read as a curved road (:func:`curved_road_of`): the
 same-direction lanes beside the lanelet under the first ego's start, followed along their
-successors and predecessors (at a split the straightest branch; lanes that begin beside them,
-on-ramps, are not taken; the road ends where a lane ends or two merge). Its reference line
+successors and predecessors (at a split the straightest branch; the road ends where a lane
+ends or two merge). Lanes that run beside them for a while, an on-ramp's acceleration lane
+or a lane added or dropped, are taken as lanes that begin and end (:func:`_side_lanes`). Its reference line
 is the right edge of the rightmost lane, through points :data:`PATH_STEP` apart; its lane
 width the mean of the lanes' widths, which must lie within ``3 * tolerance`` of each other
 (``description`` says what was read). States are curvilinear there
@@ -48,13 +49,26 @@ import numpy as np
 from muacp.config import RecordedVehicle, Scenario, VehicleSpec
 from muacp.models.curvilinear import RoadPath
 from muacp.models.limits import Limits
-from muacp.models.road import Road
+from muacp.models.road import LaneEnd, LaneStart, Road
 from muacp.models.vehicle import scaled_geometry
 
 DEFAULT_STEPS = 100
 """Episode length when the file has neither goal times nor obstacle trajectories [steps]."""
 MIN_WIDTH = 0.5
 """A lanelet narrower than this is refused [m] (a zero width is a broken file)."""
+SIDE_STEP = 1.0
+"""Spacing of the centre-line points that find lanes beside a curved road [m]."""
+SIDE_TOLERANCE = 0.25
+"""How near a lane's centre, as a share of the lane width, a lanelet's centre line must run
+to count as that lane beside a curved road [-]."""
+SIDE_ANGLE = 0.15
+"""Most a lanelet beside the road may turn from it to count as one of its lanes [rad]."""
+SIDE_GAP = 5.0
+"""Longest gap along a lane beside the road that still counts as one lane [m]."""
+SIDE_MARGIN = 1.0
+"""A lane beside the road that reaches within this of the road's ends is there all along [m]."""
+MAX_SIDE = 2
+"""Most lanes taken beside the carriageway, on each side [-]."""
 PATH_SMOOTHING = 0.05
 """How far (RMS) a curved road's reference line may pass from the lanelets' edge [m]: irons
 out the kinks where lanelets meet."""
@@ -259,19 +273,99 @@ def curved_road_of(
             f"has one lane width (within +-{tolerance} m)"
         )
     edge = np.vstack([np.asarray(lanes[0].right_vertices, float) for lanes in sections])
-    width = float(np.mean(every))
+    width = round(float(np.mean(every)), 4)
     points = np.round(_decimate(edge, PATH_STEP), 6)
     pairs = tuple((float(x), float(y)) for x, y in points)
     path = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
-    road = Road(lanes=len(section), lane_width=round(width, 4), path=path)
     taken = {lane.lanelet_id for lanes in sections for lane in lanes}
+    ego_s = float(path.line.to_frenet(np.array([*np.asarray(start, float), 0.0]))[0])
+    side = _side_lanes(
+        network, path, len(section), width, SIDE_TOLERANCE * width, taken, ego_s
+    )
+    right = sum(1 for slot, *_ in side if slot < 0)
+    if right:  # the reference line moves out to the right edge of the lanes beside
+        line = path.line
+        arc = np.linspace(0.0, line.length, max(2, math.ceil(line.length / PATH_STEP) + 1))
+        shifted = line.to_world(np.column_stack([arc, np.full_like(arc, -right * width), 0 * arc]))
+        pairs = tuple((float(x), float(y)) for x, y in np.round(shifted[:, :2], 6))
+        path = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
+    starts, ends = [], []
+    for slot, begin, end, ids in side:
+        lane = slot + right
+        taken |= ids
+        if begin > SIDE_MARGIN:
+            starts.append(LaneStart(lane=lane, at=round(begin, 3)))
+        if end < path.line.length - SIDE_MARGIN:
+            ends.append(LaneEnd(lane=lane, at=round(end, 3)))
+    road = Road(
+        lanes=len(section) + len(side),
+        lane_width=width,
+        path=path,
+        lane_starts=tuple(starts),
+        lane_ends=tuple(ends),
+    )
     _refuse_crossings(network, road, taken)
     read = {
         "lanelets": [[lane.lanelet_id for lane in lanes] for lanes in sections],
         "widths": (float(every.min()), float(every.max())),
         "length": float(path.line.length),
+        "side": [(slot + right, begin, end, sorted(ids)) for slot, begin, end, ids in side],
     }
     return road, CurvedFrame(road), read
+
+
+def _side_lanes(
+    network: Any,
+    path: RoadPath,
+    lanes: int,
+    width: float,
+    tolerance: float,
+    taken: set[int],
+    start: float,
+) -> list[tuple[int, float, float, set[int]]]:
+    """Lanes that run beside the carriageway for a while, on-ramps' acceleration lanes and
+    lanes added or dropped: ``(slot, begin, end, lanelet ids)``, ``slot`` the lane's place
+    counted from the carriageway's rightmost lane (``-1`` just right of it, ``lanes`` just
+    left of it), ``begin`` to ``end`` [m] along the reference line the stretch where a
+    lanelet not on the carriageway has its centre within ``tolerance`` of that lane's
+    centre, heading along the road (within :data:`SIDE_ANGLE`). Slots are taken outward
+    from the carriageway while one is found. A lane beside the road is there once: where
+    one slot holds several stretches (an off-ramp's lane, later an on-ramp's), the first
+    that reaches past ``start`` [m] (the ego's) is taken and the others are no road.
+    """
+    line = path.line
+    found: dict[int, list[tuple[np.ndarray, int]]] = {}
+    for lanelet in network.lanelets:
+        if lanelet.lanelet_id in taken:
+            continue
+        c = np.asarray(lanelet.center_vertices, float)
+        if len(c) < 2 or not np.all(np.isfinite(c)):
+            continue
+        c = _decimate(c, SIDE_STEP)
+        d = np.diff(c, axis=0)
+        z = line.to_frenet(np.column_stack([c[:-1], np.arctan2(d[:, 1], d[:, 0])]))
+        along = np.abs(np.remainder(z[:, 2] + np.pi, 2 * np.pi) - np.pi) < SIDE_ANGLE
+        along &= (z[:, 0] >= 0.0) & (z[:, 0] <= line.length)
+        slot = np.floor(z[:, 1] / width).astype(int)
+        near = np.abs(z[:, 1] - (slot + 0.5) * width) <= tolerance
+        outside = (slot < 0) | (slot >= lanes)
+        for k in np.unique(slot[along & near & outside]):
+            pick = along & near & (slot == k)
+            found.setdefault(int(k), []).append((z[pick, 0], lanelet.lanelet_id))
+    out = []
+    for slots in (range(-1, -MAX_SIDE - 1, -1), range(lanes, lanes + MAX_SIDE)):
+        for k in slots:
+            if k not in found:
+                break
+            s = np.sort(np.concatenate([arc for arc, _ in found[k]]))
+            pieces = np.split(s, np.flatnonzero(np.diff(s) > SIDE_GAP) + 1)
+            ahead = [p for p in pieces if p[-1] > start]
+            if not ahead:
+                break  # only behind the ego: nothing it will meet
+            piece = ahead[0]  # a lane is there once: the stretch the ego meets first
+            ids = {i for arc, i in found[k] if np.any((arc >= piece[0]) & (arc <= piece[-1]))}
+            out.append((k, float(piece[0]), float(piece[-1]), ids))
+    return sorted(out)
 
 
 def _refuse_crossings(network: Any, road: Road, taken: set[int]) -> None:
@@ -459,6 +553,8 @@ def _read_road(cr: Any, problems: Any, tolerance: float) -> tuple[Road, Any, str
         f"; curved road of lanelets {read['lanelets'][0]}..., {read['length']:.0f} m, "
         f"lane widths {low:.2f}-{high:.2f} m read as {road.lane_width:.2f} m"
     )
+    for lane, begin, end, ids in read["side"]:
+        note += f"; lane {lane} (lanelets {ids}) from {begin:.0f} to {end:.0f} m"
     return road, curved, note
 
 
@@ -546,14 +642,17 @@ def scenario_from_commonroad(
         if not found:
             raise ValueError("no planning problem and no vehicle at time step 0")
         found, recorded = _split_fleet(cr, found, fleet, frame)
-        specs = _fleet_specs(road, found, bool(recorded))
+        benchmark = bool(recorded) or (
+            any(v.key.startswith("ego") for v in found) and not _is_muacp_export(cr)
+        )
+        specs = _fleet_specs(road, found, benchmark)
     except (ValueError, TypeError, AttributeError) as exc:  # naming the lanelet or vehicle
         raise ValueError(f"{path}: {exc}") from None
     if recorded:
         note += f"; {len(recorded)} recorded vehicles replayed"
     v_max = max([Limits().v_max] + [math.ceil(v.v) for v in found])
     dt, steps = float(cr.dt), _steps(cr, problems, float(cr.dt))
-    if recorded:  # a benchmark: the planner's own step, the records interpolated to it
+    if benchmark:  # a benchmark: the planner's own step, the records interpolated to it
         dt, steps = planner_step(dt, steps)
     try:
         return Scenario(

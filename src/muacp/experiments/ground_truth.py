@@ -85,7 +85,8 @@ def line_crossings(episode: Episode) -> int:
 
 def road_departures(episode: Episode) -> int:
     """Vehicle-steps with a corner more than ``ROAD_TOLERANCE`` beyond the outer edges, or
-    inside a lane past its end (``road.lane_ends``) by more than that."""
+    inside a lane past its end or before its start (``road.lane_ends``,
+    ``road.lane_starts``) by more than that."""
     road = episode.scenario.road
     low, high = -ROAD_TOLERANCE, road.width + ROAD_TOLERANCE
     states = episode.states()
@@ -94,11 +95,11 @@ def road_departures(episode: Episode) -> int:
         pts = corners_of(states[:, k], spec.geometry.length, spec.geometry.width)
         ys = pts[..., 1]
         off = np.any((ys < low) | (ys > high), axis=1)
-        for end in road.lane_ends:
-            direction = road.direction(end.lane)
-            beyond = direction * (pts[..., 0] - end.at) > ROAD_TOLERANCE
-            inside = (ys > end.lane * road.lane_width + ROAD_TOLERANCE) & (
-                ys < (end.lane + 1) * road.lane_width - ROAD_TOLERANCE
+        for lane, x_low, x_high in road.closed_spans():
+            xs = pts[..., 0]
+            beyond = (xs > x_low + ROAD_TOLERANCE) & (xs < x_high - ROAD_TOLERANCE)
+            inside = (ys > lane * road.lane_width + ROAD_TOLERANCE) & (
+                ys < (lane + 1) * road.lane_width - ROAD_TOLERANCE
             )
             off |= np.any(beyond & inside, axis=1)
         count += int(np.sum(off))

@@ -44,6 +44,21 @@ class LaneEnd:
 
 
 @dataclass(frozen=True)
+class LaneStart:
+    """A lane that begins: an on-ramp's acceleration lane that joins the road, a lane added.
+
+    :param lane: the lane [-]
+    :param at: where it begins, along the road (``x``, the arc length on a curved road) [m]
+    """
+
+    lane: int
+    at: float
+
+    def __post_init__(self) -> None:
+        in_range("at", self.at, -1.0e6, 1.0e6, "[m]")
+
+
+@dataclass(frozen=True)
 class Road:
     """A straight road along ``x``.
 
@@ -55,6 +70,10 @@ class Road:
     :param lane_ends: lanes that end (at most one end per lane); past its end a lane is no
         road: a vehicle there departs from the road, and planners keep out of it as out of a
         static obstacle (:mod:`muacp.planning.lane_ends`)
+    :param lane_starts: lanes that begin (at most one start per lane, before its end in the
+        lane's direction); before its start a lane is no road, as past an end: a vehicle
+        there departs from the road, no one starts there, and human drivers never change
+        into it there
     """
 
     lanes: int = 3
@@ -62,6 +81,7 @@ class Road:
     oncoming_lanes: int = 0
     path: RoadPath | None = None
     lane_ends: tuple[LaneEnd, ...] = ()
+    lane_starts: tuple[LaneStart, ...] = ()
 
     def __post_init__(self) -> None:
         if (
@@ -92,6 +112,18 @@ class Road:
             seen.add(end.lane)
         if len(seen) == self.lanes:
             raise ValueError("lane_ends: every lane of the road ends; one must go on")
+        begun: set[int] = set()
+        for k, start in enumerate(self.lane_starts):
+            self.check_lane(start.lane, f"lane_starts[{k}].lane")
+            if start.lane in begun:
+                raise ValueError(f"lane_starts[{k}].lane: lane {start.lane} already begins")
+            begun.add(start.lane)
+            end = self.end_of(start.lane)
+            if end is not None and self.direction(start.lane) * (end - start.at) <= 0.0:
+                raise ValueError(
+                    f"lane_starts[{k}].at: lane {start.lane} begins at {start.at:g} m, not "
+                    f"before its end ({end:g} m)"
+                )
 
     def end_of(self, lane: int) -> float | None:
         """Where ``lane`` ends [m], or None when it goes on."""
@@ -99,6 +131,37 @@ class Road:
             if end.lane == lane:
                 return end.at
         return None
+
+    def start_of(self, lane: int) -> float | None:
+        """Where ``lane`` begins [m], or None when it is there from the road's start."""
+        for start in self.lane_starts:
+            if start.lane == lane:
+                return start.at
+        return None
+
+    def closed_spans(self) -> list[tuple[int, float, float]]:
+        """``(lane, x_low, x_high)`` of every stretch where a lane is no road: before its
+        start and past its end, in the lane's direction (``x`` unbounded as +-inf)."""
+        out = []
+        for end in self.lane_ends:
+            up = self.direction(end.lane) > 0
+            out.append((end.lane, end.at, math.inf) if up else (end.lane, -math.inf, end.at))
+        for start in self.lane_starts:
+            up = self.direction(start.lane) > 0
+            out.append(
+                (start.lane, -math.inf, start.at) if up else (start.lane, start.at, math.inf)
+            )
+        return out
+
+    def is_open(self, lane: int, x: float, ahead: float = 0.0) -> bool:
+        """True when ``lane`` is road at ``x`` and for ``ahead`` [m] on in its direction
+        (it has begun there and does not end within that distance)."""
+        direction = self.direction(lane)
+        start = self.start_of(lane)
+        if start is not None and direction * (x - start) < 0.0:
+            return False
+        end = self.end_of(lane)
+        return end is None or direction * (end - x) > ahead
 
     @property
     def curved(self) -> bool:

@@ -345,9 +345,8 @@ class HumanTraffic:
     def _decide(self, d: _Driver, me: _Body, scene: Scene, time: float) -> None:
         best, choice = d.start.params.threshold, None
         for lane in self._lanes_beside(d.lane):
-            end = self.road.end_of(lane)
-            if end is not None and self.road.direction(lane) * (end - me.state[0]) <= 0.0:
-                continue  # that lane has ended here: no road to change to
+            if not self.road.is_open(lane, float(me.state[0])):
+                continue  # that lane has ended or not begun here: no road to change to
             gain = self.mobil(d, me, lane, scene)
             if gain is not None and gain > best:
                 best, choice = gain, lane
@@ -459,8 +458,9 @@ def _fits(
     min_gap: float,
     headway: float,
 ) -> bool:
-    """A car at ``candidate`` keeps the start rules against every placed body, and starts
-    before the end of its lane (if it ends) by ``min_gap`` at least."""
+    """A car at ``candidate`` keeps the start rules against every placed body, starts
+    before the end of its lane (if it ends) by ``min_gap`` at least, and wholly past the
+    lane's start (if it begins)."""
     direction = road.direction(lane)
     end = road.end_of(lane)
     if (
@@ -468,6 +468,9 @@ def _fits(
         and direction * (end - candidate.state[0]) < 0.5 * candidate.length + min_gap
     ):
         return False
+    start = road.start_of(lane)
+    if start is not None and direction * (candidate.state[0] - start) < 0.5 * candidate.length:
+        return False  # not before the lane begins
     poly = None
     for other, other_lane in placed:
         dx = abs(candidate.state[0] - other.state[0])

@@ -49,10 +49,10 @@ def draw_road(ax: plt.Axes, road: Road, x_min: float, x_max: float) -> None:
             ax.plot([x_min, x_max], [y, y], color="white", lw=1.2, ls=(0, (6, 6)), zorder=1)
     for y in (0.0, road.width):
         ax.plot([x_min, x_max], [y, y], color="0.3", lw=1.5, zorder=1)
-    for end in road.lane_ends:  # no road past a lane's end
-        lo, hi = (end.at, x_max) if road.direction(end.lane) > 0 else (x_min, end.at)
+    for lane, x_low, x_high in road.closed_spans():  # no road before a start, past an end
+        lo, hi = max(x_low, x_min), min(x_high, x_max)
         if hi > lo:
-            y0 = end.lane * road.lane_width
+            y0 = lane * road.lane_width
             ax.add_patch(
                 plt.Rectangle((lo, y0), hi - lo, road.lane_width, fc="0.35", hatch="//", zorder=1)
             )
@@ -77,10 +77,10 @@ def draw_curved_road(ax: plt.Axes, road: Road, s_min: float, s_max: float) -> No
             ax.plot(*line.T, color="white", lw=1.2, ls=(0, (6, 6)), zorder=1)
     for y in (0.0, road.width):
         ax.plot(*edge(y).T, color="0.3", lw=1.5, zorder=1)
-    for end in road.lane_ends:  # no road past a lane's end
-        part = s[s >= end.at] if road.direction(end.lane) > 0 else s[s <= end.at]
+    for lane, x_low, x_high in road.closed_spans():  # no road before a start, past an end
+        part = s[(s >= x_low) & (s <= x_high)]
         if len(part) > 1:
-            lo, hi = end.lane * road.lane_width, (end.lane + 1) * road.lane_width
+            lo, hi = lane * road.lane_width, (lane + 1) * road.lane_width
             inner = np.column_stack([part, np.full_like(part, lo), np.zeros_like(part)])
             outer = np.column_stack([part[::-1], np.full_like(part, hi), np.zeros_like(part)])
             box = road.to_world(np.vstack([inner, outer]))[:, :2]
