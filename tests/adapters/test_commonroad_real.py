@@ -18,6 +18,7 @@ pytest.importorskip("commonroad")
 DATA = Path(__file__).parent.parent / "data" / "commonroad"
 A9 = DATA / "DEU_A9-3_1_T-1.xml"
 US101 = DATA / "USA_US101-4_1_T-1.xml"
+RAMP = DATA / "ZAM-Ramp-1_1-T-1.xml"
 
 
 def _read(path):
@@ -26,7 +27,7 @@ def _read(path):
     return CommonRoadFileReader(str(path)).open()
 
 
-@pytest.mark.parametrize(("path", "lanes"), [(A9, 4), (US101, 5)])
+@pytest.mark.parametrize(("path", "lanes"), [(A9, 5), (US101, 6)])  # an auxiliary lane each
 def test_a_curved_highway_imports_with_its_ego_leading_and_traffic_replayed(path, lanes):
     from muacp.adapters.commonroad_import import scenario_from_commonroad
 
@@ -185,3 +186,30 @@ def test_import_writes_a_scenario_with_its_fleet_and_recorded_traffic(tmp_path):
     sc = load_scenario(out)
     assert len(sc.vehicles) == 2 and len(sc.recorded) == 8 and sc.road.curved
     assert sc.road.path.smoothing == pytest.approx(0.05)
+
+
+def test_an_on_ramp_beside_the_road_is_a_lane_that_begins_and_ends():
+    """The reactive planner's example on-ramp: two main lanes, and from x = 20 m to 160 m an
+    acceleration lane on their right, reached by a bent ramp (lanelet 2) and left by a taper
+    (lanelet 4). The acceleration lane is lane 0, from where the ramp runs within a quarter
+    lane of its centre to where the taper leaves it."""
+    from muacp.adapters.commonroad_import import scenario_from_commonroad
+
+    cr, _ = _read(RAMP)
+    sc = scenario_from_commonroad(RAMP)
+    road = sc.road
+    assert road.lanes == 3 and road.lane_width == pytest.approx(3.5)
+    (start,) = road.lane_starts
+    (end,) = road.lane_ends
+    assert start.lane == 0 and end.lane == 0
+    # the ramp's centre comes within 3.5 / 4 m of the lane's (y = -1.75 m) a few metres
+    # before x = 20 m; the taper leaves it within a few metres after x = 160 m
+    assert 0.0 < start.at < 20.0 and 160.0 < end.at < 170.0
+    world = road.to_world(np.array([[100.0, road.lane_centre(0), 0.0]]))[0]
+    assert world[:2] == pytest.approx([100.0, -1.75], abs=0.02)  # lane 0 is the ramp's lane
+    assert sc.vehicles[0].id == "ego1" and sc.vehicles[0].lane == 1
+    ramp_car = next(r for r in sc.recorded if r.id == "obs15")
+    assert road.lane_of(ramp_car.states[0][1]) == 0  # recorded on the acceleration lane
+    assert "lane 0 (lanelets [2, 3, 4])" in sc.description
+    four = scenario_from_commonroad(RAMP, fleet=4)  # every vehicle planned: the ego leads
+    assert {v.id: v.role for v in four.vehicles}["ego1"] == "LV" and not four.recorded

@@ -21,10 +21,10 @@ A network that is not straight is read as a curved road (:func:`curved_road_of`)
 same-direction lanes beside the lanelet under the first ego's start, followed along their
 successors and predecessors (at a split the straightest branch; the road ends where a lane
 ends or two merge). Lanes that run beside them for a while, an on-ramp's acceleration lane
-or a lane added or dropped, are taken as lanes that begin and end (:func:`_side_lanes`). Its reference line
-is the right edge of the rightmost lane, through points :data:`PATH_STEP` apart; its lane
-width the mean of the lanes' widths, which must lie within ``3 * tolerance`` of each other
-(``description`` says what was read). States are curvilinear there
+or a lane added or dropped, are taken as lanes that begin and end (:func:`_side_lanes`). Its
+reference line is the right edge of the rightmost lane, through points :data:`PATH_STEP`
+apart; its lane width the mean of the lanes' widths, which must lie within ``3 * tolerance``
+of each other (``description`` says what was read). States are curvilinear there
 (:mod:`muacp.models.curvilinear`). Oncoming lanes of a curved network are left out.
 
 Benchmarks (a file with a planning problem that muacp did not export): muacp plans the ego,
@@ -279,9 +279,7 @@ def curved_road_of(
     path = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
     taken = {lane.lanelet_id for lanes in sections for lane in lanes}
     ego_s = float(path.line.to_frenet(np.array([*np.asarray(start, float), 0.0]))[0])
-    side = _side_lanes(
-        network, path, len(section), width, SIDE_TOLERANCE * width, taken, ego_s
-    )
+    side = _side_lanes(network, path, len(section), width, SIDE_TOLERANCE * width, taken, ego_s)
     right = sum(1 for slot, *_ in side if slot < 0)
     if right:  # the reference line moves out to the right edge of the lanes beside
         line = path.line
