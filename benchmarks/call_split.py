@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from muacp.experiments import bench
+from muacp.experiments.benchmarks import bench
 from muacp.planning import rcmpc, reference
 
 TIMES: dict[str, list[float]] = collections.defaultdict(list)

@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 import muacp.planning.rcmpc as rcmpc
-from muacp.experiments.run import run_episode
+from muacp.experiments.running.run import run_episode
 from muacp.scenario import load_scenario
 
 

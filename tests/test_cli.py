@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from muacp.cli import _print_run, main
-from muacp.experiments.metrics import episode_metrics
+from muacp.experiments.measures.metrics import episode_metrics
 from muacp.scenario import load_scenario
 from tests.experiments.scripted import platoon, scripted, straight
 
@@ -179,7 +179,8 @@ def _unwritable(tmp_path):
 
 def _no_simulation(monkeypatch):
     """Fail the test if an episode or a benchmark starts."""
-    from muacp.experiments import bench, jobs, run
+    from muacp.experiments.benchmarks import bench
+    from muacp.experiments.running import jobs, run
 
     def refuse(*args, **kw):
         raise AssertionError("simulated before checking the output location")
@@ -204,7 +205,7 @@ def test_unwritable_outputs_are_refused_before_simulating(tmp_path, monkeypatch,
 
 
 def test_bench_json_is_strict_and_written_whole(tmp_path, monkeypatch, capsys):
-    from muacp.experiments import bench
+    from muacp.experiments.benchmarks import bench
 
     row = {"config": "default", "N": 20, "neighbours": 5, "median_ms": 1.0, "p95_ms": 1.0}
     row |= {"p99_ms": 1.0, "max_ms": 1.0, "iterations": 1.0, "failures": 0, "fallbacks": 0}
@@ -224,7 +225,7 @@ def test_bench_json_is_strict_and_written_whole(tmp_path, monkeypatch, capsys):
 
 
 def test_bench_planes_prints_and_writes_its_rows(tmp_path, monkeypatch, capsys):
-    from muacp.experiments import bench
+    from muacp.experiments.benchmarks import bench
 
     row = {"function": "planes", "pairs": 150, "calls": 1, "compiled": True, "vm_us": 2.0}
     row |= {"compiled_us": 1.0, "speedup": 2.0, "identical": True}
@@ -242,7 +243,7 @@ def test_bench_planes_prints_and_writes_its_rows(tmp_path, monkeypatch, capsys):
 
 
 def test_bench_horizons_and_neighbours_choose_the_solver_part(monkeypatch, capsys):
-    from muacp.experiments import bench
+    from muacp.experiments.benchmarks import bench
 
     seen = []
     monkeypatch.setattr(bench, "solver_bench", lambda h, m, *a, **k: seen.append((h, m)) or [])
@@ -289,7 +290,7 @@ def test_experiment_option_errors_are_one_line(tmp_path, monkeypatch, capsys, ar
 
 
 def test_experiment_jobs_are_capped_at_the_cpu_count(tmp_path, monkeypatch, capsys):
-    from muacp.experiments import jobs
+    from muacp.experiments.running import jobs
 
     started = []
     real = jobs.ProcessPoolExecutor

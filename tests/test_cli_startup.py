@@ -18,11 +18,11 @@ HEAVY = (
     "daqp",
     "tqdm",
     "PIL",
-    "muacp.experiments.runner",
-    "muacp.experiments.tables",
-    "muacp.experiments.experiment",
-    "muacp.experiments.mixed",
-    "muacp.experiments.margins",
+    "muacp.experiments.running.runner",
+    "muacp.experiments.measures.tables",
+    "muacp.experiments.studies.experiment",
+    "muacp.experiments.studies.mixed",
+    "muacp.experiments.studies.margins",
     "muacp.planning.factory",
     "muacp.simulation",
 )
@@ -73,7 +73,7 @@ def test_the_help_shows_the_experiments_defaults():
     """The defaults the help prints are the experiments' own (moved, not copied)."""
     from muacp.cli import build_parser
     from muacp.config import SOLVERS
-    from muacp.experiments import experiment, margins, mixed
+    from muacp.experiments.studies import experiment, margins, mixed
     from muacp.planning.factory import METHODS
 
     parser = build_parser()

@@ -463,7 +463,7 @@ def test_sweep_files_share_the_limits(tmp_path):
 def test_a_sweep_name_is_an_identifier_not_a_path(tmp_path, monkeypatch, capsys, name):
     """The sweep's name names its default output folder runs/<name>-<timestamp>/: a path
     in it would write outside runs/ (as for scenario names)."""
-    from muacp.experiments.experiment import sweep_from_file
+    from muacp.experiments.studies.experiment import sweep_from_file
 
     path = tmp_path / "s.yaml"
     path.write_text(f"name: {json.dumps(name)}\nscenarios: [lane_change_3]\n")
@@ -485,7 +485,7 @@ def test_overrides_never_alias_the_callers_values():
 
 
 def test_a_sweep_records_the_block_its_file_gives(tmp_path):
-    from muacp.experiments.experiment import sweep_from_file, sweep_plan
+    from muacp.experiments.studies.experiment import sweep_from_file, sweep_plan
 
     sweep = _write(
         tmp_path,
@@ -536,7 +536,7 @@ def test_core_schema_numbers_and_booleans_still_load(tmp_path):
 
 
 def test_a_sweeps_bundled_name_is_never_shadowed_by_a_file_beside_it(tmp_path):
-    from muacp.experiments.experiment import sweep_from_file
+    from muacp.experiments.studies.experiment import sweep_from_file
 
     _write(tmp_path, TWO.replace("name: t", "name: lane_change_3"), "lane_change_3")
     _write(tmp_path, TWO.replace("name: t", "name: mine"), "mine.yaml")

@@ -19,7 +19,7 @@ ROW |= {"compiled_us": 1.0, "speedup": 2.0, "identical": True}
 @pytest.fixture
 def planes(monkeypatch):
     """``muacp bench --planes`` without benchmarking."""
-    from muacp.experiments import bench
+    from muacp.experiments.benchmarks import bench
 
     monkeypatch.setattr(bench, "plane_bench", lambda: [ROW])
 
@@ -68,7 +68,7 @@ def test_bench_json_writes_into_a_device(planes, capsys):
 
 
 def _no_simulation(monkeypatch):
-    from muacp.experiments import run
+    from muacp.experiments.running import run
 
     def refuse(*args, **kw):
         raise AssertionError("simulated before checking --out")
@@ -107,7 +107,7 @@ def test_run_out_the_current_folder_is_refused_before_simulating(
 def test_run_out_on_a_nearly_full_disk_is_refused_before_simulating(tmp_path, monkeypatch, capsys):
     import shutil
 
-    from muacp.experiments import outputs
+    from muacp.experiments.running import outputs
 
     _no_simulation(monkeypatch)
     usage = shutil.disk_usage(tmp_path)
@@ -176,7 +176,7 @@ def test_experiment_out_on_a_nearly_full_disk_is_refused_before_any_episode(
 ):
     import shutil
 
-    from muacp.experiments import jobs, outputs
+    from muacp.experiments.running import jobs, outputs
 
     def refuse(*args, **kw):
         raise AssertionError("an episode ran before checking --out")

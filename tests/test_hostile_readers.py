@@ -13,7 +13,7 @@ import pytest
 
 from muacp import records
 from muacp.cli import main
-from muacp.experiments.journal import read_manifest
+from muacp.experiments.running.journal import read_manifest
 from muacp.scenario import dump_scenario, load_scenario
 
 
@@ -136,7 +136,7 @@ def _figure_cases(folder):
 
 
 def test_report_embeds_only_muacps_own_figures_and_never_a_link(tmp_path, source):
-    from muacp.experiments.report import build_report
+    from muacp.experiments.reporting.report import build_report
 
     folder = tmp_path / "run"
     shutil.copytree(source, folder)

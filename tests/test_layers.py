@@ -27,7 +27,7 @@ def _lint(src: Path, config: Path) -> subprocess.CompletedProcess:
 def test_the_package_keeps_its_layers() -> None:
     result = _lint(ROOT / "src", ROOT / "pyproject.toml")
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "1 kept, 0 broken" in result.stdout
+    assert "2 kept, 0 broken" in result.stdout
 
 
 def test_an_upward_import_breaks_the_contract(tmp_path: Path) -> None:

@@ -9,8 +9,8 @@ from dataclasses import fields, replace
 import numpy as np
 import pytest
 
-from muacp.experiments.outputs import write_run
-from muacp.experiments.run import run_episode
+from muacp.experiments.running.outputs import write_run
+from muacp.experiments.running.run import run_episode
 from muacp.records import (
     EPISODE,
     RECORDED_SINCE,

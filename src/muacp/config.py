@@ -334,7 +334,7 @@ class FormationSettings:
     :param deadlock_time: a formation that makes no progress for this long (no FV gains a
         lane towards its target lane and no waiting FV's gap opens by more than
         ``deadlock_gap``) while an FV still waits is a deadlock
-        (:func:`muacp.experiments.formation_check.find_deadlock`) [s]
+        (:func:`muacp.experiments.measures.formation_check.find_deadlock`) [s]
     :param deadlock_gap: how far a waiting FV's gap must open to count as progress [m]
     :param stretch: FVs ahead of their slots fall back on one schedule, each in proportion
         to its slot error, so every gap of the formation opens at once

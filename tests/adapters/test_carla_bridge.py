@@ -167,7 +167,7 @@ def test_real_carla_vehicle_control_when_installed():
 @pytest.mark.skipif(not os.environ.get("CARLA_HOST"), reason="needs a CARLA server (CARLA_HOST)")
 def test_live_carla_episode():  # pragma: no cover - never run on these machines
     from muacp.adapters.carla_bridge import CarlaPlant
-    from muacp.experiments.run import run_episode
+    from muacp.experiments.running.run import run_episode
 
     sc = replace(load_scenario("lane_change_3"), steps=40)
     _, metrics = run_episode(sc, plant=CarlaPlant(sc))
@@ -248,7 +248,7 @@ def _fake_plant(name, steps=6, **settings):
 
 
 def test_fake_carla_episode_spawns_on_the_road_with_its_traffic():
-    from muacp.experiments.run import run_episode
+    from muacp.experiments.running.run import run_episode
 
     sc, fake, plant = _fake_plant("highway_traffic_3")
     episode, metrics = run_episode(sc, plant=plant)

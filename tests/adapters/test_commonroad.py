@@ -356,7 +356,7 @@ def test_result_json_criticality_agrees_with_shapely(lane_change_run):
 
 def test_criticality_without_the_extra_is_refused_before_the_run(tmp_path, capsys, monkeypatch):
     import muacp.adapters.criticality as criticality
-    import muacp.experiments.run as run
+    import muacp.experiments.running.run as run
 
     def never(*_, **__):
         raise AssertionError("simulated although --criticality cannot be computed")
@@ -399,8 +399,8 @@ def test_two_way_export_is_valid_too(tmp_path):
     from commonroad_dc.feasibility import solution_checker as check
 
     from muacp.adapters.commonroad import export_run
-    from muacp.experiments.outputs import write_run
-    from muacp.experiments.run import run_episode
+    from muacp.experiments.running.outputs import write_run
+    from muacp.experiments.running.run import run_episode
 
     sc = replace(load_scenario("two_way_6lane"), steps=90)
     episode, metrics = run_episode(sc)

@@ -74,7 +74,7 @@ def test_a_replay_interpolates_between_records_and_drives_on_past_them():
 @pytest.mark.parametrize("path", [A9, US101])
 def test_the_ego_drives_the_real_road_among_replayed_traffic(path):
     from muacp.adapters.commonroad_import import scenario_from_commonroad
-    from muacp.experiments.run import run_episode
+    from muacp.experiments.running.run import run_episode
 
     sc = scenario_from_commonroad(path)
     sc = replace(sc, solver=replace(sc.solver, deadline=None))  # the same on a loaded machine

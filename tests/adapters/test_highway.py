@@ -30,7 +30,7 @@ from muacp.adapters.highway import (  # noqa: E402
     traffic_starts,
 )
 from muacp.cli import main  # noqa: E402
-from muacp.experiments.run import make_plant, run_episode  # noqa: E402
+from muacp.experiments.running.run import make_plant, run_episode  # noqa: E402
 from muacp.models.road import Road  # noqa: E402
 from muacp.models.vehicle import VehicleGeometry, exact_step  # noqa: E402
 from muacp.scenario import load_scenario  # noqa: E402

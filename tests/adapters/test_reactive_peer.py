@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from muacp.adapters.reactive_peer import PeerSettings, closed_loop, extend_path, require_peer
-from muacp.experiments.peer import MUACP, PEER, PeerRow, table
+from muacp.experiments.benchmarks.peer import MUACP, PEER, PeerRow, table
 
 DATA = Path(__file__).parent.parent / "data" / "commonroad"
 US101 = DATA / "USA_US101-4_1_T-1.xml"

@@ -19,8 +19,8 @@ import sumolib  # noqa: E402
 from muacp.adapters.sumo import SumoPlant, SumoSettings, sumo_bin  # noqa: E402
 from muacp.adapters.sumo_net import write_network  # noqa: E402
 from muacp.cli import main  # noqa: E402
-from muacp.experiments.experiment import sweep_from_file  # noqa: E402
-from muacp.experiments.run import make_plant, run_episode  # noqa: E402
+from muacp.experiments.running.run import make_plant, run_episode  # noqa: E402
+from muacp.experiments.studies.experiment import sweep_from_file  # noqa: E402
 from muacp.models.vehicle import exact_step  # noqa: E402
 from muacp.scenario import load_scenario  # noqa: E402
 from muacp.simulation.plant import KinematicPlant  # noqa: E402

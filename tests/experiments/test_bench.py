@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from muacp.experiments.bench import (
+from muacp.experiments.benchmarks.bench import (
     GAP,
     bench_episode,
     bench_scenario,
@@ -84,7 +84,7 @@ def test_plane_bench_times_both_and_checks_they_agree():
 def test_episode_rows_report_the_largest_planning_call_and_the_backups(monkeypatch):
     """The episode part's calls are every vehicle's: its largest is the largest
     ``compute_time_s`` of the episode's records, its backups theirs."""
-    from muacp.experiments import bench
+    from muacp.experiments.benchmarks import bench
     from muacp.scenario import load_scenario
 
     seen = []
@@ -110,7 +110,7 @@ def test_the_humans_cpu_ratio_leaves_the_solvers_build_out(monkeypatch):
     """The run without humans comes second and finds the solvers built: the ratio is the
     two runs' CPU times without the build (injected process clock: building costs 4 s the
     first time, 0 after; a run 3 s with the humans, 2 s without)."""
-    from muacp.experiments import bench
+    from muacp.experiments.benchmarks import bench
     from muacp.scenario import load_scenario
 
     now = [0.0]

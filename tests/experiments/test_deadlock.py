@@ -12,8 +12,8 @@ from tests.experiments.scripted import LANE_1, scripted, straight
 from tests.helpers import make_scenario
 
 from muacp.config import FormationSettings
-from muacp.experiments.formation_check import find_deadlock, merge_shortfalls
-from muacp.experiments.metrics import episode_metrics
+from muacp.experiments.measures.formation_check import find_deadlock, merge_shortfalls
+from muacp.experiments.measures.metrics import episode_metrics
 from muacp.planning.formation import Acceptance
 
 LANE_0 = LANE_1 - 3.7

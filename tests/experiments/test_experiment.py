@@ -11,16 +11,16 @@ import sys
 import pytest
 from tests.experiments.rows import NO_DEADLINE, untimed
 
-from muacp.experiments.experiment import run_table1, sweep_from_file, table1_jobs
-from muacp.experiments.formation_check import FAILURE_REASONS
-from muacp.experiments.jobs import Execution, run_jobs, run_seed
-from muacp.experiments.tables import (
+from muacp.experiments.measures.formation_check import FAILURE_REASONS
+from muacp.experiments.measures.tables import (
     FAILURE_COLUMNS,
     TABLE1_COLUMNS,
     summarize,
     table1_markdown,
     wilson_interval,
 )
+from muacp.experiments.running.jobs import Execution, run_jobs, run_seed
+from muacp.experiments.studies.experiment import run_table1, sweep_from_file, table1_jobs
 from muacp.scenario import ScenarioError
 
 
@@ -204,7 +204,7 @@ def test_sweep_runs_every_grid_point(tmp_path):
         "name: s\nscenarios: [lane_change_3]\nmethods: [muacp, sem]\nruns: 1\n"
         "steps: 4\ngrid: {communication.sigma: [0.2, 1.0]}\n"
     )
-    from muacp.experiments.experiment import run_sweep
+    from muacp.experiments.studies.experiment import run_sweep
 
     summary = run_sweep(sweep_from_file(cfg), tmp_path / "out")
     assert len(summary) == 4
@@ -221,7 +221,7 @@ def test_sweep_in_highway_env(tmp_path):
         "name: hw\nscenarios: [highway_traffic_3]\nmethods: [muacp]\nruns: 2\nsteps: 3\n"
         "sim: highway\n"
     )
-    from muacp.experiments.experiment import run_sweep
+    from muacp.experiments.studies.experiment import run_sweep
 
     run_sweep(sweep_from_file(cfg), tmp_path / "out")
     with open(tmp_path / "out" / "runs.csv") as fh:
@@ -266,8 +266,8 @@ def _sweep(tmp_path, text):
 
 
 def test_an_episode_that_raises_is_a_failed_row_and_the_others_are_kept(tmp_path, monkeypatch):
-    from muacp.experiments import run as run_module
-    from muacp.experiments.experiment import run_sweep
+    from muacp.experiments.running import run as run_module
+    from muacp.experiments.studies.experiment import run_sweep
 
     real = run_module.run_episode
 
@@ -348,14 +348,14 @@ def test_sweeps_refuse_repeats_shared_names_and_absurd_sizes(tmp_path, text, mes
 
 
 def test_table1_runs_are_capped():
-    from muacp.experiments.experiment import MAX_RUNS
+    from muacp.experiments.studies.experiment import MAX_RUNS
 
     with pytest.raises(ScenarioError, match="runs: at most"):
         table1_jobs(runs=MAX_RUNS + 1, seed=0)
 
 
 def test_workers_never_outnumber_the_jobs(monkeypatch):
-    from muacp.experiments import jobs as jobs_module
+    from muacp.experiments.running import jobs as jobs_module
 
     started = []
     real = jobs_module.ProcessPoolExecutor

@@ -10,14 +10,14 @@ import pytest
 from tests.experiments.scripted import scripted, straight
 from tests.helpers import make_scenario
 
-from muacp.experiments.formation_bound import (
+from muacp.experiments.measures.formation_bound import (
     formation_bound,
     lane_change_time,
     opening_time,
     rest_to_rest_time,
 )
-from muacp.experiments.lane_change_bound import min_lane_change_time
-from muacp.experiments.metrics import episode_metrics
+from muacp.experiments.measures.lane_change_bound import min_lane_change_time
+from muacp.experiments.measures.metrics import episode_metrics
 from muacp.models.limits import Limits
 from muacp.models.vehicle import VehicleGeometry
 
@@ -133,7 +133,7 @@ def test_everyone_in_lane_has_no_bound_and_the_row_carries_it():
 
 
 def test_a_summary_gives_the_median_formation_time_over_the_bound():
-    from muacp.experiments.tables import summarize
+    from muacp.experiments.measures.tables import summarize
 
     base = {"scenario": "s", "success": True, "collision": False, "navigation_time": None}
     base.update(avg_velocity=None, avg_heading=None, backup_activations=0, solve_ms_median=1.0)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from muacp.experiments.formation_check import (
+from muacp.experiments.measures.formation_check import (
     FleetEnd,
     formation_faults,
     lane_faults,

@@ -16,10 +16,10 @@ import pytest
 from tests.experiments.rows import NO_DEADLINE, read_csv, untimed
 
 from muacp.cli import main
-from muacp.experiments import jobs
-from muacp.experiments.experiment import resume_experiment, run_table1
-from muacp.experiments.journal import JOURNAL, MANIFEST
-from muacp.experiments.runner import ExperimentInterrupted
+from muacp.experiments.running import jobs
+from muacp.experiments.running.journal import JOURNAL, MANIFEST
+from muacp.experiments.running.runner import ExperimentInterrupted
+from muacp.experiments.studies.experiment import resume_experiment, run_table1
 
 ROOT = Path(__file__).parents[2]
 
@@ -62,7 +62,7 @@ def _env() -> dict[str, str]:
 SLOW_POOL = textwrap.dedent(
     """
     import sys, time
-    from muacp.experiments.jobs import Job, run_jobs, stop_on_sigterm
+    from muacp.experiments.running.jobs import Job, run_jobs, stop_on_sigterm
 
     def slow(job):
         time.sleep(0.1 if job.index == 0 else 120)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from muacp.experiments.lane_change_bound import min_lane_change_time
+from muacp.experiments.measures.lane_change_bound import min_lane_change_time
 from muacp.models.limits import Limits
 
 

@@ -8,10 +8,10 @@ import json
 import pytest
 from tests.experiments.rows import NO_DEADLINE, read_csv, untimed
 
-from muacp.experiments.experiment import plan_from_definition
-from muacp.experiments.margins import ARMS, MARGIN_SCENARIOS, margins_jobs, margins_plan
-from muacp.experiments.runner import run_plan
-from muacp.experiments.tables import margins_markdown, summarize
+from muacp.experiments.measures.tables import margins_markdown, summarize
+from muacp.experiments.running.runner import run_plan
+from muacp.experiments.studies.experiment import plan_from_definition
+from muacp.experiments.studies.margins import ARMS, MARGIN_SCENARIOS, margins_jobs, margins_plan
 from muacp.scenario import ScenarioError, load_scenario
 from muacp.visualization.plots import plot_margin_tradeoff
 

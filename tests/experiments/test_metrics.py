@@ -12,8 +12,8 @@ import pytest
 from tests.experiments.scripted import LANE_1, platoon, scripted, straight
 from tests.helpers import make_scenario
 
-from muacp.experiments.formation_check import AT_REST, FleetEnd, final_min_headway
-from muacp.experiments.metrics import EpisodeMetrics, VehicleMetrics, episode_metrics
+from muacp.experiments.measures.formation_check import AT_REST, FleetEnd, final_min_headway
+from muacp.experiments.measures.metrics import EpisodeMetrics, VehicleMetrics, episode_metrics
 from muacp.models.footprint import polygon
 from muacp.models.vehicle import VehicleGeometry
 from muacp.planning.interface import Planner, PlannerOutput

@@ -8,10 +8,16 @@ import csv
 import pytest
 
 from muacp.cli import main
-from muacp.experiments.experiment import plan_from_definition
-from muacp.experiments.margins import ARMS
-from muacp.experiments.mixed import MIXED_SCENARIOS, SETTINGS, mixed_jobs, mixed_plan, pick_arms
-from muacp.experiments.runner import run_plan
+from muacp.experiments.running.runner import run_plan
+from muacp.experiments.studies.experiment import plan_from_definition
+from muacp.experiments.studies.margins import ARMS
+from muacp.experiments.studies.mixed import (
+    MIXED_SCENARIOS,
+    SETTINGS,
+    mixed_jobs,
+    mixed_plan,
+    pick_arms,
+)
 from muacp.scenario import ScenarioError, load_scenario
 
 

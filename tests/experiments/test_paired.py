@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.stats import binomtest, ttest_rel
 
-from muacp.experiments.tables import (
+from muacp.experiments.measures.tables import (
     margins_paired,
     margins_paired_markdown,
     paired_difference_interval,

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from muacp.cli import main
-from muacp.experiments.perception_stats import perception_stats, summarize
+from muacp.experiments.studies.perception_stats import perception_stats, summarize
 from muacp.scenario import load_scenario
 
 

@@ -10,7 +10,7 @@ import threading
 
 import pytest
 
-from muacp.experiments.jobs import check_backend, speaks_grpc
+from muacp.experiments.running.jobs import check_backend, speaks_grpc
 
 
 class _Quiet(http.server.SimpleHTTPRequestHandler):

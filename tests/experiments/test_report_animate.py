@@ -12,8 +12,8 @@ from tests.experiments.scripted import platoon, scripted, straight
 from tests.helpers import random_scenario
 
 from muacp.cli import main
-from muacp.experiments.metrics import episode_metrics
-from muacp.experiments.report import build_report
+from muacp.experiments.measures.metrics import episode_metrics
+from muacp.experiments.reporting.report import build_report
 from muacp.records import load_frames
 from muacp.scenario import bundled_names, dump_scenario, load_scenario, scenario_from_dict
 from muacp.visualization.animation import frame_steps

@@ -10,8 +10,8 @@ from html.parser import HTMLParser
 import pytest
 
 from muacp.cli import main
-from muacp.experiments.report import build_report
-from muacp.experiments.terminal import compact_row, point_label, text_table, varying_keys
+from muacp.experiments.reporting.report import build_report
+from muacp.experiments.reporting.terminal import compact_row, point_label, text_table, varying_keys
 
 
 class _Tables(HTMLParser):

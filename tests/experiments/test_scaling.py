@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from muacp.cli import main
-from muacp.experiments import scaling
-from muacp.experiments.scaling import points, power_fit, scaling_bench, scaling_fits
+from muacp.experiments.benchmarks import scaling
+from muacp.experiments.benchmarks.scaling import points, power_fit, scaling_bench, scaling_fits
 
 FIGURES = ("median_ms", "cpu_median_ms")
 

@@ -8,8 +8,8 @@ from dataclasses import replace
 
 import pytest
 
-from muacp.experiments import stages
-from muacp.experiments.run import run_episode
+from muacp.experiments.benchmarks import stages
+from muacp.experiments.running.run import run_episode
 from muacp.planning import rcmpc
 from muacp.planning.platoon import PlatoonRole
 from muacp.scenario import load_scenario

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from muacp.experiments.tables import wilson_interval
+from muacp.experiments.measures.tables import wilson_interval
 
 
 def _by_hand(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:

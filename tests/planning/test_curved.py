@@ -99,7 +99,7 @@ def test_anchors_follow_the_last_plan_or_roll_out():
 
 
 def test_a_straight_path_gives_the_straight_roads_episode():
-    from muacp.experiments.run import run_episode
+    from muacp.experiments.running.run import run_episode
     from muacp.scenario import load_scenario
 
     sc = load_scenario("lane_change_3", {"steps": 40, "solver.deadline": None})  # load-free
@@ -111,8 +111,8 @@ def test_a_straight_path_gives_the_straight_roads_episode():
 
 
 def test_a_formation_on_a_bend_keeps_to_its_lanes_in_the_world():
-    from muacp.experiments.ground_truth import footprint_polygons, pair_distances
-    from muacp.experiments.run import run_episode
+    from muacp.experiments.measures.ground_truth import footprint_polygons, pair_distances
+    from muacp.experiments.running.run import run_episode
     from muacp.scenario import load_scenario
 
     sc = load_scenario("curve_3", {"solver.deadline": None})

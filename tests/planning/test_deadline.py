@@ -344,7 +344,7 @@ def test_a_cold_fallback_cut_at_the_deadline_does_not_leave_the_vehicle_braking(
     over again after one backup each; started cold every call, the backup went on for up
     to 63 steps (fv5). Timing-free: the deadline is replaced by a budget of IPOPT
     iterations the cold solve cannot finish in one call."""
-    from muacp.experiments.run import run_episode
+    from muacp.experiments.running.run import run_episode
     from muacp.planning import chain
     from muacp.scenario import load_scenario
 

@@ -95,7 +95,7 @@ def test_the_stopping_cap_stops_before_the_end_and_never_asks_the_impossible():
 
 
 def test_a_corner_past_the_end_in_the_ended_lane_is_a_departure():
-    from muacp.experiments.ground_truth import road_departures
+    from muacp.experiments.measures.ground_truth import road_departures
 
     sc = load_scenario("on_ramp_4")
     states = np.zeros((3, len(sc.vehicles), 4))
@@ -109,7 +109,7 @@ def test_a_corner_past_the_end_in_the_ended_lane_is_a_departure():
 
 @pytest.mark.slow
 def test_a_lane_that_ends_forces_a_merge_before_its_end():
-    from muacp.experiments.run import run_episode
+    from muacp.experiments.running.run import run_episode
 
     sc = load_scenario("on_ramp_4", {"solver.deadline": None})  # the same on a loaded machine
     episode, metrics = run_episode(sc, "muacp")
@@ -124,7 +124,7 @@ def test_a_lane_that_ends_forces_a_merge_before_its_end():
 
 @pytest.mark.slow
 def test_human_drivers_leave_a_lane_before_it_ends_and_never_start_past_it():
-    from muacp.experiments.run import run_episode
+    from muacp.experiments.running.run import run_episode
 
     sc = scenario_from_dict(
         {

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from tests.helpers import make_scenario
 
-from muacp.experiments.run import run_episode
+from muacp.experiments.running.run import run_episode
 from muacp.models.footprint import corners_of
 from muacp.planning import rcmpc
 from muacp.planning.factory import make_planners

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from muacp.experiments.run import run_episode
+from muacp.experiments.running.run import run_episode
 from muacp.scenario import scenario_from_dict
 
 

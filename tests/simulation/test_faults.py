@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from muacp.experiments.run import run_episode
+from muacp.experiments.running.run import run_episode
 from muacp.planning.interface import Planner, PlannerInput, PlannerOutput
 from muacp.planning.world import PlanMemory
 from muacp.scenario import load_scenario
@@ -259,7 +259,7 @@ def test_a_fault_sweep_keeps_every_row_and_its_fault_columns(tmp_path):
     is written, the fault columns filled where faults ran and empty where none did."""
     import csv
 
-    from muacp.experiments.experiment import run_sweep, sweep_from_file
+    from muacp.experiments.studies.experiment import run_sweep, sweep_from_file
 
     cfg = tmp_path / "s.yaml"
     cfg.write_text(

@@ -10,9 +10,9 @@ from tests.helpers import make_scenario
 
 from muacp.cli import main
 from muacp.config import TrafficSettings, VehicleSpec
-from muacp.experiments.ground_truth import closing_speeds, min_time_to_collision
-from muacp.experiments.metrics import episode_metrics
-from muacp.experiments.run import check_simulator
+from muacp.experiments.measures.ground_truth import closing_speeds, min_time_to_collision
+from muacp.experiments.measures.metrics import episode_metrics
+from muacp.experiments.running.run import check_simulator
 from muacp.models.driver import DriverSettings
 from muacp.models.footprint import polygon
 from muacp.models.road import Road

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from muacp.experiments.run import run_episode
+from muacp.experiments.running.run import run_episode
 from muacp.planning.interface import Planner, PlannerOutput
 from muacp.scenario import load_scenario
 from muacp.simulation.simulator import Simulator, initial_state
@@ -115,7 +115,7 @@ def test_noisy_episode_is_reproducible_and_seed_dependent():
 
 
 def test_every_method_runs_on_every_bundled_scenario_briefly():
-    from muacp.experiments.run import make_plant
+    from muacp.experiments.running.run import make_plant
     from muacp.planning.factory import METHODS
     from muacp.scenario import bundled_names
 

@@ -119,7 +119,7 @@ def test_anonymous_episode_binds_the_fleet_and_keeps_humans_anonymous():
     from tests.helpers import make_scenario
 
     from muacp.config import TrafficSettings
-    from muacp.experiments.run import run_episode
+    from muacp.experiments.running.run import run_episode
     from muacp.uncertainty.settings import PerceptionSettings
 
     sc = make_scenario(

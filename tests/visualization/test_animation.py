@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from matplotlib.patches import Ellipse
 
-from muacp.experiments.run import run_episode
+from muacp.experiments.running.run import run_episode
 from muacp.records import episode_frames
 from muacp.scenario import load_scenario
 from muacp.visualization.animation import _draw_detections, frame_steps

@@ -7,7 +7,7 @@ from dataclasses import replace
 import pytest
 from PIL import Image
 
-from muacp.experiments.run import run_episode
+from muacp.experiments.running.run import run_episode
 from muacp.scenario import load_scenario
 from muacp.visualization.plots import (
     PANEL_LENGTH,

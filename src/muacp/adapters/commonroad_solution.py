@@ -151,7 +151,7 @@ def checker_available() -> bool:
 
 
 def solution_writer(xml: Path) -> Callable[[Path], object]:
-    """A writer for :func:`muacp.experiments.outputs.write_run`'s ``extra``: the checked
+    """A writer for :func:`muacp.experiments.running.outputs.write_run`'s ``extra``: the checked
     solution of benchmark ``xml`` into the run folder and ``result.json`` (``commonroad``);
     without the checker, ``commonroad`` says so and nothing is checked."""
     if not checker_available():

@@ -148,7 +148,7 @@ def add_criticality(run_dir: Path | str) -> dict[str, dict[str, Any]]:
 
 
 def criticality_writer(compute: bool) -> Callable[[Path], object]:
-    """A writer for :func:`muacp.experiments.outputs.write_run`'s ``extra``: with
+    """A writer for :func:`muacp.experiments.running.outputs.write_run`'s ``extra``: with
     ``compute``, :func:`add_criticality`; without, ``criticality_computed`` false in
     ``result.json`` (and no ``criticality``).
 

@@ -32,8 +32,8 @@ def _episode_line(row: dict) -> str:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from muacp.experiments.bench import episode_bench, ratios, solver_bench
-    from muacp.experiments.outputs import check_writable
+    from muacp.experiments.benchmarks.bench import episode_bench, ratios, solver_bench
+    from muacp.experiments.running.outputs import check_writable
 
     if args.json is not None:
         check_writable(args.json, "--json")  # before minutes of benchmarking
@@ -61,7 +61,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if args.reference or args.out is not None:
         raise ScenarioError(f"{'--reference' if args.reference else '--out'}: only with --scaling")
     if args.stages:
-        from muacp.experiments.stages import stage_bench, stage_table
+        from muacp.experiments.benchmarks.stages import stage_bench, stage_table
 
         for flag, given in (("--quick", args.quick), ("--planes", args.planes)):
             if given:
@@ -72,7 +72,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         _write_bench_json(args.json, rows)
         return 0
     if args.planes:
-        from muacp.experiments.bench import plane_bench
+        from muacp.experiments.benchmarks.bench import plane_bench
 
         for flag, given in (
             ("--quick", args.quick),
@@ -113,8 +113,13 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _bench_scaling(args: argparse.Namespace, show: Any) -> int:
-    from muacp.experiments.outputs import check_writable
-    from muacp.experiments.scaling import scaling_bench, scaling_fits, table, write_scaling
+    from muacp.experiments.benchmarks.scaling import (
+        scaling_bench,
+        scaling_fits,
+        table,
+        write_scaling,
+    )
+    from muacp.experiments.running.outputs import check_writable
 
     if args.episodes is not None:
         raise ScenarioError("--episodes: not with --scaling")

@@ -45,7 +45,7 @@ def _when(time_s: float | None) -> str:
 
 def _workers(args: argparse.Namespace) -> int:
     """``--jobs``, capped at the CPU count unless ``--force-jobs`` (said on stderr)."""
-    from muacp.experiments.jobs import cpu_count
+    from muacp.experiments.running.jobs import cpu_count
 
     cpus = cpu_count()
     if args.jobs > cpus and not args.force_jobs:
@@ -86,7 +86,7 @@ def _scenario_names(text: str) -> tuple[str, ...]:
 
 
 def _write_bench_json(path: Path | None, value: Any, what: str = "--json") -> None:
-    from muacp.experiments.outputs import write_output
+    from muacp.experiments.running.outputs import write_output
     from muacp.records import json_text
 
     if path is None:

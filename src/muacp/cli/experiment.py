@@ -23,7 +23,7 @@ def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
 
     :raises ScenarioError: a bad or repeated option, naming it
     """
-    from muacp.experiments.experiment import sweep_from_file, sweep_plan
+    from muacp.experiments.studies.experiment import sweep_from_file, sweep_plan
 
     if args.config is None and args.resume is None:
         raise ScenarioError(
@@ -98,7 +98,7 @@ def _experiment_request(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
 def _check_experiment_out(out: Path) -> None:
     """An experiment's ``--out``, before any episode: a new or empty folder (a link
     followed), on a file system with room to start."""
-    from muacp.experiments.outputs import MIN_FREE_BYTES, check_writable, output_target
+    from muacp.experiments.running.outputs import MIN_FREE_BYTES, check_writable, output_target
 
     real = output_target(out, "--out")
     if real.exists() and (not real.is_dir() or any(real.iterdir())):
@@ -120,12 +120,12 @@ def _resume_command(folder: Path, args: argparse.Namespace, workers: int) -> str
 def _cmd_experiment(args: argparse.Namespace) -> int:
     import signal
 
-    from muacp.experiments.experiment import resume_experiment, sweep_plan, table1_plan
-    from muacp.experiments.jobs import Execution
-    from muacp.experiments.journal import MANIFEST
-    from muacp.experiments.margins import margins_plan
-    from muacp.experiments.mixed import mixed_plan
-    from muacp.experiments.runner import ExperimentFailed, ExperimentInterrupted, run_plan
+    from muacp.experiments.running.jobs import Execution
+    from muacp.experiments.running.journal import MANIFEST
+    from muacp.experiments.running.runner import ExperimentFailed, ExperimentInterrupted, run_plan
+    from muacp.experiments.studies.experiment import resume_experiment, sweep_plan, table1_plan
+    from muacp.experiments.studies.margins import margins_plan
+    from muacp.experiments.studies.mixed import mixed_plan
 
     given, config = _experiment_request(args)
     workers = _workers(args)
@@ -174,7 +174,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 1
-    from muacp.experiments.terminal import compact_summary
+    from muacp.experiments.reporting.terminal import compact_summary
 
     print(compact_summary(out / f"{plan.summary}.csv"))
     print(f"wrote {out}/")
@@ -182,7 +182,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
 
 
 def _cmd_perception_stats(args: argparse.Namespace) -> int:
-    from muacp.experiments.perception_stats import perception_stats
+    from muacp.experiments.studies.perception_stats import perception_stats
     from muacp.scenario import load_scenario, parse_override
 
     overrides = dict(parse_override(text) for text in args.set)

@@ -100,10 +100,10 @@ def build_parser() -> argparse.ArgumentParser:
     # Light modules only: --help and a scenario's one-line error answer at once.
     from muacp import __version__
     from muacp.choices import SOLVERS
-    from muacp.experiments.defaults import MARGIN_RUNS, MAX_RUNS, MIXED_RUNS, MIXED_SETTINGS
-    from muacp.experiments.defaults import MARGIN_SIGMAS as SIGMAS
-    from muacp.experiments.defaults import MARGIN_TAUS as TAUS
-    from muacp.experiments.defaults import MIXED_SENSITIVITY_RUNS as SENSITIVITY_RUNS
+    from muacp.experiments.studies.defaults import MARGIN_RUNS, MAX_RUNS, MIXED_RUNS, MIXED_SETTINGS
+    from muacp.experiments.studies.defaults import MARGIN_SIGMAS as SIGMAS
+    from muacp.experiments.studies.defaults import MARGIN_TAUS as TAUS
+    from muacp.experiments.studies.defaults import MIXED_SENSITIVITY_RUNS as SENSITIVITY_RUNS
     from muacp.planning.profiles import PROFILES as METHODS
     from muacp.uncertainty.settings import MAX_TIME
 

@@ -13,7 +13,7 @@ from muacp.errors import ScenarioError
 
 if TYPE_CHECKING:
     from muacp.config import Scenario
-    from muacp.experiments.metrics import EpisodeMetrics
+    from muacp.experiments.measures.metrics import EpisodeMetrics
 from muacp.cli.common import _default_out, _num, _show_progress, _when, _write_bench_json, log
 
 
@@ -151,11 +151,16 @@ def _print_run(
 
 def _cmd_run(args: argparse.Namespace) -> int:
     scenario = _run_scenario(args)  # a bad scenario's error before the heavy imports
-    from muacp.experiments.outputs import MIN_FREE_BYTES, check_writable, output_target, write_run
-    from muacp.experiments.run import make_plant, run_episode
+    from muacp.experiments.running.outputs import (
+        MIN_FREE_BYTES,
+        check_writable,
+        output_target,
+        write_run,
+    )
+    from muacp.experiments.running.run import make_plant, run_episode
 
     out = args.out if args.out is not None else _default_out(scenario.name)
-    real = output_target(out, "--out")  # a link is followed (experiments.outputs)
+    real = output_target(out, "--out")  # a link is followed (experiments.running.outputs)
     if real.exists() and (not real.is_dir() or any(real.iterdir())):
         raise ScenarioError(f"--out: {out} exists and is not an empty folder")
     check_writable(out, "--out", folder=True, free=MIN_FREE_BYTES, moved=True)  # before running
@@ -197,7 +202,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         animate_run(out)
     if args.report:
-        from muacp.experiments.report import write_report
+        from muacp.experiments.reporting.report import write_report
 
         write_report(out, writer="muacp run --report")
     _print_run(args, metrics, [m for _, m in compare])
@@ -239,7 +244,7 @@ def _cmd_import(args: argparse.Namespace) -> int:
     if args.out is None:
         sys.stdout.write(text)
         return 0
-    from muacp.experiments.outputs import write_output
+    from muacp.experiments.running.outputs import write_output
 
     write_output(args.out, text, "--out")  # whole or not at all; a link followed
     print(f"wrote {args.out}")
@@ -247,8 +252,8 @@ def _cmd_import(args: argparse.Namespace) -> int:
 
 
 def _cmd_peer(args: argparse.Namespace) -> int:
-    from muacp.experiments.outputs import check_writable
-    from muacp.experiments.peer import compare, rows_json, table
+    from muacp.experiments.benchmarks.peer import compare, rows_json, table
+    from muacp.experiments.running.outputs import check_writable
 
     if args.json is not None:
         check_writable(args.json, "--json")  # before minutes of planning
@@ -273,7 +278,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from muacp.experiments.report import write_report
+    from muacp.experiments.reporting.report import write_report
 
     print(f"wrote {write_report(args.dir)}")
     return 0

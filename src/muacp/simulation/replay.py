@@ -7,7 +7,7 @@ steps of 0.1 s or 0.2 s play at any ``dt`` and equal the record at the recorded 
 Outside its record a vehicle is extrapolated along the lane at its first (before) or last
 (after) speed, heading and offset, so the set of vehicles never changes during an episode.
 A replayed vehicle does not react to anyone: when it runs into a fleet vehicle from behind,
-that is the record's doing (:mod:`muacp.experiments.metrics` names the striker).
+that is the record's doing (:mod:`muacp.experiments.measures.metrics` names the striker).
 
 With ``replay.mode: reactive`` a recorded vehicle keeps to its recorded *path* but not to its
 recorded *timing*: its arc length ``s`` advances at its own speed ``v``, its offset and

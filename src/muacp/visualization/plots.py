@@ -442,7 +442,7 @@ def _interval(rows: list[dict[str, Any]], prefix: str) -> np.ndarray:
 def plot_margin_tradeoff(
     summary: Sequence[dict[str, Any]], path: Path, group: str = "noise"
 ) -> None:
-    """The margin trade-off (:mod:`muacp.experiments.margins`): per noise setting (columns),
+    """The margin trade-off (:mod:`muacp.experiments.studies.margins`): per noise setting (columns),
     collision rate (top) and success rate (bottom) against navigation time, with 95 %
     Wilson intervals; one curve per method through its arms in margin order, each point
     labelled with its margin parameter. Arms no run of which reached its lane are left
@@ -512,7 +512,7 @@ HUMAN_KIND_LABELS = {
 def plot_collision_split(
     summary: Sequence[dict[str, Any]], path: Path, group: str = "setting"
 ) -> None:
-    """Runs with human-driven vehicles (:mod:`muacp.experiments.mixed`): per setting (rows
+    """Runs with human-driven vehicles (:mod:`muacp.experiments.studies.mixed`): per setting (rows
     of panels), the share of runs of each arm with a collision of each kind (bars, with
     95 % Wilson intervals; a run can have several kinds), and the median over the runs of
     the smallest time to collision with a human (right panels). Settings without humans are

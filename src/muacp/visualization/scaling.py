@@ -45,8 +45,8 @@ def plot_scaling(
     [ms] against ``N`` (log-log, ``at_m`` neighbours) with the fitted power law of the
     median (dash-dotted), and against the neighbours (``N = at_n``); one colour per configuration.
 
-    :param rows: :func:`muacp.experiments.scaling.scaling_bench`'s rows
-    :param fits: :func:`muacp.experiments.scaling.scaling_fits`'s fits
+    :param rows: :func:`muacp.experiments.benchmarks.scaling.scaling_bench`'s rows
+    :param fits: :func:`muacp.experiments.benchmarks.scaling.scaling_fits`'s fits
     """
     fig, (ax_n, ax_m) = plt.subplots(1, 2, figsize=(10, 4))
     for config in dict.fromkeys(r["config"] for r in rows):

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from muacp.config import PlannerSettings, Scenario, SolverSettings, TrafficSettings, VehicleSpec
-from muacp.experiments.metrics import footprint_polygons, pair_distances
+from muacp.experiments.measures.metrics import footprint_polygons, pair_distances
 from muacp.models.prediction import constant_velocity
 from muacp.models.road import Road
 from muacp.planning.factory import make_planners

@@ -2,7 +2,7 @@
 neighbours.
 
 Each point is one run of the solver benchmark's seeded receding-horizon lane change
-(:func:`muacp.experiments.bench.solver_row`): horizon ``N`` in ``HORIZONS`` with ``AT_M``
+(:func:`muacp.experiments.benchmarks.bench.solver_row`): horizon ``N`` in ``HORIZONS`` with ``AT_M``
 neighbours, and ``M`` in ``NEIGHBOURS`` neighbours at ``N = AT_N`` (the point shared by both
 sweeps is run once). The default configuration always, the plain-IPOPT reference too on
 request, interleaved per point as in ``muacp bench``.
@@ -23,8 +23,8 @@ from typing import Any
 import numpy as np
 from scipy.stats import linregress
 
-from muacp.experiments.bench import solver_row
-from muacp.experiments.outputs import write_output
+from muacp.experiments.benchmarks.bench import solver_row
+from muacp.experiments.running.outputs import write_output
 from muacp.records import json_text
 from muacp.visualization.scaling import plot_scaling
 
@@ -162,7 +162,7 @@ def write_scaling(
     not at all.
 
     :raises OSError: the figure cannot be written
-    :raises ValueError: the data cannot be (:func:`muacp.experiments.outputs.write_output`)
+    :raises ValueError: the data cannot be (:func:`muacp.experiments.running.outputs.write_output`)
     """
     n_sweep = [r["neighbours"] for r in rows if "N" in r["sweeps"]]
     m_sweep = [r["N"] for r in rows if "neighbours" in r["sweeps"]]

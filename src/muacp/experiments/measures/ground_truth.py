@@ -1,7 +1,7 @@
 """Ground-truth checks of an episode (SPEC section 7): exact footprints and their
 distances (Shapely, in the world frame also on a curved road), solid-line crossings, road
 departures and the in-target-lane test (in the road's frame, lanes being straight there);
-:mod:`muacp.experiments.metrics` defines what each one means for a run.
+:mod:`muacp.experiments.measures.metrics` defines what each one means for a run.
 """
 
 from __future__ import annotations

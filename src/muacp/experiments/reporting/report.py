@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from muacp.experiments.journal import MANIFEST
+from muacp.experiments.running.journal import MANIFEST
 from muacp.records import COMPARE, RESULT, SCENARIO, VERSIONS, RunFolder, read_csv_rows
 
 IMAGE_TYPES = {".png": "image/png", ".gif": "image/gif"}
@@ -180,7 +180,7 @@ def _provenance(folder: Path) -> str:
     if found is not None and not isinstance(found, dict):
         raise ValueError(f"{folder / VERSIONS}: not a muacp versions file (not a mapping)")
     if found is None:
-        from muacp.experiments.outputs import versions
+        from muacp.experiments.running.outputs import versions
 
         found, label = versions(), "Versions (at report time; the folder records none)"
     parts += [f"<h2>{label}</h2>", html_table([found])]

@@ -2,9 +2,10 @@
 
 The command line shows them in its help, so building the parser (``muacp --help``) reads
 them from here instead of importing the experiments themselves (and SciPy, Matplotlib and
-CasADi with them). :mod:`muacp.experiments.experiment`, :mod:`muacp.experiments.margins`
-and :mod:`muacp.experiments.mixed` re-export them under their own names (``MAX_RUNS``;
-``SIGMAS``, ``TAUS``, ``RUNS``; ``SETTINGS``, ``RUNS``, ...).
+CasADi with them). :mod:`muacp.experiments.studies.experiment`,
+:mod:`muacp.experiments.studies.margins` and :mod:`muacp.experiments.studies.mixed`
+re-export them under their own names (``MAX_RUNS``; ``SIGMAS``, ``TAUS``, ``RUNS``;
+``SETTINGS``, ``RUNS``, ...).
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ def check_size(runs: int, points: int, episodes: int) -> None:
         )
 
 
-# The margin trade-off (:mod:`muacp.experiments.margins`)
+# The margin trade-off (:mod:`muacp.experiments.studies.margins`)
 
 MARGIN_SIGMAS = (0.1, 0.3, 1.0)
 """Default V2V connectivity probabilities ``sigma``."""
@@ -47,7 +48,7 @@ MARGIN_TAUS = (0.0, 1.0)
 MARGIN_RUNS = 102
 """Default runs per noise setting and arm (17 per scenario)."""
 
-# Mixed traffic (:mod:`muacp.experiments.mixed`)
+# Mixed traffic (:mod:`muacp.experiments.studies.mixed`)
 
 MIXED_PERCEPTION: dict[str, Any] = {
     "perception.model": "noise",

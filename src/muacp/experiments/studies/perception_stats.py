@@ -21,7 +21,7 @@ import numpy as np
 from scipy.stats import spearmanr
 
 from muacp.config import Scenario
-from muacp.experiments.run import run_episode
+from muacp.experiments.running.run import run_episode
 from muacp.simulation.setup import make_perception
 
 MODELS = {

@@ -26,8 +26,8 @@ from importlib import metadata
 from pathlib import Path
 
 from muacp import records
-from muacp.experiments.jobs import signals_deferred, stop_on_sigterm
-from muacp.experiments.metrics import EpisodeMetrics
+from muacp.experiments.measures.metrics import EpisodeMetrics
+from muacp.experiments.running.jobs import signals_deferred, stop_on_sigterm
 from muacp.scenario import dump_scenario
 from muacp.simulation.simulator import Episode
 from muacp.visualization.plots import (
@@ -168,8 +168,8 @@ def write_output(path: Path, text: str, what: str) -> Path:
 def staged_dir(out_dir: Path) -> Iterator[Path]:
     """A temporary folder beside ``out_dir`` that becomes ``out_dir`` when the block ends
     without error, and is removed otherwise (SIGTERM included, raised as
-    :class:`~muacp.experiments.jobs.Terminated`): outputs are never left half-written. A link
-    ``out_dir`` is followed (the folder it points to is made; the link stays).
+    :class:`~muacp.experiments.running.jobs.Terminated`): outputs are never left half-written.
+    A link ``out_dir`` is followed (the folder it points to is made; the link stays).
 
     :raises FileExistsError: ``out_dir`` exists and is not an empty folder
     :raises ValueError: ``out_dir`` cannot be made or written (a full disk, say), naming it

@@ -15,7 +15,7 @@
   of the lane direction; formation time: the first time all vehicles are in their target
   lanes [s]; per vehicle, ``reached_time``: its first time in its target lane [s];
   formation bound: a lower bound on the formation time from the start states and the
-  limits (:mod:`~muacp.experiments.formation_bound`) [s];
+  limits (:mod:`~muacp.experiments.measures.formation_bound`) [s];
 * navigation time, averaged velocity / heading (the paper's, SPEC 7): over the *tested*
   vehicles (``Scenario.tested_ids``, by default the FVs) that reach their target lanes, the
   mean of each one's first time in its lane, and the means of its speed and of its heading
@@ -30,14 +30,14 @@
 * deadlock: the formation made no progress in its last ``formation.deadlock_time`` while
   an FV waited outside its target lane (a failure reason, with ``not_merged`` or
   ``timeout``): since when, and who waits for whom
-  (:func:`~muacp.experiments.formation_check.deadlock_of`); in a row, ``fv5<fv4,fv6``
+  (:func:`~muacp.experiments.measures.formation_check.deadlock_of`); in a row, ``fv5<fv4,fv6``
   per waiting FV, ``;``-separated;
 * success: no failure reason, i.e. no collision, no road departure, no line crossing, every
   vehicle in its target lane at the last step, and every fleet a formation at the last step
   (FVs behind their LV in slot order, bumper gaps >= ``formation.standstill_gap``, time
   headways >= ``formation.min_headway``); ``failure_reasons`` lists every reason that
   applies, in the order of
-  :data:`~muacp.experiments.formation_check.FAILURE_REASONS` (the road and line conditions
+  :data:`~muacp.experiments.measures.formation_check.FAILURE_REASONS` (the road and line conditions
   are our additions to the paper: a vehicle that breaks the traffic rule or leaves the road
   has not done the task either);
 * smoothness: RMS heading rate, commanded jerk and steering rate, measured jerk (tested);
@@ -48,10 +48,10 @@
   the collisions split by who struck whom, each pair counted once at its first contact:
   ``fleet_fleet`` (two fleet vehicles), ``fleet_into_human`` and ``human_into_fleet`` (the
   striker is the vehicle moving faster towards the other's centre at first contact,
-  :func:`~muacp.experiments.ground_truth.closing_speeds`), ``human_human`` (reported by the
+  :func:`~muacp.experiments.measures.ground_truth.closing_speeds`), ``human_human`` (reported by the
   plant; not a failure of the fleet, and not in ``collision``); the smallest gap and
   longitudinal time to collision between a fleet vehicle and a human
-  (:func:`~muacp.experiments.ground_truth.min_time_to_collision`) [m, s]; in a row, each as
+  (:func:`~muacp.experiments.measures.ground_truth.min_time_to_collision`) [m, s]; in a row, each as
   a ``human_*`` column;
 * faults (only for a scenario with a ``faults:`` block, or when a receiver refused a message):
   per kind its counters and the vehicle-steps it acted on, and per vehicle the V2V messages
@@ -60,8 +60,8 @@
 
 :func:`episode_metrics` returns them as a frozen :class:`EpisodeMetrics`: ``to_json()`` is
 ``result.json``, ``row()`` the flat row of an experiment's ``runs.csv``. The geometric
-checks and their tolerances live in :mod:`muacp.experiments.ground_truth`, the formation
-checks in :mod:`muacp.experiments.formation_check`.
+checks and their tolerances live in :mod:`muacp.experiments.measures.ground_truth`, the formation
+checks in :mod:`muacp.experiments.measures.formation_check`.
 """
 
 from __future__ import annotations
@@ -71,8 +71,8 @@ from typing import Any
 
 import numpy as np
 
-from muacp.experiments.formation_bound import formation_bound
-from muacp.experiments.formation_check import (
+from muacp.experiments.measures.formation_bound import formation_bound
+from muacp.experiments.measures.formation_check import (
     FAILURE_REASONS,
     Deadlock,
     NavigationAverages,
@@ -83,7 +83,7 @@ from muacp.experiments.formation_check import (
     lane_faults,
     navigation_averages,
 )
-from muacp.experiments.ground_truth import (
+from muacp.experiments.measures.ground_truth import (
     closing_speeds,
     first_contacts,
     first_true,
@@ -222,7 +222,7 @@ class EpisodeMetrics:
     :param failure_reasons: why the run failed, in the order of ``FAILURE_REASONS`` (empty
         on success)
     :param deadlock: the formation's deadlock at the end, who waits for whom
-        (:func:`~muacp.experiments.formation_check.deadlock_of`; None: none)
+        (:func:`~muacp.experiments.measures.formation_check.deadlock_of`; None: none)
     :param collision: footprints intersect, or the plant reported a crash
     :param line_crossings: vehicle-steps across the solid centre line
     :param road_departures: vehicle-steps off the road
@@ -232,7 +232,7 @@ class EpisodeMetrics:
     :param formation_time: first time all vehicles are in their target lanes [s] (None:
         never)
     :param formation_bound: a lower bound on the formation time from the start states and
-        the limits (:func:`~muacp.experiments.formation_bound.formation_bound`) [s] (None:
+        the limits (:func:`~muacp.experiments.measures.formation_bound.formation_bound`) [s] (None:
         every vehicle starts in its target lane)
     :param avg_velocity: mean speed of the tested vehicles over their navigation windows
         [m/s] (None: none got there)
@@ -444,7 +444,7 @@ def formation_end(episode: Episode, in_lane: np.ndarray, lengths: np.ndarray) ->
 
 def tested_navigation(episode: Episode, in_lane: np.ndarray) -> NavigationAverages:
     """The paper's navigation time, averaged velocity and heading over the tested vehicles'
-    navigation windows (:func:`~muacp.experiments.formation_check.navigation_averages`).
+    navigation windows (:func:`~muacp.experiments.measures.formation_check.navigation_averages`).
 
     :param in_lane: ``(T+1, V)`` from :func:`in_target_lane`
     """

@@ -8,7 +8,7 @@ direct multiple shooting (RK4) with IPOPT. At 15 m/s, a 3.7 m lane and the defau
 (0.3 rad, 0.2 rad/s) it is 1.90 s: a navigation time of 1.25 s (Table I) cannot be a
 rest-to-rest lane change under those limits.
 
-``python -m muacp.experiments.lane_change_bound [SPEED] [LANE_WIDTH]`` prints it.
+``python -m muacp.experiments.measures.lane_change_bound [SPEED] [LANE_WIDTH]`` prints it.
 """
 
 from __future__ import annotations

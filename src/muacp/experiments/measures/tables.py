@@ -1,5 +1,5 @@
 """Summaries of experiment rows: success rates with Wilson intervals, the runs failing for
-each reason (:data:`~muacp.experiments.formation_check.FAILURE_REASONS`), averages with the
+each reason (:data:`~muacp.experiments.measures.formation_check.FAILURE_REASONS`), averages with the
 number of runs they cover, Table I layout."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from scipy.stats import binomtest, norm, ttest_rel
 
-from muacp.experiments.formation_check import FAILURE_REASONS
+from muacp.experiments.measures.formation_check import FAILURE_REASONS
 
 FAILURE_COLUMNS = tuple(f"failed_{reason}" for reason in FAILURE_REASONS)
 """Per reason, the runs that failed for it (a run can fail for several)."""
@@ -97,7 +97,7 @@ def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[
     ``failed_<reason>`` counts the runs failing for each reason;
     ``final_min_headway`` is the smallest over the runs; the smoothness figures (RMS heading
     rate, commanded jerk and steering rate of the tested vehicles,
-    :func:`muacp.experiments.metrics.smoothness`) and the solve time are medians over the
+    :func:`muacp.experiments.measures.metrics.smoothness`) and the solve time are medians over the
     runs (rows written before a column existed give None, or 0 for the failure counts).
     Episodes that raised (a non-empty ``error``) are counted in ``errors`` and left out of
     everything else (``runs`` included); a group of nothing else has None figures.
@@ -154,7 +154,7 @@ def summarize(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[
 
 HUMAN_KINDS = ("fleet_fleet", "fleet_into_human", "human_into_fleet", "human_human")
 """The collision kinds of a run with human-driven vehicles
-(:func:`muacp.experiments.metrics.human_summary`)."""
+(:func:`muacp.experiments.measures.metrics.human_summary`)."""
 
 
 def _human_figures(group: Sequence[dict[str, Any]]) -> dict[str, Any]:
@@ -270,7 +270,7 @@ def _rate(row: dict[str, Any], prefix: str, digits: int) -> str:
 
 
 def margins_markdown(summary: Sequence[dict[str, Any]], title: str, group: str = "noise") -> str:
-    """One table per noise setting, one row per arm (:mod:`muacp.experiments.margins`):
+    """One table per noise setting, one row per arm (:mod:`muacp.experiments.studies.margins`):
     collision and success rates with their Wilson intervals, navigation time and averaged
     velocity (means over the runs where a tested vehicle reached its lane), backups, the
     smallest gap and final headway over the runs."""

@@ -133,7 +133,7 @@ def stage_bench(
     """One row per scenario: ``scenario``, ``vehicles``, ``calls`` and, per stage,
     ``<stage>`` -> ``{median_ms, p99_ms, mean_ms}`` of the CPU time per planning call
     (``steps`` steps of each, perfect information, the scenario's own solver)."""
-    from muacp.experiments.run import run_episode
+    from muacp.experiments.running.run import run_episode
     from muacp.scenario import load_scenario
 
     rows = []

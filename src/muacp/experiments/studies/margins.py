@@ -16,12 +16,12 @@ the paper's reading) or persisting (``tau > 0``), and compares the margin rules 
 A noise setting's run ``r`` is scenario ``r mod 6`` of the suite with the seed
 ``run_seed(seed, setting, r)``; every arm runs the same seeds (a paired comparison), so
 adding an arm or a ``--set`` changes no other arm's episodes. The summary
-(``margins.csv`` / ``.md``, :func:`muacp.experiments.tables.margins_markdown`) has one row
+(``margins.csv`` / ``.md``, :func:`muacp.experiments.measures.tables.margins_markdown`) has one row
 per noise setting and arm, the collision and success rates with Wilson intervals against
 navigation time and averaged velocity (the paper's metrics, of the tested vehicles);
 ``margins.png`` (:func:`muacp.visualization.plots.plot_margin_tradeoff`) plots collision
 and success rate against navigation time, one curve per method; ``margins_paired.csv``
-(:func:`muacp.experiments.tables.margins_paired`) compares every arm with MUACP at the
+(:func:`muacp.experiments.measures.tables.margins_paired`) compares every arm with MUACP at the
 paper's ``d_max`` seed by seed.
 """
 
@@ -30,12 +30,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from muacp.experiments.defaults import MARGIN_RUNS as RUNS
-from muacp.experiments.defaults import MARGIN_SIGMAS as SIGMAS
-from muacp.experiments.defaults import MARGIN_TAUS as TAUS
-from muacp.experiments.defaults import check_size
-from muacp.experiments.jobs import Job, run_seed
-from muacp.experiments.runner import ExperimentPlan
+from muacp.experiments.running.jobs import Job, run_seed
+from muacp.experiments.running.runner import ExperimentPlan
+from muacp.experiments.studies.defaults import MARGIN_RUNS as RUNS
+from muacp.experiments.studies.defaults import MARGIN_SIGMAS as SIGMAS
+from muacp.experiments.studies.defaults import MARGIN_TAUS as TAUS
+from muacp.experiments.studies.defaults import check_size
 from muacp.scenario import ScenarioError
 
 MARGIN_SCENARIOS = (

@@ -24,7 +24,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import IO, Any
 
-from muacp.experiments.jobs import Job, Row, signals_deferred
+from muacp.experiments.running.jobs import Job, Row, signals_deferred
 from muacp.records import JSONRefused, json_text, parse_json, read_json
 
 try:

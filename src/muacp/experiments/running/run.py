@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from muacp.config import Scenario
-from muacp.experiments.metrics import EpisodeMetrics, episode_metrics
+from muacp.experiments.measures.metrics import EpisodeMetrics, episode_metrics
 from muacp.planning.factory import make_planners
 from muacp.simulation.plant import KinematicPlant, Plant
 from muacp.simulation.simulator import Episode, Simulator

@@ -22,7 +22,7 @@ perception; ``sigma`` 0.3, 1; plan memory 0), check on. The starts
 (:data:`MIXED_SCENARIOS`) are the interaction suite's six and Table I's two; run ``r`` of
 every setting is start ``r mod 8`` with the seed ``run_seed(seed, 0, r)``, so every arm and
 every setting runs the same seeds (paired). The arms are those of the margins experiment
-(:data:`muacp.experiments.margins.ARMS`).
+(:data:`muacp.experiments.studies.margins.ARMS`).
 
 Outputs as the margins experiment's, grouped by ``setting``: ``mixed.csv`` / ``.md``
 (collision and success rates with Wilson intervals, the runs with a collision of each kind:
@@ -36,17 +36,17 @@ from __future__ import annotations
 
 from typing import Any
 
-from muacp.experiments.defaults import MIXED_HEADLINE as HEADLINE  # noqa: F401 - re-exported
-from muacp.experiments.defaults import MIXED_HEADLINE_SETTINGS as HEADLINE_SETTINGS
-from muacp.experiments.defaults import MIXED_HUMANS as HUMANS  # noqa: F401 - re-exported
-from muacp.experiments.defaults import MIXED_PERCEPTION as PERCEPTION  # noqa: F401 - re-exported
-from muacp.experiments.defaults import MIXED_RUNS as RUNS
-from muacp.experiments.defaults import MIXED_SENSITIVITY_RUNS as SENSITIVITY_RUNS
-from muacp.experiments.defaults import MIXED_SETTINGS as SETTINGS
-from muacp.experiments.defaults import check_size
-from muacp.experiments.jobs import Job, run_seed
-from muacp.experiments.margins import ARMS, MARGIN_SCENARIOS, Arm, fixed_fields
-from muacp.experiments.runner import ExperimentPlan
+from muacp.experiments.running.jobs import Job, run_seed
+from muacp.experiments.running.runner import ExperimentPlan
+from muacp.experiments.studies.defaults import MIXED_HEADLINE as HEADLINE  # noqa: F401 - re-exported
+from muacp.experiments.studies.defaults import MIXED_HEADLINE_SETTINGS as HEADLINE_SETTINGS
+from muacp.experiments.studies.defaults import MIXED_HUMANS as HUMANS  # noqa: F401 - re-exported
+from muacp.experiments.studies.defaults import MIXED_PERCEPTION as PERCEPTION  # noqa: F401 - re-exported
+from muacp.experiments.studies.defaults import MIXED_RUNS as RUNS
+from muacp.experiments.studies.defaults import MIXED_SENSITIVITY_RUNS as SENSITIVITY_RUNS
+from muacp.experiments.studies.defaults import MIXED_SETTINGS as SETTINGS
+from muacp.experiments.studies.defaults import check_size
+from muacp.experiments.studies.margins import ARMS, MARGIN_SCENARIOS, Arm, fixed_fields
 from muacp.scenario import ScenarioError
 
 MIXED_SCENARIOS = (*MARGIN_SCENARIOS, "table1_3", "table1_6")

@@ -13,7 +13,7 @@ kept). Stopping: SIGINT (``KeyboardInterrupt``) and SIGTERM (:class:`Terminated`
 :func:`stop_on_sigterm`) stop the run at once: queued jobs are cancelled, the pool's
 workers are terminated and joined (they ignore SIGINT themselves and exit when their
 parent dies), Ray tasks are cancelled. Rows already handed to ``on_row`` are all that
-remains; :mod:`muacp.experiments.journal` keeps them.
+remains; :mod:`muacp.experiments.running.journal` keeps them.
 """
 
 from __future__ import annotations
@@ -94,7 +94,7 @@ def run_job(job: Job) -> Row:
     """Run one episode and flatten its metrics into a row; ``error`` is None, or, when the
     episode raised, the exception's type and message (the row then has only the job's
     labels, scenario, method, sim, run and seed)."""
-    from muacp.experiments.run import make_plant, run_episode
+    from muacp.experiments.running.run import make_plant, run_episode
     from muacp.planning.threads import limit_blas_threads
     from muacp.scenario import load_scenario
 

@@ -1,9 +1,9 @@
 """Running an experiment plan into a folder, so that stopping it loses nothing.
 
-A plan (:class:`ExperimentPlan`, made by :mod:`muacp.experiments.experiment`) is checked
+A plan (:class:`ExperimentPlan`, made by :mod:`muacp.experiments.studies.experiment`) is checked
 whole before its folder is touched: the backend (a bad ``RAY_ADDRESS``), every scenario at
 every point (:func:`scenario_digests`). Then the folder gets the manifest and journal of
-:mod:`muacp.experiments.journal`, every finished episode is journalled as it completes,
+:mod:`muacp.experiments.running.journal`, every finished episode is journalled as it completes,
 and when the last is in, ``runs.csv``, the summary (``.csv`` and ``.md``),
 ``scenarios/*.yaml`` and ``versions.json`` are published. SIGINT or SIGTERM stops it at
 once (:class:`ExperimentInterrupted`), an error after some episodes finished with
@@ -21,10 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from muacp.experiments.jobs import Execution, Job, Row, check_backend, run_jobs, stop_on_sigterm
-from muacp.experiments.journal import MANIFEST, Journal, publish, read_manifest
-from muacp.experiments.run import check_simulator
-from muacp.experiments.tables import (
+from muacp.experiments.measures.tables import (
     TABLE1_COLUMNS,
     human_markdown,
     margins_markdown,
@@ -34,6 +31,16 @@ from muacp.experiments.tables import (
     table1_markdown,
     write_csv,
 )
+from muacp.experiments.running.jobs import (
+    Execution,
+    Job,
+    Row,
+    check_backend,
+    run_jobs,
+    stop_on_sigterm,
+)
+from muacp.experiments.running.journal import MANIFEST, Journal, publish, read_manifest
+from muacp.experiments.running.run import check_simulator
 from muacp.records import VERSIONS, json_text
 from muacp.scenario import ScenarioError, dump_scenario, load_scenario
 from muacp.visualization.plots import plot_collision_split, plot_margin_tradeoff
@@ -42,7 +49,7 @@ from muacp.visualization.plots import plot_collision_split, plot_margin_tradeoff
 @dataclass(frozen=True)
 class ExperimentPlan:
     """What an experiment runs and writes
-    (:func:`muacp.experiments.experiment.plan_from_definition` rebuilds it).
+    (:func:`muacp.experiments.studies.experiment.plan_from_definition` rebuilds it).
 
     :param definition: JSON fields that rebuild the plan (kept in ``experiment.json``)
     :param jobs: its episodes, in order
@@ -61,7 +68,7 @@ class ExperimentPlan:
 def scenario_digests(groups: Iterable[tuple[str, dict[str, Any], str]]) -> list[list[str]]:
     """Load and check every ``(scenario, overrides, simulator)`` an experiment runs, before
     it runs any: the scenario must load with its overrides, the simulator must be able to
-    run it (:func:`muacp.experiments.run.check_simulator`), and two different scenarios at
+    run it (:func:`muacp.experiments.running.run.check_simulator`), and two different scenarios at
     the same point must not share a name (summaries are keyed by it).
 
     :returns: per distinct group: scenario, overrides as JSON, simulator, SHA-256 of the
@@ -96,7 +103,7 @@ def scenario_digests(groups: Iterable[tuple[str, dict[str, Any], str]]) -> list[
 def write_provenance(folder: Path, jobs: list[Job]) -> None:
     """``versions.json`` and ``scenarios/<name>.yaml``: every distinct scenario the jobs
     ran (overrides applied, every default spelled out)."""
-    from muacp.experiments.outputs import versions
+    from muacp.experiments.running.outputs import versions
 
     (folder / VERSIONS).write_text(json_text(versions()))
     (folder / "scenarios").mkdir()

@@ -7,8 +7,8 @@ against the file's recorded obstacles, KS-feasible, SM1 cost):
 * **muacp**, a fleet of 1 (:func:`muacp.adapters.commonroad_import.scenario_from_commonroad`),
   the other recorded vehicles replayed along their records, through :func:`run_episode`'s
   steps (planners built, the 2D simulator, the episode's metrics) with each planner on a
-  :class:`~muacp.experiments.bench.CpuClock`; the run is written as ``muacp run`` writes it
-  and its solution checked there;
+  :class:`~muacp.experiments.benchmarks.bench.CpuClock`; the run is written as ``muacp run``
+  writes it and its solution checked there;
 * the **reactive planner** (:mod:`muacp.adapters.reactive_peer`), which knows the recorded
   obstacles' futures.
 
@@ -102,10 +102,10 @@ def run_muacp(xml: Path, folder: Path) -> PeerRow:
     """muacp alone (a fleet of 1) on benchmark ``xml``, its run written into ``folder``."""
     from muacp.adapters.commonroad_import import scenario_from_commonroad
     from muacp.adapters.commonroad_solution import solution_writer
-    from muacp.experiments.bench import CpuClock
-    from muacp.experiments.metrics import episode_metrics
-    from muacp.experiments.outputs import write_run
-    from muacp.experiments.run import make_plant
+    from muacp.experiments.benchmarks.bench import CpuClock
+    from muacp.experiments.measures.metrics import episode_metrics
+    from muacp.experiments.running.outputs import write_run
+    from muacp.experiments.running.run import make_plant
     from muacp.planning.factory import make_planners
     from muacp.records import RunFolder
     from muacp.simulation.simulator import Simulator

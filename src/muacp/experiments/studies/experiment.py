@@ -23,7 +23,7 @@ Everything is validated before the first episode runs: every scenario at every g
 (loaded, and checked against the simulator), no scenario, method or grid value listed twice,
 no two scenarios sharing a name, at most :data:`MAX_RUNS` runs, :data:`MAX_POINTS` grid
 points and :data:`MAX_EPISODES` episodes. While it runs, the folder holds the manifest and
-the journal of :mod:`muacp.experiments.journal`; a stopped experiment keeps every finished
+the journal of :mod:`muacp.experiments.running.journal`; a stopped experiment keeps every finished
 episode and :func:`resume_experiment` runs the rest.
 """
 
@@ -37,13 +37,13 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from muacp.experiments.defaults import MAX_EPISODES as MAX_EPISODES  # re-exported
-from muacp.experiments.defaults import MAX_POINTS as MAX_POINTS
-from muacp.experiments.defaults import MAX_RUNS as MAX_RUNS
-from muacp.experiments.defaults import check_size
-from muacp.experiments.jobs import Execution, Job, Row, run_seed
-from muacp.experiments.journal import MANIFEST, read_manifest
-from muacp.experiments.runner import ExperimentPlan, plain, run_plan, scenario_digests
+from muacp.experiments.running.jobs import Execution, Job, Row, run_seed
+from muacp.experiments.running.journal import MANIFEST, read_manifest
+from muacp.experiments.running.runner import ExperimentPlan, plain, run_plan, scenario_digests
+from muacp.experiments.studies.defaults import MAX_EPISODES as MAX_EPISODES  # re-exported
+from muacp.experiments.studies.defaults import MAX_POINTS as MAX_POINTS
+from muacp.experiments.studies.defaults import MAX_RUNS as MAX_RUNS
+from muacp.experiments.studies.defaults import check_size
 from muacp.models.checks import identifier
 from muacp.planning.factory import METHODS
 from muacp.scenario import ScenarioError, bundled_names, load_scenario, read_yaml
@@ -303,11 +303,11 @@ def plan_from_definition(definition: dict[str, Any]) -> ExperimentPlan:
         if kind == "table1":
             return table1_plan(**fields)
         if kind == "margins":
-            from muacp.experiments.margins import margins_plan  # it imports this module
+            from muacp.experiments.studies.margins import margins_plan  # it imports this module
 
             return margins_plan(**fields)
         if kind == "mixed":
-            from muacp.experiments.mixed import mixed_plan  # it imports this module
+            from muacp.experiments.studies.mixed import mixed_plan  # it imports this module
 
             return mixed_plan(**fields)
         if kind == "sweep":

@@ -12,7 +12,7 @@ vehicles:
   ``v^2 delta_max / (lf + lr)`` and speed ``v sin(phi_max)`` the steering and heading
   limits allow at ``v``, the larger of its start speed and its LV's cruise speed (the
   small-angle bicycle; at 15 m/s and 3.7 m it is 1.89 s, the exact model's minimum
-  :func:`muacp.experiments.lane_change_bound.min_lane_change_time` 1.90 s);
+  :func:`muacp.experiments.measures.lane_change_bound.min_lane_change_time` 1.90 s);
 * **room** (:func:`opening_time`): the FV in slot ``k`` (the LV's last broadcast order)
   needs, behind its LV's centre, the bodies of the ``k`` vehicles up to it and, between
   each two, the least the acceptance rule ever asks (``d_min + s_0 + h v``, ``h`` the
@@ -34,7 +34,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from muacp.config import Scenario, formation_slots
-from muacp.experiments.ground_truth import LANE_TOLERANCE
+from muacp.experiments.measures.ground_truth import LANE_TOLERANCE
 from muacp.models.limits import Limits
 from muacp.models.vehicle import VehicleGeometry
 
