@@ -92,7 +92,7 @@ def test_a_start_before_a_lane_begins_or_a_target_lane_ahead_is_one_line():
 
 
 def test_a_corner_in_a_lane_before_it_begins_is_a_departure():
-    from muacp.experiments.ground_truth import road_departures
+    from muacp.experiments.measures.ground_truth import road_departures
 
     sc = scenario_from_dict(
         _join(
