@@ -9,9 +9,9 @@ import shapely
 
 from muacp.models.footprint import corners
 from muacp.models.vehicle import VehicleGeometry
+from muacp.uncertainty.occlusion import _inside
 from muacp.uncertainty.perception import (
     NoisePerception,
-    _inside,
     coupled_confidence,
     hidden_fraction,
     hidden_fraction_shapely,

@@ -1,37 +1,10 @@
-"""A run folder on disk: the one module that knows its file names, formats and loading.
-
-A folder written by ``muacp run`` holds
-
-* ``result.json``: the episode's metrics (written from
-  :class:`muacp.experiments.metrics.EpisodeMetrics`);
-* ``scenario.yaml``: the complete scenario that ran;
-* ``trajectory.csv``: one row per vehicle (fleet and traffic) and step, with the step,
-  the time and units as :data:`TRAJECTORY_COLUMNS` says, the planner's outcome as text
-  (``ok``, ``ok:margin``, ``backup:collision``, ``backup:solver``, ``backup:corridor``,
-  ``backup:deadline``) and, at the last step, the final states (status ``final``);
-* ``episode.npz``: the frames, as plain arrays (no pickles): ground truth of the fleet and of
-  the plant's traffic, applied inputs, every planned horizon, every detection with its
-  confidence, which V2V broadcasts arrived, the safety margin ``d_kj,t`` each planner used
-  against each neighbour (eq. 21 / newmargin, as the planner computed it) and the status
-  flags (``fallback``, ``soft``) of every planning call;
-* ``versions.json``, optionally ``compare.json`` (metrics of the compared methods) and the
-  figures.
-
-Loading raises ``ValueError`` naming the file: a missing file, a truncated or corrupted one,
-or an ``episode.npz`` written before the margins and flags were recorded (refused: run the
-scenario again). Nothing read is trusted: an ``episode.npz`` is checked array header by
-array header before any array is allocated (its arrays together at most
-:data:`MAX_EPISODE_BYTES`, each no larger than its archive member, numbers only, no
-pickled objects), its ground truth must be finite, and a JSON file may be at most
-:data:`MAX_JSON_BYTES` long and nested at most :data:`MAX_JSON_DEPTH` deep.
-"""
+"""``episode.npz``: an episode's frames as plain arrays (no pickles), written from the
+simulator's records and read back checked, array header by array header, before any array
+is allocated (:mod:`muacp.records` describes the run folder it belongs to)."""
 
 from __future__ import annotations
 
-import csv
-import json
 import math
-import re
 import zipfile
 import zlib
 from dataclasses import dataclass
@@ -41,63 +14,24 @@ from typing import Any
 
 import numpy as np
 
-from muacp.config import Scenario
-from muacp.planning.interface import Outcome, PlanStatus, actuator_command
-from muacp.scenario import load_scenario
+from muacp.planning.interface import Outcome, PlanStatus
 from muacp.simulation.simulator import Episode
-
-RESULT = "result.json"
-SCENARIO = "scenario.yaml"
-EPISODE = "episode.npz"
-TRAJECTORY = "trajectory.csv"
-VERSIONS = "versions.json"
-COMPARE = "compare.json"
 
 DETECTION_COLUMNS = ("step", "observer", "x", "y", "phi", "v", "length", "width", "confidence")
 """Columns of ``detections``; ``observer`` indexes ``ids``, the target is ``detection_ids``."""
+
+
 MARGIN_COLUMNS = ("step", "observer", "margin")
 """Columns of ``margins`` (``margin`` in [m]); ``observer`` indexes ``ids``, the neighbour is
 ``margin_ids``."""
+
+
 MAX_EPISODE_BYTES = 4 * 2**30
 """Most bytes the arrays of one ``episode.npz`` may hold together, read from their headers."""
-MAX_JSON_BYTES = 256 * 2**20
-"""Largest JSON file of a run or experiment folder [bytes]."""
-MAX_JSON_DEPTH = 64
-"""Deepest nesting of JSON arrays and objects read back [-]."""
+
+
 RECORDED_SINCE = ("margins", "margin_ids", "fallback", "soft")
 """Arrays that older episode files lack."""
-
-TRAJECTORY_COLUMNS = (
-    "step",
-    "t",
-    "id",
-    "kind",
-    "x",
-    "y",
-    "phi",
-    "v",
-    "a",
-    "delta",
-    "steer",
-    "throttle",
-    "brake",
-    "solve_ms",
-    "status",
-)
-"""Columns of ``trajectory.csv``, one row per vehicle and step ``k = 0 .. T``:
-
-* ``step`` ``k``, ``t = k dt`` [s];
-* ``id``, ``kind``: ``fleet`` (a planned vehicle) or ``traffic`` (the plant's own cars,
-  human drivers included);
-* the ground-truth state at ``t``: ``x``, ``y`` [m] (``y = 0`` at the road's bottom edge),
-  ``phi`` [rad] (from ``+x``, counter-clockwise), ``v`` [m/s];
-* for a fleet vehicle at ``k < T``, the input it applied from ``t`` to ``t + dt``: ``a``
-  [m/s^2], ``delta`` [rad], the normalized actuator command ``steer`` in [-1, 1] and
-  ``throttle``, ``brake`` in [0, 1], the planning call's time ``solve_ms`` [ms] and its
-  ``status`` (:class:`muacp.planning.interface.PlanStatus` as text);
-* empty input cells where there is none: traffic rows (status empty) and the last step
-  ``k = T`` (the final state, status ``final``).
-"""
 
 
 @dataclass(frozen=True)
@@ -388,233 +322,3 @@ def _check_shapes(frames: EpisodeFrames, path: Path) -> None:
     ):
         if table.ndim != 2 or table.shape[1] != len(columns) or ids.shape != (len(table),):
             raise ValueError(f"{path}: detections or margins do not fit (a corrupted episode file)")
-
-
-def trajectory_rows(episode: Episode) -> list[dict[str, Any]]:
-    """The rows of ``trajectory.csv`` (:data:`TRAJECTORY_COLUMNS`), step by step: the fleet
-    in scenario order, then the traffic; the last step ``T`` holds the final states."""
-    lim = episode.scenario.limits
-    dt = episode.scenario.dt
-    no_input = dict.fromkeys(TRAJECTORY_COLUMNS[8:], "")
-
-    def state_row(step: int, vid: str, kind: str, z: np.ndarray) -> dict[str, Any]:
-        x, y, phi, v = (float(c) for c in z)
-        head = {"step": step, "t": round(step * dt, 6), "id": vid, "kind": kind}
-        return {**head, "x": x, "y": y, "phi": phi, "v": v, **no_input}
-
-    rows = []
-    for record in episode.records:
-        for v in record.vehicles:
-            a, delta = (float(c) for c in v.output.control)
-            steer, throttle, brake = actuator_command(a, delta, lim.a_min, lim.a_max, lim.delta_max)
-            rows.append(
-                state_row(record.step, v.id, "fleet", v.state)
-                | {
-                    "a": a,
-                    "delta": delta,
-                    "steer": steer,
-                    "throttle": throttle,
-                    "brake": brake,
-                    "solve_ms": v.output.compute_time_s * 1e3,
-                    "status": str(v.output.status),
-                }
-            )
-        rows += [state_row(record.step, vid, "traffic", z) for vid, z in record.traffic]
-    end = len(episode.records)
-    rows += [
-        state_row(end, vid, "fleet", episode.final[vid]) | {"status": "final"}
-        for vid in episode.ids
-    ]
-    rows += [
-        state_row(end, vid, "traffic", episode.final_traffic[vid]) for vid in episode.traffic_ids
-    ]
-    return rows
-
-
-def write_trajectory(episode: Episode, path: Path) -> None:
-    """Write ``trajectory.csv``."""
-    with open(path, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=TRAJECTORY_COLUMNS)
-        writer.writeheader()
-        writer.writerows(trajectory_rows(episode))
-
-
-def finite_or_none(value: Any) -> Any:
-    """A copy of ``value`` that strict JSON can hold: NaN and infinities become None,
-    NumPy scalars and arrays plain Python values, tuples lists (mappings and lists are
-    copied recursively)."""
-    if isinstance(value, np.generic | np.ndarray):
-        value = value.tolist()
-    if isinstance(value, float):
-        return value if np.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: finite_or_none(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [finite_or_none(v) for v in value]
-    return value
-
-
-def json_text(value: Any, indent: int | None = 2) -> str:
-    """Strict JSON text of ``value`` (no ``NaN`` / ``Infinity``: written as null, see
-    :func:`finite_or_none`), ending in a newline when indented."""
-    text = json.dumps(finite_or_none(value), indent=indent, allow_nan=False)
-    return text + "\n" if indent is not None else text
-
-
-def read_csv_rows(path: Path) -> list[dict[str, str]]:
-    """The rows of a CSV file with a header, as text.
-
-    :raises ValueError: missing, unreadable, empty (no header) or ragged (a row with more
-        or fewer cells than the header), naming the file and line
-    """
-    try:
-        with open(path, newline="") as fh:
-            reader = csv.reader(fh)
-            header = next(reader, None)
-            if not header:
-                raise ValueError(f"{path}: empty (no header row)")
-            rows = []
-            for row in reader:
-                if len(row) != len(header):
-                    raise ValueError(
-                        f"{path}: line {reader.line_num} has {len(row)} cells, the header "
-                        f"{len(header)} (a truncated or corrupted file)"
-                    )
-                rows.append(dict(zip(header, row, strict=True)))
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise ValueError(f"{path}: not a readable CSV file ({exc})") from None
-    return rows
-
-
-class JSONRefused(ValueError):
-    """JSON refused before parsing: too long or nested too deep."""
-
-
-_JSON_STRING = re.compile(rb'"(?:[^"\\]|\\.)*"')
-
-
-def parse_json(data: bytes | str, where: str) -> Any:
-    """JSON text, refused before parsing when longer than :data:`MAX_JSON_BYTES` or nested
-    deeper than :data:`MAX_JSON_DEPTH`.
-
-    :param where: the file (and line) the message names
-    :raises JSONRefused: too long or too deep
-    :raises ValueError: not valid JSON
-    """
-    raw = data.encode() if isinstance(data, str) else data
-    if len(raw) > MAX_JSON_BYTES:
-        raise JSONRefused(f"{where}: larger than {MAX_JSON_BYTES} bytes, the most muacp reads")
-    codes = np.frombuffer(_JSON_STRING.sub(b'""', raw), dtype=np.uint8)
-    depth = np.cumsum(np.isin(codes, (91, 123)).astype(np.int64) - np.isin(codes, (93, 125)))
-    if depth.size and depth.max() > MAX_JSON_DEPTH:
-        raise JSONRefused(f"{where}: JSON nested deeper than {MAX_JSON_DEPTH} levels")
-    try:
-        return json.loads(raw)
-    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
-        raise ValueError(f"{where}: not a readable JSON file ({exc})") from None
-
-
-def read_json(path: Path) -> Any:
-    """A JSON file of a run folder (:func:`parse_json`'s limits).
-
-    :raises ValueError: missing, too large, too deep or not valid JSON, naming the file
-    """
-    try:
-        with open(path, "rb") as fh:
-            data = fh.read(MAX_JSON_BYTES + 1)
-    except OSError as exc:
-        raise ValueError(f"{path}: not a readable JSON file ({exc})") from None
-    return parse_json(data, str(path))
-
-
-@dataclass(frozen=True)
-class RunFolder:
-    """A folder written by ``muacp run``.
-
-    :param path: the folder
-    """
-
-    path: Path
-
-    @classmethod
-    def open(cls, path: Path | str, require: tuple[str, ...] = (RESULT,)) -> RunFolder:
-        """The run folder at ``path``.
-
-        :param require: files it must hold
-        :raises ValueError: a required file is missing (not a muacp run folder)
-        """
-        folder = cls(Path(path))
-        for name in require:
-            if not folder.has(name):
-                raise ValueError(f"RUN_DIR: {folder.path} has no {name} (not a muacp run folder)")
-        return folder
-
-    def has(self, name: str) -> bool:
-        """The folder holds file ``name``."""
-        return (self.path / name).is_file()
-
-    def result(self) -> dict[str, Any]:
-        """``result.json`` as a mapping."""
-        data = read_json(self.path / RESULT)
-        if not isinstance(data, dict):
-            raise ValueError(f"{self.path / RESULT}: not a muacp result (not a mapping)")
-        return data
-
-    def compare(self) -> list[dict[str, Any]]:
-        """``compare.json``: the compared methods' results (empty when there is none)."""
-        if not self.has(COMPARE):
-            return []
-        data = read_json(self.path / COMPARE)
-        if not isinstance(data, list):
-            raise ValueError(f"{self.path / COMPARE}: not a list of results")
-        return data
-
-    def versions(self) -> dict[str, str] | None:
-        """``versions.json``, or None when the folder records none."""
-        return read_json(self.path / VERSIONS) if self.has(VERSIONS) else None
-
-    def scenario(self) -> Scenario:
-        """The scenario that ran (``scenario.yaml``).
-
-        :raises ValueError: missing, or invalid (naming the file and the field)
-        """
-        if not self.has(SCENARIO):
-            raise ValueError(f"RUN_DIR: {self.path} has no {SCENARIO} (not a muacp run folder)")
-        try:
-            return load_scenario(self.path / SCENARIO)
-        except ValueError as exc:  # ScenarioError: the field, and here the file
-            raise ValueError(f"{self.path / SCENARIO}: {exc}") from None
-
-    def frames(self) -> EpisodeFrames:
-        """The frames (``episode.npz``)."""
-        return load_frames(self.path / EPISODE)
-
-    def episode(self) -> tuple[Scenario, EpisodeFrames]:
-        """The scenario and the frames, checked to be of one run (the same vehicles).
-
-        :raises ValueError: either unreadable, or they name different vehicles
-        """
-        scenario, frames = self.scenario(), self.frames()
-        if sorted(str(i) for i in frames.ids) != sorted(v.id for v in scenario.vehicles):
-            raise ValueError(
-                f"RUN_DIR: {self.path / EPISODE} and {SCENARIO} name different vehicles "
-                "(not written by the same run)"
-            )
-        return scenario, frames
-
-    def trajectory(self) -> list[dict[str, str]]:
-        """``trajectory.csv`` as text rows.
-
-        :raises ValueError: missing, or its header is not :data:`TRAJECTORY_COLUMNS`
-        """
-        path = self.path / TRAJECTORY
-        try:
-            with open(path, newline="") as fh:
-                reader = csv.DictReader(fh)
-                rows = list(reader)
-                header = tuple(reader.fieldnames or ())
-        except (OSError, UnicodeDecodeError, csv.Error) as exc:
-            raise ValueError(f"{path}: not a readable trajectory file ({exc})") from None
-        if header != TRAJECTORY_COLUMNS:
-            raise ValueError(f"{path}: not a muacp trajectory file (columns {header})")
-        return rows

@@ -1,0 +1,270 @@
+"""A CommonRoad lanelet network as a muacp road (extra ``muacp[commonroad]``), for
+:mod:`muacp.adapters.commonroad_import`: a straight multi-lane road (:func:`road_of`) or,
+when the network is not straight, a curved one along the lanes beside the first ego's start
+(:func:`curved_road_of`), each with the frame that maps CommonRoad's positions to muacp's."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from muacp.models.curvilinear import RoadPath
+from muacp.models.road import Road
+
+MIN_WIDTH = 0.5
+"""A lanelet narrower than this is refused [m] (a zero width is a broken file)."""
+
+
+PATH_SMOOTHING = 0.05
+"""How far (RMS) a curved road's reference line may pass from the lanelets' edge [m]: irons
+out the kinks where lanelets meet."""
+
+
+CROSSING_ANGLE = 0.5
+"""A lanelet inside the road at more than this to it crosses it [rad]."""
+
+
+CROSSING_STEP = 0.5
+"""Spacing at which a lanelet's centre line is looked at for crossing the road [m]."""
+
+
+PATH_STEP = 5.0
+"""Spacing of the points a curved road's reference line is drawn through [m] (the lanelets'
+own vertices, a metre or less apart, carry survey noise a spline would turn into curvature)."""
+
+
+@dataclass(frozen=True)
+class RoadFrame2D:
+    """muacp's road frame in CommonRoad's (both right-handed).
+
+    :param origin: muacp's origin in CommonRoad coordinates [m]
+    :param theta: direction of muacp's ``+x`` [rad]
+    """
+
+    origin: tuple[float, float]
+    theta: float
+
+    def to_muacp(self, position: Any, orientation: float) -> tuple[float, float, float]:
+        """muacp ``x, y, phi`` of a CommonRoad position and orientation."""
+        e = np.array([math.cos(self.theta), math.sin(self.theta)])
+        n = np.array([-e[1], e[0]])
+        d = np.asarray(position, float) - np.asarray(self.origin)
+        return float(d @ e), float(d @ n), float(orientation) - self.theta
+
+
+def _direction(lanelet: Any) -> np.ndarray:
+    c = np.asarray(lanelet.center_vertices, float)
+    for side in ("left_vertices", "right_vertices", "center_vertices"):
+        if not np.isfinite(np.asarray(getattr(lanelet, side), float)).all():
+            raise ValueError(f"lanelet {lanelet.lanelet_id}: {side} are not finite numbers")
+    d = c[-1] - c[0]
+    norm = float(np.hypot(*d))
+    if norm < 1e-6:
+        raise ValueError(f"lanelet {lanelet.lanelet_id}: has no length")
+    return d / norm
+
+
+def road_of(network: Any, tolerance: float = 0.2) -> tuple[Road, RoadFrame2D]:
+    """muacp's road and frame of a straight CommonRoad lanelet network (module docstring).
+
+    :raises ValueError: naming the lanelet or the property that makes it no straight road
+    """
+    lanelets = list(network.lanelets)
+    if not lanelets:
+        raise ValueError("lanelets: the file has no lanelet")
+    e = _direction(lanelets[0])
+    n = np.array([-e[1], e[0]])
+    a = np.asarray(lanelets[0].center_vertices, float)[0]
+    rows = []  # (lateral offset of the centre, direction, width)
+    for lanelet in lanelets:
+        c = np.asarray(lanelet.center_vertices, float)
+        d = _direction(lanelet)
+        lateral = (c - a) @ n
+        if np.ptp(lateral) > tolerance:
+            raise ValueError(
+                f"lanelet {lanelet.lanelet_id}: not straight along the road (lateral spread "
+                f"{np.ptp(lateral):.2f} m)"
+            )
+        if abs(abs(float(d @ e)) - 1.0) > 1e-3:
+            raise ValueError(f"lanelet {lanelet.lanelet_id}: not parallel to the road")
+        width = float(np.median(np.hypot(*(lanelet.left_vertices - lanelet.right_vertices).T)))
+        if not width > MIN_WIDTH:
+            raise ValueError(
+                f"lanelet {lanelet.lanelet_id}: {width:g} m wide, a lane is wider than "
+                f"{MIN_WIDTH:g} m"
+            )
+        rows.append((float(lateral.mean()), 1 if d @ e > 0 else -1, width))
+    width = float(np.median([w for _, _, w in rows]))
+    if any(abs(w - width) > tolerance for _, _, w in rows):
+        raise ValueError(f"lanelets: not all {width:.2f} m wide")
+    low = min(o for o, _, _ in rows)
+    slots = {}
+    for offset, d, _ in rows:
+        k = (offset - low) / width
+        if abs(k - round(k)) * width > tolerance:
+            raise ValueError("lanelets: centre lines are not whole lane widths apart")
+        if slots.setdefault(round(k), d) != d:
+            raise ValueError(f"lanelets: lane {round(k)} carries both directions")
+    lanes = max(slots) + 1
+    if sorted(slots) != list(range(lanes)):
+        raise ValueError("lanelets: a lane is missing between the outer ones")
+    dirs = [slots[k] for k in range(lanes)]
+    if dirs[0] < 0:
+        raise ValueError(
+            "lanelets: oncoming lanes on the right of the road (left-hand traffic) are not "
+            "supported"
+        )
+    if dirs != sorted(dirs, reverse=True):
+        raise ValueError("lanelets: the directions alternate across the road")
+    origin = a + (low - width / 2) * n
+    road = Road(lanes=lanes, lane_width=width, oncoming_lanes=sum(d < 0 for d in dirs))
+    return road, RoadFrame2D((float(origin[0]), float(origin[1])), math.atan2(e[1], e[0]))
+
+
+@dataclass(frozen=True)
+class CurvedFrame:
+    """muacp's curvilinear road frame in CommonRoad's: ``s`` along the reference line (the
+    right edge of the rightmost lane), ``d`` to its left."""
+
+    road: Road
+
+    def to_muacp(self, position: Any, orientation: float) -> tuple[float, float, float]:
+        """muacp ``s, d, phi`` of a CommonRoad position and orientation."""
+        p = np.asarray(position, float)
+        z = self.road.to_frenet(np.array([p[0], p[1], float(orientation)]))
+        return float(z[0]), float(z[1]), float(z[2])
+
+
+def _section(network: Any, lanelet: Any) -> list[Any]:
+    """The same-direction lanelets beside ``lanelet``, right to left."""
+    while lanelet.adj_right is not None and lanelet.adj_right_same_direction:
+        lanelet = network.find_lanelet_by_id(lanelet.adj_right)
+    lanes = [lanelet]
+    while lanelet.adj_left is not None and lanelet.adj_left_same_direction:
+        lanelet = network.find_lanelet_by_id(lanelet.adj_left)
+        lanes.append(lanelet)
+        if len(lanes) > 64:
+            raise ValueError(f"lanelet {lanelet.lanelet_id}: its neighbours form a loop")
+    return lanes
+
+
+def _heading_change(lanelet: Any, before: Any) -> float:
+    """How much ``lanelet`` turns away from the end of ``before`` [rad]."""
+    a = np.asarray(before.center_vertices, float)
+    b = np.asarray(lanelet.center_vertices, float)
+    ta, tb = a[-1] - a[-2], b[-1] - b[0]
+    return abs(math.remainder(math.atan2(tb[1], tb[0]) - math.atan2(ta[1], ta[0]), 2 * math.pi))
+
+
+def _follow(network: Any, lanes: list[Any], forward: bool) -> list[list[Any]]:
+    """The sections after (``forward``) or before ``lanes`` as long as every lane goes on:
+    at a split the straightest branch; lanes that begin beside them (ramps) are not
+    taken."""
+    out: list[list[Any]] = []
+    current = lanes
+    while len(out) < 10000:
+        nxt = []
+        for lane in current:
+            ids = lane.successor if forward else lane.predecessor
+            if not ids:
+                return out
+            options = [network.find_lanelet_by_id(i) for i in ids]
+            if forward:
+                nxt.append(min(options, key=lambda o, b=lane: _heading_change(o, b)))
+            else:
+                nxt.append(min(options, key=lambda o, b=lane: _heading_change(b, o)))
+        if len({id(n) for n in nxt}) != len(nxt):
+            return out  # two lanes merge into one: the carriageway ends here
+        out.append(nxt)
+        current = nxt
+    raise ValueError("lanelets: the successors form a loop")
+
+
+def _decimate(points: np.ndarray, step: float) -> np.ndarray:
+    """A polyline resampled (linearly) at most ``step`` apart, its ends kept."""
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+    keep = arc > np.concatenate([[-1.0], arc[:-1]]) + 1e-6  # drop repeated vertices
+    points, arc = points[keep], arc[keep]
+    k = max(1, math.ceil(arc[-1] / step))
+    s = np.linspace(0.0, arc[-1], k + 1)
+    return np.column_stack([np.interp(s, arc, points[:, 0]), np.interp(s, arc, points[:, 1])])
+
+
+def curved_road_of(
+    network: Any, start: Any, tolerance: float = 0.6
+) -> tuple[Road, CurvedFrame, dict[str, Any]]:
+    """muacp's curved road of the carriageway through the CommonRoad position ``start``
+    (module docstring): the same-direction lanes beside the lanelet there, followed along
+    their successors and predecessors while every lane goes on; its reference line the
+    right edge of the rightmost lane (resampled every :data:`PATH_STEP` m), its lane width
+    the mean of the lanes' widths. Returns the road, its frame and what was read (the
+    lanelet ids per lane, the widths' range, the road's length).
+
+    :raises ValueError: no lanelet at ``start``, lanes whose widths spread more than
+        ``tolerance`` [m], or a frame the bends fold
+    """
+    found = network.find_lanelet_by_position([np.asarray(start, float)])[0]
+    if not found:
+        raise ValueError(f"lanelets: no lanelet under the ego's start {tuple(start)}")
+    first = network.find_lanelet_by_id(found[0])
+    section = _section(network, first)
+    sections = [*_follow(network, section, False)[::-1], section, *_follow(network, section, True)]
+    widths = []
+    for lanes in sections:
+        for lane in lanes:
+            w = np.hypot(*(np.asarray(lane.left_vertices) - np.asarray(lane.right_vertices)).T)
+            if not np.all(np.isfinite(w)) or w.min() <= MIN_WIDTH:
+                raise ValueError(f"lanelet {lane.lanelet_id}: a lane is wider than {MIN_WIDTH} m")
+            widths.append(w)
+    every = np.concatenate(widths)
+    if np.ptp(every) > 2 * tolerance:
+        raise ValueError(
+            f"lanelets: lane widths from {every.min():.2f} to {every.max():.2f} m; muacp's road "
+            f"has one lane width (within +-{tolerance} m)"
+        )
+    edge = np.vstack([np.asarray(lanes[0].right_vertices, float) for lanes in sections])
+    width = float(np.mean(every))
+    points = np.round(_decimate(edge, PATH_STEP), 6)
+    pairs = tuple((float(x), float(y)) for x, y in points)
+    path = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
+    road = Road(lanes=len(section), lane_width=round(width, 4), path=path)
+    taken = {lane.lanelet_id for lanes in sections for lane in lanes}
+    _refuse_crossings(network, road, taken)
+    read = {
+        "lanelets": [[lane.lanelet_id for lane in lanes] for lanes in sections],
+        "widths": (float(every.min()), float(every.max())),
+        "length": float(path.line.length),
+    }
+    return road, CurvedFrame(road), read
+
+
+def _refuse_crossings(network: Any, road: Road, taken: set[int]) -> None:
+    """Refuse a network with a lanelet that crosses the road: a lanelet not on the road whose
+    centre line runs inside it (``0 < d < width``, within its length) at more than
+    :data:`CROSSING_ANGLE` to it, a junction or an intersection. Ramps that join or leave
+    beside the road are not inside it.
+
+    :raises ValueError: naming the lanelet
+    """
+    line = road.line
+    for lanelet in network.lanelets:
+        if lanelet.lanelet_id in taken:
+            continue
+        c = np.asarray(lanelet.center_vertices, float)
+        if len(c) < 2 or not np.all(np.isfinite(c)):
+            continue
+        c = _decimate(c, CROSSING_STEP)  # a lane is crossed between two far vertices too
+        d = np.diff(c, axis=0)
+        pose = np.column_stack([c[:-1], np.arctan2(d[:, 1], d[:, 0])])
+        z = line.to_frenet(pose)
+        inside = (z[:, 1] > 0.0) & (z[:, 1] < road.width) & (z[:, 0] > 0.0)
+        inside &= z[:, 0] < line.length
+        angle = np.abs(np.remainder(z[:, 2] + np.pi / 2, np.pi) - np.pi / 2)  # either way
+        if np.any(inside & (angle > CROSSING_ANGLE)):
+            raise ValueError(
+                f"lanelet {lanelet.lanelet_id}: crosses the road (a junction or an "
+                "intersection); muacp drives highway-like roads only"
+            )
