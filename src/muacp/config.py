@@ -23,6 +23,7 @@ from muacp.models.checks import (
 )
 from muacp.models.driver import DriverSettings, DriverSpread
 from muacp.models.limits import Limits
+from muacp.models.network import SumoNetwork
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry, scaled_geometry
 from muacp.uncertainty.faults import FaultSettings
@@ -640,6 +641,7 @@ class Scenario:
         alone (in YAML both are listed under ``vehicles``)
     :param recorded: recorded vehicles replayed along their trajectories (2D simulator)
     :param replay: how they move (replayed, or reactive along their recorded paths)
+    :param sumo: a SUMO network the road and traffic come from (inert without one)
     """
 
     name: str
@@ -665,6 +667,7 @@ class Scenario:
     humans: tuple[VehicleSpec, ...] = ()
     recorded: tuple[RecordedVehicle, ...] = ()
     replay: ReplaySettings = field(default_factory=ReplaySettings)
+    sumo: SumoNetwork = field(default_factory=SumoNetwork)
 
     def __post_init__(self) -> None:
         identifier("name", self.name)

@@ -44,6 +44,7 @@ from muacp.config import (
 from muacp.errors import ScenarioError as ScenarioError  # re-exported
 from muacp.models.checks import short_repr
 from muacp.models.driver import Spread
+from muacp.models.network import SumoNetwork
 from muacp.uncertainty.faults import FaultSettings
 from muacp.uncertainty.settings import Schedule, SensorFailures
 
@@ -515,6 +516,8 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         del out["recorded"]
     if scenario.replay == ReplaySettings():
         del out["replay"]
+    if scenario.sumo == SumoNetwork():  # no network: as before
+        del out["sumo"]
     return out
 
 

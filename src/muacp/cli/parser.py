@@ -160,6 +160,24 @@ def build_parser() -> argparse.ArgumentParser:
         help="SUMO: TraCI port of a running sumo / sumo-gui (default: $MUACP_SUMO_PORT, "
         "else libsumo in-process)",
     )
+    run.add_argument(
+        "--net",
+        type=Path,
+        help="a SUMO network (.net.xml): the road is read from it (sets sumo.net)",
+    )
+    run.add_argument(
+        "--routes",
+        type=Path,
+        action="append",
+        default=[],
+        help="SUMO route file (.rou.xml) with the network's demand (repeatable; sets sumo.routes)",
+    )
+    run.add_argument(
+        "--sumocfg",
+        type=Path,
+        help="a SUMO configuration: its network and demand (sets sumo.sumocfg)",
+    )
+    run.add_argument("--edge", help="the network's edge the fleet starts on (sets sumo.edge)")
     run.add_argument("--carla-host", help="CARLA server host (default: $CARLA_HOST or localhost)")
     run.add_argument("--carla-port", type=_positive_int, default=2000, help="CARLA server port")
     run.add_argument(

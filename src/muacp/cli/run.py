@@ -45,7 +45,10 @@ def _run_scenario(args: argparse.Namespace) -> Scenario:
     overrides = dict(parse_override(text) for text in args.set)
     if args.solver:
         overrides["solver.name"] = args.solver
+    overrides.update(_network_overrides(args))
     if _is_commonroad(args.scenario):
+        if any(k.startswith("sumo.") for k in overrides):
+            raise ValueError("--net: a SUMO network goes with a YAML scenario, not CommonRoad")
         scenario = _commonroad_scenario(
             Path(args.scenario), overrides, getattr(args, "fleet", None)
         )
@@ -55,6 +58,41 @@ def _run_scenario(args: argparse.Namespace) -> Scenario:
         scenario = load_scenario(args.scenario, overrides or None)
     if args.steps is not None:
         scenario = replace(scenario, steps=args.steps)
+    if scenario.sumo.active:
+        scenario = _on_network(scenario, args)
+    return scenario
+
+
+def _network_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """The ``sumo.*`` fields that ``--net``, ``--routes``, ``--sumocfg`` and ``--edge`` set
+    (files absolute, taken from the working directory)."""
+    out: dict[str, Any] = {}
+    for option in ("net", "sumocfg"):
+        value = getattr(args, option, None)
+        if value is not None:
+            out[f"sumo.{option}"] = str(Path(value).expanduser().resolve())
+    if getattr(args, "routes", None):
+        out["sumo.routes"] = [str(Path(r).expanduser().resolve()) for r in args.routes]
+    if getattr(args, "edge", None) is not None:
+        out["sumo.edge"] = args.edge
+    return out
+
+
+def _on_network(scenario: Scenario, args: argparse.Namespace) -> Scenario:
+    """``scenario`` on the road of its SUMO network, relative files taken from the scenario
+    file's folder (the bundled scenarios' folder for a bundled one)."""
+    from importlib import resources
+
+    from muacp.adapters.sumo_road import check_reach, scenario_on_network
+    from muacp.scenario import bundled_names
+
+    if args.scenario in bundled_names():
+        base = Path(str(resources.files("muacp").joinpath("scenarios")))
+    else:
+        base = Path(args.scenario).expanduser().resolve().parent
+    scenario = scenario_on_network(scenario, base)
+    if args.sim == "sumo" and scenario.road.line is not None:
+        check_reach(scenario, scenario.road.line.length)
     return scenario
 
 

@@ -35,7 +35,13 @@ def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
             f"recorded: replayed recorded vehicles run only in the 2D simulator (--sim 2d), "
             f"not in {sim}"
         )
-    if sim != "2d" and scenario.road.curved:
+    network = sim == "sumo" and scenario.sumo.active  # a SUMO network carries its bends
+    if network and scenario.traffic.vehicles > 0:
+        raise ValueError(
+            "traffic.vehicles: on a SUMO network the traffic is its own demand (sumo.routes, "
+            "sumo.sumocfg); leave traffic.vehicles at 0"
+        )
+    if sim != "2d" and scenario.road.curved and not network:
         raise ValueError(
             f"road.path: a curved road runs only in the 2D simulator (--sim 2d), not in {sim}"
         )
@@ -81,6 +87,10 @@ def make_plant(scenario: Scenario, sim: str = "2d", **options: Any) -> Plant:
     if sim == "sumo":
         from muacp.adapters.sumo import SumoPlant, SumoSettings
 
+        if scenario.sumo.active:
+            from muacp.adapters.sumo_network import SumoNetworkPlant
+
+            return SumoNetworkPlant(scenario, SumoSettings(**options))
         return SumoPlant(scenario, SumoSettings(**options))
     from muacp.adapters.carla_bridge import CarlaPlant, CarlaSettings  # sim == "carla"
 

@@ -1,0 +1,433 @@
+"""muacp's road of a SUMO network (``.net.xml``, read with sumolib; extra ``muacp[sumo]``).
+
+The road is the edge ``sumo.edge`` and its successors (:func:`network_road`). Lane ``i`` of
+the road is SUMO lane index ``i`` of that edge (the rightmost first, the lanes that carry
+passenger cars). From one edge to the next every lane follows its connections:
+
+* the next edge is the one most of the road's lanes connect to (the straightest of a tie);
+* lanes that go on must stay side by side, with the same index shift (a ramp's lane that
+  begins on the right shifts them all by one);
+* a lane without a connection there ends at the end of its edge (an on-ramp's acceleration
+  lane, a lane drop) and becomes a :class:`~muacp.models.road.LaneEnd`; only the lanes at
+  the road's sides may end;
+* lanes that begin beside the road are not taken (SUMO's cars on them are still traffic);
+* the road ends where no lane goes on, at a dead end, or where the edges loop.
+
+The reference line is the right edge of lane 0: the centre line of the rightmost lane on
+each edge, moved to the right by ``(i + 1/2) w`` (lane ``i``, lane width ``w``, offset with
+mitred corners as SUMO lays its lanes), through the lanes' own vertices and points at most
+:data:`PATH_STEP` apart on long segments, joined across junctions by a straight chord, and
+smoothed by :data:`PATH_SMOOTHING`. The
+lane width is the mean of the lanes' widths, which must lie within ``2 * tolerance`` of
+each other.
+
+Refused, with one line naming the edge or junction: a file sumolib cannot read, an unknown
+or internal edge, a left-hand network, a junction along the road with traffic lights or
+stop signs (types :data:`CROSSING_TYPES`), or an edge meeting the road at a junction at
+more than :data:`CROSSING_ANGLE` to it (a crossing street; the reverse carriageway of a
+two-way road is not one: oncoming lanes are left out), lanes that do not stay side by side,
+and a lane ending between lanes that go on.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from muacp.models.curvilinear import RoadPath
+from muacp.models.road import LaneEnd, Road
+
+PATH_STEP = 5.0
+"""Longest distance between two points of the reference line [m]."""
+PATH_SMOOTHING = 0.005
+"""How far (RMS) the reference line may pass from those points [m]: a polyline's corners
+(SUMO draws bends as chords) would otherwise put all of a bend's curvature at its vertices."""
+CROSSING_ANGLE = 0.5
+"""An edge at a junction of the road meeting it at more than this crosses it [rad]."""
+CROSSING_TYPES = (
+    "traffic_light",
+    "traffic_light_unregulated",
+    "traffic_light_right_on_red",
+    "right_before_left",
+    "left_before_right",
+    "allway_stop",
+    "priority_stop",
+    "rail_signal",
+    "rail_crossing",
+)
+"""SUMO junction types that stop or cross the road's traffic."""
+MAX_EDGES = 1000
+"""Most edges of one road [-]."""
+VEHICLE_CLASS = "passenger"
+"""The SUMO vehicle class a lane must allow to be a lane of the road."""
+
+
+@dataclass(frozen=True)
+class NetworkRoad:
+    """The road of a SUMO network and what it was made of.
+
+    :param road: the road (lanes, width, reference line, lane ends)
+    :param edges: its SUMO edges, in driving order
+    :param lanes: per edge, the SUMO lane index of each road lane (None: ended)
+    :param widths: the smallest and largest lane width read [m]
+    :param starts: arc length where each edge's lanes begin [m]
+    """
+
+    road: Road
+    edges: tuple[str, ...]
+    lanes: tuple[tuple[int | None, ...], ...]
+    widths: tuple[float, float]
+    starts: tuple[float, ...]
+
+    @property
+    def length(self) -> float:
+        """Length of the reference line [m]."""
+        assert self.road.path is not None
+        return self.road.path.line.length
+
+    def description(self) -> str:
+        """What was read, for a scenario's ``description``."""
+        ends = ", ".join(f"lane {e.lane} ends at {e.at:.0f} m" for e in self.road.lane_ends)
+        low, high = self.widths
+        return (
+            f"road of SUMO edges {' '.join(self.edges)}: {self.road.lanes} lanes, "
+            f"{self.length:.0f} m, lane widths {low:.2f}-{high:.2f} m read as "
+            f"{self.road.lane_width:.2f} m" + (f"; {ends}" if ends else "")
+        )
+
+    def sumo_lane(self, lane: int, s: float) -> tuple[str, int] | None:
+        """The SUMO edge and lane index of road ``lane`` at arc length ``s`` [m] (the edge
+        whose stretch holds ``s``), or None where the lane has ended."""
+        k = int(np.searchsorted(np.asarray(self.starts), s, side="right")) - 1
+        k = min(max(k, 0), len(self.edges) - 1)
+        index = self.lanes[k][lane]
+        return None if index is None else (self.edges[k], index)
+
+
+def read_network(path: Path | str) -> Any:
+    """The sumolib network of ``path``.
+
+    :raises ValueError: sumolib missing, no such file, a file it cannot read, a left-hand
+        network
+    """
+    try:
+        import sumolib
+    except ImportError:
+        raise ValueError(
+            "sumo.net: needs sumolib; install it with: pip install 'muacp[sumo]'"
+        ) from None
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"sumo.net: no file {str(path)!r}")
+    if _lefthand(path):
+        raise ValueError(f"sumo.net: {path.name} is a left-hand-traffic network; not supported")
+    try:
+        return sumolib.net.readNet(str(path))
+    except Exception as exc:  # sumolib raises whatever its XML parser does
+        text = " ".join(str(exc).split())[:120]
+        raise ValueError(f"sumo.net: {path.name} is not a readable SUMO network ({text})") from None
+
+
+def _lefthand(path: Path) -> bool:
+    """The network's root says ``lefthand="true"``."""
+    try:
+        for _, element in ET.iterparse(path, events=("start",)):
+            if element.tag == "net":
+                return element.get("lefthand", "false").lower() == "true"
+    except ET.ParseError:
+        return False  # sumolib reports the broken file
+    return False
+
+
+def _vehicle_lanes(edge: Any) -> list[int]:
+    """SUMO indices of ``edge``'s lanes that carry cars (side by side, else refused)."""
+    lanes = [lane.getIndex() for lane in edge.getLanes() if lane.allows(VEHICLE_CLASS)]
+    if not lanes:
+        raise ValueError(f"edge {edge.getID()}: no lane for passenger cars")
+    if lanes != list(range(lanes[0], lanes[-1] + 1)):
+        raise ValueError(f"edge {edge.getID()}: its car lanes are not side by side")
+    return lanes
+
+
+def _heading_change(a: Any, b: Any) -> float:
+    """How much the first lane of ``b`` turns away from the end of the first lane of ``a``."""
+    pa, pb = np.asarray(a.getLanes()[0].getShape()), np.asarray(b.getLanes()[0].getShape())
+    ta, tb = pa[-1] - pa[-2], pb[1] - pb[0]
+    return abs(math.remainder(math.atan2(tb[1], tb[0]) - math.atan2(ta[1], ta[0]), 2 * math.pi))
+
+
+def _next_edge(edge: Any, open_lanes: dict[int, int]) -> tuple[Any, dict[int, int]] | None:
+    """The edge after ``edge`` and the SUMO index there of each road lane that goes on
+    (``open_lanes``: road lane -> SUMO index on ``edge``), or None where the road ends."""
+    reach: dict[str, tuple[Any, dict[int, list[int]]]] = {}
+    for lane, index in open_lanes.items():
+        for c in edge.getLanes()[index].getOutgoing():
+            to = c.getToLane()
+            if c.getDirection() == "t" or to.getEdge().getFunction() == "internal":
+                continue
+            entry = reach.setdefault(to.getEdge().getID(), (to.getEdge(), {}))
+            entry[1].setdefault(lane, []).append(to.getIndex())
+    if not reach:
+        return None
+    nxt, targets = max(
+        reach.values(), key=lambda e: (len(e[1]), -_heading_change(edge, e[0]), e[0].getID())
+    )
+    shifts = [i - lane for lane, options in targets.items() for i in options]
+    shift = max(set(shifts), key=lambda d: (shifts.count(d), -abs(d)))
+    mapping = {lane: lane + shift for lane, options in targets.items() if lane + shift in options}
+    if len(mapping) != len(targets):
+        raise ValueError(
+            f"edge {edge.getID()}: the road's lanes do not stay side by side onto edge "
+            f"{nxt.getID()}"
+        )
+    ended = sorted(set(open_lanes) - set(mapping))
+    inner = [lane for lane in ended if min(mapping) < lane < max(mapping)]
+    if inner:
+        raise ValueError(
+            f"edge {edge.getID()}: lane {inner[0]} ends between lanes that go on; muacp's "
+            "lanes may end only at the road's sides"
+        )
+    allowed = set(_vehicle_lanes(nxt))
+    if not set(mapping.values()) <= allowed:
+        raise ValueError(f"edge {nxt.getID()}: a lane of the road carries no passenger cars")
+    return nxt, mapping
+
+
+def _road_edges(start: Any) -> tuple[list[Any], list[dict[int, int]]]:
+    """The road's edges from ``start`` and, per edge, road lane -> SUMO index."""
+    lanes = _vehicle_lanes(start)
+    edges, maps = [start], [{i: index for i, index in enumerate(lanes)}]
+    seen = {start.getID()}
+    while len(edges) < MAX_EDGES:
+        step = _next_edge(edges[-1], maps[-1])
+        if step is None or step[0].getID() in seen:
+            break
+        edges.append(step[0])
+        maps.append(step[1])
+        seen.add(step[0].getID())
+    return edges, maps
+
+
+def offset_right(points: np.ndarray, distance: float) -> np.ndarray:
+    """The polyline ``points`` ``(K, 2)`` moved ``distance`` [m] to its right, corners
+    mitred (each vertex on the bisector, ``distance / cos(half the turn)`` out)."""
+    d = np.diff(points, axis=0)
+    t = d / np.linalg.norm(d, axis=1, keepdims=True)
+    normals = np.column_stack([t[:, 1], -t[:, 0]])  # right normals of the segments
+    at = np.vstack([normals[:1], normals[:-1] + normals[1:], normals[-1:]])
+    at /= np.linalg.norm(at, axis=1, keepdims=True)
+    cos_half = np.concatenate([[1.0], np.einsum("ij,ij->i", at[1:-1], normals[1:]), [1.0]])
+    return points + (distance / np.maximum(cos_half, 0.5))[:, None] * at
+
+
+def _densify(points: np.ndarray, step: float) -> np.ndarray:
+    """``points`` with points inserted on every segment longer than ``step``."""
+    out = [points[:1]]
+    for a, b in zip(points[:-1], points[1:], strict=True):
+        k = max(1, math.ceil(float(np.hypot(*(b - a))) / step))
+        out.append(a + np.linspace(0.0, 1.0, k + 1)[1:, None] * (b - a))
+    return np.vstack(out)
+
+
+def _reference_points(edges: list[Any], maps: list[dict[int, int]], width: float) -> np.ndarray:
+    """The right edge of road lane 0 along every edge (module docstring)."""
+    parts = []
+    for edge, mapping in zip(edges, maps, strict=True):
+        lane = min(mapping)
+        shape = np.asarray(edge.getLanes()[mapping[lane]].getShape(), float)
+        parts.append(offset_right(shape, (lane + 0.5) * width))
+    points = _densify(np.vstack(parts), PATH_STEP)
+    keep = np.concatenate([[True], np.hypot(*np.diff(points, axis=0).T) > 1e-3])
+    return points[keep]
+
+
+def _check_junctions(edges: list[Any]) -> None:
+    """Refuse a junction along the road that stops or crosses its traffic (module
+    docstring)."""
+    road_ids = {e.getID() for e in edges}
+    first = np.asarray(edges[0].getLanes()[0].getShape(), float)
+    nodes = [(edges[0].getFromNode(), first[1] - first[0])]
+    for e in edges:
+        lane = np.asarray(e.getLanes()[0].getShape(), float)
+        nodes.append((e.getToNode(), lane[-1] - lane[-2]))  # the road's heading there
+    for node, t in nodes:
+        if node.getType() in CROSSING_TYPES:
+            raise ValueError(
+                f"junction {node.getID()}: a {node.getType()} junction stops or crosses the "
+                "road's traffic; muacp drives highway-like roads only"
+            )
+        road_heading = math.atan2(t[1], t[0])
+        for other in [*node.getIncoming(), *node.getOutgoing()]:
+            if other.getID() in road_ids or other.getFunction() == "internal":
+                continue
+            shape = np.asarray(other.getLanes()[0].getShape(), float)
+            incoming = other.getToNode() is node
+            u = shape[-1] - shape[-2] if incoming else shape[1] - shape[0]
+            angle = abs(math.remainder(math.atan2(u[1], u[0]) - road_heading, 2 * math.pi))
+            if CROSSING_ANGLE < angle < math.pi - CROSSING_ANGLE:
+                raise ValueError(
+                    f"junction {node.getID()}: edge {other.getID()} meets the road at "
+                    f"{math.degrees(angle):.0f} degrees (crossing traffic); muacp drives "
+                    "highway-like roads only"
+                )
+
+
+def network_road(path: Path | str, edge: str, tolerance: float = 0.3) -> NetworkRoad:
+    """The road of edge ``edge`` of the SUMO network ``path`` (module docstring).
+
+    :param tolerance: half the spread of lane widths allowed [m]
+    :raises ValueError: one line naming the file, edge or junction
+    """
+    net = read_network(path)
+    try:
+        start = net.getEdge(edge)
+    except KeyError:
+        names = sorted(e.getID() for e in net.getEdges(withInternal=False))
+        shown = ", ".join(names[:12]) + (", ..." if len(names) > 12 else "")
+        raise ValueError(
+            f"sumo.edge: no edge {edge!r} in {Path(path).name} (edges: {shown})"
+        ) from None
+    if start.getFunction() == "internal":
+        raise ValueError(f"sumo.edge: {edge!r} is inside a junction; name a road edge")
+    edges, maps = _road_edges(start)
+    _check_junctions(edges)
+    widths = [edges[k].getLanes()[i].getWidth() for k, m in enumerate(maps) for i in m.values()]
+    low, high = float(min(widths)), float(max(widths))
+    if high - low > 2 * tolerance:
+        raise ValueError(
+            f"edge {edge}: lane widths from {low:.2f} to {high:.2f} m along the road; muacp's "
+            f"road has one lane width (within +-{tolerance} m)"
+        )
+    width = round(float(np.mean(widths)), 4)
+    points = np.round(_reference_points(edges, maps, width), 6)
+    pairs = tuple((float(x), float(y)) for x, y in points)
+    path_ = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
+    lanes = len(maps[0])
+    line = path_.line
+    ends, starts = [], []
+    for k, e in enumerate(edges):
+        mapping = maps[k]
+        first = np.asarray(e.getLanes()[mapping[min(mapping)]].getShape()[0], float)
+        starts.append(float(line.project(first)))
+        if k + 1 < len(edges):
+            for lane in sorted(set(mapping) - set(maps[k + 1])):
+                last = np.asarray(e.getLanes()[mapping[lane]].getShape()[-1], float)
+                ends.append(LaneEnd(lane, round(float(line.project(last)), 3)))
+    try:
+        road = Road(lanes=lanes, lane_width=width, path=path_, lane_ends=tuple(ends))
+    except ValueError as exc:
+        raise ValueError(f"edge {edge}: {exc}") from None
+    table = tuple(tuple(m.get(i) for i in range(lanes)) for m in maps)
+    return NetworkRoad(road, tuple(e.getID() for e in edges), table, (low, high), tuple(starts))
+
+
+def same_road(a: Road, b: Road, tolerance: float = 0.1) -> bool:
+    """``a`` and ``b`` are one road: lanes, ends and width alike, reference lines within
+    ``tolerance`` [m] of each other every metre along ``b``'s."""
+    if a.lanes != b.lanes or a.oncoming_lanes != b.oncoming_lanes or a.line is None:
+        return False
+    if b.line is None or abs(a.lane_width - b.lane_width) > 1e-3:
+        return False
+    ends_a = sorted((e.lane, e.at) for e in a.lane_ends)
+    ends_b = sorted((e.lane, e.at) for e in b.lane_ends)
+    if [e[0] for e in ends_a] != [e[0] for e in ends_b]:
+        return False
+    if any(abs(x[1] - y[1]) > 1.0 for x, y in zip(ends_a, ends_b, strict=True)):
+        return False
+    s = np.linspace(0.0, b.line.length, max(2, math.ceil(b.line.length) + 1))
+    return bool(np.max(np.hypot(*(a.line.point(s) - b.line.point(s)).T)) <= tolerance)
+
+
+def _file(value: str, base: Path | None, field: str) -> str:
+    """``value`` as an absolute path (relative to ``base``), which must be a file."""
+    path = Path(value).expanduser()
+    if not path.is_absolute() and base is not None:
+        path = base / path
+    if not path.is_file():
+        raise ValueError(f"{field}: no file {value!r}" + (f" (in {base})" if base else ""))
+    return str(path.resolve())
+
+
+def config_files(sumocfg: str) -> tuple[str | None, tuple[str, ...]]:
+    """The network and route files a SUMO configuration names (absolute paths).
+
+    :raises ValueError: a file that is not a SUMO configuration
+    """
+    try:
+        root = ET.parse(sumocfg).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise ValueError(f"sumo.sumocfg: not a readable SUMO configuration ({exc})") from None
+    base = Path(sumocfg).parent
+
+    def value(tag: str) -> list[str]:
+        node = root.find(f"./input/{tag}")
+        text = "" if node is None else node.get("value", "")
+        return [str((base / v).resolve()) for v in text.replace(",", " ").split()]
+
+    nets = value("net-file")
+    return (nets[0] if nets else None), tuple(value("route-files"))
+
+
+def resolved_files(scenario: Any, base: Path | None) -> Any:
+    """``scenario.sumo`` with every file made absolute (relative ones taken from ``base``,
+    the scenario file's folder) and the network read from ``sumocfg`` when not given.
+
+    :raises ValueError: a file that does not exist, a configuration without a network
+    """
+    from dataclasses import replace
+
+    sumo = scenario.sumo
+    cfg = None if sumo.sumocfg is None else _file(sumo.sumocfg, base, "sumo.sumocfg")
+    net = None if sumo.net is None else _file(sumo.net, base, "sumo.net")
+    if net is None and cfg is not None:
+        net = config_files(cfg)[0]
+        if net is None or not Path(net).is_file():
+            raise ValueError(f"sumo.sumocfg: {Path(cfg).name} names no network (net-file)")
+    routes = tuple(_file(r, base, f"sumo.routes[{k}]") for k, r in enumerate(sumo.routes))
+    return replace(sumo, net=net, sumocfg=cfg, routes=routes)
+
+
+def scenario_on_network(scenario: Any, base: Path | None = None) -> Any:
+    """``scenario`` on the road of its ``sumo`` network (:func:`network_road`): the road
+    replaced by the network's, the files absolute (:func:`resolved_files`); the scenario
+    itself when it names no network.
+
+    :raises ValueError: one line naming the file, edge, junction or vehicle
+    """
+    from dataclasses import replace
+
+    if not scenario.sumo.active:
+        return scenario
+    sumo = resolved_files(scenario, base)
+    network = network_road(sumo.net, sumo.edge)
+    for k, v in enumerate(scenario.vehicles):
+        if not 0.0 <= v.x < network.length:
+            raise ValueError(
+                f"vehicles[{k}].x: {v.x:g} m is not on the road read from edge {sumo.edge} "
+                f"(0 to {network.length:.0f} m)"
+            )
+    try:
+        return replace(scenario, road=network.road, sumo=sumo)
+    except ValueError as exc:
+        raise ValueError(f"sumo.edge {sumo.edge}: {exc}") from None
+
+
+def check_reach(scenario: Any, length: float) -> None:
+    """Refuse an episode in which a fleet vehicle could drive past the end of a network's
+    road ``length`` [m] long (SUMO has no road there to put it on).
+
+    :raises ValueError: naming ``steps``
+    """
+    drive = scenario.limits.v_max * scenario.steps * scenario.dt
+    reach = max(v.x for v in scenario.vehicles) + drive
+    if reach > length:
+        raise ValueError(
+            f"steps: at up to {scenario.limits.v_max:g} m/s for {scenario.steps} steps the "
+            f"fleet may reach {reach:.0f} m, past the end of the road read from edge "
+            f"{scenario.sumo.edge} ({length:.0f} m); start it nearer or shorten the episode"
+        )
