@@ -65,17 +65,22 @@ def _run_scenario(args: argparse.Namespace) -> Scenario:
 
 def _network_overrides(args: argparse.Namespace) -> dict[str, Any]:
     """The ``sumo.*`` fields that ``--net``, ``--routes``, ``--sumocfg`` and ``--edge`` set
-    (files absolute, taken from the working directory)."""
+    (files absolute, taken from the working directory). Any of the first three replaces
+    the scenario's network and demand as a whole: ``--net`` alone runs without demand."""
     out: dict[str, Any] = {}
-    for option in ("net", "sumocfg"):
-        value = getattr(args, option, None)
-        if value is not None:
-            out[f"sumo.{option}"] = str(Path(value).expanduser().resolve())
-    if getattr(args, "routes", None):
-        out["sumo.routes"] = [str(Path(r).expanduser().resolve()) for r in args.routes]
+    files = {k: getattr(args, k, None) for k in ("net", "sumocfg")}
+    routes = getattr(args, "routes", None) or []
+    if any(files.values()) or routes:  # the command line's network and demand, whole
+        for option, value in files.items():
+            out[f"sumo.{option}"] = None if value is None else _absolute(value)
+        out["sumo.routes"] = [_absolute(r) for r in routes]
     if getattr(args, "edge", None) is not None:
         out["sumo.edge"] = args.edge
     return out
+
+
+def _absolute(path: Path) -> str:
+    return str(Path(path).expanduser().resolve())
 
 
 def _on_network(scenario: Scenario, args: argparse.Namespace) -> Scenario:

@@ -1,0 +1,166 @@
+"""The road of a SUMO network: its lanes are the network's lane shapes (sumolib's points,
+an independent reference), lanes that end are lane ends, what is no highway-like road is
+refused with one line, and the slots that carry SUMO's cars."""
+
+from __future__ import annotations
+
+import subprocess
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sumolib = pytest.importorskip("sumolib")
+
+from muacp.adapters.sumo_network import (  # noqa: E402
+    assign_slots,
+    body_sizes,
+    parked_state,
+    size_group,
+)
+from muacp.adapters.sumo_road import (  # noqa: E402
+    network_road,
+    offset_right,
+    same_road,
+    scenario_on_network,
+)
+from muacp.cli import main  # noqa: E402
+from muacp.models.network import SumoNetwork  # noqa: E402
+from muacp.scenario import load_scenario  # noqa: E402
+
+BUNDLED = Path(str(resources.files("muacp").joinpath("scenarios")))
+NET = BUNDLED / "sumo" / "on_ramp.net.xml"
+CROSSING = Path(__file__).resolve().parents[1] / "data" / "sumo" / "crossing.net.xml"
+
+
+def _lane_points(shape: list[tuple[float, float]], per_segment: int = 10) -> np.ndarray:
+    """A lane shape's vertices and points between them."""
+    p = np.asarray(shape, float)
+    u = np.linspace(0.0, 1.0, per_segment + 1)[1:, None]
+    return np.vstack([p[:1], *[a + u * (b - a) for a, b in zip(p[:-1], p[1:], strict=True)]])
+
+
+def test_lane_centres_lie_on_the_networks_lane_shapes():
+    read = network_road(NET, "merge")
+    road, net = read.road, sumolib.net.readNet(str(NET))
+    assert read.edges == ("merge", "main_out")
+    assert road.lanes == 3 and road.lane_width == pytest.approx(3.5)
+    checked = 0
+    for k, edge in enumerate(read.edges):
+        for lane, index in enumerate(read.lanes[k]):
+            if index is None:
+                continue
+            points = _lane_points(net.getEdge(edge).getLanes()[index].getShape())
+            s = road.line.project(points)
+            centre = np.column_stack([s, np.full(len(s), road.lane_centre(lane)), 0 * s])
+            world = road.to_world(centre)[:, :2]
+            assert np.max(np.hypot(*(world - points).T)) < 0.03  # [m]
+            checked += 1
+    assert checked == 5  # 3 lanes on merge, 2 on main_out
+
+
+def test_the_acceleration_lane_ends_where_its_sumo_lane_does():
+    read = network_road(NET, "merge")
+    net = sumolib.net.readNet(str(NET))
+    assert read.lanes == ((0, 1, 2), (None, 0, 1))  # merge lane 0 has no successor
+    (end,) = read.road.lane_ends
+    last = np.asarray(net.getLane("merge_0").getShape()[-1])
+    z = read.road.to_world(np.array([end.at, read.road.lane_centre(0), 0.0]))
+    assert end.lane == 0 and np.hypot(*(z[:2] - last)) < 0.03
+    assert read.sumo_lane(1, 10.0) == ("merge", 1)
+    assert read.sumo_lane(1, 400.0) == ("main_out", 0)
+    assert read.sumo_lane(0, 400.0) is None
+
+
+def test_the_bend_has_the_networks_radius():
+    road = network_road(NET, "merge").road
+    s = np.linspace(420.0, 680.0, 50)  # inside the 800 m bend of the edge line
+    radius = 800.0 + 10.5  # the reference line lies 3 lanes of 3.5 m to its right
+    np.testing.assert_allclose(road.curvature(s), 1.0 / radius, rtol=0.1)
+
+
+def test_the_bundled_scenario_carries_the_networks_road():
+    sc = load_scenario("sumo_on_ramp")
+    on = scenario_on_network(sc, BUNDLED)
+    assert same_road(sc.road, on.road, tolerance=0.05)
+    assert on.sumo.net == str(NET.resolve()) and Path(on.sumo.routes[0]).is_file()
+
+
+def test_offset_right_mitres_a_corner():
+    square = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]])
+    out = offset_right(square, 1.0)
+    np.testing.assert_allclose(out, [[0.0, -1.0], [11.0, -1.0], [11.0, 10.0]], atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--net", "missing.net.xml", "--edge", "merge"], "sumo.net: no file"),
+        (["--net", str(NET), "--edge", "nowhere"], "sumo.edge: no edge 'nowhere'"),
+        (["--net", str(CROSSING), "--edge", "A1B1"], "crossing traffic"),
+        (["--net", str(NET), "--edge", "merge", "--routes", "none.rou.xml"], "sumo.routes[0]"),
+        (["--sumocfg", "none.sumocfg", "--edge", "merge"], "sumo.sumocfg: no file"),
+    ],
+)
+def test_bad_networks_are_one_line_and_exit_2(tmp_path, capsys, monkeypatch, args, message):
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "run"
+    code = main(["run", "lane_change_3", "--sim", "sumo", "--out", str(out), "-q", *args])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()  # nothing written
+
+
+def test_a_junction_with_traffic_lights_is_refused(tmp_path):
+    from muacp.adapters.sumo import sumo_bin
+
+    net = tmp_path / "tls.net.xml"
+    done = subprocess.run(
+        [str(sumo_bin() / "netconvert"), "--sumo-net-file", str(NET), "--tls.set",
+         "merge_end", "-o", str(net), "--no-warnings", "true"],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    if done.returncode != 0:
+        pytest.skip(f"netconvert failed: {done.stderr}")
+    with pytest.raises(ValueError, match="junction merge_end: a traffic_light junction"):
+        network_road(net, "merge")
+
+
+def test_a_scenario_off_the_networks_road_is_refused():
+    sc = load_scenario("sumo_on_ramp", {"vehicles.0.x": 5000.0})
+    with pytest.raises(ValueError, match=r"vehicles\[0\].x: 5000 m is not on the road"):
+        scenario_on_network(sc, BUNDLED)
+
+
+def test_the_sumo_block_names_its_bad_field():
+    with pytest.raises(ValueError, match="routes: needs a network"):
+        SumoNetwork(routes=("a.rou.xml",))
+    with pytest.raises(ValueError, match="routes: give routes or sumocfg, not both"):
+        SumoNetwork(net="a.net.xml", routes=("a.rou.xml",), sumocfg="a.sumocfg", edge="e")
+    with pytest.raises(ValueError, match="edge: missing"):
+        SumoNetwork(net="a.net.xml")
+    with pytest.raises(ValueError, match="tracked"):
+        SumoNetwork(net="a.net.xml", edge="e", tracked=0)
+    assert not SumoNetwork().active
+
+
+def test_slots_keep_their_cars_and_fill_nearest_first():
+    slots, left = assign_slots([None, None], {"a": 50.0, "b": 10.0, "c": 30.0}, reach=100.0)
+    assert slots == ["b", "c"] and left == 1
+    slots, left = assign_slots(slots, {"a": 5.0, "b": 150.0, "c": 40.0}, reach=100.0)
+    assert slots == ["a", "c"] and left == 0  # c keeps its slot, a takes the one b left
+    assert assign_slots(slots, {}, reach=100.0) == ([None, None], 0)
+
+
+def test_body_sizes_and_groups():
+    sizes = body_sizes(
+        {"car": (4.8, 1.8), "DEFAULT_VEHTYPE": (5.0, 1.8), "DEFAULT_PEDTYPE": (0.2, 0.5),
+         "truck": (12.0, 2.5), "twin": (4.8, 1.8), "muacp_fleet": (4.5, 1.8)}
+    )  # fmt: skip
+    assert sizes == [(12.0, 2.5), (5.0, 1.8), (4.8, 1.8)]
+    assert size_group((4.8, 1.8), sizes) == 2
+    assert size_group((4.9, 1.8), sizes) == 1  # the smallest that holds it
+    assert size_group((20.0, 3.0), sizes) == 0  # none holds it: the largest
+    a, b = parked_state(0), parked_state(1)
+    assert a[1] < -100.0 and abs(a[0] - b[0]) >= 10.0
