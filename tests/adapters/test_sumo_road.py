@@ -164,3 +164,19 @@ def test_body_sizes_and_groups():
     assert size_group((20.0, 3.0), sizes) == 0  # none holds it: the largest
     a, b = parked_state(0), parked_state(1)
     assert a[1] < -100.0 and abs(a[0] - b[0]) >= 10.0
+
+
+def test_import_sumo_writes_a_scenario_on_the_networks_road(tmp_path, capsys):
+    out = tmp_path / "scenarios" / "ramp.yaml"
+    args = ["import", "sumo", str(NET), "--edge", "merge", "--fleet", "4", "-o", str(out)]
+    assert main(args) == 0
+    sc = load_scenario(out)
+    read = network_road(NET, "merge")
+    assert same_road(sc.road, read.road, tolerance=1e-6)
+    assert (out.parent / sc.sumo.net).resolve() == NET.resolve()  # relative to the file
+    assert sc.sumo.edge == "merge" and len(sc.vehicles) == 4
+    lv = next(v for v in sc.vehicles if v.role == "LV")
+    assert lv.lane == 1  # lane 0 ends: the LV leads in the rightmost lane that goes on
+    assert main(["import", "sumo", str(NET), "-o", str(tmp_path / "x.yaml")]) == 2
+    assert "--edge: missing" in capsys.readouterr().err
+    assert not (tmp_path / "x.yaml").exists()

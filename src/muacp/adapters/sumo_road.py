@@ -431,3 +431,53 @@ def check_reach(scenario: Any, length: float) -> None:
             f"fleet may reach {reach:.0f} m, past the end of the road read from edge "
             f"{scenario.sumo.edge} ({length:.0f} m); start it nearer or shorten the episode"
         )
+
+
+FLEET_SPEED = 15.0
+"""Start speed of the fleet :func:`scenario_from_network` places [m/s]."""
+FLEET_GAP = 15.5
+"""Distance between the starts of consecutive vehicles it places [m]."""
+
+
+def scenario_from_network(
+    path: Path | str, edge: str, fleet: int = 3, net_name: str | None = None
+) -> Any:
+    """A scenario on the road of edge ``edge`` of the SUMO network ``path``
+    (:func:`network_road`): its ``sumo`` block names the network (as ``net_name``, default
+    the absolute path), and a fleet of ``fleet`` vehicles starts near the edge's start at
+    :data:`FLEET_SPEED`: the LV in the rightmost lane that never ends, the FVs
+    :data:`FLEET_GAP` apart behind it, across the lanes (lanes that go on first).
+
+    :raises ValueError: one line naming the file, edge or junction, or ``--fleet``
+    """
+    import re
+
+    from muacp.config import Scenario, VehicleSpec
+    from muacp.models.network import SumoNetwork
+
+    if not 1 <= fleet <= 50:
+        raise ValueError(f"--fleet: must be in [1, 50], got {fleet}")
+    network = network_road(path, edge)
+    road = network.road
+    lead_x = 10.0 + FLEET_GAP * (fleet - 1)
+    on = [i for i in range(road.lanes) if road.end_of(i) is None]
+    ending = [i for i in range(road.lanes) if (road.end_of(i) or 0.0) > lead_x + 100.0]
+    lanes = on + [i for i in ending if i not in on]
+    vehicles = [VehicleSpec(id="lv", role="LV", lane=on[0], x=lead_x, v=FLEET_SPEED)]
+    for k in range(1, fleet):
+        lane = lanes[k % len(lanes)]
+        x = lead_x - FLEET_GAP * k
+        vehicles.append(VehicleSpec(id=f"fv{k}", role="FV", lane=lane, x=x, v=FLEET_SPEED))
+    if fleet == 1:  # a lone LV has no gap to measure: a second vehicle ahead, in its lane
+        vehicles.append(VehicleSpec(id="fv1", role="FV", lane=on[0], x=10.0, v=FLEET_SPEED))
+    stem = Path(path).name.split(".")[0]
+    name = re.sub(r"[^0-9a-zA-Z]+", "_", stem).strip("_").lower() or "network"
+    sumo = SumoNetwork(net=net_name or str(Path(path).resolve()), edge=edge)
+    return Scenario(
+        name=name if name[:1].isalpha() else f"net_{name}",
+        vehicles=tuple(vehicles),
+        road=road,
+        steps=200,
+        description=f"imported from SUMO network {Path(path).name}: {network.description()}",
+        sumo=sumo,
+    )

@@ -403,15 +403,17 @@ def _add_commonroad_commands(sub: Any) -> None:
         "-o", "--out", type=Path, help="output folder (default: RUN_DIR/commonroad/)"
     )
     imp = sub.add_parser("import", help="make a muacp scenario of another format's file")
-    imp.add_argument("format", choices=["commonroad"], help="the format")
-    imp.add_argument("file", type=Path, help="a CommonRoad scenario XML file")
+    imp.add_argument("format", choices=["commonroad", "sumo"], help="the format")
+    imp.add_argument("file", type=Path, help="a CommonRoad scenario XML or a SUMO .net.xml file")
     imp.add_argument("-o", "--out", type=Path, help="scenario YAML to write (default: stdout)")
     imp.add_argument(
         "--fleet",
         type=_positive_int,
-        help="plan the ego and the N-1 recorded vehicles nearest to it, replay the others "
-        "(default: 1; every vehicle of a file muacp exported)",
+        help="CommonRoad: plan the ego and the N-1 recorded vehicles nearest to it, replay "
+        "the others (default: 1; every vehicle of a file muacp exported); SUMO: a fleet of "
+        "N near the edge's start (default: 3)",
     )
+    imp.add_argument("--edge", help="SUMO: the edge the fleet starts on (required)")
 
 
 def _add_peer_command(sub: Any) -> None:

@@ -275,10 +275,16 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 
 def _cmd_import(args: argparse.Namespace) -> int:
-    from muacp.adapters.commonroad_import import scenario_from_commonroad
     from muacp.scenario import dump_scenario
 
-    text = dump_scenario(scenario_from_commonroad(args.file, fleet=args.fleet))
+    if args.format == "sumo":
+        text = dump_scenario(_sumo_import(args))
+    else:
+        if args.edge is not None:
+            raise ValueError("--edge: applies to muacp import sumo")
+        from muacp.adapters.commonroad_import import scenario_from_commonroad
+
+        text = dump_scenario(scenario_from_commonroad(args.file, fleet=args.fleet))
     if args.out is None:
         sys.stdout.write(text)
         return 0
@@ -287,6 +293,22 @@ def _cmd_import(args: argparse.Namespace) -> int:
     write_output(args.out, text, "--out")  # whole or not at all; a link followed
     print(f"wrote {args.out}")
     return 0
+
+
+def _sumo_import(args: argparse.Namespace) -> Scenario:
+    """The scenario of ``muacp import sumo``: the network named relative to the written
+    file's folder (absolute when written to stdout)."""
+    import os
+
+    from muacp.adapters.sumo_road import scenario_from_network
+
+    if args.edge is None:
+        raise ValueError("--edge: missing; name the network's edge the fleet starts on")
+    name = None
+    if args.out is not None and Path(args.file).is_file():
+        folder = Path(args.out).expanduser().resolve().parent
+        name = os.path.relpath(Path(args.file).resolve(), folder)
+    return scenario_from_network(args.file, args.edge, args.fleet or 3, name)
 
 
 def _cmd_peer(args: argparse.Namespace) -> int:
