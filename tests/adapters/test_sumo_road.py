@@ -19,12 +19,8 @@ from muacp.adapters.sumo_network import (  # noqa: E402
     parked_state,
     size_group,
 )
-from muacp.adapters.sumo_road import (  # noqa: E402
-    network_road,
-    offset_right,
-    same_road,
-    scenario_on_network,
-)
+from muacp.adapters.sumo_road import network_road, offset_right  # noqa: E402
+from muacp.adapters.sumo_scenario import same_road, scenario_on_network  # noqa: E402
 from muacp.cli import main  # noqa: E402
 from muacp.models.network import SumoNetwork  # noqa: E402
 from muacp.scenario import load_scenario  # noqa: E402

@@ -35,7 +35,8 @@ import numpy as np
 
 from muacp.adapters.sumo import LANE_CHANGE_DURATION, SumoPlant, SumoSettings
 from muacp.adapters.sumo_net import muacp_to_sumo, sumo_to_muacp
-from muacp.adapters.sumo_road import NetworkRoad, check_reach, network_road, same_road
+from muacp.adapters.sumo_road import NetworkRoad, network_road
+from muacp.adapters.sumo_scenario import check_reach, same_road
 from muacp.config import Scenario
 from muacp.models.vehicle import VehicleGeometry
 from muacp.simulation.plant import TrafficVehicle

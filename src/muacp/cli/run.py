@@ -88,7 +88,7 @@ def _on_network(scenario: Scenario, args: argparse.Namespace) -> Scenario:
     file's folder (the bundled scenarios' folder for a bundled one)."""
     from importlib import resources
 
-    from muacp.adapters.sumo_road import check_reach, scenario_on_network
+    from muacp.adapters.sumo_scenario import check_reach, scenario_on_network
     from muacp.scenario import bundled_names
 
     if args.scenario in bundled_names():
@@ -300,7 +300,7 @@ def _sumo_import(args: argparse.Namespace) -> Scenario:
     file's folder (absolute when written to stdout)."""
     import os
 
-    from muacp.adapters.sumo_road import scenario_from_network
+    from muacp.adapters.sumo_scenario import scenario_from_network
 
     if args.edge is None:
         raise ValueError("--edge: missing; name the network's edge the fleet starts on")
