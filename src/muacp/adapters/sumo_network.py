@@ -195,8 +195,10 @@ class SumoNetworkPlant(SumoPlant):
         api = self._api
         starts = np.array([self._world(z)[:2] for z in self._truth.values()])
         for car in api.vehicle.getIDList():
-            xy = np.asarray(api.vehicle.getPosition(car))
-            if np.min(np.hypot(*(starts - xy).T)) < self.scenario.sumo.clearance + 5.0:
+            xf, yf = api.vehicle.getPosition(car)
+            angle, length = api.vehicle.getAngle(car), api.vehicle.getLength(car)
+            centre = np.asarray(sumo_to_muacp(xf, yf, angle, length)[:2])
+            if np.min(np.hypot(*(starts - centre).T)) < self.scenario.sumo.clearance:
                 api.vehicle.remove(car)
                 self._counts["cleared"] += 1
 
