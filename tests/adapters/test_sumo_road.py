@@ -176,3 +176,46 @@ def test_import_sumo_writes_a_scenario_on_the_networks_road(tmp_path, capsys):
     assert main(["import", "sumo", str(NET), "-o", str(tmp_path / "x.yaml")]) == 2
     assert "--edge: missing" in capsys.readouterr().err
     assert not (tmp_path / "x.yaml").exists()
+
+
+def _two_edge_net(tmp_path: Path, lanes: tuple[int, int], connections: list[tuple[int, int]]):
+    """A straight network of edges ``a`` then ``b`` with ``lanes`` lanes and the lane
+    ``connections`` from ``a`` to ``b`` (netconvert; the test skips without it)."""
+    from muacp.adapters.sumo import sumo_bin
+
+    (tmp_path / "n.nod.xml").write_text(
+        '<nodes><node id="p" x="0" y="0"/><node id="q" x="200" y="0"/>'
+        '<node id="r" x="400" y="0"/></nodes>'
+    )
+    (tmp_path / "n.edg.xml").write_text(
+        f'<edges><edge id="a" from="p" to="q" numLanes="{lanes[0]}"/>'
+        f'<edge id="b" from="q" to="r" numLanes="{lanes[1]}"/></edges>'
+    )
+    links = "".join(
+        f'<connection from="a" to="b" fromLane="{i}" toLane="{j}"/>' for i, j in connections
+    )
+    (tmp_path / "n.con.xml").write_text(f"<connections>{links}</connections>")
+    net = tmp_path / "n.net.xml"
+    args = ["-n", "n.nod.xml", "-e", "n.edg.xml", "-x", "n.con.xml", "-o", net.name]
+    done = subprocess.run(
+        [str(sumo_bin() / "netconvert"), *args, "--no-warnings", "true"],
+        capture_output=True, text=True, check=False, cwd=tmp_path,
+    )  # fmt: skip
+    if done.returncode != 0:
+        pytest.skip(f"netconvert failed: {done.stderr}")
+    return net
+
+
+def test_lanes_that_the_model_cannot_hold_are_refused(tmp_path):
+    (tmp_path / "drop").mkdir()
+    drop = _two_edge_net(tmp_path / "drop", (3, 3), [(0, 0), (2, 2)])
+    with pytest.raises(ValueError, match="edge a: lane 1 ends between lanes that go on"):
+        network_road(drop, "a")
+    (tmp_path / "apart").mkdir()
+    apart = _two_edge_net(tmp_path / "apart", (2, 3), [(0, 0), (1, 2)])
+    with pytest.raises(ValueError, match="do not stay side by side onto edge b"):
+        network_road(apart, "a")
+    (tmp_path / "side").mkdir()
+    side = _two_edge_net(tmp_path / "side", (3, 2), [(1, 0), (2, 1)])
+    read = network_road(side, "a")  # a lane drop at the road's right side: a lane end
+    assert read.lanes == ((0, 1, 2), (None, 0, 1)) and read.road.lane_ends[0].lane == 0
