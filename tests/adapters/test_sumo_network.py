@@ -95,6 +95,10 @@ def test_a_scenario_without_the_networks_road_is_refused():
         make_plant(sc, "sumo")
     with pytest.raises(ValueError, match="traffic.vehicles: on a SUMO network"):
         check_simulator(_scenario(**{"traffic.vehicles": 3}), "sumo")
+    unresolved = load_scenario("sumo_on_ramp")  # relative files, as a sweep would load it
+    with pytest.raises(ValueError, match="sumo.net: no file 'sumo/on_ramp.net.xml' from the"):
+        check_simulator(unresolved, "sumo")
+    check_simulator(unresolved, "2d")  # the 2D simulator needs only the road it carries
 
 
 @pytest.mark.slow

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from muacp.config import Scenario
@@ -41,6 +42,17 @@ def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
             "traffic.vehicles: on a SUMO network the traffic is its own demand (sumo.routes, "
             "sumo.sumocfg); leave traffic.vehicles at 0"
         )
+    if network:
+        sumo = scenario.sumo
+        for name, file in [("net", sumo.net), ("sumocfg", sumo.sumocfg)] + [
+            (f"routes[{k}]", r) for k, r in enumerate(sumo.routes)
+        ]:
+            if file is not None and not Path(file).is_file():
+                raise ValueError(
+                    f"sumo.{name}: no file {file!r} from the working directory (muacp run "
+                    "takes relative files from the scenario's folder; elsewhere give them "
+                    "absolute)"
+                )
     if sim != "2d" and scenario.road.curved and not network:
         raise ValueError(
             f"road.path: a curved road runs only in the 2D simulator (--sim 2d), not in {sim}"
