@@ -137,3 +137,12 @@ def test_traffic_is_perceived_but_never_heard():
     assert metrics.sim == "sumo"
     heard = {s for v in episode.records[-1].vehicles for s in v.received}
     assert heard <= set(episode.ids)
+
+
+def test_runs_on_a_network_are_reproducible_from_the_seed():
+    sc = _scenario(steps=10)
+    runs = [run_episode(sc, plant=SumoNetworkPlant(sc), seed=5)[0] for _ in range(2)]
+    np.testing.assert_array_equal(runs[0].traffic_states(), runs[1].traffic_states())
+    np.testing.assert_array_equal(runs[0].states(), runs[1].states())
+    other = run_episode(sc, plant=SumoNetworkPlant(sc), seed=6)[0]
+    assert not np.array_equal(other.traffic_states(), runs[0].traffic_states())

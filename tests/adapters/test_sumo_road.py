@@ -219,3 +219,10 @@ def test_lanes_that_the_model_cannot_hold_are_refused(tmp_path):
     side = _two_edge_net(tmp_path / "side", (3, 2), [(1, 0), (2, 1)])
     read = network_road(side, "a")  # a lane drop at the road's right side: a lane end
     assert read.lanes == ((0, 1, 2), (None, 0, 1)) and read.road.lane_ends[0].lane == 0
+
+
+def test_a_left_hand_network_is_refused(tmp_path):
+    net = tmp_path / "left.net.xml"
+    net.write_text(NET.read_text().replace("<net version=", '<net lefthand="true" version=', 1))
+    with pytest.raises(ValueError, match="left-hand-traffic network; not supported"):
+        network_road(net, "merge")

@@ -264,14 +264,12 @@ class SumoNetworkPlant(SumoPlant):
         self._counts["most_tracked"] = max(self._counts["most_tracked"], len(used))
         self._counts["untracked"] = max(self._counts["untracked"], untracked)
         self._counts["seen"] = len(self._seen)
-        states = {}
-        for k, (tid, car) in enumerate(zip(self._traffic_ids, self._slots, strict=True)):
-            if car is None:
-                states[tid] = parked_state(k)
-                continue
-            pose, speed = poses[car]
-            z = road.to_frenet(np.array([*pose, speed]))
-            states[tid] = np.asarray(z, dtype=float)
+        states = {tid: parked_state(k) for k, tid in enumerate(self._traffic_ids)}
+        held = [(tid, car) for tid, car in zip(self._traffic_ids, self._slots, strict=True) if car]
+        if held:  # one projection for every tracked car
+            world = np.array([[*poses[car][0], poses[car][1]] for _, car in held])
+            for (tid, _), z in zip(held, road.to_frenet(world), strict=True):
+                states[tid] = np.asarray(z, dtype=float)
         self._states = states
 
     def traffic(self) -> dict[str, TrafficVehicle]:
