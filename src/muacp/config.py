@@ -25,6 +25,7 @@ from muacp.models.checks import (
 from muacp.models.driver import DriverSettings as DriverSettings
 from muacp.models.driver import DriverSpread as DriverSpread
 from muacp.models.limits import Limits
+from muacp.models.network import SumoNetwork
 from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry as VehicleGeometry
 from muacp.planner_config import MARGIN_SOURCES as MARGIN_SOURCES
@@ -90,6 +91,7 @@ class Scenario:
         alone (in YAML both are listed under ``vehicles``)
     :param recorded: recorded vehicles replayed along their trajectories (2D simulator)
     :param replay: how they move (replayed, or reactive along their recorded paths)
+    :param sumo: a SUMO network the road and traffic come from (inert without one)
     """
 
     name: str
@@ -115,6 +117,7 @@ class Scenario:
     humans: tuple[VehicleSpec, ...] = ()
     recorded: tuple[RecordedVehicle, ...] = ()
     replay: ReplaySettings = field(default_factory=ReplaySettings)
+    sumo: SumoNetwork = field(default_factory=SumoNetwork)
 
     def __post_init__(self) -> None:
         identifier("name", self.name)

@@ -45,7 +45,10 @@ def _run_scenario(args: argparse.Namespace) -> Scenario:
     overrides = dict(parse_override(text) for text in args.set)
     if args.solver:
         overrides["solver.name"] = args.solver
+    overrides.update(_network_overrides(args))
     if _is_commonroad(args.scenario):
+        if any(k.startswith("sumo.") for k in overrides):
+            raise ValueError("--net: a SUMO network goes with a YAML scenario, not CommonRoad")
         scenario = _commonroad_scenario(
             Path(args.scenario), overrides, getattr(args, "fleet", None)
         )
@@ -55,6 +58,46 @@ def _run_scenario(args: argparse.Namespace) -> Scenario:
         scenario = load_scenario(args.scenario, overrides or None)
     if args.steps is not None:
         scenario = replace(scenario, steps=args.steps)
+    if scenario.sumo.active:
+        scenario = _on_network(scenario, args)
+    return scenario
+
+
+def _network_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """The ``sumo.*`` fields that ``--net``, ``--routes``, ``--sumocfg`` and ``--edge`` set
+    (files absolute, taken from the working directory). Any of the first three replaces
+    the scenario's network and demand as a whole: ``--net`` alone runs without demand."""
+    out: dict[str, Any] = {}
+    files = {k: getattr(args, k, None) for k in ("net", "sumocfg")}
+    routes = getattr(args, "routes", None) or []
+    if any(files.values()) or routes:  # the command line's network and demand, whole
+        for option, value in files.items():
+            out[f"sumo.{option}"] = None if value is None else _absolute(value)
+        out["sumo.routes"] = [_absolute(r) for r in routes]
+    if getattr(args, "edge", None) is not None:
+        out["sumo.edge"] = args.edge
+    return out
+
+
+def _absolute(path: Path) -> str:
+    return str(Path(path).expanduser().resolve())
+
+
+def _on_network(scenario: Scenario, args: argparse.Namespace) -> Scenario:
+    """``scenario`` on the road of its SUMO network, relative files taken from the scenario
+    file's folder (the bundled scenarios' folder for a bundled one)."""
+    from importlib import resources
+
+    from muacp.adapters.sumo_scenario import check_reach, scenario_on_network
+    from muacp.scenario import bundled_names
+
+    if args.scenario in bundled_names():
+        base = Path(str(resources.files("muacp").joinpath("scenarios")))
+    else:
+        base = Path(args.scenario).expanduser().resolve().parent
+    scenario = scenario_on_network(scenario, base)
+    if args.sim == "sumo" and scenario.road.line is not None:
+        check_reach(scenario, scenario.road.line.length)
     return scenario
 
 
@@ -237,10 +280,16 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 
 def _cmd_import(args: argparse.Namespace) -> int:
-    from muacp.adapters.commonroad_import import scenario_from_commonroad
     from muacp.scenario import dump_scenario
 
-    text = dump_scenario(scenario_from_commonroad(args.file, fleet=args.fleet))
+    if args.format == "sumo":
+        text = dump_scenario(_sumo_import(args))
+    else:
+        if args.edge is not None:
+            raise ValueError("--edge: applies to muacp import sumo")
+        from muacp.adapters.commonroad_import import scenario_from_commonroad
+
+        text = dump_scenario(scenario_from_commonroad(args.file, fleet=args.fleet))
     if args.out is None:
         sys.stdout.write(text)
         return 0
@@ -249,6 +298,22 @@ def _cmd_import(args: argparse.Namespace) -> int:
     write_output(args.out, text, "--out")  # whole or not at all; a link followed
     print(f"wrote {args.out}")
     return 0
+
+
+def _sumo_import(args: argparse.Namespace) -> Scenario:
+    """The scenario of ``muacp import sumo``: the network named relative to the written
+    file's folder (absolute when written to stdout)."""
+    import os
+
+    from muacp.adapters.sumo_scenario import scenario_from_network
+
+    if args.edge is None:
+        raise ValueError("--edge: missing; name the network's edge the fleet starts on")
+    name = None
+    if args.out is not None and Path(args.file).is_file():
+        folder = Path(args.out).expanduser().resolve().parent
+        name = os.path.relpath(Path(args.file).resolve(), folder)
+    return scenario_from_network(args.file, args.edge, args.fleet or 3, name)
 
 
 def _cmd_peer(args: argparse.Namespace) -> int:
