@@ -17,7 +17,7 @@ from muacp.adapters.sumo import sumo_bin  # noqa: E402
 from muacp.adapters.sumo_network import PARK_D, SumoNetworkPlant  # noqa: E402
 from muacp.adapters.sumo_scenario import scenario_on_network  # noqa: E402
 from muacp.cli import main  # noqa: E402
-from muacp.experiments.run import check_simulator, make_plant, run_episode  # noqa: E402
+from muacp.experiments.running.run import check_simulator, make_plant, run_episode  # noqa: E402
 from muacp.models.vehicle import frenet_step  # noqa: E402
 from muacp.scenario import load_scenario  # noqa: E402
 from muacp.simulation.simulator import start_states  # noqa: E402
