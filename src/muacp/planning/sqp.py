@@ -31,7 +31,9 @@ and the caller falls back to IPOPT.
 Built once per MPC spec: a CasADi function for the rollout and its sensitivity
 ``S = dZ/dU`` and two for the planes of all pairs (exact and separating axes, closed-form
 and mapped over the pairs), called through CasADi's buffer interface, so nothing on the
-step path converts matrices. The linearization is assembled from ``S`` with NumPy: the
+step path converts matrices; with a C compiler, the whole linearization of an iterate as
+one compiled function as well (:mod:`muacp.planning.iteration`), else it is assembled
+from ``S`` with NumPy: the
 plane constraint of corner ``i`` has gradient ``[n_x, n_y, n . R'(phi_k) c_i] S_k``, the
 cost's Gauss-Newton Hessian is ``S^T Q_z S + Q_u + D^T Q_du D``. The QP (dense, ``2N``
 inputs and a slack per relaxed pair) is solved by DAQP through its own interface
@@ -50,6 +52,7 @@ import casadi as ca
 import numpy as np
 
 from muacp.config import SolverSettings
+from muacp.planning.iteration import iteration_function
 from muacp.planning.planes import plane_function
 from muacp.planning.problem import (
     MPCProblem,
@@ -101,6 +104,10 @@ class QPFunctions:
     planes: ca.Function
     axes: ca.Function
     corners: np.ndarray
+    iteration: dict[bool, ca.Function | None]
+    """The compiled linearization at the exact planes (True) and the separating axes
+    (False), :func:`muacp.planning.iteration.iteration_function`; None without a
+    compiler."""
 
 
 class Linearization(NamedTuple):
@@ -192,7 +199,12 @@ def build_fast(spec: MPCSpec) -> QPFunctions:
     sensitivity = ca.Function("fast_rollout", inputs, [states, ca.densify(ca.jacobian(states, u))])
     half = np.array([spec.geometry.length / 2, spec.geometry.width / 2])
     corners = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]]) * half
-    return QPFunctions(sensitivity, plane_function(spec), plane_function(spec, False), corners)
+    iteration = {
+        exact: iteration_function(spec, sensitivity, corners, exact) for exact in (True, False)
+    }
+    return QPFunctions(
+        sensitivity, plane_function(spec), plane_function(spec, False), corners, iteration
+    )
 
 
 class FastMPC:
@@ -200,6 +212,8 @@ class FastMPC:
 
     :param clock: the clock the deadline of :meth:`solve` is read on [s] (injectable so a
         missed deadline can be tested without timing anything)
+    :param compiled: linearize with the compiled iteration
+        (:mod:`muacp.planning.iteration`) where it was built; False: with NumPy
     """
 
     def __init__(
@@ -207,11 +221,16 @@ class FastMPC:
         spec: MPCSpec,
         settings: SolverSettings | None = None,
         clock: Callable[[], float] = time.perf_counter,
+        compiled: bool = True,
     ) -> None:
         self.spec = spec
         self.settings = settings or SolverSettings()
         self.clock = clock
         self.fn = build_fast(spec)
+        self._iteration = {
+            exact: Buffered(fn) if compiled and fn is not None else None
+            for exact, fn in self.fn.iteration.items()
+        }
         self._sens = Buffered(self.fn.sensitivity)
         self._planes_fn = {True: Buffered(self.fn.planes), False: Buffered(self.fn.axes)}
         n, w = spec.horizon, spec.weights
@@ -342,16 +361,14 @@ class FastMPC:
         corner radius), so pairs with a larger gap are left out before their Jacobian is
         built (most of them, in traffic; the QP drops the same rows anyway).
         """
-        n, w = self.spec.horizon, self.spec.weights
+        n = self.spec.horizon
         states, sens = rollout
         cost, grad, hess, du = self._objective(u, rollout, fixed, motion)
         s3 = sens.reshape(n, 4, 2 * n)
         gaps, plane, jac_gap, pair_keys = self._plane_rows(u, states, s3, planes, fixed.active)
-        k = len(plane) // 4
         # road / corridor edges, as the IPOPT MPC's corner rows: per step the corner row
         # that reaches furthest up against the upper edge, and furthest down against the
         # lower one
-        hard_lo, hard_hi = fixed.bounds
         up = np.where(states[:, 2] >= 0.0, 1.0, -1.0)
         half_l = self.spec.geometry.length / 2
         edges = [
@@ -359,8 +376,63 @@ class FastMPC:
         ]
         road = np.concatenate([y for y, _ in edges])
         road_jac = np.concatenate([s3[:, 1] + (s * half_l)[:, None] * s3[:, 2] for _, s in edges])
-        rows = np.concatenate([plane, road, states[:, 2], states[:, 3], du])
-        jac = np.concatenate([jac_gap.reshape(-1, 2 * n), road_jac, s3[:, 2], s3[:, 3], self._diff])
+        hard = np.concatenate([road, states[:, 2], states[:, 3], du])
+        hard_jac = np.concatenate([road_jac, s3[:, 2], s3[:, 3], self._diff])
+        return self._assemble(
+            (cost, grad, hess, states),
+            (gaps, plane, jac_gap.reshape(-1, 2 * n), pair_keys),
+            (hard, hard_jac),
+            fixed,
+        )
+
+    def _linearize_compiled(
+        self, fn: Buffered, u: np.ndarray, fixed: Fixed, alpha: float = 0.0
+    ) -> Linearization:
+        """:meth:`_linearize` from one call of the compiled iteration
+        (:mod:`muacp.planning.iteration`; its other inputs already set for the solve) at
+        inputs ``u``: the same rows, keys and merit, to round-off. The Hessian's dense
+        products ``S' Q_z S`` (and the regularizer's, with weight ``alpha``) are BLAS's,
+        and so are the Jacobians of the plane rows that can bind (a few of the ``4 M N``)."""
+        n, m = self.spec.horizon, self.spec.slots
+        fn.args[0][:] = u
+        states, sens_t, cost, grad, gaps, normals, dphi, reach, hard, hard_jac, *extra = fn.run()
+        sens = sens_t.reshape(2 * n, 4 * n).T  # CasADi's column-major (4N, 2N)
+        hess = sens.T @ (self._wz[:, None] * sens) + self._h_const
+        if alpha > 0.0:
+            jm = extra[0].reshape(2 * n, 4 * n).T
+            hess += alpha * (jm.T @ (self._wreg[:, None] * jm))
+        gaps = gaps.reshape(m, n, 4)[fixed.active]
+        pair, step = np.nonzero(gaps.min(axis=-1) <= reach + ROW_SLACK)
+        pair_keys = np.flatnonzero(fixed.active)[pair] * n + step
+        coef = np.empty((len(step), 4, 3))
+        coef[..., :2] = normals.reshape(m * n, 1, 2)[pair_keys]
+        coef[..., 2] = dphi.reshape(m * n, 4)[pair_keys]
+        jac_gap = coef @ sens.reshape(n, 4, 2 * n)[step, :3]
+        return self._assemble(
+            (float(cost[0]), grad.copy(), hess, states.reshape(n, 4).copy()),
+            (gaps, gaps[pair, step].reshape(-1), jac_gap.reshape(-1, 2 * n), pair_keys),
+            (hard.copy(), hard_jac.reshape(6 * n, 2 * n).copy()),
+            fixed,
+        )
+
+    def _assemble(
+        self,
+        objective: tuple[float, np.ndarray, np.ndarray, np.ndarray],
+        planes: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+        hard_rows: tuple[np.ndarray, np.ndarray],
+        fixed: Fixed,
+    ) -> Linearization:
+        """The :class:`Linearization` of the pieces: ``(cost, grad, hess, states)``; the
+        gaps of every active pair ``(M_active, N, 4)``, the rows of the pairs that can bind
+        with their Jacobian and the pairs' keys; the hard rows (road / corridor edges,
+        heading, speed, rates) with their Jacobian."""
+        n, w = self.spec.horizon, self.spec.weights
+        cost, grad, hess, states = objective
+        gaps, plane, jac_gap, pair_keys = planes
+        k = len(plane) // 4
+        hard_lo, hard_hi = fixed.bounds
+        rows = np.concatenate([plane, hard_rows[0]])
+        jac = np.concatenate([jac_gap, hard_rows[1]])
         lo = np.concatenate([np.zeros(4 * k), hard_lo])
         hi = np.concatenate([np.full(4 * k, np.inf), hard_hi])
         # soft rows (eq. 14a, as in the IPOPT MPC): a slack column per near pair (its four
@@ -515,7 +587,12 @@ class FastMPC:
         ratios = np.tile(np.asarray(problem.regularizer[1:], float), n)
         kappa = problem.curvatures(n) if self.spec.curved else None
 
+        if self._iteration[True] is not None:
+            self._set_iteration(problem, z0, fixed, margins, kappa, (alpha, ratios))
+
         def at(inputs: np.ndarray, exact: bool = True) -> Linearization:
+            if self._iteration[exact] is not None:
+                return self._linearize_compiled(self._iteration[exact], inputs, fixed, alpha)
             states, sens = self._rollout(inputs, z0, kappa)
             motion = None
             if alpha > 0.0:
@@ -537,6 +614,33 @@ class FastMPC:
             status += ":soft"  # margins relaxed: the pre-collision check has the last word
         plan = np.vstack([z0[None], lin.states])
         return MPCSolution(plan, u.reshape(n, 2), bool(ok), status, it, lin.cost)
+
+    def _set_iteration(
+        self,
+        problem: MPCProblem,
+        z0: np.ndarray,
+        fixed: Fixed,
+        margins: np.ndarray,
+        kappa: np.ndarray | None,
+        motion: tuple[float, np.ndarray],
+    ) -> None:
+        """The compiled iterations' inputs that stay fixed over a solve (all but ``U``; in
+        the order of :func:`muacp.planning.iteration.linearization_function`)."""
+        n = self.spec.horizon
+        args = [z0, *([] if kappa is None else [kappa])]
+        args += [
+            np.asarray(problem.nb_poses, float).reshape(-1),
+            np.repeat(np.asarray(problem.nb_half, float), n, axis=0).reshape(-1),
+            margins.reshape(-1),
+            fixed.zref[1:].reshape(-1),
+            fixed.u_prev,
+            self.settings.sqp_trust,
+        ]
+        if self.spec.regularizer:
+            args += [motion[0], motion[1]]
+        for fn in self._iteration.values():
+            for slot, value in zip(fn.args[1:], args, strict=True):
+                slot[:] = np.ravel(value)
 
     def _iterate(
         self, u: np.ndarray, at: Callable[..., Linearization], until: float | None = None
