@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from muacp.experiments.bench import (
     GAP,
     bench_episode,
@@ -37,16 +39,19 @@ def test_bench_scenario_has_the_gap_and_neighbours():
     assert sc.planner.max_neighbours == 5
 
 
-def test_solver_bench_rows_pair_reference_and_default():
+def test_solver_bench_rows_pair_each_peer_with_the_default():
     rows = solver_bench((10,), (2,), steps=4)
-    assert [r["config"] for r in rows] == ["reference", "default"]
+    assert [r["config"] for r in rows] == ["reference", "fatrop", "default"]
     assert all(r.keys() >= KEYS for r in rows)
     assert all(r["failures"] == 0 and r["median_ms"] > 0 for r in rows)
     for r in rows:  # the planning call split into the solve and the rest
         assert 0 < r["cpu_median_ms"] <= r["plan_cpu_median_ms"]
         assert r["overhead_cpu_median_ms"] > 0 and r["overhead_median_ms"] > 0
-    (ratio,) = ratios(rows)
-    assert ratio["N"] == 10 and ratio["median_ratio"] > 0
+    ipopt, fatrop = ratios(rows)
+    assert (ipopt["peer"], fatrop["peer"]) == ("reference", "fatrop")
+    for ratio in (ipopt, fatrop):
+        assert ratio["N"] == 10 and ratio["median_ratio"] > 0
+        assert ratio["cost_ratio"] == pytest.approx(1.0, abs=1e-3)  # the same plans
 
 
 def test_bench_scenario_with_fewer_than_two_neighbours_keeps_the_ego_lv():

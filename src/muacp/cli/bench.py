@@ -102,7 +102,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     rows = solver_bench(horizons, neighbours, args.steps or 60, progress=show)
     for r in ratios(rows):
         print(
-            f"ratio reference/default N={r['N']} M={r['neighbours']}: median "
+            f"ratio {r.get('peer', 'reference')}/default N={r['N']} M={r['neighbours']}: median "
             f"{r['median_ratio']:.2f}x, p99 {r['p99_ratio']:.2f}x, CPU median "
             f"{r['cpu_median_ratio']:.2f}x; cost default/reference {r['cost_ratio']:.4f}"
         )

@@ -10,17 +10,20 @@ in the other lanes; every other car drives at constant speed. ``M = 1`` keeps on
 ahead of the gap (the ego's LV); ``M = 0`` keeps it too (the fleet needs its LV) but outside
 ``planner.neighbour_range``, so the MPC's one slot (the fewest it builds) stays empty: the
 LV still sets the reference and the pre-collision check still sees it. The ``reference``
-configuration (plain IPOPT with primal warm start) and the project's ``default``
-configuration (the sequential-QP fast path, IPOPT as its fallback) run in the same process,
-interleaved (reference, default, reference, ...), and the ratio of their medians is
-reported. Figures per configuration: solve time (the optimizer, fallback included) median /
-p95 / p99 / max [ms], the whole planning call's median and p99, the median of its part
-outside the optimizer (``plan - solve`` per step: world view, fusion, reference, safety
-check), and the same in process CPU time (``time.process_time``, solve median / p99, call
-median, ``plan - solve`` median: what a loaded machine inflates far less than wall time),
-fallbacks to IPOPT, mean iterations, failures, the closed-loop cost ``sum_t ||z_t -
-z_ref||^2_Qz + ||u_t||^2_Qu + ||du_t||^2_Qdu`` with ``z_ref`` the target lane centre at the
-gap's speed, and the minimum margin slack ``min_t (gap_t - d_min)`` on the ground truth.
+configuration (plain IPOPT with primal warm start), the ``fatrop`` configuration (the same
+OBCA problem stated stage by stage for fatrop, warm-started alike,
+:mod:`muacp.planning.fatrop_peer`) and the project's ``default`` configuration (the
+sequential-QP fast path, IPOPT as its fallback) run in the same process, interleaved
+(reference, fatrop, default, reference, ...), and the ratios of each peer's medians to the
+default's are reported, with the closed-loop cost ratio. Figures per configuration: solve
+time (the optimizer, fallback included) median / p95 / p99 / max [ms], the whole planning
+call's median and p99, the median of its part outside the optimizer (``plan - solve`` per
+step: world view, fusion, reference, safety check), and the same in process CPU time
+(``time.process_time``, solve median / p99, call median, ``plan - solve`` median: what a
+loaded machine inflates far less than wall time), fallbacks to IPOPT, mean iterations,
+failures, the closed-loop cost ``sum_t ||z_t - z_ref||^2_Qz + ||u_t||^2_Qu +
+||du_t||^2_Qdu`` with ``z_ref`` the target lane centre at the gap's speed, and the minimum
+margin slack ``min_t (gap_t - d_min)`` on the ground truth.
 
 Episode part: wall time (and process CPU time) of whole episodes (``lane_change_6``,
 ``platoon_12``, ``platoon_20``, ``platoon_50``), building the solvers included, against
@@ -133,9 +136,13 @@ def _solver_settings(name: str) -> SolverSettings:
     return SolverSettings(name=name)
 
 
-CONFIGS = {"reference": "reference", "default": SolverSettings().name}
-"""Configurations of the solver benchmark and their ``solver.name``: plain IPOPT, and
-the project's default (the sequential-QP fast path with its IPOPT fallback)."""
+CONFIGS = {"reference": "reference", "fatrop": "reference", "default": SolverSettings().name}
+"""Configurations of the solver benchmark and their ``solver.name``: plain IPOPT, fatrop on
+the same problem stated stage by stage (:mod:`muacp.planning.fatrop_peer`, warm-started as
+plain IPOPT is), and the project's default (the sequential-QP fast path with its IPOPT
+fallback)."""
+PEERS = ("reference", "fatrop")
+"""The configurations the default is compared with (:func:`ratios`)."""
 
 
 @dataclass
@@ -175,8 +182,14 @@ class CpuClock(Planner):
 
 def bench_episode(sc: Scenario, label: str = "bench") -> tuple[Episode, CpuClock]:
     """The solver benchmark's episode of ``sc``: the ego's MPC (on a :class:`CpuClock`)
-    among cars that cruise; the episode and the ego's clock."""
-    ego = CpuClock(make_planners(sc)["ego"])
+    among cars that cruise; the episode and the ego's clock. ``label`` ``fatrop``: the
+    ego's chain solves with fatrop (:func:`muacp.planning.fatrop_peer.use_fatrop`)."""
+    planner = make_planners(sc)["ego"]
+    if label == "fatrop":
+        from muacp.planning.fatrop_peer import use_fatrop
+
+        use_fatrop(planner)
+    ego = CpuClock(planner)
     planners = {
         v.id: (ego if v.id == "ego" else Cruise(sc.planner.horizon, sc.dt)) for v in sc.vehicles
     }
@@ -346,10 +359,11 @@ def plane_bench(
 
 
 def ratios(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Reference over default: wall median and p99, CPU median, per ``N`` and ``M``; and
-    the closed-loop cost of the default over the reference's."""
+    """Each peer (:data:`PEERS`: plain IPOPT, fatrop) over the default: wall median and p99,
+    CPU median, per ``N`` and ``M``; and the closed-loop cost of the default over the
+    peer's."""
     out = []
-    for ref in (r for r in rows if r["config"] == "reference"):
+    for ref in (r for r in rows if r["config"] in PEERS):
         dflt = next(
             r
             for r in rows
@@ -359,6 +373,7 @@ def ratios(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
         )
         out.append(
             {
+                "peer": ref["config"],
                 "N": ref["N"],
                 "neighbours": ref["neighbours"],
                 "median_ratio": ref["median_ms"] / dflt["median_ms"],
