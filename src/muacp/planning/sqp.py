@@ -118,7 +118,9 @@ class Linearization(NamedTuple):
     intrusion [m] and the largest hard violation at the iterate itself; ``keys`` names
     each row (a plane row by its pair and corner, a hard row by its place) and
     ``pair_keys`` each slack column's pair, so that a QP can start from the multipliers of
-    the last one (``solver.qp_warm_start``)."""
+    the last one (``solver.qp_warm_start``); ``sens`` the sensitivity ``dZ/dU`` ``(4N, 2N)``
+    of the states, so that the QP can also be stated stage by stage
+    (:mod:`muacp.planning.hpipm`)."""
 
     cost: float
     grad: np.ndarray
@@ -136,6 +138,7 @@ class Linearization(NamedTuple):
     states: np.ndarray
     keys: np.ndarray
     pair_keys: np.ndarray
+    sens: np.ndarray
 
     @property
     def merit(self) -> float:
@@ -179,6 +182,80 @@ def _dual_start(
             _matched(slack_keys, start.slack_keys, start.lam[inputs:box]),
             _matched(keys, start.keys, start.lam[box:]),
         ]
+    )
+
+
+class DenseQP(NamedTuple):
+    """The QP of one SQP step as DAQP gets it (:func:`dense_qp`): ``min 1/2 x'hx + g'x``
+    s.t. ``lo <= a x <= hi`` (``bounds``) and the box; the variables are the step in the
+    inputs, then a slack per relaxed pair. ``rows`` are the kept rows' indices in the
+    :class:`Linearization`, ``slack_of`` each kept row's slack (-1: none), ``keys`` and
+    ``slack_keys`` their keys (:class:`QPRecord`)."""
+
+    h: np.ndarray
+    g: np.ndarray
+    a: np.ndarray
+    bounds: tuple[np.ndarray, np.ndarray]
+    box: tuple[np.ndarray, np.ndarray]
+    rows: np.ndarray
+    slack_of: np.ndarray
+    keys: np.ndarray
+    slack_keys: np.ndarray
+
+
+def dense_qp(lin: Linearization, lbx: np.ndarray, ubx: np.ndarray) -> DenseQP:
+    """The QP step in the inputs: ``min 1/2 x'Hx + g'x + 1/2 sum w (e + e^2)`` (eq. 16 and
+    its penalties, halved as the Gauss-Newton ``H, g`` are) subject to the linearized rows
+    and the trust box ``lbx <= x <= ubx``, where the soft rows that the iterate violates
+    are relaxed by their slack ``e >= 0``. Rows that cannot bind inside the box (``|a|_1
+    max|x|`` from the bound) are left out."""
+    nu = lbx.size
+    a, lba, uba = lin.jac, lin.lo - lin.rows, lin.hi - lin.rows
+    reach = np.abs(a) @ np.maximum(np.abs(lbx), np.abs(ubx))
+    keep = (lba > -reach - ROW_SLACK) | (uba < reach + ROW_SLACK)
+    a_k, lo_k, hi_k = a[keep], lba[keep], uba[keep]
+    col_k, sign_k = lin.column[keep], lin.sign[keep]
+    # only soft rows violated at the iterate get their slack: the zero step (with that
+    # violation as slack) is then feasible, and rows that hold now keep holding
+    violated = (col_k >= 0) & ((lo_k > 0.0) | (hi_k < 0.0))
+    keys, rows = lin.keys[keep], np.flatnonzero(keep)
+    if not violated.any():
+        none = np.zeros(0, int)
+        slack_of = np.full(rows.size, -1)
+        return DenseQP(
+            lin.hess, lin.grad, a_k, (lo_k, hi_k), (lbx, ubx), rows, slack_of, keys, none
+        )
+    mark = np.zeros(lin.weight.size, bool)
+    mark[col_k[violated]] = True
+    col_k = np.where((col_k >= 0) & mark[col_k], col_k, -1)
+    used = np.flatnonzero(mark)
+    soft_rows = np.flatnonzero(col_k >= 0)
+    slot = (np.cumsum(mark) - 1)[col_k[soft_rows]]
+    nv = nu + used.size
+    # variables: the step, then one slack per relaxed pair (its rows share it)
+    h = np.zeros((nv, nv))
+    h[:nu, :nu] = lin.hess
+    # the QP is eq. (16) halved (gradient S'W e, Hessian S'W S): so are the penalties
+    h_slack, g_slack = soft_penalty_qp(lin.weight[used])
+    h[np.arange(nu, nv), np.arange(nu, nv)] = h_slack
+    a_full = np.zeros((len(lo_k), nv))
+    a_full[:, :nu] = a_k
+    a_full[soft_rows, nu + slot] = sign_k[soft_rows]
+    slack_of = np.full(rows.size, -1)
+    slack_of[soft_rows] = slot
+    return DenseQP(
+        h,
+        np.concatenate([lin.grad, g_slack]),
+        a_full,
+        (lo_k, hi_k),
+        (
+            np.concatenate([lbx, np.zeros(used.size)]),
+            np.concatenate([ubx, np.full(used.size, np.inf)]),
+        ),
+        rows,
+        slack_of,
+        keys,
+        lin.pair_keys[used],
     )
 
 
@@ -379,7 +456,7 @@ class FastMPC:
         hard = np.concatenate([road, states[:, 2], states[:, 3], du])
         hard_jac = np.concatenate([road_jac, s3[:, 2], s3[:, 3], self._diff])
         return self._assemble(
-            (cost, grad, hess, states),
+            (cost, grad, hess, states, sens),
             (gaps, plane, jac_gap.reshape(-1, 2 * n), pair_keys),
             (hard, hard_jac),
             fixed,
@@ -409,7 +486,7 @@ class FastMPC:
         coef[..., 2] = dphi.reshape(m * n, 4)[pair_keys]
         jac_gap = coef @ sens.reshape(n, 4, 2 * n)[step, :3]
         return self._assemble(
-            (float(cost[0]), grad.copy(), hess, states.reshape(n, 4).copy()),
+            (float(cost[0]), grad.copy(), hess, states.reshape(n, 4).copy(), sens.copy()),
             (gaps, gaps[pair, step].reshape(-1), jac_gap.reshape(-1, 2 * n), pair_keys),
             (hard.copy(), hard_jac.reshape(6 * n, 2 * n).copy()),
             fixed,
@@ -417,17 +494,17 @@ class FastMPC:
 
     def _assemble(
         self,
-        objective: tuple[float, np.ndarray, np.ndarray, np.ndarray],
+        objective: tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
         planes: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
         hard_rows: tuple[np.ndarray, np.ndarray],
         fixed: Fixed,
     ) -> Linearization:
-        """The :class:`Linearization` of the pieces: ``(cost, grad, hess, states)``; the
+        """The :class:`Linearization` of the pieces: ``(cost, grad, hess, states, sens)``; the
         gaps of every active pair ``(M_active, N, 4)``, the rows of the pairs that can bind
         with their Jacobian and the pairs' keys; the hard rows (road / corridor edges,
         heading, speed, rates) with their Jacobian."""
         n, w = self.spec.horizon, self.spec.weights
-        cost, grad, hess, states = objective
+        cost, grad, hess, states, sens = objective
         gaps, plane, jac_gap, pair_keys = planes
         k = len(plane) // 4
         hard_lo, hard_hi = fixed.bounds
@@ -468,6 +545,7 @@ class FastMPC:
             states,
             np.concatenate([(4 * pair_keys[:, None] + np.arange(4)).reshape(-1), self._hard_keys]),
             pair_keys,
+            sens,
         )
 
     def _bounds(
@@ -490,66 +568,21 @@ class FastMPC:
         start: QPRecord | None = None,
         until: float | None = None,
     ) -> tuple[np.ndarray, bool, QPRecord]:
-        """The QP step in the inputs: ``min 1/2 x'Hx + g'x + 1/2 sum w (e + e^2)`` (eq. 16
-        and its penalties, halved as the Gauss-Newton ``H, g`` are) subject to
-        the linearized rows and the trust box ``lbx <= x <= ubx``, where the soft rows
-        that the iterate violates are relaxed by their slack ``e >= 0``. Rows that cannot
-        bind inside the box (``|a|_1 max|x|`` from the bound) are left out. With ``start``
-        (the last QP's record) DAQP starts from its multipliers, row by row; the record of
-        this QP is returned with the step. DAQP stops at ``solver.qp_iterations`` and at
-        the :attr:`clock` instant ``until`` (:meth:`_qp_limits`; a failed QP either way)."""
-        nu = lbx.size
-        a, lba, uba = lin.jac, lin.lo - lin.rows, lin.hi - lin.rows
-        reach = np.abs(a) @ np.maximum(np.abs(lbx), np.abs(ubx))
-        keep = (lba > -reach - ROW_SLACK) | (uba < reach + ROW_SLACK)
-        a_k, lo_k, hi_k = a[keep], lba[keep], uba[keep]
-        col_k, sign_k = lin.column[keep], lin.sign[keep]
-        # only soft rows violated at the iterate get their slack: the zero step (with that
-        # violation as slack) is then feasible, and rows that hold now keep holding
-        violated = (col_k >= 0) & ((lo_k > 0.0) | (hi_k < 0.0))
-        keys = lin.keys[keep]
-        if not violated.any():
-            none = np.zeros(0, int)
-            x, ok, lam = solve_dense(
-                lin.hess,
-                lin.grad,
-                a_k,
-                (lo_k, hi_k),
-                (lbx, ubx),
-                _dual_start(start, nu, none, keys),
-                self._qp_limits(until),
-            )
-            return x, ok, QPRecord(keys, none, lam)
-        mark = np.zeros(lin.weight.size, bool)
-        mark[col_k[violated]] = True
-        col_k = np.where((col_k >= 0) & mark[col_k], col_k, -1)
-        used = np.flatnonzero(mark)
-        soft_rows = np.flatnonzero(col_k >= 0)
-        slot = (np.cumsum(mark) - 1)[col_k[soft_rows]]
-        nv = nu + used.size
-        # variables: the step, then one slack per relaxed pair (its rows share it)
-        h = np.zeros((nv, nv))
-        h[:nu, :nu] = lin.hess
-        # the QP is eq. (16) halved (gradient S'W e, Hessian S'W S): so are the penalties
-        h_slack, g_slack = soft_penalty_qp(lin.weight[used])
-        h[np.arange(nu, nv), np.arange(nu, nv)] = h_slack
-        a_full = np.zeros((len(lo_k), nv))
-        a_full[:, :nu] = a_k
-        a_full[soft_rows, nu + slot] = sign_k[soft_rows]
-        slack_keys = lin.pair_keys[used]
+        """The QP step in the inputs (:func:`dense_qp`) by DAQP. With ``start`` (the last
+        QP's record) DAQP starts from its multipliers, row by row; the record of this QP is
+        returned with the step. DAQP stops at ``solver.qp_iterations`` and at the
+        :attr:`clock` instant ``until`` (:meth:`_qp_limits`; a failed QP either way)."""
+        qp = dense_qp(lin, lbx, ubx)
         x, ok, lam = solve_dense(
-            h,
-            np.concatenate([lin.grad, g_slack]),
-            a_full,
-            (lo_k, hi_k),
-            (
-                np.concatenate([lbx, np.zeros(used.size)]),
-                np.concatenate([ubx, np.full(used.size, np.inf)]),
-            ),
-            _dual_start(start, nu, slack_keys, keys),
+            qp.h,
+            qp.g,
+            qp.a,
+            qp.bounds,
+            qp.box,
+            _dual_start(start, lbx.size, qp.slack_keys, qp.keys),
             self._qp_limits(until),
         )
-        return x[:nu], ok, QPRecord(keys, slack_keys, lam)
+        return x[: lbx.size], ok, QPRecord(qp.keys, qp.slack_keys, lam)
 
     def _qp_limits(self, until: float | None) -> tuple[int, float]:
         """DAQP's limits of a QP that starts now (its rows built): ``solver.qp_iterations``
