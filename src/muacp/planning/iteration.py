@@ -51,8 +51,8 @@ def linearization_function(
     ``1..N`` ``(4N,)``, the previous input ``(2,)``, the trust radius; with the regularizer
     its weight ``alpha`` and the response ratios ``(2N,)`` (tiled per step).
 
-    Outputs (:data:`OUTPUTS`): the states ``(4N,)`` (step-major) and their sensitivity
-    ``(4N, 2N)``; the cost of eq. (16) (and 17) and its gradient ``(2N,)``; the gaps of
+    Outputs (:data:`OUTPUTS`): the states ``(4N,)`` (step-major) and their sensitivity,
+    transposed, ``(2N, 4N)``; the cost of eq. (16) (and 17) and its gradient ``(2N,)``; the gaps of
     every corner against its pair's plane less the required support ``(4, M N)``, the
     planes' unit normals ``(2, M N)`` and each corner's ``n . dp/dphi`` ``(4, M N)``; the
     reach of a pair at each step inside the trust region ``(N,)``; the hard rows ``(6N,)``
@@ -126,7 +126,8 @@ def linearization_function(
     hard_jac = ca.horzcat(
         s_t[1] + up_cols * s_t[2], s_t[1] - up_cols * s_t[2], s_t[2], s_t[3], ca.DM(diff.T)
     )
-    outputs = [zs, sens, cost, grad, ca.vertcat(*gaps), normals, ca.vertcat(*dphi), reach]
+    # the sensitivity transposed: CasADi's column-major buffer is then S row by row
+    outputs = [zs, sens.T, cost, grad, ca.vertcat(*gaps), normals, ca.vertcat(*dphi), reach]
     outputs += [hard, hard_jac, *extra]
     digest = hashlib.sha256(repr((spec, exact)).encode()).hexdigest()[:12]
     return ca.Function(f"fast_iteration_{digest}", inputs, outputs)

@@ -316,6 +316,7 @@ class FastMPC:
         self._rate = np.tile(rate_bounds(spec.limits, spec.dt), n)
         self._state = state_bounds(spec.limits)
         self._wz = np.tile(w.q_z, n)  # per state entry, step-major
+        self._wz_root = np.sqrt(self._wz)
         self._wu = np.tile(w.q_u, n)
         self._wdu = np.tile(w.q_du, n)
         self._wreg = np.tile(spec.regularizer_weights, n)  # the norm of eq. (17)
@@ -472,9 +473,10 @@ class FastMPC:
         and so are the Jacobians of the plane rows that can bind (a few of the ``4 M N``)."""
         n, m = self.spec.horizon, self.spec.slots
         fn.args[0][:] = u
-        states, sens_t, cost, grad, gaps, normals, dphi, reach, hard, hard_jac, *extra = fn.run()
-        sens = sens_t.reshape(2 * n, 4 * n).T  # CasADi's column-major (4N, 2N)
-        hess = sens.T @ (self._wz[:, None] * sens) + self._h_const
+        states, sens, cost, grad, gaps, normals, dphi, reach, hard, hard_jac, *extra = fn.run()
+        sens = sens.reshape(4 * n, 2 * n).copy()  # row by row (the function's S')
+        root = sens * self._wz_root[:, None]
+        hess = root.T @ root + self._h_const
         if alpha > 0.0:
             jm = extra[0].reshape(2 * n, 4 * n).T
             hess += alpha * (jm.T @ (self._wreg[:, None] * jm))
@@ -486,9 +488,9 @@ class FastMPC:
         coef[..., 2] = dphi.reshape(m * n, 4)[pair_keys]
         jac_gap = coef @ sens.reshape(n, 4, 2 * n)[step, :3]
         return self._assemble(
-            (float(cost[0]), grad.copy(), hess, states.reshape(n, 4).copy(), sens.copy()),
+            (float(cost[0]), grad.copy(), hess, states.reshape(n, 4).copy(), sens),
             (gaps, gaps[pair, step].reshape(-1), jac_gap.reshape(-1, 2 * n), pair_keys),
-            (hard.copy(), hard_jac.reshape(6 * n, 2 * n).copy()),
+            (hard, hard_jac.reshape(6 * n, 2 * n)),  # copied into the rows
             fixed,
         )
 
