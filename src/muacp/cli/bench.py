@@ -104,7 +104,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         print(
             f"ratio {r.get('peer', 'reference')}/default N={r['N']} M={r['neighbours']}: median "
             f"{r['median_ratio']:.2f}x, p99 {r['p99_ratio']:.2f}x, CPU median "
-            f"{r['cpu_median_ratio']:.2f}x; cost default/reference {r['cost_ratio']:.4f}"
+            f"{r['cpu_median_ratio']:.2f}x; cost default/{r.get('peer', 'reference')} "
+            f"{r['cost_ratio']:.6f}"
         )
     if not args.quick and args.horizons is None and args.neighbours is None:
         rows += episode_bench(progress=show)
