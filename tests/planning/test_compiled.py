@@ -79,3 +79,22 @@ def test_compiling_off_or_failing_gives_the_function_itself(fresh_cache, monkeyp
         assert C.compiled(fn) is fn
     assert "compiling muacp_test_small failed" in caplog.text
     assert not list(fresh_cache.glob("*.so"))  # nothing half-written left behind
+
+
+def test_functions_compiled_together_share_one_library(fresh_cache, monkeypatch):
+    if C.compiler() is None:
+        pytest.skip("no C compiler here")
+    inner = _small()
+    x = ca.MX.sym("x", 3)
+    first = ca.Function("muacp_test_first", [x], [inner(x) + 1.0])
+    second = ca.Function("muacp_test_second", [x], [2.0 * inner(x)])
+    built = C.compiled_together("muacp_test_pair", [first, second])
+    assert all(b is not f for b, f in zip(built, (first, second), strict=True))
+    assert len(list(fresh_cache.glob("muacp_test_pair-*.so"))) == 1  # one library
+    point = [0.3, -1.2, 2.0]
+    assert float(built[0](point)) == float(first(point))
+    assert float(built[1](point)) == float(second(point))
+    monkeypatch.setenv("MUACP_COMPILE", "0")
+    C._load_all.cache_clear()
+    assert C.compiled_together("muacp_test_pair", [first, second]) == [first, second]
+    C._load_all.cache_clear()

@@ -103,11 +103,12 @@ def test_compiled_and_numpy_solves_give_the_same_plan():
 
 
 def test_without_a_compiler_the_fast_path_linearizes_with_numpy(monkeypatch):
-    monkeypatch.setattr(iteration, "compiled", lambda fn: fn)  # as compiled() without cc
+    # as compiled_together() without a compiler
+    monkeypatch.setattr(iteration, "compiled_together", lambda name, fns: fns)
     spec = make_mpc_spec(horizon=8, slots=1)
     fn = build_fast(spec).sensitivity
     corners = build_fast(spec).corners
-    assert iteration.iteration_function(spec, fn, corners) is None
+    assert iteration.iteration_functions(spec, fn, corners) == {True: None, False: None}
 
 
 @needs_cc

@@ -12,6 +12,10 @@ the virtual machine computes: the same operations in the same order, IEEE double
 shared library is named by the hash of the code and the compiler command, so a changed
 function builds anew and every process (a process pool, Ray workers) shares one build.
 
+:func:`compiled_together` builds several functions into one library, so that what they
+share (the fast path's linearizations at the exact planes and at the separating axes
+embed the same rollout, :mod:`muacp.planning.iteration`) is generated and compiled once.
+
 Where no C compiler is found, or the build fails, the function is used as it is (the same
 results, slower): logged at info level (no compiler) or as a warning (a failed build).
 ``MUACP_COMPILE=0`` turns compiling off; ``MUACP_CACHE`` names the cache folder (default
@@ -75,10 +79,9 @@ def _build(source: str, name: str, cc: str, target: Path) -> None:
         os.replace(so_file, target)
 
 
-@functools.cache
-def _load(source: str, name: str) -> ca.Function | None:
-    """The compiled function of this generated ``source`` (built on first use, then read
-    from the cache), None when it cannot be built."""
+def _built(source: str, name: str) -> Path | None:
+    """The shared library of this generated ``source`` (built on first use, then read from
+    the cache), None when there is no compiler or the build fails."""
     cc = compiler()
     if cc is None:
         LOG.info("no C compiler (or MUACP_COMPILE=0): CasADi functions run uncompiled")
@@ -88,10 +91,38 @@ def _load(source: str, name: str) -> ca.Function | None:
     try:
         if not target.exists():
             _build(source, name, cc, target)
-        return ca.external(name, str(target))
     except (OSError, RuntimeError, subprocess.SubprocessError) as err:
         LOG.warning("compiling %s failed (%s): it runs uncompiled", name, str(err).strip()[:200])
         return None
+    return target
+
+
+@functools.cache
+def _load(source: str, name: str) -> ca.Function | None:
+    """The compiled function of this generated ``source`` (built on first use, then read
+    from the cache), None when it cannot be built."""
+    target = _built(source, name)
+    if target is None:
+        return None
+    try:
+        return ca.external(name, str(target))
+    except (OSError, RuntimeError) as err:
+        LOG.warning("loading %s failed (%s): it runs uncompiled", name, str(err).strip()[:200])
+        return None
+
+
+@functools.cache
+def _load_all(source: str, name: str, names: tuple[str, ...]) -> tuple[ca.Function | None, ...]:
+    """The compiled functions ``names`` of one generated ``source`` (one library), None
+    each when it cannot be built."""
+    target = _built(source, name)
+    if target is None:
+        return (None,) * len(names)
+    try:
+        return tuple(ca.external(n, str(target)) for n in names)
+    except (OSError, RuntimeError) as err:
+        LOG.warning("loading %s failed (%s): it runs uncompiled", name, str(err).strip()[:200])
+        return (None,) * len(names)
 
 
 def compiled(fn: ca.Function) -> ca.Function:
@@ -101,3 +132,13 @@ def compiled(fn: ca.Function) -> ca.Function:
     gen.add(fn)
     loaded = _load(gen.dump(), fn.name())
     return fn if loaded is None else loaded
+
+
+def compiled_together(name: str, fns: list[ca.Function]) -> list[ca.Function]:
+    """``fns`` compiled into one library ``name`` where possible (what they share, such as
+    an embedded rollout, is generated and compiled once), else ``fns`` themselves."""
+    gen = ca.CodeGenerator(name, {"with_header": False})
+    for fn in fns:
+        gen.add(fn)
+    loaded = _load_all(gen.dump(), name, tuple(fn.name() for fn in fns))
+    return [fn if built is None else built for fn, built in zip(fns, loaded, strict=True)]

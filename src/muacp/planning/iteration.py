@@ -16,7 +16,7 @@ one call of this function, the choice of the plane rows that can bind, two dense
 NumPy's BLAS: CasADi's generated ``mtimes`` is a plain sparse loop, several times slower
 on these dense ``2N x 4N`` products) and the QP.
 
-Without a compiler :func:`iteration_function` returns None and the fast path keeps its
+Without a compiler :func:`iteration_functions` gives None and the fast path keeps its
 NumPy linearization (the same numbers to round-off: the sums run in another order).
 """
 
@@ -27,7 +27,7 @@ import hashlib
 import casadi as ca
 import numpy as np
 
-from muacp.planning.compiled import compiled
+from muacp.planning.compiled import compiled_together
 from muacp.planning.planes import pair_function
 from muacp.planning.problem import MPCSpec, input_bounds
 
@@ -133,12 +133,17 @@ def linearization_function(
     return ca.Function(f"fast_iteration_{digest}", inputs, outputs)
 
 
-def iteration_function(
-    spec: MPCSpec, sensitivity: ca.Function, corners: np.ndarray, exact: bool = True
-) -> ca.Function | None:
-    """:func:`linearization_function` compiled to C (:func:`muacp.planning.compiled.compiled`),
-    None where it cannot be (no compiler, ``MUACP_COMPILE=0``, a failed build): the fast
-    path then linearizes with NumPy."""
-    fn = linearization_function(spec, sensitivity, corners, exact)
-    built = compiled(fn)
-    return None if built is fn else built
+def iteration_functions(
+    spec: MPCSpec, sensitivity: ca.Function, corners: np.ndarray
+) -> dict[bool, ca.Function | None]:
+    """:func:`linearization_function` at the exact planes (True) and the separating axes
+    (False), compiled to C into one library (:func:`muacp.planning.compiled.compiled_together`:
+    the rollout they share is compiled once); None each where they cannot be (no compiler,
+    ``MUACP_COMPILE=0``, a failed build): the fast path then linearizes with NumPy."""
+    fns = [linearization_function(spec, sensitivity, corners, exact) for exact in (True, False)]
+    digest = hashlib.sha256(repr(spec).encode()).hexdigest()[:12]
+    built = compiled_together(f"fast_iterations_{digest}", fns)
+    return {
+        exact: None if b is fn else b
+        for exact, fn, b in zip((True, False), fns, built, strict=True)
+    }

@@ -52,7 +52,7 @@ import casadi as ca
 import numpy as np
 
 from muacp.config import SolverSettings
-from muacp.planning.iteration import iteration_function
+from muacp.planning.iteration import iteration_functions
 from muacp.planning.planes import plane_function
 from muacp.planning.problem import (
     MPCProblem,
@@ -106,7 +106,7 @@ class QPFunctions:
     corners: np.ndarray
     iteration: dict[bool, ca.Function | None]
     """The compiled linearization at the exact planes (True) and the separating axes
-    (False), :func:`muacp.planning.iteration.iteration_function`; None without a
+    (False), :func:`muacp.planning.iteration.iteration_functions`; None without a
     compiler."""
 
 
@@ -276,9 +276,7 @@ def build_fast(spec: MPCSpec) -> QPFunctions:
     sensitivity = ca.Function("fast_rollout", inputs, [states, ca.densify(ca.jacobian(states, u))])
     half = np.array([spec.geometry.length / 2, spec.geometry.width / 2])
     corners = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]]) * half
-    iteration = {
-        exact: iteration_function(spec, sensitivity, corners, exact) for exact in (True, False)
-    }
+    iteration = iteration_functions(spec, sensitivity, corners)
     return QPFunctions(
         sensitivity, plane_function(spec), plane_function(spec, False), corners, iteration
     )
