@@ -39,6 +39,7 @@ nav:
       - Rain regularizer: results/regularizer.md
       - Benchmark: results/benchmark.md
       - Where a planning call spends its time: results/performance-stages.md
+      - "The planner core: compiled iteration, fatrop, HPIPM": results/performance-core.md
       - Other simulators: results/simulators.md
       - Real roads (CommonRoad): results/real-roads.md
       - Beside CommonRoad's reactive planner: results/real-roads-peer.md
