@@ -1,6 +1,6 @@
 """HPIPM against DAQP on the fast path's QPs, N = 10..60: the bench ego (`muacp bench`'s
 solver scenario, 5 neighbours, 60 steps) runs the default configuration at each horizon,
-every QP its SQP solves is kept, and each is solved again, cold, by
+without a deadline, every QP its SQP solves is kept, and each is solved again, cold, by
 
 - DAQP on the condensed dense QP, as the fast path solves it
   (:func:`muacp.planning.sqp.dense_qp`, :func:`muacp.planning.qp.solve_dense`);
@@ -27,6 +27,7 @@ os.environ.setdefault("MUACP_COMPILE", "0")
 
 import numpy as np  # noqa: E402
 
+from muacp.config import SolverSettings  # noqa: E402
 from muacp.experiments import bench  # noqa: E402
 from muacp.planning import sqp  # noqa: E402
 from muacp.planning.hpipm import HpipmQP, stage_qp  # noqa: E402
@@ -48,11 +49,16 @@ def captured_qps(horizon: int, neighbours: int = 5, steps: int = 60) -> list[tup
         caps.append((self.spec, lin, lbx.copy(), ubx.copy(), self._fixed_now))
         return solve_qp(self, lin, lbx, ubx, start, until)
 
+    settings = bench._solver_settings
     sqp.FastMPC._solve_qp, sqp.FastMPC._assemble = keep_qp, keep_fixed
+    # no deadline: every step's QPs are the fast path's (a missed deadline puts the
+    # fallback on hold, and its steps have none)
+    bench._solver_settings = lambda name: SolverSettings(name=name, deadline=None)
     try:
         bench.solver_row("default", horizon, neighbours, steps)
     finally:
         sqp.FastMPC._solve_qp, sqp.FastMPC._assemble = solve_qp, assemble
+        bench._solver_settings = settings
     return caps
 
 
