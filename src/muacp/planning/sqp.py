@@ -156,6 +156,12 @@ class QPRecord(NamedTuple):
     lam: np.ndarray
 
 
+def _read_only(a: np.ndarray) -> np.ndarray:
+    """``a``, no longer writable (shared slices of it go into every linearization)."""
+    a.setflags(write=False)
+    return a
+
+
 def _matched(keys: np.ndarray, known: np.ndarray, values: np.ndarray) -> np.ndarray:
     """``values`` of the ``known`` keys at ``keys``, 0 where a key is new (keys unique)."""
     out = np.zeros(keys.size)
@@ -327,6 +333,18 @@ class FastMPC:
         # upper and a lower row per step), then heading, speed and rates
         self._hard_columns = np.full(6 * n, -1)
         self._hard_keys = -1 - np.arange(6 * n)  # plane rows' keys are >= 0
+        self._hard_zeros = np.zeros(6 * n)
+        pairs = spec.slots * n
+        self._plane_parts = tuple(
+            _read_only(a)
+            for a in (
+                np.zeros(4 * pairs),
+                np.full(4 * pairs, np.inf),
+                np.repeat(np.arange(pairs), 4),
+                np.ones(4 * pairs),
+                np.full(pairs, w.margin_slack),
+            )
+        )
 
     # -- pieces ----------------------------------------------------------------------------
     def _rollout(
@@ -506,23 +524,25 @@ class FastMPC:
         n, w = self.spec.horizon, self.spec.weights
         cost, grad, hess, states, sens = objective
         gaps, plane, jac_gap, pair_keys = planes
-        k = len(plane) // 4
+        k4 = len(plane)
         hard_lo, hard_hi = fixed.bounds
-        rows = np.concatenate([plane, hard_rows[0]])
+        rest = hard_rows[0]
+        rows = np.concatenate([plane, rest])
         jac = np.concatenate([jac_gap, hard_rows[1]])
-        lo = np.concatenate([np.zeros(4 * k), hard_lo])
-        hi = np.concatenate([np.full(4 * k, np.inf), hard_hi])
+        # the plane rows' constant parts, cut from arrays for every pair (read-only views)
+        zeros, inf, pair_column, ones, weights = self._plane_parts
+        lo = np.concatenate([zeros[:k4], hard_lo])
+        hi = np.concatenate([inf[:k4], hard_hi])
         # soft rows (eq. 14a, as in the IPOPT MPC): a slack column per near pair (its four
         # corners share it); -1 marks a hard row. The road / lane-corridor edges are hard
         # here: a plan that leaves the corridor is no plan of the fast path (IPOPT, its
         # fallback, keeps them soft with a weight above the margins')
-        column = np.concatenate([np.repeat(np.arange(k), 4), self._hard_columns])
-        sign = np.concatenate([np.ones(4 * k), np.zeros(6 * n)])
-        weight = np.full(k, w.margin_slack)
+        column = np.concatenate([pair_column[:k4], self._hard_columns])
+        sign = np.concatenate([ones[:k4], self._hard_zeros])
+        weight = weights[: k4 // 4]
         # the merit's exact penalty, over every active pair and step
         intrusion = np.maximum(-gaps.min(axis=-1, initial=np.inf), 0.0)
-        rest = rows[4 * k :]
-        viol = np.maximum(lo[4 * k :] - rest, rest - hi[4 * k :])
+        viol = np.maximum(hard_lo - rest, rest - hard_hi)
         # the corridor rows are nonlinear in the inputs: their violation is summed into the
         # merit (as the margins' are) and tolerated up to EDGE_TOLERANCE in a plan
         edge = np.maximum(viol[: 2 * n], 0.0)
