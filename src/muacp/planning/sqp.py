@@ -156,6 +156,14 @@ class QPRecord(NamedTuple):
     lam: np.ndarray
 
 
+def _share_arguments(first: Buffered, second: Buffered) -> None:
+    """Have ``second`` read ``first``'s argument arrays (two functions of the same inputs:
+    the arguments are set once for both)."""
+    for i, arg in enumerate(first.args):
+        second.buffer.set_arg(i, memoryview(arg))
+    second.args = first.args
+
+
 def _read_only(a: np.ndarray) -> np.ndarray:
     """``a``, no longer writable (shared slices of it go into every linearization)."""
     a.setflags(write=False)
@@ -312,6 +320,8 @@ class FastMPC:
             exact: Buffered(fn) if compiled and fn is not None else None
             for exact, fn in self.fn.iteration.items()
         }
+        if self._iteration[True] is not None and self._iteration[False] is not None:
+            _share_arguments(self._iteration[True], self._iteration[False])
         self._sens = Buffered(self.fn.sensitivity)
         self._planes_fn = {True: Buffered(self.fn.planes), False: Buffered(self.fn.axes)}
         n, w = spec.horizon, spec.weights
@@ -691,9 +701,9 @@ class FastMPC:
         ]
         if self.spec.regularizer:
             args += [motion[0], motion[1]]
-        for fn in self._iteration.values():
-            for slot, value in zip(fn.args[1:], args, strict=True):
-                slot[:] = np.ravel(value)
+        # both functions read the same argument arrays (_share_arguments)
+        for slot, value in zip(self._iteration[True].args[1:], args, strict=True):
+            slot[:] = np.ravel(value)
 
     def _iterate(
         self, u: np.ndarray, at: Callable[..., Linearization], until: float | None = None
