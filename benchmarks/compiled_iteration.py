@@ -5,10 +5,12 @@ iteration (:mod:`muacp.planning.iteration`) and through NumPy (the path without 
 compiler), `REPEATS` times each:
 
     python benchmarks/compiled_iteration.py [N] [M] [REPEATS]
+    python benchmarks/compiled_iteration.py episodes SCENARIO [REPEATS]
 
 Prints, per variant, the medians over the repeats of the bench's solve median and p99 and
 planning-call median (wall and process CPU time) [ms], the closed-loop cost, and the
-ratios NumPy / compiled.
+ratios NumPy / compiled. With ``episodes``: whole episodes of a bundled scenario
+(``muacp bench --episodes``), their process CPU time against simulated time, per variant.
 """
 
 from __future__ import annotations
@@ -23,14 +25,42 @@ from muacp.planning import sqp
 FIGURES = ("median_ms", "p99_ms", "plan_median_ms", "cpu_median_ms", "plan_cpu_median_ms")
 
 
+INIT = sqp.FastMPC.__init__
+
+
+def variant(compiled: bool):
+    """``FastMPC.__init__`` linearizing compiled or with NumPy."""
+
+    def patched(self, spec, settings=None, clock=sqp.time.perf_counter, compiled_=True):
+        INIT(self, spec, settings, clock, compiled=compiled)
+
+    return patched
+
+
+def episodes(name: str, repeats: int = 2) -> None:
+    """Whole episodes of ``name``, alternating the variants (the first run builds)."""
+    bench.episode_bench((name,))  # builds (and compiles) once
+    rows: dict[str, list[dict]] = {"numpy": [], "compiled": []}
+    for _ in range(repeats):
+        for label in rows:
+            sqp.FastMPC.__init__ = variant(label == "compiled")
+            rows[label].append(bench.episode_bench((name,))[0])
+    sqp.FastMPC.__init__ = INIT
+    print(f"{name}, {repeats} alternate runs each: process CPU time / simulated time")
+    cpu = {
+        lab: float(np.median([r["cpu_real_time_factor"] for r in rs])) for lab, rs in rows.items()
+    }
+    for lab, rs in rows.items():
+        print(
+            f"{lab:<9} CPU {cpu[lab]:.2f}x real time (runs: "
+            + ", ".join(f"{r['cpu_real_time_factor']:.2f}" for r in rs)
+            + f"); wall {np.median([r['real_time_factor'] for r in rs]):.2f}x"
+        )
+    print(f"numpy/compiled {cpu['numpy'] / cpu['compiled']:.2f}x")
+
+
 def main(horizon: int = 30, neighbours: int = 5, repeats: int = 5) -> None:
-    init = sqp.FastMPC.__init__
-
-    def variant(compiled: bool):
-        def patched(self, spec, settings=None, clock=sqp.time.perf_counter, compiled_=True):
-            init(self, spec, settings, clock, compiled=compiled)
-
-        return patched
+    init = INIT
 
     rows: dict[str, list[dict]] = {"numpy": [], "compiled": []}
     bench.solver_row("default", horizon, neighbours, 10)  # builds (and compiles) once
@@ -54,4 +84,7 @@ def main(horizon: int = 30, neighbours: int = 5, repeats: int = 5) -> None:
 
 
 if __name__ == "__main__":
-    main(*(int(a) for a in sys.argv[1:4]))
+    if sys.argv[1:2] == ["episodes"]:
+        episodes(sys.argv[2], *(int(a) for a in sys.argv[3:4]))
+    else:
+        main(*(int(a) for a in sys.argv[1:4]))
