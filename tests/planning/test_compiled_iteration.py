@@ -46,12 +46,13 @@ def _linearizations(spec, p, u, exact, alpha=0.0):
     margins = np.asarray(p.margins, float)
     z0 = np.asarray(p.z0, float)
     ratios = np.tile(np.asarray(p.regularizer[1:], float), n)
-    fast._set_iteration(p, z0, fixed, margins, None, (alpha, ratios))
+    kappa = p.curvatures(n) if spec.curved else None
+    fast._set_iteration(p, z0, fixed, margins, kappa, (alpha, ratios))
     got = fast._linearize_compiled(fast._iteration[exact], u, fixed, alpha)
-    states, sens = plain._rollout(u, z0)
+    states, sens = plain._rollout(u, z0, kappa)
     motion = None
     if alpha > 0.0:
-        z_hat, s_hat = plain._rollout(u * ratios, z0)
+        z_hat, s_hat = plain._rollout(u * ratios, z0, kappa)
         motion = (alpha, (z_hat - states).reshape(-1), s_hat * ratios - sens)
     planes = plain._planes(states, p.nb_poses, p.nb_half, margins, exact)
     want = plain._linearize(u, (states, sens), fixed, planes, motion)
@@ -88,6 +89,17 @@ def test_compiled_linearization_with_the_regularizer_equals_numpys():
     u = np.random.default_rng(4).uniform([-3.0, -0.1], [2.0, 0.1], (10, 2)).reshape(-1)
     got, want = _linearizations(spec, p, u, True, alpha=500.0)
     _assert_same(got, want)
+
+
+@needs_cc
+@pytest.mark.slow
+def test_compiled_linearization_on_a_curved_road_equals_numpys():
+    spec = replace(make_mpc_spec(horizon=10, slots=2), curved=True)
+    p = replace(_near_problem(spec), curvature=np.linspace(0.002, 0.01, 10))
+    u = np.random.default_rng(5).uniform([-3.0, -0.1], [2.0, 0.1], (10, 2)).reshape(-1)
+    for exact in (True, False):
+        got, want = _linearizations(spec, p, u, exact)
+        _assert_same(got, want)
 
 
 @needs_cc
