@@ -31,7 +31,9 @@ and the caller falls back to IPOPT.
 Built once per MPC spec: a CasADi function for the rollout and its sensitivity
 ``S = dZ/dU`` and two for the planes of all pairs (exact and separating axes, closed-form
 and mapped over the pairs), called through CasADi's buffer interface, so nothing on the
-step path converts matrices. The linearization is assembled from ``S`` with NumPy: the
+step path converts matrices; with a C compiler, the whole linearization of an iterate as
+one compiled function as well (:mod:`muacp.planning.iteration`), else it is assembled
+from ``S`` with NumPy: the
 plane constraint of corner ``i`` has gradient ``[n_x, n_y, n . R'(phi_k) c_i] S_k``, the
 cost's Gauss-Newton Hessian is ``S^T Q_z S + Q_u + D^T Q_du D``. The QP (dense, ``2N``
 inputs and a slack per relaxed pair) is solved by DAQP through its own interface
@@ -50,6 +52,7 @@ import casadi as ca
 import numpy as np
 
 from muacp.config import SolverSettings
+from muacp.planning.iteration import iteration_functions
 from muacp.planning.planes import plane_function
 from muacp.planning.problem import (
     MPCProblem,
@@ -101,6 +104,10 @@ class QPFunctions:
     planes: ca.Function
     axes: ca.Function
     corners: np.ndarray
+    iteration: dict[bool, ca.Function | None]
+    """The compiled linearization at the exact planes (True) and the separating axes
+    (False), :func:`muacp.planning.iteration.iteration_functions`; None without a
+    compiler."""
 
 
 class Linearization(NamedTuple):
@@ -111,7 +118,9 @@ class Linearization(NamedTuple):
     intrusion [m] and the largest hard violation at the iterate itself; ``keys`` names
     each row (a plane row by its pair and corner, a hard row by its place) and
     ``pair_keys`` each slack column's pair, so that a QP can start from the multipliers of
-    the last one (``solver.qp_warm_start``)."""
+    the last one (``solver.qp_warm_start``); ``sens`` the sensitivity ``dZ/dU`` ``(4N, 2N)``
+    of the states, so that the QP can also be stated stage by stage
+    (:mod:`muacp.planning.hpipm`)."""
 
     cost: float
     grad: np.ndarray
@@ -129,6 +138,7 @@ class Linearization(NamedTuple):
     states: np.ndarray
     keys: np.ndarray
     pair_keys: np.ndarray
+    sens: np.ndarray
 
     @property
     def merit(self) -> float:
@@ -144,6 +154,20 @@ class QPRecord(NamedTuple):
     keys: np.ndarray
     slack_keys: np.ndarray
     lam: np.ndarray
+
+
+def _share_arguments(first: Buffered, second: Buffered) -> None:
+    """Have ``second`` read ``first``'s argument arrays (two functions of the same inputs:
+    the arguments are set once for both)."""
+    for i, arg in enumerate(first.args):
+        second.buffer.set_arg(i, memoryview(arg))
+    second.args = first.args
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    """``a``, no longer writable (shared slices of it go into every linearization)."""
+    a.setflags(write=False)
+    return a
 
 
 def _matched(keys: np.ndarray, known: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -175,6 +199,80 @@ def _dual_start(
     )
 
 
+class DenseQP(NamedTuple):
+    """The QP of one SQP step as DAQP gets it (:func:`dense_qp`): ``min 1/2 x'hx + g'x``
+    s.t. ``lo <= a x <= hi`` (``bounds``) and the box; the variables are the step in the
+    inputs, then a slack per relaxed pair. ``rows`` are the kept rows' indices in the
+    :class:`Linearization`, ``slack_of`` each kept row's slack (-1: none), ``keys`` and
+    ``slack_keys`` their keys (:class:`QPRecord`)."""
+
+    h: np.ndarray
+    g: np.ndarray
+    a: np.ndarray
+    bounds: tuple[np.ndarray, np.ndarray]
+    box: tuple[np.ndarray, np.ndarray]
+    rows: np.ndarray
+    slack_of: np.ndarray
+    keys: np.ndarray
+    slack_keys: np.ndarray
+
+
+def dense_qp(lin: Linearization, lbx: np.ndarray, ubx: np.ndarray) -> DenseQP:
+    """The QP step in the inputs: ``min 1/2 x'Hx + g'x + 1/2 sum w (e + e^2)`` (eq. 16 and
+    its penalties, halved as the Gauss-Newton ``H, g`` are) subject to the linearized rows
+    and the trust box ``lbx <= x <= ubx``, where the soft rows that the iterate violates
+    are relaxed by their slack ``e >= 0``. Rows that cannot bind inside the box (``|a|_1
+    max|x|`` from the bound) are left out."""
+    nu = lbx.size
+    a, lba, uba = lin.jac, lin.lo - lin.rows, lin.hi - lin.rows
+    reach = np.abs(a) @ np.maximum(np.abs(lbx), np.abs(ubx))
+    keep = (lba > -reach - ROW_SLACK) | (uba < reach + ROW_SLACK)
+    a_k, lo_k, hi_k = a[keep], lba[keep], uba[keep]
+    col_k, sign_k = lin.column[keep], lin.sign[keep]
+    # only soft rows violated at the iterate get their slack: the zero step (with that
+    # violation as slack) is then feasible, and rows that hold now keep holding
+    violated = (col_k >= 0) & ((lo_k > 0.0) | (hi_k < 0.0))
+    keys, rows = lin.keys[keep], np.flatnonzero(keep)
+    if not violated.any():
+        none = np.zeros(0, int)
+        slack_of = np.full(rows.size, -1)
+        return DenseQP(
+            lin.hess, lin.grad, a_k, (lo_k, hi_k), (lbx, ubx), rows, slack_of, keys, none
+        )
+    mark = np.zeros(lin.weight.size, bool)
+    mark[col_k[violated]] = True
+    col_k = np.where((col_k >= 0) & mark[col_k], col_k, -1)
+    used = np.flatnonzero(mark)
+    soft_rows = np.flatnonzero(col_k >= 0)
+    slot = (np.cumsum(mark) - 1)[col_k[soft_rows]]
+    nv = nu + used.size
+    # variables: the step, then one slack per relaxed pair (its rows share it)
+    h = np.zeros((nv, nv))
+    h[:nu, :nu] = lin.hess
+    # the QP is eq. (16) halved (gradient S'W e, Hessian S'W S): so are the penalties
+    h_slack, g_slack = soft_penalty_qp(lin.weight[used])
+    h[np.arange(nu, nv), np.arange(nu, nv)] = h_slack
+    a_full = np.zeros((len(lo_k), nv))
+    a_full[:, :nu] = a_k
+    a_full[soft_rows, nu + slot] = sign_k[soft_rows]
+    slack_of = np.full(rows.size, -1)
+    slack_of[soft_rows] = slot
+    return DenseQP(
+        h,
+        np.concatenate([lin.grad, g_slack]),
+        a_full,
+        (lo_k, hi_k),
+        (
+            np.concatenate([lbx, np.zeros(used.size)]),
+            np.concatenate([ubx, np.full(used.size, np.inf)]),
+        ),
+        rows,
+        slack_of,
+        keys,
+        lin.pair_keys[used],
+    )
+
+
 @functools.lru_cache(maxsize=32)
 def build_fast(spec: MPCSpec) -> QPFunctions:
     """The functions and the DAQP solver of ``spec``, built once per spec and process."""
@@ -192,7 +290,10 @@ def build_fast(spec: MPCSpec) -> QPFunctions:
     sensitivity = ca.Function("fast_rollout", inputs, [states, ca.densify(ca.jacobian(states, u))])
     half = np.array([spec.geometry.length / 2, spec.geometry.width / 2])
     corners = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]]) * half
-    return QPFunctions(sensitivity, plane_function(spec), plane_function(spec, False), corners)
+    iteration = iteration_functions(spec, sensitivity, corners)
+    return QPFunctions(
+        sensitivity, plane_function(spec), plane_function(spec, False), corners, iteration
+    )
 
 
 class FastMPC:
@@ -200,6 +301,8 @@ class FastMPC:
 
     :param clock: the clock the deadline of :meth:`solve` is read on [s] (injectable so a
         missed deadline can be tested without timing anything)
+    :param compiled: linearize with the compiled iteration
+        (:mod:`muacp.planning.iteration`) where it was built; False: with NumPy
     """
 
     def __init__(
@@ -207,11 +310,18 @@ class FastMPC:
         spec: MPCSpec,
         settings: SolverSettings | None = None,
         clock: Callable[[], float] = time.perf_counter,
+        compiled: bool = True,
     ) -> None:
         self.spec = spec
         self.settings = settings or SolverSettings()
         self.clock = clock
         self.fn = build_fast(spec)
+        self._iteration = {
+            exact: Buffered(fn) if compiled and fn is not None else None
+            for exact, fn in self.fn.iteration.items()
+        }
+        if self._iteration[True] is not None and self._iteration[False] is not None:
+            _share_arguments(self._iteration[True], self._iteration[False])
         self._sens = Buffered(self.fn.sensitivity)
         self._planes_fn = {True: Buffered(self.fn.planes), False: Buffered(self.fn.axes)}
         n, w = spec.horizon, spec.weights
@@ -220,6 +330,7 @@ class FastMPC:
         self._rate = np.tile(rate_bounds(spec.limits, spec.dt), n)
         self._state = state_bounds(spec.limits)
         self._wz = np.tile(w.q_z, n)  # per state entry, step-major
+        self._wz_root = np.sqrt(self._wz)
         self._wu = np.tile(w.q_u, n)
         self._wdu = np.tile(w.q_du, n)
         self._wreg = np.tile(spec.regularizer_weights, n)  # the norm of eq. (17)
@@ -232,6 +343,18 @@ class FastMPC:
         # upper and a lower row per step), then heading, speed and rates
         self._hard_columns = np.full(6 * n, -1)
         self._hard_keys = -1 - np.arange(6 * n)  # plane rows' keys are >= 0
+        self._hard_zeros = np.zeros(6 * n)
+        pairs = spec.slots * n
+        self._plane_parts = tuple(
+            _read_only(a)
+            for a in (
+                np.zeros(4 * pairs),
+                np.full(4 * pairs, np.inf),
+                np.repeat(np.arange(pairs), 4),
+                np.ones(4 * pairs),
+                np.full(pairs, w.margin_slack),
+            )
+        )
 
     # -- pieces ----------------------------------------------------------------------------
     def _rollout(
@@ -342,16 +465,14 @@ class FastMPC:
         corner radius), so pairs with a larger gap are left out before their Jacobian is
         built (most of them, in traffic; the QP drops the same rows anyway).
         """
-        n, w = self.spec.horizon, self.spec.weights
+        n = self.spec.horizon
         states, sens = rollout
         cost, grad, hess, du = self._objective(u, rollout, fixed, motion)
         s3 = sens.reshape(n, 4, 2 * n)
         gaps, plane, jac_gap, pair_keys = self._plane_rows(u, states, s3, planes, fixed.active)
-        k = len(plane) // 4
         # road / corridor edges, as the IPOPT MPC's corner rows: per step the corner row
         # that reaches furthest up against the upper edge, and furthest down against the
         # lower one
-        hard_lo, hard_hi = fixed.bounds
         up = np.where(states[:, 2] >= 0.0, 1.0, -1.0)
         half_l = self.spec.geometry.length / 2
         edges = [
@@ -359,21 +480,79 @@ class FastMPC:
         ]
         road = np.concatenate([y for y, _ in edges])
         road_jac = np.concatenate([s3[:, 1] + (s * half_l)[:, None] * s3[:, 2] for _, s in edges])
-        rows = np.concatenate([plane, road, states[:, 2], states[:, 3], du])
-        jac = np.concatenate([jac_gap.reshape(-1, 2 * n), road_jac, s3[:, 2], s3[:, 3], self._diff])
-        lo = np.concatenate([np.zeros(4 * k), hard_lo])
-        hi = np.concatenate([np.full(4 * k, np.inf), hard_hi])
+        hard = np.concatenate([road, states[:, 2], states[:, 3], du])
+        hard_jac = np.concatenate([road_jac, s3[:, 2], s3[:, 3], self._diff])
+        return self._assemble(
+            (cost, grad, hess, states, sens),
+            (gaps, plane, jac_gap.reshape(-1, 2 * n), pair_keys),
+            (hard, hard_jac),
+            fixed,
+        )
+
+    def _linearize_compiled(
+        self, fn: Buffered, u: np.ndarray, fixed: Fixed, alpha: float = 0.0
+    ) -> Linearization:
+        """:meth:`_linearize` from one call of the compiled iteration
+        (:mod:`muacp.planning.iteration`; its other inputs already set for the solve) at
+        inputs ``u``: the same rows, keys and merit, to round-off. The Hessian's dense
+        products ``S' Q_z S`` (and the regularizer's, with weight ``alpha``) are BLAS's,
+        and so are the Jacobians of the plane rows that can bind (a few of the ``4 M N``)."""
+        n, m = self.spec.horizon, self.spec.slots
+        fn.args[0][:] = u
+        states, sens, cost, grad, gaps, normals, dphi, reach, hard, hard_jac, *extra = fn.run()
+        sens = sens.reshape(4 * n, 2 * n).copy()  # row by row (the function's S')
+        root = sens * self._wz_root[:, None]
+        hess = root.T @ root + self._h_const
+        if alpha > 0.0:
+            jm = extra[0].reshape(2 * n, 4 * n).T
+            hess += alpha * (jm.T @ (self._wreg[:, None] * jm))
+        gaps = gaps.reshape(m, n, 4)[fixed.active]
+        pair, step = np.nonzero(gaps.min(axis=-1) <= reach + ROW_SLACK)
+        pair_keys = np.flatnonzero(fixed.active)[pair] * n + step
+        coef = np.empty((len(step), 4, 3))
+        coef[..., :2] = normals.reshape(m * n, 1, 2)[pair_keys]
+        coef[..., 2] = dphi.reshape(m * n, 4)[pair_keys]
+        jac_gap = coef @ sens.reshape(n, 4, 2 * n)[step, :3]
+        return self._assemble(
+            (float(cost[0]), grad.copy(), hess, states.reshape(n, 4).copy(), sens),
+            (gaps, gaps[pair, step].reshape(-1), jac_gap.reshape(-1, 2 * n), pair_keys),
+            (hard, hard_jac.reshape(6 * n, 2 * n)),  # copied into the rows
+            fixed,
+        )
+
+    def _assemble(
+        self,
+        objective: tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+        planes: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+        hard_rows: tuple[np.ndarray, np.ndarray],
+        fixed: Fixed,
+    ) -> Linearization:
+        """The :class:`Linearization` of the pieces: ``(cost, grad, hess, states, sens)``; the
+        gaps of every active pair ``(M_active, N, 4)``, the rows of the pairs that can bind
+        with their Jacobian and the pairs' keys; the hard rows (road / corridor edges,
+        heading, speed, rates) with their Jacobian."""
+        n, w = self.spec.horizon, self.spec.weights
+        cost, grad, hess, states, sens = objective
+        gaps, plane, jac_gap, pair_keys = planes
+        k4 = len(plane)
+        hard_lo, hard_hi = fixed.bounds
+        rest = hard_rows[0]
+        rows = np.concatenate([plane, rest])
+        jac = np.concatenate([jac_gap, hard_rows[1]])
+        # the plane rows' constant parts, cut from arrays for every pair (read-only views)
+        zeros, inf, pair_column, ones, weights = self._plane_parts
+        lo = np.concatenate([zeros[:k4], hard_lo])
+        hi = np.concatenate([inf[:k4], hard_hi])
         # soft rows (eq. 14a, as in the IPOPT MPC): a slack column per near pair (its four
         # corners share it); -1 marks a hard row. The road / lane-corridor edges are hard
         # here: a plan that leaves the corridor is no plan of the fast path (IPOPT, its
         # fallback, keeps them soft with a weight above the margins')
-        column = np.concatenate([np.repeat(np.arange(k), 4), self._hard_columns])
-        sign = np.concatenate([np.ones(4 * k), np.zeros(6 * n)])
-        weight = np.full(k, w.margin_slack)
+        column = np.concatenate([pair_column[:k4], self._hard_columns])
+        sign = np.concatenate([ones[:k4], self._hard_zeros])
+        weight = weights[: k4 // 4]
         # the merit's exact penalty, over every active pair and step
         intrusion = np.maximum(-gaps.min(axis=-1, initial=np.inf), 0.0)
-        rest = rows[4 * k :]
-        viol = np.maximum(lo[4 * k :] - rest, rest - hi[4 * k :])
+        viol = np.maximum(hard_lo - rest, rest - hard_hi)
         # the corridor rows are nonlinear in the inputs: their violation is summed into the
         # merit (as the margins' are) and tolerated up to EDGE_TOLERANCE in a plan
         edge = np.maximum(viol[: 2 * n], 0.0)
@@ -396,6 +575,7 @@ class FastMPC:
             states,
             np.concatenate([(4 * pair_keys[:, None] + np.arange(4)).reshape(-1), self._hard_keys]),
             pair_keys,
+            sens,
         )
 
     def _bounds(
@@ -418,66 +598,21 @@ class FastMPC:
         start: QPRecord | None = None,
         until: float | None = None,
     ) -> tuple[np.ndarray, bool, QPRecord]:
-        """The QP step in the inputs: ``min 1/2 x'Hx + g'x + 1/2 sum w (e + e^2)`` (eq. 16
-        and its penalties, halved as the Gauss-Newton ``H, g`` are) subject to
-        the linearized rows and the trust box ``lbx <= x <= ubx``, where the soft rows
-        that the iterate violates are relaxed by their slack ``e >= 0``. Rows that cannot
-        bind inside the box (``|a|_1 max|x|`` from the bound) are left out. With ``start``
-        (the last QP's record) DAQP starts from its multipliers, row by row; the record of
-        this QP is returned with the step. DAQP stops at ``solver.qp_iterations`` and at
-        the :attr:`clock` instant ``until`` (:meth:`_qp_limits`; a failed QP either way)."""
-        nu = lbx.size
-        a, lba, uba = lin.jac, lin.lo - lin.rows, lin.hi - lin.rows
-        reach = np.abs(a) @ np.maximum(np.abs(lbx), np.abs(ubx))
-        keep = (lba > -reach - ROW_SLACK) | (uba < reach + ROW_SLACK)
-        a_k, lo_k, hi_k = a[keep], lba[keep], uba[keep]
-        col_k, sign_k = lin.column[keep], lin.sign[keep]
-        # only soft rows violated at the iterate get their slack: the zero step (with that
-        # violation as slack) is then feasible, and rows that hold now keep holding
-        violated = (col_k >= 0) & ((lo_k > 0.0) | (hi_k < 0.0))
-        keys = lin.keys[keep]
-        if not violated.any():
-            none = np.zeros(0, int)
-            x, ok, lam = solve_dense(
-                lin.hess,
-                lin.grad,
-                a_k,
-                (lo_k, hi_k),
-                (lbx, ubx),
-                _dual_start(start, nu, none, keys),
-                self._qp_limits(until),
-            )
-            return x, ok, QPRecord(keys, none, lam)
-        mark = np.zeros(lin.weight.size, bool)
-        mark[col_k[violated]] = True
-        col_k = np.where((col_k >= 0) & mark[col_k], col_k, -1)
-        used = np.flatnonzero(mark)
-        soft_rows = np.flatnonzero(col_k >= 0)
-        slot = (np.cumsum(mark) - 1)[col_k[soft_rows]]
-        nv = nu + used.size
-        # variables: the step, then one slack per relaxed pair (its rows share it)
-        h = np.zeros((nv, nv))
-        h[:nu, :nu] = lin.hess
-        # the QP is eq. (16) halved (gradient S'W e, Hessian S'W S): so are the penalties
-        h_slack, g_slack = soft_penalty_qp(lin.weight[used])
-        h[np.arange(nu, nv), np.arange(nu, nv)] = h_slack
-        a_full = np.zeros((len(lo_k), nv))
-        a_full[:, :nu] = a_k
-        a_full[soft_rows, nu + slot] = sign_k[soft_rows]
-        slack_keys = lin.pair_keys[used]
+        """The QP step in the inputs (:func:`dense_qp`) by DAQP. With ``start`` (the last
+        QP's record) DAQP starts from its multipliers, row by row; the record of this QP is
+        returned with the step. DAQP stops at ``solver.qp_iterations`` and at the
+        :attr:`clock` instant ``until`` (:meth:`_qp_limits`; a failed QP either way)."""
+        qp = dense_qp(lin, lbx, ubx)
         x, ok, lam = solve_dense(
-            h,
-            np.concatenate([lin.grad, g_slack]),
-            a_full,
-            (lo_k, hi_k),
-            (
-                np.concatenate([lbx, np.zeros(used.size)]),
-                np.concatenate([ubx, np.full(used.size, np.inf)]),
-            ),
-            _dual_start(start, nu, slack_keys, keys),
+            qp.h,
+            qp.g,
+            qp.a,
+            qp.bounds,
+            qp.box,
+            _dual_start(start, lbx.size, qp.slack_keys, qp.keys),
             self._qp_limits(until),
         )
-        return x[:nu], ok, QPRecord(keys, slack_keys, lam)
+        return x[: lbx.size], ok, QPRecord(qp.keys, qp.slack_keys, lam)
 
     def _qp_limits(self, until: float | None) -> tuple[int, float]:
         """DAQP's limits of a QP that starts now (its rows built): ``solver.qp_iterations``
@@ -515,7 +650,12 @@ class FastMPC:
         ratios = np.tile(np.asarray(problem.regularizer[1:], float), n)
         kappa = problem.curvatures(n) if self.spec.curved else None
 
+        if self._iteration[True] is not None:
+            self._set_iteration(problem, z0, fixed, margins, kappa, (alpha, ratios))
+
         def at(inputs: np.ndarray, exact: bool = True) -> Linearization:
+            if self._iteration[exact] is not None:
+                return self._linearize_compiled(self._iteration[exact], inputs, fixed, alpha)
             states, sens = self._rollout(inputs, z0, kappa)
             motion = None
             if alpha > 0.0:
@@ -537,6 +677,33 @@ class FastMPC:
             status += ":soft"  # margins relaxed: the pre-collision check has the last word
         plan = np.vstack([z0[None], lin.states])
         return MPCSolution(plan, u.reshape(n, 2), bool(ok), status, it, lin.cost)
+
+    def _set_iteration(
+        self,
+        problem: MPCProblem,
+        z0: np.ndarray,
+        fixed: Fixed,
+        margins: np.ndarray,
+        kappa: np.ndarray | None,
+        motion: tuple[float, np.ndarray],
+    ) -> None:
+        """The compiled iterations' inputs that stay fixed over a solve (all but ``U``; in
+        the order of :func:`muacp.planning.iteration.linearization_function`)."""
+        n = self.spec.horizon
+        args = [z0, *([] if kappa is None else [kappa])]
+        args += [
+            np.asarray(problem.nb_poses, float).reshape(-1),
+            np.repeat(np.asarray(problem.nb_half, float), n, axis=0).reshape(-1),
+            margins.reshape(-1),
+            fixed.zref[1:].reshape(-1),
+            fixed.u_prev,
+            self.settings.sqp_trust,
+        ]
+        if self.spec.regularizer:
+            args += [motion[0], motion[1]]
+        # both functions read the same argument arrays (_share_arguments)
+        for slot, value in zip(self._iteration[True].args[1:], args, strict=True):
+            slot[:] = np.ravel(value)
 
     def _iterate(
         self, u: np.ndarray, at: Callable[..., Linearization], until: float | None = None
