@@ -10,7 +10,7 @@ vehicles:
   y_offset: 0.0
   heading: -0.0
   slot: null
-  speed: null
+  speed: 10.0
   geometry:
     length: 4.508
     width: 1.61

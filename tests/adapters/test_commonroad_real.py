@@ -213,3 +213,34 @@ def test_an_on_ramp_beside_the_road_is_a_lane_that_begins_and_ends():
     assert "lane 0 (lanelets [2, 3, 4])" in sc.description
     four = scenario_from_commonroad(RAMP, fleet=4)  # every vehicle planned: the ego leads
     assert {v.id: v.role for v in four.vehicles}["ego1"] == "LV" and not four.recorded
+
+
+def test_an_ego_from_rest_cruises_at_the_speed_that_reaches_its_goal_in_time():
+    from types import SimpleNamespace as NS
+
+    from muacp.adapters.commonroad_import import goal_speed
+
+    state = NS(time_step=NS(start=0, end=100), velocity=NS(start=0.0, end=50.0))
+    # 50 m ahead, the time interval's middle at 5 s (steps of 0.1 s): 10 m/s
+    assert goal_speed(state, 50.0, 0.0, 0.1) == pytest.approx(10.0)
+    assert goal_speed(state, 50.0, 6.0, 0.1) is None  # 6 m/s covers 60 m in 10 s
+    assert goal_speed(
+        NS(time_step=NS(start=0, end=100), velocity=NS(start=0.0, end=4.0)), 50.0, 0.0, 0.1
+    ) == pytest.approx(4.0)  # the goal's velocity caps it
+    assert goal_speed(NS(time_step=NS(start=0, end=100)), -5.0, 0.0, 0.1) is None  # behind
+
+
+def test_the_on_ramp_benchmark_reaches_its_goal_and_passes_the_checkers(tmp_path):
+    pytest.importorskip("commonroad_dc")
+    import json
+
+    from muacp.adapters.commonroad_import import scenario_from_commonroad
+    from muacp.cli import main
+
+    lv = scenario_from_commonroad(RAMP).vehicles[0]
+    assert lv.v == 0.0 and lv.speed == pytest.approx(10.0)  # from rest, to x = 50 m by 5 s
+    out = tmp_path / "run"
+    args = ["run", str(RAMP), "--out", str(out), "--quiet", "--no-figures"]
+    assert main([*args, "--set", "solver.deadline=null"]) == 0
+    block = json.loads((out / "result.json").read_text())["commonroad"]
+    assert block["feasible"] and block["collision_free"] and block["goal_reached"]

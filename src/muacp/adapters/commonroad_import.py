@@ -78,6 +78,7 @@ class _Vehicle:
     length: float
     width: float
     goal: tuple[float, float] | None  # goal centre in muacp's frame
+    speed: float | None = None  # an LV's cruise speed, when its start speed misses the goal
 
     def __post_init__(self) -> None:
         names = {"x": "position", "y": "position", "phi": "orientation", "v": "velocity"}
@@ -129,20 +130,40 @@ def _record(obstacle: Any, frame: Any, dt: float) -> RecordedVehicle:
     )
 
 
+def goal_speed(state: Any, ahead: float, v: float, dt: float) -> float | None:
+    """The cruise speed [m/s] an ego needs for a goal position ``ahead`` [m] along the road,
+    or None when its start speed ``v`` gets it there: the goal state's time interval
+    (``time_step``, steps of ``dt``) read at its middle, the speed that covers ``ahead`` by
+    then, kept inside the goal's velocity interval when it has one. An ego that starts from
+    rest with a goal ahead would otherwise keep its start speed and never reach it."""
+    interval = getattr(state, "time_step", None)
+    if interval is None or not hasattr(interval, "end") or ahead <= 0.0:
+        return None
+    if v * float(interval.end) * dt >= ahead:
+        return None  # at its start speed it is there in time
+    middle = max(0.5 * (float(interval.start) + float(interval.end)) * dt, dt)
+    speed = ahead / middle
+    velocity = getattr(state, "velocity", None)
+    if velocity is not None and hasattr(velocity, "end"):
+        speed = min(max(speed, float(velocity.start)), float(velocity.end))
+    return round(speed, 6) if speed > 0.0 else None
+
+
 def _vehicles(cr: Any, problems: Any, frame: Any) -> list[_Vehicle]:
     out = []
     for pid, problem in sorted(problems.planning_problem_dict.items()):
         s = problem.initial_state
         x, y, phi, v = _pose(s, frame)
-        goal = None
+        goal, speed = None, None
         for state in problem.goal.state_list:
             shape = getattr(state, "position", None)
             if shape is not None and hasattr(shape, "center"):
                 gx, gy, _ = frame.to_muacp(shape.center, 0.0)
                 goal = (gx, gy)
+                speed = goal_speed(state, gx - x, v, float(cr.dt))
                 break
         length, width = 4.508, 1.61  # CommonRoad's default ego, the BMW 320i
-        out.append(_Vehicle(f"ego{pid}", x, y, phi, v, length, width, goal))
+        out.append(_Vehicle(f"ego{pid}", x, y, phi, v, length, width, goal, speed))
     for obstacle in sorted(cr.dynamic_obstacles, key=lambda o: o.obstacle_id):
         s = obstacle.initial_state
         if s.time_step != 0 or not hasattr(obstacle.obstacle_shape, "length"):
@@ -275,6 +296,7 @@ def _fleet_specs(road: Road, found: list[_Vehicle], benchmark: bool) -> list[Veh
                     v=round(v.v, 6),
                     fleet="A" if direction > 0 else "B",
                     target_lane=None if v.goal is None else road.lane_of(v.goal[1]),
+                    speed=v.speed if v is lead else None,
                     y_offset=round(v.y - road.lane_centre(lane), 6),
                     heading=round(math.remainder(v.phi - road.heading(lane), 2 * math.pi), 9),
                     geometry=scaled_geometry(v.length, v.width),
