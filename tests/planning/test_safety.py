@@ -47,6 +47,29 @@ def test_backup_brakes_and_keeps_lane_within_limits():
     assert abs(states[-1, 1] - 1.85) < abs(z0[1] - 1.85)
 
 
+def test_a_backup_taken_over_mid_lane_change_at_speed_keeps_to_the_road():
+    """The A9 case: taken over at 28 m/s, 0.13 rad towards the left edge, 0.4 m of room to
+    the band the centre must keep within. At the plain gain the heading's 0.5 s time
+    constant carries the centre 0.46 m past the band; the edge-aware gain keeps it within the
+    room that the steering-rate limit leaves."""
+    band = (0.9, 18.16 - 0.9)
+    z0 = np.array([0.0, 16.88, 0.13, 27.9])
+    u_prev = np.array([-1.2, -0.05])
+    settings = BackupSettings(G, L, 0.05, 40, 2.0)
+    plain, _ = backup_plan(z0, u_prev, 16.35, None, settings)
+    kept, inputs = backup_plan(z0, u_prev, 16.35, None, settings, band)
+    assert plain[:, 1].max() > band[1] + 0.4  # the plain lane keeping: 0.46 m past it
+    assert kept[:, 1].max() <= band[1] + 0.05
+    du = np.diff(np.vstack([u_prev, inputs]), axis=0)
+    assert np.all(np.abs(du[:, 1]) <= L.ddelta_max * 0.05 + 1e-9)  # within the limits
+    assert np.all(np.abs(inputs[:, 1]) <= L.delta_max + 1e-9)
+    calm = np.array([0.0, 16.35, 0.0, 27.9])  # in the lane's centre, heading along it
+    assert np.array_equal(
+        backup_plan(calm, u_prev, 16.35, None, settings, band)[0],
+        backup_plan(calm, u_prev, 16.35, None, settings)[0],
+    )  # away from the edge the band changes nothing
+
+
 def test_idm_brakes_harder_for_a_close_leader():
     free = idm_acceleration(15.0, 15.0, None, 0.0, L)
     close = idm_acceleration(15.0, 15.0, 5.0, 10.0, L)

@@ -41,7 +41,7 @@ import numpy as np
 import shapely
 
 from muacp.models.footprint import corners_of
-from muacp.models.frames import to_global, to_local
+from muacp.models.frames import local_bounds, to_global, to_local
 from muacp.models.limits import Limits, clip_command
 from muacp.models.prediction import idm_acceleration
 from muacp.models.road import Road
@@ -54,6 +54,9 @@ K_Y = 0.8
 """Lateral gain of the backup's lane keeping [1/s]."""
 K_PHI = 2.0
 """Heading gain of the backup's lane keeping [1/s]."""
+K_PHI_MAX = 8.0
+"""Largest heading gain of the backup's lane keeping, when its drift towards the road's edge
+asks for more than :data:`K_PHI` [1/s]."""
 OVERLAP = "overlap"
 """Status of a planning call whose ego body overlaps a neighbour's now: no solver ran, the
 backup is taken (``backup:collision``)."""
@@ -131,14 +134,23 @@ def backup_plan(
     lane_y: float,
     leader: tuple[np.ndarray, float] | None,
     settings: BackupSettings,
+    band: tuple[float, float] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Brake and follow the lane: ``(states (N+1, 4), inputs (N, 2))`` in the driving frame.
+
+    The heading follows ``phi_des = -K_Y (y - lane_y) / v`` with gain :data:`K_PHI`: a time
+    constant of 0.5 s, in which a vehicle taken over mid-way through a lane change drifts
+    ``v sin(phi) / K_PHI`` on (1.8 m at 28 m/s and 0.13 rad). Where that drift would carry
+    its centre out of ``band``, the gain rises to ``v sin(phi) / room`` (``room`` left to the
+    band's edge it heads for), at most :data:`K_PHI_MAX`.
 
     :param z0: current state [m, m, rad, m/s]
     :param u_prev: previous input [m/s^2, rad]
     :param lane_y: centre of the current lane [m]
     :param leader: ``(predicted states (N+1, 4), length)`` of the vehicle ahead, or None
     :param settings: geometry, limits, step, horizon and braking
+    :param band: ``(low, high)`` the centre must keep within (the carriageway less half the
+        body's width, driving frame) [m]; None: no edge
     """
     geometry, limits, dt = settings.geometry, settings.limits, settings.dt
     horizon, decel = settings.horizon, settings.decel
@@ -149,7 +161,13 @@ def backup_plan(
         z = states[-1]
         v = max(z[3], 1.0)
         phi_des = np.clip(-K_Y * (z[1] - lane_y) / v, -0.2, 0.2)
-        delta = geometry.wheelbase * K_PHI * (phi_des - z[2]) / v
+        gain = K_PHI
+        if band is not None:
+            drift = z[3] * np.sin(z[2])
+            room = band[1] - z[1] if drift > 0 else z[1] - band[0]
+            if abs(drift) > K_PHI * room:
+                gain = K_PHI_MAX if room <= 0 else min(K_PHI_MAX, abs(drift) / room)
+        delta = geometry.wheelbase * gain * (phi_des - z[2]) / v
         gap, v_lead = None, 0.0
         if leader is not None:
             lead_states, lead_length = leader
@@ -283,4 +301,6 @@ class SafetyLayer:
             ahead = pred[0, 0] - z0[0]
             if 0 < ahead < best and abs(pred[0, 1] - lane_y) < lane_w / 2:
                 best, leader = ahead, (pred, det.length)
-        return backup_plan(z0, u_prev, lane_y, leader, self.backup)
+        lo, hi = local_bounds(self.road.carriageway(self.direction), self.direction)
+        half = 0.5 * self.backup.geometry.width
+        return backup_plan(z0, u_prev, lane_y, leader, self.backup, (lo + half, hi - half))
