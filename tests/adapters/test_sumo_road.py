@@ -69,6 +69,32 @@ def test_the_acceleration_lane_ends_where_its_sumo_lane_does():
     assert read.sumo_lane(0, 400.0) is None
 
 
+def test_an_acceleration_lane_that_joins_beside_the_road_is_a_lane_that_begins():
+    """From the highway before the ramp (edge main_in): the ramp's acceleration lane on edge
+    merge is road lane 0, beginning where that SUMO lane does and ending where it ends; the
+    highway's lanes are road lanes 1 and 2 all along, on SUMO's lane shapes."""
+    read = network_road(NET, "main_in")
+    road, net = read.road, sumolib.net.readNet(str(NET))
+    assert read.edges == ("main_in", "merge", "main_out")
+    assert read.lanes == ((None, 0, 1), (0, 1, 2), (None, 0, 1)) and road.lanes == 3
+    (start,), (end,) = road.lane_starts, road.lane_ends
+    assert start.lane == 0 and end.lane == 0
+    shape = net.getLane("merge_0").getShape()
+    for at, point in ((start.at, shape[0]), (end.at, shape[-1])):
+        z = road.to_world(np.array([at, road.lane_centre(0), 0.0]))
+        assert np.hypot(*(z[:2] - np.asarray(point))) < 0.03  # [m]
+    assert not road.is_open(0, start.at - 1.0) and road.is_open(0, start.at + 1.0)
+    for k, edge in enumerate(read.edges):
+        for lane, index in enumerate(read.lanes[k]):
+            if index is None:
+                continue
+            points = _lane_points(net.getEdge(edge).getLanes()[index].getShape())
+            s = road.line.project(points)
+            centre = np.column_stack([s, np.full(len(s), road.lane_centre(lane)), 0 * s])
+            assert np.max(np.hypot(*(road.to_world(centre)[:, :2] - points).T)) < 0.03
+    assert read.sumo_lane(0, 10.0) is None and read.sumo_lane(1, 10.0) == ("main_in", 0)
+
+
 def test_the_bend_has_the_networks_radius():
     road = network_road(NET, "merge").road
     s = np.linspace(420.0, 680.0, 50)  # inside the 800 m bend of the edge line
@@ -178,6 +204,16 @@ def test_import_sumo_writes_a_scenario_on_the_networks_road(tmp_path, capsys):
     assert not (tmp_path / "x.yaml").exists()
 
 
+def test_import_sumo_starts_the_fleet_in_lanes_that_are_there(tmp_path):
+    out = tmp_path / "main_in.yaml"
+    args = ["import", "sumo", str(NET), "--edge", "main_in", "--fleet", "3", "-o", str(out)]
+    assert main(args) == 0
+    sc = load_scenario(out)
+    assert sc.road.lane_starts[0].lane == 0  # the acceleration lane begins further on
+    assert sorted({v.lane for v in sc.vehicles}) == [1, 2]
+    assert same_road(sc.road, network_road(NET, "main_in").road, tolerance=1e-6)
+
+
 def _two_edge_net(tmp_path: Path, lanes: tuple[int, int], connections: list[tuple[int, int]]):
     """A straight network of edges ``a`` then ``b`` with ``lanes`` lanes and the lane
     ``connections`` from ``a`` to ``b`` (netconvert; the test skips without it)."""
@@ -219,6 +255,16 @@ def test_lanes_that_the_model_cannot_hold_are_refused(tmp_path):
     side = _two_edge_net(tmp_path / "side", (3, 2), [(1, 0), (2, 1)])
     read = network_road(side, "a")  # a lane drop at the road's right side: a lane end
     assert read.lanes == ((0, 1, 2), (None, 0, 1)) and read.road.lane_ends[0].lane == 0
+
+
+def test_a_lane_added_on_the_right_begins_where_its_edge_does(tmp_path):
+    added = _two_edge_net(tmp_path, (2, 3), [(0, 1), (1, 2)])
+    read = network_road(added, "a")
+    assert read.lanes == ((None, 0, 1), (0, 1, 2)) and read.road.lanes == 3
+    (start,) = read.road.lane_starts
+    first = sumolib.net.readNet(str(added)).getLane("b_0").getShape()[0]  # past the junction
+    assert start.lane == 0 and start.at == pytest.approx(first[0], abs=0.03)
+    assert read.road.lane_ends == ()
 
 
 def test_a_left_hand_network_is_refused(tmp_path):

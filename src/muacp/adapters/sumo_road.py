@@ -1,8 +1,9 @@
 """muacp's road of a SUMO network (``.net.xml``, read with sumolib; extra ``muacp[sumo]``).
 
-The road is the edge ``sumo.edge`` and its successors (:func:`network_road`). Lane ``i`` of
-the road is SUMO lane index ``i`` of that edge (the rightmost first, the lanes that carry
-passenger cars). From one edge to the next every lane follows its connections:
+The road is the edge ``sumo.edge`` and its successors (:func:`network_road`). Its lanes are
+SUMO's lanes that carry passenger cars, the rightmost first: on the first edge lane ``i``
+is SUMO lane index ``i`` unless a lane begins further on to their right. From one edge to
+the next every lane follows its connections:
 
 * the next edge is the one most of the road's lanes connect to (the straightest of a tie);
 * lanes that go on must stay side by side, with the same index shift (a ramp's lane that
@@ -10,7 +11,10 @@ passenger cars). From one edge to the next every lane follows its connections:
 * a lane without a connection there ends at the end of its edge (an on-ramp's acceleration
   lane, a lane drop) and becomes a :class:`~muacp.models.road.LaneEnd`; only the lanes at
   the road's sides may end;
-* lanes that begin beside the road are not taken (SUMO's cars on them are still traffic);
+* a car lane of a later edge that no road lane leads into (an on-ramp's acceleration lane
+  joining beside the road, a lane added) is a road lane from there on: a
+  :class:`~muacp.models.road.LaneStart` where it begins (the road's lanes are numbered from
+  the rightmost that any edge has);
 * the road ends where no lane goes on, at a dead end, or where the edges loop.
 
 The reference line is the right edge of lane 0: the centre line of the rightmost lane on
@@ -40,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from muacp.models.curvilinear import RoadPath
-from muacp.models.road import LaneEnd, Road
+from muacp.models.road import LaneEnd, LaneStart, Road
 
 PATH_STEP = 5.0
 """Longest distance between two points of the reference line [m]."""
@@ -199,7 +203,8 @@ def _next_edge(edge: Any, open_lanes: dict[int, int]) -> tuple[Any, dict[int, in
 
 
 def _road_edges(start: Any) -> tuple[list[Any], list[dict[int, int]]]:
-    """The road's edges from ``start`` and, per edge, road lane -> SUMO index."""
+    """The road's edges from ``start`` and, per edge, road lane -> SUMO index, the lanes
+    numbered from the rightmost that any edge has (0)."""
     lanes = _vehicle_lanes(start)
     edges, maps = [start], [{i: index for i, index in enumerate(lanes)}]
     seen = {start.getID()}
@@ -208,9 +213,22 @@ def _road_edges(start: Any) -> tuple[list[Any], list[dict[int, int]]]:
         if step is None or step[0].getID() in seen:
             break
         edges.append(step[0])
-        maps.append(step[1])
+        maps.append(_with_new_lanes(step[0], step[1]))
         seen.add(step[0].getID())
-    return edges, maps
+    low = min(min(m) for m in maps)
+    return edges, [{lane - low: index for lane, index in m.items()} for m in maps]
+
+
+def _with_new_lanes(edge: Any, mapping: dict[int, int]) -> dict[int, int]:
+    """``mapping`` (road lane -> SUMO index on ``edge``) with the car lanes of ``edge`` that
+    no road lane leads into: lanes that begin beside the road (an on-ramp's acceleration
+    lane, a lane added), numbered on from the road's lanes at the same index shift."""
+    shift = next(index - lane for lane, index in mapping.items())
+    out = dict(mapping)
+    for index in _vehicle_lanes(edge):
+        if index not in mapping.values():
+            out[index - shift] = index
+    return out
 
 
 def offset_right(points: np.ndarray, distance: float) -> np.ndarray:
@@ -307,19 +325,29 @@ def network_road(path: Path | str, edge: str, tolerance: float = 0.3) -> Network
     points = np.round(_reference_points(edges, maps, width), 6)
     pairs = tuple((float(x), float(y)) for x, y in points)
     path_ = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
-    lanes = len(maps[0])
+    lanes = 1 + max(max(m) for m in maps)
     line = path_.line
-    ends, starts = [], []
+    ends, starts, begins = [], [], []
     for k, e in enumerate(edges):
         mapping = maps[k]
         first = np.asarray(e.getLanes()[mapping[min(mapping)]].getShape()[0], float)
         starts.append(float(line.project(first)))
+        if k > 0:
+            for lane in sorted(set(mapping) - set(maps[k - 1])):
+                head = np.asarray(e.getLanes()[mapping[lane]].getShape()[0], float)
+                begins.append(LaneStart(lane, round(float(line.project(head)), 3)))
         if k + 1 < len(edges):
             for lane in sorted(set(mapping) - set(maps[k + 1])):
                 last = np.asarray(e.getLanes()[mapping[lane]].getShape()[-1], float)
                 ends.append(LaneEnd(lane, round(float(line.project(last)), 3)))
     try:
-        road = Road(lanes=lanes, lane_width=width, path=path_, lane_ends=tuple(ends))
+        road = Road(
+            lanes=lanes,
+            lane_width=width,
+            path=path_,
+            lane_ends=tuple(ends),
+            lane_starts=tuple(begins),
+        )
     except ValueError as exc:
         raise ValueError(f"edge {edge}: {exc}") from None
     table = tuple(tuple(m.get(i) for i in range(lanes)) for m in maps)

@@ -25,18 +25,19 @@ from muacp.models.road import Road
 
 
 def same_road(a: Road, b: Road, tolerance: float = 0.1) -> bool:
-    """``a`` and ``b`` are one road: lanes, ends and width alike, reference lines within
+    """``a`` and ``b`` are one road: lanes, starts, ends and width alike, reference lines within
     ``tolerance`` [m] of each other every metre along ``b``'s."""
     if a.lanes != b.lanes or a.oncoming_lanes != b.oncoming_lanes or a.line is None:
         return False
     if b.line is None or abs(a.lane_width - b.lane_width) > 1e-3:
         return False
-    ends_a = sorted((e.lane, e.at) for e in a.lane_ends)
-    ends_b = sorted((e.lane, e.at) for e in b.lane_ends)
-    if [e[0] for e in ends_a] != [e[0] for e in ends_b]:
-        return False
-    if any(abs(x[1] - y[1]) > 1.0 for x, y in zip(ends_a, ends_b, strict=True)):
-        return False
+    for marks_a, marks_b in ((a.lane_ends, b.lane_ends), (a.lane_starts, b.lane_starts)):
+        ends_a = sorted((e.lane, e.at) for e in marks_a)
+        ends_b = sorted((e.lane, e.at) for e in marks_b)
+        if [e[0] for e in ends_a] != [e[0] for e in ends_b]:
+            return False
+        if any(abs(x[1] - y[1]) > 1.0 for x, y in zip(ends_a, ends_b, strict=True)):
+            return False
     s = np.linspace(0.0, b.line.length, max(2, math.ceil(b.line.length) + 1))
     return bool(np.max(np.hypot(*(a.line.point(s) - b.line.point(s)).T)) <= tolerance)
 
@@ -140,7 +141,8 @@ def scenario_from_network(
     (:func:`network_road`): its ``sumo`` block names the network (as ``net_name``, default
     the absolute path), and a fleet of ``fleet`` vehicles starts near the edge's start at
     :data:`FLEET_SPEED`: the LV in the rightmost lane that never ends, the FVs
-    :data:`FLEET_GAP` apart behind it, across the lanes (lanes that go on first).
+    :data:`FLEET_GAP` apart behind it, across the lanes there from the start (lanes that go
+    on first).
 
     :raises ValueError: one line naming the file, edge or junction, or ``--fleet``
     """
@@ -149,8 +151,9 @@ def scenario_from_network(
     network = network_road(path, edge)
     road = network.road
     lead_x = 10.0 + FLEET_GAP * (fleet - 1)
-    on = [i for i in range(road.lanes) if road.end_of(i) is None]
-    ending = [i for i in range(road.lanes) if (road.end_of(i) or 0.0) > lead_x + 100.0]
+    there = [i for i in range(road.lanes) if road.start_of(i) is None]  # at the edge's start
+    on = [i for i in there if road.end_of(i) is None]
+    ending = [i for i in there if (road.end_of(i) or 0.0) > lead_x + 100.0]
     lanes = on + [i for i in ending if i not in on]
     vehicles = [VehicleSpec(id="lv", role="LV", lane=on[0], x=lead_x, v=FLEET_SPEED)]
     for k in range(1, fleet):
