@@ -72,21 +72,43 @@ def _dynamics(sens: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
 def stage_qp(spec: MPCSpec, lin: Linearization, fixed: Fixed, qp: DenseQP) -> StageQP:
     """The QP ``qp`` (:func:`muacp.planning.sqp.dense_qp` of ``lin``) stated stage by stage
     (see the module docstring): the same minimizer in the input steps."""
-    n, m = spec.horizon, spec.slots
-    w = spec.weights
+    n = spec.horizon
     nx, nu, ng = structure(spec)
     width = NX + nu[0]  # a stage's variables
     nv = n * width + NX
     rows_per = NX + ng[0]
     a_dyn, b_dyn = _dynamics(lin.sens, n)
-    s = lin.sens.reshape(n, 4, 2 * n)
-    pinv = np.linalg.pinv(s)  # (N, 2N, 4): c = pinv' J
     h = np.zeros((nv, nv))
     q = np.zeros(nv)
     a = np.zeros((n * rows_per, nv))
     lba, uba = np.full(n * rows_per, -np.inf), np.full(n * rows_per, np.inf)
     lbx, ubx = np.full(nv, -np.inf), np.full(nv, np.inf)
-    # the cost: eq. (16) halved, as in the condensed QP
+    layout = (width, rows_per)
+    _stage_cost_and_dynamics(
+        spec, lin, fixed, qp, (a_dyn, b_dyn), layout, (h, q, a, lba, uba, lbx, ubx)
+    )
+    # x_0 enters no row and no cost but its own identity: it is 0 without a bound (an
+    # equal lower and upper bound stalls HPIPM's interior point)
+    _place_rows(spec, lin, qp, (a_dyn, b_dyn), layout, (a, lba, uba))
+    inputs = (np.arange(n) * width + NX)[:, None] + np.arange(2)
+    return StageQP(h, q, a, lba, uba, lbx, ubx, inputs.reshape(-1))
+
+
+def _stage_cost_and_dynamics(
+    spec: MPCSpec,
+    lin: Linearization,
+    fixed: Fixed,
+    qp: DenseQP,
+    dynamics: tuple[np.ndarray, np.ndarray],
+    layout: tuple[int, int],
+    out: tuple[np.ndarray, ...],
+) -> None:
+    """Fill ``out`` ``(h, q, a, lba, uba, lbx, ubx)`` with each stage's cost (eq. (16)
+    halved, as in the condensed QP), its input and slack bounds and its dynamics rows."""
+    n, m, w = spec.horizon, spec.slots, spec.weights
+    width, rows_per = layout
+    a_dyn, b_dyn = dynamics
+    h, q, a, lba, uba, lbx, ubx = out
     wz, qu, qdu = np.asarray(w.q_z), np.asarray(w.q_u), np.asarray(w.q_du)
     err = lin.states - fixed.zref[1:]  # (N, 4): state k + 1
     du_vec = lin.rows[-2 * n :].reshape(n, 2)  # u_k - u_{k-1}
@@ -123,9 +145,24 @@ def stage_qp(spec: MPCSpec, lin: Linearization, fixed: Fixed, qp: DenseQP) -> St
         a[r + 4 : r + 6, du_i : du_i + 2] = np.eye(2)
         a[r : r + NX, o + width : o + width + NX] = -np.eye(NX)
         lba[r : r + NX] = uba[r : r + NX] = 0.0
-    # x_0 enters no row and no cost but its own identity: it is 0 without a bound (an
-    # equal lower and upper bound stalls HPIPM's interior point)
-    # the kept rows of the condensed QP, each in its stage's slot
+
+
+def _place_rows(
+    spec: MPCSpec,
+    lin: Linearization,
+    qp: DenseQP,
+    dynamics: tuple[np.ndarray, np.ndarray],
+    layout: tuple[int, int],
+    out: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> None:
+    """Put the kept rows of the condensed QP, each in its stage's slot of ``out``
+    ``(a, lba, uba)``: a plane or hard row of state ``k + 1`` through the dynamics, a rate
+    row on the input steps."""
+    n, m = spec.horizon, spec.slots
+    width, rows_per = layout
+    a_dyn, b_dyn = dynamics
+    a, lba, uba = out
+    pinv = np.linalg.pinv(lin.sens.reshape(n, 4, 2 * n))  # (N, 2N, 4): c = pinv' J
     n_plane = lin.pair_keys.size * 4
     nu_dense = 2 * n
     for i, row in enumerate(qp.rows):
@@ -154,8 +191,6 @@ def stage_qp(spec: MPCSpec, lin: Linearization, fixed: Fixed, qp: DenseQP) -> St
         if qp.slack_of[i] >= 0:
             a[r, du_i + 2 + slot] = qp.a[i, nu_dense + qp.slack_of[i]]
         lba[r], uba[r] = qp.bounds[0][i], qp.bounds[1][i]
-    inputs = (np.arange(n) * width + NX)[:, None] + np.arange(2)
-    return StageQP(h, q, a, lba, uba, lbx, ubx, inputs.reshape(-1))
 
 
 class HpipmQP:

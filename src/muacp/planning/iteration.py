@@ -40,6 +40,38 @@ def _rows(mat: ca.MX, start: int, every: int) -> ca.MX:
     return mat[start::every, :]
 
 
+def _tracking_cost(
+    spec: MPCSpec, u: ca.MX, zs: ca.MX, sens: ca.MX, zref: ca.MX, du: ca.MX, diff: np.ndarray
+) -> tuple[ca.MX, ca.MX]:
+    """Eq. (16): tracking, inputs and their differences, and the gradient condensed onto the
+    inputs (the Hessian's dense product is BLAS's, outside: see the module docstring)."""
+    n, w = spec.horizon, spec.weights
+    wz = ca.DM(np.tile(w.q_z, n))
+    wu, wdu = ca.DM(np.tile(w.q_u, n)), ca.DM(np.tile(w.q_du, n))
+    err = zs - zref
+    cost = ca.dot(wz * err, err) + ca.dot(wu * u, u) + ca.dot(wdu * du, du)
+    grad = ca.mtimes(sens.T, wz * err) + wu * u + ca.mtimes(ca.DM(diff.T), wdu * du)
+    return cost, grad
+
+
+def _hard_rows(
+    spec: MPCSpec, x: ca.MX, s_t: list[ca.MX], du: ca.MX, diff: np.ndarray
+) -> tuple[ca.MX, ca.MX]:
+    """The hard rows and their Jacobian, transposed: road / corridor edges (the corner that
+    reaches furthest up, then down), heading, speed, rates."""
+    n = spec.horizon
+    half_l = spec.geometry.length / 2
+    up = ca.if_else(x[2, :] >= 0.0, 1.0, -1.0) * half_l  # (1, N)
+    hard = ca.vertcat(
+        (x[1, :] + up * x[2, :]).T, (x[1, :] - up * x[2, :]).T, x[2, :].T, x[3, :].T, du
+    )
+    up_cols = ca.repmat(up, 2 * n, 1)
+    hard_jac = ca.horzcat(
+        s_t[1] + up_cols * s_t[2], s_t[1] - up_cols * s_t[2], s_t[2], s_t[3], ca.DM(diff.T)
+    )
+    return hard, hard_jac
+
+
 def linearization_function(
     spec: MPCSpec, sensitivity: ca.Function, corners: np.ndarray, exact: bool = True
 ) -> ca.Function:
@@ -61,7 +93,6 @@ def linearization_function(
     ``z_hat - z`` ``(4N, 2N)``. ``exact``: the planes that prove the
     distance, else the separating axes (:func:`muacp.planning.planes.pair_function`)."""
     n, m = spec.horizon, spec.slots
-    w = spec.weights
     u = ca.MX.sym("U", 2 * n)
     z0 = ca.MX.sym("z0", 4)
     kappa = ca.MX.sym("kappa", n)
@@ -76,15 +107,9 @@ def linearization_function(
     curv = [kappa] if spec.curved else []
     zs, sens = sensitivity(u, z0, *curv)
     x = ca.reshape(zs, 4, n)  # column k: the state of step k + 1
-    # eq. (16): tracking, inputs and their differences; the gradient condensed onto the
-    # inputs (the Hessian's dense product is BLAS's, outside: see the module docstring)
-    wz = ca.DM(np.tile(w.q_z, n))
-    wu, wdu = ca.DM(np.tile(w.q_u, n)), ca.DM(np.tile(w.q_du, n))
     diff = np.eye(2 * n) - np.eye(2 * n, k=-2)
-    err = zs - zref
     du = u - ca.vertcat(u_prev, u[: 2 * n - 2])
-    cost = ca.dot(wz * err, err) + ca.dot(wu * u, u) + ca.dot(wdu * du, du)
-    grad = ca.mtimes(sens.T, wz * err) + wu * u + ca.mtimes(ca.DM(diff.T), wdu * du)
+    cost, grad = _tracking_cost(spec, u, zs, sens, zref, du, diff)
     inputs = [u, z0, *curv, nb, nb_half, margins, zref, u_prev, trust]
     extra = []
     if spec.regularizer:  # eq. (17): alpha ||z_hat - z||^2_W, Gauss-Newton as well
@@ -115,17 +140,7 @@ def linearization_function(
     box = ca.fmin(trust, ca.fmax(u - ca.DM(lo_u), ca.DM(hi_u) - u))
     radius = float(np.hypot(spec.geometry.length, spec.geometry.width) / 2)
     reach = ca.mtimes((ca.fabs(s_t[0]) + ca.fabs(s_t[1]) + radius * ca.fabs(s_t[2])).T, box)
-    # hard rows: road / corridor edges (the corner that reaches furthest up, then down),
-    # heading, speed, rates
-    half_l = spec.geometry.length / 2
-    up = ca.if_else(x[2, :] >= 0.0, 1.0, -1.0) * half_l  # (1, N)
-    hard = ca.vertcat(
-        (x[1, :] + up * x[2, :]).T, (x[1, :] - up * x[2, :]).T, x[2, :].T, x[3, :].T, du
-    )
-    up_cols = ca.repmat(up, 2 * n, 1)
-    hard_jac = ca.horzcat(
-        s_t[1] + up_cols * s_t[2], s_t[1] - up_cols * s_t[2], s_t[2], s_t[3], ca.DM(diff.T)
-    )
+    hard, hard_jac = _hard_rows(spec, x, s_t, du, diff)
     # the sensitivity transposed: CasADi's column-major buffer is then S row by row
     outputs = [zs, sens.T, cost, grad, ca.vertcat(*gaps), normals, ca.vertcat(*dphi), reach]
     outputs += [hard, hard_jac, *extra]
