@@ -314,3 +314,31 @@ def test_sem_hears_no_v2v_not_even_its_leaders_slot_order():
     assert all(np.array_equal(linked[v], alone[v]) for v in linked)
     heard, unheard = finals("tcm", 1.0), finals("tcm", 0.0)
     assert any(not np.array_equal(heard[v], unheard[v]) for v in heard)
+
+
+def test_a_packed_fv_falls_back_at_the_stretch_rate_over_the_whole_horizon():
+    """LV at 60 m, "a" at 58 m (lane 1), "b" at 55 m (lane 2), all at 15 m/s: slots 15.5 m
+    apart (4.5 + 2 + 0.6 x 15), the merge configuration 14.75 m (time gap 0.55 s). b is
+    24.5 m ahead of its place there, the farthest: T* = 24.5 / 6 s (the largest offset,
+    0.4 x 15 m/s), so b's slot is b itself now and falls back at 6 m/s relative to the LV
+    over the whole horizon (x = 55 + 9 t, v = 9), not at a rate that decays inside it;
+    "a" is 12.75 m ahead of its place, so a's slot falls back at 12.75 / T* = 3.12 m/s."""
+    sc = make_scenario(
+        vehicles=[
+            {"id": "lv", "role": "LV", "lane": 0, "x": 60.0, "v": 15.0},
+            {"id": "a", "role": "FV", "lane": 1, "x": 58.0, "v": 15.0},
+            {"id": "b", "role": "FV", "lane": 2, "x": 55.0, "v": 15.0},
+        ]
+    )
+    planner = make_planners(sc)["b"]
+    planner.plan(_input(sc, "b"))
+    assert planner.platoon.order == ("a", "b")
+    n = sc.planner.horizon
+    times = np.arange(n + 1) * sc.dt
+    lv, a = _cruising(sc, 60.0, 1.85), _cruising(sc, 58.0, 5.55)
+    dets = tuple(Detection(i, st[0], 4.5, 1.8, 1.0, "b") for i, st in (("lv", lv), ("a", a)))
+    nbrs = Neighbours(dets, np.stack([lv, a]), np.full((2, n), 0.5), lv, (True, True))
+    slot_x, slot_v, _ = planner._slot_trajectory(np.array([55.0, 9.25, 0.0, 15.0]), nbrs)
+    assert slot_x == pytest.approx(55.0 + 9.0 * times)
+    assert slot_v == pytest.approx(np.full(n + 1, 9.0))
+    assert planner.platoon.slot_rate(1) == pytest.approx(-12.75 / (24.5 / 6.0))

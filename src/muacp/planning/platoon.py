@@ -14,6 +14,8 @@ Each step, before the MPC (paper Fig. 2, the high-level planner; SPEC section 3)
 2. **slot** (:meth:`PlatoonRole.slot_offset`): the slot's position over the horizon,
    ``x_LV,s - o_k(v_LV,s)`` with the offset ``o_k`` of :func:`slot_offsets` at the LV's
    predicted speed (time-gap spacing), or ``k * formation_gap`` when the scenario fixes it;
+   along the stretch schedule, an FV ahead of its slot has its slot on itself, moving at
+   the schedule's rate relative to the LV over the horizon (:meth:`PlatoonRole.slot_rate`);
    an FV that has lost its LV (out of sight, messages lost) keeps its slot behind the fleet
    member in view with the nearest earlier slot ``j`` (:meth:`PlatoonRole.predecessor`),
    ``x_j,s - (o_k - o_j)(v_j,s)``, and with its LV in view never aims past that slot while
@@ -262,13 +264,23 @@ class PlatoonRole:
 
     def slot_offset(self, speed: np.ndarray, rank: int | None = None) -> np.ndarray:
         """Distance from the LV's centre back to the ego's slot (or to slot ``rank``) at LV
-        speeds ``speed`` [m], moved along the stretch schedule when there is one
-        (:func:`muacp.planning.stretch.stretch_schedule`)."""
+        speeds ``speed`` [m], now; along the stretch schedule when there is one
+        (:func:`muacp.planning.stretch.stretch_schedule`), the slot of an FV ahead of its
+        slot is the FV itself, which then moves at :meth:`slot_rate`."""
         k = (self.rank(self.task.id) or 0) if rank is None else rank
         offset = self._fixed_offset(speed, k)
         if self.stretch is not None and 0 < k <= len(self.order):
             offset = offset + self.stretch.shift(self.order[k - 1])
         return offset
+
+    def slot_rate(self, rank: int | None = None) -> float:
+        """The speed of the ego's slot (or of slot ``rank``) relative to the LV along the
+        stretch schedule [m/s] (:meth:`muacp.planning.stretch.Stretch.rate`); 0 without
+        one. The slot over the horizon is ``x_LV,s - o_k(v_LV,s) + rate * t_s``."""
+        k = (self.rank(self.task.id) or 0) if rank is None else rank
+        if self.stretch is None or not 0 < k <= len(self.order):
+            return 0.0
+        return self.stretch.rate(self.order[k - 1])
 
     def _fixed_offset(self, speed: np.ndarray, k: int) -> np.ndarray:
         """The offset of slot ``k`` itself (no schedule) [m]."""

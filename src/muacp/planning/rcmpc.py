@@ -321,23 +321,29 @@ class RCMPCPlanner(Planner):
         short of its own instead of beside it); when the leader is unknown this step (out
         of sight, its messages lost), behind the predecessor wherever it is (a CACC
         following its predecessor); with neither, at the ego's own speed. The flag says
-        whether the predecessor is ahead in the ego's lane."""
+        whether the predecessor is ahead in the ego's lane. Along the stretch schedule the
+        slot moves at :meth:`PlatoonRole.slot_rate` relative to the LV over the horizon, and
+        the slot behind the predecessor at the difference of the two rates."""
         n, tau = self.settings.horizon, self.settings.gap_time_constant
         if self.task.role == "LV":
             x, v = cruise_slot(z_loc[0], z_loc[3], self.task.cruise_speed, n + 1, self.dt, tau)
             return x, v, False
         behind, before, in_lane = None, False, False
+        times = np.arange(n + 1) * self.dt
+        rate = self.platoon.slot_rate()  # along the stretch schedule, held over the horizon
         ahead = self.platoon.predecessor(nbrs)
         if ahead is not None:
             rank, states, width = ahead
             v = states[:, 3]
             spacing = self.platoon.slot_offset(v) - self.platoon.slot_offset(v, rank)
-            behind = states[:, 0] - spacing, v
+            drift = rate - self.platoon.slot_rate(rank)
+            behind = states[:, 0] - spacing + drift * times, v + drift
             before = bool(states[0, 0] > z_loc[0])
             in_lane = in_lane_ahead(z_loc, self.task.geometry.width, states[0], width)
         leader = nbrs.leader
         if leader is not None:
-            slot = leader[:, 0] - self.platoon.slot_offset(leader[:, 3]), leader[:, 3]
+            lead_x, lead_v = leader[:, 0], leader[:, 3]
+            slot = lead_x - self.platoon.slot_offset(lead_v) + rate * times, lead_v + rate
             return (*(nearer_slot(slot, behind) if before else slot), in_lane)
         if behind is not None:
             return (*behind, in_lane)

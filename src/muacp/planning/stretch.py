@@ -20,21 +20,25 @@ class Stretch:
     :param errors: per FV ahead of its slot, ``(e_k, m_k)``: its slot error and its error
         to the merge configuration (both ``slot - x`` [m], ``e_k < 0``)
     :param duration: ``T*``, when every FV is at its place in the merge configuration [s]
-    :param tau: the reference's time constant ``tau`` [s]
     """
 
     errors: dict[str, tuple[float, float]]
     duration: float
-    tau: float
 
     def shift(self, vid: str) -> float:
-        """How far the slot of ``vid`` moves towards the LV this step [m]: to where the
-        reference's slot error is ``min(m_k, 0) tau / T*``, which asks for the relative
-        speed ``min(m_k, 0) / T*``; 0 for an FV not ahead of its slot."""
+        """How far the slot of ``vid`` moves towards the LV now [m]: onto the FV itself
+        (its slot error ``e_k``), from where it moves at :meth:`rate`; 0 for an FV not
+        ahead of its slot."""
+        return self.errors[vid][0] if vid in self.errors else 0.0
+
+    def rate(self, vid: str) -> float:
+        """The speed of the slot of ``vid`` relative to the LV [m/s]: ``min(m_k, 0) / T*``,
+        held over the whole horizon (a rate the reference closes only at its start, as
+        ``e exp(-t / tau)``, the MPC tracks only in part); 0 for an FV not ahead of its
+        slot."""
         if vid not in self.errors:
             return 0.0
-        slot, merge = self.errors[vid]
-        return slot - min(merge, 0.0) * self.tau / self.duration
+        return min(self.errors[vid][1], 0.0) / self.duration
 
 
 def stretch_schedule(
@@ -53,7 +57,11 @@ def stretch_schedule(
     acceptance already holds; ``m_k`` its error to that place), with ``T* = max_j |m_j| /
     v_m`` (at least ``tau``): the one farthest from its place at ``v_m``, the others in
     proportion, so every gap opens at once, by what it lacks, and every FV reaches its
-    place at ``T*``; then the reference closes the rest to the slots. None when no FV is
+    place at ``T*``; then the reference closes the rest to the slots. The slot of such an FV
+    is the FV itself, moving at that rate relative to the LV over the whole horizon
+    (:meth:`Stretch.rate`, :meth:`muacp.planning.platoon.PlatoonRole.slot_rate`), so the
+    reference asks for the rate at every stage, not for an offset that decays inside the
+    horizon (which the MPC reached only 60-75 % of). None when no FV is
     ahead of its place in the merge configuration by more than ``v_m tau``.
 
     :param errors: per FV, ``(e_k, m_k)`` [m] (driving frame)
@@ -66,4 +74,4 @@ def stretch_schedule(
     duration = -min(min(m for _, m in ahead.values()), 0.0) / most
     if duration <= tau:
         return None
-    return Stretch(ahead, duration, tau)
+    return Stretch(ahead, duration)
