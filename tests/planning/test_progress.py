@@ -64,18 +64,21 @@ def _safe(m) -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
-def test_eight_avs_on_four_lanes_with_the_lv_inside_form_within_15_s(seed):
+def test_eight_avs_on_four_lanes_with_the_lv_inside_form_within_11_s(seed):
+    """About 9.9 and 9.7 s, against a lower bound of 9.3 s."""
     m = _run(FOUR_LANES, seed)
     _safe(m)
     assert m.success, m.failure_reasons
-    assert m.formation_time is not None and m.formation_time <= 15.0
+    assert m.formation_time is not None and m.formation_time <= 11.0
     assert m.formation_bound is not None and m.formation_time >= m.formation_bound
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
 def test_a_slow_lv_with_faster_fvs_behind_forms(seed):
+    """About 12.5 s: the FVs brake from 16 m/s past their slots and fall back, then change
+    lanes at 7 m/s."""
     m = _run(SLOW_LV, seed)
     _safe(m)
     assert m.success, m.failure_reasons
-    assert m.formation_time is not None and m.formation_time <= 17.0 and m.deadlock is None
+    assert m.formation_time is not None and m.formation_time <= 14.0 and m.deadlock is None
