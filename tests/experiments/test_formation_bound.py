@@ -11,6 +11,7 @@ from tests.experiments.scripted import scripted, straight
 from tests.helpers import make_scenario
 
 from muacp.experiments.formation_bound import (
+    fall_back_time,
     formation_bound,
     lane_change_time,
     opening_time,
@@ -117,7 +118,8 @@ def test_an_fv_level_with_its_lv_first_falls_back():
     start[1, 1] = 1.85
     room = opening_time(13.0, Limits(), 0.05, 20.0)
     lc = lane_change_time(3.2, 20.0, VehicleGeometry(), Limits())
-    assert room == pytest.approx(rest_to_rest_time(13.0, 6.0, 4.0, 20.0))
+    assert room == pytest.approx(fall_back_time(13.0, 6.0, 4.0, 20.0))
+    assert room < rest_to_rest_time(13.0, 6.0, 4.0, 20.0)  # it need not end at rest
     assert formation_bound(sc, start) == pytest.approx(room + lc)
 
 
@@ -150,3 +152,48 @@ def test_a_summary_gives_the_median_formation_time_over_the_bound():
         [{k: v for k, v in r.items() if k != "formation_bound"} for r in rows], ("scenario",)
     )
     assert old["formation_over_bound"] is None
+
+
+def _braking_distance(duration: float, jerk: float, accel: float, speed: float, start: float):
+    """The relative distance the largest braking covers in ``duration``, integrated step by
+    step (relative acceleration rising at ``jerk`` to ``accel``, relative speed at most
+    ``speed``): an independent check of :func:`fall_back_time`."""
+    x, w, a = 0.0, start, 0.0
+    dt = duration / 200_000
+    for _ in range(200_000):
+        a = min(a + jerk * dt, accel)
+        w_next = min(w + a * dt, max(speed, start))
+        x += 0.5 * (w + w_next) * dt
+        w = w_next
+    return x
+
+
+def test_falling_back_under_jerk_alone_is_the_closed_form():
+    """Within the jerk ramp (d <= A^3 / (6 J^2) = 0.30 m at 6 m/s^3 and 4 m/s^2): d = J t^3 / 6."""
+    assert fall_back_time(0.2, 6.0, 4.0, 20.0) == pytest.approx((6 * 0.2 / 6.0) ** (1 / 3))
+    assert (
+        fall_back_time(0.0, 6.0, 4.0, 20.0) == 0.0 and fall_back_time(-3.0, 6.0, 4.0, 20.0) == 0.0
+    )
+
+
+@pytest.mark.parametrize(
+    ("distance", "speed", "start"),
+    [(13.0, 20.0, 0.0), (60.0, 20.0, 0.0), (60.0, 5.0, 0.0), (20.0, 20.0, 1.0), (20.0, 20.0, -2.0)],
+)
+def test_falling_back_takes_the_time_the_largest_braking_needs(distance, speed, start):
+    """Integrated step by step, the largest braking covers the distance exactly in the
+    bound's time (acceleration held, the speed cap, a start already falling back or still
+    closing in)."""
+    t = fall_back_time(distance, 6.0, 4.0, speed, start)
+    assert _braking_distance(t, 6.0, 4.0, speed, start) == pytest.approx(distance, rel=1e-4)
+
+
+def test_an_fv_already_falling_back_needs_less():
+    sc = _scenario(100.0)
+    start = straight((100.0, 100.0), 20.0, steps=0)[0]
+    start[1, 1], start[1, 3] = 1.85, 19.0
+    room = opening_time(13.0, Limits(), 0.05, 20.0, 1.0)
+    lc = lane_change_time(3.2, 20.0, VehicleGeometry(), Limits())
+    assert room == pytest.approx(fall_back_time(13.0, 6.0, 4.0, 20.0, 1.0))
+    assert room < opening_time(13.0, Limits(), 0.05, 20.0)
+    assert formation_bound(sc, start) == pytest.approx(room + lc)

@@ -17,8 +17,9 @@ vehicles:
   needs, behind its LV's centre, the bodies of the ``k`` vehicles up to it and, between
   each two, the least the acceptance rule ever asks (``d_min + s_0 + h v``, ``h`` the
   headway, ``v`` the LV's cruise speed); the distance it lacks at the start is closed
-  relative to the LV (which keeps its speed) from relative rest to relative rest, under
-  the braking ``-a_min`` and the jerk ``da_max / dt``.
+  relative to the LV (which keeps its speed) from the start's relative speed, under the
+  braking ``-a_min`` and the jerk ``da_max / dt`` (:func:`fall_back_time`; it need not
+  come back to relative rest: it may move across while still falling back).
 
 Each part is a shortest time under the limits, and the acceptance rule lets no vehicle
 start across before it has the room, so no planner that keeps the limits and the rule
@@ -83,11 +84,59 @@ def lane_change_time(
     )
 
 
-def opening_time(lacking: float, limits: Limits, dt: float, speed: float) -> float:
+def fall_back_time(
+    distance: float, jerk: float, accel: float, speed: float, start: float = 0.0
+) -> float:
+    """Shortest time [s] to fall back ``distance`` [m] relative to a vehicle at constant
+    speed, from the relative speed ``start`` [m/s] (positive: already falling back) and
+    no relative acceleration, the relative acceleration rising at most at ``jerk``
+    [m/s^3] up to ``accel`` [m/s^2] and the relative speed at most ``speed`` [m/s] (the
+    other vehicle's speed: the faller cannot reverse). Nothing asks it to end at relative
+    rest: it may move across while still falling back, so that is no part of a lower
+    bound. The motion is the largest braking from the start (jerk, then the acceleration
+    held, then the relative speed held at ``speed``); the relative distance it covers is
+    convex in time from 0, and the first time it reaches ``distance`` is found by
+    bisection."""
+    if distance <= 0.0:
+        return 0.0
+    ramp = accel / jerk
+    gain = max(speed - start, 0.0)  # the relative speed it may still gain
+
+    def moved(t: float) -> float:  # distance covered by the gain alone, uncapped
+        if t <= ramp:
+            return jerk * t**3 / 6.0
+        return (
+            jerk * ramp**3 / 6.0 + 0.5 * accel * ramp * (t - ramp) + 0.5 * accel * (t - ramp) ** 2
+        )
+
+    if 0.5 * accel * ramp >= gain:  # the cap is reached during the ramp
+        capped = math.sqrt(2.0 * gain / jerk)
+    else:
+        capped = ramp + (gain - 0.5 * accel * ramp) / accel
+
+    def covered(t: float) -> float:
+        extra = moved(t) if t <= capped else moved(capped) + gain * (t - capped)
+        return start * t + extra
+
+    hi = 1.0
+    while covered(hi) < distance:
+        hi *= 2.0
+    lo = 0.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if covered(mid) < distance else (lo, mid)
+    return hi
+
+
+def opening_time(
+    lacking: float, limits: Limits, dt: float, speed: float, start: float = 0.0
+) -> float:
     """Shortest time [s] to fall back ``lacking`` [m] relative to an LV at ``speed``
-    [m/s], from relative rest to relative rest, braking at most ``-a_min`` with jerk at
-    most ``da_max / dt``."""
-    return rest_to_rest_time(lacking, limits.da_max / dt, -limits.a_min, max(speed, 1e-9))
+    [m/s], from the relative speed ``start`` [m/s] (the LV's speed less the FV's),
+    braking at most ``-a_min`` with jerk at most ``da_max / dt``
+    (:func:`fall_back_time`)."""
+    speed = max(speed, 1e-9)
+    return fall_back_time(lacking, limits.da_max / dt, -limits.a_min, speed, min(start, speed))
 
 
 def formation_bound(
@@ -125,7 +174,7 @@ def formation_bound(
             if lateral <= 0.0:
                 continue
             lacking = needed - (lv[0] - z[0]) * direction
-            room = opening_time(lacking, limits, sc.dt, cruise) if vid != leader.id else 0.0
+            room = opening_time(lacking, limits, sc.dt, cruise, float(lv[3] - z[3]))
             speed = max(float(z[3]), cruise)
             bounds.append(room + lane_change_time(lateral, speed, spec.geometry, limits))
     return max(bounds) if bounds else None
