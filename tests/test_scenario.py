@@ -243,3 +243,9 @@ def test_slots_that_could_never_make_a_formation_are_refused():
         load_scenario("lane_change_3", {"formation.time_gap": 0.4})
     with pytest.raises(ScenarioError, match="standstill_gap"):
         load_scenario("lane_change_3", {"formation.standstill_gap": 0.0})
+
+
+@pytest.mark.parametrize("value", [0.0, 1.5, "fast"])
+def test_a_stretch_speed_outside_its_range_is_refused(value):
+    with pytest.raises(ScenarioError, match="stretch_speed"):
+        load_scenario("lane_change_3", {"formation.stretch_speed": value})

@@ -340,6 +340,9 @@ class FormationSettings:
         to its slot error, so every gap of the formation opens at once
         (:func:`muacp.planning.stretch.stretch_schedule`); false: each closes its own
         error at the largest speed offset
+    :param stretch_speed: the stretch's largest speed relative to the LV, as a fraction of
+        the LV's speed (at least 2 m/s): the FV farthest from its place falls back at it
+        [-]
     """
 
     standstill_gap: float = 2.0
@@ -351,9 +354,11 @@ class FormationSettings:
     deadlock_time: float = 5.0
     deadlock_gap: float = 1.0
     stretch: bool = True
+    stretch_speed: float = 0.6
 
     def __post_init__(self) -> None:
         positive("standstill_gap", self.standstill_gap)
+        in_range("stretch_speed", self.stretch_speed, 0.05, 1.0, "[-]")
         positive("deadlock_time", self.deadlock_time)
         at_most("deadlock_time", self.deadlock_time, 1.0e4, "[s]")
         positive("deadlock_gap", self.deadlock_gap)

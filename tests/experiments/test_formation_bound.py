@@ -154,10 +154,11 @@ def test_a_summary_gives_the_median_formation_time_over_the_bound():
     assert old["formation_over_bound"] is None
 
 
-def _braking_distance(duration: float, jerk: float, accel: float, speed: float, start: float):
-    """The relative distance the largest braking covers in ``duration``, integrated step by
-    step (relative acceleration rising at ``jerk`` to ``accel``, relative speed at most
-    ``speed``): an independent check of :func:`fall_back_time`."""
+def _braking(duration: float, jerk: float, accel: float, speed: float, start: float):
+    """The relative distance the largest braking covers in ``duration`` and its relative
+    speed then, integrated step by step (relative acceleration rising at ``jerk`` to
+    ``accel``, relative speed at most ``speed``): an independent check of
+    :func:`fall_back_time`."""
     x, w, a = 0.0, start, 0.0
     dt = duration / 200_000
     for _ in range(200_000):
@@ -165,7 +166,11 @@ def _braking_distance(duration: float, jerk: float, accel: float, speed: float, 
         w_next = min(w + a * dt, max(speed, start))
         x += 0.5 * (w + w_next) * dt
         w = w_next
-    return x
+    return x, w
+
+
+def _braking_distance(duration: float, jerk: float, accel: float, speed: float, start: float):
+    return _braking(duration, jerk, accel, speed, start)[0]
 
 
 def test_falling_back_under_jerk_alone_is_the_closed_form():
@@ -197,3 +202,18 @@ def test_an_fv_already_falling_back_needs_less():
     assert room == pytest.approx(fall_back_time(13.0, 6.0, 4.0, 20.0, 1.0))
     assert room < opening_time(13.0, Limits(), 0.05, 20.0)
     assert formation_bound(sc, start) == pytest.approx(room + lc)
+
+
+def test_an_fv_closing_in_needs_its_prediction_to_keep_the_room():
+    """15 m/s behind an LV at 7.5 m/s, 9.4 m more than its room: its constant-velocity
+    prediction over the 1.5 s look-ahead closes 11.25 m, so it must brake first; the first
+    time the room holds with the prediction's closing is when the largest braking gives
+    ``x >= -9.4 + 1.5 max(-w, 0)`` (integrated), and not a step before."""
+    t = fall_back_time(-9.4, 6.0, 4.0, 7.5, -7.5, 1.5)
+    x, w = _braking(t, 6.0, 4.0, 7.5, -7.5)
+    assert x + 9.4 - 1.5 * max(-w, 0.0) == pytest.approx(0.0, abs=1e-3)
+    x, w = _braking(0.98 * t, 6.0, 4.0, 7.5, -7.5)
+    assert x + 9.4 - 1.5 * max(-w, 0.0) < 0.0
+    assert 2.0 < t < 3.0  # about 2.4 s
+    assert fall_back_time(-12.0, 6.0, 4.0, 7.5, -7.5, 1.5) == 0.0  # 12 m to spare
+    assert fall_back_time(-9.4, 6.0, 4.0, 7.5, -7.5) == 0.0  # no look-ahead: room now

@@ -319,10 +319,11 @@ def test_sem_hears_no_v2v_not_even_its_leaders_slot_order():
 def test_a_packed_fv_falls_back_at_the_stretch_rate_over_the_whole_horizon():
     """LV at 60 m, "a" at 58 m (lane 1), "b" at 55 m (lane 2), all at 15 m/s: slots 15.5 m
     apart (4.5 + 2 + 0.6 x 15), the merge configuration 14.75 m (time gap 0.55 s). b is
-    24.5 m ahead of its place there, the farthest: T* = 24.5 / 6 s (the largest offset,
-    0.4 x 15 m/s), so b's slot is b itself now and falls back at 6 m/s relative to the LV
-    over the whole horizon (x = 55 + 9 t, v = 9), not at a rate that decays inside it;
-    "a" is 12.75 m ahead of its place, so a's slot falls back at 12.75 / T* = 3.12 m/s."""
+    24.5 m ahead of its place there, the farthest: T* = 24.5 / 9 s (the largest offset,
+    ``formation.stretch_speed`` 0.6 x 15 m/s), so b's slot is b itself now and falls back
+    at 9 m/s relative to the LV over the whole horizon (x = 55 + 6 t, v = 6), not at a rate
+    that decays inside it; "a" is 12.75 m ahead of its place, so a's slot falls back at
+    12.75 / T* = 4.68 m/s."""
     sc = make_scenario(
         vehicles=[
             {"id": "lv", "role": "LV", "lane": 0, "x": 60.0, "v": 15.0},
@@ -339,6 +340,6 @@ def test_a_packed_fv_falls_back_at_the_stretch_rate_over_the_whole_horizon():
     dets = tuple(Detection(i, st[0], 4.5, 1.8, 1.0, "b") for i, st in (("lv", lv), ("a", a)))
     nbrs = Neighbours(dets, np.stack([lv, a]), np.full((2, n), 0.5), lv, (True, True))
     slot_x, slot_v, _ = planner._slot_trajectory(np.array([55.0, 9.25, 0.0, 15.0]), nbrs)
-    assert slot_x == pytest.approx(55.0 + 9.0 * times)
-    assert slot_v == pytest.approx(np.full(n + 1, 9.0))
-    assert planner.platoon.slot_rate(1) == pytest.approx(-12.75 / (24.5 / 6.0))
+    assert slot_x == pytest.approx(55.0 + 6.0 * times)
+    assert slot_v == pytest.approx(np.full(n + 1, 6.0))
+    assert planner.platoon.slot_rate(1) == pytest.approx(-12.75 / (24.5 / 9.0))

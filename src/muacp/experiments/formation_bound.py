@@ -19,7 +19,9 @@ vehicles:
   headway, ``v`` the LV's cruise speed); the distance it lacks at the start is closed
   relative to the LV (which keeps its speed) from the start's relative speed, under the
   braking ``-a_min`` and the jerk ``da_max / dt`` (:func:`fall_back_time`; it need not
-  come back to relative rest: it may move across while still falling back).
+  come back to relative rest: it may move across while still falling back); an FV that
+  closes in on its room needs that much more room as its constant-velocity prediction
+  over the acceptance's look-ahead (the MPC's horizon) closes in.
 
 Each part is a shortest time under the limits, and the acceptance rule lets no vehicle
 start across before it has the room, so no planner that keeps the limits and the rule
@@ -84,8 +86,17 @@ def lane_change_time(
     )
 
 
+SCAN_STEP = 0.01
+"""Step [s] of the scan for the first time the room holds while the faller closes in."""
+
+
 def fall_back_time(
-    distance: float, jerk: float, accel: float, speed: float, start: float = 0.0
+    distance: float,
+    jerk: float,
+    accel: float,
+    speed: float,
+    start: float = 0.0,
+    check: float = 0.0,
 ) -> float:
     """Shortest time [s] to fall back ``distance`` [m] relative to a vehicle at constant
     speed, from the relative speed ``start`` [m/s] (positive: already falling back) and
@@ -93,12 +104,13 @@ def fall_back_time(
     [m/s^3] up to ``accel`` [m/s^2] and the relative speed at most ``speed`` [m/s] (the
     other vehicle's speed: the faller cannot reverse). Nothing asks it to end at relative
     rest: it may move across while still falling back, so that is no part of a lower
-    bound. The motion is the largest braking from the start (jerk, then the acceleration
-    held, then the relative speed held at ``speed``); the relative distance it covers is
-    convex in time from 0, and the first time it reaches ``distance`` is found by
-    bisection."""
-    if distance <= 0.0:
-        return 0.0
+    bound. While it still closes in (relative speed ``w < 0``), it must have fallen back
+    ``-w check`` more: the gap acceptance checks its constant-velocity prediction over
+    ``check`` [s]. The motion is the largest braking from the start (jerk, then the
+    acceleration held, then the relative speed held at ``speed``), which covers the most
+    distance and closes in the slowest at every instant, so no motion meets the room
+    sooner; the first time it does is found by bisection (after a scan in steps of
+    ``SCAN_STEP`` while it closes in)."""
     ramp = accel / jerk
     gain = max(speed - start, 0.0)  # the relative speed it may still gain
 
@@ -109,34 +121,47 @@ def fall_back_time(
             jerk * ramp**3 / 6.0 + 0.5 * accel * ramp * (t - ramp) + 0.5 * accel * (t - ramp) ** 2
         )
 
+    def gained(t: float) -> float:
+        return 0.5 * jerk * t * t if t <= ramp else 0.5 * accel * ramp + accel * (t - ramp)
+
     if 0.5 * accel * ramp >= gain:  # the cap is reached during the ramp
         capped = math.sqrt(2.0 * gain / jerk)
     else:
         capped = ramp + (gain - 0.5 * accel * ramp) / accel
 
-    def covered(t: float) -> float:
+    def short(t: float) -> float:  # how far it is from the room at ``t`` (<= 0: there)
         extra = moved(t) if t <= capped else moved(capped) + gain * (t - capped)
-        return start * t + extra
+        rate = start + min(gained(t), gain)
+        return distance + max(-rate, 0.0) * check - (start * t + extra)
 
-    hi = 1.0
-    while covered(hi) < distance:
-        hi *= 2.0
-    lo = 0.0
+    if short(0.0) <= 0.0:
+        return 0.0
+    lo, hi = 0.0, SCAN_STEP
+    while start + min(gained(lo), gain) < 0.0 and short(hi) > 0.0:  # closing in: scan
+        lo, hi = hi, hi + SCAN_STEP
+    while short(hi) > 0.0:
+        lo, hi = hi, 2.0 * hi
     for _ in range(100):
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if covered(mid) < distance else (lo, mid)
+        lo, hi = (mid, hi) if short(mid) > 0.0 else (lo, mid)
     return hi
 
 
 def opening_time(
-    lacking: float, limits: Limits, dt: float, speed: float, start: float = 0.0
+    lacking: float,
+    limits: Limits,
+    dt: float,
+    speed: float,
+    start: float = 0.0,
+    check: float = 0.0,
 ) -> float:
     """Shortest time [s] to fall back ``lacking`` [m] relative to an LV at ``speed``
     [m/s], from the relative speed ``start`` [m/s] (the LV's speed less the FV's),
-    braking at most ``-a_min`` with jerk at most ``da_max / dt``
-    (:func:`fall_back_time`)."""
+    braking at most ``-a_min`` with jerk at most ``da_max / dt``, with the gap
+    acceptance's ``check`` horizon [s] while it closes in (:func:`fall_back_time`)."""
     speed = max(speed, 1e-9)
-    return fall_back_time(lacking, limits.da_max / dt, -limits.a_min, speed, min(start, speed))
+    jerk, brake = limits.da_max / dt, -limits.a_min
+    return fall_back_time(lacking, jerk, brake, speed, min(start, speed), check)
 
 
 def formation_bound(
@@ -152,6 +177,7 @@ def formation_bound(
     index = {v.id: k for k, v in enumerate(sc.vehicles)}
     slots = formation_slots(sc)
     form, limits = sc.formation, sc.limits
+    check = sc.planner.horizon * sc.dt  # the gap acceptance's look-ahead
     bounds = []
     for leader in (v for v in sc.vehicles if v.role == "LV"):
         fvs = [v.id for v in sc.vehicles if v.role == "FV" and v.fleet == leader.fleet]
@@ -174,7 +200,8 @@ def formation_bound(
             if lateral <= 0.0:
                 continue
             lacking = needed - (lv[0] - z[0]) * direction
-            room = opening_time(lacking, limits, sc.dt, cruise, float(lv[3] - z[3]))
+            relative = float(lv[3] - z[3])
+            room = opening_time(lacking, limits, sc.dt, cruise, relative, check)
             speed = max(float(z[3]), cruise)
             bounds.append(room + lane_change_time(lateral, speed, spec.geometry, limits))
     return max(bounds) if bounds else None

@@ -156,8 +156,8 @@ class PlatoonRole:
             for k, vid in enumerate(self.order)
             if vid in members
         }
-        tau, fraction = self.catch_up
-        return stretch_schedule(errors, max(MIN_SPEED_OFFSET, fraction * v), tau)
+        tau = self.catch_up[0]
+        return stretch_schedule(errors, max(MIN_SPEED_OFFSET, form.stretch_speed * v), tau)
 
     def _order(self, inp: PlannerInput, nbrs: Neighbours) -> tuple[str, ...]:
         """The slot order this step (FV ids, front first)."""
