@@ -64,21 +64,22 @@ def _safe(m) -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
-def test_eight_avs_on_four_lanes_with_the_lv_inside_form_within_11_s(seed):
-    """About 9.9 and 9.7 s, against a lower bound of 9.3 s."""
+def test_eight_avs_on_four_lanes_with_the_lv_inside_form_within_10_s(seed):
+    """About 8.5 and 7.9 s, against lower bounds of 6.9 and 6.8 s."""
     m = _run(FOUR_LANES, seed)
     _safe(m)
     assert m.success, m.failure_reasons
-    assert m.formation_time is not None and m.formation_time <= 11.0
+    assert m.formation_time is not None and m.formation_time <= 10.0
     assert m.formation_bound is not None and m.formation_time >= m.formation_bound
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
 def test_a_slow_lv_with_faster_fvs_behind_forms(seed):
-    """About 12.5 s: the FVs brake from 16 m/s past their slots and fall back, then change
-    lanes at 7 m/s."""
+    """About 10.9 s (bound 6.7-6.9 s): the FVs brake from 16 m/s past their slots, fall
+    back, then change lanes at 7 m/s."""
     m = _run(SLOW_LV, seed)
     _safe(m)
     assert m.success, m.failure_reasons
-    assert m.formation_time is not None and m.formation_time <= 14.0 and m.deadlock is None
+    assert m.formation_bound is not None and m.formation_time >= m.formation_bound
+    assert m.formation_time is not None and m.formation_time <= 12.5 and m.deadlock is None
