@@ -1,5 +1,6 @@
 # A quick check of the interaction suite: MUACP alone, 3 seeded runs per start, perfect
-# perception and V2V (the starts and seeds of sweeps/interaction.yaml's first three runs).
+# perception and V2V (the starts and seeds of sweeps/interaction.yaml's first three runs),
+# without the wall-clock deadline (rows independent of the machine's load).
 # A few minutes on two cores: `muacp experiment sweeps/interaction_quick.yaml --jobs 2`;
 # rerun after a change to planning/ or the metrics, next to `muacp bench --quick`.
 name: interaction_quick
@@ -14,3 +15,5 @@ scenarios:
 methods: [muacp]
 runs: 3
 seed: 0
+grid:
+  solver.deadline: [null]
