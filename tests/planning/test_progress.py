@@ -1,5 +1,6 @@
 """Crowded starts form, and in time: closed-loop episodes on starts that are not bundled
-(the LV in an inner lane of four with eight AVs; a slow LV with faster FVs behind it)."""
+(the LV in an inner lane of four with eight AVs; a slow LV with faster FVs behind it; ten
+fast AVs on five lanes)."""
 
 from __future__ import annotations
 
@@ -53,6 +54,26 @@ SLOW_LV = _start(
 outer lanes and behind it in its own."""
 
 
+FIVE_LANES = _start(
+    "five_lanes_fast",
+    5,
+    [
+        {"id": "lv", "role": "LV", "lane": 2, "x": 150.0, "v": 28.0},
+        {"id": "a", "role": "FV", "lane": 1, "x": 148.0, "v": 28.0},
+        {"id": "b", "role": "FV", "lane": 3, "x": 146.0, "v": 28.0},
+        {"id": "c", "role": "FV", "lane": 0, "x": 140.0, "v": 28.0},
+        {"id": "d", "role": "FV", "lane": 4, "x": 136.0, "v": 28.0},
+        {"id": "e", "role": "FV", "lane": 2, "x": 126.0, "v": 28.0},
+        {"id": "f", "role": "FV", "lane": 1, "x": 120.0, "v": 28.0},
+        {"id": "g", "role": "FV", "lane": 3, "x": 112.0, "v": 28.0},
+        {"id": "h", "role": "FV", "lane": 4, "x": 104.0, "v": 28.0},
+        {"id": "i", "role": "FV", "lane": 0, "x": 98.0, "v": 28.0},
+    ],
+)
+"""Ten AVs at 28 m/s on five lanes, the LV in the middle one, the FVs packed within 52 m
+of it on every lane: two of them must cross two lanes."""
+
+
 def _run(definition: dict, seed: int):
     _, metrics = run_episode(scenario_from_dict(definition), "muacp", seed=seed)
     return metrics
@@ -83,3 +104,13 @@ def test_a_slow_lv_with_faster_fvs_behind_forms(seed):
     assert m.success, m.failure_reasons
     assert m.formation_bound is not None and m.formation_time >= m.formation_bound
     assert m.formation_time is not None and m.formation_time <= 12.5 and m.deadlock is None
+
+
+@pytest.mark.slow
+def test_ten_fast_avs_on_five_lanes_form_within_12_s():
+    """About 10 s, against a lower bound of 8.3 s."""
+    m = _run(FIVE_LANES, 1)
+    _safe(m)
+    assert m.success, m.failure_reasons
+    assert m.formation_bound is not None and m.formation_time >= m.formation_bound
+    assert m.formation_time is not None and m.formation_time <= 12.0
