@@ -60,8 +60,8 @@ def stretch_schedule(
     place at ``T*``; then the reference closes the rest to the slots. The slot of such an FV
     is the FV itself, moving at that rate relative to the LV over the whole horizon
     (:meth:`Stretch.rate`, :meth:`muacp.planning.platoon.PlatoonRole.slot_rate`), so the
-    reference asks for the rate at every stage, not for an offset that decays inside the
-    horizon (which the MPC reached only 60-75 % of). None when no FV is
+    reference asks for the rate at every stage (an offset that decays inside the horizon,
+    as the reference closes a slot error, the MPC tracks only in part). None when no FV is
     ahead of its place in the merge configuration by more than ``v_m tau``.
 
     :param errors: per FV, ``(e_k, m_k)`` [m] (driving frame)
