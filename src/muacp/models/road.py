@@ -29,11 +29,11 @@ MAX_LANES = 16
 
 
 @dataclass(frozen=True)
-class LaneEnd:
-    """A lane that ends: an acceleration lane of an on-ramp, a lane drop.
+class LaneMark:
+    """A place along the road where a lane begins or ends.
 
     :param lane: the lane [-]
-    :param at: where it ends, along the road (``x``, the arc length on a curved road) [m]
+    :param at: where, along the road (``x``, the arc length on a curved road) [m]
     """
 
     lane: int
@@ -44,18 +44,14 @@ class LaneEnd:
 
 
 @dataclass(frozen=True)
-class LaneStart:
-    """A lane that begins: an on-ramp's acceleration lane that joins the road, a lane added.
+class LaneEnd(LaneMark):
+    """A lane that ends at ``at``: an acceleration lane of an on-ramp, a lane drop."""
 
-    :param lane: the lane [-]
-    :param at: where it begins, along the road (``x``, the arc length on a curved road) [m]
-    """
 
-    lane: int
-    at: float
-
-    def __post_init__(self) -> None:
-        in_range("at", self.at, -1.0e6, 1.0e6, "[m]")
+@dataclass(frozen=True)
+class LaneStart(LaneMark):
+    """A lane that begins at ``at``: an on-ramp's acceleration lane that joins the road, a
+    lane added."""
 
 
 @dataclass(frozen=True)
