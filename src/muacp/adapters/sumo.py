@@ -233,23 +233,37 @@ class SumoPlant(Plant):
         return tid
 
     # -- stepping -----------------------------------------------------------------------
+    def _world(self, z: np.ndarray) -> np.ndarray:
+        """The world pose ``(x, y, psi)`` of a fleet state: the state itself on
+        netgenerate's straight road."""
+        return np.asarray(z[:3], float)
+
     def _place_fleet(self) -> None:
         """Put every fleet vehicle at its propagated pose and speed (module docstring)."""
         api = self._api
         for vid, z in self._truth.items():
-            xf, yf, angle = muacp_to_sumo(z[0], z[1], z[2], self.geometry[vid].length)
+            x, y, psi = self._world(z)
+            xf, yf, angle = muacp_to_sumo(x, y, psi, self.geometry[vid].length)
             api.vehicle.setSpeed(vid, float(z[3]))
             api.vehicle.moveToXY(vid, "", -1, xf, yf, angle, keepRoute=2)
 
     def _advance(self) -> None:
-        """One SUMO step; record SUMO's collisions and the fleet's pose error."""
+        """One SUMO step; record SUMO's collisions and the fleet's pose error, then
+        :meth:`_after_step` with the fleet's world positions."""
         api = self._api
         api.simulationStep()
         for c in api.simulation.getCollisions():
             self._collisions.add(tuple(sorted((c.collider, c.victim))))
+        fleet_xy = []
         for vid, z in self._truth.items():
-            back = self._pose(vid, self.geometry[vid].length, float(z[2]))
-            self._pose_error = max(self._pose_error, float(np.hypot(*(back[:2] - z[:2]))))
+            world = self._world(z)
+            back = self._pose(vid, self.geometry[vid].length, float(world[2]))
+            self._pose_error = max(self._pose_error, float(np.hypot(*(back[:2] - world[:2]))))
+            fleet_xy.append(world[:2])
+        self._after_step(np.array(fleet_xy))
+
+    def _after_step(self, fleet_xy: np.ndarray) -> None:
+        """What a plant does after each SUMO step; nothing here."""
 
     def _pose(self, vid: str, length: float, reference: float) -> np.ndarray:
         """muacp ``[x, y, phi]`` of SUMO vehicle ``vid``."""

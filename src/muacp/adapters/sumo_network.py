@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from muacp.adapters.sumo import LANE_CHANGE_DURATION, SumoPlant, SumoSettings
-from muacp.adapters.sumo_net import muacp_to_sumo, sumo_to_muacp
+from muacp.adapters.sumo_net import sumo_to_muacp
 from muacp.adapters.sumo_road import NetworkRoad, network_road
 from muacp.adapters.sumo_scenario import check_reach, same_road
 from muacp.config import Scenario
@@ -215,27 +215,9 @@ class SumoNetworkPlant(SumoPlant):
         api.vehicle.setLaneChangeMode(vid, 0)
 
     # -- stepping -----------------------------------------------------------------------
-    def _place_fleet(self) -> None:
-        api = self._api
-        for vid, z in self._truth.items():
-            x, y, psi = self._world(z)
-            xf, yf, angle = muacp_to_sumo(x, y, psi, self.geometry[vid].length)
-            api.vehicle.setSpeed(vid, float(z[3]))
-            api.vehicle.moveToXY(vid, "", -1, xf, yf, angle, keepRoute=2)
-
-    def _advance(self) -> None:
-        """One SUMO step; SUMO's collisions, the fleet's pose error and the slots."""
-        api = self._api
-        api.simulationStep()
-        for c in api.simulation.getCollisions():
-            self._collisions.add(tuple(sorted((c.collider, c.victim))))
-        fleet_xy = []
-        for vid, z in self._truth.items():
-            world = self._world(z)
-            back = self._pose(vid, self.geometry[vid].length, float(world[2]))
-            self._pose_error = max(self._pose_error, float(np.hypot(*(back[:2] - world[:2]))))
-            fleet_xy.append(world[:2])
-        self._track(np.array(fleet_xy))
+    def _after_step(self, fleet_xy: np.ndarray) -> None:
+        """After each SUMO step, the slots follow SUMO's cars."""
+        self._track(fleet_xy)
 
     def _track(self, fleet_xy: np.ndarray) -> None:
         """Fill the slots from SUMO's cars now (module docstring)."""
