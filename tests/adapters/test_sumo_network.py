@@ -140,9 +140,52 @@ def test_traffic_is_perceived_but_never_heard():
 
 
 def test_runs_on_a_network_are_reproducible_from_the_seed():
-    sc = _scenario(steps=10)
+    # no deadline: a call cut short by the machine's load would differ run to run
+    sc = _scenario(steps=10, **{"solver.deadline": None})
     runs = [run_episode(sc, plant=SumoNetworkPlant(sc), seed=5)[0] for _ in range(2)]
     np.testing.assert_array_equal(runs[0].traffic_states(), runs[1].traffic_states())
     np.testing.assert_array_equal(runs[0].states(), runs[1].states())
     other = run_episode(sc, plant=SumoNetworkPlant(sc), seed=6)[0]
     assert not np.array_equal(other.traffic_states(), runs[0].traffic_states())
+
+
+def _sweep_beside_its_network(tmp_path):
+    """A sweep file, its scenario and the network in the user's own folder, named
+    relative to the scenario file (not to the working directory)."""
+    import shutil
+
+    folder = tmp_path / "study"
+    (folder / "nets").mkdir(parents=True)
+    shutil.copy(NET, folder / "nets" / "ramp.net.xml")
+    shutil.copy(ROUTES, folder / "nets" / "ramp.rou.xml")
+    text = resources.files("muacp").joinpath("scenarios/sumo_on_ramp.yaml").read_text()
+    text = text.replace("sumo/on_ramp.net.xml", "nets/ramp.net.xml")
+    text = text.replace("sumo/on_ramp.rou.xml", "nets/ramp.rou.xml")
+    (folder / "ramp.yaml").write_text(text.replace("name: sumo_on_ramp", "name: my_ramp"))
+    (folder / "sweep.yaml").write_text(
+        "name: my_ramp_sweep\nscenarios: [ramp.yaml]\nmethods: [muacp]\nruns: 1\n"
+        "steps: 4\nsim: sumo\ngrid: {sumo.warmup: [2.0]}\n"
+    )
+    return folder
+
+
+def test_a_sweep_takes_a_network_scenarios_files_from_its_folder(tmp_path, monkeypatch):
+    folder = _sweep_beside_its_network(tmp_path)
+    monkeypatch.chdir(tmp_path)  # the working directory holds none of the files
+    out = tmp_path / "out"
+    assert main(["experiment", str(folder / "sweep.yaml"), "-q", "--out", str(out)]) == 0
+    row = json.loads((out / "runs.jsonl").read_text().splitlines()[0])["row"]
+    assert row["error"] is None and row["sim"] == "sumo" and row["scenario"] == "my_ramp"
+    ran = load_scenario(out / "scenarios" / "my_ramp.yaml")
+    assert ran.sumo.net == str((folder / "nets" / "ramp.net.xml").resolve())
+    assert ran.sumo.routes == (str((folder / "nets" / "ramp.rou.xml").resolve()),)
+
+
+def test_a_sweep_naming_a_missing_network_file_is_refused_before_it_runs(tmp_path, capsys):
+    folder = _sweep_beside_its_network(tmp_path)
+    (folder / "nets" / "ramp.net.xml").unlink()
+    out = tmp_path / "out"
+    assert main(["experiment", str(folder / "sweep.yaml"), "-q", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "sumo.net: no file 'nets/ramp.net.xml'" in err[0]
+    assert not out.exists()

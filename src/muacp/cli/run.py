@@ -86,16 +86,10 @@ def _absolute(path: Path) -> str:
 def _on_network(scenario: Scenario, args: argparse.Namespace) -> Scenario:
     """``scenario`` on the road of its SUMO network, relative files taken from the scenario
     file's folder (the bundled scenarios' folder for a bundled one)."""
-    from importlib import resources
-
     from muacp.adapters.sumo_scenario import check_reach, scenario_on_network
-    from muacp.scenario import bundled_names
+    from muacp.experiments.running.run import scenario_folder
 
-    if args.scenario in bundled_names():
-        base = Path(str(resources.files("muacp").joinpath("scenarios")))
-    else:
-        base = Path(args.scenario).expanduser().resolve().parent
-    scenario = scenario_on_network(scenario, base)
+    scenario = scenario_on_network(scenario, scenario_folder(args.scenario))
     if args.sim == "sumo" and scenario.road.line is not None:
         check_reach(scenario, scenario.road.line.length)
     return scenario

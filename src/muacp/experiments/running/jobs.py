@@ -94,14 +94,13 @@ def run_job(job: Job) -> Row:
     """Run one episode and flatten its metrics into a row; ``error`` is None, or, when the
     episode raised, the exception's type and message (the row then has only the job's
     labels, scenario, method, sim, run and seed)."""
-    from muacp.experiments.running.run import make_plant, run_episode
+    from muacp.experiments.running.run import make_plant, run_episode, scenario_for
     from muacp.planning.threads import limit_blas_threads
-    from muacp.scenario import load_scenario
 
     limit_blas_threads()  # pool and Ray workers: one process per episode, one BLAS thread
     name = job.scenario
     try:
-        scenario = load_scenario(job.scenario, dict(job.overrides))
+        scenario = scenario_for(job.scenario, dict(job.overrides), job.sim)
         name = scenario.name
         plant = make_plant(scenario, job.sim)
         _, m = run_episode(scenario, job.method, seed=job.seed, plant=plant)

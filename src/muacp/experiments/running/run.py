@@ -15,6 +15,52 @@ SIMULATORS = ("2d", "highway", "carla", "sumo")
 """What ``--sim`` takes: the embedded simulator, highway-env, a CARLA server, SUMO."""
 
 
+def scenario_folder(source: str | Path) -> Path:
+    """The folder a scenario's relative files are taken from: the bundled scenarios' own
+    for a bundled name, else the YAML file's folder."""
+    from importlib import resources
+
+    from muacp.scenario import bundled_names
+
+    if isinstance(source, str) and source in bundled_names():
+        return Path(str(resources.files("muacp").joinpath("scenarios")))
+    return Path(source).expanduser().resolve().parent
+
+
+def scenario_for(
+    source: str | Path, overrides: dict[str, Any] | None = None, sim: str = "2d"
+) -> Scenario:
+    """The scenario an experiment's episode runs: loaded with its overrides and, under SUMO
+    on a network (``sumo:``), put on the network's road with its files taken from the
+    scenario's folder (:func:`scenario_folder`), as ``muacp run`` does.
+
+    :raises ValueError: naming the field, file or edge
+    """
+    from muacp.scenario import load_scenario
+
+    scenario = load_scenario(source, overrides or None)
+    if sim != "sumo" or not scenario.sumo.active:
+        return scenario
+    _needs_sumo()
+    from muacp.adapters.sumo_scenario import check_reach, scenario_on_network
+
+    scenario = scenario_on_network(scenario, scenario_folder(source))
+    if scenario.road.line is not None:
+        check_reach(scenario, scenario.road.line.length)
+    return scenario
+
+
+def _needs_sumo() -> None:
+    """:raises ValueError: SUMO is not installed"""
+    try:
+        import muacp.adapters.sumo  # noqa: F401
+    except ImportError as exc:
+        raise ValueError(
+            f"--sim sumo: needs SUMO ({exc.name} is missing); "
+            "install it with: pip install 'muacp[sumo]'"
+        ) from None
+
+
 def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
     """What :func:`make_plant` would refuse, checked without building the plant (an
     experiment checks every grid point before it runs one): an unknown simulator,
@@ -50,8 +96,8 @@ def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
             if file is not None and not Path(file).is_file():
                 raise ValueError(
                     f"sumo.{name}: no file {file!r} from the working directory (muacp run "
-                    "takes relative files from the scenario's folder; elsewhere give them "
-                    "absolute)"
+                    "and muacp experiment take relative files from the scenario's folder; "
+                    "elsewhere give them absolute)"
                 )
     if sim != "2d" and scenario.road.curved and not network:
         raise ValueError(
@@ -74,13 +120,7 @@ def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
         if abs(hz - round(hz)) > 1e-9:
             raise ValueError(f"dt: highway-env needs 1/dt to be an integer [Hz], got {scenario.dt}")
     if sim == "sumo":
-        try:
-            import muacp.adapters.sumo  # noqa: F401
-        except ImportError as exc:
-            raise ValueError(
-                f"--sim sumo: needs SUMO ({exc.name} is missing); "
-                "install it with: pip install 'muacp[sumo]'"
-            ) from None
+        _needs_sumo()
 
 
 def make_plant(scenario: Scenario, sim: str = "2d", **options: Any) -> Plant:

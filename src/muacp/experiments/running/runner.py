@@ -40,9 +40,9 @@ from muacp.experiments.running.jobs import (
     stop_on_sigterm,
 )
 from muacp.experiments.running.journal import MANIFEST, Journal, publish, read_manifest
-from muacp.experiments.running.run import check_simulator
+from muacp.experiments.running.run import check_simulator, scenario_for
 from muacp.records import VERSIONS, json_text
-from muacp.scenario import ScenarioError, dump_scenario, load_scenario
+from muacp.scenario import ScenarioError, dump_scenario
 from muacp.visualization.plots import plot_collision_split, plot_margin_tradeoff
 
 
@@ -85,7 +85,7 @@ def scenario_digests(groups: Iterable[tuple[str, dict[str, Any], str]]) -> list[
         seen.add((source, point, sim))
         where = f"{source} {json.dumps(overrides, default=str)}" if overrides else source
         try:
-            scenario = load_scenario(source, overrides or None)
+            scenario = scenario_for(source, overrides, sim)
             check_simulator(scenario, sim)
         except ValueError as exc:
             raise ScenarioError(f"{where}: {exc}") from None
@@ -109,9 +109,9 @@ def write_provenance(folder: Path, jobs: list[Job]) -> None:
     (folder / "scenarios").mkdir()
     files: dict[str, str] = {}  # scenario text -> file name
     # grid values may be YAML mappings (a whole block): keyed by their JSON text
-    distinct = {(j.scenario, json.dumps(j.overrides, sort_keys=True)): j for j in jobs}
+    distinct = {(j.scenario, json.dumps(j.overrides, sort_keys=True), j.sim): j for j in jobs}
     for job in distinct.values():
-        scenario = load_scenario(job.scenario, dict(job.overrides) or None)
+        scenario = scenario_for(job.scenario, dict(job.overrides), job.sim)
         text = dump_scenario(scenario)
         if text in files:
             continue
