@@ -25,6 +25,7 @@ from muacp.simulation.simulator import start_states  # noqa: E402
 BUNDLED = Path(str(resources.files("muacp").joinpath("scenarios")))
 NET = BUNDLED / "sumo" / "on_ramp.net.xml"
 ROUTES = BUNDLED / "sumo" / "on_ramp.rou.xml"
+LEFTHAND = Path(__file__).resolve().parents[1] / "data" / "sumo" / "on_ramp_lefthand.net.xml"
 
 if not (sumo_bin() / "sumo").is_file():
     pytest.skip("the sumo binary is not installed", allow_module_level=True)
@@ -35,8 +36,9 @@ def _scenario(**overrides):
     return scenario_on_network(sc, BUNDLED)
 
 
-def test_sumo_holds_the_fleet_at_to_world_of_its_curvilinear_state():
-    sc = _scenario()
+@pytest.mark.parametrize("net", [NET, LEFTHAND], ids=["right-hand", "left-hand"])
+def test_sumo_holds_the_fleet_at_to_world_of_its_curvilinear_state(net):
+    sc = _scenario(**{"sumo.net": str(net)})
     plant = SumoNetworkPlant(sc)
     try:
         z = plant.reset(start_states(sc, np.random.default_rng(0)), np.random.default_rng(1))

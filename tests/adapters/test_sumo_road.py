@@ -28,6 +28,7 @@ from muacp.scenario import load_scenario  # noqa: E402
 BUNDLED = Path(str(resources.files("muacp").joinpath("scenarios")))
 NET = BUNDLED / "sumo" / "on_ramp.net.xml"
 CROSSING = Path(__file__).resolve().parents[1] / "data" / "sumo" / "crossing.net.xml"
+LEFTHAND = CROSSING.with_name("on_ramp_lefthand.net.xml")
 
 
 def _lane_points(shape: list[tuple[float, float]], per_segment: int = 10) -> np.ndarray:
@@ -267,8 +268,26 @@ def test_a_lane_added_on_the_right_begins_where_its_edge_does(tmp_path):
     assert read.road.lane_ends == ()
 
 
-def test_a_left_hand_network_is_refused(tmp_path):
-    net = tmp_path / "left.net.xml"
-    net.write_text(NET.read_text().replace("<net version=", '<net lefthand="true" version=', 1))
-    with pytest.raises(ValueError, match="left-hand-traffic network; not supported"):
-        network_road(net, "merge")
+def test_a_left_hand_network_numbers_its_lanes_from_the_right():
+    # the bundled on-ramp's plain XML built with `netconvert ... --lefthand true`: SUMO
+    # counts its lanes from the left there, the acceleration lane is SUMO's lane 0
+    read = network_road(LEFTHAND, "merge")
+    road, net = read.road, sumolib.net.readNet(str(LEFTHAND))
+    assert read.edges == ("merge", "main_out") and road.lanes == 3
+    assert read.lanes == ((2, 1, 0), (1, 0, None))  # road lane -> SUMO index, per edge
+    merge = net.getEdge("merge").getLanes()
+    assert [ln.getIndex() for ln in merge if not ln.getOutgoing()] == [0]
+    (end,) = road.lane_ends  # the acceleration lane, the leftmost, ends
+    assert end.lane == 2
+    assert end.at == pytest.approx(road.line.project(np.asarray(merge[0].getShape()[-1])), abs=0.01)
+    for k, edge in enumerate(read.edges):  # every lane centre on its SUMO lane's shape
+        for lane, index in enumerate(read.lanes[k]):
+            if index is None:
+                continue
+            points = _lane_points(net.getEdge(edge).getLanes()[index].getShape())
+            s = road.line.project(points)
+            centre = np.column_stack([s, np.full(len(s), road.lane_centre(lane)), 0 * s])
+            world = road.to_world(centre)[:, :2]
+            assert np.max(np.hypot(*(world - points).T)) < 0.03  # [m]
+    right = network_road(NET, "merge")  # the same network in right-hand traffic
+    assert right.lanes[0] == (0, 1, 2) and right.road.lane_ends[0].lane == 0

@@ -2,8 +2,10 @@
 
 The road is the edge ``sumo.edge`` and its successors (:func:`network_road`). Its lanes are
 SUMO's lanes that carry passenger cars, the rightmost first: on the first edge lane ``i``
-is SUMO lane index ``i`` unless a lane begins further on to their right. From one edge to
-the next every lane follows its connections:
+is the ``i``-th lane from the right (SUMO lane index ``i`` in right-hand traffic; in a
+left-hand network, ``lefthand="true"``, SUMO counts from the left, :func:`rank`) unless a
+lane begins further on to their right. From one edge to the next every lane follows its
+connections:
 
 * the next edge is the one most of the road's lanes connect to (the straightest of a tie);
 * lanes that go on must stay side by side, with the same index shift (a ramp's lane that
@@ -26,7 +28,7 @@ lane width is the mean of the lanes' widths, which must lie within ``2 * toleran
 each other.
 
 Refused, with one line naming the edge or junction: a file sumolib cannot read, an unknown
-or internal edge, a left-hand network, a junction along the road with traffic lights or
+or internal edge, a junction along the road with traffic lights or
 stop signs (types :data:`CROSSING_TYPES`), or an edge meeting the road at a junction at
 more than :data:`CROSSING_ANGLE` to it (a crossing street; the reverse carriageway of a
 two-way road is not one: oncoming lanes are left out), lanes that do not stay side by side,
@@ -116,8 +118,7 @@ class NetworkRoad:
 def read_network(path: Path | str) -> Any:
     """The sumolib network of ``path``.
 
-    :raises ValueError: sumolib missing, no such file, a file it cannot read, a left-hand
-        network
+    :raises ValueError: sumolib missing, no such file, a file it cannot read
     """
     try:
         import sumolib
@@ -128,8 +129,6 @@ def read_network(path: Path | str) -> Any:
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"sumo.net: no file {str(path)!r}")
-    if _lefthand(path):
-        raise ValueError(f"sumo.net: {path.name} is a left-hand-traffic network; not supported")
     try:
         return sumolib.net.readNet(str(path))
     except Exception as exc:  # sumolib raises whatever its XML parser does
@@ -148,9 +147,23 @@ def _lefthand(path: Path) -> bool:
     return False
 
 
-def _vehicle_lanes(edge: Any) -> list[int]:
-    """SUMO indices of ``edge``'s lanes that carry cars (side by side, else refused)."""
-    lanes = [lane.getIndex() for lane in edge.getLanes() if lane.allows(VEHICLE_CLASS)]
+def rank(lane: Any, lefthand: bool) -> int:
+    """Where a SUMO lane lies on its edge, counted from the right (0). SUMO counts from the
+    outer side: the right in right-hand traffic, the left in a left-hand network."""
+    index = int(lane.getIndex())
+    return len(lane.getEdge().getLanes()) - 1 - index if lefthand else index
+
+
+def lane_at(edge: Any, position: int, lefthand: bool) -> Any:
+    """The SUMO lane of ``edge`` at ``position`` from the right (:func:`rank`'s inverse)."""
+    lanes = edge.getLanes()
+    return lanes[len(lanes) - 1 - position] if lefthand else lanes[position]
+
+
+def _vehicle_lanes(edge: Any, lefthand: bool) -> list[int]:
+    """Positions from the right (:func:`rank`) of ``edge``'s lanes that carry cars (side by
+    side, else refused)."""
+    lanes = sorted(rank(lane, lefthand) for lane in edge.getLanes() if lane.allows(VEHICLE_CLASS))
     if not lanes:
         raise ValueError(f"edge {edge.getID()}: no lane for passenger cars")
     if lanes != list(range(lanes[0], lanes[-1] + 1)):
@@ -165,17 +178,20 @@ def _heading_change(a: Any, b: Any) -> float:
     return abs(math.remainder(math.atan2(tb[1], tb[0]) - math.atan2(ta[1], ta[0]), 2 * math.pi))
 
 
-def _next_edge(edge: Any, open_lanes: dict[int, int]) -> tuple[Any, dict[int, int]] | None:
-    """The edge after ``edge`` and the SUMO index there of each road lane that goes on
-    (``open_lanes``: road lane -> SUMO index on ``edge``), or None where the road ends."""
+def _next_edge(
+    edge: Any, open_lanes: dict[int, int], lefthand: bool
+) -> tuple[Any, dict[int, int]] | None:
+    """The edge after ``edge`` and the position there (:func:`rank`) of each road lane that
+    goes on (``open_lanes``: road lane -> position on ``edge``), or None where the road
+    ends."""
     reach: dict[str, tuple[Any, dict[int, list[int]]]] = {}
     for lane, index in open_lanes.items():
-        for c in edge.getLanes()[index].getOutgoing():
+        for c in lane_at(edge, index, lefthand).getOutgoing():
             to = c.getToLane()
             if c.getDirection() == "t" or to.getEdge().getFunction() == "internal":
                 continue
             entry = reach.setdefault(to.getEdge().getID(), (to.getEdge(), {}))
-            entry[1].setdefault(lane, []).append(to.getIndex())
+            entry[1].setdefault(lane, []).append(rank(to, lefthand))
     if not reach:
         return None
     nxt, targets = max(
@@ -196,36 +212,37 @@ def _next_edge(edge: Any, open_lanes: dict[int, int]) -> tuple[Any, dict[int, in
             f"edge {edge.getID()}: lane {inner[0]} ends between lanes that go on; muacp's "
             "lanes may end only at the road's sides"
         )
-    allowed = set(_vehicle_lanes(nxt))
+    allowed = set(_vehicle_lanes(nxt, lefthand))
     if not set(mapping.values()) <= allowed:
         raise ValueError(f"edge {nxt.getID()}: a lane of the road carries no passenger cars")
     return nxt, mapping
 
 
-def _road_edges(start: Any) -> tuple[list[Any], list[dict[int, int]]]:
-    """The road's edges from ``start`` and, per edge, road lane -> SUMO index, the lanes
-    numbered from the rightmost that any edge has (0)."""
-    lanes = _vehicle_lanes(start)
+def _road_edges(start: Any, lefthand: bool) -> tuple[list[Any], list[dict[int, int]]]:
+    """The road's edges from ``start`` and, per edge, road lane -> position on the edge
+    (:func:`rank`), the lanes numbered from the rightmost that any edge has (0)."""
+    lanes = _vehicle_lanes(start, lefthand)
     edges, maps = [start], [{i: index for i, index in enumerate(lanes)}]
     seen = {start.getID()}
     while len(edges) < MAX_EDGES:
-        step = _next_edge(edges[-1], maps[-1])
+        step = _next_edge(edges[-1], maps[-1], lefthand)
         if step is None or step[0].getID() in seen:
             break
         edges.append(step[0])
-        maps.append(_with_new_lanes(step[0], step[1]))
+        maps.append(_with_new_lanes(step[0], step[1], lefthand))
         seen.add(step[0].getID())
     low = min(min(m) for m in maps)
     return edges, [{lane - low: index for lane, index in m.items()} for m in maps]
 
 
-def _with_new_lanes(edge: Any, mapping: dict[int, int]) -> dict[int, int]:
-    """``mapping`` (road lane -> SUMO index on ``edge``) with the car lanes of ``edge`` that
-    no road lane leads into: lanes that begin beside the road (an on-ramp's acceleration
-    lane, a lane added), numbered on from the road's lanes at the same index shift."""
+def _with_new_lanes(edge: Any, mapping: dict[int, int], lefthand: bool) -> dict[int, int]:
+    """``mapping`` (road lane -> position on ``edge``, :func:`rank`) with the car lanes of
+    ``edge`` that no road lane leads into: lanes that begin beside the road (an on-ramp's
+    acceleration lane, a lane added), numbered on from the road's lanes at the same index
+    shift."""
     shift = next(index - lane for lane, index in mapping.items())
     out = dict(mapping)
-    for index in _vehicle_lanes(edge):
+    for index in _vehicle_lanes(edge, lefthand):
         if index not in mapping.values():
             out[index - shift] = index
     return out
@@ -252,12 +269,14 @@ def _densify(points: np.ndarray, step: float) -> np.ndarray:
     return np.vstack(out)
 
 
-def _reference_points(edges: list[Any], maps: list[dict[int, int]], width: float) -> np.ndarray:
+def _reference_points(
+    edges: list[Any], maps: list[dict[int, int]], width: float, lefthand: bool
+) -> np.ndarray:
     """The right edge of road lane 0 along every edge (module docstring)."""
     parts = []
     for edge, mapping in zip(edges, maps, strict=True):
         lane = min(mapping)
-        shape = np.asarray(edge.getLanes()[mapping[lane]].getShape(), float)
+        shape = np.asarray(lane_at(edge, mapping[lane], lefthand).getShape(), float)
         parts.append(offset_right(shape, (lane + 0.5) * width))
     points = _densify(np.vstack(parts), PATH_STEP)
     keep = np.concatenate([[True], np.hypot(*np.diff(points, axis=0).T) > 1e-3])
@@ -312,9 +331,12 @@ def network_road(path: Path | str, edge: str, tolerance: float = 0.3) -> Network
         ) from None
     if start.getFunction() == "internal":
         raise ValueError(f"sumo.edge: {edge!r} is inside a junction; name a road edge")
-    edges, maps = _road_edges(start)
+    lefthand = _lefthand(Path(path))
+    edges, maps = _road_edges(start, lefthand)
     _check_junctions(edges)
-    widths = [edges[k].getLanes()[i].getWidth() for k, m in enumerate(maps) for i in m.values()]
+    widths = [
+        lane_at(edges[k], i, lefthand).getWidth() for k, m in enumerate(maps) for i in m.values()
+    ]
     low, high = float(min(widths)), float(max(widths))
     if high - low > 2 * tolerance:
         raise ValueError(
@@ -322,7 +344,7 @@ def network_road(path: Path | str, edge: str, tolerance: float = 0.3) -> Network
             f"road has one lane width (within +-{tolerance} m)"
         )
     width = round(float(np.mean(widths)), 4)
-    points = np.round(_reference_points(edges, maps, width), 6)
+    points = np.round(_reference_points(edges, maps, width, lefthand), 6)
     pairs = tuple((float(x), float(y)) for x, y in points)
     path_ = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
     lanes = 1 + max(max(m) for m in maps)
@@ -330,15 +352,15 @@ def network_road(path: Path | str, edge: str, tolerance: float = 0.3) -> Network
     ends, starts, begins = [], [], []
     for k, e in enumerate(edges):
         mapping = maps[k]
-        first = np.asarray(e.getLanes()[mapping[min(mapping)]].getShape()[0], float)
+        first = np.asarray(lane_at(e, mapping[min(mapping)], lefthand).getShape()[0], float)
         starts.append(float(line.project(first)))
         if k > 0:
             for lane in sorted(set(mapping) - set(maps[k - 1])):
-                head = np.asarray(e.getLanes()[mapping[lane]].getShape()[0], float)
+                head = np.asarray(lane_at(e, mapping[lane], lefthand).getShape()[0], float)
                 begins.append(LaneStart(lane, round(float(line.project(head)), 3)))
         if k + 1 < len(edges):
             for lane in sorted(set(mapping) - set(maps[k + 1])):
-                last = np.asarray(e.getLanes()[mapping[lane]].getShape()[-1], float)
+                last = np.asarray(lane_at(e, mapping[lane], lefthand).getShape()[-1], float)
                 ends.append(LaneEnd(lane, round(float(line.project(last)), 3)))
     try:
         road = Road(
@@ -350,5 +372,8 @@ def network_road(path: Path | str, edge: str, tolerance: float = 0.3) -> Network
         )
     except ValueError as exc:
         raise ValueError(f"edge {edge}: {exc}") from None
-    table = tuple(tuple(m.get(i) for i in range(lanes)) for m in maps)
+    table = tuple(  # SUMO lane indices, as TraCI takes them
+        tuple(None if i not in m else lane_at(e, m[i], lefthand).getIndex() for i in range(lanes))
+        for e, m in zip(edges, maps, strict=True)
+    )
     return NetworkRoad(road, tuple(e.getID() for e in edges), table, (low, high), tuple(starts))
