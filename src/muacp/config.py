@@ -156,14 +156,15 @@ class Scenario:
 
     def _check_open(self, lane: int, x: float, field_name: str) -> None:
         """Refuse a start outside the road: past the end or before the start of its lane."""
-        end = self.road.end_of(lane)
-        if end is not None and self.road.direction(lane) * (x - end) >= 0:
-            raise ValueError(f"{field_name}: {x:g} m is past the end of lane {lane} ({end:g} m)")
-        start = self.road.start_of(lane)
-        if start is not None and self.road.direction(lane) * (x - start) < 0:
+        if self.road.is_open(lane, x):
+            return
+        start = self.road.start_of(lane, x)  # the next start ahead
+        if start is not None:
             raise ValueError(
                 f"{field_name}: {x:g} m is before the start of lane {lane} ({start:g} m)"
             )
+        end = self.road.stretches(lane)[-1][1]  # closed, and no start ahead: past the last end
+        raise ValueError(f"{field_name}: {x:g} m is past the end of lane {lane} ({end:g} m)")
 
     def _check_vehicles(self) -> None:
         fleet_ids = {v.id for v in self.vehicles}
@@ -215,13 +216,13 @@ class Scenario:
                 )
         for i, spec in enumerate(self.vehicles):
             goal = self.target_lane(spec)
-            if self.road.end_of(goal) is not None:
+            if self.road.end_of(goal, spec.x) is not None:
                 field_name = "target_lane" if spec.target_lane is not None else "lane"
                 raise ValueError(
                     f"vehicles[{i}].{field_name}: the vehicle's target lane {goal} ends "
                     f"(road.lane_ends); a formation forms in a lane that goes on"
                 )
-            start = self.road.start_of(goal)
+            start = self.road.start_of(goal, spec.x)
             if start is not None and self.road.direction(goal) * (spec.x - start) < 0:
                 field_name = "target_lane" if spec.target_lane is not None else "lane"
                 raise ValueError(

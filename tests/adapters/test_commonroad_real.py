@@ -130,6 +130,23 @@ def test_a_benchmark_run_writes_a_solution_commonroads_checkers_accept(tmp_path)
     assert (out / "commonroad" / "solution_USA_US101-4_1_T-1.xml").is_file()
 
 
+def test_the_a9s_auxiliary_lane_ends_and_begins_again_where_its_lanelets_do():
+    from muacp.adapters.commonroad_import import scenario_from_commonroad
+
+    cr, _ = _read(A9)
+    road = scenario_from_commonroad(A9).road
+    assert len(road.stretches(0)) == 2  # two junctions' auxiliary lanes, one lane
+    (a0, a1), (b0, b1) = road.stretches(0)
+
+    def lanelets_at(s):  # commonroad-io's own lookup, at lane 0's centre
+        world = road.to_world(np.array([s, road.lane_centre(0), 0.0, 0.0]))[:2]
+        return cr.lanelet_network.find_lanelet_by_position([world])[0]
+
+    for s in (a0 + 5.0, 0.5 * (a0 + a1), a1 - 5.0, b0 + 5.0, 0.5 * (b0 + b1), b1 - 5.0):
+        assert road.is_open(0, s) and lanelets_at(s)  # road where a lanelet is
+    assert not road.is_open(0, 0.5 * (a1 + b0)) and not lanelets_at(0.5 * (a1 + b0))
+
+
 def test_the_reference_line_of_a_real_map_is_smooth_and_near_its_edge():
     from muacp.adapters.commonroad_import import scenario_from_commonroad
 

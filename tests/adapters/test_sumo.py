@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import subprocess
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -99,7 +100,8 @@ def test_oncoming_traffic_heads_towards_minus_x():
 
 
 def test_runs_are_reproducible_from_the_seed():
-    sc = _scenario(steps=15)
+    # no deadline: a call cut short by the machine's load would differ run to run
+    sc = replace(_scenario(steps=15), solver=replace(_scenario().solver, deadline=None))
     runs = [run_episode(sc, plant=SumoPlant(sc), seed=5)[0].traffic_states() for _ in range(2)]
     np.testing.assert_array_equal(runs[0], runs[1])
     other = run_episode(sc, plant=SumoPlant(sc), seed=6)[0].traffic_states()

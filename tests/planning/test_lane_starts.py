@@ -23,7 +23,7 @@ JOIN = Road(
     [
         ((LaneStart(5, 10.0),), r"^lane_starts\[0\]\.lane: "),
         ((LaneStart(0, 10.0), LaneStart(0, 20.0)), r"^lane_starts\[1\]\.lane: lane 0 already"),
-        ((LaneStart(0, 170.0),), r"^lane_starts\[0\]\.at: lane 0 begins at 170 m, not before"),
+        ((LaneStart(0, 160.0),), r"^lane_starts\[0\]\.at: lane 0 begins where it ends \(160 m\)"),
     ],
 )
 def test_bad_lane_starts_are_refused(starts, message):

@@ -78,7 +78,8 @@ def _without_timing(metrics):
 
 
 def test_same_seed_same_episode():
-    sc = load_scenario("lane_change_3")
+    # no deadline: a call cut short by the machine's load would differ run to run
+    sc = load_scenario("lane_change_3", {"solver.deadline": None})
     ep_a, a = run_episode(sc, seed=7)
     ep_b, b = run_episode(sc, seed=7)
     assert np.array_equal(ep_a.states(), ep_b.states())
@@ -103,7 +104,8 @@ def test_initial_state_respects_lane_direction():
 
 
 def test_noisy_episode_is_reproducible_and_seed_dependent():
-    sc = load_scenario("table1_3", {"steps": 8})
+    # no deadline: a call cut short by the machine's load would differ run to run
+    sc = load_scenario("table1_3", {"steps": 8, "solver.deadline": None})
     ep_a, _ = run_episode(sc, "muacp", seed=11)
     ep_b, _ = run_episode(sc, "muacp", seed=11)
     ep_c, _ = run_episode(sc, "muacp", seed=12)

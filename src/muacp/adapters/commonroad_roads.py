@@ -246,7 +246,7 @@ def curved_road_of(
     taken = {lane.lanelet_id for lanes in sections for lane in lanes}
     ego_s = float(path.line.to_frenet(np.array([*np.asarray(start, float), 0.0]))[0])
     side = _side_lanes(network, path, len(section), width, SIDE_TOLERANCE * width, taken, ego_s)
-    right = sum(1 for slot, *_ in side if slot < 0)
+    right = len({slot for slot, *_ in side if slot < 0})
     if right:  # the reference line moves out to the right edge of the lanes beside
         line = path.line
         arc = np.linspace(0.0, line.length, max(2, math.ceil(line.length / PATH_STEP) + 1))
@@ -262,7 +262,7 @@ def curved_road_of(
         if end < path.line.length - SIDE_MARGIN:
             ends.append(LaneEnd(lane=lane, at=round(end, 3)))
     road = Road(
-        lanes=len(section) + len(side),
+        lanes=len(section) + len({slot for slot, *_ in side}),
         lane_width=width,
         path=path,
         lane_starts=tuple(starts),
@@ -293,9 +293,10 @@ def _side_lanes(
     left of it), ``begin`` to ``end`` [m] along the reference line the stretch where a
     lanelet not on the carriageway has its centre within ``tolerance`` of that lane's
     centre, heading along the road (within :data:`SIDE_ANGLE`). Slots are taken outward
-    from the carriageway while one is found. A lane beside the road is there once: where
-    one slot holds several stretches (an off-ramp's lane, later an on-ramp's), the first
-    that reaches past ``start`` [m] (the ego's) is taken and the others are no road.
+    from the carriageway while one is found. Where one slot holds several stretches (an
+    auxiliary lane from one junction to the next, then again), each that reaches past
+    ``start`` [m] (the ego's) is a stretch of one lane that ends and begins again; the
+    stretches wholly behind the ego are left out.
     """
     line = path.line
     found: dict[int, list[tuple[np.ndarray, int]]] = {}
@@ -326,9 +327,10 @@ def _side_lanes(
             ahead = [p for p in pieces if p[-1] > start]
             if not ahead:
                 break  # only behind the ego: nothing it will meet
-            piece = ahead[0]  # a lane is there once: the stretch the ego meets first
-            ids = {i for arc, i in found[k] if np.any((arc >= piece[0]) & (arc <= piece[-1]))}
-            out.append((k, float(piece[0]), float(piece[-1]), ids))
+            for piece in ahead:  # one lane, road on each stretch
+                inside = [(arc >= piece[0]) & (arc <= piece[-1]) for arc, _ in found[k]]
+                ids = {i for (_, i), hit in zip(found[k], inside, strict=True) if np.any(hit)}
+                out.append((k, float(piece[0]), float(piece[-1]), ids))
     return sorted(out)
 
 

@@ -63,13 +63,14 @@ class Road:
     :param oncoming_lanes: lanes at the top that carry traffic in ``-x`` [-]
     :param path: the reference line (the right edge of lane 0) of a curved road; None: the
         straight road along ``x``
-    :param lane_ends: lanes that end (at most one end per lane); past its end a lane is no
-        road: a vehicle there departs from the road, and planners keep out of it as out of a
-        static obstacle (:mod:`muacp.planning.lane_ends`)
-    :param lane_starts: lanes that begin (at most one start per lane, before its end in the
-        lane's direction); before its start a lane is no road, as past an end: a vehicle
-        there departs from the road, no one starts there, and human drivers never change
-        into it there
+    :param lane_ends: lanes that end; past its end a lane is no road: a vehicle there
+        departs from the road, and planners keep out of it as out of a static obstacle
+        (:mod:`muacp.planning.lane_ends`)
+    :param lane_starts: lanes that begin; before its start a lane is no road, as past an
+        end: a vehicle there departs from the road, no one starts there, and human drivers
+        never change into it there. A lane may end and begin several times (an auxiliary
+        lane from one junction to the next, then again): its starts and ends must
+        alternate along it (:meth:`stretches`)
     """
 
     lanes: int = 3
@@ -100,64 +101,120 @@ class Road:
             )
         if self.path is not None:
             self.path.line.check_offset(self.width)
-        seen: set[int] = set()
         for k, end in enumerate(self.lane_ends):
             self.check_lane(end.lane, f"lane_ends[{k}].lane")
-            if end.lane in seen:
-                raise ValueError(f"lane_ends[{k}].lane: lane {end.lane} already ends")
-            seen.add(end.lane)
-        if len(seen) == self.lanes:
-            raise ValueError("lane_ends: every lane of the road ends; one must go on")
-        begun: set[int] = set()
         for k, start in enumerate(self.lane_starts):
             self.check_lane(start.lane, f"lane_starts[{k}].lane")
-            if start.lane in begun:
-                raise ValueError(f"lane_starts[{k}].lane: lane {start.lane} already begins")
-            begun.add(start.lane)
-            end = self.end_of(start.lane)
-            if end is not None and self.direction(start.lane) * (end - start.at) <= 0.0:
-                raise ValueError(
-                    f"lane_starts[{k}].at: lane {start.lane} begins at {start.at:g} m, not "
-                    f"before its end ({end:g} m)"
-                )
+        for lane in sorted({m.lane for m in (*self.lane_ends, *self.lane_starts)}):
+            self._check_marks(lane)
+        if not any(self._goes_on(lane) for lane in range(self.lanes)):
+            raise ValueError("lane_ends: every lane of the road ends; one must go on")
 
-    def end_of(self, lane: int) -> float | None:
-        """Where ``lane`` ends [m], or None when it goes on."""
-        for end in self.lane_ends:
-            if end.lane == lane:
-                return end.at
+    def _marks(self, lane: int) -> list[tuple[int, LaneMark]]:
+        """``(index in its tuple, mark)`` of ``lane``'s starts and ends in the order its
+        traffic meets them."""
+        direction = self.direction(lane)
+        marks = [(k, m) for k, m in enumerate(self.lane_starts) if m.lane == lane]
+        marks += [(k, m) for k, m in enumerate(self.lane_ends) if m.lane == lane]
+        return sorted(marks, key=lambda km: (direction * km[1].at, isinstance(km[1], LaneEnd)))
+
+    def _check_marks(self, lane: int) -> None:
+        """A lane's starts and ends must alternate along it (it ends, begins again, ...)."""
+        previous: tuple[int, LaneMark] | None = None
+        for k, mark in self._marks(lane):
+            if previous is not None and type(previous[1]) is type(mark):
+                name = "lane_ends" if isinstance(mark, LaneEnd) else "lane_starts"
+                verb = "ends" if isinstance(mark, LaneEnd) else "begins"
+                between = "begin again" if isinstance(mark, LaneEnd) else "end"
+                raise ValueError(
+                    f"{name}[{max(k, previous[0])}].lane: lane {lane} already {verb} at "
+                    f"{previous[1].at:g} m and does not {between} before {mark.at:g} m"
+                )
+            if previous is not None and previous[1].at == mark.at:
+                raise ValueError(
+                    f"lane_starts[{k if isinstance(mark, LaneStart) else previous[0]}].at: lane "
+                    f"{lane} begins where it ends ({mark.at:g} m)"
+                )
+            previous = (k, mark)
+
+    def _goes_on(self, lane: int) -> bool:
+        """True when ``lane`` is road to the end of the road in its direction."""
+        marks = self._marks(lane)
+        return not marks or isinstance(marks[-1][1], LaneStart)
+
+    def stretches(self, lane: int) -> tuple[tuple[float, float], ...]:
+        """Where ``lane`` is road: ``(begin, end)`` per stretch, as ``x`` [m], in the order
+        its traffic drives them (``begin`` and ``end`` unbounded as +-inf)."""
+        direction = self.direction(lane)
+        marks = self._marks(lane)
+        is_open = not (marks and isinstance(marks[0][1], LaneStart))
+        begin = -direction * math.inf
+        out = []
+        for _, mark in marks:
+            if isinstance(mark, LaneStart):
+                begin, is_open = mark.at, True
+            else:
+                out.append((begin, mark.at))
+                is_open = False
+        if is_open:
+            out.append((begin, direction * math.inf))
+        return tuple(out)
+
+    def stretch_at(self, lane: int, x: float) -> tuple[float, float] | None:
+        """The stretch of ``lane`` (:meth:`stretches`) that holds ``x``: from its begin on
+        (inclusive) to before its end; None where the lane is no road."""
+        direction = self.direction(lane)
+        for begin, end in self.stretches(lane):
+            if direction * (x - begin) >= 0.0 and direction * (end - x) > 0.0:
+                return begin, end
         return None
 
-    def start_of(self, lane: int) -> float | None:
-        """Where ``lane`` begins [m], or None when it is there from the road's start."""
-        for start in self.lane_starts:
-            if start.lane == lane:
-                return start.at
+    def end_of(self, lane: int, x: float | None = None) -> float | None:
+        """Where ``lane`` ends [m], or None when it goes on: its first end, or with ``x`` the
+        first end at or ahead of ``x`` in the lane's direction."""
+        direction = self.direction(lane)
+        for _, mark in self._marks(lane):
+            if isinstance(mark, LaneEnd) and (x is None or direction * (mark.at - x) >= 0.0):
+                return mark.at
+        return None
+
+    def start_of(self, lane: int, x: float | None = None) -> float | None:
+        """Where ``lane`` begins [m], or None when it is there from the road's start: its
+        first start, or with ``x`` the begin of the stretch that holds ``x`` or, where the
+        lane is no road at ``x``, the next start ahead (None when it never begins again)."""
+        if x is None:
+            marks = [m for _, m in self._marks(lane) if isinstance(m, LaneStart)]
+            return marks[0].at if marks else None
+        stretch = self.stretch_at(lane, x)
+        if stretch is not None:
+            return None if math.isinf(stretch[0]) else stretch[0]
+        direction = self.direction(lane)
+        for _, mark in self._marks(lane):
+            if isinstance(mark, LaneStart) and direction * (mark.at - x) > 0.0:
+                return mark.at
         return None
 
     def closed_spans(self) -> list[tuple[int, float, float]]:
         """``(lane, x_low, x_high)`` of every stretch where a lane is no road: before its
-        start and past its end, in the lane's direction (``x`` unbounded as +-inf)."""
+        start, past its end and between an end and the next start, in the lane's direction
+        (``x`` unbounded as +-inf)."""
         out = []
-        for end in self.lane_ends:
-            up = self.direction(end.lane) > 0
-            out.append((end.lane, end.at, math.inf) if up else (end.lane, -math.inf, end.at))
-        for start in self.lane_starts:
-            up = self.direction(start.lane) > 0
-            out.append(
-                (start.lane, -math.inf, start.at) if up else (start.lane, start.at, math.inf)
-            )
+        for lane in sorted({m.lane for m in (*self.lane_ends, *self.lane_starts)}):
+            direction = self.direction(lane)
+            edges = [-direction * math.inf]
+            for begin, end in self.stretches(lane):
+                edges += [begin, end]
+            edges.append(direction * math.inf)
+            for a, b in zip(edges[::2], edges[1::2], strict=True):
+                if a != b:
+                    out.append((lane, min(a, b), max(a, b)))
         return out
 
     def is_open(self, lane: int, x: float, ahead: float = 0.0) -> bool:
         """True when ``lane`` is road at ``x`` and for ``ahead`` [m] on in its direction
         (it has begun there and does not end within that distance)."""
-        direction = self.direction(lane)
-        start = self.start_of(lane)
-        if start is not None and direction * (x - start) < 0.0:
-            return False
-        end = self.end_of(lane)
-        return end is None or direction * (end - x) > ahead
+        stretch = self.stretch_at(lane, x)
+        return stretch is not None and self.direction(lane) * (stretch[1] - x) > ahead
 
     @property
     def curved(self) -> bool:

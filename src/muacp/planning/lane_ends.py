@@ -28,7 +28,7 @@ from dataclasses import replace
 import numpy as np
 
 from muacp.models.frames import to_global, to_local
-from muacp.models.road import Road
+from muacp.models.road import LaneEnd, Road
 from muacp.models.vehicle import VehicleGeometry
 from muacp.planning.neighbours import Neighbours
 from muacp.sensing import Detection
@@ -41,14 +41,21 @@ CLOSURE_INSET = 0.15
 """How much narrower than its lane the box is, each side [m]."""
 
 
-def closure_states(road: Road) -> list[tuple[int, np.ndarray]]:
-    """``(lane, [x, y, phi, v])`` of the box of every lane end (global road frame)."""
+def closure_name(road: Road, end: LaneEnd) -> str:
+    """The box's name: ``lane_end:<lane>``, with ``@<at>`` where the lane ends more than
+    once."""
+    again = sum(e.lane == end.lane for e in road.lane_ends) > 1
+    return f"lane_end:{end.lane}" + (f"@{end.at:g}" if again else "")
+
+
+def closure_states(road: Road) -> list[tuple[LaneEnd, np.ndarray]]:
+    """``(end, [x, y, phi, v])`` of the box of every lane end (global road frame)."""
     out = []
     for end in road.lane_ends:
         direction = road.direction(end.lane)
         centre = end.at + direction * CLOSURE_LENGTH / 2
         phi = 0.0 if direction > 0 else np.pi
-        out.append((end.lane, np.array([centre, road.lane_centre(end.lane), phi, 0.0])))
+        out.append((end, np.array([centre, road.lane_centre(end.lane), phi, 0.0])))
     return out
 
 
@@ -67,13 +74,14 @@ def closure_neighbours(
     horizon = nbrs.predictions.shape[1] if nbrs.predictions.ndim == 3 else 1
     dets, preds = [], []
     width = road.lane_width - 2 * CLOSURE_INSET
-    for lane, state in closure_states(road):
-        if road.direction(lane) != direction:
+    for end, state in closure_states(road):
+        if road.direction(end.lane) != direction:
             continue
-        ahead = direction * (road.end_of(lane) - float(ego[0]))
+        ahead = direction * (end.at - float(ego[0]))
         if not -CLOSURE_LENGTH < ahead <= reach:
             continue
-        dets.append(Detection(f"lane_end:{lane}", state, CLOSURE_LENGTH, width, 1.0, "map"))
+        name = closure_name(road, end)
+        dets.append(Detection(name, state, CLOSURE_LENGTH, width, 1.0, "map"))
         preds.append(np.repeat(to_local(state, direction)[None], horizon, axis=0))
     if not dets:
         return nbrs
@@ -108,8 +116,9 @@ def end_speed_cap(
     that ends ahead (driving-frame ``z0``; module docstring): it stops ``d_min`` before the
     end at :data:`END_BRAKING` times ``brake`` [m/s^2], never asked to brake harder than
     ``brake``; None when its lane goes on."""
-    lane = road.lane_of(float(to_global(z0, direction)[1]))
-    end = road.end_of(lane)
+    here = to_global(z0, direction)
+    lane = road.lane_of(float(here[1]))
+    end = road.end_of(lane, float(here[0]))  # the next end ahead
     decel = END_BRAKING * brake
     if end is None or decel <= 0.0:
         return None

@@ -93,13 +93,15 @@ def _fits(
     before the end of its lane (if it ends) by ``min_gap`` at least, and wholly past the
     lane's start (if it begins)."""
     direction = road.direction(lane)
-    end = road.end_of(lane)
+    end = road.end_of(lane, float(candidate.state[0]))
+    if not road.is_open(lane, float(candidate.state[0])):
+        return False
     if (
         end is not None
         and direction * (end - candidate.state[0]) < 0.5 * candidate.length + min_gap
     ):
         return False
-    start = road.start_of(lane)
+    start = road.start_of(lane, float(candidate.state[0]))
     if start is not None and direction * (candidate.state[0] - start) < 0.5 * candidate.length:
         return False  # not before the lane begins
     poly = None

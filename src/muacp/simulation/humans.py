@@ -48,7 +48,12 @@ from muacp.models.driver import (
 )
 from muacp.models.footprint import polygon
 from muacp.models.vehicle import VehicleGeometry, exact_step
-from muacp.planning.lane_ends import CLOSURE_INSET, CLOSURE_LENGTH, closure_states
+from muacp.planning.lane_ends import (
+    CLOSURE_INSET,
+    CLOSURE_LENGTH,
+    closure_name,
+    closure_states,
+)
 from muacp.simulation.human_placement import PLACEMENT_TRIES as PLACEMENT_TRIES
 from muacp.simulation.human_placement import SEPARATION_TOLERANCE as SEPARATION_TOLERANCE
 from muacp.simulation.human_placement import START_CLEARANCE as START_CLEARANCE
@@ -219,9 +224,9 @@ class HumanTraffic:
             _Body(i, d.state, d.start.geometry.length, d.start.geometry.width)
             for i, d in self.drivers.items()
         ]
-        for lane, state in closure_states(self.road):  # a lane's end: a car that never moves
+        for end, state in closure_states(self.road):  # a lane's end: a car that never moves
             width = self.road.lane_width - 2 * CLOSURE_INSET
-            bodies.append(_Body(f"lane_end:{lane}", state, CLOSURE_LENGTH, width))
+            bodies.append(_Body(closure_name(self.road, end), state, CLOSURE_LENGTH, width))
         scene = Scene(self.road, bodies)
         commands = {i: self._command(d, scene, time) for i, d in self.drivers.items()}
         dt = self.scenario.dt
