@@ -356,6 +356,8 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         for key in ("segments", "points"):
             if not path[key]:
                 del path[key]
+    if out["road"]["lane_widths"] is None:  # lanes of one width: as before
+        del out["road"]["lane_widths"]
     if not out["recorded"]:
         del out["recorded"]
     if scenario.replay == ReplaySettings():

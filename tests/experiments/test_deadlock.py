@@ -14,6 +14,7 @@ from tests.helpers import make_scenario
 from muacp.config import FormationSettings
 from muacp.experiments.measures.formation_check import find_deadlock, merge_shortfalls
 from muacp.experiments.measures.metrics import episode_metrics
+from muacp.models.road import Road
 from muacp.planning.formation import Acceptance
 
 LANE_0 = LANE_1 - 3.7
@@ -111,7 +112,7 @@ def test_the_slot_decides_the_side():
     sizes = np.array([[4.5, 1.8]] * 3)
     rule = (Acceptance(2.0, 0.4), 0.5)
     lanes, short, blocked = merge_shortfalls(
-        states, sizes, [(2, 1, 1)], {0: 0, 1: 1, 2: 2}, (3.7, 3), rule
+        states, sizes, [(2, 1, 1)], {0: 0, 1: 1, 2: 2}, Road(lanes=3, lane_width=3.7), rule
     )
     # behind the LV: 100 - 95 - 4.5 = 0.5 m bumper, 10.5 needed; behind f1 instead of 5 m
     # ahead of it: 10.5 + 4.5 + 5 = 20 m to go

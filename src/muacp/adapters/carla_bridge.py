@@ -49,6 +49,7 @@ from muacp.adapters.carla_lanes import (
 )
 from muacp.adapters.traffic import TrafficStart, traffic_starts
 from muacp.config import Scenario
+from muacp.models.road import Road
 from muacp.models.vehicle import VehicleGeometry
 from muacp.simulation.plant import Plant, TrafficVehicle
 
@@ -107,6 +108,13 @@ class CarlaSettings:
     traffic_manager_port: int = 8000
     follow: bool = True
     timeout: float = 10.0
+
+
+def _widths(road: Road) -> str:
+    """The lane width of ``road``, or its lanes' widths bottom to top, as text [m]."""
+    if road.uniform:
+        return f"{road.lane_width}"
+    return "/".join(f"{w:g}" for w in road.lane_widths or ())
 
 
 def connect(carla: Any, settings: CarlaSettings) -> tuple[Any, Any]:
@@ -194,12 +202,15 @@ class CarlaPlant(Plant):
             road = lane_map.road
             if road == sc.road or (
                 (road.lanes, road.oncoming_lanes) == (sc.road.lanes, sc.road.oncoming_lanes)
-                and math.isclose(road.lane_width, sc.road.lane_width, abs_tol=0.3)
+                and all(
+                    math.isclose(road.width_of(k), sc.road.width_of(k), abs_tol=0.3)
+                    for k in range(road.lanes)
+                )
             ):
                 return lane_map
             problem = f"{road.lanes} lanes of {road.lane_width:.2f} m"
         raise ValueError(
-            f"road: no straight stretch of {sc.road.lanes} lanes of {sc.road.lane_width} m on "
+            f"road: no straight stretch of {sc.road.lanes} lanes of {_widths(sc.road)} m on "
             f"{self.settings.town} (last candidate: {problem})"
         )
 

@@ -150,7 +150,7 @@ def lanelet_network(road: Road, x_min: float, x_max: float) -> Any:
         RoadUser,
     )
 
-    w, n = road.lane_width, road.lanes
+    e, n = road.lane_edges(), road.lanes
     solid, dashed = LineMarking.SOLID, LineMarking.DASHED
     lanelets = []
     for i in range(n):
@@ -161,9 +161,9 @@ def lanelet_network(road: Road, x_min: float, x_max: float) -> Any:
         right = right if 0 <= right < n else None
         same = {k: k is not None and road.direction(k) == d for k in (left, right)}
         if d > 0:
-            verts = _bounds((i + 1) * w, i * w, x_min, x_max)
+            verts = _bounds(e[i + 1], e[i], x_min, x_max)
         else:
-            verts = _bounds(i * w, (i + 1) * w, x_max, x_min)
+            verts = _bounds(e[i], e[i + 1], x_max, x_min)
         lanelets.append(
             Lanelet(
                 *verts,

@@ -2,12 +2,13 @@
 
 What is read: the lanelet network must be a straight multi-lane road (:func:`road_of`):
 every lanelet straight (its centre within ``tolerance`` of the line through its ends), all
-parallel to one direction, of one width, their centre lines a whole number of lane widths
-apart and together covering consecutive lanes; a lane may be split into lanelets one after
-the other. The lanes of the first lanelet's direction drive ``+x``; lanelets of the other
-direction are oncoming and must lie to their left (right-hand traffic; muacp's oncoming
-lanes are at the top). muacp's frame: ``x`` along that direction, ``y = 0`` at the right
-edge of the rightmost ``+x`` lane.
+parallel to one direction, the lanelets of one lane of one width (the median of theirs),
+neighbouring lanes' centre lines half their two widths apart and together covering
+consecutive lanes; a lane may be split into lanelets one after the other. The lanes of the
+first lanelet's direction drive ``+x``; lanelets of the other direction are oncoming and
+must lie to their left (right-hand traffic; muacp's oncoming lanes are at the top).
+muacp's frame: ``x`` along that direction, ``y = 0`` at the right edge of the rightmost
+``+x`` lane.
 
 Vehicles at time step 0: the ego of every planning problem (its initial state) and every
 dynamic obstacle present then, each with its rectangle; ``lf``, ``lr`` scaled from muacp's
@@ -22,9 +23,10 @@ same-direction lanes beside the lanelet under the first ego's start, followed al
 successors and predecessors (at a split the straightest branch; the road ends where a lane
 ends or two merge). Lanes that run beside them for a while, an on-ramp's acceleration lane
 or a lane added or dropped, are taken as lanes that begin and end. Its reference line is the
-right edge of the rightmost lane, through points :data:`PATH_STEP` apart; its lane width the
-mean of the lanes' widths, which must lie within ``3 * tolerance`` of each other
-(``description`` says what was read). States are curvilinear there
+right edge of the rightmost lane, through points :data:`PATH_STEP` apart; each lane's width
+the mean of its lanelets' widths (a lane beside the carriageway: their median), which must
+lie within ``6 * tolerance`` of each other along the lane (``description`` says what was
+read). States are curvilinear there
 (:mod:`muacp.models.curvilinear`). Oncoming lanes of a curved network are left out.
 
 Benchmarks (a file with a planning problem that muacp did not export): muacp plans the ego,
@@ -241,9 +243,10 @@ def _read_road(cr: Any, problems: Any, tolerance: float) -> tuple[Road, Any, str
         cr.lanelet_network, _start_position(cr, problems), 3 * tolerance
     )
     low, high = read["widths"]
+    each = "/".join(f"{w:.2f}" for w in read["lane_widths"])
     note = (
         f"; curved road of lanelets {read['lanelets'][0]}..., {read['length']:.0f} m, "
-        f"lane widths {low:.2f}-{high:.2f} m read as {road.lane_width:.2f} m"
+        f"lane widths read as {each} m (its lanelets {low:.2f}-{high:.2f} m wide)"
     )
     for lane, begin, end, ids in read["side"]:
         note += f"; lane {lane} (lanelets {ids}) from {begin:.0f} to {end:.0f} m"

@@ -16,6 +16,9 @@ from muacp.models.road import LaneEnd, LaneStart, Road
 
 MIN_WIDTH = 0.5
 """A lanelet narrower than this is refused [m] (a zero width is a broken file)."""
+SAME_WIDTH = 1e-3
+"""Lanes whose widths all lie within this of each other are read as lanes of one width
+(``Road.lane_width``, no ``lane_widths``) [m]."""
 
 
 SIDE_STEP = 1.0
@@ -110,21 +113,26 @@ def road_of(network: Any, tolerance: float = 0.2) -> tuple[Road, RoadFrame2D]:
                 f"{MIN_WIDTH:g} m"
             )
         rows.append((float(lateral.mean()), 1 if d @ e > 0 else -1, width))
-    width = float(np.median([w for _, _, w in rows]))
-    if any(abs(w - width) > tolerance for _, _, w in rows):
-        raise ValueError(f"lanelets: not all {width:.2f} m wide")
-    low = min(o for o, _, _ in rows)
-    slots = {}
-    for offset, d, _ in rows:
-        k = (offset - low) / width
-        if abs(k - round(k)) * width > tolerance:
+    groups = _lane_groups(rows, tolerance)
+    widths = []
+    for group in groups:  # a lane's width: the median of its lanelets' (constant along it)
+        width = float(np.median([w for _, _, w in group]))
+        if any(abs(w - width) > tolerance for _, _, w in group):
+            raise ValueError(f"lanelets: one lane's lanelets are not all {width:.2f} m wide")
+        widths.append(width)
+    centres = [float(np.mean([o for o, _, _ in group])) for group in groups]
+    for k in range(len(groups) - 1):
+        gap = centres[k + 1] - centres[k] - 0.5 * (widths[k] + widths[k + 1])
+        if gap > 0.5 * min(widths[k], widths[k + 1]):
+            raise ValueError("lanelets: a lane is missing between the outer ones")
+        if abs(gap) > tolerance:
             raise ValueError("lanelets: centre lines are not whole lane widths apart")
-        if slots.setdefault(round(k), d) != d:
-            raise ValueError(f"lanelets: lane {round(k)} carries both directions")
-    lanes = max(slots) + 1
-    if sorted(slots) != list(range(lanes)):
-        raise ValueError("lanelets: a lane is missing between the outer ones")
-    dirs = [slots[k] for k in range(lanes)]
+    dirs = []
+    for k, group in enumerate(groups):
+        if len({d for _, d, _ in group}) > 1:
+            raise ValueError(f"lanelets: lane {k} carries both directions")
+        dirs.append(group[0][1])
+    lanes = len(groups)
     if dirs[0] < 0:
         raise ValueError(
             "lanelets: oncoming lanes on the right of the road (left-hand traffic) are not "
@@ -132,9 +140,39 @@ def road_of(network: Any, tolerance: float = 0.2) -> tuple[Road, RoadFrame2D]:
         )
     if dirs != sorted(dirs, reverse=True):
         raise ValueError("lanelets: the directions alternate across the road")
-    origin = a + (low - width / 2) * n
-    road = Road(lanes=lanes, lane_width=width, oncoming_lanes=sum(d < 0 for d in dirs))
+    low = min(o for o, _, _ in rows)
+    origin = a + (low - widths[0] / 2) * n
+    nominal = float(np.median([w for _, _, w in rows]))
+    road = Road(
+        lanes=lanes,
+        lane_width=nominal,
+        oncoming_lanes=sum(d < 0 for d in dirs),
+        lane_widths=own_widths(widths),
+    )
     return road, RoadFrame2D((float(origin[0]), float(origin[1])), math.atan2(e[1], e[0]))
+
+
+def own_widths(widths: list[float]) -> tuple[float, ...] | None:
+    """``Road.lane_widths`` of lanes ``widths`` [m] wide: None when they all lie within
+    :data:`SAME_WIDTH` of each other (the road of one lane width)."""
+    if max(widths) - min(widths) <= SAME_WIDTH:
+        return None
+    return tuple(widths)
+
+
+def _lane_groups(
+    rows: list[tuple[float, int, float]], tolerance: float
+) -> list[list[tuple[float, int, float]]]:
+    """``(centre offset, direction, width)`` of lanelets grouped into lanes, right to left:
+    lanelets one after another in a lane have centres within ``tolerance`` [m] of each
+    other."""
+    groups: list[list[tuple[float, int, float]]] = []
+    for row in sorted(rows):
+        if groups and row[0] - groups[-1][0][0] <= tolerance:
+            groups[-1].append(row)
+        else:
+            groups.append([row])
+    return groups
 
 
 @dataclass(frozen=True)
@@ -149,6 +187,34 @@ class CurvedFrame:
         p = np.asarray(position, float)
         z = self.road.to_frenet(np.array([p[0], p[1], float(orientation)]))
         return float(z[0]), float(z[1]), float(z[2])
+
+
+def _vertex_widths(lanelet: Any) -> np.ndarray:
+    """The width of ``lanelet`` at each of its vertices [m].
+
+    :raises ValueError: a width that is not finite or not above :data:`MIN_WIDTH`
+    """
+    left = np.asarray(lanelet.left_vertices, float)
+    w = np.hypot(*(left - np.asarray(lanelet.right_vertices, float)).T)
+    if not np.all(np.isfinite(w)) or w.min() <= MIN_WIDTH:
+        raise ValueError(f"lanelet {lanelet.lanelet_id}: a lane is wider than {MIN_WIDTH} m")
+    return w
+
+
+def _side_width(network: Any, ids: set[int]) -> float:
+    """The width [m] of a lane beside the road made of lanelets ``ids``: the median of their
+    widths at their vertices (such a lane tapers in and out at its ends; the median is its
+    width where it runs beside the road)."""
+    widths = []
+    for i in sorted(ids):
+        lanelet = network.find_lanelet_by_id(i)
+        left = np.asarray(lanelet.left_vertices, float)
+        widths.append(np.hypot(*(left - np.asarray(lanelet.right_vertices, float)).T))
+    every = np.concatenate(widths)
+    every = every[np.isfinite(every) & (every > MIN_WIDTH)]
+    if not every.size:
+        raise ValueError(f"lanelets {sorted(ids)}: a lane is wider than {MIN_WIDTH} m")
+    return round(float(np.median(every)), 4)
 
 
 def _section(network: Any, lanelet: Any) -> list[Any]:
@@ -212,12 +278,13 @@ def curved_road_of(
     """muacp's curved road of the carriageway through the CommonRoad position ``start``
     (module docstring): the same-direction lanes beside the lanelet there, followed along
     their successors and predecessors while every lane goes on; its reference line the
-    right edge of the rightmost lane (resampled every :data:`PATH_STEP` m), its lane width
-    the mean of the lanes' widths. Returns the road, its frame and what was read (the
-    lanelet ids per lane, the widths' range, the road's length).
+    right edge of the rightmost lane (resampled every :data:`PATH_STEP` m), each lane's
+    width the mean of its lanelets' widths (``lane_width`` the mean of the carriageway's).
+    Returns the road, its frame and what was read (the lanelet ids per lane, the widths'
+    range, the road's length).
 
-    :raises ValueError: no lanelet at ``start``, lanes whose widths spread more than
-        ``tolerance`` [m], or a frame the bends fold
+    :raises ValueError: no lanelet at ``start``, a lane whose width varies along the road by
+        more than ``2 * tolerance`` [m], or a frame the bends fold
     """
     found = network.find_lanelet_by_position([np.asarray(start, float)])[0]
     if not found:
@@ -225,32 +292,36 @@ def curved_road_of(
     first = network.find_lanelet_by_id(found[0])
     section = _section(network, first)
     sections = [*_follow(network, section, False)[::-1], section, *_follow(network, section, True)]
-    widths = []
-    for lanes in sections:
-        for lane in lanes:
-            w = np.hypot(*(np.asarray(lane.left_vertices) - np.asarray(lane.right_vertices)).T)
-            if not np.all(np.isfinite(w)) or w.min() <= MIN_WIDTH:
-                raise ValueError(f"lanelet {lane.lanelet_id}: a lane is wider than {MIN_WIDTH} m")
-            widths.append(w)
-    every = np.concatenate(widths)
-    if np.ptp(every) > 2 * tolerance:
-        raise ValueError(
-            f"lanelets: lane widths from {every.min():.2f} to {every.max():.2f} m; muacp's road "
-            f"has one lane width (within +-{tolerance} m)"
-        )
+    per_lane = [
+        np.concatenate([_vertex_widths(lanes[k]) for lanes in sections])
+        for k in range(len(section))
+    ]
+    for k, w in enumerate(per_lane):
+        if np.ptp(w) > 2 * tolerance:
+            ids = [lanes[k].lanelet_id for lanes in sections]
+            raise ValueError(
+                f"lanelets {ids[:4]}{'...' if len(ids) > 4 else ''}: one lane {w.min():.2f} "
+                f"to {w.max():.2f} m wide along the road; a muacp lane keeps its width (within "
+                f"+-{tolerance} m)"
+            )
+    every = np.concatenate(per_lane)
     edge = np.vstack([np.asarray(lanes[0].right_vertices, float) for lanes in sections])
     width = round(float(np.mean(every)), 4)
+    carriageway = [round(float(np.mean(w)), 4) for w in per_lane]
     points = np.round(_decimate(edge, PATH_STEP), 6)
     pairs = tuple((float(x), float(y)) for x, y in points)
     path = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
     taken = {lane.lanelet_id for lanes in sections for lane in lanes}
     ego_s = float(path.line.to_frenet(np.array([*np.asarray(start, float), 0.0]))[0])
-    side = _side_lanes(network, path, len(section), width, SIDE_TOLERANCE * width, taken, ego_s)
+    grid = (float(sum(carriageway)), width)
+    side = _side_lanes(network, path, len(section), grid, SIDE_TOLERANCE * width, taken, ego_s)
+    beside = {slot: _side_width(network, ids) for slot, _, _, ids in side}
     right = sum(1 for slot, *_ in side if slot < 0)
     if right:  # the reference line moves out to the right edge of the lanes beside
         line = path.line
+        shift = sum(w for slot, w in beside.items() if slot < 0)
         arc = np.linspace(0.0, line.length, max(2, math.ceil(line.length / PATH_STEP) + 1))
-        shifted = line.to_world(np.column_stack([arc, np.full_like(arc, -right * width), 0 * arc]))
+        shifted = line.to_world(np.column_stack([arc, np.full_like(arc, -shift), 0 * arc]))
         pairs = tuple((float(x), float(y)) for x, y in np.round(shifted[:, :2], 6))
         path = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
     starts, ends = [], []
@@ -261,17 +332,24 @@ def curved_road_of(
             starts.append(LaneStart(lane=lane, at=round(begin, 3)))
         if end < path.line.length - SIDE_MARGIN:
             ends.append(LaneEnd(lane=lane, at=round(end, 3)))
+    slots = sorted(beside)
+    widths = (
+        [beside[k] for k in slots if k < 0] + carriageway + [beside[k] for k in slots if k >= 0]
+    )
+    own = own_widths(widths)
     road = Road(
         lanes=len(section) + len(side),
-        lane_width=width,
+        lane_width=width if own is not None else round(float(np.mean(widths)), 4),
         path=path,
         lane_starts=tuple(starts),
         lane_ends=tuple(ends),
+        lane_widths=own,
     )
     _refuse_crossings(network, road, taken)
     read = {
         "lanelets": [[lane.lanelet_id for lane in lanes] for lanes in sections],
         "widths": (float(every.min()), float(every.max())),
+        "lane_widths": tuple(widths),
         "length": float(path.line.length),
         "side": [(slot + right, begin, end, sorted(ids)) for slot, begin, end, ids in side],
     }
@@ -282,7 +360,7 @@ def _side_lanes(
     network: Any,
     path: RoadPath,
     lanes: int,
-    width: float,
+    grid: tuple[float, float],
     tolerance: float,
     taken: set[int],
     start: float,
@@ -296,8 +374,10 @@ def _side_lanes(
     from the carriageway while one is found. A lane beside the road is there once: where
     one slot holds several stretches (an off-ramp's lane, later an on-ramp's), the first
     that reaches past ``start`` [m] (the ego's) is taken and the others are no road.
+    ``grid``: the carriageway's width and the width of the slots beside it [m].
     """
     line = path.line
+    span, width = grid
     found: dict[int, list[tuple[np.ndarray, int]]] = {}
     for lanelet in network.lanelets:
         if lanelet.lanelet_id in taken:
@@ -310,8 +390,9 @@ def _side_lanes(
         z = line.to_frenet(np.column_stack([c[:-1], np.arctan2(d[:, 1], d[:, 0])]))
         along = np.abs(np.remainder(z[:, 2] + np.pi, 2 * np.pi) - np.pi) < SIDE_ANGLE
         along &= (z[:, 0] >= 0.0) & (z[:, 0] <= line.length)
-        slot = np.floor(z[:, 1] / width).astype(int)
-        near = np.abs(z[:, 1] - (slot + 0.5) * width) <= tolerance
+        d = np.where(z[:, 1] > span, z[:, 1] - span + lanes * width, z[:, 1])  # on the grid
+        slot = np.floor(d / width).astype(int)
+        near = np.abs(d - (slot + 0.5) * width) <= tolerance
         outside = (slot < 0) | (slot >= lanes)
         for k in np.unique(slot[along & near & outside]):
             pick = along & near & (slot == k)

@@ -102,7 +102,8 @@ def normalized_action(value: float, low: float, high: float) -> float:
 
 
 def road_network(road: Road, x_min: float, x_max: float, speed_limit: float) -> RoadNetwork:
-    """highway-env lanes for muacp's road: lane ``i`` centred at ``(i + 1/2) w``.
+    """highway-env lanes for muacp's road: lane ``i`` centred at ``road.lane_centre(i)``,
+    as wide as ``road.width_of(i)`` (a highway-env lane has its own width).
 
     Lanes in ``+x`` are edge ``("a", "b")`` with highway-env lane id = muacp lane index;
     oncoming lanes run ``x_max -> x_min`` on edge ``("b", "a")``. Outer edges and the
@@ -115,12 +116,14 @@ def road_network(road: Road, x_min: float, x_max: float, speed_limit: float) -> 
     for k, i in enumerate(forward):
         y = road.lane_centre(i)
         lines = (c if k == 0 else s, c if k == len(forward) - 1 else n)
-        lane = StraightLane([x_min, y], [x_max, y], road.lane_width, lines, speed_limit=speed_limit)
+        w = road.width_of(i)
+        lane = StraightLane([x_min, y], [x_max, y], w, lines, speed_limit=speed_limit)
         net.add_lane("a", "b", lane)
     for k, i in enumerate(reversed(oncoming)):  # lateral axis points to -y on these lanes
         y = road.lane_centre(i)
         lines = (c if k == 0 else s, c if k == len(oncoming) - 1 else n)
-        lane = StraightLane([x_max, y], [x_min, y], road.lane_width, lines, speed_limit=speed_limit)
+        w = road.width_of(i)
+        lane = StraightLane([x_max, y], [x_min, y], w, lines, speed_limit=speed_limit)
         net.add_lane("b", "a", lane)
     return net
 

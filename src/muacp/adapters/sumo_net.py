@@ -88,6 +88,10 @@ def netgenerate_args(
     [m] with speed limit ``speed`` [m/s], written to ``output``."""
     if not x_end > x_start:
         raise ValueError(f"x_end: must be above x_start ({x_start}), got {x_end}")
+    if not road.uniform:
+        raise ValueError(
+            "road.lane_widths: the generated SUMO road has lanes of one width (road.lane_width)"
+        )
     forward = road.lanes - road.oncoming_lanes
     args = [
         "--grid",

@@ -25,11 +25,13 @@ from muacp.models.road import Road
 
 
 def same_road(a: Road, b: Road, tolerance: float = 0.1) -> bool:
-    """``a`` and ``b`` are one road: lanes, starts, ends and width alike, reference lines within
+    """``a`` and ``b`` are one road: lanes, starts, ends and widths alike, reference lines within
     ``tolerance`` [m] of each other every metre along ``b``'s."""
     if a.lanes != b.lanes or a.oncoming_lanes != b.oncoming_lanes or a.line is None:
         return False
-    if b.line is None or abs(a.lane_width - b.lane_width) > 1e-3:
+    if b.line is None:
+        return False
+    if any(abs(a.width_of(k) - b.width_of(k)) > 1e-3 for k in range(a.lanes)):
         return False
     for marks_a, marks_b in ((a.lane_ends, b.lane_ends), (a.lane_starts, b.lane_starts)):
         ends_a = sorted((e.lane, e.at) for e in marks_a)

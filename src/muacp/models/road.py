@@ -1,7 +1,9 @@
 """Multi-lane roads, one-way or two-way, straight or along a curved reference line (SPEC 1, 8).
 
-Lanes are numbered ``0 .. lanes-1`` from the bottom (``y = 0``) up; lane ``i`` has its
-centre at ``y = (i + 1/2) w`` for lane width ``w``. The top ``oncoming_lanes`` lanes carry
+Lanes are numbered ``0 .. lanes-1`` from the bottom (``y = 0``) up. Lane ``i`` has width
+``w_i`` (every lane ``w`` unless the road lists ``lane_widths``); its edges are
+``e_i = w_0 + ... + w_{i-1}`` and ``e_{i+1}``, its centre ``(e_i + e_{i+1}) / 2``, which is
+``(i + 1/2) w`` on a road of one width. The top ``oncoming_lanes`` lanes carry
 traffic in ``-x`` (heading ``pi``); the others carry traffic in ``+x``. Between the two
 directions lies a solid centre line that no vehicle may cross. The part of the road a
 vehicle may use is the carriageway of its direction; the MPC receives it as bounds on the
@@ -59,7 +61,8 @@ class Road:
     """A straight road along ``x``.
 
     :param lanes: total number of lanes (both directions), 1 to 16 [-]
-    :param lane_width: width of every lane, in [1, 10] [m]
+    :param lane_width: width of every lane, in [1, 10] [m]; unused when ``lane_widths`` is
+        given
     :param oncoming_lanes: lanes at the top that carry traffic in ``-x`` [-]
     :param path: the reference line (the right edge of lane 0) of a curved road; None: the
         straight road along ``x``
@@ -70,6 +73,8 @@ class Road:
         lane's direction); before its start a lane is no road, as past an end: a vehicle
         there departs from the road, no one starts there, and human drivers never change
         into it there
+    :param lane_widths: the width of each lane, bottom to top, one per lane, each in [1, 10]
+        [m], constant along the road; None: every lane is ``lane_width``
     """
 
     lanes: int = 3
@@ -78,6 +83,7 @@ class Road:
     path: RoadPath | None = None
     lane_ends: tuple[LaneEnd, ...] = ()
     lane_starts: tuple[LaneStart, ...] = ()
+    lane_widths: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if (
@@ -89,6 +95,14 @@ class Road:
                 f"lanes: must be an integer in [1, {MAX_LANES}], got {short_repr(self.lanes)}"
             )
         in_range("lane_width", self.lane_width, 1.0, 10.0, "[m]")
+        if self.lane_widths is not None:
+            if not isinstance(self.lane_widths, tuple) or len(self.lane_widths) != self.lanes:
+                raise ValueError(
+                    f"lane_widths: must list one width per lane ({self.lanes}), got "
+                    f"{short_repr(self.lane_widths)}"
+                )
+            for k, w in enumerate(self.lane_widths):
+                in_range(f"lane_widths[{k}]", w, 1.0, 10.0, "[m]")
         if (
             not isinstance(self.oncoming_lanes, int)
             or isinstance(self.oncoming_lanes, bool)
@@ -188,9 +202,34 @@ class Road:
         return self.path.line.to_frenet(states)
 
     @property
+    def uniform(self) -> bool:
+        """True when every lane is ``lane_width`` wide (no ``lane_widths``)."""
+        return self.lane_widths is None
+
+    def width_of(self, lane: int) -> float:
+        """Width of ``lane`` [m]."""
+        self.check_lane(lane)
+        return self.lane_width if self.lane_widths is None else float(self.lane_widths[lane])
+
+    def lane_edges(self) -> np.ndarray:
+        """``y`` of the ``lanes + 1`` lane boundaries, bottom (0) to top (``width``) [m]:
+        lane ``i`` lies between entries ``i`` and ``i + 1``."""
+        if self.lane_widths is None:
+            return np.arange(self.lanes + 1) * self.lane_width
+        return np.array([self.edge(k) for k in range(self.lanes + 1)])
+
+    def edge(self, k: int) -> float:
+        """``y`` of lane boundary ``k`` in ``0 .. lanes`` (the lower edge of lane ``k``) [m]."""
+        if self.lane_widths is None:
+            return k * self.lane_width
+        return float(math.fsum(self.lane_widths[:k]))
+
+    @property
     def width(self) -> float:
         """Total width of the road [m]."""
-        return self.lanes * self.lane_width
+        if self.lane_widths is None:
+            return self.lanes * self.lane_width
+        return self.edge(self.lanes)
 
     @property
     def two_way(self) -> bool:
@@ -202,16 +241,20 @@ class Road:
         """``y`` of the solid centre line [m], or None on a one-way road."""
         if not self.two_way:
             return None
-        return (self.lanes - self.oncoming_lanes) * self.lane_width
+        return self.edge(self.lanes - self.oncoming_lanes)
 
     def lane_centre(self, lane: int) -> float:
         """``y`` of the centre of ``lane`` [m]."""
         self.check_lane(lane)
-        return (lane + 0.5) * self.lane_width
+        if self.lane_widths is None:
+            return (lane + 0.5) * self.lane_width
+        return self.edge(lane) + 0.5 * self.lane_widths[lane]
 
     def lane_centres(self) -> np.ndarray:
         """Centres of all lanes, bottom to top [m]."""
-        return (np.arange(self.lanes) + 0.5) * self.lane_width
+        if self.lane_widths is None:
+            return (np.arange(self.lanes) + 0.5) * self.lane_width
+        return np.array([self.lane_centre(k) for k in range(self.lanes)])
 
     def check_lane(self, lane: int, field: str = "lane") -> None:
         """Raise ``ValueError`` naming ``field`` when ``lane`` is not on this road."""
@@ -231,10 +274,22 @@ class Road:
 
     def carriageway(self, direction: int) -> tuple[float, float]:
         """``(y_low, y_high)`` [m] of the part of the road that carries ``direction``."""
+        middle = self.edge(self.lanes - self.oncoming_lanes)
         if direction > 0:
-            return 0.0, (self.lanes - self.oncoming_lanes) * self.lane_width
-        return (self.lanes - self.oncoming_lanes) * self.lane_width, self.width
+            return 0.0, middle
+        return middle, self.width
 
     def lane_of(self, y: float) -> int:
-        """Index of the lane that contains lateral position ``y`` (clipped to the road)."""
-        return int(np.clip(math.floor(y / self.lane_width), 0, self.lanes - 1))
+        """Index of the lane that contains lateral position ``y`` (clipped to the road); a
+        ``y`` on a boundary belongs to the lane above it."""
+        if self.lane_widths is None:
+            return int(np.clip(math.floor(y / self.lane_width), 0, self.lanes - 1))
+        return int(self.lanes_of(np.asarray(y, dtype=float)))
+
+    def lanes_of(self, y: np.ndarray) -> np.ndarray:
+        """:meth:`lane_of` of every entry of ``y`` (an integer array of its shape)."""
+        y = np.asarray(y, dtype=float)
+        if self.lane_widths is None:
+            return np.clip(np.floor(y / self.lane_width), 0, self.lanes - 1).astype(int)
+        inner = self.lane_edges()[1:-1]
+        return np.searchsorted(inner, y, side="right").astype(int)

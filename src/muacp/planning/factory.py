@@ -51,7 +51,7 @@ def vehicle_tasks(scenario: Scenario) -> dict[str, VehicleTask]:
             cruise_speed=leader.speed if leader.speed is not None else leader.v,
             geometry=spec.geometry,
             cooperative=cooperative,
-            lane_width=road.lane_width,
+            lane_width=road.width_of(scenario.target_lane(spec)),
             fleet=tuple(fleet),
         )
     return tasks

@@ -66,10 +66,10 @@ def closure_neighbours(
         return nbrs
     horizon = nbrs.predictions.shape[1] if nbrs.predictions.ndim == 3 else 1
     dets, preds = [], []
-    width = road.lane_width - 2 * CLOSURE_INSET
     for lane, state in closure_states(road):
         if road.direction(lane) != direction:
             continue
+        width = road.width_of(lane) - 2 * CLOSURE_INSET
         ahead = direction * (road.end_of(lane) - float(ego[0]))
         if not -CLOSURE_LENGTH < ahead <= reach:
             continue

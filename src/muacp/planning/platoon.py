@@ -376,8 +376,8 @@ class PlatoonRole:
 
     def _lane_band(self, lane: int) -> tuple[float, float]:
         """Global ``(y_low, y_high)`` of a lane [m]."""
-        w = self.road.lane_width
-        return lane * w, (lane + 1) * w
+        edges = self.road.lane_edges()
+        return float(edges[lane]), float(edges[lane + 1])
 
     # -- 4. corridor ---------------------------------------------------------------------------
     def corridor(self, z0: np.ndarray, goal: int) -> Corridor:

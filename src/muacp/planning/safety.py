@@ -289,10 +289,11 @@ class SafetyLayer:
     ) -> tuple[np.ndarray, np.ndarray]:
         """The backup plan in the lane the ego is in, behind the nearest vehicle ahead in
         that lane."""
-        lane_w = self.road.lane_width
         global_y = to_global(z0, self.direction)[1]
+        lane = self.road.lane_of(global_y)
+        lane_w = self.road.width_of(lane)
         lane_y = to_local(
-            np.array([0.0, self.road.lane_centre(self.road.lane_of(global_y)), 0.0, 0.0]),
+            np.array([0.0, self.road.lane_centre(lane), 0.0, 0.0]),
             self.direction,
         )[1]
         leader = None

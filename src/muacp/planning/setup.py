@@ -32,7 +32,7 @@ class VehicleTask:
     :param cruise_speed: the LV's cruise speed [m/s]
     :param geometry: the ego's geometry
     :param cooperative: ids of every vehicle of the scenario's fleets (the rest is traffic)
-    :param lane_width: width of a lane [m]
+    :param lane_width: width of the target lane [m]
     :param fleet: the FVs of its fleet in their nominal slot order (front first)
     """
 

@@ -122,11 +122,12 @@ class Scene:
         heading = np.array([road.heading(k) for k in lanes])
         direction = np.array([road.direction(k) for k in lanes], dtype=float)
         centre = np.array([road.lane_centre(k) for k in lanes])
+        lane_width = np.array([road.width_of(k) for k in lanes])[None, :]  # (1, L)
         rel = z[:, 2:3] - heading[None, :]  # (B, L)
         extent = 0.5 * (
             width[:, None] * np.abs(np.cos(rel)) + self.length[:, None] * np.abs(np.sin(rel))
         )
-        reach = 0.5 * road.lane_width + extent - LANE_INTRUSION
+        reach = 0.5 * lane_width + extent - LANE_INTRUSION
         self.occupied = np.abs(z[:, 1:2] - centre[None, :]) < reach  # (B, L)
         self.along = direction[None, :] * z[:, 0:1]  # (B, L)
         self.speed = z[:, 3:4] * np.cos(rel)  # (B, L)
@@ -142,12 +143,10 @@ class Scene:
             ahead: self._nearest_of(occupying & (ds > 0.0) & other, ds - bumper)
             for ahead, ds in ((True, self.ds), (False, -self.ds))
         }
-        # bodies beside a lane (not in it, within 1.5 lane widths) moving towards it
+        # bodies beside a lane (not in it, within 1.5 of its widths) moving towards it
         offset = self.y[:, None] - centre[None, :]  # (B, L)
         towards = -np.sign(offset) * self.lateral  # lateral speed towards the lane
-        beside = (
-            ~self.occupied & (np.abs(offset) <= 1.5 * road.lane_width) & (towards > INTENT_SPEED)
-        )
+        beside = ~self.occupied & (np.abs(offset) <= 1.5 * lane_width) & (towards > INTENT_SPEED)
         self.merging = beside.T[:, None, :] & (self.ds > 0.0) & other  # (L, B, B)
         self._any_merging = self.merging.any(axis=2).tolist()  # (L, B)
 
@@ -175,7 +174,7 @@ class Scene:
 
     def merging_ahead(self, i: int, lane: int) -> np.ndarray:
         """Indices of the vehicles ahead of vehicle ``i`` (along ``lane``) that are beside
-        ``lane``, within 1.5 lane widths of its centre, and move towards it faster than
+        ``lane``, within 1.5 of its widths of its centre, and move towards it faster than
         :data:`INTENT_SPEED`."""
         if not self._any_merging[lane][i]:
             return np.zeros(0, int)
@@ -220,7 +219,7 @@ class HumanTraffic:
             for i, d in self.drivers.items()
         ]
         for lane, state in closure_states(self.road):  # a lane's end: a car that never moves
-            width = self.road.lane_width - 2 * CLOSURE_INSET
+            width = self.road.width_of(lane) - 2 * CLOSURE_INSET
             bodies.append(_Body(f"lane_end:{lane}", state, CLOSURE_LENGTH, width))
         scene = Scene(self.road, bodies)
         commands = {i: self._command(d, scene, time) for i, d in self.drivers.items()}

@@ -39,8 +39,7 @@ from muacp.visualization.palette import colours as _colours  # noqa: E402
 def draw_road(ax: plt.Axes, road: Road, x_min: float, x_max: float) -> None:
     """Road surface, dashed lane lines, solid edges and the solid centre line."""
     ax.add_patch(plt.Rectangle((x_min, 0.0), x_max - x_min, road.width, color="0.88", zorder=0))
-    for i in range(1, road.lanes):
-        y = i * road.lane_width
+    for y in road.lane_edges()[1:-1]:
         if road.centre_line is not None and np.isclose(y, road.centre_line):
             ax.plot([x_min, x_max], [y, y], color="goldenrod", lw=2.0, zorder=1)
         else:
@@ -50,10 +49,8 @@ def draw_road(ax: plt.Axes, road: Road, x_min: float, x_max: float) -> None:
     for lane, x_low, x_high in road.closed_spans():  # no road before a start, past an end
         lo, hi = max(x_low, x_min), min(x_high, x_max)
         if hi > lo:
-            y0 = lane * road.lane_width
-            ax.add_patch(
-                plt.Rectangle((lo, y0), hi - lo, road.lane_width, fc="0.35", hatch="//", zorder=1)
-            )
+            y0, width = road.edge(lane), road.width_of(lane)
+            ax.add_patch(plt.Rectangle((lo, y0), hi - lo, width, fc="0.35", hatch="//", zorder=1))
 
 
 def draw_curved_road(ax: plt.Axes, road: Road, s_min: float, s_max: float) -> None:
@@ -66,8 +63,7 @@ def draw_curved_road(ax: plt.Axes, road: Road, s_min: float, s_max: float) -> No
 
     outline = np.vstack([edge(0.0), edge(road.width)[::-1]])
     ax.add_patch(PolygonPatch(outline, closed=True, color="0.88", zorder=0))
-    for i in range(1, road.lanes):
-        y = i * road.lane_width
+    for y in road.lane_edges()[1:-1]:
         line = edge(y)
         if road.centre_line is not None and np.isclose(y, road.centre_line):
             ax.plot(*line.T, color="goldenrod", lw=2.0, zorder=1)
@@ -78,7 +74,7 @@ def draw_curved_road(ax: plt.Axes, road: Road, s_min: float, s_max: float) -> No
     for lane, x_low, x_high in road.closed_spans():  # no road before a start, past an end
         part = s[(s >= x_low) & (s <= x_high)]
         if len(part) > 1:
-            lo, hi = lane * road.lane_width, (lane + 1) * road.lane_width
+            lo, hi = road.edge(lane), road.edge(lane + 1)
             inner = np.column_stack([part, np.full_like(part, lo), np.zeros_like(part)])
             outer = np.column_stack([part[::-1], np.full_like(part, hi), np.zeros_like(part)])
             box = road.to_world(np.vstack([inner, outer]))[:, :2]
@@ -409,7 +405,7 @@ def plot_comparison(episodes: list[Episode], path: Path) -> None:
             axes[0, 1].plot(t_z, states[:, k, 3], **kw)
             axes[1, 0].plot(t_z, heading, **kw)
             axes[1, 1].plot(t_u, controls[:, k, 1], **kw)
-    for y in np.arange(1, sc.road.lanes) * sc.road.lane_width:
+    for y in sc.road.lane_edges()[1:-1]:
         axes[0, 0].axhline(y, color="0.6", ls=(0, (6, 6)), lw=0.8)
     labels = [
         ("x [m]", "y [m]"),

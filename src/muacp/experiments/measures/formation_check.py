@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from muacp.config import Scenario, formation_slots
+from muacp.models.road import Road
 from muacp.planning.formation import Acceptance
 
 FAILURE_REASONS = (
@@ -242,7 +243,7 @@ def merge_shortfalls(
     sizes: np.ndarray,
     waiters: Sequence[tuple[int, int, int]],
     ranks: Mapping[int, int],
-    road: tuple[float, int],
+    road: Road,
     rule: tuple[Acceptance, float],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per waiting FV and step: lanes still to cross, shortfall [m] and who blocks it.
@@ -251,28 +252,30 @@ def merge_shortfalls(
     :param sizes: ``(V, 2)`` lengths and widths [m]
     :param waiters: ``(vehicle index, target lane, direction)`` of each FV
     :param ranks: slot of every vehicle of the waiters' fleet by index (0 its LV)
-    :param road: ``(lane width [m], lanes)``
+    :param road: the road (its lane grid)
     :param rule: the acceptance rule and the margin ``d_min`` [m]
     :returns: ``lanes (T+1, W)`` (int), ``shortfall (T+1, W)`` [m] and ``blocked
         (T+1, W, V)`` (bool), for the waiters in order
     """
     acceptance, margin = rule
-    lane_width, lane_count = road
+    edges = road.lane_edges()
+    widths = np.array([road.width_of(k) for k in range(road.lanes)])
     steps, count = states.shape[:2]
     lanes = np.zeros((steps, len(waiters)), dtype=int)
     shortfall = np.zeros((steps, len(waiters)))
     blocked = np.zeros((steps, len(waiters), count), dtype=bool)
     for w, (i, target, direction) in enumerate(waiters):
         x, y, v = states[:, i, 0] * direction, states[:, i, 1], states[:, i, 3]
-        lane = np.clip(np.floor(y / lane_width), 0, lane_count - 1).astype(int)
+        lane = road.lanes_of(y)
         lanes[:, w] = np.abs(target - lane)
-        lo = (lane + np.sign(target - lane)) * lane_width
+        near = lane + np.sign(target - lane)  # the next lane towards the target
+        lo, width = edges[near], widths[near]
         for j in range(count):
             if j == i:
                 continue
             xj, yj, vj = states[:, j, 0] * direction, states[:, j, 1], states[:, j, 3]
             half = 0.5 * sizes[j, 1]
-            inside = (yj + half > lo) & (yj - half < lo + lane_width)
+            inside = (yj + half > lo) & (yj - half < lo + width)
             # of the fleet: on the side its slot says; else on the side it is on
             ahead = np.full(steps, ranks[j] < ranks[i]) if j in ranks else xj >= x
             sep = np.where(ahead, xj - x, x - xj) - 0.5 * (sizes[i, 0] + sizes[j, 0])
@@ -338,9 +341,7 @@ def deadlock_of(
     for end in fleet_ends(sc, broadcast):
         ranks = {k: r for r, k in enumerate(end.order)}
         waiters = [(k, sc.target_lane(sc.vehicles[k]), end.direction) for k in end.order[1:]]
-        lanes, shortfall, blocked = merge_shortfalls(
-            states, sizes, waiters, ranks, (sc.road.lane_width, sc.road.lanes), rule
-        )
+        lanes, shortfall, blocked = merge_shortfalls(states, sizes, waiters, ranks, sc.road, rule)
         lane_rows.append(lanes)
         short_rows.append(shortfall)
         fvs += [(k, blocked[-1, w]) for w, (k, _, _) in enumerate(waiters)]

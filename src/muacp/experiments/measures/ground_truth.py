@@ -98,8 +98,8 @@ def road_departures(episode: Episode) -> int:
         for lane, x_low, x_high in road.closed_spans():
             xs = pts[..., 0]
             beyond = (xs > x_low + ROAD_TOLERANCE) & (xs < x_high - ROAD_TOLERANCE)
-            inside = (ys > lane * road.lane_width + ROAD_TOLERANCE) & (
-                ys < (lane + 1) * road.lane_width - ROAD_TOLERANCE
+            inside = (ys > road.edge(lane) + ROAD_TOLERANCE) & (
+                ys < road.edge(lane + 1) - ROAD_TOLERANCE
             )
             off |= np.any(beyond & inside, axis=1)
         count += int(np.sum(off))

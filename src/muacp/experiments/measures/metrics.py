@@ -8,9 +8,9 @@
 * line crossings: steps at which a corner of a vehicle lies beyond the solid centre line,
   on the other direction's side;
 * road departures: vehicle-steps at which a corner of a vehicle lies more than
-  ``ROAD_TOLERANCE`` beyond the road's outer edges (``y = 0`` and
-  ``y = lanes * lane_width``: off the paved road; the planner's road rows keep the corners
-  on it, conservatively);
+  ``ROAD_TOLERANCE`` beyond the road's outer edges (``y = 0`` and ``y = road.width``, the
+  sum of the lane widths: off the paved road; the planner's road rows keep the corners on
+  it, conservatively);
 * in target lane: centre within 0.5 m of the target lane centre and heading within 0.05 rad
   of the lane direction; formation time: the first time all vehicles are in their target
   lanes [s]; per vehicle, ``reached_time``: its first time in its target lane [s];

@@ -19,8 +19,8 @@ def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
     """What :func:`make_plant` would refuse, checked without building the plant (an
     experiment checks every grid point before it runs one): an unknown simulator,
     human-driven vehicles, a traffic density or a curved road outside the 2D simulator,
-    highway-env or SUMO missing or a step highway-env cannot take (``1/dt`` must be an
-    integer number of Hz).
+    highway-env or SUMO missing, a step highway-env cannot take (``1/dt`` must be an
+    integer number of Hz) or lanes of their own widths on a generated SUMO road.
 
     :raises ValueError: naming the field or option
     """
@@ -53,6 +53,11 @@ def check_simulator(scenario: Scenario, sim: str = "2d") -> None:
                     "takes relative files from the scenario's folder; elsewhere give them "
                     "absolute)"
                 )
+    if sim == "sumo" and not network and not scenario.road.uniform:
+        raise ValueError(
+            "road.lane_widths: the SUMO road generated from the scenario has lanes of one "
+            "width (road.lane_width); lanes of their own widths run on a SUMO network (sumo.net)"
+        )
     if sim != "2d" and scenario.road.curved and not network:
         raise ValueError(
             f"road.path: a curved road runs only in the 2D simulator (--sim 2d), not in {sim}"
