@@ -18,12 +18,13 @@ the next every lane follows its connections:
 * the road ends where no lane goes on, at a dead end, or where the edges loop.
 
 The reference line is the right edge of lane 0: the centre line of the rightmost lane on
-each edge, moved to the right by ``(i + 1/2) w`` (lane ``i``, lane width ``w``, offset with
-mitred corners as SUMO lays its lanes), through the lanes' own vertices and points at most
-:data:`PATH_STEP` apart on long segments, joined across junctions by a straight chord, and
-smoothed by :data:`PATH_SMOOTHING`. The
-lane width is the mean of the lanes' widths, which must lie within ``2 * tolerance`` of
-each other.
+each edge, moved to the right by the road's centre of that lane (``(i + 1/2) w`` for lane
+``i`` on a road of one lane width ``w``; offset with mitred corners as SUMO lays its lanes),
+through the lanes' own vertices and points at most :data:`PATH_STEP` apart on long
+segments, joined across junctions by a straight chord, and smoothed by
+:data:`PATH_SMOOTHING`. Each lane's width is the mean of its widths on the edges it runs
+along, which must lie within ``2 * tolerance`` of each other; lanes whose widths agree
+within :data:`SAME_WIDTH` make a road of one lane width, their mean.
 
 Refused, with one line naming the edge or junction: a file sumolib cannot read, an unknown
 or internal edge, a left-hand network, a junction along the road with traffic lights or
@@ -69,6 +70,9 @@ MAX_EDGES = 1000
 """Most edges of one road [-]."""
 VEHICLE_CLASS = "passenger"
 """The SUMO vehicle class a lane must allow to be a lane of the road."""
+SAME_WIDTH = 1e-3
+"""Lanes whose widths all lie within this of each other are read as lanes of one width
+(``Road.lane_width``, no ``lane_widths``) [m]."""
 
 
 @dataclass(frozen=True)
@@ -98,10 +102,13 @@ class NetworkRoad:
         """What was read, for a scenario's ``description``."""
         ends = ", ".join(f"lane {e.lane} ends at {e.at:.0f} m" for e in self.road.lane_ends)
         low, high = self.widths
+        road = self.road
+        each = "/".join(f"{road.width_of(k):.2f}" for k in range(road.lanes))
         return (
-            f"road of SUMO edges {' '.join(self.edges)}: {self.road.lanes} lanes, "
+            f"road of SUMO edges {' '.join(self.edges)}: {road.lanes} lanes, "
             f"{self.length:.0f} m, lane widths {low:.2f}-{high:.2f} m read as "
-            f"{self.road.lane_width:.2f} m" + (f"; {ends}" if ends else "")
+            + (f"{road.lane_width:.2f} m" if road.uniform else f"{each} m")
+            + (f"; {ends}" if ends else "")
         )
 
     def sumo_lane(self, lane: int, s: float) -> tuple[str, int] | None:
@@ -252,13 +259,14 @@ def _densify(points: np.ndarray, step: float) -> np.ndarray:
     return np.vstack(out)
 
 
-def _reference_points(edges: list[Any], maps: list[dict[int, int]], width: float) -> np.ndarray:
-    """The right edge of road lane 0 along every edge (module docstring)."""
+def _reference_points(edges: list[Any], maps: list[dict[int, int]], grid: Road) -> np.ndarray:
+    """The right edge of road lane 0 along every edge (module docstring); ``grid``: the
+    road's lanes (their centres)."""
     parts = []
     for edge, mapping in zip(edges, maps, strict=True):
         lane = min(mapping)
         shape = np.asarray(edge.getLanes()[mapping[lane]].getShape(), float)
-        parts.append(offset_right(shape, (lane + 0.5) * width))
+        parts.append(offset_right(shape, grid.lane_centre(lane)))
     points = _densify(np.vstack(parts), PATH_STEP)
     keep = np.concatenate([[True], np.hypot(*np.diff(points, axis=0).T) > 1e-3])
     return points[keep]
@@ -298,7 +306,7 @@ def _check_junctions(edges: list[Any]) -> None:
 def network_road(path: Path | str, edge: str, tolerance: float = 0.3) -> NetworkRoad:
     """The road of edge ``edge`` of the SUMO network ``path`` (module docstring).
 
-    :param tolerance: half the spread of lane widths allowed [m]
+    :param tolerance: half the spread of one lane's widths along the road allowed [m]
     :raises ValueError: one line naming the file, edge or junction
     """
     net = read_network(path)
@@ -314,18 +322,29 @@ def network_road(path: Path | str, edge: str, tolerance: float = 0.3) -> Network
         raise ValueError(f"sumo.edge: {edge!r} is inside a junction; name a road edge")
     edges, maps = _road_edges(start)
     _check_junctions(edges)
-    widths = [edges[k].getLanes()[i].getWidth() for k, m in enumerate(maps) for i in m.values()]
+    lanes = 1 + max(max(m) for m in maps)
+    per_lane: list[list[float]] = [[] for _ in range(lanes)]
+    for k, m in enumerate(maps):
+        for lane, i in m.items():
+            per_lane[lane].append(float(edges[k].getLanes()[i].getWidth()))
+    for lane, w in enumerate(per_lane):
+        if max(w) - min(w) > 2 * tolerance:
+            raise ValueError(
+                f"edge {edge}: lane {lane} from {min(w):.2f} to {max(w):.2f} m wide along the "
+                f"road; a muacp lane keeps its width (within +-{tolerance} m)"
+            )
+    widths = [w for lane in per_lane for w in lane]
     low, high = float(min(widths)), float(max(widths))
-    if high - low > 2 * tolerance:
-        raise ValueError(
-            f"edge {edge}: lane widths from {low:.2f} to {high:.2f} m along the road; muacp's "
-            f"road has one lane width (within +-{tolerance} m)"
-        )
     width = round(float(np.mean(widths)), 4)
-    points = np.round(_reference_points(edges, maps, width), 6)
+    means = [round(float(np.mean(w)), 4) for w in per_lane]
+    own = None if max(means) - min(means) <= SAME_WIDTH else tuple(means)
+    try:
+        grid = Road(lanes=lanes, lane_width=width, lane_widths=own)
+    except ValueError as exc:
+        raise ValueError(f"edge {edge}: {exc}") from None
+    points = np.round(_reference_points(edges, maps, grid), 6)
     pairs = tuple((float(x), float(y)) for x, y in points)
     path_ = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
-    lanes = 1 + max(max(m) for m in maps)
     line = path_.line
     ends, starts, begins = [], [], []
     for k, e in enumerate(edges):
@@ -347,6 +366,7 @@ def network_road(path: Path | str, edge: str, tolerance: float = 0.3) -> Network
             path=path_,
             lane_ends=tuple(ends),
             lane_starts=tuple(begins),
+            lane_widths=own,
         )
     except ValueError as exc:
         raise ValueError(f"edge {edge}: {exc}") from None
