@@ -96,6 +96,19 @@ def test_lanelets_follow_the_road_both_directions():
     assert lanes[0].line_marking_right_vertices == LineMarking.SOLID  # the outer edge
 
 
+def test_lanelets_have_each_lanes_own_width():
+    pytest.importorskip("commonroad")
+    from muacp.adapters.commonroad import LANELET_ID0, lanelet_network
+
+    road = Road(lanes=4, lane_widths=(3.0, 3.5, 4.0, 3.25), oncoming_lanes=1)
+    net = lanelet_network(road, -10.0, 95.0)
+    for i, (low, high) in enumerate([(0.0, 3.0), (3.0, 6.5), (6.5, 10.5), (10.5, 13.75)]):
+        lanelet = net.find_lanelet_by_id(LANELET_ID0 + i)
+        bounds = np.vstack([lanelet.left_vertices, lanelet.right_vertices])[:, 1]
+        assert sorted(set(np.round(bounds, 9))) == pytest.approx([low, high])
+        assert np.allclose(lanelet.center_vertices[:, 1], (low + high) / 2)
+
+
 def test_ks_track_reproduces_the_yaw_rate_of_the_bicycle():
     from muacp.adapters.commonroad import KS_LF, KS_LR, ks_track
     from muacp.models.vehicle import VehicleGeometry, exact_step
@@ -275,6 +288,38 @@ def test_import_reads_a_split_two_way_road(tmp_path):
     road, frame = road_of(cr.lanelet_network)
     assert road == Road(lanes=3, lane_width=3.6, oncoming_lanes=1)
     assert frame.to_muacp((10.0, 5.4), 0.0)[:2] == pytest.approx((10.0, 5.4))
+
+
+def test_import_reads_each_lanes_own_width_on_a_straight_road(tmp_path):
+    """Lanes 3.0, 3.5 and 4.0 m wide (lane 1 split in two lanelets): each its own width,
+    the frame at the right edge of lane 0; a lane missing or a lane whose lanelets differ
+    in width is refused."""
+    pytest.importorskip("commonroad")
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    from muacp.adapters.commonroad_import import road_of
+
+    def read(parts, name):
+        path = tmp_path / f"{name}.xml"
+        _write_commonroad(path, parts)
+        return CommonRoadFileReader(str(path)).open()[0].lanelet_network
+
+    parts = [
+        _lanelet(1, 0.0, 3.0, [0, 120]),
+        _lanelet(2, 3.0, 3.5, [0, 50]),
+        _lanelet(3, 3.0, 3.5, [50, 120]),
+        _lanelet(4, 6.5, 4.0, [0, 120]),
+    ]
+    road, frame = road_of(read(parts, "widths"))
+    assert road.lanes == 3 and road.lane_widths == pytest.approx((3.0, 3.5, 4.0))
+    assert road.lane_centres() == pytest.approx([1.5, 4.75, 8.5])
+    assert frame.to_muacp((10.0, 8.5), 0.0)[:2] == pytest.approx((10.0, 8.5))
+    missing = [parts[0], _lanelet(4, 7.0, 4.0, [0, 120])]  # a 4 m gap beside lane 0
+    with pytest.raises(ValueError, match="a lane is missing between the outer ones"):
+        road_of(read(missing, "missing"))
+    uneven = [*parts[:2], _lanelet(3, 2.75, 4.0, [50, 120]), parts[3]]  # one centre line
+    with pytest.raises(ValueError, match="lanelets: one lane's lanelets are not all"):
+        road_of(read(uneven, "uneven"))
 
 
 # -- criticality ---------------------------------------------------------------------------

@@ -244,3 +244,54 @@ def test_the_on_ramp_benchmark_reaches_its_goal_and_passes_the_checkers(tmp_path
     assert main([*args, "--set", "solver.deadline=null"]) == 0
     block = json.loads((out / "result.json").read_text())["commonroad"]
     assert block["feasible"] and block["collision_free"] and block["goal_reached"]
+
+
+def test_us101_lanes_take_their_lanelets_mean_widths_and_centres():
+    """US-101's lanes are 3.3 to 3.8 m wide: each muacp lane has the mean width of its
+    lanelets' vertices (the auxiliary lane beside the road their median), computed here from
+    commonroad-io, and its centre runs on its lanelets' centre line."""
+    import shapely
+
+    from muacp.adapters.commonroad_import import scenario_from_commonroad
+
+    cr, problems = _read(US101)
+    net = cr.lanelet_network
+    start = next(iter(problems.planning_problem_dict.values())).initial_state.position
+    lanelet = net.find_lanelet_by_id(net.find_lanelet_by_position([start])[0][0])
+    while lanelet.adj_right is not None and lanelet.adj_right_same_direction:
+        lanelet = net.find_lanelet_by_id(lanelet.adj_right)
+    section = [lanelet]  # right to left
+    while section[-1].adj_left is not None and section[-1].adj_left_same_direction:
+        section.append(net.find_lanelet_by_id(section[-1].adj_left))
+
+    def chain(lanelet_id):  # one lane's lanelets, first to last
+        ids = [lanelet_id]
+        while net.find_lanelet_by_id(ids[0]).predecessor:
+            ids.insert(0, net.find_lanelet_by_id(ids[0]).predecessor[0])
+        while net.find_lanelet_by_id(ids[-1]).successor:
+            ids.append(net.find_lanelet_by_id(ids[-1]).successor[0])
+        return ids
+
+    def widths(ids):
+        parts = [net.find_lanelet_by_id(i) for i in ids]
+        return np.concatenate([np.hypot(*(p.left_vertices - p.right_vertices).T) for p in parts])
+
+    lanes = [chain(s.lanelet_id) for s in section]
+    beside = next(
+        net.find_lanelet_by_id(i).adj_right
+        for i in lanes[0]
+        if net.find_lanelet_by_id(i).adj_right is not None
+    )
+    side = chain(beside)  # the auxiliary lane right of the carriageway
+    expected = [np.median(widths(side))] + [np.mean(widths(ids)) for ids in lanes]
+    road = scenario_from_commonroad(US101).road
+    assert road.lane_widths == pytest.approx(expected, abs=1e-4)
+    assert max(expected) - min(expected) > 0.4  # truly of different widths
+    s = np.linspace(5.0, road.line.length - 5.0, 40)
+    for k, ids in enumerate(lanes, start=1):
+        line = shapely.LineString(
+            np.vstack([net.find_lanelet_by_id(i).center_vertices for i in ids])
+        )
+        centre = road.to_world(np.column_stack([s, np.full_like(s, road.lane_centre(k)), 0 * s]))
+        off = [line.distance(shapely.Point(p)) for p in centre[:, :2]]
+        assert np.median(off) < 0.1, (k, np.median(off))  # one mean width: 0.35-0.56 m off

@@ -75,6 +75,17 @@ def test_road_network_matches_muacp_lanes_both_directions():
         assert hw.width == pytest.approx(3.5)
 
 
+def test_road_network_carries_each_lanes_own_width():
+    road = Road(lanes=4, lane_widths=(3.0, 3.5, 4.0, 3.25), oncoming_lanes=1)
+    net = road_network(road, -100.0, 500.0, 30.0)
+    for lane, (low, high) in enumerate([(0.0, 3.0), (3.0, 6.5), (6.5, 10.5), (10.5, 13.75)]):
+        hw = net.get_lane(highway_lane_index(road, lane))
+        assert hw.width == pytest.approx(high - low)
+        assert hw.position(50.0, 0.0)[1] == pytest.approx((low + high) / 2)
+        for y in (low + 0.05, high - 0.05):  # highway-env finds the lane by its own width
+            assert hw.on_lane(np.array([50.0, y]))
+
+
 def test_short_highway_episode_is_moved_by_highway_env():
     sc = replace(load_scenario("lane_change_3"), steps=30)
     plant = HighwayPlant(sc)

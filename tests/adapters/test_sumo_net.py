@@ -97,6 +97,19 @@ def test_netgenerate_args_one_way_drops_the_reverse_edge():
         netgenerate_args(Road(3, 3.7), 10.0, 10.0, 30.0, "net.xml")
 
 
+def test_lanes_of_their_own_widths_are_refused_on_a_generated_road():
+    from muacp.experiments.running.run import check_simulator
+    from muacp.scenario import load_scenario
+
+    road = Road(3, lane_widths=(3.0, 3.5, 4.0))
+    with pytest.raises(ValueError, match="^road.lane_widths: the generated SUMO road"):
+        netgenerate_args(road, -100.0, 900.0, 30.0, "net.xml")
+    sc = load_scenario("lane_change_3", {"road.lane_widths": [3.0, 3.5, 4.0]})
+    with pytest.raises(ValueError, match="^road.lane_widths: the SUMO road generated"):
+        check_simulator(sc, "sumo")
+    check_simulator(sc, "2d")
+
+
 # -- the generated network, read back with sumolib -----------------------------------------
 @pytest.mark.parametrize(
     "road",

@@ -272,3 +272,55 @@ def test_a_left_hand_network_is_refused(tmp_path):
     net.write_text(NET.read_text().replace("<net version=", '<net lefthand="true" version=', 1))
     with pytest.raises(ValueError, match="left-hand-traffic network; not supported"):
         network_road(net, "merge")
+
+
+def _net_of_widths(tmp_path: Path, widths: dict[str, tuple[float, ...]]) -> Path:
+    """A straight network of edges ``a`` then ``b``, lane ``i`` of edge ``e`` ``widths[e][i]``
+    m wide, every lane connected straight on (netconvert; the test skips without it)."""
+    from muacp.adapters.sumo import sumo_bin
+
+    (tmp_path / "n.nod.xml").write_text(
+        '<nodes><node id="p" x="0" y="0"/><node id="q" x="200" y="0"/>'
+        '<node id="r" x="400" y="0"/></nodes>'
+    )
+    edges = ""
+    for name, (start, end) in {"a": ("p", "q"), "b": ("q", "r")}.items():
+        lanes = "".join(f'<lane index="{i}" width="{w}"/>' for i, w in enumerate(widths[name]))
+        edges += f'<edge id="{name}" from="{start}" to="{end}" numLanes="3">{lanes}</edge>'
+    (tmp_path / "n.edg.xml").write_text(f"<edges>{edges}</edges>")
+    links = "".join(f'<connection from="a" to="b" fromLane="{i}" toLane="{i}"/>' for i in range(3))
+    (tmp_path / "n.con.xml").write_text(f"<connections>{links}</connections>")
+    net = tmp_path / "n.net.xml"
+    args = ["-n", "n.nod.xml", "-e", "n.edg.xml", "-x", "n.con.xml", "-o", net.name]
+    done = subprocess.run(
+        [str(sumo_bin() / "netconvert"), *args, "--no-warnings", "true"],
+        capture_output=True, text=True, check=False, cwd=tmp_path,
+    )  # fmt: skip
+    if done.returncode != 0:
+        pytest.skip(f"netconvert failed: {done.stderr}")
+    return net
+
+
+def test_lanes_of_their_own_widths_keep_them_and_lie_on_the_networks_lanes(tmp_path):
+    widths = (3.0, 3.5, 4.0)
+    net = _net_of_widths(tmp_path, {"a": widths, "b": widths})
+    read = network_road(net, "a")
+    road, sumo = read.road, sumolib.net.readNet(str(net))
+    assert road.lane_widths == pytest.approx(widths)
+    assert "read as 3.00/3.50/4.00 m" in read.description()
+    for k, edge in enumerate(read.edges):
+        for lane, index in enumerate(read.lanes[k]):
+            points = _lane_points(sumo.getEdge(edge).getLanes()[index].getShape())
+            s = road.line.project(points)
+            centre = np.column_stack([s, np.full(len(s), road.lane_centre(lane)), 0 * s])
+            assert np.max(np.hypot(*(road.to_world(centre)[:, :2] - points).T)) < 0.03  # [m]
+
+
+def test_a_lane_whose_width_varies_along_the_road_is_refused(tmp_path):
+    (tmp_path / "mean").mkdir()
+    mean = _net_of_widths(tmp_path / "mean", {"a": (3.0, 3.5, 4.0), "b": (3.0, 3.7, 4.0)})
+    assert network_road(mean, "a").road.lane_widths == pytest.approx((3.0, 3.6, 4.0))
+    (tmp_path / "wide").mkdir()
+    wide = _net_of_widths(tmp_path / "wide", {"a": (3.0, 3.5, 4.0), "b": (3.0, 4.5, 4.0)})
+    with pytest.raises(ValueError, match=r"^edge a: lane 1 from 3.50 to 4.50 m wide along"):
+        network_road(wide, "a")
