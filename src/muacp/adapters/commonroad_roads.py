@@ -11,15 +11,15 @@ from typing import Any
 
 import numpy as np
 
+from muacp.adapters.lanelet_widths import (
+    MIN_WIDTH,
+    carriageway_widths,
+    lane_groups,
+    own_widths,
+    side_width,
+)
 from muacp.models.curvilinear import RoadPath
 from muacp.models.road import LaneEnd, LaneStart, Road
-
-MIN_WIDTH = 0.5
-"""A lanelet narrower than this is refused [m] (a zero width is a broken file)."""
-SAME_WIDTH = 1e-3
-"""Lanes whose widths all lie within this of each other are read as lanes of one width
-(``Road.lane_width``, no ``lane_widths``) [m]."""
-
 
 SIDE_STEP = 1.0
 """Spacing of the centre-line points that find lanes beside a curved road [m]."""
@@ -113,7 +113,7 @@ def road_of(network: Any, tolerance: float = 0.2) -> tuple[Road, RoadFrame2D]:
                 f"{MIN_WIDTH:g} m"
             )
         rows.append((float(lateral.mean()), 1 if d @ e > 0 else -1, width))
-    groups = _lane_groups(rows, tolerance)
+    groups = lane_groups(rows, tolerance)
     widths = []
     for group in groups:  # a lane's width: the median of its lanelets' (constant along it)
         width = float(np.median([w for _, _, w in group]))
@@ -152,29 +152,6 @@ def road_of(network: Any, tolerance: float = 0.2) -> tuple[Road, RoadFrame2D]:
     return road, RoadFrame2D((float(origin[0]), float(origin[1])), math.atan2(e[1], e[0]))
 
 
-def own_widths(widths: list[float]) -> tuple[float, ...] | None:
-    """``Road.lane_widths`` of lanes ``widths`` [m] wide: None when they all lie within
-    :data:`SAME_WIDTH` of each other (the road of one lane width)."""
-    if max(widths) - min(widths) <= SAME_WIDTH:
-        return None
-    return tuple(widths)
-
-
-def _lane_groups(
-    rows: list[tuple[float, int, float]], tolerance: float
-) -> list[list[tuple[float, int, float]]]:
-    """``(centre offset, direction, width)`` of lanelets grouped into lanes, right to left:
-    lanelets one after another in a lane have centres within ``tolerance`` [m] of each
-    other."""
-    groups: list[list[tuple[float, int, float]]] = []
-    for row in sorted(rows):
-        if groups and row[0] - groups[-1][0][0] <= tolerance:
-            groups[-1].append(row)
-        else:
-            groups.append([row])
-    return groups
-
-
 @dataclass(frozen=True)
 class CurvedFrame:
     """muacp's curvilinear road frame in CommonRoad's: ``s`` along the reference line (the
@@ -187,34 +164,6 @@ class CurvedFrame:
         p = np.asarray(position, float)
         z = self.road.to_frenet(np.array([p[0], p[1], float(orientation)]))
         return float(z[0]), float(z[1]), float(z[2])
-
-
-def _vertex_widths(lanelet: Any) -> np.ndarray:
-    """The width of ``lanelet`` at each of its vertices [m].
-
-    :raises ValueError: a width that is not finite or not above :data:`MIN_WIDTH`
-    """
-    left = np.asarray(lanelet.left_vertices, float)
-    w = np.hypot(*(left - np.asarray(lanelet.right_vertices, float)).T)
-    if not np.all(np.isfinite(w)) or w.min() <= MIN_WIDTH:
-        raise ValueError(f"lanelet {lanelet.lanelet_id}: a lane is wider than {MIN_WIDTH} m")
-    return w
-
-
-def _side_width(network: Any, ids: set[int]) -> float:
-    """The width [m] of a lane beside the road made of lanelets ``ids``: the median of their
-    widths at their vertices (such a lane tapers in and out at its ends; the median is its
-    width where it runs beside the road)."""
-    widths = []
-    for i in sorted(ids):
-        lanelet = network.find_lanelet_by_id(i)
-        left = np.asarray(lanelet.left_vertices, float)
-        widths.append(np.hypot(*(left - np.asarray(lanelet.right_vertices, float)).T))
-    every = np.concatenate(widths)
-    every = every[np.isfinite(every) & (every > MIN_WIDTH)]
-    if not every.size:
-        raise ValueError(f"lanelets {sorted(ids)}: a lane is wider than {MIN_WIDTH} m")
-    return round(float(np.median(every)), 4)
 
 
 def _section(network: Any, lanelet: Any) -> list[Any]:
@@ -292,22 +241,9 @@ def curved_road_of(
     first = network.find_lanelet_by_id(found[0])
     section = _section(network, first)
     sections = [*_follow(network, section, False)[::-1], section, *_follow(network, section, True)]
-    per_lane = [
-        np.concatenate([_vertex_widths(lanes[k]) for lanes in sections])
-        for k in range(len(section))
-    ]
-    for k, w in enumerate(per_lane):
-        if np.ptp(w) > 2 * tolerance:
-            ids = [lanes[k].lanelet_id for lanes in sections]
-            raise ValueError(
-                f"lanelets {ids[:4]}{'...' if len(ids) > 4 else ''}: one lane {w.min():.2f} "
-                f"to {w.max():.2f} m wide along the road; a muacp lane keeps its width (within "
-                f"+-{tolerance} m)"
-            )
-    every = np.concatenate(per_lane)
+    carriageway, every = carriageway_widths(sections, tolerance)
     edge = np.vstack([np.asarray(lanes[0].right_vertices, float) for lanes in sections])
     width = round(float(np.mean(every)), 4)
-    carriageway = [round(float(np.mean(w)), 4) for w in per_lane]
     points = np.round(_decimate(edge, PATH_STEP), 6)
     pairs = tuple((float(x), float(y)) for x, y in points)
     path = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
@@ -315,7 +251,7 @@ def curved_road_of(
     ego_s = float(path.line.to_frenet(np.array([*np.asarray(start, float), 0.0]))[0])
     grid = (float(sum(carriageway)), width)
     side = _side_lanes(network, path, len(section), grid, SIDE_TOLERANCE * width, taken, ego_s)
-    beside = {slot: _side_width(network, ids) for slot, _, _, ids in side}
+    beside = {slot: side_width(network, ids) for slot, _, _, ids in side}
     right = sum(1 for slot, *_ in side if slot < 0)
     if right:  # the reference line moves out to the right edge of the lanes beside
         line = path.line
