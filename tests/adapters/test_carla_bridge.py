@@ -119,6 +119,25 @@ def test_waypoints_that_are_not_a_straight_road_are_refused():
         road_from_waypoints([lanes[("fwd", 0)][:1]])
 
 
+def test_lanes_of_their_own_widths_keep_them():
+    """Forward lanes 3.0, 3.5 and 4.0 m wide, by hand: centres 1.5, 4.75 and 8.5 m left of
+    the road's right edge (CARLA's right of yaw 0 is +y)."""
+    lanes = []
+    for k, (centre, width) in enumerate([(1.5, 3.0), (4.75, 3.5), (8.5, 4.0)]):
+        pts = [WaypointRecord(s, 20.0 - centre, 0.0, 7, -(k + 1), width) for s in range(0, 120, 5)]
+        lanes.append(pts)
+    lane_map = road_from_waypoints(lanes[::-1])
+    road = lane_map.road
+    assert road.lane_widths == pytest.approx((3.0, 3.5, 4.0))
+    for k, pts in enumerate(lanes):
+        z = carla_to_muacp(lane_map.frame, pts[3].x, pts[3].y, pts[3].yaw)
+        assert z[1] == pytest.approx(road.lane_centre(k), abs=1e-9)
+        assert road.lane_centre(k) == pytest.approx([1.5, 4.75, 8.5][k])
+    squeezed = [lanes[0], [WaypointRecord(w.x, w.y - 0.5, 0.0, 7, -2, 3.5) for w in lanes[1]]]
+    with pytest.raises(ValueError, match="not one lane width apart"):
+        road_from_waypoints(squeezed)
+
+
 def test_steering_maps_both_ways():
     max_steer = math.radians(70.0)
     assert steer_from_delta(0.1, max_steer) < 0  # muacp left = CARLA negative steer

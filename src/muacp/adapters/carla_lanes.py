@@ -20,7 +20,9 @@ side, ``previous`` on the far side, so every lane covers the same stretch), and
 :func:`road_from_waypoints` makes muacp's road of the tracks: lanes whose waypoints point
 along the reference lane drive ``+x``, the others ``-x``; muacp lane 0 is the lane
 furthest to the right of ``+x`` traffic; every lane must be straight (lateral spread
-within a tolerance) and one lane width apart.
+within a tolerance) and neighbouring lanes half of each one's width apart. Each lane keeps
+its own width (the median of its waypoints' ``lane_width``); lanes that agree within
+:data:`SAME_WIDTH` make a road of one lane width.
 
 Height. Spawning at ``z = 0`` with no pitch puts a car under or above a road that climbs;
 :func:`ground_at` interpolates the recorded waypoints' height and pitch under a location.
@@ -37,6 +39,8 @@ import numpy as np
 
 from muacp.models.road import Road
 
+SAME_WIDTH = 1e-3
+"""Lanes whose widths all lie within this of each other make a road of one lane width [m]."""
 SAMPLE_STEP = 5.0
 """Distance between two recorded waypoints of a lane [m]."""
 MAX_WALK = 64
@@ -147,8 +151,8 @@ def road_from_waypoints(
     :param tolerance: allowed lateral spread within a lane and error of lane spacing [m]
     :param level_with: where muacp's ``x = 0`` lies along the road (default: the first
         waypoint of the first lane)
-    :raises ValueError: too few waypoints, a lane that is not straight, lanes not one lane
-        width apart, or oncoming lanes to the right of ``+x`` traffic
+    :raises ValueError: too few waypoints, a lane that is not straight, neighbouring lanes
+        not half of each one's width apart, or oncoming lanes to the right of ``+x`` traffic
     """
     if not lanes or any(len(lane) < 2 for lane in lanes):
         raise ValueError("waypoints: every lane needs at least two waypoints")
@@ -175,9 +179,14 @@ def road_from_waypoints(
     width = float(np.median(widths))
     order = np.argsort(offsets)
     sorted_offsets = np.array(offsets)[order]
-    if np.any(np.abs(np.diff(sorted_offsets) - width) > tolerance):
+    own = [widths[i] for i in order]
+    if max(own) - min(own) <= SAME_WIDTH:  # lanes of one width: the median of theirs
+        own = [width] * len(own)
+    spacing = 0.5 * (np.array(own[:-1]) + np.array(own[1:]))  # half of each neighbour's
+    if np.any(np.abs(np.diff(sorted_offsets) - spacing) > tolerance):
         raise ValueError(
-            f"waypoints: lanes are not one lane width ({width:.2f} m) apart: offsets "
+            f"waypoints: neighbouring lanes are not one lane width apart (half of each "
+            f"one's width, {np.round(spacing, 2).tolist()} m): offsets "
             f"{np.round(sorted_offsets, 2).tolist()}"
         )
     dirs = [directions[i] for i in order]
@@ -185,12 +194,17 @@ def road_from_waypoints(
     if dirs != sorted(dirs, reverse=True):
         raise ValueError("waypoints: oncoming lanes must lie left of the +x lanes")
     # origin: the right edge of muacp lane 0, level with the first waypoint of lane 0
-    origin = a + (sorted_offsets[0] - width / 2.0) * n
+    origin = a + (sorted_offsets[0] - own[0] / 2.0) * n
     if level_with is not None:
         origin = origin + (np.array([level_with.x, -level_with.y]) - a) @ e * e
     frame = RoadFrame((float(origin[0]), float(origin[1])), theta)
     mapping = {(lanes[i][0].road_id, lanes[i][0].lane_id): rank for rank, i in enumerate(order)}
-    road = Road(lanes=len(lanes), lane_width=width, oncoming_lanes=oncoming)
+    road = Road(
+        lanes=len(lanes),
+        lane_width=width,
+        oncoming_lanes=oncoming,
+        lane_widths=None if own == [width] * len(own) else tuple(own),
+    )
     tracks = tuple(tuple(lanes[i]) for i in order)
     return LaneMap(road, frame, mapping, tracks)
 
