@@ -99,6 +99,7 @@ def test_lanelets_follow_the_road_both_directions():
 def test_lanelets_have_each_lanes_own_width():
     pytest.importorskip("commonroad")
     from muacp.adapters.commonroad import LANELET_ID0, lanelet_network
+    from muacp.adapters.commonroad_import import road_of
 
     road = Road(lanes=4, lane_widths=(3.0, 3.5, 4.0, 3.25), oncoming_lanes=1)
     net = lanelet_network(road, -10.0, 95.0)
@@ -107,6 +108,10 @@ def test_lanelets_have_each_lanes_own_width():
         bounds = np.vstack([lanelet.left_vertices, lanelet.right_vertices])[:, 1]
         assert sorted(set(np.round(bounds, 9))) == pytest.approx([low, high])
         assert np.allclose(lanelet.center_vertices[:, 1], (low + high) / 2)
+    back, frame = road_of(net)  # and read back: the same lanes, the same frame
+    assert back.lane_widths == pytest.approx(road.lane_widths)
+    assert back.oncoming_lanes == 1
+    assert frame.to_muacp((5.0, 8.5), 0.0)[1] == pytest.approx(8.5)  # x from its first vertex
 
 
 def test_ks_track_reproduces_the_yaw_rate_of_the_bicycle():
