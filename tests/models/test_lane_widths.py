@@ -70,7 +70,7 @@ def test_one_width_keeps_the_old_formulas_bit_for_bit():
     [
         ({"lane_widths": (3.5, 3.5)}, r"^lane_widths: must list one width per lane \(3\)"),
         ({"lane_widths": (3.5, 3.5, 3.5, 3.5)}, r"^lane_widths: must list one width per lane"),
-        ({"lane_widths": [3.5, 3.5, 3.5]}, r"^lane_widths: must list one width per lane"),
+        ({"lane_widths": [3.5, 3.5, 3.5]}, r"^lane_widths: must be a tuple of widths"),
         ({"lane_widths": (3.5, 0.5, 3.5)}, r"^lane_widths\[1\]: "),
         ({"lane_widths": (3.5, 3.5, 11.0)}, r"^lane_widths\[2\]: "),
         ({"lane_widths": (3.5, float("nan"), 3.5)}, r"^lane_widths\[1\]: "),

@@ -96,7 +96,11 @@ class Road:
             )
         in_range("lane_width", self.lane_width, 1.0, 10.0, "[m]")
         if self.lane_widths is not None:
-            if not isinstance(self.lane_widths, tuple) or len(self.lane_widths) != self.lanes:
+            if not isinstance(self.lane_widths, tuple):
+                raise ValueError(
+                    f"lane_widths: must be a tuple of widths, got {short_repr(self.lane_widths)}"
+                )
+            if len(self.lane_widths) != self.lanes:
                 raise ValueError(
                     f"lane_widths: must list one width per lane ({self.lanes}), got "
                     f"{short_repr(self.lane_widths)}"
