@@ -11,12 +11,15 @@ from typing import Any
 
 import numpy as np
 
+from muacp.adapters.lanelet_widths import (
+    MIN_WIDTH,
+    carriageway_widths,
+    lane_groups,
+    own_widths,
+    side_width,
+)
 from muacp.models.curvilinear import RoadPath
 from muacp.models.road import LaneEnd, LaneStart, Road
-
-MIN_WIDTH = 0.5
-"""A lanelet narrower than this is refused [m] (a zero width is a broken file)."""
-
 
 SIDE_STEP = 1.0
 """Spacing of the centre-line points that find lanes beside a curved road [m]."""
@@ -110,21 +113,26 @@ def road_of(network: Any, tolerance: float = 0.2) -> tuple[Road, RoadFrame2D]:
                 f"{MIN_WIDTH:g} m"
             )
         rows.append((float(lateral.mean()), 1 if d @ e > 0 else -1, width))
-    width = float(np.median([w for _, _, w in rows]))
-    if any(abs(w - width) > tolerance for _, _, w in rows):
-        raise ValueError(f"lanelets: not all {width:.2f} m wide")
-    low = min(o for o, _, _ in rows)
-    slots = {}
-    for offset, d, _ in rows:
-        k = (offset - low) / width
-        if abs(k - round(k)) * width > tolerance:
+    groups = lane_groups(rows, tolerance)
+    widths = []
+    for group in groups:  # a lane's width: the median of its lanelets' (constant along it)
+        width = float(np.median([w for _, _, w in group]))
+        if any(abs(w - width) > tolerance for _, _, w in group):
+            raise ValueError(f"lanelets: one lane's lanelets are not all {width:.2f} m wide")
+        widths.append(width)
+    centres = [float(np.mean([o for o, _, _ in group])) for group in groups]
+    for k in range(len(groups) - 1):
+        gap = centres[k + 1] - centres[k] - 0.5 * (widths[k] + widths[k + 1])
+        if gap > 0.5 * min(widths[k], widths[k + 1]):
+            raise ValueError("lanelets: a lane is missing between the outer ones")
+        if abs(gap) > tolerance:
             raise ValueError("lanelets: centre lines are not whole lane widths apart")
-        if slots.setdefault(round(k), d) != d:
-            raise ValueError(f"lanelets: lane {round(k)} carries both directions")
-    lanes = max(slots) + 1
-    if sorted(slots) != list(range(lanes)):
-        raise ValueError("lanelets: a lane is missing between the outer ones")
-    dirs = [slots[k] for k in range(lanes)]
+    dirs = []
+    for k, group in enumerate(groups):
+        if len({d for _, d, _ in group}) > 1:
+            raise ValueError(f"lanelets: lane {k} carries both directions")
+        dirs.append(group[0][1])
+    lanes = len(groups)
     if dirs[0] < 0:
         raise ValueError(
             "lanelets: oncoming lanes on the right of the road (left-hand traffic) are not "
@@ -132,8 +140,15 @@ def road_of(network: Any, tolerance: float = 0.2) -> tuple[Road, RoadFrame2D]:
         )
     if dirs != sorted(dirs, reverse=True):
         raise ValueError("lanelets: the directions alternate across the road")
-    origin = a + (low - width / 2) * n
-    road = Road(lanes=lanes, lane_width=width, oncoming_lanes=sum(d < 0 for d in dirs))
+    low = min(o for o, _, _ in rows)
+    origin = a + (low - widths[0] / 2) * n
+    nominal = float(np.median([w for _, _, w in rows]))
+    road = Road(
+        lanes=lanes,
+        lane_width=nominal,
+        oncoming_lanes=sum(d < 0 for d in dirs),
+        lane_widths=own_widths(widths),
+    )
     return road, RoadFrame2D((float(origin[0]), float(origin[1])), math.atan2(e[1], e[0]))
 
 
@@ -212,12 +227,13 @@ def curved_road_of(
     """muacp's curved road of the carriageway through the CommonRoad position ``start``
     (module docstring): the same-direction lanes beside the lanelet there, followed along
     their successors and predecessors while every lane goes on; its reference line the
-    right edge of the rightmost lane (resampled every :data:`PATH_STEP` m), its lane width
-    the mean of the lanes' widths. Returns the road, its frame and what was read (the
-    lanelet ids per lane, the widths' range, the road's length).
+    right edge of the rightmost lane (resampled every :data:`PATH_STEP` m), each lane's
+    width the mean of its lanelets' widths (``lane_width`` the mean of the carriageway's).
+    Returns the road, its frame and what was read (the lanelet ids per lane, the widths'
+    range, the road's length).
 
-    :raises ValueError: no lanelet at ``start``, lanes whose widths spread more than
-        ``tolerance`` [m], or a frame the bends fold
+    :raises ValueError: no lanelet at ``start``, a lane whose width varies along the road by
+        more than ``2 * tolerance`` [m], or a frame the bends fold
     """
     found = network.find_lanelet_by_position([np.asarray(start, float)])[0]
     if not found:
@@ -225,19 +241,7 @@ def curved_road_of(
     first = network.find_lanelet_by_id(found[0])
     section = _section(network, first)
     sections = [*_follow(network, section, False)[::-1], section, *_follow(network, section, True)]
-    widths = []
-    for lanes in sections:
-        for lane in lanes:
-            w = np.hypot(*(np.asarray(lane.left_vertices) - np.asarray(lane.right_vertices)).T)
-            if not np.all(np.isfinite(w)) or w.min() <= MIN_WIDTH:
-                raise ValueError(f"lanelet {lane.lanelet_id}: a lane is wider than {MIN_WIDTH} m")
-            widths.append(w)
-    every = np.concatenate(widths)
-    if np.ptp(every) > 2 * tolerance:
-        raise ValueError(
-            f"lanelets: lane widths from {every.min():.2f} to {every.max():.2f} m; muacp's road "
-            f"has one lane width (within +-{tolerance} m)"
-        )
+    carriageway, every = carriageway_widths(sections, tolerance)
     edge = np.vstack([np.asarray(lanes[0].right_vertices, float) for lanes in sections])
     width = round(float(np.mean(every)), 4)
     points = np.round(_decimate(edge, PATH_STEP), 6)
@@ -245,12 +249,18 @@ def curved_road_of(
     path = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
     taken = {lane.lanelet_id for lanes in sections for lane in lanes}
     ego_s = float(path.line.to_frenet(np.array([*np.asarray(start, float), 0.0]))[0])
-    side = _side_lanes(network, path, len(section), width, SIDE_TOLERANCE * width, taken, ego_s)
-    right = len({slot for slot, *_ in side if slot < 0})
+    grid = (float(sum(carriageway)), width)
+    side = _side_lanes(network, path, len(section), grid, SIDE_TOLERANCE * width, taken, ego_s)
+    stretches: dict[int, set[int]] = {}  # slot -> the lanelets of all its stretches
+    for slot, _, _, ids in side:
+        stretches.setdefault(slot, set()).update(ids)
+    beside = {slot: side_width(network, ids) for slot, ids in stretches.items()}
+    right = sum(1 for slot in beside if slot < 0)
     if right:  # the reference line moves out to the right edge of the lanes beside
         line = path.line
+        shift = sum(w for slot, w in beside.items() if slot < 0)
         arc = np.linspace(0.0, line.length, max(2, math.ceil(line.length / PATH_STEP) + 1))
-        shifted = line.to_world(np.column_stack([arc, np.full_like(arc, -right * width), 0 * arc]))
+        shifted = line.to_world(np.column_stack([arc, np.full_like(arc, -shift), 0 * arc]))
         pairs = tuple((float(x), float(y)) for x, y in np.round(shifted[:, :2], 6))
         path = RoadPath(points=pairs, smoothing=PATH_SMOOTHING)
     starts, ends = [], []
@@ -261,17 +271,24 @@ def curved_road_of(
             starts.append(LaneStart(lane=lane, at=round(begin, 3)))
         if end < path.line.length - SIDE_MARGIN:
             ends.append(LaneEnd(lane=lane, at=round(end, 3)))
+    slots = sorted(beside)
+    widths = (
+        [beside[k] for k in slots if k < 0] + carriageway + [beside[k] for k in slots if k >= 0]
+    )
+    own = own_widths(widths)
     road = Road(
-        lanes=len(section) + len({slot for slot, *_ in side}),
-        lane_width=width,
+        lanes=len(section) + len(beside),
+        lane_width=width if own is not None else round(float(np.mean(widths)), 4),
         path=path,
         lane_starts=tuple(starts),
         lane_ends=tuple(ends),
+        lane_widths=own,
     )
     _refuse_crossings(network, road, taken)
     read = {
         "lanelets": [[lane.lanelet_id for lane in lanes] for lanes in sections],
         "widths": (float(every.min()), float(every.max())),
+        "lane_widths": tuple(widths),
         "length": float(path.line.length),
         "side": [(slot + right, begin, end, sorted(ids)) for slot, begin, end, ids in side],
     }
@@ -282,7 +299,7 @@ def _side_lanes(
     network: Any,
     path: RoadPath,
     lanes: int,
-    width: float,
+    grid: tuple[float, float],
     tolerance: float,
     taken: set[int],
     start: float,
@@ -297,8 +314,10 @@ def _side_lanes(
     auxiliary lane from one junction to the next, then again), each that reaches past
     ``start`` [m] (the ego's) is a stretch of one lane that ends and begins again; the
     stretches wholly behind the ego are left out.
+    ``grid``: the carriageway's width and the width of the slots beside it [m].
     """
     line = path.line
+    span, width = grid
     found: dict[int, list[tuple[np.ndarray, int]]] = {}
     for lanelet in network.lanelets:
         if lanelet.lanelet_id in taken:
@@ -311,8 +330,9 @@ def _side_lanes(
         z = line.to_frenet(np.column_stack([c[:-1], np.arctan2(d[:, 1], d[:, 0])]))
         along = np.abs(np.remainder(z[:, 2] + np.pi, 2 * np.pi) - np.pi) < SIDE_ANGLE
         along &= (z[:, 0] >= 0.0) & (z[:, 0] <= line.length)
-        slot = np.floor(z[:, 1] / width).astype(int)
-        near = np.abs(z[:, 1] - (slot + 0.5) * width) <= tolerance
+        d = np.where(z[:, 1] > span, z[:, 1] - span + lanes * width, z[:, 1])  # on the grid
+        slot = np.floor(d / width).astype(int)
+        near = np.abs(d - (slot + 0.5) * width) <= tolerance
         outside = (slot < 0) | (slot >= lanes)
         for k in np.unique(slot[along & near & outside]):
             pick = along & near & (slot == k)

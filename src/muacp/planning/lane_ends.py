@@ -73,10 +73,10 @@ def closure_neighbours(
         return nbrs
     horizon = nbrs.predictions.shape[1] if nbrs.predictions.ndim == 3 else 1
     dets, preds = [], []
-    width = road.lane_width - 2 * CLOSURE_INSET
     for end, state in closure_states(road):
         if road.direction(end.lane) != direction:
             continue
+        width = road.width_of(end.lane) - 2 * CLOSURE_INSET
         ahead = direction * (end.at - float(ego[0]))
         if not -CLOSURE_LENGTH < ahead <= reach:
             continue
