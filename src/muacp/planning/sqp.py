@@ -170,6 +170,14 @@ def _read_only(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def _corner_min(gaps: np.ndarray) -> np.ndarray:
+    """The least of each pair's four corner gaps, ``(..., 4) -> (...)``: ``gaps.min(-1)``
+    (the same numbers: a minimum rounds nothing) in three elementwise calls."""
+    return np.minimum(
+        np.minimum(gaps[..., 0], gaps[..., 1]), np.minimum(gaps[..., 2], gaps[..., 3])
+    )
+
+
 def _matched(keys: np.ndarray, known: np.ndarray, values: np.ndarray) -> np.ndarray:
     """``values`` of the ``known`` keys at ``keys``, 0 where a key is new (keys unique)."""
     out = np.zeros(keys.size)
@@ -345,15 +353,23 @@ class FastMPC:
         self._hard_keys = -1 - np.arange(6 * n)  # plane rows' keys are >= 0
         self._hard_zeros = np.zeros(6 * n)
         pairs = spec.slots * n
-        self._plane_parts = tuple(
-            _read_only(a)
-            for a in (
-                np.zeros(4 * pairs),
-                np.full(4 * pairs, np.inf),
-                np.repeat(np.arange(pairs), 4),
-                np.ones(4 * pairs),
-                np.full(pairs, w.margin_slack),
-            )
+        self._pairs = pairs
+        self._margin_weights = _read_only(np.full(pairs, w.margin_slack))
+        self._corner_keys = _read_only(np.arange(4 * pairs).reshape(pairs, 4))  # 4 (j N + k) + i
+        self._columns: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # by plane row count
+        self._rows_fixed: tuple[Fixed, np.ndarray, np.ndarray, np.ndarray] | None = None
+        lo_s, hi_s = self._state
+        self._bounds_lo = np.concatenate(
+            [
+                np.full(n, -np.inf),
+                np.zeros(n),
+                np.full(n, lo_s[0]),
+                np.full(n, lo_s[1]),
+                -self._rate,
+            ]
+        )
+        self._bounds_hi = np.concatenate(
+            [np.zeros(n), np.full(n, np.inf), np.full(n, hi_s[0]), np.zeros(n), self._rate]
         )
 
     # -- pieces ----------------------------------------------------------------------------
@@ -419,8 +435,8 @@ class FastMPC:
         active: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The fixed-plane rows ``n . (p_k + R(phi_k) c_i) - required >= 0`` of the active
-        slots: every gap ``(M_active, N, 4)``, and the rows ``(4K,)`` of the ``K`` pairs
-        that can bind with their Jacobian ``(K, 4, 2N)`` (``s3`` the sensitivity
+        slots: every pair's least corner gap ``(M_active, N)``, and the rows ``(4K,)`` of
+        the ``K`` pairs that can bind with their Jacobian ``(K, 4, 2N)`` (``s3`` the sensitivity
         ``(N, 4, 2N)``) and the pairs' keys ``slot N + step`` ``(K,)``."""
         normals, required = planes
         c, s = np.cos(states[:, 2]), np.sin(states[:, 2])
@@ -433,7 +449,8 @@ class FastMPC:
         reach = (np.abs(s3[:, 0]) + np.abs(s3[:, 1]) + self._radius * np.abs(s3[:, 2])) @ (
             np.minimum(self.settings.sqp_trust, np.maximum(u - self._lbu, self._ubu - u))
         )
-        pair, step = np.nonzero(gaps.min(axis=-1) <= reach + ROW_SLACK)
+        least = _corner_min(gaps)
+        pair, step = np.nonzero(least <= reach + ROW_SLACK)
         nx, ny = normals[pair, step, 0, None], normals[pair, step, 1, None]  # (K, 1)
         dphi = nx * (-s[step, None] * cx - c[step, None] * cy) + ny * (
             c[step, None] * cx - s[step, None] * cy
@@ -444,7 +461,7 @@ class FastMPC:
         coef[..., 0], coef[..., 1], coef[..., 2] = nx, ny, dphi
         jac_gap = coef @ s3[step, :3]
         keys = np.flatnonzero(active)[pair] * self.spec.horizon + step
-        return gaps, gaps[pair, step].reshape(-1), jac_gap, keys
+        return least, gaps[pair, step].reshape(-1), jac_gap, keys
 
     def _linearize(
         self,
@@ -502,56 +519,95 @@ class FastMPC:
         states, sens, cost, grad, gaps, normals, dphi, reach, hard, hard_jac, *extra = fn.run()
         sens = sens.reshape(4 * n, 2 * n).copy()  # row by row (the function's S')
         root = sens * self._wz_root[:, None]
-        hess = root.T @ root + self._h_const
+        hess = root.T @ root
+        hess += self._h_const
         if alpha > 0.0:
             jm = extra[0].reshape(2 * n, 4 * n).T
             hess += alpha * (jm.T @ (self._wreg[:, None] * jm))
-        gaps = gaps.reshape(m, n, 4)[fixed.active]
-        pair, step = np.nonzero(gaps.min(axis=-1) <= reach + ROW_SLACK)
-        pair_keys = np.flatnonzero(fixed.active)[pair] * n + step
-        coef = np.empty((len(step), 4, 3))
+        gaps = gaps.reshape(m * n, 4)  # row j N + k: the pair's four corners
+        least = _corner_min(gaps).reshape(m, n)
+        active = self._active(fixed)
+        if active is not None:
+            least = least[fixed.active]
+        pair, step = np.nonzero(least <= reach + ROW_SLACK)
+        pair_keys = pair * n + step if active is None else active[pair] * n + step
+        k = len(step)
+        coef = np.empty((k, 4, 3))
         coef[..., :2] = normals.reshape(m * n, 1, 2)[pair_keys]
         coef[..., 2] = dphi.reshape(m * n, 4)[pair_keys]
-        jac_gap = coef @ sens.reshape(n, 4, 2 * n)[step, :3]
+        # the plane rows' Jacobian straight into the rows' (the hard rows' after it)
+        jac = np.empty((4 * k + 6 * n, 2 * n))
+        np.matmul(coef, sens.reshape(n, 4, 2 * n)[step, :3], out=jac[: 4 * k].reshape(k, 4, 2 * n))
+        jac[4 * k :] = hard_jac.reshape(6 * n, 2 * n)
         return self._assemble(
             (float(cost[0]), grad.copy(), hess, states.reshape(n, 4).copy(), sens),
-            (gaps, gaps[pair, step].reshape(-1), jac_gap.reshape(-1, 2 * n), pair_keys),
-            (hard, hard_jac.reshape(6 * n, 2 * n)),  # copied into the rows
+            (least, gaps[pair_keys].reshape(-1), jac, pair_keys),
+            (hard, None),  # copied into the rows
             fixed,
         )
+
+    def _active(self, fixed: Fixed) -> np.ndarray | None:
+        """The indices of ``fixed``'s active slots, None when every slot is active."""
+        return self._solve_rows(fixed)[0]
+
+    def _solve_rows(self, fixed: Fixed) -> tuple[np.ndarray | None, np.ndarray, np.ndarray]:
+        """What the rows of every linearization of a solve with ``fixed`` share: the active
+        slots (:meth:`_active`) and the rows' bounds for every plane row and the hard rows
+        after them (a linearization with ``4K`` plane rows takes the last ``4K + 6N``:
+        plane rows ``0 <= row <= inf``), computed once a solve (read-only)."""
+        cached = self._rows_fixed
+        if cached is not None and cached[0] is fixed:
+            return cached[1:]
+        hard_lo, hard_hi = fixed.bounds
+        active = np.flatnonzero(fixed.active)
+        lo = _read_only(np.concatenate([np.zeros(4 * self._pairs), hard_lo]))
+        hi = _read_only(np.concatenate([np.full(4 * self._pairs, np.inf), hard_hi]))
+        self._rows_fixed = (fixed, None if active.size == self.spec.slots else active, lo, hi)
+        return self._rows_fixed[1:]
+
+    def _plane_columns(self, k4: int) -> tuple[np.ndarray, np.ndarray]:
+        """The slack column and sign of ``k4`` plane rows (four a pair) and the hard rows after
+        them (column -1, sign 0), per spec and row count (read-only)."""
+        cols = self._columns.get(k4)
+        if cols is None:
+            n = self.spec.horizon
+            column = np.concatenate([np.repeat(np.arange(k4 // 4), 4), np.full(6 * n, -1)])
+            sign = np.concatenate([np.ones(k4), np.zeros(6 * n)])
+            cols = self._columns[k4] = (_read_only(column), _read_only(sign))
+        return cols
 
     def _assemble(
         self,
         objective: tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
         planes: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
-        hard_rows: tuple[np.ndarray, np.ndarray],
+        hard_rows: tuple[np.ndarray, np.ndarray | None],
         fixed: Fixed,
     ) -> Linearization:
         """The :class:`Linearization` of the pieces: ``(cost, grad, hess, states, sens)``; the
-        gaps of every active pair ``(M_active, N, 4)``, the rows of the pairs that can bind
-        with their Jacobian and the pairs' keys; the hard rows (road / corridor edges,
-        heading, speed, rates) with their Jacobian."""
+        least corner gap of every active pair ``(M_active, N)``, the rows of the pairs that
+        can bind with their Jacobian and the pairs' keys; the hard rows (road / corridor
+        edges, heading, speed, rates) with their Jacobian (None: the Jacobian of the plane
+        rows already holds the hard rows' after its own)."""
         n, w = self.spec.horizon, self.spec.weights
         cost, grad, hess, states, sens = objective
-        gaps, plane, jac_gap, pair_keys = planes
+        least, plane, jac, pair_keys = planes
         k4 = len(plane)
         hard_lo, hard_hi = fixed.bounds
         rest = hard_rows[0]
         rows = np.concatenate([plane, rest])
-        jac = np.concatenate([jac_gap, hard_rows[1]])
-        # the plane rows' constant parts, cut from arrays for every pair (read-only views)
-        zeros, inf, pair_column, ones, weights = self._plane_parts
-        lo = np.concatenate([zeros[:k4], hard_lo])
-        hi = np.concatenate([inf[:k4], hard_hi])
+        if hard_rows[1] is not None:
+            jac = np.concatenate([jac, hard_rows[1]])
+        # the bounds: the plane rows' (0, inf) and the hard rows', cut from the solve's arrays
+        _active, lo_all, hi_all = self._solve_rows(fixed)
+        lo, hi = lo_all[4 * self._pairs - k4 :], hi_all[4 * self._pairs - k4 :]
         # soft rows (eq. 14a, as in the IPOPT MPC): a slack column per near pair (its four
         # corners share it); -1 marks a hard row. The road / lane-corridor edges are hard
         # here: a plan that leaves the corridor is no plan of the fast path (IPOPT, its
         # fallback, keeps them soft with a weight above the margins')
-        column = np.concatenate([pair_column[:k4], self._hard_columns])
-        sign = np.concatenate([ones[:k4], self._hard_zeros])
-        weight = weights[: k4 // 4]
+        column, sign = self._plane_columns(k4)
+        weight = self._margin_weights[: k4 // 4]
         # the merit's exact penalty, over every active pair and step
-        intrusion = np.maximum(-gaps.min(axis=-1, initial=np.inf), 0.0)
+        intrusion = np.maximum(-least, 0.0)
         viol = np.maximum(hard_lo - rest, rest - hard_hi)
         # the corridor rows are nonlinear in the inputs: their violation is summed into the
         # merit (as the margins' are) and tolerated up to EDGE_TOLERANCE in a plan
@@ -573,7 +629,7 @@ class FastMPC:
             float(intrusion.max(initial=0.0)),
             hard_viol,
             states,
-            np.concatenate([(4 * pair_keys[:, None] + np.arange(4)).reshape(-1), self._hard_keys]),
+            np.concatenate([self._corner_keys[pair_keys].reshape(-1), self._hard_keys]),
             pair_keys,
             sens,
         )
@@ -583,12 +639,12 @@ class FastMPC:
     ) -> tuple[np.ndarray, np.ndarray]:
         """The bounds of the rows after the planes, in :meth:`_linearize`'s order: the road /
         corridor edges (an upper row per step, then a lower one), heading, speed, rates."""
-        n, (lo_s, hi_s) = self.spec.horizon, self._state
-        y_lo, y_hi = float(y_bounds[0]), float(y_bounds[1])
-        v_hi = speed_caps(self.spec.limits, v_cap, n)
-        lo = [np.full(n, -np.inf), np.full(n, y_lo), np.full(n, lo_s[0]), np.full(n, lo_s[1])]
-        hi = [np.full(n, y_hi), np.full(n, np.inf), np.full(n, hi_s[0]), v_hi]
-        return np.concatenate([*lo, -self._rate]), np.concatenate([*hi, self._rate])
+        n = self.spec.horizon
+        lo, hi = self._bounds_lo.copy(), self._bounds_hi.copy()
+        lo[n : 2 * n] = float(y_bounds[0])
+        hi[:n] = float(y_bounds[1])
+        hi[3 * n : 4 * n] = speed_caps(self.spec.limits, v_cap, n)
+        return lo, hi
 
     def _solve_qp(
         self,
