@@ -234,13 +234,14 @@ def dense_qp(lin: Linearization, lbx: np.ndarray, ubx: np.ndarray) -> DenseQP:
     nu = lbx.size
     a, lba, uba = lin.jac, lin.lo - lin.rows, lin.hi - lin.rows
     reach = np.abs(a) @ np.maximum(np.abs(lbx), np.abs(ubx))
-    keep = (lba > -reach - ROW_SLACK) | (uba < reach + ROW_SLACK)
-    a_k, lo_k, hi_k = a[keep], lba[keep], uba[keep]
-    col_k, sign_k = lin.column[keep], lin.sign[keep]
+    reach += ROW_SLACK
+    rows = np.flatnonzero((lba > -reach) | (uba < reach))
+    a_k, lo_k, hi_k = a.take(rows, axis=0), lba.take(rows), uba.take(rows)
+    col_k, sign_k = lin.column.take(rows), lin.sign.take(rows)
     # only soft rows violated at the iterate get their slack: the zero step (with that
     # violation as slack) is then feasible, and rows that hold now keep holding
     violated = (col_k >= 0) & ((lo_k > 0.0) | (hi_k < 0.0))
-    keys, rows = lin.keys[keep], np.flatnonzero(keep)
+    keys = lin.keys.take(rows)
     if not violated.any():
         none = np.zeros(0, int)
         slack_of = np.full(rows.size, -1)
@@ -612,8 +613,10 @@ class FastMPC:
         # the corridor rows are nonlinear in the inputs: their violation is summed into the
         # merit (as the margins' are) and tolerated up to EDGE_TOLERANCE in a plan
         edge = np.maximum(viol[: 2 * n], 0.0)
-        penalty = float(soft_penalty(w.margin_slack, intrusion, np.sum) + PENALTY * edge.sum())
-        hard_viol = float(max(np.max(viol[2 * n :], initial=0.0), edge.max() - EDGE_TOLERANCE))
+        penalty = float(
+            soft_penalty(w.margin_slack, intrusion, np.ndarray.sum) + PENALTY * edge.sum()
+        )
+        hard_viol = float(max(viol[2 * n :].max(initial=0.0), edge.max() - EDGE_TOLERANCE))
         return Linearization(
             cost,
             grad,
@@ -703,7 +706,11 @@ class FastMPC:
         margins = np.asarray(problem.margins, float)
         u = np.clip(np.asarray(u_guess, float).reshape(-1), self._lbu, self._ubu)
         alpha = float(problem.regularizer[0]) if self.spec.regularizer else 0.0
-        ratios = np.tile(np.asarray(problem.regularizer[1:], float), n)
+        ratios = (
+            np.tile(np.asarray(problem.regularizer[1:], float), n)
+            if self.spec.regularizer
+            else None
+        )
         kappa = problem.curvatures(n) if self.spec.curved else None
 
         if self._iteration[True] is not None:
@@ -741,25 +748,25 @@ class FastMPC:
         fixed: Fixed,
         margins: np.ndarray,
         kappa: np.ndarray | None,
-        motion: tuple[float, np.ndarray],
+        motion: tuple[float, np.ndarray | None],
     ) -> None:
         """The compiled iterations' inputs that stay fixed over a solve (all but ``U``; in
         the order of :func:`muacp.planning.iteration.linearization_function`)."""
-        n = self.spec.horizon
-        args = [z0, *([] if kappa is None else [kappa])]
-        args += [
-            np.asarray(problem.nb_poses, float).reshape(-1),
-            np.repeat(np.asarray(problem.nb_half, float), n, axis=0).reshape(-1),
-            margins.reshape(-1),
-            fixed.zref[1:].reshape(-1),
-            fixed.u_prev,
-            self.settings.sqp_trust,
-        ]
-        if self.spec.regularizer:
-            args += [motion[0], motion[1]]
+        m, n = self.spec.slots, self.spec.horizon
         # both functions read the same argument arrays (_share_arguments)
-        for slot, value in zip(self._iteration[True].args[1:], args, strict=True):
-            slot[:] = np.ravel(value)
+        args = iter(self._iteration[True].args[1:])
+        next(args)[:] = z0
+        if kappa is not None:
+            next(args)[:] = kappa
+        next(args)[:] = np.ravel(problem.nb_poses)
+        next(args).reshape(m, n, 2)[:] = np.asarray(problem.nb_half, float)[:, None]  # per pair
+        next(args)[:] = margins.reshape(-1)
+        next(args)[:] = fixed.zref[1:].reshape(-1)
+        next(args)[:] = fixed.u_prev
+        next(args)[:] = self.settings.sqp_trust
+        if self.spec.regularizer:
+            next(args)[:] = motion[0]
+            next(args)[:] = motion[1]
 
     def _iterate(
         self, u: np.ndarray, at: Callable[..., Linearization], until: float | None = None
