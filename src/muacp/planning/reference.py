@@ -82,14 +82,21 @@ class ReferenceSettings:
 
 
 def _quintic_coeffs(
-    y0: np.ndarray | float, vy0: float, ay0: float, y1: float, T: np.ndarray | float
+    y0: np.ndarray | float,
+    vy0: float,
+    ay0: float,
+    y1: float,
+    T: np.ndarray | float,
+    powers: tuple[np.ndarray, ...] | None = None,
 ) -> tuple[np.ndarray, ...]:
-    d = y1 - y0 - vy0 * T - 0.5 * ay0 * T**2
+    """The quintic's coefficients ``c3, c4, c5``; ``powers``: ``T**2 .. T**5`` when known."""
+    T2, T3, T4, T5 = (T**2, T**3, T**4, T**5) if powers is None else powers
+    d = y1 - y0 - vy0 * T - 0.5 * ay0 * T2
     dv = -vy0 - ay0 * T
     da = -ay0
-    c3 = (10 * d - 4 * dv * T + 0.5 * da * T**2) / T**3
-    c4 = (-15 * d + 7 * dv * T - da * T**2) / T**4
-    c5 = (6 * d - 3 * dv * T + 0.5 * da * T**2) / T**5
+    c3 = (10 * d - 4 * dv * T + 0.5 * da * T2) / T3
+    c4 = (-15 * d + 7 * dv * T - da * T2) / T4
+    c5 = (6 * d - 3 * dv * T + 0.5 * da * T2) / T5
     return c3, c4, c5
 
 
@@ -114,6 +121,10 @@ def quintic(
 
 CANDIDATE_DURATIONS = np.arange(0.5, 12.0001, 0.1)
 """Durations [s] tried for a lane-change quintic, shortest first."""
+_TOO_SHORT = CANDIDATE_DURATIONS < MIN_LANE_CHANGE_TIME
+"""The candidates below the shortest lane change."""
+_CANDIDATE_POWERS = tuple(CANDIDATE_DURATIONS**p for p in (2, 3, 4, 5))
+"""``T**2 .. T**5`` of the candidate durations (computed once)."""
 _POWERS = np.linspace(0.0, 1.0, 25)[None, :] ** np.arange(5)[:, None]
 """``s^p`` for p = 0..4 at the 25 fractions of a duration where the peaks are sampled."""
 
@@ -142,11 +153,12 @@ def lane_change_duration(
     acc_max = min(v_eff**2 * limits.delta_max / geometry.wheelbase / factor, accel_max)
     vel_max = max(v, 1.0) * np.tan(heading_max)
     T = CANDIDATE_DURATIONS
-    c3, c4, c5 = _quintic_coeffs(y0, vy0, ay0, y1, T)
+    T2, T3, T4, _T5 = _CANDIDATE_POWERS
+    c3, c4, c5 = _quintic_coeffs(y0, vy0, ay0, y1, T, _CANDIDATE_POWERS)
     # at t = T s, s in [0, 1]: each profile is a polynomial in s, coefficients per duration
-    jerk = np.stack([6 * c3, 24 * c4 * T, 60 * c5 * T**2], 1) @ _POWERS[:3]
-    acc = np.stack([np.full_like(T, ay0), 6 * c3 * T, 12 * c4 * T**2, 20 * c5 * T**3], 1)
-    vel = np.stack([np.full_like(T, vy0), ay0 * T, 3 * c3 * T**2, 4 * c4 * T**3, 5 * c5 * T**4], 1)
+    jerk = np.stack([6 * c3, 24 * c4 * T, 60 * c5 * T2], 1) @ _POWERS[:3]
+    acc = np.stack([np.full_like(T, ay0), 6 * c3 * T, 12 * c4 * T2, 20 * c5 * T3], 1)
+    vel = np.stack([np.full_like(T, vy0), ay0 * T, 3 * c3 * T2, 4 * c4 * T3, 5 * c5 * T4], 1)
     score = np.maximum.reduce(
         [
             np.abs(jerk).max(axis=1) / jerk_max,
@@ -154,7 +166,7 @@ def lane_change_duration(
             np.abs(vel @ _POWERS).max(axis=1) / max(vel_max, abs(vy0)),
         ]
     )
-    score[CANDIDATE_DURATIONS < MIN_LANE_CHANGE_TIME] = np.inf
+    score[_TOO_SHORT] = np.inf
     ok = score <= 1.0
     return float(
         CANDIDATE_DURATIONS[np.argmax(ok)] if ok.any() else CANDIDATE_DURATIONS[np.argmin(score)]
@@ -226,7 +238,7 @@ def reference(
     if time_constant is not None and error > 0.0:  # closing in: within the headway rows
         gap_time_constant = time_constant
     most = max(MIN_SPEED_OFFSET, settings.slot_catch_up * float(slot_v[0]))
-    offset = np.clip(error / gap_time_constant, -most, most)
+    offset = min(max(error / gap_time_constant, -most), most)  # np.clip, on a float
     v_ref = np.clip(slot_v + offset * np.exp(-times / gap_time_constant), 0.0, limits.v_max)
     if v_cap is not None:
         v_ref = np.minimum(v_ref, v_cap)
