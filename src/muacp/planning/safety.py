@@ -92,10 +92,17 @@ def margin_shortfall(
     if k < 1 or len(nb_states) == 0:
         return -np.inf
     # every neighbour's k states, one after the other, against the ego's k states
-    stacked = np.concatenate([np.asarray(states)[1 : k + 1, :3] for states in nb_states])
+    j = len(nb_states)
+    if isinstance(nb_states, np.ndarray):  # (J, N+1, >=3) at once
+        stacked = nb_states[:, 1 : k + 1, :3].reshape(j * k, 3)
+    else:
+        stacked = np.concatenate([np.asarray(states)[1 : k + 1, :3] for states in nb_states])
     sizes = np.repeat(np.asarray(nb_sizes, float), k, axis=0)
-    ego = np.tile(np.asarray(plan)[1 : k + 1, :3], (len(nb_states), 1))
-    need = np.concatenate([np.asarray(m, float)[:k] for m in margins]) - tolerance
+    ego = np.tile(np.asarray(plan)[1 : k + 1, :3], (j, 1))
+    if isinstance(margins, np.ndarray) and margins.ndim == 2:
+        need = margins[:, :k].reshape(j * k) - tolerance
+    else:
+        need = np.concatenate([np.asarray(m, float)[:k] for m in margins]) - tolerance
     # the circumscribed circles' gap: a lower bound on the footprints' distance
     radii = 0.5 * (np.hypot(geometry.length, geometry.width) + np.hypot(sizes[:, 0], sizes[:, 1]))
     bound = np.hypot(*(ego[:, :2] - stacked[:, :2]).T) - radii

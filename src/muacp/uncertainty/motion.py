@@ -74,6 +74,6 @@ class MismatchEstimator:
                 ratio = (float(data[:, cmd] @ data[:, meas]) + lam) / (
                     float(data[:, cmd] @ data[:, cmd]) + lam
                 )
-                self.ratios[k] = float(np.clip(ratio, *RATIO_BOUNDS))
+                self.ratios[k] = min(max(ratio, RATIO_BOUNDS[0]), RATIO_BOUNDS[1])  # np.clip
         self._last = state
         return self.ratios.copy()
