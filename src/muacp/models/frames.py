@@ -8,11 +8,15 @@ Rectangles are symmetric, so footprints map one-to-one.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
 def wrap_angle(phi: np.ndarray | float) -> np.ndarray | float:
     """Wrap an angle to ``[-pi, pi)`` [rad]."""
+    if isinstance(phi, float):  # the same operations on one float, without an array
+        return np.float64((phi + math.pi) % (2 * math.pi) - math.pi)
     return (np.asarray(phi) + np.pi) % (2 * np.pi) - np.pi
 
 
@@ -23,7 +27,10 @@ def to_local(states: np.ndarray, direction: int) -> np.ndarray:
         out[..., 0] = -out[..., 0]
         out[..., 1] = -out[..., 1]
         out[..., 2] = out[..., 2] - np.pi
-    out[..., 2] = wrap_angle(out[..., 2])
+    if out.ndim == 1:  # one state
+        out[2] = wrap_angle(float(out[2]))
+    else:
+        out[..., 2] = wrap_angle(out[..., 2])
     return out
 
 
