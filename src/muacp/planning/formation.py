@@ -119,7 +119,8 @@ def assign_slots(
     total = len(members) + len(unseen)
     free = [k for k in range(total) if k not in unseen]
     speed, s0, tg = spacing
-    nominal = float(np.mean([m.length for m in members]))
+    lengths = np.array([m.length for m in members], dtype=float)
+    nominal = float(np.add.reduce(lengths) / lengths.size)  # np.mean, without its wrapper
     slot_x = leader_x - slot_offsets([nominal] * total, leader_length, speed, s0, tg)[free]
     outside = np.array([m.lane != target_lane for m in members], dtype=float)
     ahead = np.array([m.x + (m.v - speed) * ARRIVAL_TIME for m in members])
