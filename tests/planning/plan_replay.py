@@ -10,8 +10,11 @@ Both without a deadline (so nothing depends on the machine's speed):
   curved road): every vehicle's control, iterations and status, the sum of each plan's
   inputs, and the states.
 
-:func:`write` stores them under ``tests/data/plans/``; the stored files are the reference
-the tests compare against and are never rewritten to make a test pass.
+:func:`write` stores them under ``tests/data/plans/`` (``python tests/planning/plan_replay.py
+solves``, ``... compiled`` and ``MUACP_COMPILE=0 ... numpy``); the stored files are the
+reference the tests compare against. They are rewritten only by a change meant to change
+the plans (the algorithm, a setting), which says so in the CHANGELOG; never to make a
+test pass after a change that should have kept them.
 """
 
 from __future__ import annotations

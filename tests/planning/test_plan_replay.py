@@ -3,8 +3,10 @@ the bench ego's 60 problems solved alone, and whole episodes (soft margins and b
 the motion regularizer, a curved road), each against the plans stored in
 ``tests/data/plans/`` by the straightforward implementation of the same algorithm. The
 buffers, caches and vectorized loops of the fast path and the pipeline must give the same
-plans: bit for bit on the machine that stored them, and within 1e-12 elsewhere (another
-BLAS kernel sums in another order)."""
+plans: within 1e-12 (bit for bit in practice) with the BLAS kernel that stored them
+(:data:`RECORDED_BLAS`). Another kernel sums the products in another order: the solves,
+each alone, then agree within 1e-9, and the closed-loop episodes, where such differences
+can grow from step to step, are not compared."""
 
 from __future__ import annotations
 
@@ -19,10 +21,21 @@ from tests.planning.plan_replay import (
     solve_all,
     unpack_problems,
 )
+from threadpoolctl import threadpool_info
 
 from muacp.planning.sqp import build_fast
 
-TOL = 1e-12
+RECORDED_BLAS = ("openblas", "Haswell")
+"""The BLAS (``threadpoolctl``'s ``internal_api`` and ``architecture``) of the stored plans."""
+
+
+def _recorded_blas() -> bool:
+    return any(
+        (d.get("internal_api"), d.get("architecture")) == RECORDED_BLAS for d in threadpool_info()
+    )
+
+
+TOL = 1e-12 if _recorded_blas() else 1e-9
 
 
 def _compiled(spec) -> bool:
@@ -78,6 +91,8 @@ def test_the_bench_gives_the_stored_problems(stored, bench_spec):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", list(EPISODES))
 def test_episodes_equal_the_stored_plans(name, bench_spec):
+    if not _recorded_blas():
+        pytest.skip(f"closed-loop plans are compared only with the BLAS {RECORDED_BLAS}")
     label = "compiled" if _compiled(bench_spec) else "numpy"
     want = np.load(DATA / f"{name}_{label}.npz")
     got = episode_outputs(name, EPISODES[name])
