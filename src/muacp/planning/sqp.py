@@ -357,7 +357,8 @@ class FastMPC:
         self._pairs = pairs
         self._margin_weights = _read_only(np.full(pairs, w.margin_slack))
         self._corner_keys = _read_only(np.arange(4 * pairs).reshape(pairs, 4))  # 4 (j N + k) + i
-        self._columns: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # by plane row count
+        self._pair_columns = _read_only(np.repeat(np.arange(pairs), 4))  # the slack of each
+        self._signs = _read_only(np.concatenate([np.ones(4 * pairs), np.zeros(6 * n)]))
         self._rows_fixed: tuple[Fixed, np.ndarray, np.ndarray, np.ndarray] | None = None
         lo_s, hi_s = self._state
         self._bounds_lo = np.concatenate(
@@ -568,14 +569,9 @@ class FastMPC:
 
     def _plane_columns(self, k4: int) -> tuple[np.ndarray, np.ndarray]:
         """The slack column and sign of ``k4`` plane rows (four a pair) and the hard rows after
-        them (column -1, sign 0), per spec and row count (read-only)."""
-        cols = self._columns.get(k4)
-        if cols is None:
-            n = self.spec.horizon
-            column = np.concatenate([np.repeat(np.arange(k4 // 4), 4), np.full(6 * n, -1)])
-            sign = np.concatenate([np.ones(k4), np.zeros(6 * n)])
-            cols = self._columns[k4] = (_read_only(column), _read_only(sign))
-        return cols
+        them (column -1, sign 0); the signs a read-only view."""
+        column = np.concatenate([self._pair_columns[:k4], self._hard_columns])
+        return column, self._signs[4 * self._pairs - k4 :]
 
     def _assemble(
         self,
