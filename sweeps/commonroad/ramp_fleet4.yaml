@@ -248,6 +248,7 @@ formation:
   deadlock_time: 5.0
   deadlock_gap: 1.0
   stretch: true
+  stretch_speed: 0.6
 tested: null
 perception:
   model: perfect
@@ -291,5 +292,5 @@ tracking:
   max_coast: 20
   margin_k: 2.0
 description: imported from CommonRoad ZAM_ZAMRamp11T1-1 (ZAM-Ramp-1_1-T-1.xml); curved
-  road of lanelets [5, 9]..., 240 m, lane widths 3.50-3.50 m read as 3.50 m; lane
-  0 (lanelets [2, 3, 4]) from 5 to 161 m
+  road of lanelets [5, 9]..., 240 m, lane widths read as 3.50/3.50/3.50 m (its lanelets
+  3.50-3.50 m wide); lane 0 (lanelets [2, 3, 4]) from 5 to 161 m
