@@ -124,3 +124,24 @@ def test_the_slot_decides_the_side():
 def test_deadlock_settings_are_checked(field):
     with pytest.raises(ValueError, match=f"^{field}:"):
         FormationSettings(**{field: 0.0})
+
+
+def test_a_human_driver_in_the_gap_is_named_among_whom_an_fv_waits_for():
+    """f2 in lane 0 is clear of f1, but a human-driven car ``h1`` rides beside it in lane 1,
+    2 m ahead of its centre, for 6 s: the acceptance rule needs h1's rear 10.5 m ahead of
+    f2's front."""
+    from muacp.experiments.measures.formation_check import deadlock_of
+
+    sc, states = _episode(60.0)
+    human = straight((62.0,), 20.0, STEPS)  # lane 1, as the platoon
+    alone = deadlock_of(sc, states, {"lv": ("f1", "f2")})
+    assert alone is not None and alone.text() == "f2<-"  # the fleet alone: nobody in its way
+    seen = deadlock_of(sc, states, {"lv": ("f1", "f2")}, (("h1",), human, np.array([[4.5, 1.8]])))
+    assert seen is not None and seen.text() == "f2<h1" and seen.since == 0.0
+    (wait,) = seen.waits
+    assert wait.shortfall == pytest.approx(10.5 + 2.5)  # bumper gap 2 - 4.5 = -2.5 m
+    moving = human.copy()  # h1 falls back at 1 m/s: its gap opens by 6 m, progress
+    moving[:, 0, 0] -= np.arange(STEPS + 1) * sc.dt
+    moving[:, 0, 3] -= 1.0
+    gone = deadlock_of(sc, states, {"lv": ("f1", "f2")}, (("h1",), moving, np.array([[4.5, 1.8]])))
+    assert gone is None

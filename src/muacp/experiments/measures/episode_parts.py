@@ -208,7 +208,13 @@ def formation_end(episode: Episode, in_lane: np.ndarray, lengths: np.ndarray) ->
     found = lane_faults(in_lane) + formation_faults(
         final, lengths, fleets, form.standstill_gap, form.min_headway
     )
-    deadlock = deadlock_of(sc, episode.states(), broadcast)
+    geometry = [episode.traffic_geometry[i] for i in episode.traffic_ids]
+    traffic = (
+        episode.traffic_ids,
+        episode.traffic_states(),
+        np.array([[g.length, g.width] for g in geometry]).reshape(-1, 2),
+    )
+    deadlock = deadlock_of(sc, episode.states(), broadcast, traffic)
     if deadlock is not None:
         found += ("deadlock",)
     return FormationEnd(

@@ -11,7 +11,8 @@ A formation is in **deadlock** when it makes no progress for ``formation.deadloc
 over the window, an FV gains a lane towards its target lane, or a waiting FV's
 *shortfall* falls by more than ``formation.deadlock_gap`` ``X``. An FV's shortfall
 (:func:`merge_shortfalls`) is how far the vehicles in the next lane towards its target
-lane (bodies overlapping that lane) are from leaving it the gap that the merge's
+lane (bodies overlapping that lane: the fleet's and the traffic's, human drivers and
+replayed or SUMO cars alike) are from leaving it the gap that the merge's
 acceptance rule needs (:class:`muacp.planning.formation.Acceptance`, with the margin
 ``d_min``) on the side its slot says (earlier slots ahead; a vehicle of no slot on the side
 it is on), summed over them: 0 when its way is open. The vehicles with a positive part are
@@ -321,17 +322,27 @@ def find_deadlock(
 
 
 def deadlock_of(
-    scenario: Scenario, states: np.ndarray, broadcast: Mapping[str, Sequence[str]]
+    scenario: Scenario,
+    states: np.ndarray,
+    broadcast: Mapping[str, Sequence[str]],
+    traffic: tuple[Sequence[str], np.ndarray, np.ndarray] | None = None,
 ) -> Deadlock | None:
     """The formation's deadlock at the end of the episode (module docstring), None when
     there is none.
 
     :param states: ground truth ``(T+1, V, 4)``
     :param broadcast: the FV ids in slot order each LV last followed, by LV id
+    :param traffic: the vehicles of no fleet (human drivers, replayed and SUMO cars): their
+        ids, ground truth ``(T+1, M, 4)`` and ``(M, 2)`` lengths and widths [m]; they block
+        a merge as fleet vehicles do, and are named among whom an FV waits for
     """
     sc, form = scenario, scenario.formation
     ids = [v.id for v in sc.vehicles]
     sizes = np.array([[v.geometry.length, v.geometry.width] for v in sc.vehicles])
+    if traffic is not None and len(traffic[0]):
+        ids += list(traffic[0])
+        states = np.concatenate([states, traffic[1]], axis=1)
+        sizes = np.concatenate([sizes, np.asarray(traffic[2], float).reshape(-1, 2)])
     brake = -sc.limits.a_min if form.closing else None
     acceptance = Acceptance(form.standstill_gap, form.accept_time, brake, form.headway)
     rule = (acceptance, sc.planner.d_min)
