@@ -26,8 +26,14 @@ or a lane added or dropped, are taken as lanes that begin and end. Its reference
 right edge of the rightmost lane, through points :data:`PATH_STEP` apart; each lane's width
 the mean of its lanelets' widths (a lane beside the carriageway: their median), which must
 lie within ``6 * tolerance`` of each other along the lane (``description`` says what was
-read). States are curvilinear there
-(:mod:`muacp.models.curvilinear`). Oncoming lanes of a curved network are left out.
+read). The lanelets of the other direction that CommonRoad puts beside the carriageway's
+leftmost lanes on their left (``adj_left``, not of the same direction), their neighbours
+further out and the lanelets that follow them while they run beside the road are its
+oncoming lanes (muacp's top ``oncoming_lanes``), each of its own width; one that does not
+run beside the whole road begins and ends there (``lane_starts``, ``lane_ends``). Oncoming
+lanes that muacp cannot lay out are left out, and ``description`` says why; oncoming
+lanes on the right of the carriageway (left-hand traffic) are refused. States are
+curvilinear there (:mod:`muacp.models.curvilinear`).
 
 Benchmarks (a file with a planning problem that muacp did not export): muacp plans the ego,
 or with ``fleet = N`` the ego and the ``N - 1`` vehicles nearest to it at time step 0 (the
@@ -250,6 +256,12 @@ def _read_road(cr: Any, problems: Any, tolerance: float) -> tuple[Road, Any, str
     )
     for lane, begin, end, ids in read["side"]:
         note += f"; lane {lane} (lanelets {ids}) from {begin:.0f} to {end:.0f} m"
+    for lane, pieces, ids in read["oncoming"]:
+        note += f"; oncoming lane {lane} (lanelets {ids})"
+        if any(m.lane == lane for m in (*road.lane_starts, *road.lane_ends)):
+            note += " from " + ", ".join(f"{b:.0f} to {a:.0f} m" for a, b in pieces[::-1])
+    if read["oncoming_left_out"]:
+        note += f"; oncoming lanes left out ({read['oncoming_left_out']})"
     return road, curved, note
 
 

@@ -1,7 +1,8 @@
 """A CommonRoad lanelet network as a muacp road (extra ``muacp[commonroad]``), for
 :mod:`muacp.adapters.commonroad_import`: a straight multi-lane road (:func:`road_of`) or,
 when the network is not straight, a curved one along the lanes beside the first ego's start
-(:func:`curved_road_of`), each with the frame that maps CommonRoad's positions to muacp's."""
+(:func:`curved_road_of`), with the oncoming lanes beside it on its left, each with the frame
+that maps CommonRoad's positions to muacp's."""
 
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ from muacp.adapters.lanelet_widths import (
     side_width,
 )
 from muacp.models.curvilinear import RoadPath
-from muacp.models.road import LaneEnd, LaneStart, Road
+from muacp.models.road import MAX_LANES, LaneEnd, LaneStart, Road
 
 SIDE_STEP = 1.0
 """Spacing of the centre-line points that find lanes beside a curved road [m]."""
@@ -229,11 +230,14 @@ def curved_road_of(
     their successors and predecessors while every lane goes on; its reference line the
     right edge of the rightmost lane (resampled every :data:`PATH_STEP` m), each lane's
     width the mean of its lanelets' widths (``lane_width`` the mean of the carriageway's).
-    Returns the road, its frame and what was read (the lanelet ids per lane, the widths'
-    range, the road's length).
+    The oncoming lanes beside it on its left (:func:`_oncoming_lanes`) are the road's top
+    ``oncoming_lanes``. Returns the road, its frame and what was read (the lanelet ids per
+    lane, the widths' range, the road's length, the lanes beside it, the oncoming lanes and
+    why any were left out).
 
     :raises ValueError: no lanelet at ``start``, a lane whose width varies along the road by
-        more than ``2 * tolerance`` [m], or a frame the bends fold
+        more than ``2 * tolerance`` [m], oncoming lanes on the right of the carriageway
+        (left-hand traffic), or a frame the bends fold
     """
     found = network.find_lanelet_by_position([np.asarray(start, float)])[0]
     if not found:
@@ -241,6 +245,12 @@ def curved_road_of(
     first = network.find_lanelet_by_id(found[0])
     section = _section(network, first)
     sections = [*_follow(network, section, False)[::-1], section, *_follow(network, section, True)]
+    for lanes in sections:
+        if lanes[0].adj_right is not None and lanes[0].adj_right_same_direction is False:
+            raise ValueError(
+                f"lanelet {lanes[0].adj_right}: oncoming lanes on the right of the road "
+                "(left-hand traffic) are not supported"
+            )
     carriageway, every = carriageway_widths(sections, tolerance)
     edge = np.vstack([np.asarray(lanes[0].right_vertices, float) for lanes in sections])
     width = round(float(np.mean(every)), 4)
@@ -284,15 +294,158 @@ def curved_road_of(
         lane_ends=tuple(ends),
         lane_widths=own,
     )
-    _refuse_crossings(network, road, taken)
+    oncoming, left_out = [], ""
+    seeds = _oncoming_seeds(network, sections)
+    if seeds and any(slot >= len(section) for slot in beside):
+        left_out = "lanes of the road's direction beside it on its left, where they would lie"
+    elif seeds:
+        try:
+            oncoming = _oncoming_lanes(network, road, seeds, tolerance)
+            road = _with_oncoming(road, oncoming)
+        except ValueError as exc:
+            oncoming, left_out = [], str(exc)
+    _refuse_crossings(network, road, taken)  # an oncoming lanelet that turns across it too
     read = {
         "lanelets": [[lane.lanelet_id for lane in lanes] for lanes in sections],
         "widths": (float(every.min()), float(every.max())),
-        "lane_widths": tuple(widths),
+        "lane_widths": (*widths, *(w for w, _, _ in oncoming)),
         "length": float(path.line.length),
         "side": [(slot + right, begin, end, sorted(ids)) for slot, begin, end, ids in side],
+        "oncoming": [
+            (road.lanes - len(oncoming) + k, pieces, sorted(ids))
+            for k, (_, pieces, ids) in enumerate(oncoming)
+        ],
+        "oncoming_left_out": left_out,
     }
     return road, CurvedFrame(road), read
+
+
+def _oncoming_seeds(network: Any, sections: list[list[Any]]) -> set[int]:
+    """The lanelets that CommonRoad's neighbours put beside the carriageway's leftmost
+    lanelets on their left, of the other direction (``adj_left`` with
+    ``adj_left_same_direction`` false): the ids of the innermost oncoming lane's lanelets,
+    empty when there are none."""
+    seeds: set[int] = set()
+    for lanes in sections:
+        lanelet = lanes[-1]
+        if lanelet.adj_left is not None and lanelet.adj_left_same_direction is False:
+            seeds.add(int(lanelet.adj_left))
+    return seeds
+
+
+def _centre_poses(line: Any, lanelet: Any) -> np.ndarray:
+    """``(s, d, phi)`` in the road frame of ``lanelet``'s centre line, every
+    :data:`SIDE_STEP` m and at both its ends, ``phi`` its own heading there."""
+    c = np.asarray(lanelet.center_vertices, float)
+    if len(c) < 2 or not np.all(np.isfinite(c)):
+        return np.empty((0, 3))
+    c = _decimate(c, SIDE_STEP)
+    d = np.diff(c, axis=0)
+    heading = np.arctan2(d[:, 1], d[:, 0])
+    return line.to_frenet(np.column_stack([c, np.append(heading, heading[-1])]))
+
+
+def _oncoming_lanes(
+    network: Any, road: Road, seeds: set[int], tolerance: float
+) -> list[tuple[float, list[tuple[float, float]], set[int]]]:
+    """The oncoming lanes beside ``road`` on its left, inward out: ``(width, stretches,
+    lanelet ids)``. The innermost holds the lanelets ``seeds`` and those that follow them
+    (successors and predecessors, in either direction) while they run beside the road: the
+    stretches, ``(low, high)`` along ``s`` [m], where a lanelet's centre lies within
+    :data:`SIDE_TOLERANCE` of that lane's width of its centre, heading against the road
+    (within :data:`SIDE_ANGLE`); gaps of up to :data:`SIDE_GAP` are closed, stretches
+    shorter than that dropped. The next lane out holds their same-direction ``adj_right``
+    neighbours, and so on. A lane there all along is as wide as a carriageway lane (the
+    mean of its lanelets' vertex widths, which must stay within ``2 * tolerance``), one
+    that begins or ends as a lane beside the road (their median).
+
+    :raises ValueError: a lane whose width varies along the road, or ``seeds`` that do not
+        run beside it, naming the lanelets
+    """
+    line = road.line
+    inner = road.width
+    out: list[tuple[float, list[tuple[float, float]], set[int]]] = []
+    ids = set(seeds)
+    while ids and road.lanes + len(out) < MAX_LANES:
+        guess = side_width(network, ids)
+        centre = inner + 0.5 * guess
+        queue, seen, lane, hits = sorted(ids), set(ids), set(), []
+        while queue:
+            lanelet = network.find_lanelet_by_id(queue.pop())
+            z = _centre_poses(line, lanelet)
+            against = np.abs(np.remainder(z[:, 2], 2 * np.pi) - np.pi) < SIDE_ANGLE
+            near = np.abs(z[:, 1] - centre) <= SIDE_TOLERANCE * guess
+            on = against & near & (z[:, 0] >= 0.0) & (z[:, 0] <= line.length)
+            if not np.any(on):
+                continue
+            lane.add(lanelet.lanelet_id)
+            hits.append(z[on, 0])
+            for i in (*lanelet.successor, *lanelet.predecessor):
+                if i not in seen:
+                    seen.add(i)
+                    queue.append(i)
+        s = np.sort(np.concatenate(hits)) if hits else np.empty(0)
+        pieces = [
+            (float(p[0]), float(p[-1]))
+            for p in np.split(s, np.flatnonzero(np.diff(s) > SIDE_GAP) + 1)
+            if p.size and p[-1] - p[0] >= SIDE_GAP
+        ]
+        if not pieces and not out:
+            raise ValueError(f"lanelets {sorted(seeds)}: do not run beside the road")
+        if not pieces:
+            break
+        whole = (
+            len(pieces) == 1
+            and pieces[0][0] <= SIDE_MARGIN
+            and pieces[0][1] >= line.length - SIDE_MARGIN
+        )
+        if whole:
+            lanelets = [[network.find_lanelet_by_id(i)] for i in sorted(lane)]
+            width = carriageway_widths(lanelets, tolerance)[0][0]
+        else:
+            width = side_width(network, lane)
+        out.append((width, pieces, lane))
+        inner += width
+        ids = set()
+        for i in sorted(lane):
+            lanelet = network.find_lanelet_by_id(i)
+            if lanelet.adj_right is not None and lanelet.adj_right_same_direction:
+                ids.add(int(lanelet.adj_right))
+        ids -= {i for _, _, done in out for i in done}
+    return out
+
+
+def _with_oncoming(
+    road: Road, oncoming: list[tuple[float, list[tuple[float, float]], set[int]]]
+) -> Road:
+    """``road`` with ``oncoming`` (:func:`_oncoming_lanes`) on top: a lane with stretches
+    begins at each one's ``high`` end (its traffic comes from larger ``s``) and ends at its
+    ``low`` one, unless that lies within :data:`SIDE_MARGIN` of the road's ends.
+
+    :raises ValueError: a road muacp cannot build of them (``Road``'s own message)
+    """
+    if not oncoming:
+        return road
+    length = road.line.length
+    starts, ends = list(road.lane_starts), list(road.lane_ends)
+    for k, (_, pieces, _) in enumerate(oncoming):
+        lane = road.lanes + k
+        for low, high in pieces:
+            if high < length - SIDE_MARGIN:
+                starts.append(LaneStart(lane=lane, at=round(high, 3)))
+            if low > SIDE_MARGIN:
+                ends.append(LaneEnd(lane=lane, at=round(low, 3)))
+    widths = [road.width_of(k) for k in range(road.lanes)] + [w for w, _, _ in oncoming]
+    own = own_widths(widths)
+    return Road(
+        lanes=len(widths),
+        lane_width=road.lane_width if own is not None else round(float(np.mean(widths)), 4),
+        oncoming_lanes=len(oncoming),
+        path=road.path,
+        lane_starts=tuple(starts),
+        lane_ends=tuple(ends),
+        lane_widths=own,
+    )
 
 
 def _side_lanes(
@@ -356,13 +509,15 @@ def _side_lanes(
 
 def _refuse_crossings(network: Any, road: Road, taken: set[int]) -> None:
     """Refuse a network with a lanelet that crosses the road: a lanelet not on the road whose
-    centre line runs inside it (``0 < d < width``, within its length) at more than
-    :data:`CROSSING_ANGLE` to it, a junction or an intersection. Ramps that join or leave
-    beside the road are not inside it.
+    centre line runs inside its carriageway (``0 < d <`` the centre line, within its length)
+    at more than :data:`CROSSING_ANGLE` to it, a junction or an intersection. Ramps that
+    join or leave beside the road are not inside it, nor are side roads that join only the
+    oncoming lanes.
 
     :raises ValueError: naming the lanelet
     """
     line = road.line
+    top = road.carriageway(1)[1]
     for lanelet in network.lanelets:
         if lanelet.lanelet_id in taken:
             continue
@@ -373,7 +528,7 @@ def _refuse_crossings(network: Any, road: Road, taken: set[int]) -> None:
         d = np.diff(c, axis=0)
         pose = np.column_stack([c[:-1], np.arctan2(d[:, 1], d[:, 0])])
         z = line.to_frenet(pose)
-        inside = (z[:, 1] > 0.0) & (z[:, 1] < road.width) & (z[:, 0] > 0.0)
+        inside = (z[:, 1] > 0.0) & (z[:, 1] < top) & (z[:, 0] > 0.0)
         inside &= z[:, 0] < line.length
         angle = np.abs(np.remainder(z[:, 2] + np.pi / 2, np.pi) - np.pi / 2)  # either way
         if np.any(inside & (angle > CROSSING_ANGLE)):
