@@ -1,9 +1,11 @@
 """Oncoming lanes of a curved CommonRoad map: a two-way road on an arc of radius 400 m, built
-with commonroad-io, checked against the arc's own geometry (the lanelets' vertices)."""
+with commonroad-io, and the reactive planner's two-way rural road (tests/data/commonroad/),
+checked against the lanelets' own vertices."""
 
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -66,6 +68,34 @@ def _two_way(cuts, oncoming):
                          adjacent_left=ids[1], adjacent_left_same_direction=False)
             )  # fmt: skip
     return LaneletNetwork.create_from_lanelet_list(out)
+
+
+def test_the_reactive_planners_two_way_rural_road_keeps_its_oncoming_lane():
+    """ZAM_Over-1_1 (the CommonRoad reactive planner's overtaking example): a two-way road of
+    one 3.25 m lane each way, 201 m, bending by 0.4 rad; lanelet 1001 is 1000's neighbour of
+    the other direction. Each muacp lane runs on its lanelet's centre vertices."""
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    from muacp.adapters.commonroad_import import scenario_from_commonroad
+
+    path = Path(__file__).parent.parent / "data" / "commonroad" / "ZAM_Over-1_1.xml"
+    network = CommonRoadFileReader(str(path)).open()[0].lanelet_network
+    sc = scenario_from_commonroad(path)
+    road = sc.road
+    assert road.curved and road.lanes == 2 and road.oncoming_lanes == 1
+    assert road.lane_width == pytest.approx(3.25, abs=1e-3) and road.uniform
+    assert [road.direction(0), road.direction(1)] == [1, -1]
+    assert not road.lane_starts and not road.lane_ends
+    assert "oncoming lane 1 (lanelets [1001])" in sc.description
+    for lane, lanelet_id in ((0, 1000), (1, 1001)):
+        centre = np.asarray(network.find_lanelet_by_id(lanelet_id).center_vertices)
+        d = _distance(centre, _lane_line(road, lane))
+        assert np.median(d) < 0.01 and d.max() < 0.1, lanelet_id
+    c = np.asarray(network.find_lanelet_by_id(1001).center_vertices)
+    for j in range(10, len(c) - 10, 20):  # heading along lanelet 1001: the lane's, pi
+        own = np.arctan2(*(c[j + 1] - c[j])[::-1])
+        s, d, phi = sc.road.to_frenet(np.array([*c[j], own]))
+        assert road.lane_of(d) == 1 and abs(_wrap(phi - road.heading(1))) < 0.01
 
 
 def _start():
