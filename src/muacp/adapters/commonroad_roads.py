@@ -230,10 +230,9 @@ def curved_road_of(
     their successors and predecessors while every lane goes on; its reference line the
     right edge of the rightmost lane (resampled every :data:`PATH_STEP` m), each lane's
     width the mean of its lanelets' widths (``lane_width`` the mean of the carriageway's).
-    The oncoming lanes beside it on its left (:func:`_oncoming_lanes`) are the road's top
-    ``oncoming_lanes``. Returns the road, its frame and what was read (the lanelet ids per
-    lane, the widths' range, the road's length, the lanes beside it, the oncoming lanes and
-    why any were left out).
+    The oncoming lanes beside it on its left are its top ``oncoming_lanes`` (:func:`_two_way`).
+    Returns the road, its frame and what was read (the lanelet ids per lane, the widths'
+    range, the road's length, the lanes beside it, the oncoming lanes, why they were left out).
 
     :raises ValueError: no lanelet at ``start``, a lane whose width varies along the road by
         more than ``2 * tolerance`` [m], oncoming lanes on the right of the carriageway
@@ -245,12 +244,7 @@ def curved_road_of(
     first = network.find_lanelet_by_id(found[0])
     section = _section(network, first)
     sections = [*_follow(network, section, False)[::-1], section, *_follow(network, section, True)]
-    for lanes in sections:
-        if lanes[0].adj_right is not None and lanes[0].adj_right_same_direction is False:
-            raise ValueError(
-                f"lanelet {lanes[0].adj_right}: oncoming lanes on the right of the road "
-                "(left-hand traffic) are not supported"
-            )
+    _refuse_left_hand(sections)
     carriageway, every = carriageway_widths(sections, tolerance)
     edge = np.vstack([np.asarray(lanes[0].right_vertices, float) for lanes in sections])
     width = round(float(np.mean(every)), 4)
@@ -294,30 +288,55 @@ def curved_road_of(
         lane_ends=tuple(ends),
         lane_widths=own,
     )
-    oncoming, left_out = [], ""
-    seeds = _oncoming_seeds(network, sections)
-    if seeds and any(slot >= len(section) for slot in beside):
-        left_out = "lanes of the road's direction beside it on its left, where they would lie"
-    elif seeds:
-        try:
-            oncoming = _oncoming_lanes(network, road, seeds, tolerance)
-            road = _with_oncoming(road, oncoming)
-        except ValueError as exc:
-            oncoming, left_out = [], str(exc)
-    _refuse_crossings(network, road, taken)  # an oncoming lanelet that turns across it too
+    left = any(slot >= len(section) for slot in beside)
+    road, oncoming, left_out = _two_way(network, road, sections, left, tolerance)
+    _refuse_crossings(network, road, taken)  # oncoming lanelets too: one may turn across
     read = {
         "lanelets": [[lane.lanelet_id for lane in lanes] for lanes in sections],
         "widths": (float(every.min()), float(every.max())),
-        "lane_widths": (*widths, *(w for w, _, _ in oncoming)),
+        "lane_widths": (*widths, *(road.width_of(lane) for lane, _, _ in oncoming)),
         "length": float(path.line.length),
         "side": [(slot + right, begin, end, sorted(ids)) for slot, begin, end, ids in side],
-        "oncoming": [
-            (road.lanes - len(oncoming) + k, pieces, sorted(ids))
-            for k, (_, pieces, ids) in enumerate(oncoming)
-        ],
+        "oncoming": oncoming,
         "oncoming_left_out": left_out,
     }
     return road, CurvedFrame(road), read
+
+
+def _refuse_left_hand(sections: list[list[Any]]) -> None:
+    """Refuse oncoming lanes on the right of the carriageway ``sections`` (left-hand
+    traffic), as :func:`road_of` does.
+
+    :raises ValueError: naming the oncoming lanelet
+    """
+    for lanes in sections:
+        if lanes[0].adj_right is not None and lanes[0].adj_right_same_direction is False:
+            raise ValueError(
+                f"lanelet {lanes[0].adj_right}: oncoming lanes on the right of the road "
+                "(left-hand traffic) are not supported"
+            )
+
+
+def _two_way(
+    network: Any, road: Road, sections: list[list[Any]], left: bool, tolerance: float
+) -> tuple[Road, list[tuple[int, list[tuple[float, float]], list[int]]], str]:
+    """``road`` with the oncoming lanes beside the carriageway ``sections`` on its left
+    (:func:`_oncoming_lanes`); ``(lane, stretches, lanelet ids)`` of each; and why they were
+    left out ("" when they were not, or when there are none): ``left``, lanes of the road's
+    direction beside it on its left, where they would lie, or any reason
+    :func:`_oncoming_lanes` or ``Road`` give."""
+    seeds = _oncoming_seeds(network, sections)
+    if not seeds:
+        return road, [], ""
+    if left:
+        return road, [], "lanes of the road's direction beside it on its left, where they would lie"
+    try:
+        oncoming = _oncoming_lanes(network, road, seeds, tolerance)
+        two_way = _with_oncoming(road, oncoming)
+    except ValueError as exc:
+        return road, [], str(exc)
+    read = [(road.lanes + k, pieces, sorted(ids)) for k, (_, pieces, ids) in enumerate(oncoming)]
+    return two_way, read, ""
 
 
 def _oncoming_seeds(network: Any, sections: list[list[Any]]) -> set[int]:
