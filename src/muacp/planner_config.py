@@ -23,6 +23,9 @@ REGULARIZER_NORMS = ("unweighted", "q_weighted", "lateral")
 
 
 MARGIN_SOURCES = ("prediction", "confidence")
+SLOT_RANKS = ("distance", "approach")
+"""How the OBCA slots pick among the neighbours in range
+(:class:`muacp.planning.neighbours.SlotAssigner`)."""
 """How an uncertainty-aware method's margin of eq. (21) is fed
 (:func:`muacp.planning.neighbours.margin_confidence`)."""
 
@@ -137,6 +140,11 @@ class PlannerSettings:
         remembered), the fused box's confidence for one predicted from perception;
         ``confidence``, the literal reading, takes the fused box's confidence whatever
         predicts the neighbour (:func:`muacp.planning.neighbours.margin_confidence`)
+    :param slot_rank: which neighbours in range get the ``max_neighbours`` OBCA slots:
+        ``distance`` (the default), the nearest now; ``approach``, those the ego's
+        reference comes closest to over the horizon, so that a stopped car ahead wins a
+        slot before the cars level with the ego in the next lanes
+        (:func:`muacp.planning.neighbours.closest_approach`)
     """
 
     horizon: int = 30
@@ -161,8 +169,14 @@ class PlannerSettings:
     feedback_window: int = 20
     plan_memory: int = 10
     margin_source: str = "prediction"
+    slot_rank: str = "distance"
 
     def __post_init__(self) -> None:
+        if self.slot_rank not in SLOT_RANKS:
+            raise ValueError(
+                f"slot_rank: must be one of {', '.join(SLOT_RANKS)}, "
+                f"got {short_repr(self.slot_rank)}"
+            )
         if self.margin_source not in MARGIN_SOURCES:
             raise ValueError(
                 f"margin_source: must be one of {', '.join(MARGIN_SOURCES)}, "

@@ -34,6 +34,7 @@ import numpy as np
 from muacp.config import PlannerSettings
 from muacp.models.frames import to_local
 from muacp.models.prediction import constant_velocity
+from muacp.planner_config import SLOT_RANKS
 from muacp.planning.formation import headway_margins
 from muacp.planning.interface import PlannerInput
 from muacp.planning.setup import VehicleTask
@@ -176,20 +177,37 @@ class Slots:
     changed: tuple[bool, ...]
 
 
-class SlotAssigner:
-    """Gives the nearest neighbours within range the ``M`` slots, stable over steps."""
+def closest_approach(path: np.ndarray, predictions: np.ndarray) -> np.ndarray:
+    """``(J,)`` the least centre distance [m] between the ego's ``path`` ``(N+1, >=2)`` and
+    each neighbour's prediction ``(J, N+1, >=2)`` over the steps they share (same frame)."""
+    steps = min(len(path), predictions.shape[1])
+    gaps = predictions[:, :steps, :2] - np.asarray(path, float)[None, :steps, :2]
+    return np.min(np.hypot(gaps[..., 0], gaps[..., 1]), axis=1)
 
-    def __init__(self, slots: int, neighbour_range: float) -> None:
+
+class SlotAssigner:
+    """Gives the neighbours within range the ``M`` slots, stable over steps: the nearest now
+    (``rank`` ``distance``), or those the ego's path comes closest to over the horizon
+    (``approach``: a stopped car ahead before the cars level with it in the next lanes)."""
+
+    def __init__(self, slots: int, neighbour_range: float, rank: str = "distance") -> None:
+        if rank not in SLOT_RANKS:
+            raise ValueError(f"slot_rank: must be one of {', '.join(SLOT_RANKS)}, got {rank!r}")
         self.slots = slots
         self.neighbour_range = neighbour_range
+        self.rank = rank
         self._ids: list[str | None] = [None] * slots
         self.changed: tuple[bool, ...] = (True,) * slots
 
-    def assign(self, ego: np.ndarray, dets: tuple[Detection, ...]) -> list[int | None]:
-        """Indices into ``dets`` per slot (None: unused), and remember who holds which."""
+    def assign(
+        self, ego: np.ndarray, dets: tuple[Detection, ...], key: np.ndarray | None = None
+    ) -> list[int | None]:
+        """Indices into ``dets`` per slot (None: unused), and remember who holds which;
+        those within range go by ``key`` (smallest first; default: the distance now)."""
         where = np.array([d.state[:2] for d in dets]).reshape(-1, 2)
         dist = np.hypot(*(where - ego[:2]).T)
-        order = np.argsort(dist, kind="stable")  # nearest first, ties in detection order
+        rank = dist if key is None else np.asarray(key, float)
+        order = np.argsort(rank, kind="stable")  # first first, ties in detection order
         chosen = [int(i) for i in order if dist[i] <= self.neighbour_range]
         chosen = chosen[: self.slots]
         ids = {dets[i].id: i for i in chosen}
@@ -205,10 +223,21 @@ class SlotAssigner:
         self._ids = new_ids
         return slots
 
-    def fill(self, ego: np.ndarray, z0: np.ndarray, nbrs: Neighbours, horizon: int) -> Slots:
+    def fill(
+        self,
+        ego: np.ndarray,
+        z0: np.ndarray,
+        nbrs: Neighbours,
+        horizon: int,
+        path: np.ndarray | None = None,
+    ) -> Slots:
         """The slot arrays of this step: ``ego`` the global state, ``z0`` the driving-frame
-        one."""
-        slots = self.assign(ego, nbrs.detections)
+        one, ``path`` the ego's intended states ``(N+1, 4)`` in the driving frame (its
+        reference; ``approach`` ranks by it)."""
+        key = None
+        if self.rank == "approach" and path is not None and nbrs.detections:
+            key = closest_approach(path, nbrs.predictions)
+        slots = self.assign(ego, nbrs.detections, key)
         m, n = self.slots, horizon
         poses = np.zeros((m, n, 3))
         half = np.full((m, 2), 0.5)

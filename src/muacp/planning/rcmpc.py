@@ -123,7 +123,7 @@ class RCMPCPlanner(Planner):
         self.dt = setup.dt
         self.spec = setup.mpc_spec()
         self.chain = SolverChain(self.spec, setup.solver)
-        self.slots = SlotAssigner(self.spec.slots, st.neighbour_range)
+        self.slots = SlotAssigner(self.spec.slots, st.neighbour_range, st.slot_rank)
         self.safety = SafetyLayer(
             BackupSettings(task.geometry, setup.limits, setup.dt, st.horizon, st.backup_decel),
             setup.road,
@@ -229,7 +229,7 @@ class RCMPCPlanner(Planner):
         nbrs = with_headway(nbrs, zref, ego, form.headway, brake)
         if self.road.lane_ends:  # the map: past a lane's end, a static box; stop before it
             nbrs, v_cap = self._lane_ends(inp, z0, nbrs, v_cap)
-        slots = self.slots.fill(inp.ego, z0, nbrs, st.horizon)
+        slots = self.slots.fill(inp.ego, z0, nbrs, st.horizon, zref)
         poses, curvature = slots.poses, None
         if self.road.curved:  # curvature under the horizon, neighbours in stage frames
             arcs = anchors(z0, self._last_plan, st.horizon, self.dt)
