@@ -13,6 +13,7 @@ from muacp.models.checks import (
     finite,
     in_range,
     nonneg_vector,
+    one_of,
     positive,
     short_repr,
 )
@@ -172,16 +173,8 @@ class PlannerSettings:
     slot_rank: str = "distance"
 
     def __post_init__(self) -> None:
-        if self.slot_rank not in SLOT_RANKS:
-            raise ValueError(
-                f"slot_rank: must be one of {', '.join(SLOT_RANKS)}, "
-                f"got {short_repr(self.slot_rank)}"
-            )
-        if self.margin_source not in MARGIN_SOURCES:
-            raise ValueError(
-                f"margin_source: must be one of {', '.join(MARGIN_SOURCES)}, "
-                f"got {short_repr(self.margin_source)}"
-            )
+        one_of("slot_rank", self.slot_rank, SLOT_RANKS)
+        one_of("margin_source", self.margin_source, MARGIN_SOURCES)
         for name in ("d_max", "backup_decel", "alpha"):
             finite(name, getattr(self, name))
             if getattr(self, name) < 0:
@@ -209,11 +202,7 @@ class PlannerSettings:
             positive(name, getattr(self, name))
         if self.alpha_rain is not None:
             positive("alpha_rain", self.alpha_rain)
-        if self.regularizer_norm not in REGULARIZER_NORMS:
-            raise ValueError(
-                f"regularizer_norm: must be one of {', '.join(REGULARIZER_NORMS)}, "
-                f"got {short_repr(self.regularizer_norm)}"
-            )
+        one_of("regularizer_norm", self.regularizer_norm, REGULARIZER_NORMS)
         finite("check_tolerance", self.check_tolerance)
         if self.check_tolerance < 0:
             raise ValueError(f"check_tolerance: must be >= 0 [m], got {self.check_tolerance!r}")

@@ -30,6 +30,12 @@ def short_repr(value: object, limit: int = 80) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+def one_of(name: str, value: object, choices: tuple[str, ...]) -> None:
+    """:raises ValueError: ``value`` is not one of ``choices``, naming ``name``"""
+    if value not in choices:
+        raise ValueError(f"{name}: must be one of {', '.join(choices)}, got {short_repr(value)}")
+
+
 def _is_number(value: object) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 

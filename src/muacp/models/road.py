@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -128,13 +129,24 @@ class Road:
         if not any(self._goes_on(lane) for lane in range(self.lanes)):
             raise ValueError("lane_ends: every lane of the road ends; one must go on")
 
+    @cached_property
+    def _mark_table(self) -> dict[int, list[tuple[int, LaneMark]]]:
+        """Per lane with marks, ``(index in its tuple, mark)`` of its starts and ends in the
+        order its traffic meets them (built once: the road is frozen)."""
+        table: dict[int, list[tuple[int, LaneMark]]] = {}
+        for k, m in enumerate(self.lane_starts):
+            table.setdefault(m.lane, []).append((k, m))
+        for k, m in enumerate(self.lane_ends):
+            table.setdefault(m.lane, []).append((k, m))
+        for lane, marks in table.items():
+            direction = self.direction(lane)
+            marks.sort(key=lambda km: (direction * km[1].at, isinstance(km[1], LaneEnd)))
+        return table
+
     def _marks(self, lane: int) -> list[tuple[int, LaneMark]]:
         """``(index in its tuple, mark)`` of ``lane``'s starts and ends in the order its
         traffic meets them."""
-        direction = self.direction(lane)
-        marks = [(k, m) for k, m in enumerate(self.lane_starts) if m.lane == lane]
-        marks += [(k, m) for k, m in enumerate(self.lane_ends) if m.lane == lane]
-        return sorted(marks, key=lambda km: (direction * km[1].at, isinstance(km[1], LaneEnd)))
+        return self._mark_table.get(lane, [])
 
     def _check_marks(self, lane: int) -> None:
         """A lane's starts and ends must alternate along it (it ends, begins again, ...)."""
@@ -163,6 +175,15 @@ class Road:
     def stretches(self, lane: int) -> tuple[tuple[float, float], ...]:
         """Where ``lane`` is road: ``(begin, end)`` per stretch, as ``x`` [m], in the order
         its traffic drives them (``begin`` and ``end`` unbounded as +-inf)."""
+        return self._stretch_table[lane]
+
+    @cached_property
+    def _stretch_table(self) -> tuple[tuple[tuple[float, float], ...], ...]:
+        """:meth:`stretches` of every lane (built once: the road is frozen)."""
+        return tuple(self._open_stretches(lane) for lane in range(self.lanes))
+
+    def _open_stretches(self, lane: int) -> tuple[tuple[float, float], ...]:
+        """:meth:`stretches`, computed."""
         direction = self.direction(lane)
         marks = self._marks(lane)
         is_open = not (marks and isinstance(marks[0][1], LaneStart))

@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from muacp.config import PlannerSettings
+from muacp.models.checks import one_of
 from muacp.models.frames import to_local
 from muacp.models.prediction import constant_velocity
 from muacp.planner_config import SLOT_RANKS
@@ -191,8 +192,7 @@ class SlotAssigner:
     (``approach``: a stopped car ahead before the cars level with it in the next lanes)."""
 
     def __init__(self, slots: int, neighbour_range: float, rank: str = "distance") -> None:
-        if rank not in SLOT_RANKS:
-            raise ValueError(f"slot_rank: must be one of {', '.join(SLOT_RANKS)}, got {rank!r}")
+        one_of("slot_rank", rank, SLOT_RANKS)
         self.slots = slots
         self.neighbour_range = neighbour_range
         self.rank = rank
